@@ -1,0 +1,1 @@
+"""Discrete-element simulation of cohesive plane shear (2D disks, Lees-Edwards, imposed pressure)."""

@@ -1,0 +1,130 @@
+"""Dimensionless numbers and time scales of cohesive plane shear: the one place they are defined.
+
+Conventions (Macaulay & Rognon 2021, ESI section 2): grains are cylinders of height d, so a stress is a
+force per area and a grain of diameter d has mass rho*(pi d^2/4)*d.  Reduced units: mean diameter d = 1,
+grain density rho = 1, imposed pressure P = 1.  Every other module takes these numbers from here.
+
+==========================  ==========================  ===========================
+number                      definition                  as time scales (section 2)
+==========================  ==========================  ===========================
+inertial number I           gdot d sqrt(rho/P)          t_i / t_gdot
+cohesion number C           f0 / (P d^2)                (t_i / t_c)^2
+softness K                  P d / k                     (t_k / t_i)^2
+cohesion-energy number W    C K^(1/2) / I               t_k t_gdot / t_c^2
+==========================  ==========================  ===========================
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .domain import check_positive, check_nonnegative, check_in_interval
+
+
+def inertial_number(shear_rate, P=1.0, d=1.0, rho=1.0):
+    """I = gdot d sqrt(rho/P): shear time against inertial rearrangement time."""
+    check_positive("P", P)
+    return np.asarray(shear_rate) * d * np.sqrt(rho / P)
+
+
+def cohesion_number(f0, P=1.0, d=1.0):
+    """C = f0/(P d^2): adhesion force against the confining force on a grain."""
+    check_positive("P", P)
+    return np.asarray(f0) / (P * d**2)
+
+
+def softness(k, P=1.0, d=1.0):
+    """K = P d/k: the grain deflection under the confining force, in diameters."""
+    check_positive("k", k)
+    return P * d / np.asarray(k)
+
+
+def cohesion_energy_number(I, C, K):
+    """W = C K^(1/2)/I (seed eqs 4-5): bond energy against the kinetic energy of the flow.
+
+    W does not depend on P: W = f0/(gdot d^(5/2) sqrt(rho k)).
+    """
+    return np.asarray(C) * np.sqrt(K) / np.asarray(I)
+
+
+def inertial_time(P=1.0, d=1.0, rho=1.0):
+    """t_i = d sqrt(rho/P): time for a grain to move one diameter under the pressure force."""
+    check_positive("P", P)
+    return d * math.sqrt(rho / P)
+
+
+def stiffness_time(k, d=1.0, rho=1.0):
+    """t_k = (rho d^3/k)^(1/2): duration of an undamped collision (section 2, cylinders of height d)."""
+    check_positive("k", k)
+    return math.sqrt(rho * d**3 / k)
+
+
+def shear_time(shear_rate):
+    """t_gdot = 1/gdot: duration of one unit of shear strain."""
+    check_positive("shear_rate", shear_rate)
+    return 1.0 / shear_rate
+
+
+def cohesion_time(f0, d=1.0, rho=1.0):
+    """t_c = d^2 (rho/f0)^(1/2): time for a grain to move one diameter under the adhesion force."""
+    check_positive("f0", f0)
+    return d**2 * math.sqrt(rho / f0)
+
+
+def collision_time(mass, k):
+    """(m/k)^(1/2): the DEM's contact time scale for a grain of mass m (ESI "Method details").
+
+    The integration step is dt = collision_time(mean grain mass, k)/20.
+    """
+    check_positive("mass", mass)
+    check_positive("k", k)
+    return math.sqrt(mass / k)
+
+
+def dissipation_coefficient(e):
+    """alpha(e) = -ln e / (pi^2 + ln^2 e)^(1/2) (ESI "Grain interactions").
+
+    The damping ratio of a linear spring-dashpot contact whose normal restitution coefficient is e;
+    the dashpot is xi = 2 (m_ij k)^(1/2) alpha with m_ij the reduced mass.  alpha(1) = 0.
+    """
+    check_in_interval("e", e, 0.0, 1.0, low_open=True)
+    le = math.log(e)
+    return -le / math.sqrt(math.pi**2 + le**2)
+
+
+def grain_mass(diameter, rho=1.0, d=1.0):
+    """Mass of a cylinder of diameter `diameter` and height d: rho (pi diameter^2/4) d."""
+    return rho * np.pi * np.asarray(diameter) ** 2 / 4.0 * d
+
+
+@dataclass(frozen=True)
+class ContactParameters:
+    """Physical parameters of a run derived from its dimensionless numbers at given P, d, rho."""
+
+    shear_rate: float
+    f0: float
+    k: float
+
+
+def physical_parameters(I, C, K, P=1.0, d=1.0, rho=1.0) -> ContactParameters:
+    """(I, C, K) -> (gdot, f0, k): gdot = I/t_i, f0 = C P d^2, k = P d/K."""
+    check_positive("I", I)
+    check_nonnegative("C", C)
+    check_positive("K", K)
+    check_positive("P", P)
+    return ContactParameters(
+        shear_rate=float(I) / inertial_time(P, d, rho),
+        f0=float(C) * P * d**2,
+        k=P * d / float(K),
+    )
+
+
+def dimensionless_numbers(shear_rate, f0, k, P=1.0, d=1.0, rho=1.0):
+    """(gdot, f0, k) -> (I, C, K), the inverse of :func:`physical_parameters`."""
+    return (
+        float(inertial_number(shear_rate, P, d, rho)),
+        float(cohesion_number(f0, P, d)),
+        float(softness(k, P, d)),
+    )
