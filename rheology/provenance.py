@@ -1,0 +1,167 @@
+"""Where a result came from, and writing result files so that a reader never sees half of one.
+
+Every result file of the toolkit carries a provenance record (package version, git commit, Python and
+Numba versions, host, threads, time) and is written atomically: the bytes go to a temporary file in the
+destination's own folder, are flushed and fsync'ed, and the temporary file is then renamed over the
+destination with :func:`os.replace`, which POSIX makes atomic within one file system.  A process killed
+mid-write leaves either the old file or the new one, plus at worst a stray ``.<name>.*.tmp``.
+"""
+from __future__ import annotations
+
+import datetime
+import io
+import json
+import math
+import os
+import platform
+import socket
+import subprocess
+import sys
+import tempfile
+from importlib.metadata import PackageNotFoundError, version as _dist_version
+from pathlib import Path
+
+import numpy as np
+
+from . import __version__
+
+
+def atomic_write_bytes(path, data: bytes) -> Path:
+    """Write `data` to `path` atomically (temporary file in the same folder, fsync, os.replace)."""
+    path = Path(path)
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        raise FileNotFoundError(f"cannot write {path}: folder {folder} does not exist")
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
+    try:
+        with os.fdopen(fd, "wb") as handle:
+            handle.write(data)
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    _fsync_folder(folder)
+    return path
+
+
+def _fsync_folder(folder: Path) -> None:
+    """Make the rename itself durable (a no-op where folders cannot be opened, as on Windows)."""
+    try:
+        fd = os.open(folder, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
+def atomic_write_text(path, text: str) -> Path:
+    """Write a UTF-8 text file atomically."""
+    return atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def json_safe(value):
+    """Convert numpy scalars and arrays, tuples and Paths into plain JSON types.
+
+    A non-finite float raises ValueError naming where it sits: JSON has no NaN, and a result file must
+    not hide one.
+    """
+    return _json_safe(value, "value")
+
+
+def _json_safe(value, where):
+    if isinstance(value, dict):
+        return {str(k): _json_safe(v, f"{where}[{k!r}]") for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_json_safe(v, f"{where}[{i}]") for i, v in enumerate(value)]
+    if isinstance(value, np.ndarray):
+        return _json_safe(value.tolist(), where)
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        if not math.isfinite(float(value)):
+            raise ValueError(f"{where} = {float(value)} is not finite; a result file must hold finite numbers")
+        return float(value)
+    if isinstance(value, Path):
+        return str(value)
+    if value is None or isinstance(value, str):
+        return value
+    raise ValueError(f"{where} of type {type(value).__name__} cannot be written to JSON")
+
+
+def atomic_write_json(path, obj) -> Path:
+    """Write `obj` (made JSON-safe by :func:`json_safe`) as indented JSON, atomically."""
+    text = json.dumps(json_safe(obj), indent=2, allow_nan=False) + "\n"
+    return atomic_write_text(path, text)
+
+
+def atomic_write_parquet(path, frame) -> Path:
+    """Write a pandas DataFrame as Parquet (pyarrow), atomically; the index is not stored."""
+    buffer = io.BytesIO()
+    frame.to_parquet(buffer, engine="pyarrow", index=False)
+    return atomic_write_bytes(path, buffer.getvalue())
+
+
+def atomic_write_csv(path, frame) -> Path:
+    """Write a pandas DataFrame as CSV (no index, full float precision), atomically."""
+    return atomic_write_text(path, frame.to_csv(index=False, float_format="%.17g"))
+
+
+def git_commit(folder=None):
+    """(commit hash, dirty flag) of the git work tree holding `folder` (default: this package), or
+    (None, None) when there is none or git is not installed."""
+    folder = Path(folder) if folder is not None else Path(__file__).resolve().parent
+    try:
+        head = subprocess.run(
+            ["git", "rev-parse", "HEAD"], cwd=folder, capture_output=True, text=True, timeout=10
+        )
+        if head.returncode != 0:
+            return None, None
+        status = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no"],
+            cwd=folder, capture_output=True, text=True, timeout=10,
+        )
+    except (OSError, subprocess.SubprocessError):
+        return None, None
+    dirty = bool(status.stdout.strip()) if status.returncode == 0 else None
+    return head.stdout.strip(), dirty
+
+
+def _installed_version(name):
+    try:
+        return _dist_version(name)
+    except PackageNotFoundError:
+        return None
+
+
+def provenance(*, seed=None, threads=None, wall_time_s=None) -> dict:
+    """The provenance record of a result: what produced it, where and when.
+
+    Keys: package, version (``rheology.__version__``), git_commit, git_dirty, python, numpy, numba,
+    host, platform, threads, seed, wall_time_s, time_utc (ISO 8601).  `threads` is the number of
+    threads the computation used, given by the caller (this package does not import Numba).
+    """
+    commit, dirty = git_commit()
+    return {
+        "package": "cohesive-rheology",
+        "version": __version__,
+        "git_commit": commit,
+        "git_dirty": dirty,
+        "python": sys.version.split()[0],
+        "numpy": np.__version__,
+        "numba": _installed_version("numba"),
+        "host": socket.gethostname(),
+        "platform": platform.platform(),
+        "threads": None if threads is None else int(threads),
+        "seed": None if seed is None else int(seed),
+        "wall_time_s": None if wall_time_s is None else float(wall_time_s),
+        "time_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+    }
