@@ -1,0 +1,243 @@
+"""The six cohesive friction laws compared in Macaulay & Rognon (2021, ESI section 3).
+
+Each law is a plain vectorised function of the inertial number I, the cohesion number C and the softness
+K (see :mod:`rheology.numbers`), with its constants as keyword-only parameters, so that it reads like its
+equation.  All six share the non-cohesive base law mu_d(I), so that they differ only in their cohesive
+corrections.  The registry :data:`LAWS` wraps each function in a :class:`Law` that adds the parameter
+defaults and their sources, fitting bounds, the analytic derivative dmu/dI and the viscosity mu/I.
+
+Out-of-domain input raises ValueError naming the parameter, the value and the allowed domain:
+I <= 0, C < 0, K <= 0, NaN anywhere, I_c >= 1 in Berger's and Mandal's laws, alpha outside (0, 1],
+phi missing or outside (0, 1) for Gu's law.
+
+This module imports nothing from lmfit: fitting lives in :mod:`rheology.fit`.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .domain import check_in_interval, check_nonnegative, check_positive
+from .law_registry import Law, Parameter
+
+
+def _inputs(I, C, K):
+    return check_positive("I", I), check_nonnegative("C", C), check_positive("K", K)
+
+
+# --------------------------------------------------------------------------------------------------
+# mu_d(I): the non-cohesive base law
+# --------------------------------------------------------------------------------------------------
+def mu_d(I, *, mu_s, mu_2, I_0):
+    """mu_d(I) = mu_s + (mu_2 - mu_s)/(1 + I_0/I)   (Jop, Forterre & Pouliquen 2006 form).
+
+    Written as mu_s + (mu_2 - mu_s) I/(I + I_0), which is regular as I -> 0 (mu_d -> mu_s).
+    """
+    I = check_positive("I", I)
+    return mu_s + (mu_2 - mu_s) * I / (I + I_0)
+
+
+def dmu_d_dI(I, *, mu_s, mu_2, I_0):
+    """d mu_d/dI = (mu_2 - mu_s) I_0/(I + I_0)^2."""
+    I = check_positive("I", I)
+    return (mu_2 - mu_s) * I_0 / (I + I_0) ** 2
+
+
+# --------------------------------------------------------------------------------------------------
+# Macaulay & Rognon (2021), ESI eqs 4-5
+# --------------------------------------------------------------------------------------------------
+def macaulay(I, C, K, *, mu_s, mu_2, I_0, b, I_1):
+    """mu = mu_d(I) g(W, I),  g = 1 + b W/(1 + I_1/I),  W = C K^(1/2)/I   (ESI eqs 4-5).
+
+    Written as g = 1 + b C K^(1/2)/(I + I_1): for I << I_1 it tends to 1 + b C K^(1/2)/I_1 (cohesive-
+    strength regime, eq. 6) and for I >> I_1 to 1 + b W (cohesive-energy regime, eq. 7).
+    """
+    I, C, K = _inputs(I, C, K)
+    g = 1.0 + b * C * np.sqrt(K) / (I + I_1)
+    return mu_d(I, mu_s=mu_s, mu_2=mu_2, I_0=I_0) * g
+
+
+def _dmacaulay_dI(I, C, K, *, mu_s, mu_2, I_0, b, I_1):
+    I, C, K = _inputs(I, C, K)
+    X = b * C * np.sqrt(K)
+    base = mu_d(I, mu_s=mu_s, mu_2=mu_2, I_0=I_0)
+    dbase = dmu_d_dI(I, mu_s=mu_s, mu_2=mu_2, I_0=I_0)
+    return dbase * (1.0 + X / (I + I_1)) - base * X / (I + I_1) ** 2
+
+
+# --------------------------------------------------------------------------------------------------
+# Rognon et al. (2008), ESI eq. 8
+# --------------------------------------------------------------------------------------------------
+def rognon(I, C, K, *, mu_min0, mu_minC, b0, bC):
+    """mu = mu_min(C) + b(C) I with mu_min = mu_min0 + mu_minC C and b = b0 + bC C   (ESI eq. 8).
+
+    K is accepted for a uniform signature and does not enter.
+    """
+    I, C, K = _inputs(I, C, K)
+    return (mu_min0 + mu_minC * C) + (b0 + bC * C) * I
+
+
+def _drognon_dI(I, C, K, *, mu_min0, mu_minC, b0, bC):
+    I, C, K = _inputs(I, C, K)
+    return np.broadcast_to(b0 + bC * C, np.broadcast(I, C).shape).astype(float)
+
+
+# --------------------------------------------------------------------------------------------------
+# Roy, Luding & Weinhart (2017), ESI eq. 9
+# --------------------------------------------------------------------------------------------------
+def roy(I, C, K, *, mu_s, mu_2, I_0, a, K_0):
+    """mu = mu_d(I) (1 - (K/K_0)^(1/2)) (1 + a C)   (ESI eq. 9; a = 1.47 published)."""
+    I, C, K = _inputs(I, C, K)
+    return mu_d(I, mu_s=mu_s, mu_2=mu_2, I_0=I_0) * (1.0 - np.sqrt(K / K_0)) * (1.0 + a * C)
+
+
+def _droy_dI(I, C, K, *, mu_s, mu_2, I_0, a, K_0):
+    I, C, K = _inputs(I, C, K)
+    return dmu_d_dI(I, mu_s=mu_s, mu_2=mu_2, I_0=I_0) * (1.0 - np.sqrt(K / K_0)) * (1.0 + a * C)
+
+
+# --------------------------------------------------------------------------------------------------
+# Berger et al. (2016), ESI eq. 11, and Mandal et al. (2020)
+# --------------------------------------------------------------------------------------------------
+def _cohesive_inertial_number(I, C, a2):
+    """I_c = I/(1 + a2 C)^(1/2), required < 1 for ln(1 - I_c) to exist."""
+    I_c = I / np.sqrt(1.0 + a2 * C)
+    return check_in_interval("I_c = I/(1 + a2 C)^(1/2)", I_c, 0.0, 1.0, high_open=True)
+
+
+def _berger_form(I, C, *, mu_s, mu_2, I_0, a0, a1, a2):
+    I_c = _cohesive_inertial_number(I, C, a2)
+    return mu_d(I, mu_s=mu_s, mu_2=mu_2, I_0=I_0) + a0 * C / (1.0 - a1 * np.log1p(-I_c))
+
+
+def _dberger_form_dI(I, C, *, mu_s, mu_2, I_0, a0, a1, a2):
+    s = np.sqrt(1.0 + a2 * C)
+    I_c = _cohesive_inertial_number(I, C, a2)
+    D = 1.0 - a1 * np.log1p(-I_c)
+    return dmu_d_dI(I, mu_s=mu_s, mu_2=mu_2, I_0=I_0) - a0 * C * a1 / (D**2 * (1.0 - I_c) * s)
+
+
+def berger(I, C, K, *, mu_s, mu_2, I_0, a0, a1, a2):
+    """mu = mu_d(I) + a0 C/(1 - a1 ln(1 - I_c)),  I_c = I/(1 + a2 C)^(1/2)   (ESI eq. 11).
+
+    K is accepted for a uniform signature and does not enter.
+    """
+    I, C, K = _inputs(I, C, K)
+    return _berger_form(I, C, mu_s=mu_s, mu_2=mu_2, I_0=I_0, a0=a0, a1=a1, a2=a2)
+
+
+def _dberger_dI(I, C, K, *, mu_s, mu_2, I_0, a0, a1, a2):
+    I, C, K = _inputs(I, C, K)
+    return _dberger_form_dI(I, C, mu_s=mu_s, mu_2=mu_2, I_0=I_0, a0=a0, a1=a1, a2=a2)
+
+
+def effective_cohesion_number(C, K, alpha):
+    """C_eff = C^(3/2) K^(1/2)/alpha^(1/4)   (Mandal et al. 2020, as quoted in ESI section 3.4).
+
+    alpha is the dissipation coefficient of :func:`rheology.numbers.dissipation_coefficient`, in (0, 1].
+    """
+    C = check_nonnegative("C", C)
+    K = check_positive("K", K)
+    alpha = check_in_interval("alpha", alpha, 0.0, 1.0, low_open=True)
+    return C**1.5 * np.sqrt(K) / alpha**0.25
+
+
+def mandal(I, C, K, *, alpha, mu_s, mu_2, I_0, a0, a1, a2):
+    """Berger's form (ESI eq. 11) with C replaced everywhere by C_eff = C^(3/2) K^(1/2)/alpha^(1/4)."""
+    I, C, K = _inputs(I, C, K)
+    C_eff = effective_cohesion_number(C, K, alpha)
+    return _berger_form(I, C_eff, mu_s=mu_s, mu_2=mu_2, I_0=I_0, a0=a0, a1=a1, a2=a2)
+
+
+def _dmandal_dI(I, C, K, *, alpha, mu_s, mu_2, I_0, a0, a1, a2):
+    I, C, K = _inputs(I, C, K)
+    C_eff = effective_cohesion_number(C, K, alpha)
+    return _dberger_form_dI(I, C_eff, mu_s=mu_s, mu_2=mu_2, I_0=I_0, a0=a0, a1=a1, a2=a2)
+
+
+# --------------------------------------------------------------------------------------------------
+# Gu, Chialvo & Sundaresan (2014), ESI eq. 12
+# --------------------------------------------------------------------------------------------------
+def _solid_fraction(phi):
+    if phi is None:
+        raise ValueError("phi (solid fraction) is required by Gu's law; allowed: phi in (0, 1)")
+    return check_in_interval("phi", phi, 0.0, 1.0, low_open=True, high_open=True)
+
+
+def gu(I, C, K, *, phi, mu_s, mu_2, I_0, a0, a1, a2, a3, a4):
+    """mu = mu_d(I) + a0/(I K^(1/2)/a1 + 1)^(3/2) + a2 phi (phi - a3) C/(I/(a4 C^(1/2)) + 1)   (ESI eq. 12).
+
+    The last term is evaluated as a2 phi (phi - a3) C a4 C^(1/2)/(I + a4 C^(1/2)), equal for C > 0 and
+    regular at C = 0, where it vanishes.  phi is the measured solid fraction, an input, not a parameter.
+    """
+    I, C, K = _inputs(I, C, K)
+    phi = _solid_fraction(phi)
+    sqrtC = np.sqrt(C)
+    softness_term = a0 / (I * np.sqrt(K) / a1 + 1.0) ** 1.5
+    cohesion_term = a2 * phi * (phi - a3) * C * a4 * sqrtC / (I + a4 * sqrtC)
+    return mu_d(I, mu_s=mu_s, mu_2=mu_2, I_0=I_0) + softness_term + cohesion_term
+
+
+def _dgu_dI(I, C, K, *, phi, mu_s, mu_2, I_0, a0, a1, a2, a3, a4):
+    """Partial derivative at fixed phi."""
+    I, C, K = _inputs(I, C, K)
+    phi = _solid_fraction(phi)
+    sqrtC, sqrtK = np.sqrt(C), np.sqrt(K)
+    dsoft = -1.5 * a0 * (sqrtK / a1) / (I * sqrtK / a1 + 1.0) ** 2.5
+    dcoh = -a2 * phi * (phi - a3) * C * a4 * sqrtC / (I + a4 * sqrtC) ** 2
+    return dmu_d_dI(I, mu_s=mu_s, mu_2=mu_2, I_0=I_0) + dsoft + dcoh
+
+
+# --------------------------------------------------------------------------------------------------
+# The registry
+# --------------------------------------------------------------------------------------------------
+_START = "starting value, no published constant for 2D disks (replaced by a fit to this project's DEM data)"
+_BASE = (
+    Parameter("mu_s", 0.26, (0.0, 2.0), "starting value: 2D frictional disks, mu(I -> 0) ~ 0.25-0.30 "
+              "(da Cruz et al. 2005, recalled; literature.md section 8)"),
+    Parameter("mu_2", 0.90, (0.0, 5.0), _START),
+    Parameter("I_0", 0.50, (1e-4, 10.0), _START),
+)
+
+LAWS = {
+    law.name: law
+    for law in (
+        Law("macaulay", macaulay, _dmacaulay_dI, _BASE + (
+            Parameter("b", 0.2, (0.0, 100.0), _START),
+            Parameter("I_1", 0.02, (1e-5, 10.0), _START),
+        ), (), "mu = mu_d(I) (1 + b W/(1 + I_1/I)), W = C K^(1/2)/I", "Macaulay & Rognon 2021, ESI eqs 4-5"),
+        Law("rognon", rognon, _drognon_dI, (
+            Parameter("mu_min0", 0.26, (-1.0, 2.0), _START),
+            Parameter("mu_minC", 0.02, (-1.0, 5.0), _START),
+            Parameter("b0", 1.0, (-10.0, 20.0), _START),
+            Parameter("bC", 0.0, (-10.0, 20.0), _START),
+        ), (), "mu = (mu_min0 + mu_minC C) + (b0 + bC C) I", "Rognon et al. 2008, ESI eq. 8"),
+        Law("roy", roy, _droy_dI, _BASE + (
+            Parameter("a", 1.47, (0.0, 100.0), "published: Roy et al. 2017, quoted in ESI eq. 9"),
+            Parameter("K_0", 0.9, (1e-3, 100.0), "recalled, unverified: Roy et al. 2017, K_0 ~ 0.9 "
+                      "(literature.md section 3)"),
+        ), (), "mu = mu_d(I) (1 - (K/K_0)^(1/2)) (1 + a C)", "Roy, Luding & Weinhart 2017, ESI eq. 9"),
+        Law("berger", berger, _dberger_dI, _BASE + (
+            Parameter("a0", 0.05, (0.0, 10.0), _START),
+            Parameter("a1", 1.0, (0.0, 1000.0), _START),
+            Parameter("a2", 1.0, (0.0, 1000.0), _START),
+        ), (), "mu = mu_d(I) + a0 C/(1 - a1 ln(1 - I_c)), I_c = I/(1 + a2 C)^(1/2)",
+            "Berger et al. 2016, ESI eq. 11"),
+        Law("mandal", mandal, _dmandal_dI, _BASE + (
+            Parameter("a0", 0.5, (0.0, 100.0), _START),
+            Parameter("a1", 1.0, (0.0, 1000.0), _START),
+            Parameter("a2", 1.0, (0.0, 1000.0), _START),
+        ), ("alpha",), "Berger's form with C -> C_eff = C^(3/2) K^(1/2)/alpha^(1/4)",
+            "Mandal, Nicolas & Pouliquen 2020, ESI section 3.4"),
+        Law("gu", gu, _dgu_dI, _BASE + (
+            Parameter("a0", 0.05, (-5.0, 5.0), _START),
+            Parameter("a1", 0.01, (1e-6, 100.0), _START),
+            Parameter("a2", 0.5, (-100.0, 100.0), _START),
+            Parameter("a3", 0.5, (-5.0, 5.0), _START),
+            Parameter("a4", 1.0, (1e-6, 1000.0), _START),
+        ), ("phi",), "mu = mu_d(I) + a0/(I K^(1/2)/a1 + 1)^(3/2) + a2 phi (phi - a3) C/(I/(a4 C^(1/2)) + 1)",
+            "Gu, Chialvo & Sundaresan 2014, ESI eq. 12"),
+    )
+}
+
+__all__ = ["LAWS", "Law", "Parameter", "mu_d", "dmu_d_dI", "macaulay", "rognon", "roy", "berger",
+           "mandal", "gu", "effective_cohesion_number"]
