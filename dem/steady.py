@@ -1,0 +1,194 @@
+"""Steady state of a sheared run: where it starts, and means with honest error bars.
+
+Statistical inefficiency (Chodera, J. Chem. Theory Comput. 12, 1799 (2016), eq. 4):
+
+    g = 1 + 2 sum_{t=1}^{n-1} (1 - t/n) C(t)/C(0),
+
+the sum stopped at the first lag where the normalised autocovariance C(t)/C(0) is no longer positive.
+n/g is the number of effectively independent samples, and the standard error of the mean is
+sqrt(g var(x)/n).
+
+Block averaging (Flyvbjerg & Petersen, J. Chem. Phys. 91, 461 (1989)) with the automatic choice of the
+blocking level of Jonsson (Phys. Rev. E 98, 043304 (2018)): the series is halved repeatedly by averaging
+neighbouring pairs; at level k it has n_k samples with variance s_k^2 and lag-one autocovariance gamma_k.
+The first level k for which
+
+    M_k = sum_{j >= k} n_j (gamma_j / s_j^2)^2  <  chi^2_{0.99}(number of levels j >= k)
+
+is uncorrelated enough, and the standard error of the mean is sqrt(s_k^2/(n_k - 1)).  When no level
+passes, or the series holds fewer than MIN_EFFECTIVE_SAMPLES effectively independent samples
+(n/g < 20, where Jonsson's test has too little power to be trusted), the series is too short for its
+correlation time and the error is marked `converged=False`.
+
+Steady-state criterion (`steady_window`), applied to each monitored series (mu and H by default):
+
+1. **Start.**  For candidate starts t0 on a grid over the first `max_start_fraction` of the series, the
+   number of effectively independent samples after t0, N_eff(t0) = (n - t0)/g(x[t0:]), is computed; the
+   start of the series is the t0 that maximises it (Chodera 2016).  A transient inflates g (it looks like
+   a long correlation), so starting after it gains more than the samples it discards.  The start of the
+   steady window is the latest of the starts of the monitored series.
+2. **Stationarity.**  The window is split into halves; it is steady when, for every monitored series,
+   the two half-means agree within `z` combined block standard errors, |m1 - m2| <= z (e1^2 + e2^2)^(1/2),
+   and the window holds at least `min_samples` samples.  A drift or an unfinished transient fails this
+   test, and the report names the series and the size of the disagreement.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.stats import chi2
+
+from rheology.domain import check_in_interval, check_positive
+
+STEADY_SERIES = ("mu", "H")
+MIN_EFFECTIVE_SAMPLES = 20
+
+
+def _series(name, x, minimum=4):
+    x = np.asarray(x, dtype=float)
+    if x.ndim != 1:
+        raise ValueError(f"{name} must be a 1-D series, got shape {x.shape}")
+    if x.size < minimum:
+        raise ValueError(f"{name} has {x.size} samples; at least {minimum} are needed")
+    if not np.isfinite(x).all():
+        raise ValueError(f"{name} holds non-finite values (first at index {int(np.argmin(np.isfinite(x)))})")
+    return x
+
+
+def autocorrelation(x):
+    """Normalised autocovariance C(t)/C(0), t = 0 .. n-1 (biased estimator, by FFT).  A constant series
+    has no fluctuations: its C(t)/C(0) is returned as 1 at t = 0 and 0 elsewhere."""
+    x = _series("x", x, minimum=2)
+    n = x.size
+    dx = x - x.mean()
+    spectrum = np.fft.rfft(dx, 2 * n)
+    acov = np.fft.irfft(spectrum * np.conj(spectrum))[:n] / n
+    if acov[0] <= 0.0:
+        out = np.zeros(n)
+        out[0] = 1.0
+        return out
+    return acov / acov[0]
+
+
+def statistical_inefficiency(x):
+    """g = 1 + 2 sum_t (1 - t/n) C(t)/C(0), summed while C(t) > 0 (Chodera 2016, eq. 4); g >= 1."""
+    x = _series("x", x, minimum=2)
+    n = x.size
+    rho = autocorrelation(x)[1:]
+    nonpositive = np.flatnonzero(rho <= 0.0)
+    stop = nonpositive[0] if nonpositive.size else rho.size
+    t = np.arange(1, stop + 1)
+    g = 1.0 + 2.0 * np.sum((1.0 - t / n) * rho[:stop])
+    return max(1.0, float(g))
+
+
+@dataclass(frozen=True)
+class BlockMean:
+    """Mean of a correlated series and its standard error from block averaging."""
+
+    mean: float  # sample mean
+    error: float  # standard error of the mean
+    block_length: int  # samples per block at the chosen blocking level
+    n_blocks: int  # blocks at that level
+    converged: bool  # False: series too short for its correlation time; the error is then a lower bound
+
+
+def block_mean(x):
+    """Mean and its block-averaging standard error (Flyvbjerg & Petersen 1989; level chosen by
+    Jonsson 2018: the first level k with M_k below the 99% chi-square quantile)."""
+    x = _series("x", x, minimum=4)
+    mean = float(x.mean())
+    levels = []  # (n_k, s_k^2, gamma_k)
+    blocked = x.copy()
+    while blocked.size >= 4:
+        n = blocked.size
+        d = blocked - mean
+        levels.append((n, float(np.mean(d * d)), float(np.sum(d[:-1] * d[1:]) / n)))
+        blocked = 0.5 * (blocked[0 : n - n % 2 : 2] + blocked[1 : n - n % 2 : 2])
+    n_k = np.array([lv[0] for lv in levels], dtype=float)
+    var_k = np.array([lv[1] for lv in levels])
+    gamma_k = np.array([lv[2] for lv in levels])
+    if var_k[0] == 0.0:
+        return BlockMean(mean, 0.0, 1, x.size, True)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        terms = np.where(var_k > 0, n_k * (gamma_k / var_k) ** 2, 0.0)
+    tail = np.cumsum(terms[::-1])[::-1]  # M_k = sum_{j >= k}
+    dof = np.arange(len(levels), 0, -1)
+    passing = np.flatnonzero(tail < chi2.ppf(0.99, dof))
+    k = int(passing[0]) if passing.size else len(levels) - 1
+    converged = passing.size > 0 and x.size / statistical_inefficiency(x) >= MIN_EFFECTIVE_SAMPLES
+    error = float(np.sqrt(var_k[k] / (n_k[k] - 1)))
+    return BlockMean(mean, error, 2**k, int(n_k[k]), converged)
+
+
+def equilibration_start(x, *, max_start_fraction=0.75, n_candidates=100):
+    """The start t0 that maximises N_eff(t0) = (n - t0)/g(x[t0:]) over a grid of candidate starts in
+    [0, max_start_fraction n] (Chodera 2016).  Returns (t0, g at t0, N_eff at t0)."""
+    x = _series("x", x, minimum=8)
+    check_in_interval("max_start_fraction", max_start_fraction, 0.0, 1.0, high_open=True)
+    check_positive("n_candidates", n_candidates)
+    n = x.size
+    last = min(int(max_start_fraction * n), n - 4)
+    candidates = np.unique(np.linspace(0, last, int(n_candidates)).astype(int))
+    best = (0, 1.0, -1.0)
+    for t0 in candidates:
+        g = statistical_inefficiency(x[t0:])
+        n_eff = (n - t0) / g
+        if n_eff > best[2]:
+            best = (int(t0), g, n_eff)
+    return best
+
+
+@dataclass(frozen=True)
+class SteadyWindow:
+    """The steady window [start, stop) of a run's time series, and why it is (not) steady."""
+
+    start: int  # first sample of the window
+    stop: int  # one past the last sample (the series length)
+    steady: bool  # True when every monitored series passed the stationarity test
+    reason: str  # one line: the verdict and, if not steady, which series failed and by how much
+    starts: dict  # per monitored series: its own start t0
+    drift_sigma: dict  # per monitored series: |m1 - m2| / (e1^2 + e2^2)^(1/2)
+
+
+def steady_window(series, *, names=STEADY_SERIES, z=3.0, min_samples=32, max_start_fraction=0.75):
+    """Find the steady window of the time series `series` (a mapping name -> 1-D array of equal length,
+    such as a DataFrame) using the criterion of this module's docstring, applied to `names`."""
+    check_positive("z", z)
+    check_positive("min_samples", min_samples)
+    names = tuple(names)
+    if not names:
+        raise ValueError("names must list at least one series to test for stationarity")
+    missing = [name for name in names if name not in series]
+    if missing:
+        raise ValueError(f"steady_window: series {missing} missing; available: {list(series.keys())}")
+    arrays = {name: _series(name, series[name], minimum=8) for name in names}
+    lengths = {a.size for a in arrays.values()}
+    if len(lengths) != 1:
+        raise ValueError(f"steady_window: series have different lengths {sorted(lengths)}")
+    n = lengths.pop()
+    starts = {name: equilibration_start(a, max_start_fraction=max_start_fraction)[0] for name, a in arrays.items()}
+    start = max(starts.values())
+    drift = {}
+    failures = []
+    length = n - start
+    if length < min_samples:
+        return SteadyWindow(start, n, False, f"no steady window: {length} samples after the transient, "
+                            f"fewer than {min_samples}; run longer", starts, drift)
+    half = start + length // 2
+    for name, a in arrays.items():
+        first, second = block_mean(a[start:half]), block_mean(a[half:])
+        spread = np.hypot(first.error, second.error)
+        gap = abs(second.mean - first.mean)
+        sigma = float(gap / spread) if spread > 0 else (0.0 if gap == 0 else float("inf"))
+        drift[name] = sigma
+        if sigma > z:
+            failures.append(f"{name} drifts from {first.mean:.4g} +- {first.error:.2g} to "
+                            f"{second.mean:.4g} +- {second.error:.2g} ({sigma:.1f} sigma)")
+    if failures:
+        reason = "no steady window: " + "; ".join(failures) + "; run longer"
+        return SteadyWindow(start, n, False, reason, starts, drift)
+    reason = f"steady from sample {start} of {n}: " + ", ".join(
+        f"{name} half-means agree within {drift[name]:.1f} sigma" for name in names)
+    return SteadyWindow(start, n, True, reason, starts, drift)

@@ -1,0 +1,102 @@
+"""Steady-state detection and error bars (dem.steady) on synthetic series with known statistics.
+
+An AR(1) series x_t = a x_{t-1} + noise has the exact statistical inefficiency g = (1 + a)/(1 - a), so the
+standard error of the mean of n samples of unit variance is sqrt(g/n).
+"""
+import numpy as np
+import pytest
+
+from dem import steady
+
+
+def ar1(n, a, rng, sigma=1.0):
+    """Stationary AR(1) series of variance sigma^2 and lag-one correlation a."""
+    noise = rng.normal(0.0, sigma * np.sqrt(1.0 - a * a), n)
+    x = np.empty(n)
+    x[0] = rng.normal(0.0, sigma)
+    for t in range(1, n):
+        x[t] = a * x[t - 1] + noise[t]
+    return x
+
+
+@pytest.mark.parametrize("a", [0.0, 0.5, 0.9])
+def test_statistical_inefficiency_of_ar1(a):
+    rng = np.random.default_rng(7)
+    g = np.mean([steady.statistical_inefficiency(ar1(4000, a, rng)) for _ in range(10)])
+    assert g == pytest.approx((1 + a) / (1 - a), rel=0.15)
+
+
+@pytest.mark.parametrize("a", [0.0, 0.8])
+def test_block_error_matches_the_spread_of_independent_means(a):
+    rng = np.random.default_rng(11)
+    n = 2048
+    results = [steady.block_mean(ar1(n, a, rng)) for _ in range(100)]
+    exact = np.sqrt((1 + a) / (1 - a) / n)
+    spread = np.std([r.mean for r in results])
+    assert np.mean([r.error for r in results]) == pytest.approx(exact, rel=0.2)
+    assert spread == pytest.approx(exact, rel=0.25)
+    assert all(r.converged for r in results)
+
+
+def test_block_error_of_a_short_strongly_correlated_series_is_not_converged():
+    rng = np.random.default_rng(3)
+    result = steady.block_mean(ar1(64, 0.999, rng))
+    assert not result.converged
+
+
+def test_constant_series_has_zero_error_and_unit_inefficiency():
+    assert steady.block_mean(np.full(100, 0.3)).error == 0.0
+    assert steady.statistical_inefficiency(np.full(100, 0.3)) == 1.0
+
+
+def relaxation(rng, n=2000, tau=100.0, amplitude=0.2, noise=0.01):
+    t = np.arange(n)
+    return 0.3 + amplitude * np.exp(-t / tau) + ar1(n, 0.8, rng, noise)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_start_lies_after_the_transient(seed):
+    rng = np.random.default_rng(seed)
+    series = {"mu": relaxation(rng), "H": 50.0 + ar1(2000, 0.8, rng, 0.05)}
+    window = steady.steady_window(series)
+    assert window.steady, window.reason
+    # by 2 tau the transient is 0.027, nearly 3 noise amplitudes; by 7 tau it is far below the noise
+    assert 200 <= window.start <= 700
+    mean = steady.block_mean(series["mu"][window.start:])
+    assert abs(mean.mean - 0.3) < 3 * mean.error + 1e-3
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_stationary_series_starts_near_zero(seed):
+    rng = np.random.default_rng(100 + seed)
+    window = steady.steady_window({"mu": ar1(2000, 0.8, rng, 0.01), "H": ar1(2000, 0.8, rng, 0.05)})
+    assert window.steady, window.reason
+    assert window.start <= 0.25 * 2000
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_drift_has_no_steady_window(seed):
+    rng = np.random.default_rng(200 + seed)
+    t = np.arange(2000)
+    window = steady.steady_window({"mu": 0.3 + 5e-5 * t + ar1(2000, 0.8, rng, 0.01),
+                                   "H": ar1(2000, 0.8, rng, 0.05)})
+    assert not window.steady
+    assert "mu drifts" in window.reason and "run longer" in window.reason
+    assert window.drift_sigma["mu"] > 3.0
+
+
+def test_too_short_a_series_is_reported():
+    rng = np.random.default_rng(0)
+    window = steady.steady_window({"mu": ar1(40, 0.5, rng), "H": ar1(40, 0.5, rng)}, min_samples=32)
+    assert not window.steady and "fewer than 32" in window.reason
+
+
+def test_bad_input_is_named():
+    with pytest.raises(ValueError, match="missing"):
+        steady.steady_window({"mu": np.zeros(100)})
+    with pytest.raises(ValueError, match="non-finite"):
+        steady.steady_window({"mu": np.r_[np.zeros(50), np.nan, np.zeros(49)], "H": np.zeros(100)})
+    with pytest.raises(ValueError, match="different lengths"):
+        steady.steady_window({"mu": np.zeros(100), "H": np.zeros(90)})
+    with pytest.raises(ValueError, match="max_start_fraction"):
+        steady.equilibration_start(np.zeros(100), max_start_fraction=1.0)
