@@ -1,0 +1,119 @@
+"""The table of steady-state flows: the contract between the DEM, the fitter and users' own data.
+
+One row per steady flow.  Written once here; the DEM writer, `rheology.fit` and anyone bringing their own
+data (LAMMPS, MercuryDPM, experiments) use it.
+
+=========  ========  =====================================================================
+column     required  meaning (reduced units d = rho = P0 = 1)
+=========  ========  =====================================================================
+I          yes       inertial number gdot d sqrt(rho/P), > 0 (the measured one for DEM runs)
+C          yes       cohesion number f0/(P d^2), >= 0
+K          yes       softness P d/k, > 0
+mu         yes       friction coefficient tau/P, finite
+mu_err     no        standard error of mu, > 0; when present the fit weights residuals by 1/mu_err
+phi        no        solid fraction, in (0, 1); needed by Gu's law
+phi_err    no        standard error of phi, >= 0
+e          no        normal restitution coefficient, in (0, 1]; gives alpha when alpha is absent
+alpha      no        dissipation coefficient alpha(e), in (0, 1]; needed by Mandal's law
+I_imposed  no        the imposed inertial number of a DEM run (groups runs for the figure-1 analysis)
+=========  ========  =====================================================================
+
+Other columns (Z, W, delta_v, N, seed, ...) are kept untouched.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .numbers import dissipation_coefficient
+
+REQUIRED = ("I", "C", "K", "mu")
+OPTIONAL = ("mu_err", "phi", "phi_err", "e", "alpha", "I_imposed")
+
+# column -> (test, description of the allowed range)
+_DOMAINS = {
+    "I": (lambda x: x > 0, "I > 0"),
+    "C": (lambda x: x >= 0, "C >= 0"),
+    "K": (lambda x: x > 0, "K > 0"),
+    "mu": (np.isfinite, "finite mu"),
+    "mu_err": (lambda x: x > 0, "mu_err > 0"),
+    "phi": (lambda x: (x > 0) & (x < 1), "0 < phi < 1"),
+    "phi_err": (lambda x: x >= 0, "phi_err >= 0"),
+    "e": (lambda x: (x > 0) & (x <= 1), "0 < e <= 1"),
+    "alpha": (lambda x: (x > 0) & (x <= 1), "0 < alpha <= 1"),
+    "I_imposed": (lambda x: x > 0, "I_imposed > 0"),
+}
+
+
+def validate_table(table: pd.DataFrame, source: str = "table") -> pd.DataFrame:
+    """Check a table against the schema and return a copy with float columns and `alpha` filled from `e`.
+
+    Raises ValueError naming the source, the column, the first bad row and the allowed range for: an empty
+    table, a missing required column, a non-numeric value, NaN in a schema column, or a value out of range.
+    """
+    if not isinstance(table, pd.DataFrame):
+        raise ValueError(f"{source}: expected a pandas DataFrame, got {type(table).__name__}")
+    if len(table) == 0:
+        raise ValueError(f"{source}: the table is empty; it needs at least one row with columns {REQUIRED}")
+    missing = [c for c in REQUIRED if c not in table.columns]
+    if missing:
+        raise ValueError(
+            f"{source}: missing required column(s) {missing}; required: {list(REQUIRED)}, "
+            f"found: {list(table.columns)}"
+        )
+    out = table.copy().reset_index(drop=True)
+    for column in REQUIRED + OPTIONAL:
+        if column not in out.columns:
+            continue
+        values = pd.to_numeric(out[column], errors="coerce")
+        bad_type = values.isna() & out[column].notna()
+        if bad_type.any():
+            row = int(np.flatnonzero(bad_type)[0])
+            raise ValueError(f"{source}: column '{column}' row {row}: {out[column][row]!r} is not a number")
+        if values.isna().any():
+            row = int(np.flatnonzero(values.isna())[0])
+            raise ValueError(f"{source}: column '{column}' row {row} is NaN (empty); every value must be given")
+        test, allowed = _DOMAINS[column]
+        ok = test(values.to_numpy(dtype=float))
+        if not np.all(ok):
+            row = int(np.flatnonzero(~ok)[0])
+            raise ValueError(
+                f"{source}: column '{column}' row {row}: {values[row]!r} is out of range; allowed: {allowed}"
+            )
+        out[column] = values.astype(float)
+    if "alpha" not in out.columns and "e" in out.columns:
+        out["alpha"] = [dissipation_coefficient(e) for e in out["e"]]
+    return out
+
+
+def load_table(path) -> pd.DataFrame:
+    """Read a CSV or Parquet table and validate it (see :func:`validate_table`)."""
+    path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"table file not found: {path}")
+    suffix = path.suffix.lower()
+    try:
+        if suffix == ".csv":
+            table = pd.read_csv(path)
+        elif suffix in (".parquet", ".pq"):
+            table = pd.read_parquet(path)
+        else:
+            raise ValueError(f"{path}: unknown table format '{suffix}'; allowed: .csv, .parquet")
+    except ValueError:
+        raise
+    except Exception as exc:  # a corrupt file: say which and why, in one line
+        raise ValueError(f"{path}: cannot be read as {suffix[1:]}: {exc}") from exc
+    return validate_table(table, source=str(path))
+
+
+def law_inputs(table: pd.DataFrame, extra_inputs) -> dict:
+    """The extra inputs a law needs (phi, alpha) as arrays from a validated table; missing ones raise."""
+    out = {}
+    for name in extra_inputs:
+        if name not in table.columns:
+            hint = " (or e, from which alpha is derived)" if name == "alpha" else ""
+            raise ValueError(f"the table has no column '{name}'{hint}, which this law needs")
+        out[name] = table[name].to_numpy(dtype=float)
+    return out
