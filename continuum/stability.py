@@ -1,0 +1,91 @@
+"""Linear stability of homogeneous plane shear in a periodic Lees-Edwards cell (continuum.md section 2).
+
+Perturbing the inertia-free fluidity model about the homogeneous state I = I_mean gives the growth rate
+
+    s t0 = -l^2 k^2 - I_mean mu_loc'(I_mean),          k = 2 pi m / L,  m = 1, 2, ...
+
+(the mean-shear-rate constraint removes k = 0).  The state is unstable iff the longest mode grows:
+
+    -I_mean mu_loc'(I_mean) > l^2 (2 pi / L)^2,   i.e.   L > L_c = 2 pi l / sqrt(-I_mean mu_loc'(I_mean)),
+
+with L the period of the cell, which is the DEM cell height H.  mu_loc' is the total slope at fixed C and K.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Mapping
+
+import numpy as np
+
+from rheology.domain import check_nonnegative, check_positive
+
+from .flow_curve import DEFAULT_I_FLOOR, FlowCurve, flow_curve_from_law
+
+
+def instability_drive(flow: FlowCurve, I_mean):
+    """-I mu_loc'(I): positive where the flow curve is shear-weakening."""
+    return -np.asarray(I_mean, dtype=float) * flow.dmu_dI(I_mean)
+
+
+def growth_rate(flow: FlowCurve, I_mean, l, wavenumber, t0=1.0):
+    """s = (-l^2 k^2 - I_mean mu_loc'(I_mean))/t0 of a small perturbation of wavenumber k."""
+    check_positive("I_mean", I_mean)
+    check_nonnegative("l", l)
+    check_positive("t0", t0)
+    return (-(l * wavenumber) ** 2 + instability_drive(flow, I_mean)) / t0
+
+
+def critical_period(flow: FlowCurve, I_mean, l):
+    """L_c = 2 pi l / sqrt(-I mu_loc'(I)); inf where the flow curve rises (no cell is unstable)."""
+    check_positive("I_mean", I_mean)
+    check_positive("l", l)
+    drive = float(instability_drive(flow, I_mean))
+    return 2.0 * math.pi * l / math.sqrt(drive) if drive > 0 else math.inf
+
+
+def is_unstable(flow: FlowCurve, I_mean, l, period):
+    """-I mu_loc'(I) > l^2 (2 pi/L)^2, with L the Lees-Edwards period (= the cell height H)."""
+    check_positive("period", period)
+    check_positive("l", l)
+    return bool(float(instability_drive(flow, I_mean)) > (2.0 * math.pi * l / period) ** 2)
+
+
+@dataclass(frozen=True)
+class BandingMap:
+    """Where homogeneous flow is linearly unstable over a grid of (I, C) at fixed K.
+
+    I, C : the grid axes; drive[i, j] = -I mu_loc'(I) at (I[i], C[j]); threshold = l^2 (2 pi/L)^2;
+    unstable[i, j] = drive > threshold.  K, l, period (L = H) and law name record the inputs.
+    """
+
+    I: np.ndarray
+    C: np.ndarray
+    K: float
+    l: float
+    period: float
+    law: str
+    drive: np.ndarray
+    threshold: float
+
+    @property
+    def unstable(self):
+        return self.drive > self.threshold
+
+
+def banding_map(law, I_values, C_values, K, l, period, values: Mapping[str, float] | None = None,
+                I_floor=DEFAULT_I_FLOOR) -> BandingMap:
+    """Map the linearly unstable region of a `rheology.laws` law over (I, C) at fixed softness K."""
+    I_values = check_positive("I", I_values).ravel()
+    C_values = check_nonnegative("C", C_values).ravel()
+    check_positive("K", K)
+    check_positive("l", l)
+    check_positive("period", period)
+    drive = np.empty((I_values.size, C_values.size))
+    for j, C in enumerate(C_values):
+        flow = flow_curve_from_law(law, C, K, values, I_floor)
+        drive[:, j] = instability_drive(flow, I_values)
+    if not np.isfinite(drive).all():
+        raise ValueError(f"law {law.name!r} gave a non-finite slope on the (I, C) grid")
+    return BandingMap(I_values, C_values, float(K), float(l), float(period), law.name, drive,
+                      (2.0 * math.pi * l / period) ** 2)

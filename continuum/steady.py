@@ -1,0 +1,210 @@
+"""Steady states of the inertia-free fluidity model in a Lees-Edwards cell (continuum.md section 5, model B).
+
+At steady state, inertia-free, the stress mu is one scalar and g = I/mu, so the fluidity equation
+t0 dg/dt = l^2 g'' + (mu - mu_loc(I)) g becomes, for the periodic shear rate I(y) with imposed mean,
+
+    l^2 I'' = (mu_loc(I) - mu) I,        (1/L) int I dy = I_mean,                            (5.B)
+
+with mu the Lagrange multiplier of the mean-shear-rate constraint.  Weak form, for all periodic phi:
+
+    int l^2 I' phi' + int (mu_loc(I) - mu) I phi (+ int t0 (I - I_old)/dt phi) = 0,   int I = L I_mean.
+
+It is solved by pseudo-transient continuation: implicit Euler steps in a pseudo-time, each solved by
+Newton on (I, mu), with dt growing as the steps converge; dt -> inf is Newton on (5.B) itself.  Starting
+points: "band" (a tanh band at the equal-area plateaus, of lever-rule width), "noise" (the homogeneous
+state plus a seeded perturbation, followed in time like a DEM start-up; dt is then kept below 1/(2 s) of
+the fastest growing mode while the flow is near homogeneous, so that implicit Euler cannot damp the
+instability), or "auto" (band if the homogeneous state is linearly unstable, noise otherwise; if a band
+seed collapses to the unstable homogeneous root, the noise start is run instead).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.linalg import spsolve
+
+from rheology.domain import check_positive
+
+from .cell import LeesEdwardsCell
+from .convergence import ConvergenceError
+from .flow_curve import FlowCurve
+from .forms import friction_excess, friction_excess_tangent, gradient_penalty, mass, shear_rate_load
+from .profile import ShearProfile, shear_profile
+from .selection import Binodal, equal_area_stress, lever_fraction
+from .stability import critical_period, growth_rate
+
+STARTS = ("auto", "band", "noise")
+
+
+@dataclass(frozen=True)
+class SteadyState:
+    """A converged steady state: its profile and how the solve got there.
+
+    profile : the ShearProfile (profile.mu is the selected stress)
+    iterations : Newton iterations in total;  residuals : steady residual max|R_i|/int phi_i after each
+    pseudo_steps : implicit-Euler pseudo-time steps;  start : the starting point actually used
+    binodal : the equal-area prediction (None for a monotonic flow curve)
+    critical_period : L_c of the homogeneous state;  unstable : L > L_c
+    """
+
+    profile: ShearProfile
+    iterations: int
+    residuals: np.ndarray
+    pseudo_steps: int
+    start: str
+    binodal: Binodal | None
+    critical_period: float
+    unstable: bool
+
+
+class _SteadyProblem:
+    """Residual and Jacobian of (5.B) on one cell; matrices that do not change are assembled once."""
+
+    def __init__(self, flow, cell, I_mean, l, t0):
+        self.flow, self.cell, self.I_mean, self.t0 = flow, cell, I_mean, t0
+        self.diffusion = (l * l) * gradient_penalty.assemble(cell.basis)
+        self.mass = mass.assemble(cell.basis)
+
+    def residual(self, I, mu, I_old=None, dt=math.inf):
+        """(R, c): the nodal residual of the fluidity equation and the constraint mismatch."""
+        Iq = self.cell.basis.interpolate(I)
+        R = self.diffusion @ I + friction_excess.assemble(self.cell.basis, mu_loc=self.flow.mu(Iq.value),
+                                                          mu=mu, I=Iq)
+        if math.isfinite(dt):
+            R = R + (self.t0 / dt) * (self.mass @ (I - I_old))
+        return R, self.cell.mean(I) - self.I_mean
+
+    def steady_residual(self, I, mu):
+        """max |R_i| / int phi_i (a pointwise residual of l^2 I'' - (mu_loc - mu) I) and the constraint."""
+        R, c = self.residual(I, mu)
+        return max(float(np.abs(R / self.cell.weights).max()), abs(c))
+
+    def jacobian(self, I, mu, dt=math.inf):
+        Iq = self.cell.basis.interpolate(I)
+        tangent = friction_excess_tangent.assemble(self.cell.basis, mu_loc=self.flow.mu(Iq.value),
+                                                   dmu_loc=self.flow.dmu_dI(Iq.value), mu=mu, I=Iq)
+        A = self.diffusion + tangent
+        if math.isfinite(dt):
+            A = A + (self.t0 / dt) * self.mass
+        column = -shear_rate_load.assemble(self.cell.basis, I=Iq)[:, None]
+        row = (self.cell.weights / self.cell.period)[None, :]
+        return sp.bmat([[A, sp.csr_matrix(column)], [sp.csr_matrix(row), None]], format="csc")
+
+
+def _newton(problem, I, mu, I_old, dt, tol, max_newton, residuals):
+    """Newton on one implicit Euler step (dt = inf: the steady equations).  I >= 0 after each update.
+
+    Returns (I, mu, iterations, converged); appends the steady residual after each iteration.
+    """
+    for iteration in range(1, max_newton + 1):
+        R, c = problem.residual(I, mu, I_old, dt)
+        step = spsolve(problem.jacobian(I, mu, dt), -np.append(R, c))
+        if not np.isfinite(step).all():
+            return I, mu, iteration, False
+        I = np.maximum(I + step[:-1], 0.0)
+        mu = mu + step[-1]
+        R, c = problem.residual(I, mu, I_old, dt)
+        residuals.append(problem.steady_residual(I, mu))
+        if max(float(np.abs(R / problem.cell.weights).max()), abs(c)) < tol:
+            return I, mu, iteration, True
+    return I, mu, max_newton, False
+
+
+def band_seed(cell, flow, binodal, I_mean, l):
+    """One tanh band of width f L at I_hi, centred at y = 0, on I_lo elsewhere (lever rule, rule 1.3)."""
+    f = lever_fraction(I_mean, binodal.I_lo, binodal.I_hi)
+    if not 0.0 < f < 1.0:
+        raise ValueError(f"I = {I_mean:g} is out of range for a band; allowed: the binodal "
+                         f"{binodal.I_lo:g} < I < {binodal.I_hi:g} of this flow curve")
+    slope = max(float(binodal.I_hi * flow.dmu_dI(binodal.I_hi)), 1e-12)
+    width = max(l / math.sqrt(slope), 2.0 * cell.spacing)
+    half = 0.5 * f * cell.period
+    shape = 0.5 * (np.tanh((cell.y + half) / width) - np.tanh((cell.y - half) / width))
+    return binodal.I_lo + (binodal.I_hi - binodal.I_lo) * shape
+
+
+def noise_seed(cell, I_mean, perturbation, seed):
+    """I_mean (1 + perturbation xi), xi uniform in [-1, 1) from numpy's default_rng(seed), mean kept."""
+    xi = np.random.default_rng(seed).uniform(-1.0, 1.0, cell.y.size)
+    xi -= xi.mean()
+    return I_mean * (1.0 + perturbation * xi)
+
+
+def solve_steady(flow: FlowCurve, I_mean, period, l, *, n_elements=800, start="auto", t0=1.0, tol=1e-10,
+                 max_steps=2000, max_newton=12, perturbation=1e-3, seed=0) -> SteadyState:
+    """Steady shear profile of the Lees-Edwards cell of period L = `period` (= the cell height H).
+
+    flow : the local flow curve mu_loc(I) at the run's C and K;  I_mean : imposed mean inertial number
+    l : regularisation length (= A d);  n_elements : P1 elements over one period
+    start : "auto", "band" or "noise" (module docstring);  t0 : fluidity relaxation time (pseudo-time unit)
+    tol : on the pointwise steady residual;  perturbation, seed : the seeded noise of the "noise" start
+    Raises ConvergenceError if max_steps pseudo-time steps do not reach tol, or dt collapses.
+    """
+    check_positive("I_mean", I_mean)
+    check_positive("period", period)
+    check_positive("l", l)
+    check_positive("t0", t0)
+    check_positive("tol", tol)
+    check_positive("perturbation", perturbation)
+    if start not in STARTS:
+        raise ValueError(f"start = {start!r} is not allowed; allowed: {', '.join(STARTS)}")
+    I_mean, period, l = float(I_mean), float(period), float(l)
+    cell = LeesEdwardsCell(period, n_elements)
+    binodal = equal_area_stress(flow)
+    L_c = critical_period(flow, I_mean, l)
+    unstable = period > L_c
+    if start == "auto":
+        start = "band" if unstable else "noise"
+    problem = _SteadyProblem(flow, cell, I_mean, l, t0)
+    residuals: list[float] = []
+    if start == "band":
+        if binodal is None:
+            raise ValueError(f"start = 'band' needs a shear-weakening flow curve; {flow.label} is monotonic")
+        I, mu, steps, iterations = _continuation(problem, band_seed(cell, flow, binodal, I_mean, l),
+                                                 binodal.mu, math.inf, 10.0 * t0, tol, max_steps,
+                                                 max_newton, residuals)
+        contrast = (I.max() - I.min()) / I_mean
+        if unstable and contrast < 1e-6:  # fell on the unstable homogeneous root: follow the instability
+            start = "noise"
+    if start == "noise":
+        fastest = float(growth_rate(flow, I_mean, l, 2.0 * math.pi / period, t0))
+        dt_cap = 0.5 / fastest if fastest > 0 else math.inf
+        I, mu, steps, iterations = _continuation(problem, noise_seed(cell, I_mean, perturbation, seed),
+                                                 float(flow.mu(I_mean)), dt_cap, min(t0, dt_cap), tol,
+                                                 max_steps, max_newton, residuals)
+    profile = shear_profile(cell.y, cell.velocity(I, I_mean), I, mu, I_mean, period, l)
+    return SteadyState(profile, iterations, np.array(residuals), steps, start, binodal, L_c, unstable)
+
+
+def _continuation(problem, I, mu, dt_cap, dt, tol, max_steps, max_newton, residuals):
+    """Pseudo-transient continuation from (I, mu): returns (I, mu, steps, Newton iterations)."""
+    iterations = 0
+    near_homogeneous_cap = dt_cap
+    for step in range(1, max_steps + 1):
+        contrast = (I.max() - I.min()) / problem.I_mean
+        cap = near_homogeneous_cap if contrast < 1.0 else math.inf
+        dt = min(dt, cap)
+        if dt > 1e12 * problem.t0:
+            dt = math.inf
+        I_new, mu_new, used, converged = _newton(problem, I, mu, I, dt, tol, max_newton, residuals)
+        iterations += used
+        if not converged:
+            if math.isinf(dt):
+                dt = 1e6 * problem.t0
+            dt *= 0.25
+            if dt < 1e-8 * problem.t0:
+                raise ConvergenceError(
+                    f"steady solve: pseudo-time step collapsed to {dt:.2g} t0 after {iterations} Newton "
+                    f"iterations (last residual {residuals[-1] if residuals else float('nan'):.3g}); "
+                    "try more elements or the 'noise' start")
+            continue
+        I, mu = I_new, mu_new
+        if problem.steady_residual(I, mu) < tol:
+            return I, mu, step, iterations
+        dt = dt * (10.0 if used <= 3 else 2.0) if math.isfinite(dt) else dt
+    raise ConvergenceError(
+        f"steady solve did not converge in {max_steps} pseudo-time steps ({iterations} Newton iterations, "
+        f"last residual {residuals[-1]:.3g} > tol = {tol:g}); raise max_steps or try another start")
