@@ -1,0 +1,186 @@
+"""Start-up transients of the dynamic fluidity model with inertia (continuum.md section 5, model A).
+
+Unknowns on the periodic cell (period L = H, the DEM cell height): the velocity excess w (P1), with
+v = I_mean y + w, the stress ratio tau = shear stress / P (P0) and the fluidity g >= 0 (P1):
+
+    rho_b dw/dt = d tau/dy                                   (momentum at imposed P)
+    I_mean + w' = g tau                                      (shear rate = fluidity x stress)
+    t0 dg/dt    = l^2 g'' + (tau - mu_loc(g tau)) g          (generalised dynamic fluidity, I = g tau)
+
+Implicit Euler in time and a monolithic Newton on (w, tau, g) per step, with the tangent written out
+below; g is clipped at 0 after each update so a jammed band is an exact rigid state (no singular
+viscosity, no NaN).  int w dy is conserved exactly (test the momentum equation with psi = 1).  The step
+starts at dt_initial, grows by `growth` after a step that needed <= 4 Newton iterations, up to dt_max, and
+is quartered when Newton fails.  The run stops at t_end, or earlier once both rates t0 |dg/dt| and
+rho_b |dw/dt| fall below steady_tol.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.linalg import splu
+
+from rheology.domain import check_positive
+from rheology.homogeneity import delta_v
+
+from .cell import LeesEdwardsCell
+from .convergence import ConvergenceError
+from .flow_curve import FlowCurve
+from .forms import (fluidity_source, gradient_penalty, kinematic_mismatch, mass, stress_divergence_tangent,
+                    velocity_gradient, weighted_mass)
+from .profile import ShearProfile, shear_profile
+from .steady import noise_seed
+
+
+@dataclass(frozen=True)
+class TransientRun:
+    """The history and final state of a transient.
+
+    times, delta_v, mu, momentum : after each accepted step (mu = mean tau, momentum = int w dy)
+    profile : ShearProfile at the final time;  steps : accepted steps;  iterations : Newton iterations
+    residuals : Newton residual max|R_i|/int phi_i after each iteration;  reached_steady : stopped on steady_tol
+    """
+
+    times: np.ndarray
+    delta_v: np.ndarray
+    mu: np.ndarray
+    momentum: np.ndarray
+    profile: ShearProfile
+    steps: int
+    iterations: int
+    residuals: np.ndarray
+    reached_steady: bool
+
+
+class _TransientProblem:
+    def __init__(self, flow, cell, I_mean, l, t0, rho_b):
+        self.flow, self.cell, self.I_mean, self.t0, self.rho_b = flow, cell, I_mean, t0, rho_b
+        b, b0 = cell.basis, cell.basis_p0
+        self.mass = mass.assemble(b)
+        self.diffusion = (l * l) * gradient_penalty.assemble(b)
+        self.divergence = stress_divergence_tangent.assemble(b0, b)   # rows w-test, columns tau
+        self.gradient = velocity_gradient.assemble(b, b0)             # rows tau-test, columns w
+        self.weights_p0 = np.full(b0.N, cell.spacing)  # int chi_e dy of each P0 dof
+        self.n, self.n0 = b.N, b0.N
+
+    def split(self, x):
+        return x[: self.n], x[self.n: self.n + self.n0], x[self.n + self.n0:]
+
+    def _fields(self, w, tau, g):
+        b, b0 = self.cell.basis, self.cell.basis_p0
+        wq, tq, gq = b.interpolate(w), b0.interpolate(tau), b.interpolate(g)
+        I = gq.value * tq.value
+        return wq, tq, gq, self.flow.mu(I), self.flow.dmu_dI(I)
+
+    def residual(self, x, x_old, dt):
+        w, tau, g = self.split(x)
+        w_old, _, g_old = self.split(x_old)
+        wq, tq, gq, mu_loc, _ = self._fields(w, tau, g)
+        b, b0 = self.cell.basis, self.cell.basis_p0
+        R_w = (self.rho_b / dt) * (self.mass @ (w - w_old)) + self.divergence @ tau
+        R_tau = kinematic_mismatch.assemble(b0, I_mean=self.I_mean, w=wq, g=gq, tau=tq)
+        R_g = ((self.t0 / dt) * (self.mass @ (g - g_old)) + self.diffusion @ g
+               - fluidity_source.assemble(b, tau=tq, mu_loc=mu_loc, g=gq))
+        return np.concatenate([R_w / self.cell.weights, R_tau / self.weights_p0, R_g / self.cell.weights])
+
+    def jacobian(self, x, dt):
+        w, tau, g = self.split(x)
+        _, tq, gq, mu_loc, dmu = self._fields(w, tau, g)
+        b, b0 = self.cell.basis, self.cell.basis_p0
+        t, gv = tq.value, gq.value
+        scale = sp.diags(1.0 / np.concatenate([self.cell.weights, self.weights_p0, self.cell.weights]))
+        J = sp.bmat([
+            [(self.rho_b / dt) * self.mass, self.divergence, None],
+            [self.gradient, -weighted_mass.assemble(b0, c=gv), -weighted_mass.assemble(b, b0, c=t)],
+            [None, -weighted_mass.assemble(b0, b, c=(1.0 - dmu * gv) * gv),
+             (self.t0 / dt) * self.mass + self.diffusion
+             - weighted_mass.assemble(b, c=(t - mu_loc) - dmu * t * gv)],
+        ], format="csc")
+        return (scale @ J).tocsc()
+
+    def shear_rate_at_nodes(self, w):
+        """I at the nodes: the mean of I_mean + w' over the two adjacent elements."""
+        dofs = self.cell.basis.element_dofs
+        slope = self.I_mean + (w[dofs[1]] - w[dofs[0]]) / self.cell.spacing
+        nodal = np.zeros(self.n)
+        np.add.at(nodal, dofs[0], 0.5 * slope)
+        np.add.at(nodal, dofs[1], 0.5 * slope)
+        return nodal
+
+
+def solve_transient(flow: FlowCurve, I_mean, period, l, *, n_elements=400, t_end=2000.0, t0=1.0,
+                    rho_b=0.8, dt_initial=0.2, dt_max=50.0, growth=1.1, perturbation=1e-3, seed=0,
+                    tol=1e-9, steady_tol=1e-9, max_newton=10, max_steps=20000) -> TransientRun:
+    """Integrate a start-up from homogeneous shear plus seeded noise in a cell of period L = H.
+
+    flow : mu_loc(I) at the run's C, K;  I_mean : imposed mean shear rate;  l : regularisation length
+    t0 : fluidity relaxation time;  rho_b : bulk density phi rho (about 0.8);  times in t_i.
+    The initial state is w = 0, tau = mu_loc(I_mean), g = I_mean/tau (1 + perturbation xi) (`noise_seed`).
+    Raises ConvergenceError when the step would have to drop below 1e-6 dt_initial.
+    """
+    for name, value in (("I_mean", I_mean), ("period", period), ("l", l), ("t_end", t_end), ("t0", t0),
+                        ("rho_b", rho_b), ("dt_initial", dt_initial), ("dt_max", dt_max), ("tol", tol),
+                        ("steady_tol", steady_tol), ("perturbation", perturbation)):
+        check_positive(name, value)
+    if growth < 1.0:
+        raise ValueError(f"growth = {growth} is out of range; allowed: growth >= 1")
+    cell = LeesEdwardsCell(period, n_elements)
+    problem = _TransientProblem(flow, cell, float(I_mean), float(l), float(t0), float(rho_b))
+    tau0 = float(flow.mu(I_mean))
+    x = np.concatenate([np.zeros(problem.n), np.full(problem.n0, tau0),
+                        noise_seed(cell, I_mean, perturbation, seed) / tau0])
+    t, dt, steps, iterations = 0.0, float(dt_initial), 0, 0
+    times, dvs, mus, momenta, residuals = [], [], [], [], []
+    reached_steady = False
+    while t < t_end * (1 - 1e-12) and steps < max_steps:
+        dt = min(dt, t_end - t)
+        x_new, used, converged = _implicit_euler_step(problem, x, dt, tol, max_newton, residuals)
+        iterations += used
+        if not converged:
+            dt *= 0.25
+            if dt < 1e-6 * dt_initial:
+                raise ConvergenceError(
+                    f"transient: Newton failed with dt = {dt:.2g} t_i at t = {t:.4g} after {iterations} "
+                    f"iterations (last residual {residuals[-1]:.3g}); try more elements or a smaller dt_initial")
+            continue
+        w_new, tau_new, g_new = problem.split(x_new)
+        w_old, _, g_old = problem.split(x)
+        rate = max(t0 * np.abs(g_new - g_old).max(), rho_b * np.abs(w_new - w_old).max()) / dt
+        x, t, steps = x_new, t + dt, steps + 1
+        times.append(t)
+        dvs.append(delta_v(cell.y, I_mean * cell.y + w_new, I_mean, period))
+        mus.append(float(tau_new.mean()))
+        momenta.append(float(cell.weights @ w_new))
+        if rate < steady_tol:
+            reached_steady = True
+            break
+        if used <= 4:
+            dt = min(dt * growth, dt_max)
+    w, tau, g = problem.split(x)
+    I_nodes = problem.shear_rate_at_nodes(w)
+    profile = shear_profile(cell.y, I_mean * cell.y + w, I_nodes, float(tau.mean()), I_mean, period, l)
+    return TransientRun(np.array(times), np.array(dvs), np.array(mus), np.array(momenta), profile, steps,
+                        iterations, np.array(residuals), reached_steady)
+
+
+def _implicit_euler_step(problem, x_old, dt, tol, max_newton, residuals):
+    """Newton on one implicit Euler step: returns (x, iterations, converged); g >= 0 after each update."""
+    x = x_old.copy()
+    g_slice = slice(problem.n + problem.n0, None)
+    for iteration in range(1, max_newton + 1):
+        R = problem.residual(x, x_old, dt)
+        step = splu(problem.jacobian(x, dt)).solve(-R)
+        if not np.isfinite(step).all():
+            return x_old, iteration, False
+        x = x + step
+        x[g_slice] = np.maximum(x[g_slice], 0.0)
+        res = float(np.abs(problem.residual(x, x_old, dt)).max())
+        residuals.append(res)
+        if not math.isfinite(res):
+            return x_old, iteration, False
+        if res < tol:
+            return x, iteration, True
+    return x_old, max_newton, False
