@@ -80,7 +80,7 @@ def validate_table(table: pd.DataFrame, source: str = "table") -> pd.DataFrame:
         if not np.all(ok):
             row = int(np.flatnonzero(~ok)[0])
             raise ValueError(
-                f"{source}: column '{column}' row {row}: {values[row]!r} is out of range; allowed: {allowed}"
+                f"{source}: column '{column}' row {row}: {float(values[row])!r} is out of range; allowed: {allowed}"
             )
         out[column] = values.astype(float)
     if "alpha" not in out.columns and "e" in out.columns:
