@@ -1,1 +1,16 @@
-"""Discrete-element simulation of cohesive plane shear (2D disks, Lees-Edwards, imposed pressure)."""
+"""Discrete-element simulation of cohesive plane shear (2D disks, Lees-Edwards, imposed pressure).
+
+    params = ShearParams.from_numbers(I=0.07, C=0.0, K=1e-3, N=10000)
+    state = prepare(params)
+    chunk = advance(state, params, 1000)     # ChunkAverages: pressure, shear_stress, friction, ...
+
+See dem.plane_shear for the order of sub-steps and dem.state for what a state holds.
+"""
+from .params import ShearParams
+from .plane_shear import ChunkAverages, advance, prepare
+from .state import State, new_state
+from .neighbours import build_pair_list
+from . import observables
+
+__all__ = ["ShearParams", "State", "ChunkAverages", "prepare", "advance", "new_state", "build_pair_list",
+           "observables"]

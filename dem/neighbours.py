@@ -1,0 +1,168 @@
+"""Verlet pair list across the Lees-Edwards seam, built from cell lists, with contact history carried over.
+
+A pair (i < j) is listed when its gap r - (d_i + d_j)/2 is below the skin.  The cells have sides
+>= r_list = d_max + skin; grain i searches the rows above and below its own, and for a row reached across
+the top (bottom) the x range is taken from coordinates shifted by -delta (+delta):
+x_j in [x_i - m delta - r_list, x_i - m delta + r_list] (dem.md section 1.5, item 1).  With at least 3 cells
+per direction no cell is visited twice, so no pair is listed twice.  The list is sorted by key i N + j; the
+tangential history moves to the new list by a merge on keys, and every touching pair missing from the new
+list is counted as a lost contact (it must stay 0: a lost contact means the skin or the seam is wrong).
+
+Rebuild criterion (dem.md 1.5 item 6, inferred there and re-derived here): a pair absent from the list had
+gap > skin at the build; its distance changes by at most 2 max|u| + (|gamma| + |eps|) r for the non-affine
+displacements u since the build, the shear strain gamma = (shift moved)/H_build and the dilation
+eps = H/H_build - 1.  Since r - (d_i + d_j)/2 grows faster than that, the closest case is r = r_list, hence
+rebuild when 2 max|u| + (|gamma| + |eps|) r_list >= skin.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from .boundary import minimum_image
+
+
+@njit(cache=True)
+def _cell_order(pos, width, height, ncx, ncy):
+    """Counting sort of the grains into ncx x ncy cells: (cell_start (ncx ncy + 1), order (N))."""
+    n = pos.shape[0]
+    cell = np.empty(n, dtype=np.int64)
+    count = np.zeros(ncx * ncy + 1, dtype=np.int64)
+    for i in range(n):
+        cx = min(int(pos[i, 0, 0] / width * ncx), ncx - 1)
+        cy = min(int(pos[i, 0, 1] / height * ncy), ncy - 1)
+        cell[i] = cy * ncx + cx
+        count[cell[i] + 1] += 1
+    for c in range(ncx * ncy):
+        count[c + 1] += count[c]
+    fill = count[:-1].copy()
+    order = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        order[fill[cell[i]]] = i
+        fill[cell[i]] += 1
+    return count, order
+
+
+@njit(cache=True, parallel=True)
+def _list_pairs(pos, radius, box, skin, ncx, ncy, cell_start, order, offset, out_j, fill):
+    """Count (fill = False) or write (fill = True) the partners j > i of every grain i."""
+    n = pos.shape[0]
+    width, height, shift = box
+    wx = width / ncx
+    wy = height / ncy
+    r_list = 2.0 * radius.max() + skin
+    for i in prange(n):
+        xi, yi = pos[i, 0, 0], pos[i, 0, 1]
+        cy = min(int(yi / height * ncy), ncy - 1)
+        found = 0
+        at = offset[i]
+        for drow in range(-1, 2):
+            row = cy + drow
+            image = 0
+            if row < 0:
+                row += ncy
+                image = -1
+            elif row >= ncy:
+                row -= ncy
+                image = 1
+            xc = xi - image * shift
+            lo = int(math.floor((xc - r_list) / wx))
+            hi = int(math.floor((xc + r_list) / wx))
+            for c in range(lo, hi + 1):
+                cc = c % ncx
+                cid = row * ncx + cc
+                for q in range(cell_start[cid], cell_start[cid + 1]):
+                    j = order[q]
+                    if j <= i:
+                        continue
+                    dx, dy, m = minimum_image(xi - pos[j, 0, 0], yi - pos[j, 0, 1], width, height, shift)
+                    reach = radius[i] + radius[j] + skin
+                    if dx * dx + dy * dy < reach * reach:
+                        if fill:
+                            # insertion keeps i's segment sorted by j
+                            k = at + found
+                            while k > at and out_j[k - 1] > j:
+                                out_j[k] = out_j[k - 1]
+                                k -= 1
+                            out_j[k] = j
+                        found += 1
+        if not fill:
+            offset[i + 1] = found
+
+
+@njit(cache=True)
+def _carry_history(old_i, old_j, old_hist, old_touch, new_i, new_j, n):
+    """Merge on keys i N + j: (history, touching, lost) for the new list."""
+    hist = np.zeros(new_i.size)
+    touch = np.zeros(new_i.size, dtype=np.uint8)
+    lost = 0
+    q = 0
+    for p in range(old_i.size):
+        key = old_i[p] * np.int64(n) + old_j[p]
+        while q < new_i.size and new_i[q] * np.int64(n) + new_j[q] < key:
+            q += 1
+        if q < new_i.size and new_i[q] * np.int64(n) + new_j[q] == key:
+            hist[q] = old_hist[p]
+            touch[q] = old_touch[p]
+        elif old_touch[p]:
+            lost += 1
+    return hist, touch, lost
+
+
+@njit(cache=True)
+def _partners(pair_j, n):
+    """CSR of the pairs by their second grain: (partner_first (N+1), partner_pairs (P))."""
+    first = np.zeros(n + 1, dtype=np.int64)
+    for p in range(pair_j.size):
+        first[pair_j[p] + 1] += 1
+    for i in range(n):
+        first[i + 1] += first[i]
+    fill = first[:-1].copy()
+    pairs = np.empty(pair_j.size, dtype=np.int64)
+    for p in range(pair_j.size):
+        pairs[fill[pair_j[p]]] = p
+        fill[pair_j[p]] += 1
+    return first, pairs
+
+
+def grid_shape(width, height, r_list):
+    """Cells per direction, each side >= r_list; at least 3 each or the stencil would repeat a cell."""
+    ncx, ncy = int(width // r_list), int(height // r_list)
+    if ncx < 3 or ncy < 3:
+        raise ValueError(
+            f"cell {width:g} x {height:g} is out of range for the pair list; allowed: width and height "
+            f">= 3 r_list = {3 * r_list:g} (use more grains or a smaller skin)"
+        )
+    return ncx, ncy
+
+
+def build_pair_list(state, params):
+    """Rebuild the pair list of ``state`` in place, carrying the contact history over by pair key."""
+    n = state.n_grains
+    radius = 0.5 * state.diameter
+    r_list = 2.0 * radius.max() + params.skin
+    ncx, ncy = grid_shape(state.width, state.height, r_list)
+    box = (state.width, state.height, state.shift)
+    cell_start, order = _cell_order(state.gear_pos, state.width, state.height, ncx, ncy)
+    offset = np.zeros(n + 1, dtype=np.int64)
+    dummy = np.zeros(0, dtype=np.int32)
+    _list_pairs(state.gear_pos, radius, box, params.skin, ncx, ncy, cell_start, order, offset, dummy, False)
+    offset = np.cumsum(offset)
+    new_j = np.empty(offset[-1], dtype=np.int32)
+    _list_pairs(state.gear_pos, radius, box, params.skin, ncx, ncy, cell_start, order, offset, new_j, True)
+    new_i = np.repeat(np.arange(n, dtype=np.int32), np.diff(offset))
+    hist, touch, lost = _carry_history(state.pair_i, state.pair_j, state.pair_history, state.pair_touching,
+                                       new_i, new_j, n)
+    state.pair_i, state.pair_j = new_i, new_j
+    state.pair_history, state.pair_touching = hist, touch
+    state.pair_first = offset
+    state.partner_first, state.partner_pairs = _partners(new_j, n)
+    state.build_position = state.gear_pos[:, 0, :].copy()
+    state.build_height = state.height
+    state.build_shift = 0.0
+    state.needs_rebuild = False
+    state.rebuilds += 1
+    state.lost_contacts += int(lost)
+    return int(lost)

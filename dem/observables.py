@@ -1,0 +1,110 @@
+"""What can be read from a state between chunks of steps (no state is changed here).
+
+Stresses are per unit area of the cell (grains are cylinders of height d), compression positive.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .boundary import minimum_image
+from .contact import pair_contact
+
+
+def positions(state):
+    """(N, 2) grain centres, x in [0, L_x), y in [0, H)."""
+    return state.gear_pos[:, 0, :].copy()
+
+
+def velocities(state, params):
+    """(N, 2) grain velocities (including the mean shear flow)."""
+    return state.gear_pos[:, 1, :] / params.dt
+
+
+def angular_velocities(state, params):
+    """(N,) grain angular velocities omega."""
+    return state.gear_rot[:, 1] / params.dt
+
+
+def stress(state):
+    """(2, 2) Love-Weber stress of the last step: (1/A)[sum_c f (x) l + sum_i m_i dv_i (x) dv_i].
+
+    f is the contact force on i from j and l = r_i - r_j (Lees-Edwards branch vector); dv_i the velocity
+    about the mean shear v_x = gdot (y - H/2).  sigma_yy = P; tau = -sigma_xy.
+    """
+    return state.stress.copy()
+
+
+def solid_fraction(state):
+    """phi = sum_i pi d_i^2/4 / (L_x H)."""
+    return float(np.sum(np.pi * state.diameter**2 / 4.0) / (state.width * state.height))
+
+
+def coordination_number(state):
+    """Z = 2 (contacts)/N, contacts = pairs that overlapped in the last force pass."""
+    return 2.0 * float(np.count_nonzero(state.pair_touching)) / state.n_grains
+
+
+def momentum(state, params):
+    """Total momentum sum_i m_i v_i (x, y)."""
+    return (state.mass[:, None] * velocities(state, params)).sum(axis=0)
+
+
+def kinetic_energy(state, params, *, about_mean_shear=True):
+    """1/2 sum_i m_i |v_i - gdot (y_i - H/2) e_x|^2 + 1/2 sum_i I_i omega_i^2 (the mean shear removed
+    unless about_mean_shear is False)."""
+    v = velocities(state, params).copy()
+    if about_mean_shear:
+        v[:, 0] -= params.shear_rate * (state.gear_pos[:, 0, 1] - 0.5 * state.height)
+    w = angular_velocities(state, params)
+    return float(0.5 * np.sum(state.mass * (v**2).sum(axis=1)) + 0.5 * np.sum(state.inertia * w**2))
+
+
+@njit(cache=True)
+def _pair_forces(gp, gr, radius, mass, pair_i, pair_j, hist, box, consts):
+    width, height, shift = box
+    dt, k, kt, alpha, f0, mu_p, gdot = consts
+    n = radius.size
+    force = np.zeros((n, 3))
+    elastic = 0.0
+    jump = gdot * height
+    for p in range(pair_i.size):
+        i, j = pair_i[p], pair_j[p]
+        dx, dy, img = minimum_image(gp[i, 0, 0] - gp[j, 0, 0], gp[i, 0, 1] - gp[j, 0, 1], width, height, shift)
+        dvx = (gp[i, 1, 0] - gp[j, 1, 0]) / dt - img * jump
+        dvy = (gp[i, 1, 1] - gp[j, 1, 1]) / dt
+        on, fx, fy, ft, li, lj, spring = pair_contact(dx, dy, dvx, dvy, gr[i, 1] / dt, gr[j, 1] / dt, radius[i],
+                                                      radius[j], mass[i], mass[j], hist[p], 0.0, k, kt, alpha,
+                                                      f0, mu_p)
+        if on:
+            overlap = radius[i] + radius[j] - np.sqrt(dx * dx + dy * dy)
+            elastic += 0.5 * k * overlap * overlap + 0.5 * kt * spring * spring
+            force[i, 0] += fx
+            force[i, 1] += fy
+            force[i, 2] -= li * ft
+            force[j, 0] -= fx
+            force[j, 1] -= fy
+            force[j, 2] -= lj * ft
+    return force, elastic
+
+
+def contact_forces(state, params):
+    """(N, 3) force (x, y) and torque on every grain from the pair list at the current positions and
+    velocities, with the stored tangential springs (not advanced).  A diagnostic twin of the force pass."""
+    force, _ = _pair_forces(*_pair_arguments(state, params))
+    return force
+
+
+def elastic_energy(state, params):
+    """sum over contacts of k delta^2/2 + k_t s^2/2 (springs capped as the force pass would)."""
+    _, energy = _pair_forces(*_pair_arguments(state, params))
+    return float(energy)
+
+
+def _pair_arguments(state, params):
+    if state.needs_rebuild and state.n_pairs == 0:
+        raise ValueError("state has no pair list yet; prepare() or advance() builds it")
+    consts = (float(params.dt), float(params.k), float(params.kt), float(params.alpha), float(params.f0),
+              float(params.mu_p), float(params.shear_rate))
+    return (state.gear_pos, state.gear_rot, 0.5 * state.diameter, state.mass, state.pair_i, state.pair_j,
+            state.pair_history, (state.width, state.height, state.shift), consts)

@@ -1,0 +1,123 @@
+"""Parameters of a plane-shear DEM run, derived from the dimensionless numbers (I, C, K).
+
+Reduced units: mean diameter d = 1, grain density rho = 1, imposed pressure P0 = 1 (ESI "Method details").
+The physical parameters come from :func:`rheology.numbers.physical_parameters`:
+
+    gdot = I / t_i,   f0 = C P0 d^2,   k = P0 d / K,   t_i = d (rho/P0)^(1/2) = 1,
+
+and the integration and barostat constants from the seed:
+
+    dt = t_k / 20,  t_k = (m/k)^(1/2) with m the mean grain mass   (ESI "Method details"),
+    eta_b = 20 P0 t_i / d                                          (ESI "Method details"),
+    k_t = k / 2 (tangential spring), xi = 2 (m_ij k)^(1/2) alpha(e) (ESI "Grain interactions").
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from rheology.domain import check_in_interval, check_nonnegative, check_positive
+from rheology.numbers import collision_time, dissipation_coefficient, inertial_time, physical_parameters
+
+# The seed's cell: 10^4 grains in a cell 100 d wide, about as tall as wide.
+GRAINS_PER_WIDTH2 = 1.0
+# Default Verlet skin (in d): the list holds pairs with gap < skin; see dem.neighbours.
+DEFAULT_SKIN = 0.3
+
+
+def mean_grain_mass(polydispersity, rho=1.0, d=1.0):
+    """Mean mass of cylinders (height d) whose diameters are uniform in [d(1-p), d(1+p)].
+
+    <m> = rho pi/4 <d_i^2> d with <d_i^2> = d^2 (1 + p^2/3) for the uniform distribution.
+    """
+    return rho * math.pi / 4.0 * d**2 * (1.0 + polydispersity**2 / 3.0) * d
+
+
+@dataclass(frozen=True)
+class ShearParams:
+    """Everything a run needs besides its state; built by :meth:`from_numbers` in normal use.
+
+    Direct construction is for tests (e.g. shear_rate = 0, eta_b = inf for a fixed cell).
+    """
+
+    n_grains: int                 # N, number of disks
+    shear_rate: float             # gdot, imposed mean shear rate (1/t_i); 0 means no Lees-Edwards shift
+    f0: float                     # cohesion force, constant while in contact (P0 d)
+    k: float                      # normal contact stiffness (P0)
+    restitution: float = 0.5      # e, normal restitution coefficient of a binary collision, in (0, 1]
+    mu_p: float = 0.5             # grain friction coefficient, |F_T| <= mu_p k delta
+    polydispersity: float = 0.2   # p: diameters uniform in [1-p, 1+p] (d)
+    seed: int = 0                 # seed of the placement (the dynamics has no randomness)
+    width: float = 100.0          # L_x, cell width (d), periodic
+    dt: float | None = None       # time step (t_i); None means t_k/20 from the mean grain mass
+    eta_b: float = 20.0           # barostat viscosity (P0 t_i / d); math.inf gives a fixed height
+    P0: float = 1.0               # imposed normal stress sigma_yy
+    skin: float = DEFAULT_SKIN    # Verlet skin (d)
+    I: float = math.nan           # inertial number the run was built from (provenance only)
+    C: float = math.nan           # cohesion number (provenance only)
+    K: float = math.nan           # softness (provenance only)
+
+    def __post_init__(self):
+        if int(self.n_grains) != self.n_grains or self.n_grains < 1:
+            raise ValueError(f"n_grains = {self.n_grains!r} is out of range; allowed: an integer >= 1")
+        check_nonnegative("shear_rate", self.shear_rate)
+        check_nonnegative("f0", self.f0)
+        check_positive("k", self.k)
+        check_in_interval("restitution", self.restitution, 0.0, 1.0, low_open=True)
+        check_nonnegative("mu_p", self.mu_p)
+        check_in_interval("polydispersity", self.polydispersity, 0.0, 1.0, high_open=True)
+        check_positive("width", self.width)
+        if self.dt is not None:
+            check_positive("dt", self.dt)
+        if not self.eta_b > 0:
+            raise ValueError(f"eta_b = {self.eta_b!r} is out of range; allowed: eta_b > 0 (inf = fixed height)")
+        check_positive("P0", self.P0)
+        check_positive("skin", self.skin)
+        if self.dt is None:
+            object.__setattr__(self, "dt", self.collision_time / 20.0)
+        object.__setattr__(self, "n_grains", int(self.n_grains))
+        if self.list_range * 3 > self.width:
+            raise ValueError(
+                f"width = {self.width} is out of range; allowed: width >= 3 (d_max + skin) = {3 * self.list_range}"
+            )
+
+    @classmethod
+    def from_numbers(cls, I, C, K, *, N=10000, e=0.5, mu_p=0.5, seed=0, polydispersity=0.2,
+                     skin=DEFAULT_SKIN, width=None):
+        """The seed's run at inertial number I, cohesion number C and softness K (P0 = d = rho = 1).
+
+        gdot, f0, k from rheology.numbers.physical_parameters; eta_b = 20 P0 t_i/d; dt = t_k/20 with
+        t_k = (<m>/k)^(1/2); width sqrt(N/GRAINS_PER_WIDTH2) d unless given (100 d for N = 10^4).
+        """
+        phys = physical_parameters(I, C, K)
+        check_positive("N", N)
+        if width is None:
+            width = math.sqrt(N / GRAINS_PER_WIDTH2)
+        return cls(n_grains=N, shear_rate=phys.shear_rate, f0=phys.f0, k=phys.k, restitution=e, mu_p=mu_p,
+                   polydispersity=polydispersity, seed=seed, width=width, eta_b=20.0 * inertial_time(),
+                   skin=skin, I=float(I), C=float(C), K=float(K))
+
+    @property
+    def kt(self):
+        """Tangential spring stiffness k_t = k/2 (ESI "Grain interactions": F^f = min(k delta/2, mu_p F^e))."""
+        return 0.5 * self.k
+
+    @property
+    def alpha(self):
+        """Dissipation coefficient alpha(e) = -ln e/(pi^2 + ln^2 e)^(1/2)."""
+        return dissipation_coefficient(self.restitution)
+
+    @property
+    def collision_time(self):
+        """t_k = (<m>/k)^(1/2) for the mean grain mass."""
+        return collision_time(mean_grain_mass(self.polydispersity), self.k)
+
+    @property
+    def list_range(self):
+        """r_list = d_max + skin: the largest centre distance a listed pair can have at build time."""
+        return (1.0 + self.polydispersity) + self.skin
+
+    @property
+    def inverse_eta_b(self):
+        """1/eta_b (0 for a fixed height)."""
+        return 0.0 if math.isinf(self.eta_b) else 1.0 / self.eta_b

@@ -1,0 +1,41 @@
+"""Initial placement: grains without contact, at random, on a jittered triangular lattice (seeded).
+
+Lattice spacing a >= 1.02 d_max; rows a sqrt(3)/2 apart (an even number of rows, so the lattice is
+periodic across the seam at delta = 0).  Each grain takes a random site and a random displacement of
+length <= 0.45 (a - d_i), so two neighbours at distance a stay apart by at least (d_i + d_j)/2:
+a - 0.45 (a - d_i) - 0.45 (a - d_j) > (d_i + d_j)/2.  The solid fraction is about 0.5.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+LATTICE_GAP = 1.02   # lattice spacing / largest diameter
+JITTER = 0.45        # displacement bound / (a - d_i)
+
+
+def random_diameters(rng, n, polydispersity):
+    """Diameters uniform in [1 - p, 1 + p] (mean d = 1)."""
+    return rng.uniform(1.0 - polydispersity, 1.0 + polydispersity, size=n)
+
+
+def lattice_placement(rng, diameter, width):
+    """Positions (N, 2) and cell height H of a random non-overlapping placement in a cell of the given width."""
+    n = diameter.size
+    a_min = LATTICE_GAP * diameter.max()
+    columns = int(width // a_min)
+    if columns < 3:
+        raise ValueError(f"width = {width:g} is out of range; allowed: width >= {3 * a_min:g} (3 lattice sites)")
+    a = width / columns
+    row_gap = a * math.sqrt(3.0) / 2.0
+    rows = math.ceil(n / columns)
+    rows += rows % 2
+    sites = rng.permutation(rows * columns)[:n]
+    row, col = np.divmod(sites, columns)
+    x = (col + 0.5 * (row % 2)) * a
+    y = (row + 0.5) * row_gap
+    radius = JITTER * (a - diameter) * np.sqrt(rng.uniform(0.0, 1.0, size=n))
+    angle = rng.uniform(0.0, 2.0 * math.pi, size=n)
+    position = np.column_stack((np.mod(x + radius * np.cos(angle), width), y + radius * np.sin(angle)))
+    return position, rows * row_gap

@@ -1,0 +1,123 @@
+"""Plane shear of cohesive disks under imposed pressure: ``prepare`` a state, ``advance`` it in chunks.
+
+Order of the sub-steps of one time step (dem.timestep.run_steps), after Macaulay & Rognon 2021, ESI
+"Method details":
+
+ 1. cell height: H' = H + dt (P - P0)/eta_b with P = sigma_yy measured in the previous step;
+    Lees-Edwards offset delta += gdot H' dt (wrapped into [0, L_x));
+ 2. predict (Gear, 5 values) the position, velocity, ... and rotation of every grain;
+ 3. affine dilation of the predicted positions, y -> y H'/H;
+ 4. contact forces at the predicted positions and velocities through the pair list, Lees-Edwards minimum
+    image (relative x velocity - n gdot H' for an image n cells up); the tangential springs advance once;
+    the contact part of the Love-Weber stress is summed in the same pass;
+ 5. correct (Gear) every grain; seam remap of a grain that left [0, H'): y -= n H', x -= n delta,
+    v_x -= n gdot H' (in the scaled r1 = dt v); x wrapped into [0, L_x); the kinetic stress (about
+    v_x = gdot (y - H'/2)) summed in the same pass; non-affine displacement since the list was built;
+ 6. stress of the step and its pressure P; rebuild criterion (dem.neighbours).  When it fires the pair list
+    is rebuilt, carrying the contact history, before the next step.
+
+Velocities are not changed by the dilation (the dilation rate is left out of every pair's relative
+velocity, dem.md 1.5 item 3 option b).
+
+Observables (dem.observables) read a state between chunks: stress, solid fraction, coordination number,
+kinetic energy, positions (x in [0, L_x), y in [0, H)) and velocities.  ``advance`` returns the averages of
+the chunk it ran (:class:`ChunkAverages`); P and tau are summed inside the force pass, so they cost no pass.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from rheology.domain import check_nonnegative
+
+from .neighbours import build_pair_list
+from .params import ShearParams
+from .placement import lattice_placement, random_diameters
+from .state import State, new_state
+from .timestep import run_steps
+
+
+def prepare(params: ShearParams) -> State:
+    """Grains placed at random without contact (seeded), moving with the mean shear v_x = gdot (y - H/2).
+
+    Then P0 and gdot act as soon as the state is advanced; the height starts at solid fraction ~0.5 and
+    contracts at dH/dt = (P - P0)/eta_b.
+    """
+    rng = np.random.default_rng(params.seed)
+    diameter = random_diameters(rng, params.n_grains, params.polydispersity)
+    position, height = lattice_placement(rng, diameter, params.width)
+    velocity = np.zeros_like(position)
+    velocity[:, 0] = params.shear_rate * (position[:, 1] - 0.5 * height)
+    state = new_state(diameter, position, velocity, params.width, height, dt=params.dt)
+    build_pair_list(state, params)
+    return state
+
+
+@dataclass(frozen=True)
+class ChunkAverages:
+    """Means over the steps of one ``advance`` call (stresses compression positive, per unit area)."""
+
+    steps: int                # steps averaged over
+    pressure: float           # <P> = <sigma_yy>
+    shear_stress: float       # <tau> = -(<sigma_xy> + <sigma_yx>)/2, > 0 as it resists the shear (mu = tau/P)
+    stress: np.ndarray        # (2, 2) <sigma>, contact + kinetic Love-Weber tensor
+    height: float             # <H>
+    coordination: float       # <Z> = 2 <contacts>/N
+    rebuilds: int             # pair-list builds during the chunk
+    lost_contacts: int        # contacts lost at those builds (must be 0)
+
+    @property
+    def friction(self):
+        """mu = <tau>/<P>."""
+        return self.shear_stress / self.pressure
+
+
+def kernel_constants(params: ShearParams, state: State):
+    """The scalar tuple the time-step kernel sees."""
+    r_list = float(state.diameter.max()) + params.skin
+    return (float(params.dt), float(params.k), float(params.kt), float(params.alpha), float(params.f0),
+            float(params.mu_p), float(params.shear_rate), float(params.inverse_eta_b), float(params.P0),
+            float(params.skin), r_list)
+
+
+def advance(state: State, params: ShearParams, nsteps: int) -> ChunkAverages:
+    """Integrate ``nsteps`` time steps in place (order of sub-steps: module docstring).
+
+    The pair list is rebuilt, when the criterion asks for it, between steps; a rebuild does not change
+    the trajectory (the list holds every pair within the skin), only the work.
+    """
+    check_nonnegative("nsteps", nsteps)
+    if int(nsteps) != nsteps:
+        raise ValueError(f"nsteps = {nsteps!r} is out of range; allowed: an integer >= 0")
+    if state.n_grains != params.n_grains:
+        raise ValueError(f"state has {state.n_grains} grains but params.n_grains = {params.n_grains}")
+    consts = kernel_constants(params, state)
+    sums = np.zeros(7)
+    rebuilds0, lost0 = state.rebuilds, state.lost_contacts
+    remaining = int(nsteps)
+    radius = 0.5 * state.diameter
+    while remaining > 0:
+        if state.needs_rebuild:
+            build_pair_list(state, params)
+        box = np.array([state.width, state.height, state.height_rate, state.shift, state.pressure,
+                        state.build_height, state.build_shift, state.strain, state.seam_momentum,
+                        float(state.crossings), 0.0])
+        grains = (state.gear_pos, state.gear_rot, radius, state.mass, state.inertia, state.build_position)
+        out = np.empty((state.n_pairs, 4))
+        pairs = (state.pair_i, state.pair_j, state.pair_first, state.partner_first, state.partner_pairs,
+                 state.pair_history, state.pair_touching, out)
+        done = run_steps(remaining, grains, pairs, box, consts, state.stress, sums)
+        state.height, state.height_rate, state.shift, state.pressure = box[1], box[2], box[3], box[4]
+        state.build_shift, state.strain, state.seam_momentum = box[6], box[7], box[8]
+        state.crossings = int(box[9])
+        state.needs_rebuild = bool(box[10])
+        state.step += done
+        state.time = state.step * params.dt
+        remaining -= done
+    steps = int(sums[6])
+    mean = sums / max(steps, 1)
+    stress = np.array([[mean[0], mean[1]], [mean[2], mean[3]]])
+    return ChunkAverages(steps=steps, pressure=float(mean[3]), shear_stress=float(-0.5 * (mean[1] + mean[2])),
+                         stress=stress, height=float(mean[4]), coordination=float(2.0 * mean[5] / state.n_grains),
+                         rebuilds=state.rebuilds - rebuilds0, lost_contacts=state.lost_contacts - lost0)

@@ -1,0 +1,181 @@
+"""The time-step kernel: predict, cell height, forces, correct, seam remap, repeated until a rebuild is due.
+
+Threads: every parallel loop runs over NCHUNK fixed chunks (of grains or of pairs), and each chunk writes
+only its own rows of the partial-sum arrays, which are then added in chunk order.  The arithmetic is
+therefore the same on any number of threads, so 1 and 2 threads agree bit for bit (dem.md section 2.2).
+Forces are written per pair and gathered per grain through the pair list's CSR (pair_first for the
+pairs where the grain is first, partner_first/partner_pairs where it is second): no scatter, no race.
+
+Arrays of the box (in/out, float64): see BOX_FIELDS.  Scalars reach the kernel as one tuple, ``consts``:
+(dt, k, kt, alpha, f0, mu_p, shear_rate, inverse_eta_b, P0, skin, r_list).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from .boundary import minimum_image, wrap_into
+from .contact import pair_contact
+from .gear import correct, correct_angle, predict, predict_angle
+
+NCHUNK = 4
+BOX_FIELDS = ("width", "height", "height_rate", "shift", "pressure", "build_height", "build_shift", "strain",
+              "seam_momentum", "crossings", "needs_rebuild")
+# accumulated over the steps of a call: stress xx, xy, yx, yy (compression positive), height, contacts, steps
+SUM_FIELDS = ("sxx", "sxy", "syx", "syy", "height", "contacts", "steps")
+
+
+@njit(cache=True, parallel=True)
+def run_steps(nsteps, grains, pairs, box, consts, stress, sums):
+    """Advance up to nsteps steps in place; stop after a step whose end fires the rebuild criterion.
+
+    grains = (gear_pos (N,5,2), gear_rot (N,5), radius, mass, inertia, build_position (N,2));
+    pairs = (pair_i, pair_j, pair_first, partner_first, partner_pairs, history, touching, out (P,4)).
+    stress (2,2) receives the last step's tensor.  Returns the number of steps taken.
+    """
+    gp, gr, radius, mass, inertia, build_pos = grains
+    pair_i, pair_j, pair_first, partner_first, partner_pairs, hist, touch, out = pairs
+    dt, k, kt, alpha, f0, mu_p, gdot, inv_eta, p0, skin, r_list = consts
+    n = radius.size
+    npair = pair_i.size
+    half_dt2 = 0.5 * dt * dt
+    chunk_contact = np.zeros((NCHUNK, 5))   # sxx, sxy, syx, syy, contacts
+    chunk_grain = np.zeros((NCHUNK, 6))     # kinetic sxx, sxy, syy; max |u|^2; seam momentum; crossings
+    width = box[0]
+    height = box[1]
+    shift = box[3]
+    pressure = box[4]
+    build_height = box[5]
+    build_shift = box[6]
+    done = 0
+    for _ in range(nsteps):
+        # cell height from the last measured pressure, then the Lees-Edwards offset of the new cell
+        height_rate = (pressure - p0) * inv_eta
+        new_height = height + height_rate * dt
+        dilation = new_height / height
+        height = new_height
+        velocity_jump = gdot * height
+        shift, _turns = wrap_into(shift + velocity_jump * dt, width)
+        build_shift += velocity_jump * dt
+        # 1. predict every grain, 2. affine dilation of y
+        for c in prange(NCHUNK):
+            for i in range(n * c // NCHUNK, n * (c + 1) // NCHUNK):
+                predict(gp, i, 0)
+                predict(gp, i, 1)
+                predict_angle(gr, i)
+                gp[i, 0, 1] *= dilation
+        # 3. contact forces at the predicted state, history advanced once
+        for c in prange(NCHUNK):
+            sxx = sxy = syx = syy = 0.0
+            contacts = 0.0
+            for p in range(npair * c // NCHUNK, npair * (c + 1) // NCHUNK):
+                i = pair_i[p]
+                j = pair_j[p]
+                dx, dy, img = minimum_image(gp[i, 0, 0] - gp[j, 0, 0], gp[i, 0, 1] - gp[j, 0, 1],
+                                            width, height, shift)
+                dvx = (gp[i, 1, 0] - gp[j, 1, 0]) / dt - img * velocity_jump
+                dvy = (gp[i, 1, 1] - gp[j, 1, 1]) / dt
+                on, fx, fy, ft, li, lj, spring = pair_contact(
+                    dx, dy, dvx, dvy, gr[i, 1] / dt, gr[j, 1] / dt, radius[i], radius[j], mass[i], mass[j],
+                    hist[p], dt, k, kt, alpha, f0, mu_p)
+                hist[p] = spring
+                touch[p] = 1 if on else 0
+                out[p, 0] = fx
+                out[p, 1] = fy
+                out[p, 2] = -li * ft
+                out[p, 3] = -lj * ft
+                if on:
+                    sxx += fx * dx
+                    sxy += fx * dy
+                    syx += fy * dx
+                    syy += fy * dy
+                    contacts += 1.0
+            chunk_contact[c, 0] = sxx
+            chunk_contact[c, 1] = sxy
+            chunk_contact[c, 2] = syx
+            chunk_contact[c, 3] = syy
+            chunk_contact[c, 4] = contacts
+        # 4. gather, correct, seam remap, x wrap, non-affine displacement, kinetic stress
+        for c in prange(NCHUNK):
+            kxx = kxy = kyy = 0.0
+            umax = 0.0
+            momentum = 0.0
+            crossed = 0.0
+            for i in range(n * c // NCHUNK, n * (c + 1) // NCHUNK):
+                fx = fy = tq = 0.0
+                for p in range(pair_first[i], pair_first[i + 1]):
+                    fx += out[p, 0]
+                    fy += out[p, 1]
+                    tq += out[p, 2]
+                for q in range(partner_first[i], partner_first[i + 1]):
+                    p = partner_pairs[q]
+                    fx -= out[p, 0]
+                    fy -= out[p, 1]
+                    tq += out[p, 3]
+                correct(gp, i, 0, half_dt2 * fx / mass[i])
+                correct(gp, i, 1, half_dt2 * fy / mass[i])
+                correct_angle(gr, i, half_dt2 * tq / inertia[i])
+                y, m = wrap_into(gp[i, 0, 1], height)
+                if m != 0:
+                    gp[i, 0, 1] = y
+                    gp[i, 0, 0] -= m * shift
+                    gp[i, 1, 0] -= m * velocity_jump * dt
+                    momentum -= m * mass[i] * velocity_jump
+                    crossed += abs(m)
+                x, _mx = wrap_into(gp[i, 0, 0], width)
+                gp[i, 0, 0] = x
+                ux, uy, _mu = minimum_image(
+                    x - build_pos[i, 0] - build_shift * build_pos[i, 1] / build_height,
+                    y - build_pos[i, 1] * height / build_height, width, height, shift)
+                umax = max(umax, ux * ux + uy * uy)
+                vx = gp[i, 1, 0] / dt - gdot * (y - 0.5 * height)
+                vy = gp[i, 1, 1] / dt
+                kxx += mass[i] * vx * vx
+                kxy += mass[i] * vx * vy
+                kyy += mass[i] * vy * vy
+            chunk_grain[c, 0] = kxx
+            chunk_grain[c, 1] = kxy
+            chunk_grain[c, 2] = kyy
+            chunk_grain[c, 3] = umax
+            chunk_grain[c, 4] = momentum
+            chunk_grain[c, 5] = crossed
+        # 5. stress of the step (chunk order fixed), pressure for the next step, rebuild criterion
+        area = width * height
+        s = np.zeros(5)
+        g = np.zeros(6)
+        for c in range(NCHUNK):
+            for q in range(5):
+                s[q] += chunk_contact[c, q]
+            for q in range(3):
+                g[q] += chunk_grain[c, q]
+            g[3] = max(g[3], chunk_grain[c, 3])
+            g[4] += chunk_grain[c, 4]
+            g[5] += chunk_grain[c, 5]
+        stress[0, 0] = (s[0] + g[0]) / area
+        stress[0, 1] = (s[1] + g[1]) / area
+        stress[1, 0] = (s[2] + g[1]) / area
+        stress[1, 1] = (s[3] + g[2]) / area
+        pressure = stress[1, 1]
+        sums[0] += stress[0, 0]
+        sums[1] += stress[0, 1]
+        sums[2] += stress[1, 0]
+        sums[3] += stress[1, 1]
+        sums[4] += height
+        sums[5] += s[4]
+        sums[6] += 1.0
+        box[7] += gdot * dt
+        box[8] += g[4]
+        box[9] += g[5]
+        box[2] = height_rate
+        done += 1
+        strain_since_build = abs(build_shift) / build_height + abs(height / build_height - 1.0)
+        if 2.0 * math.sqrt(g[3]) + strain_since_build * r_list >= skin:
+            box[10] = 1.0
+            break
+    box[1] = height
+    box[3] = shift
+    box[4] = pressure
+    box[6] = build_shift
+    return done
