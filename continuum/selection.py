@@ -84,8 +84,13 @@ def equal_area_stress(flow: FlowCurve, I_top=10.0) -> Binodal | None:
         return quad(lambda s: (flow.mu(s) - mu) * s, low, high, points=[spin.I_a, spin.I_b], limit=200,
                     epsabs=1e-14)[0]
 
+    mu_top = min(mu_top, float(flow.mu(I_top)))  # the flowing branch must reach mu below I_top
     span = mu_top - mu_bottom
-    mu_star = brentq(excess_area, mu_bottom + 1e-12 * span, mu_top - 1e-12 * span, xtol=1e-14)
+    low_end, high_end = mu_bottom + 1e-12 * span, mu_top - 1e-9 * span
+    if span <= 0 or excess_area(high_end) > 0:
+        raise ValueError(f"no equal-area stress for {flow.label}: the flowing branch does not rise back "
+                         f"to mu_loc(0) below I_top = {I_top:g}; allowed: a larger I_top")
+    mu_star = brentq(excess_area, low_end, high_end, xtol=1e-14)
     low, high = plateaus(mu_star)
     return Binodal(float(mu_star), float(low), float(high))
 

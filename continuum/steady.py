@@ -113,6 +113,20 @@ def _newton(problem, I, mu, I_old, dt, tol, max_newton, residuals):
     return I, mu, max_newton, False
 
 
+def mesh_spacing_bound(flow: FlowCurve, binodal: Binodal | None, l):
+    """h_max = min(l, l/sqrt(mu_loc(0) - mu*), l/sqrt(I_hi mu_loc'(I_hi)))/5 (continuum.md section 5).
+
+    Five elements across the narrowest of the regularisation length, the solid creep length and the
+    flowing-side interface width; just l/5 for a monotonic flow curve.
+    """
+    check_positive("l", l)
+    lengths = [l]
+    if binodal is not None:
+        lengths.append(l / math.sqrt(max(float(flow.mu(0.0)) - binodal.mu, 1e-300)))
+        lengths.append(l / math.sqrt(max(float(binodal.I_hi * flow.dmu_dI(binodal.I_hi)), 1e-300)))
+    return min(lengths) / 5.0
+
+
 def band_seed(cell, flow, binodal, I_mean, l):
     """One tanh band of width f L at I_hi, centred at y = 0, on I_lo elsewhere (lever rule, rule 1.3)."""
     f = lever_fraction(I_mean, binodal.I_lo, binodal.I_hi)

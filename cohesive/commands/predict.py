@@ -1,0 +1,160 @@
+"""`cohesive predict`: steady plane-shear profile of a Lees-Edwards cell from a friction law (continuum).
+
+The law is taken at fixed C and K (imposed pressure) and regularised with the dynamic fluidity model of
+the continuum package; the cell period is L = H, the DEM cell height (about 100 d by default).
+Prints the linear stability of homogeneous flow, the equal-area prediction and the solved steady state;
+--out DIR writes prediction.json (inputs, provenance, outputs, profile), profile.csv and profile.png.
+"""
+from __future__ import annotations
+
+import json
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+from cohesive.cli import UsageError
+from continuum import (ConvergenceError, equal_area_stress, flow_curve_from_law, lever_rule_delta_v,
+                       mesh_spacing_bound, solve_steady)
+from continuum.plots import plot_profile
+from continuum.stability import instability_drive
+from continuum.steady import STARTS
+from rheology.laws import LAWS
+from rheology.provenance import atomic_write_json, atomic_write_text, provenance
+
+MAX_ELEMENTS = 20000
+
+
+def _assignment(item):
+    name, sep, value = item.partition("=")
+    if not sep or not name:
+        raise UsageError(f"--set {item!r}: expected NAME=VALUE")
+    try:
+        return name, float(value)
+    except ValueError:
+        raise UsageError(f"--set {item!r}: {value!r} is not a number") from None
+
+
+def add_law_arguments(parser):
+    """--law, --params and --set, shared by `predict` and `map`."""
+    parser.add_argument("--law", choices=sorted(LAWS), help="friction law (default: the law of --params)")
+    parser.add_argument("--params", metavar="FIT.json", help="fit result of `cohesive fit --json`: its law and parameters")
+    parser.add_argument("--set", action="append", metavar="NAME=VALUE", default=None,
+                        help="override a law parameter or give an extra input (phi, alpha); repeatable")
+
+
+def law_and_values(args):
+    """(law, values) from --law/--params/--set; a disagreement between --law and the fit is an error."""
+    values = {}
+    law_name = args.law
+    if args.params:
+        try:
+            fit = json.loads(Path(args.params).read_text())
+        except json.JSONDecodeError as exc:
+            raise UsageError(f"--params {args.params}: not valid JSON ({exc.msg}, line {exc.lineno})") from None
+        if not isinstance(fit, dict) or "law" not in fit or not isinstance(fit.get("params"), dict):
+            raise UsageError(f"--params {args.params}: expected a fit result with keys 'law' and 'params'")
+        if fit["law"] not in LAWS:
+            raise UsageError(f"--params {args.params}: unknown law {fit['law']!r}; allowed: {', '.join(sorted(LAWS))}")
+        if law_name is not None and law_name != fit["law"]:
+            raise UsageError(f"--law {law_name} disagrees with --params {args.params}, a fit of law {fit['law']!r}")
+        law_name = fit["law"]
+        values.update({k: float(v) for k, v in fit["params"].items()})
+    if law_name is None:
+        raise UsageError("give --law NAME or --params FIT.json")
+    values.update(dict(_assignment(item) for item in args.set or ()))
+    law = LAWS[law_name]
+    law.resolve(values)  # unknown names and missing extra inputs raise here, with the allowed names
+    return law, values
+
+
+def register(subparsers):
+    p = subparsers.add_parser("predict", help="continuum steady state and shear banding in plane shear",
+                              description=__doc__)
+    add_law_arguments(p)
+    p.add_argument("--I", type=float, required=True, help="imposed mean inertial number (> 0)")
+    p.add_argument("--C", type=float, required=True, help="cohesion number (>= 0)")
+    p.add_argument("--K", type=float, required=True, help="softness (> 0)")
+    p.add_argument("--L", type=float, default=100.0, help="cell period L = H in grain diameters (default 100)")
+    p.add_argument("--l", type=float, default=0.5, help="regularisation length l = A d (default 0.5)")
+    p.add_argument("--elements", type=int, default=None,
+                   help=f"P1 elements over the period (default: h <= mesh_spacing_bound, at least 400, at most {MAX_ELEMENTS})")
+    p.add_argument("--start", choices=STARTS, default="auto", help="steady-solve starting point (default auto)")
+    p.add_argument("--out", metavar="DIR", help="write prediction.json, profile.csv and profile.png to DIR")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    law, values = law_and_values(args)
+    for name in ("I", "L", "l"):
+        if not (math.isfinite(getattr(args, name)) and getattr(args, name) > 0):
+            raise UsageError(f"--{name} = {getattr(args, name)} is out of range; allowed: --{name} > 0")
+    out = Path(args.out) if args.out else None
+    if out is not None and not out.is_dir():
+        raise UsageError(f"--out {out}: no such folder")
+    flow = flow_curve_from_law(law, args.C, args.K, values)
+    binodal = equal_area_stress(flow)
+    n = args.elements
+    if n is None:
+        n = min(max(400, math.ceil(args.L / mesh_spacing_bound(flow, binodal, args.l))), MAX_ELEMENTS)
+    started = time.perf_counter()
+    try:
+        state = solve_steady(flow, args.I, args.L, args.l, n_elements=n, start=args.start)
+    except ConvergenceError as exc:
+        raise UsageError(f"{exc} (law {flow.label}, I = {args.I:g}, L = {args.L:g}, l = {args.l:g})") from None
+    wall = time.perf_counter() - started
+    p = state.profile
+    lever = None
+    if binodal is not None and binodal.I_lo < args.I < binodal.I_hi:
+        lever = lever_rule_delta_v(args.I, binodal.I_lo, binodal.I_hi)
+    summary = {
+        "law": law.name, "params": law.resolve(values), "I": args.I, "C": args.C, "K": args.K,
+        "X": args.C * math.sqrt(args.K), "L": args.L, "l": args.l, "elements": n,
+        "mu_loc": float(flow.mu(args.I)), "instability_drive": float(instability_drive(flow, args.I)),
+        "critical_period": state.critical_period, "unstable": state.unstable,
+        "equal_area": None if binodal is None else {"mu": binodal.mu, "I_lo": binodal.I_lo, "I_hi": binodal.I_hi},
+        "lever_rule_delta_v": lever,
+        "mu": p.mu, "delta_v2": p.delta_v2, "delta_v": p.delta_v, "banded": p.banded,
+        "band_count": p.band_count, "band_width": p.band_width,
+        "start": state.start, "iterations": state.iterations, "pseudo_steps": state.pseudo_steps,
+        "final_residual": float(state.residuals[-1]) if state.residuals.size else None,
+    }
+    if out is not None:
+        record = dict(summary, profile={"y": p.y.tolist(), "v": p.v.tolist(), "I": p.I.tolist()},
+                      provenance=provenance(wall_time_s=wall))
+        atomic_write_json(out / "prediction.json", record)
+        rows = "\n".join(f"{y:.10g},{v:.10g},{i:.10g}" for y, v, i in zip(p.y, p.v, p.I))
+        atomic_write_text(out / "profile.csv", "y,v,I\n" + rows + "\n")
+        plot_profile(p, out / "profile.png", title=f"{flow.label}, I = {args.I:g}, L = {args.L:g}")
+    if args.json:
+        print(json.dumps(summary, indent=2, default=_plain))
+        return 0
+    _print_summary(summary, flow.label)
+    return 0
+
+
+def _plain(value):
+    if isinstance(value, (np.floating, np.integer)):
+        return value.item()
+    raise TypeError(f"{type(value).__name__} is not JSON serialisable")
+
+
+def _print_summary(s, label):
+    L_c = s["critical_period"]
+    print(f"{label}: X = C K^1/2 = {s['X']:.4g}, cell period L = H = {s['L']:g} d, l = {s['l']:g} d, "
+          f"{s['elements']} elements")
+    print(f"homogeneous flow at I = {s['I']:g}: mu_loc = {s['mu_loc']:.6g}, -I mu' = {s['instability_drive']:.4g}, "
+          f"L_c = {'inf' if math.isinf(L_c) else format(L_c, '.4g')} -> "
+          f"{'unstable' if s['unstable'] else 'linearly stable'}")
+    ea = s["equal_area"]
+    if ea is None:
+        print("equal-area rule: the flow curve is monotonic, no band can coexist")
+    else:
+        lever = "" if s["lever_rule_delta_v"] is None else f", lever-rule Delta v = {s['lever_rule_delta_v']:.4g}"
+        print(f"equal-area rule: mu* = {ea['mu']:.6g}, plateaus I_lo = {ea['I_lo']:.4g}, I_hi = {ea['I_hi']:.4g}{lever}")
+    state = (f"BANDED: {s['band_count']} band(s) of width {s['band_width']:.3g} d" if s["banded"]
+             else "homogeneous")
+    print(f"steady state ({s['start']} start, {s['iterations']} Newton iterations): mu = {s['mu']:.6g}, "
+          f"Delta v = {s['delta_v']:.4g} -> {state}")
