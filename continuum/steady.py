@@ -71,7 +71,7 @@ class _SteadyProblem:
     def residual(self, I, mu, I_old=None, dt=math.inf):
         """(R, c): the nodal residual of the fluidity equation and the constraint mismatch."""
         Iq = self.cell.basis.interpolate(I)
-        R = self.diffusion @ I + friction_excess.assemble(self.cell.basis, mu_loc=self.flow.mu(Iq.value),
+        R = self.diffusion @ I + friction_excess.assemble(self.cell.basis, mu_loc=self.flow.mu(np.asarray(Iq)),
                                                           mu=mu, I=Iq)
         if math.isfinite(dt):
             R = R + (self.t0 / dt) * (self.mass @ (I - I_old))
@@ -84,8 +84,8 @@ class _SteadyProblem:
 
     def jacobian(self, I, mu, dt=math.inf):
         Iq = self.cell.basis.interpolate(I)
-        tangent = friction_excess_tangent.assemble(self.cell.basis, mu_loc=self.flow.mu(Iq.value),
-                                                   dmu_loc=self.flow.dmu_dI(Iq.value), mu=mu, I=Iq)
+        tangent = friction_excess_tangent.assemble(self.cell.basis, mu_loc=self.flow.mu(np.asarray(Iq)),
+                                                   dmu_loc=self.flow.dmu_dI(np.asarray(Iq)), mu=mu, I=Iq)
         A = self.diffusion + tangent
         if math.isfinite(dt):
             A = A + (self.t0 / dt) * self.mass

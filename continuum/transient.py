@@ -72,7 +72,7 @@ class _TransientProblem:
     def _fields(self, w, tau, g):
         b, b0 = self.cell.basis, self.cell.basis_p0
         wq, tq, gq = b.interpolate(w), b0.interpolate(tau), b.interpolate(g)
-        I = gq.value * tq.value
+        I = np.asarray(gq) * np.asarray(tq)
         return wq, tq, gq, self.flow.mu(I), self.flow.dmu_dI(I)
 
     def residual(self, x, x_old, dt):
@@ -90,7 +90,7 @@ class _TransientProblem:
         w, tau, g = self.split(x)
         _, tq, gq, mu_loc, dmu = self._fields(w, tau, g)
         b, b0 = self.cell.basis, self.cell.basis_p0
-        t, gv = tq.value, gq.value
+        t, gv = np.asarray(tq), np.asarray(gq)
         scale = sp.diags(1.0 / np.concatenate([self.cell.weights, self.weights_p0, self.cell.weights]))
         J = sp.bmat([
             [(self.rho_b / dt) * self.mass, self.divergence, None],
