@@ -9,7 +9,7 @@ import importlib
 import sys
 
 # Sub-command modules, in the order `cohesive --help` lists them.
-COMMANDS = ("laws", "fit", "compare", "predict", "bandmap")
+COMMANDS = ("laws", "fit", "compare", "predict", "bandmap", "sweep")
 
 
 class UsageError(Exception):

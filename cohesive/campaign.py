@@ -1,0 +1,149 @@
+"""A DEM campaign: the points (I, C, K) and run settings read from a TOML spec.
+
+    # campaign.toml
+    [run]                 # settings shared by every point (all optional; these are the defaults)
+    N = 2000
+    strain = 10.0
+    seed = 0
+    e = 0.5
+    mu_p = 0.5
+
+    [[grid]]              # a Cartesian product; several [[grid]] tables add up
+    I = [0.01, 0.05, 0.1]
+    C = [0, 10, 20]
+    K = [1e-3]
+
+    [[points]]            # single points; each may override run settings
+    I = 0.01
+    C = 20
+    K = 1e-4
+    strain = 20
+
+Every point has its own folder, named from its parameters, so that a campaign is idempotent: a point
+whose folder holds a result is done, one whose folder holds a checkpoint resumes from it.
+"""
+from __future__ import annotations
+
+import itertools
+import tomllib
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+
+RUN_DEFAULTS = dict(N=2000, strain=10.0, seed=0, e=0.5, mu_p=0.5)
+_POINT_KEYS = ("I", "C", "K")
+_INTEGER = ("N", "seed")
+
+
+@dataclass(frozen=True)
+class RunPoint:
+    """One DEM run of a campaign."""
+
+    I: float
+    C: float
+    K: float
+    N: int
+    strain: float
+    seed: int
+    e: float
+    mu_p: float
+
+    @property
+    def folder(self) -> str:
+        """A folder name that identifies the run: I0.01_C20_K0.0001_N2000_seed0."""
+        return f"I{self.I:.6g}_C{self.C:.6g}_K{self.K:.6g}_N{self.N}_seed{self.seed}"
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class Campaign:
+    """The points of a campaign, in spec order, without duplicates."""
+
+    points: tuple[RunPoint, ...]
+    source: str
+
+
+def _number(where, key, value):
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ValueError(f"{where}: {key} = {value!r} is not a number")
+    if key in _INTEGER:
+        if float(value) != int(value):
+            raise ValueError(f"{where}: {key} = {value!r} must be a whole number")
+        return int(value)
+    return float(value)
+
+
+def _settings(where, table, base):
+    unknown = sorted(set(table) - set(RUN_DEFAULTS) - set(_POINT_KEYS))
+    if unknown:
+        raise ValueError(f"{where}: unknown key(s) {unknown}; allowed: {sorted(RUN_DEFAULTS) + list(_POINT_KEYS)}")
+    out = dict(base)
+    out.update({k: _number(where, k, v) for k, v in table.items() if k in RUN_DEFAULTS})
+    return out
+
+
+def parse_campaign(text: str, source: str = "spec") -> Campaign:
+    """Read a campaign from TOML text; errors name the source, the table and the key."""
+    try:
+        spec = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"{source}: not valid TOML: {exc}") from None
+    unknown = sorted(set(spec) - {"run", "grid", "points"})
+    if unknown:
+        raise ValueError(f"{source}: unknown table(s) {unknown}; allowed: run, grid, points")
+    run = spec.get("run", {})
+    if set(run) & set(_POINT_KEYS):
+        raise ValueError(f"{source}: [run] holds settings only; put I, C, K in [[grid]] or [[points]]")
+    base = _settings(f"{source} [run]", run, RUN_DEFAULTS)
+    points = []
+    grids = spec.get("grid", [])
+    grids = [grids] if isinstance(grids, dict) else grids
+    for n, grid in enumerate(grids):
+        where = f"{source} [[grid]] #{n + 1}"
+        settings = _settings(where, grid, base)
+        axes = []
+        for key in _POINT_KEYS:
+            if key not in grid:
+                raise ValueError(f"{where}: missing {key} (a list of values)")
+            values = grid[key] if isinstance(grid[key], list) else [grid[key]]
+            if not values:
+                raise ValueError(f"{where}: {key} is an empty list")
+            axes.append([_number(where, key, v) for v in values])
+        for I, C, K in itertools.product(*axes):
+            points.append(RunPoint(I=I, C=C, K=K, **settings))
+    for n, point in enumerate(spec.get("points", [])):
+        where = f"{source} [[points]] #{n + 1}"
+        missing = [k for k in _POINT_KEYS if k not in point]
+        if missing:
+            raise ValueError(f"{where}: missing {missing}")
+        settings = _settings(where, point, base)
+        points.append(RunPoint(**{k: _number(where, k, point[k]) for k in _POINT_KEYS}, **settings))
+    if not points:
+        raise ValueError(f"{source}: the campaign has no points; add a [[grid]] or [[points]] table")
+    unique = tuple(dict.fromkeys(points))
+    for p in unique:
+        _check_point(source, p)
+    return Campaign(points=unique, source=source)
+
+
+def _check_point(source, p: RunPoint):
+    checks = [("I", p.I > 0, "I > 0"), ("C", p.C >= 0, "C >= 0"), ("K", p.K > 0, "K > 0"),
+              ("N", p.N > 0, "N > 0"), ("strain", p.strain > 0, "strain > 0"),
+              ("e", 0 < p.e <= 1, "0 < e <= 1"), ("mu_p", p.mu_p >= 0, "mu_p >= 0")]
+    for name, ok, allowed in checks:
+        if not ok:
+            raise ValueError(f"{source}: point {p.folder}: {name} = {getattr(p, name)!r} is out of range; "
+                             f"allowed: {allowed}")
+
+
+def load_campaign(path) -> Campaign:
+    path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"campaign spec not found: {path}")
+    return parse_campaign(path.read_text(), source=str(path))
+
+
+def with_settings(campaign: Campaign, **settings) -> Campaign:
+    """The same points with some run settings replaced (e.g. a smaller N for a quick look)."""
+    return Campaign(points=tuple(replace(p, **settings) for p in campaign.points), source=campaign.source)
