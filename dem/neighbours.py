@@ -9,10 +9,12 @@ tangential history moves to the new list by a merge on keys, and every touching 
 list is counted as a lost contact (it must stay 0: a lost contact means the skin or the seam is wrong).
 
 Rebuild criterion (dem.md 1.5 item 6, inferred there and re-derived here): a pair absent from the list had
-gap > skin at the build; its distance changes by at most 2 max|u| + (|gamma| + |eps|) r for the non-affine
-displacements u since the build, the shear strain gamma = (shift moved)/H_build and the dilation
-eps = H/H_build - 1.  Since r - (d_i + d_j)/2 grows faster than that, the closest case is r = r_list, hence
-rebuild when 2 max|u| + (|gamma| + |eps|) r_list >= skin.
+gap > skin at the build.  Since then each grain moved by the affine map of the cell (x shifted by
+Delta delta (y/H_b - 1/2), y scaled by H/H_b) plus a non-affine part u_i (Lees-Edwards minimum image).
+A pair distance r changes by at most |u_i - u_j| + (|gamma| + |eps|) r, with gamma = Delta delta/H_b the
+strain and eps = H/H_b - 1 the dilation since the build; |u_i - u_j| is bounded by the diagonal s of the
+bounding box of all u (blind to a uniform drift of the cell).  The gap grows faster with r than that bound,
+so the closest call is r = r_list = d_max + skin, hence: rebuild when s + (|gamma| + |eps|) r_list >= skin.
 """
 from __future__ import annotations
 

@@ -42,7 +42,7 @@ def run_steps(nsteps, grains, pairs, box, consts, stress, sums):
     npair = pair_i.size
     half_dt2 = 0.5 * dt * dt
     chunk_contact = np.zeros((NCHUNK, 5))   # sxx, sxy, syx, syy, contacts
-    chunk_grain = np.zeros((NCHUNK, 6))     # kinetic sxx, sxy, syy; max |u|^2; seam momentum; crossings
+    chunk_grain = np.zeros((NCHUNK, 9))     # kinetic sxx, sxy, syy; seam momentum; crossings; u bounding box
     width = box[0]
     height = box[1]
     shift = box[3]
@@ -100,7 +100,8 @@ def run_steps(nsteps, grains, pairs, box, consts, stress, sums):
         # 4. gather, correct, seam remap, x wrap, non-affine displacement, kinetic stress
         for c in prange(NCHUNK):
             kxx = kxy = kyy = 0.0
-            umax = 0.0
+            ux_lo = uy_lo = np.inf
+            ux_hi = uy_hi = -np.inf
             momentum = 0.0
             crossed = 0.0
             for i in range(n * c // NCHUNK, n * (c + 1) // NCHUNK):
@@ -127,9 +128,12 @@ def run_steps(nsteps, grains, pairs, box, consts, stress, sums):
                 x, _mx = wrap_into(gp[i, 0, 0], width)
                 gp[i, 0, 0] = x
                 ux, uy, _mu = minimum_image(
-                    x - build_pos[i, 0] - build_shift * build_pos[i, 1] / build_height,
+                    x - build_pos[i, 0] - build_shift * (build_pos[i, 1] / build_height - 0.5),
                     y - build_pos[i, 1] * height / build_height, width, height, shift)
-                umax = max(umax, ux * ux + uy * uy)
+                ux_lo = min(ux_lo, ux)
+                ux_hi = max(ux_hi, ux)
+                uy_lo = min(uy_lo, uy)
+                uy_hi = max(uy_hi, uy)
                 vx = gp[i, 1, 0] / dt - gdot * (y - 0.5 * height)
                 vy = gp[i, 1, 1] / dt
                 kxx += mass[i] * vx * vx
@@ -138,21 +142,25 @@ def run_steps(nsteps, grains, pairs, box, consts, stress, sums):
             chunk_grain[c, 0] = kxx
             chunk_grain[c, 1] = kxy
             chunk_grain[c, 2] = kyy
-            chunk_grain[c, 3] = umax
-            chunk_grain[c, 4] = momentum
-            chunk_grain[c, 5] = crossed
+            chunk_grain[c, 3] = momentum
+            chunk_grain[c, 4] = crossed
+            chunk_grain[c, 5] = ux_lo
+            chunk_grain[c, 6] = ux_hi
+            chunk_grain[c, 7] = uy_lo
+            chunk_grain[c, 8] = uy_hi
         # 5. stress of the step (chunk order fixed), pressure for the next step, rebuild criterion
         area = width * height
         s = np.zeros(5)
-        g = np.zeros(6)
+        g = np.zeros(5)
+        u_box = np.array([np.inf, -np.inf, np.inf, -np.inf])
         for c in range(NCHUNK):
             for q in range(5):
                 s[q] += chunk_contact[c, q]
-            for q in range(3):
                 g[q] += chunk_grain[c, q]
-            g[3] = max(g[3], chunk_grain[c, 3])
-            g[4] += chunk_grain[c, 4]
-            g[5] += chunk_grain[c, 5]
+            u_box[0] = min(u_box[0], chunk_grain[c, 5])
+            u_box[1] = max(u_box[1], chunk_grain[c, 6])
+            u_box[2] = min(u_box[2], chunk_grain[c, 7])
+            u_box[3] = max(u_box[3], chunk_grain[c, 8])
         stress[0, 0] = (s[0] + g[0]) / area
         stress[0, 1] = (s[1] + g[1]) / area
         stress[1, 0] = (s[2] + g[1]) / area
@@ -166,12 +174,13 @@ def run_steps(nsteps, grains, pairs, box, consts, stress, sums):
         sums[5] += s[4]
         sums[6] += 1.0
         box[7] += gdot * dt
-        box[8] += g[4]
-        box[9] += g[5]
+        box[8] += g[3]
+        box[9] += g[4]
         box[2] = height_rate
         done += 1
         strain_since_build = abs(build_shift) / build_height + abs(height / build_height - 1.0)
-        if 2.0 * math.sqrt(g[3]) + strain_since_build * r_list >= skin:
+        spread = math.sqrt((u_box[1] - u_box[0]) ** 2 + (u_box[3] - u_box[2]) ** 2)
+        if spread + strain_since_build * r_list >= skin:
             box[10] = 1.0
             break
     box[1] = height

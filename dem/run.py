@@ -1,0 +1,395 @@
+"""A plane-shear run as a product: `run_shear(I, C, K, ...)` -> steady averages with errors, profile, files.
+
+Run loop (one iteration per sample, `sample_strain` of shear):
+
+ 1. advance the engine by `steps_per_sample` steps (dem.plane_shear.advance), in the barostat of the
+    current stage;
+ 2. record a sample: the chunk means of P, tau, H, Z (phi = grain area/(L_x <H>)), mu = tau/P (NaN while
+    P = 0 in the loose start), and at the sample instant the kinetic energy, the cumulative rebuilds,
+    lost contacts and the largest overlap; bin the grains' mass and x momentum in y/H (dem.profile);
+ 3. blow-up check (non-finite state, overlap above MAX_OVERLAP d, phi outside PHI_RANGE): raise
+    RunAborted naming the likely cause, before any checkpoint, so the last checkpoint stays good;
+ 4. triggered actions: switch from the compaction stage to the seed's barostat the first time P >= P0;
+    checkpoint when `checkpoint_every_s` of wall time have passed; report progress to `on_sample`.
+
+Preparation: grains are placed without contact at solid fraction ~0.6 (dem.prepare).  The seed's barostat,
+eta_b = 20 P0 t_i/d, caps the compaction speed at |dH/dt| <= P0/eta_b = 0.05 d/t_i, which takes ~300 t_i
+for a cell 50 d tall.  The run therefore starts in a *compaction stage* with eta_b = `compaction_eta_b`
+(1 P0 t_i/d by default), shear applied, until the measured pressure first reaches P0; from then on the
+seed's eta_b acts.  The seed reports that eta_b does not significantly affect the flow; the steady window is
+searched only in the second stage (dem.steady.steady_window).
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import numba
+import pandas as pd
+from numba import njit
+
+from rheology.domain import check_in_interval, check_nonnegative, check_positive
+from rheology.numbers import cohesion_energy_number, inertial_number
+from rheology.provenance import atomic_write_csv, atomic_write_json, atomic_write_parquet, provenance
+
+from . import observables
+from .boundary import minimum_image
+from .checkpoint import check_compatible, load_checkpoint, save_checkpoint
+from .params import ShearParams
+from .plane_shear import advance, prepare
+from .profile import bin_momentum, default_bins, window_profile
+from .steady import block_mean, steady_window
+
+MAX_OVERLAP = 0.5  # d: a larger overlap means the contact integration has failed
+PHI_RANGE = (0.25, 0.95)  # solid fractions outside: the cell exploded or collapsed
+K_MAX = 0.1  # softness above which grains are too soft for the seed's rigid-grain rheology
+COLUMNS = ("sample", "step", "strain", "time", "stage", "P", "tau", "mu", "H", "phi", "Z", "kinetic_energy",
+           "rebuilds", "lost_contacts", "max_overlap")
+AVERAGED = ("mu", "P", "tau", "phi", "Z", "H", "kinetic_energy")
+CHECKPOINT = "checkpoint.npz"
+
+
+class RunAborted(RuntimeError):
+    """The run blew up; the message names what was seen and its likely cause."""
+
+
+def minimum_grains(polydispersity=0.2, skin=0.3):
+    """Smallest N whose cell (width N^(1/2) d, height at phi <= 0.9) is 3 pair-list ranges tall, so that
+    the neighbour grid holds 3 cells per side, and at least 100 (10 grains per side)."""
+    r_list = 2 * (1 + polydispersity) / 2 + skin
+    grain_area = math.pi / 4 * (1 + polydispersity**2 / 3)
+    return max(100, math.ceil((3 * r_list * 0.9 / grain_area) ** 2))
+
+
+@dataclass(frozen=True)
+class RunInputs:
+    """What the user chooses; checked on construction (ValueError naming the parameter and range)."""
+
+    I: float  # imposed inertial number, > 0
+    C: float  # cohesion number, >= 0
+    K: float  # softness, in (0, 0.1]
+    N: int = 10000  # number of grains
+    strain: float = 10.0  # total shear strain to run
+    e: float = 0.5  # restitution coefficient, in (0, 1]
+    mu_p: float = 0.5  # grain friction coefficient
+    seed: int = 0  # seed of the placement
+    polydispersity: float = 0.2  # diameters uniform in [1 - p, 1 + p]
+    sample_strain: float = 0.01  # shear strain between samples
+    n_bins: int = 0  # bins of the velocity profile (0: dem.profile.default_bins(N))
+    compaction_eta_b: float = 1.0  # barostat viscosity of the compaction stage (P0 t_i/d)
+
+    def __post_init__(self):
+        check_positive("I", self.I)
+        check_nonnegative("C", self.C)
+        check_in_interval("K", self.K, 0.0, K_MAX, low_open=True)
+        check_in_interval("e", self.e, 0.0, 1.0, low_open=True)
+        check_nonnegative("mu_p", self.mu_p)
+        check_positive("strain", self.strain)
+        check_positive("sample_strain", self.sample_strain)
+        check_positive("compaction_eta_b", self.compaction_eta_b)
+        check_nonnegative("n_bins", self.n_bins)
+        n_min = minimum_grains(self.polydispersity)
+        if int(self.N) != self.N or self.N < n_min:
+            raise ValueError(f"N = {self.N!r} is out of range; allowed: an integer N >= {n_min} "
+                             f"(fewer grains do not fill a Lees-Edwards cell 3 pair-list ranges tall)")
+        object.__setattr__(self, "N", int(self.N))
+        object.__setattr__(self, "seed", int(self.seed))
+        object.__setattr__(self, "n_bins", int(self.n_bins) or default_bins(self.N))
+
+    def identity(self):
+        """The inputs that define the trajectory (all but the target strain): a resume must match them."""
+        return {k: v for k, v in dataclasses.asdict(self).items() if k != "strain"}
+
+
+@njit(cache=True)
+def _max_overlap(gp, radius, pair_i, pair_j, touching, width, height, shift):
+    largest = 0.0
+    for p in range(pair_i.size):
+        if touching[p]:
+            i, j = pair_i[p], pair_j[p]
+            dx, dy, _n = minimum_image(gp[i, 0, 0] - gp[j, 0, 0], gp[i, 0, 1] - gp[j, 0, 1], width, height, shift)
+            largest = max(largest, radius[i] + radius[j] - math.sqrt(dx * dx + dy * dy))
+    return largest
+
+
+def max_overlap(state):
+    """Largest overlap delta = (d_i + d_j)/2 - r among the pairs touching in the last force pass (d)."""
+    return float(_max_overlap(state.gear_pos, 0.5 * state.diameter, state.pair_i, state.pair_j,
+                              state.pair_touching, state.width, state.height, state.shift))
+
+
+def blow_up(inputs, row, state):
+    """None if the sample is sane, else a one-line diagnosis naming the likely cause."""
+    where = f"at strain {row['strain']:.3g} (step {row['step']})"
+    soft = f"K = {inputs.K:g} (overlaps ~ K d under P0), C K = {inputs.C * inputs.K:g} (bond overlap in d)"
+    if not (np.isfinite(state.gear_pos).all() and all(np.isfinite(row[c]) for c in ("P", "tau", "H"))):
+        return f"the state became NaN/inf {where}: the integration diverged; likely cause: {soft}"
+    if row["max_overlap"] > MAX_OVERLAP:
+        return (f"overlap {row['max_overlap']:.3g} d > {MAX_OVERLAP} d {where}: grains pass through each other; "
+                f"likely cause: {soft} too large")
+    if row["phi"] > PHI_RANGE[1]:
+        return (f"the cell collapsed {where}: phi = {row['phi']:.3g} > {PHI_RANGE[1]}; likely cause: {soft}"
+                f" too large")
+    if row["phi"] < PHI_RANGE[0]:
+        return (f"the cell exploded {where}: phi = {row['phi']:.3g} < {PHI_RANGE[0]}, H = {row['H']:.3g} d; "
+                f"likely cause: I = {inputs.I:g} too large for a dense flow (a granular gas), or an unstable "
+                f"pressure control")
+    return None
+
+
+class ShearRun:
+    """A run in progress: inputs, engine params and state, accumulated samples, and its own progress."""
+
+    def __init__(self, inputs, state, accumulators, progress, out=None):
+        self.inputs = inputs
+        self.params = ShearParams.from_numbers(inputs.I, inputs.C, inputs.K, N=inputs.N, e=inputs.e,
+                                               mu_p=inputs.mu_p, seed=inputs.seed,
+                                               polydispersity=inputs.polydispersity)
+        self.compaction = dataclasses.replace(self.params, eta_b=inputs.compaction_eta_b)
+        self.state = state
+        self.rows = {c: list(accumulators.get(c, ())) for c in COLUMNS}
+        self.profile_mass = list(accumulators.get("profile_mass", ()))
+        self.profile_momentum = list(accumulators.get("profile_momentum", ()))
+        self.progress = progress
+        self.out = None if out is None else Path(out)
+        self._clock = time.monotonic()
+        self._last_checkpoint = self._clock
+
+    @classmethod
+    def start(cls, inputs, out=None):
+        """A fresh run (dem.prepare); `out` is the folder for checkpoints and results (None: in memory)."""
+        if out is not None and (Path(out) / CHECKPOINT).exists():
+            raise ValueError(f"{out} already holds a run ({CHECKPOINT}); resume it or choose another folder")
+        progress = {"samples": 0, "stage": "compaction", "wall_time_s": 0.0, "checkpoints": 0, "sessions": 1}
+        return cls(inputs, prepare(ShearParams.from_numbers(
+            inputs.I, inputs.C, inputs.K, N=inputs.N, e=inputs.e, mu_p=inputs.mu_p, seed=inputs.seed,
+            polydispersity=inputs.polydispersity)), {}, progress, out)
+
+    @classmethod
+    def resume(cls, out, *, strain=None, expect=None):
+        """Continue the run saved in folder `out`, optionally to a new target `strain`.  `expect`, a
+        RunInputs, must then define the same trajectory (CheckpointError otherwise)."""
+        path = Path(out) / CHECKPOINT
+        saved = load_checkpoint(path)
+        inputs = RunInputs(**{**saved.params, "strain": strain if strain is not None else saved.progress["strain"]})
+        if expect is not None:
+            check_compatible(path, saved.params, expect.identity())
+        progress = dict(saved.progress, sessions=saved.progress["sessions"] + 1)
+        return cls(inputs, saved.state, saved.accumulators, progress, out)
+
+    @property
+    def steps_per_sample(self):
+        return max(1, round(self.inputs.sample_strain / (self.params.shear_rate * self.params.dt)))
+
+    @property
+    def total_samples(self):
+        return math.ceil(self.inputs.strain / (self.params.shear_rate * self.params.dt * self.steps_per_sample))
+
+    @property
+    def done(self):
+        return self.progress["samples"] >= self.total_samples
+
+    def wall_time(self):
+        return self.progress["wall_time_s"] + time.monotonic() - self._clock
+
+    def run_sample(self):
+        """Steps 1-3 of the run loop; returns the sample's row."""
+        shearing = self.progress["stage"] == "shear"
+        chunk = advance(self.state, self.params if shearing else self.compaction, self.steps_per_sample)
+        state = self.state
+        area = float(np.sum(np.pi * state.diameter**2 / 4.0))
+        row = {"sample": self.progress["samples"], "step": state.step, "strain": state.strain,
+               "time": state.time, "stage": int(shearing), "P": chunk.pressure, "tau": chunk.shear_stress,
+               "mu": chunk.shear_stress / chunk.pressure if chunk.pressure > 0 else math.nan,
+               "H": chunk.height, "phi": area / (state.width * chunk.height), "Z": chunk.coordination,
+               "kinetic_energy": observables.kinetic_energy(state, self.params), "rebuilds": state.rebuilds,
+               "lost_contacts": state.lost_contacts, "max_overlap": max_overlap(state)}
+        diagnosis = blow_up(self.inputs, row, state)
+        if diagnosis is not None:
+            kept = " ; the last good checkpoint is kept" if self.out and (self.out / CHECKPOINT).exists() else ""
+            raise RunAborted(diagnosis + kept)
+        for c in COLUMNS:
+            self.rows[c].append(row[c])
+        y = observables.positions(state)[:, 1]
+        vx = observables.velocities(state, self.params)[:, 0]
+        mass, momentum = bin_momentum(y, vx, state.mass, state.height, self.inputs.n_bins)
+        self.profile_mass.append(mass)
+        self.profile_momentum.append(momentum)
+        self.progress["samples"] += 1
+        if not shearing and chunk.pressure >= self.params.P0:
+            self.progress["stage"] = "shear"
+        return row
+
+    def accumulators(self):
+        acc = {c: np.asarray(self.rows[c], dtype=float) for c in COLUMNS}
+        shape = (0, self.inputs.n_bins)
+        acc["profile_mass"] = np.asarray(self.profile_mass, dtype=float).reshape(-1, self.inputs.n_bins) \
+            if self.profile_mass else np.zeros(shape)
+        acc["profile_momentum"] = np.asarray(self.profile_momentum, dtype=float).reshape(-1, self.inputs.n_bins) \
+            if self.profile_momentum else np.zeros(shape)
+        return acc
+
+    def save_checkpoint(self):
+        """Write the checkpoint now (atomically) and restart the wall-clock trigger."""
+        if self.out is None:
+            raise ValueError("this run has no output folder (out=None); nothing to checkpoint into")
+        self.progress["checkpoints"] += 1
+        progress = dict(self.progress, wall_time_s=self.wall_time(), strain=self.inputs.strain)
+        save_checkpoint(self.out / CHECKPOINT, self.state, params=self.inputs.identity(),
+                        accumulators=self.accumulators(), progress=progress)
+        self._last_checkpoint = time.monotonic()
+
+    def run(self, *, checkpoint_every_s=180.0, on_sample=None, max_samples=None):
+        """Run the loop until the target strain (or `max_samples` more samples); checkpoint at the end."""
+        check_nonnegative("checkpoint_every_s", checkpoint_every_s)
+        taken = 0
+        while not self.done and (max_samples is None or taken < max_samples):
+            row = self.run_sample()
+            taken += 1
+            if self.out is not None and time.monotonic() - self._last_checkpoint >= checkpoint_every_s:
+                self.save_checkpoint()
+            if on_sample is not None:
+                on_sample(self, row)
+        if self.out is not None:
+            self.save_checkpoint()
+        return self
+
+    def timeseries(self):
+        frame = pd.DataFrame({c: np.asarray(self.rows[c]) for c in COLUMNS})
+        for c in ("sample", "step", "stage", "rebuilds", "lost_contacts"):
+            frame[c] = frame[c].astype(np.int64)
+        return frame
+
+    def result(self):
+        """Analyse the samples: steady window, averages with errors, profile, homogeneity."""
+        return ShearResult.from_run(self)
+
+
+@dataclass
+class ShearResult:
+    """The measured steady state of a run and where it came from."""
+
+    inputs: RunInputs  # what was asked for
+    physical: dict  # derived parameters: shear_rate, f0, k, dt, eta_b, alpha, width, steps_per_sample
+    timeseries: pd.DataFrame  # one row per sample (COLUMNS)
+    window: object  # dem.steady.SteadyWindow, indices into `timeseries`
+    averages: dict  # name -> dem.steady.BlockMean over the window (AVERAGED)
+    I: float  # measured inertial number gdot d (rho/<P>)^(1/2)
+    I_err: float  # its standard error, I/2 * P_err/<P>
+    W: float  # cohesion-energy number C K^(1/2)/I (independent of P, so the imposed numbers give it exactly)
+    profile: pd.DataFrame  # dem.profile.window_profile over the window
+    homogeneity: object  # dem.profile.Homogeneity
+    run: dict  # steps, samples, rebuilds, lost_contacts, wall time, checkpoints, sessions
+    provenance: dict  # rheology.provenance.provenance
+
+    @property
+    def steady(self):
+        return self.window.steady
+
+    @classmethod
+    def from_run(cls, run):
+        ts = run.timeseries()
+        first = int(np.searchsorted(ts["stage"].to_numpy(), 1))
+        if len(ts) - first < 8:
+            raise ValueError(f"run too short to analyse: {len(ts) - first} samples after the compaction stage "
+                             f"(at strain {run.state.strain:.3g}); continue it with a larger strain")
+        found = steady_window(ts.iloc[first:].reset_index(drop=True))
+        window = dataclasses.replace(found, start=first + found.start, stop=len(ts))
+        part = ts.iloc[window.start:]
+        averages = {name: block_mean(part[name].to_numpy()) for name in AVERAGED}
+        params, inputs = run.params, run.inputs
+        P = averages["P"]
+        I = float(inertial_number(params.shear_rate, P=P.mean))
+        acc = run.accumulators()
+        profile, homogeneity = window_profile(acc["profile_mass"][window.start:],
+                                              acc["profile_momentum"][window.start:], part["H"].to_numpy(),
+                                              params.shear_rate)
+        wall = run.wall_time()
+        record = {"steps": run.state.step, "samples": len(ts), "steps_per_sample": run.steps_per_sample,
+                  "rebuilds": run.state.rebuilds, "lost_contacts": run.state.lost_contacts,
+                  "wall_time_s": wall, "steps_per_s": None, "checkpoints": run.progress["checkpoints"],
+                  "sessions": run.progress["sessions"]}
+        physical = {"shear_rate": params.shear_rate, "f0": params.f0, "k": params.k, "dt": params.dt,
+                    "eta_b": params.eta_b, "compaction_eta_b": inputs.compaction_eta_b, "alpha": params.alpha,
+                    "width": params.width, "collision_time": params.collision_time}
+        return cls(inputs, physical, ts, window, averages, I, I * P.error / (2 * P.mean),
+                   float(cohesion_energy_number(inputs.I, inputs.C, inputs.K)), profile, homogeneity, record,
+                   provenance(seed=inputs.seed, threads=numba.get_num_threads(), wall_time_s=wall))
+
+    def to_dict(self):
+        """The content of result.json."""
+        ts, w = self.timeseries, self.window
+        return {
+            "status": "steady" if w.steady else "not steady",
+            "inputs": dataclasses.asdict(self.inputs), "physical": self.physical,
+            "steady_window": {"steady": w.steady, "reason": w.reason, "start_sample": w.start, "stop_sample": w.stop,
+                              "strain_start": float(ts["strain"].iloc[w.start]),
+                              "strain_stop": float(ts["strain"].iloc[-1]), "drift_sigma": w.drift_sigma},
+            "averages": {k: dataclasses.asdict(v) for k, v in self.averages.items()},
+            "I_measured": {"mean": self.I, "error": self.I_err}, "I_imposed": self.inputs.I, "W": self.W,
+            "homogeneity": dataclasses.asdict(self.homogeneity), "run": self.run, "provenance": self.provenance,
+        }
+
+    def table_row(self):
+        """One row in the schema of rheology.table (I is the measured inertial number)."""
+        a, h, i = self.averages, self.homogeneity, self.inputs
+        row = {"I": self.I, "I_err": self.I_err, "I_imposed": i.I, "C": i.C, "K": i.K,
+               "mu": a["mu"].mean, "mu_err": a["mu"].error, "P": a["P"].mean, "P_err": a["P"].error,
+               "phi": a["phi"].mean, "phi_err": a["phi"].error, "Z": a["Z"].mean, "Z_err": a["Z"].error,
+               "e": i.e, "alpha": self.physical["alpha"], "mu_p": i.mu_p, "W": self.W, "delta_v": h.delta_v,
+               "delta_v2": h.delta_v2, "homogeneous": h.homogeneous, "steady": self.window.steady, "N": i.N,
+               "strain": float(self.timeseries["strain"].iloc[-1]),
+               "strain_start": float(self.timeseries["strain"].iloc[self.window.start]), "seed": i.seed}
+        return pd.DataFrame([row])
+
+    def write(self, out):
+        """result.json, timeseries.parquet, profile.parquet and table_row.csv in folder `out`, atomically."""
+        out = Path(out)
+        atomic_write_parquet(out / "timeseries.parquet", self.timeseries)
+        atomic_write_parquet(out / "profile.parquet", self.profile)
+        atomic_write_csv(out / "table_row.csv", self.table_row())
+        atomic_write_json(out / "result.json", self.to_dict())
+
+
+def _finish(run, checkpoint_every_s, on_sample):
+    try:
+        run.run(checkpoint_every_s=checkpoint_every_s, on_sample=on_sample)
+    except RunAborted as exc:
+        if run.out is not None:
+            atomic_write_parquet(run.out / "timeseries.parquet", run.timeseries())
+            atomic_write_json(run.out / "result.json", {
+                "status": "aborted", "reason": str(exc), "inputs": dataclasses.asdict(run.inputs),
+                "provenance": provenance(seed=run.inputs.seed, threads=numba.get_num_threads(),
+                                         wall_time_s=run.wall_time())})
+        raise
+    result = run.result()
+    result.run["steps_per_s"] = None
+    if run.out is not None:
+        result.write(run.out)
+    return result
+
+
+def run_shear(I, C, K, *, N=10000, strain=10.0, e=0.5, mu_p=0.5, seed=0, out=None, polydispersity=0.2,
+              sample_strain=0.01, n_bins=0, compaction_eta_b=1.0, checkpoint_every_s=180.0, on_sample=None):
+    """Shear N grains at (I, C, K) to `strain`; return the :class:`ShearResult`.
+
+    With `out` (a folder, created if needed) the run checkpoints there every `checkpoint_every_s` seconds of
+    wall time and at the end, and writes result.json, timeseries.parquet, profile.parquet, table_row.csv.
+    `on_sample(run, row)` is called after every sample (the command line's progress bar).
+    Raises ValueError for bad inputs and RunAborted when the run blows up.
+    """
+    inputs = RunInputs(I=I, C=C, K=K, N=N, strain=strain, e=e, mu_p=mu_p, seed=seed,
+                       polydispersity=polydispersity, sample_strain=sample_strain, n_bins=n_bins,
+                       compaction_eta_b=compaction_eta_b)
+    if out is not None:
+        Path(out).mkdir(parents=True, exist_ok=True)
+    return _finish(ShearRun.start(inputs, out), checkpoint_every_s, on_sample)
+
+
+def resume_shear(out, *, strain=None, checkpoint_every_s=180.0, on_sample=None):
+    """Continue the run checkpointed in folder `out` (to `strain` if given, else to its own target)."""
+    return _finish(ShearRun.resume(out, strain=strain), checkpoint_every_s, on_sample)
