@@ -127,8 +127,8 @@ def mesh_spacing_bound(flow: FlowCurve, binodal: Binodal | None, l):
     return min(lengths) / 5.0
 
 
-def band_seed(cell, flow, binodal, I_mean, l):
-    """One tanh band of width f L at I_hi, centred at y = 0, on I_lo elsewhere (lever rule, rule 1.3)."""
+def band_seed(cell, flow, binodal, I_mean, l, centre=0.0):
+    """One tanh band of width f L at I_hi, centred at y = centre, on I_lo elsewhere (lever rule, rule 1.3)."""
     f = lever_fraction(I_mean, binodal.I_lo, binodal.I_hi)
     if not 0.0 < f < 1.0:
         raise ValueError(f"I = {I_mean:g} is out of range for a band; allowed: the binodal "
@@ -136,7 +136,8 @@ def band_seed(cell, flow, binodal, I_mean, l):
     slope = max(float(binodal.I_hi * flow.dmu_dI(binodal.I_hi)), 1e-12)
     width = max(l / math.sqrt(slope), 2.0 * cell.spacing)
     half = 0.5 * f * cell.period
-    shape = 0.5 * (np.tanh((cell.y + half) / width) - np.tanh((cell.y - half) / width))
+    y = (cell.y - centre + 0.5 * cell.period) % cell.period - 0.5 * cell.period  # periodic distance
+    shape = 0.5 * (np.tanh((y + half) / width) - np.tanh((y - half) / width))
     return binodal.I_lo + (binodal.I_hi - binodal.I_lo) * shape
 
 
@@ -148,13 +149,15 @@ def noise_seed(cell, I_mean, perturbation, seed):
 
 
 def solve_steady(flow: FlowCurve, I_mean, period, l, *, n_elements=800, start="auto", t0=1.0, tol=1e-10,
-                 max_steps=2000, max_newton=12, perturbation=1e-3, seed=0) -> SteadyState:
+                 max_steps=2000, max_newton=12, perturbation=1e-3, seed=0,
+                 band_centre=0.0) -> SteadyState:
     """Steady shear profile of the Lees-Edwards cell of period L = `period` (= the cell height H).
 
     flow : the local flow curve mu_loc(I) at the run's C and K;  I_mean : imposed mean inertial number
     l : regularisation length (= A d);  n_elements : P1 elements over one period
     start : "auto", "band" or "noise" (module docstring);  t0 : fluidity relaxation time (pseudo-time unit)
     tol : on the pointwise steady residual;  perturbation, seed : the seeded noise of the "noise" start
+    band_centre : where the "band" start puts its band (the band position is a neutral mode)
     Raises ConvergenceError if max_steps pseudo-time steps do not reach tol, or dt collapses.
     """
     check_positive("I_mean", I_mean)
@@ -177,7 +180,7 @@ def solve_steady(flow: FlowCurve, I_mean, period, l, *, n_elements=800, start="a
     if start == "band":
         if binodal is None:
             raise ValueError(f"start = 'band' needs a shear-weakening flow curve; {flow.label} is monotonic")
-        I, mu, steps, iterations = _continuation(problem, band_seed(cell, flow, binodal, I_mean, l),
+        I, mu, steps, iterations = _continuation(problem, band_seed(cell, flow, binodal, I_mean, l, band_centre),
                                                  binodal.mu, math.inf, 10.0 * t0, tol, max_steps,
                                                  max_newton, residuals)
         contrast = (I.max() - I.min()) / I_mean
