@@ -101,14 +101,13 @@ class _TransientProblem:
         ], format="csc")
         return (scale @ J).tocsc()
 
-    def shear_rate_at_nodes(self, w):
-        """I at the nodes: the mean of I_mean + w' over the two adjacent elements."""
+    def shear_rate_at_nodes(self, tau, g):
+        """I = g tau at the nodes, tau averaged over the two adjacent elements (>= 0 since g >= 0)."""
         dofs = self.cell.basis.element_dofs
-        slope = self.I_mean + (w[dofs[1]] - w[dofs[0]]) / self.cell.spacing
-        nodal = np.zeros(self.n)
-        np.add.at(nodal, dofs[0], 0.5 * slope)
-        np.add.at(nodal, dofs[1], 0.5 * slope)
-        return nodal
+        nodal_tau = np.zeros(self.n)
+        np.add.at(nodal_tau, dofs[0], 0.5 * tau)
+        np.add.at(nodal_tau, dofs[1], 0.5 * tau)
+        return g * nodal_tau
 
 
 def solve_transient(flow: FlowCurve, I_mean, period, l, *, n_elements=400, t_end=2000.0, t0=1.0,
@@ -160,7 +159,7 @@ def solve_transient(flow: FlowCurve, I_mean, period, l, *, n_elements=400, t_end
         if used <= 4:
             dt = min(dt * growth, dt_max)
     w, tau, g = problem.split(x)
-    I_nodes = problem.shear_rate_at_nodes(w)
+    I_nodes = problem.shear_rate_at_nodes(tau, g)
     profile = shear_profile(cell.y, I_mean * cell.y + w, I_nodes, float(tau.mean()), I_mean, period, l)
     return TransientRun(np.array(times), np.array(dvs), np.array(mus), np.array(momenta), profile, steps,
                         iterations, np.array(residuals), reached_steady)

@@ -1,0 +1,67 @@
+"""Transients of model A (momentum, kinematics, fluidity): steady limit, conservation, positivity."""
+import math
+
+import numpy as np
+import pytest
+
+from continuum import ConvergenceError, example_flow_curve, flow_curve_from_law, solve_steady, solve_transient
+from rheology.laws import LAWS
+
+
+@pytest.fixture(scope="module")
+def banded_run():
+    return solve_transient(example_flow_curve(), 0.04, 40.0, 1.0, n_elements=400, t_end=20000.0)
+
+
+def test_transient_and_steady_agree_at_steady_state(banded_run):
+    steady = solve_steady(example_flow_curve(), 0.04, 40.0, 1.0, n_elements=400).profile
+    run = banded_run
+    assert run.reached_steady
+    assert run.profile.banded and run.profile.band_count == 1
+    assert run.profile.mu == pytest.approx(steady.mu, abs=1e-4)
+    assert run.profile.delta_v == pytest.approx(steady.delta_v, abs=1e-3)
+    # the band grew from the seeded noise: the metric started near zero
+    assert run.delta_v[0] < 1e-2 and run.delta_v[-1] > 0.3
+
+
+def test_transient_conserves_momentum_and_keeps_fluidity_nonnegative(banded_run):
+    assert np.abs(banded_run.momentum).max() < 1e-12
+    assert (banded_run.profile.fluidity >= 0).all() and (banded_run.profile.I >= 0).all()
+    assert np.isfinite(banded_run.residuals).all()
+    assert banded_run.iterations >= banded_run.steps > 10
+
+
+def test_noise_decays_on_a_stable_branch():
+    run = solve_transient(example_flow_curve(), 0.2, 40.0, 1.0, n_elements=200, t_end=5000.0)
+    assert run.reached_steady
+    assert run.profile.delta_v2 < 1e-10
+    assert run.profile.mu == pytest.approx((0.26 + 0.2) * (1 + 0.02 / 0.21), abs=1e-8)
+
+
+def test_transient_below_the_critical_period_stays_homogeneous():
+    L = 0.9 * 10 * math.pi  # L_c = 10 pi at I = 0.04, l = 1
+    run = solve_transient(example_flow_curve(), 0.04, L, 1.0, n_elements=int(L / 0.1), t_end=5000.0)
+    assert run.profile.delta_v < 1e-5 and not run.profile.banded
+
+
+def test_jammed_band_in_a_transient_has_no_nan():
+    flow = flow_curve_from_law(LAWS["macaulay"], 20.0, 1e-3)
+    run = solve_transient(flow, 0.01, 40.0, 0.5, n_elements=450, t_end=20000.0)
+    p = run.profile
+    assert p.banded and np.isfinite(p.v).all() and np.isfinite(run.mu).all()
+    assert (p.fluidity >= 0).all() and p.fluidity.min() < 1e-12 * p.fluidity.max()  # a rigid part
+    steady = solve_steady(flow, 0.01, 40.0, 0.5, n_elements=450).profile
+    assert p.mu == pytest.approx(steady.mu, abs=1e-4)
+
+
+def test_a_transient_that_cannot_converge_raises():
+    with pytest.raises(ConvergenceError, match="Newton failed"):
+        solve_transient(example_flow_curve(), 0.04, 40.0, 1.0, n_elements=100, t_end=10.0, max_newton=1,
+                        tol=1e-300)
+
+
+def test_transient_bad_inputs_raise():
+    with pytest.raises(ValueError, match="rho_b"):
+        solve_transient(example_flow_curve(), 0.04, 40.0, 1.0, rho_b=0.0)
+    with pytest.raises(ValueError, match="growth"):
+        solve_transient(example_flow_curve(), 0.04, 40.0, 1.0, growth=0.5)
