@@ -9,7 +9,7 @@ import importlib
 import sys
 
 # Sub-command modules, in the order `cohesive --help` lists them.
-COMMANDS = ("laws", "fit", "compare", "predict", "bandmap", "sweep")
+COMMANDS = ("laws", "fit", "compare", "shear", "sweep", "predict", "bandmap", "verify")
 
 
 class UsageError(Exception):

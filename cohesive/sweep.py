@@ -34,17 +34,17 @@ def run_point(point: dict, folder: str, threads: int = 1) -> str:
     """Run (or resume) one DEM point in `folder`; returns the folder.  Executed on a Dask worker."""
     import numba
 
-    from dem.run import resume_shear, run_shear
+    from dem.run import CHECKPOINT, resume_shear, run_shear
 
     numba.set_num_threads(threads)
     folder = Path(folder)
     if (folder / RESULT).exists():
         return str(folder)
-    if folder.exists() and any(folder.glob("checkpoint*")):
-        resume_shear(folder, progress=False)
+    if (folder / CHECKPOINT).exists():
+        resume_shear(folder)
     else:
         run_shear(point["I"], point["C"], point["K"], N=point["N"], strain=point["strain"], e=point["e"],
-                  mu_p=point["mu_p"], seed=point["seed"], out=folder, progress=False)
+                  mu_p=point["mu_p"], seed=point["seed"], out=folder)
     return str(folder)
 
 

@@ -6,9 +6,11 @@ continues a campaign.  Results gather into DIR/table.parquet in the fitting sche
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 
 from cohesive.campaign import load_campaign, with_settings
 from cohesive.sweep import sweep
+from dem.run import CHECKPOINT
 
 
 def register(subparsers):
@@ -31,12 +33,10 @@ def run(args) -> int:
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers = {args.workers} is out of range; allowed: >= 1")
     if args.dry_run:
-        from pathlib import Path
-
         for p in campaign.points:
             folder = Path(args.out) / p.folder
             state = ("done" if (folder / "result.json").exists() else
-                     "resumes" if any(folder.glob("checkpoint*")) else "to run")
+                     "resumes" if (folder / CHECKPOINT).exists() else "to run")
             print(f"{p.folder:45s} strain {p.strain:g}  {state}")
         return 0
     report = sweep(campaign, args.out, scheduler=args.scheduler, n_workers=args.workers)
