@@ -9,14 +9,15 @@ Run loop (one iteration per sample, `sample_strain` of shear):
     lost contacts and the largest overlap; bin the grains' mass and x momentum in y/H (dem.profile);
  3. blow-up check (non-finite state, overlap above MAX_OVERLAP d, phi outside PHI_RANGE): raise
     RunAborted naming the likely cause, before any checkpoint, so the last checkpoint stays good;
- 4. triggered actions: switch from the compaction stage to the seed's barostat the first time P >= P0;
+ 4. triggered actions: switch from the compaction stage to the seed's barostat once the mean P of the
+    last COMPACTION_WINDOW samples reaches P0;
     checkpoint when `checkpoint_every_s` of wall time have passed; report progress to `on_sample`.
 
 Preparation: grains are placed without contact at solid fraction ~0.6 (dem.prepare).  The seed's barostat,
 eta_b = 20 P0 t_i/d, caps the compaction speed at |dH/dt| <= P0/eta_b = 0.05 d/t_i, which takes ~300 t_i
 for a cell 50 d tall.  The run therefore starts in a *compaction stage* with eta_b = `compaction_eta_b`
-(1 P0 t_i/d by default), shear applied, until the measured pressure first reaches P0; from then on the
-seed's eta_b acts.  The seed reports that eta_b does not significantly affect the flow; the steady window is
+(1 P0 t_i/d by default), shear applied, until the measured pressure, averaged over the last
+COMPACTION_WINDOW samples, reaches P0; from then on the seed's eta_b acts.  The seed reports that eta_b does not significantly affect the flow; the steady window is
 searched only in the second stage (dem.steady.steady_window).
 """
 from __future__ import annotations
@@ -51,6 +52,7 @@ COLUMNS = ("sample", "step", "strain", "time", "stage", "P", "tau", "mu", "H", "
            "rebuilds", "lost_contacts", "max_overlap")
 AVERAGED = ("mu", "P", "tau", "phi", "Z", "H", "kinetic_energy")
 CHECKPOINT = "checkpoint.npz"
+COMPACTION_WINDOW = 10  # samples: the compaction stage ends when their mean P reaches P0
 
 
 class RunAborted(RuntimeError):
@@ -105,6 +107,12 @@ class RunInputs:
         return {k: v for k, v in dataclasses.asdict(self).items() if k != "strain"}
 
 
+def engine_params(inputs):
+    """The engine's ShearParams of a run (the seed's barostat; dt = t_k/20)."""
+    return ShearParams.from_numbers(inputs.I, inputs.C, inputs.K, N=inputs.N, e=inputs.e, mu_p=inputs.mu_p,
+                                    seed=inputs.seed, polydispersity=inputs.polydispersity)
+
+
 @njit(cache=True)
 def _max_overlap(gp, radius, pair_i, pair_j, touching, width, height, shift):
     largest = 0.0
@@ -146,9 +154,7 @@ class ShearRun:
 
     def __init__(self, inputs, state, accumulators, progress, out=None):
         self.inputs = inputs
-        self.params = ShearParams.from_numbers(inputs.I, inputs.C, inputs.K, N=inputs.N, e=inputs.e,
-                                               mu_p=inputs.mu_p, seed=inputs.seed,
-                                               polydispersity=inputs.polydispersity)
+        self.params = engine_params(inputs)
         self.compaction = dataclasses.replace(self.params, eta_b=inputs.compaction_eta_b)
         self.state = state
         self.rows = {c: list(accumulators.get(c, ())) for c in COLUMNS}
@@ -165,9 +171,7 @@ class ShearRun:
         if out is not None and (Path(out) / CHECKPOINT).exists():
             raise ValueError(f"{out} already holds a run ({CHECKPOINT}); resume it or choose another folder")
         progress = {"samples": 0, "stage": "compaction", "wall_time_s": 0.0, "checkpoints": 0, "sessions": 1}
-        return cls(inputs, prepare(ShearParams.from_numbers(
-            inputs.I, inputs.C, inputs.K, N=inputs.N, e=inputs.e, mu_p=inputs.mu_p, seed=inputs.seed,
-            polydispersity=inputs.polydispersity)), {}, progress, out)
+        return cls(inputs, prepare(engine_params(inputs)), {}, progress, out)
 
     @classmethod
     def resume(cls, out, *, strain=None, expect=None):
@@ -220,7 +224,7 @@ class ShearRun:
         self.profile_mass.append(mass)
         self.profile_momentum.append(momentum)
         self.progress["samples"] += 1
-        if not shearing and chunk.pressure >= self.params.P0:
+        if not shearing and np.mean(self.rows["P"][-COMPACTION_WINDOW:]) >= self.params.P0:
             self.progress["stage"] = "shear"
         return row
 
@@ -311,7 +315,7 @@ class ShearResult:
         wall = run.wall_time()
         record = {"steps": run.state.step, "samples": len(ts), "steps_per_sample": run.steps_per_sample,
                   "rebuilds": run.state.rebuilds, "lost_contacts": run.state.lost_contacts,
-                  "wall_time_s": wall, "steps_per_s": None, "checkpoints": run.progress["checkpoints"],
+                  "wall_time_s": wall, "steps_per_s": run.state.step / wall if wall > 0 else None, "checkpoints": run.progress["checkpoints"],
                   "sessions": run.progress["sessions"]}
         physical = {"shear_rate": params.shear_rate, "f0": params.f0, "k": params.k, "dt": params.dt,
                     "eta_b": params.eta_b, "compaction_eta_b": inputs.compaction_eta_b, "alpha": params.alpha,
@@ -367,7 +371,6 @@ def _finish(run, checkpoint_every_s, on_sample):
                                          wall_time_s=run.wall_time())})
         raise
     result = run.result()
-    result.run["steps_per_s"] = None
     if run.out is not None:
         result.write(run.out)
     return result

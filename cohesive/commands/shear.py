@@ -1,0 +1,127 @@
+"""`cohesive shear`: run a DEM plane-shear flow at (I, C, K) and measure its steady state.
+
+    cohesive shear --I 0.07 --C 0 --K 1e-3 --N 10000 --strain 10 --out runs/x
+    cohesive shear --resume runs/x [--strain 20]
+
+Writes result.json, timeseries.parquet, profile.parquet and table_row.csv (one row of the fitting table,
+read by `cohesive fit`) in the output folder, and checkpoints there every few minutes of wall time.
+"""
+from __future__ import annotations
+
+import math
+import sys
+import time
+
+from cohesive.cli import UsageError
+
+FRESH_ONLY = ("I", "C", "K", "N", "e", "mu_p", "seed", "polydispersity", "sample_strain", "bins")
+
+
+def register(subparsers):
+    p = subparsers.add_parser("shear", help="run a DEM plane-shear flow and measure its steady state",
+                              description=__doc__.split("\n\n")[0])
+    p.add_argument("--I", type=float, help="imposed inertial number, > 0")
+    p.add_argument("--C", type=float, help="cohesion number, >= 0")
+    p.add_argument("--K", type=float, help="softness, in (0, 0.1]")
+    p.add_argument("--N", type=int, help="number of grains (default 10000)")
+    p.add_argument("--strain", type=float, help="total shear strain (default 10; with --resume: a new target)")
+    p.add_argument("--e", type=float, help="restitution coefficient, in (0, 1] (default 0.5)")
+    p.add_argument("--mu-p", dest="mu_p", type=float, help="grain friction coefficient (default 0.5)")
+    p.add_argument("--seed", type=int, help="seed of the initial placement (default 0)")
+    p.add_argument("--polydispersity", type=float, help="diameters uniform in [1-p, 1+p] d (default 0.2)")
+    p.add_argument("--sample-strain", dest="sample_strain", type=float,
+                   help="shear strain between samples (default 0.01)")
+    p.add_argument("--bins", type=int, help="bins of the velocity profile (default: about 2 d thick)")
+    p.add_argument("--out", metavar="DIR", help="output folder of a new run")
+    p.add_argument("--resume", metavar="DIR", help="continue the run checkpointed in DIR")
+    p.add_argument("--checkpoint-every", dest="checkpoint_every", type=float, default=180.0, metavar="SECONDS",
+                   help="wall time between checkpoints (default 180)")
+    p.add_argument("--threads", type=int, help="Numba threads (default: all cores)")
+    p.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
+    p.set_defaults(func=run)
+
+
+class ProgressBar:
+    """tqdm bar over strain: strain done, current mu and P, steps per second, time left."""
+
+    def __init__(self, enabled):
+        self.enabled = enabled
+        self.bar = None
+        self.clock = time.monotonic()
+        self.steps = None
+
+    def __call__(self, run, row):
+        if not self.enabled:
+            return
+        if self.bar is None:
+            from tqdm import tqdm
+            self.bar = tqdm(total=round(run.inputs.strain, 3), initial=round(row["strain"], 3), unit="strain",
+                            file=sys.stderr, dynamic_ncols=True, mininterval=0.5,
+                            bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} strain [{elapsed}<{remaining}{postfix}]")
+            self.steps = row["step"]
+        now = time.monotonic()
+        rate = (row["step"] - self.steps) / (now - self.clock) if now > self.clock else 0.0
+        mu = "nan" if math.isnan(row["mu"]) else f"{row['mu']:.3f}"
+        self.bar.set_postfix_str(f"mu={mu}, P={row['P']:.3f}, {rate:.0f} steps/s"
+                                 + (", compacting" if row["stage"] == 0 else ""), refresh=False)
+        self.bar.update(min(round(row["strain"], 3), self.bar.total) - self.bar.n)
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.close()
+
+
+def _summary(result, folder):
+    a, h = result.averages, result.homogeneity
+    lines = [
+        f"{'steady' if result.steady else 'NOT STEADY'}: {result.window.reason}",
+        f"mu = {a['mu'].mean:.4f} +- {a['mu'].error:.4f}, P = {a['P'].mean:.4f} +- {a['P'].error:.4f}, "
+        f"phi = {a['phi'].mean:.4f} +- {a['phi'].error:.4f}, Z = {a['Z'].mean:.3f} +- {a['Z'].error:.3f}",
+        f"I = {result.I:.4g} +- {result.I_err:.2g} (imposed {result.inputs.I:g}), W = {result.W:.4g}, "
+        f"Delta v = {h.delta_v:.3f} ({'homogeneous' if h.homogeneous else 'banded'}; noise floor of "
+        f"Delta v^2 {h.delta_v2_noise:.2g})",
+        f"{result.run['steps']} steps, {result.run['rebuilds']} rebuilds, {result.run['wall_time_s']:.1f} s; "
+        f"wrote {folder}/result.json, timeseries.parquet, profile.parquet, table_row.csv",
+    ]
+    if not all(v.converged for v in a.values()):
+        lines.append("note: the steady window is short for its correlation time; error bars are lower bounds")
+    return "\n".join(lines)
+
+
+def run(args) -> int:
+    from dem.run import RunAborted, resume_shear, run_shear
+
+    if args.threads is not None:
+        import numba
+        if not 1 <= args.threads <= numba.config.NUMBA_NUM_THREADS:
+            raise UsageError(f"--threads {args.threads} is out of range; allowed: 1 to "
+                             f"{numba.config.NUMBA_NUM_THREADS}")
+        numba.set_num_threads(args.threads)
+    bar = ProgressBar(args.progress)
+    try:
+        if args.resume:
+            given = [f"--{name.replace('_', '-')}" for name in FRESH_ONLY if getattr(args, name) is not None]
+            if given or args.out:
+                raise UsageError(f"--resume takes its inputs from the checkpoint; drop {given or ['--out']}")
+            folder = args.resume
+            result = resume_shear(folder, strain=args.strain, checkpoint_every_s=args.checkpoint_every,
+                                  on_sample=bar)
+        else:
+            missing = [f"--{name}" for name in ("I", "C", "K") if getattr(args, name) is None]
+            if missing or not args.out:
+                raise UsageError(f"a new run needs {missing + ([] if args.out else ['--out'])} "
+                                 f"(or --resume DIR to continue one)")
+            folder = args.out
+            chosen = {name: getattr(args, name) for name in FRESH_ONLY[3:] if getattr(args, name) is not None}
+            if "bins" in chosen:
+                chosen["n_bins"] = chosen.pop("bins")
+            result = run_shear(args.I, args.C, args.K, strain=10.0 if args.strain is None else args.strain,
+                               out=folder, checkpoint_every_s=args.checkpoint_every, on_sample=bar, **chosen)
+    except RunAborted as exc:
+        bar.close()
+        print(f"cohesive shear: run aborted: {exc}", file=sys.stderr)
+        return 1
+    finally:
+        bar.close()
+    print(_summary(result, folder))
+    return 0
