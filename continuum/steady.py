@@ -71,21 +71,25 @@ class _SteadyProblem:
     def residual(self, I, mu, I_old=None, dt=math.inf):
         """(R, c): the nodal residual of the fluidity equation and the constraint mismatch."""
         Iq = self.cell.basis.interpolate(I)
-        R = self.diffusion @ I + friction_excess.assemble(self.cell.basis, mu_loc=self.flow.mu(np.asarray(Iq)),
-                                                          mu=mu, I=Iq)
+        source = friction_excess.assemble(self.cell.basis, mu_loc=self.flow.mu(np.asarray(Iq)), mu=mu, I=Iq)
+        R = self.diffusion @ I + source
         if math.isfinite(dt):
             R = R + (self.t0 / dt) * (self.mass @ (I - I_old))
         return R, self.cell.mean(I) - self.I_mean
 
-    def steady_residual(self, I, mu):
-        """max |R_i| / int phi_i (a pointwise residual of l^2 I'' - (mu_loc - mu) I) and the constraint."""
-        R, c = self.residual(I, mu)
+    def size(self, R, c):
+        """max |R_i| / int phi_i (a pointwise residual of l^2 I'' - (mu_loc - mu) I) and |c|."""
         return max(float(np.abs(R / self.cell.weights).max()), abs(c))
 
+    def steady_residual(self, I, mu):
+        return self.size(*self.residual(I, mu))
+
     def jacobian(self, I, mu, dt=math.inf):
+        """[[l^2 K + M[mu_loc'(I) I + mu_loc(I) - mu] (+ t0/dt M), -int I phi], [int phi / L, 0]]."""
         Iq = self.cell.basis.interpolate(I)
-        tangent = friction_excess_tangent.assemble(self.cell.basis, mu_loc=self.flow.mu(np.asarray(Iq)),
-                                                   dmu_loc=self.flow.dmu_dI(np.asarray(Iq)), mu=mu, I=Iq)
+        I_values = np.asarray(Iq)
+        tangent = friction_excess_tangent.assemble(self.cell.basis, mu_loc=self.flow.mu(I_values),
+                                                   dmu_loc=self.flow.dmu_dI(I_values), mu=mu, I=Iq)
         A = self.diffusion + tangent
         if math.isfinite(dt):
             A = A + (self.t0 / dt) * self.mass
@@ -99,16 +103,16 @@ def _newton(problem, I, mu, I_old, dt, tol, max_newton, residuals):
 
     Returns (I, mu, iterations, converged); appends the steady residual after each iteration.
     """
+    R, c = problem.residual(I, mu, I_old, dt)
     for iteration in range(1, max_newton + 1):
-        R, c = problem.residual(I, mu, I_old, dt)
         step = spsolve(problem.jacobian(I, mu, dt), -np.append(R, c))
         if not np.isfinite(step).all():
             return I, mu, iteration, False
         I = np.maximum(I + step[:-1], 0.0)
         mu = mu + step[-1]
         R, c = problem.residual(I, mu, I_old, dt)
-        residuals.append(problem.steady_residual(I, mu))
-        if max(float(np.abs(R / problem.cell.weights).max()), abs(c)) < tol:
+        residuals.append(problem.size(R, c) if math.isinf(dt) else problem.steady_residual(I, mu))
+        if problem.size(R, c) < tol:
             return I, mu, iteration, True
     return I, mu, max_newton, False
 

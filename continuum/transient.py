@@ -169,17 +169,18 @@ def _implicit_euler_step(problem, x_old, dt, tol, max_newton, residuals):
     """Newton on one implicit Euler step: returns (x, iterations, converged); g >= 0 after each update."""
     x = x_old.copy()
     g_slice = slice(problem.n + problem.n0, None)
+    R = problem.residual(x, x_old, dt)
     for iteration in range(1, max_newton + 1):
-        R = problem.residual(x, x_old, dt)
         step = splu(problem.jacobian(x, dt)).solve(-R)
         if not np.isfinite(step).all():
             return x_old, iteration, False
         x = x + step
         x[g_slice] = np.maximum(x[g_slice], 0.0)
-        res = float(np.abs(problem.residual(x, x_old, dt)).max())
-        residuals.append(res)
-        if not math.isfinite(res):
+        R = problem.residual(x, x_old, dt)
+        size = float(np.abs(R).max())
+        residuals.append(size)
+        if not math.isfinite(size):
             return x_old, iteration, False
-        if res < tol:
+        if size < tol:
             return x, iteration, True
     return x_old, max_newton, False
