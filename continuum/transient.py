@@ -24,14 +24,14 @@ import scipy.sparse as sp
 from scipy.sparse.linalg import splu
 
 from rheology.domain import check_positive
-from rheology.homogeneity import delta_v
+from rheology.homogeneity import delta_v, is_homogeneous
 
 from .cell import LeesEdwardsCell
 from .convergence import ConvergenceError
 from .flow_curve import FlowCurve
 from .forms import (fluidity_source, gradient_penalty, kinematic_mismatch, mass, stress_divergence_tangent,
                     velocity_gradient, weighted_mass)
-from .profile import ShearProfile, shear_profile
+from .profile import ShearProfile, bands_at_half_maximum, shear_profile
 from .steady import noise_seed
 
 
@@ -39,7 +39,8 @@ from .steady import noise_seed
 class TransientRun:
     """The history and final state of a transient.
 
-    times, delta_v, mu, momentum : after each accepted step (mu = mean tau, momentum = int w dy)
+    times, delta_v, mu, momentum, band_count : after each accepted step (mu = mean tau,
+        momentum = int w dy, band_count as in `profile.bands_at_half_maximum`, 0 while homogeneous)
     profile : ShearProfile at the final time;  steps : accepted steps;  iterations : Newton iterations
     residuals : Newton residual max|R_i|/int phi_i after each iteration;  reached_steady : stopped on steady_tol
     """
@@ -48,6 +49,7 @@ class TransientRun:
     delta_v: np.ndarray
     mu: np.ndarray
     momentum: np.ndarray
+    band_count: np.ndarray
     profile: ShearProfile
     steps: int
     iterations: int
@@ -132,7 +134,7 @@ def solve_transient(flow: FlowCurve, I_mean, period, l, *, n_elements=400, t_end
     x = np.concatenate([np.zeros(problem.n), np.full(problem.n0, tau0),
                         noise_seed(cell, I_mean, perturbation, seed) / tau0])
     t, dt, steps, iterations = 0.0, float(dt_initial), 0, 0
-    times, dvs, mus, momenta, residuals = [], [], [], [], []
+    times, dvs, mus, momenta, counts, residuals = [], [], [], [], [], []
     reached_steady = False
     while t < t_end * (1 - 1e-12) and steps < max_steps:
         dt = min(dt, t_end - t)
@@ -151,6 +153,8 @@ def solve_transient(flow: FlowCurve, I_mean, period, l, *, n_elements=400, t_end
         x, t, steps = x_new, t + dt, steps + 1
         times.append(t)
         dvs.append(delta_v(cell.y, I_mean * cell.y + w_new, I_mean, period))
+        banded = not is_homogeneous(dvs[-1])
+        counts.append(bands_at_half_maximum(cell.y, g_new, period)[0] if banded else 0)
         mus.append(float(tau_new.mean()))
         momenta.append(float(cell.weights @ w_new))
         if rate < steady_tol:
@@ -161,7 +165,8 @@ def solve_transient(flow: FlowCurve, I_mean, period, l, *, n_elements=400, t_end
     w, tau, g = problem.split(x)
     I_nodes = problem.shear_rate_at_nodes(tau, g)
     profile = shear_profile(cell.y, I_mean * cell.y + w, I_nodes, float(tau.mean()), I_mean, period, l)
-    return TransientRun(np.array(times), np.array(dvs), np.array(mus), np.array(momenta), profile, steps,
+    return TransientRun(np.array(times), np.array(dvs), np.array(mus), np.array(momenta), np.array(counts),
+                        profile, steps,
                         iterations, np.array(residuals), reached_steady)
 
 

@@ -65,3 +65,15 @@ def test_transient_bad_inputs_raise():
         solve_transient(example_flow_curve(), 0.04, 40.0, 1.0, rho_b=0.0)
     with pytest.raises(ValueError, match="growth"):
         solve_transient(example_flow_curve(), 0.04, 40.0, 1.0, growth=0.5)
+
+
+def test_two_bands_coarsen_into_one():
+    """L = 80, l = 1: the fastest mode (k*^2 ~ -I mu'/(2 l^2), wavelength ~ 44) makes two bands first; they
+    merge into the single band of the steady solve (continuum.md section 2, test 10)."""
+    run = solve_transient(example_flow_curve(), 0.04, 80.0, 1.0, n_elements=800, t_end=20000.0)
+    assert 2 in run.band_count and run.band_count[-1] == 1
+    first_two = np.flatnonzero(run.band_count == 2)[0]
+    assert (run.band_count[first_two:] <= 2).all()  # no new band after the pair formed
+    steady = solve_steady(example_flow_curve(), 0.04, 80.0, 1.0, n_elements=800).profile
+    assert run.profile.delta_v == pytest.approx(steady.delta_v, abs=1e-3)
+    assert np.abs(run.momentum).max() < 1e-12
