@@ -100,3 +100,24 @@ def test_flow_curve_from_law_rejects_unknown_names_and_floors_jammed_values():
     values = flow.mu(np.array([0.0, -1e-3, 1e-13]))
     assert np.all(np.isfinite(values)) and np.all(values == values[0])
     assert np.all(flow.dmu_dI(np.array([0.0, 1e-13])) == 0.0)
+
+
+def test_discrete_linearisation_reproduces_the_growth_rate():
+    """Eigenvalues of the steady solver's tangent at the homogeneous state, against s(k) for the first modes."""
+    import scipy.linalg
+
+    from continuum.cell import LeesEdwardsCell
+    from continuum.steady import _SteadyProblem
+
+    flow, I_mean, L, l = example_flow_curve(), 0.04, 50.0, 1.0
+    cell = LeesEdwardsCell(L, 500)
+    problem = _SteadyProblem(flow, cell, I_mean, l, t0=1.0)
+    I = np.full(cell.y.size, I_mean)
+    J = problem.jacobian(I, float(flow.mu(I_mean))).toarray()[:-1, :-1]
+    s = np.sort(scipy.linalg.eigh(-J, problem.mass.toarray(), eigvals_only=True))[::-1]
+    # s[0] is k = 0 (removed by the constraint); then pairs (cos, sin) for m = 1, 2, 3
+    for m in (1, 2, 3):
+        expected = growth_rate(flow, I_mean, l, 2 * math.pi * m / L)
+        assert s[2 * m - 1] == pytest.approx(expected, abs=2e-4)
+        assert s[2 * m] == pytest.approx(expected, abs=2e-4)
+    assert s[1] > 0 > s[3]  # at L = 50 > L_c = 31.4 only the longest mode grows

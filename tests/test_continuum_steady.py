@@ -152,3 +152,4 @@ def test_metastable_window_keeps_both_states():
     assert band.profile.banded and 0.15 < band.profile.delta_v < 1 - 0.07 / 0.0949
     assert band.profile.mu > _example_mu(0.07)
     assert band.profile.mu == pytest.approx(0.4225424, abs=1e-3)  # rule value, test_continuum_selection
+
