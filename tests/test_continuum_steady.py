@@ -141,9 +141,9 @@ def test_band_start_needs_a_weakening_law_and_bad_inputs_raise():
         solve_steady(example_flow_curve(), 0.2, 80.0, 1.0, start="band")
 
 
-def test_metastable_window_keeps_both_states():
+def test_metastable_window_keeps_both_states(rule):
     """I_min = 0.0607 < I = 0.07 < I_hi = 0.0949: homogeneous flow is linearly stable, yet a seeded band
-    persists (hysteresis), with a stress near the equal-area one (0.42254), above mu_loc(I)."""
+    persists (hysteresis), with a stress near the equal-area one, above mu_loc(I)."""
     flow = example_flow_curve()
     noise = solve_steady(flow, 0.07, 80.0, 1.0, n_elements=800, start="noise")
     band = solve_steady(flow, 0.07, 80.0, 1.0, n_elements=800, start="band")
@@ -151,5 +151,4 @@ def test_metastable_window_keeps_both_states():
     assert noise.profile.mu == pytest.approx(_example_mu(0.07), abs=1e-8)
     assert band.profile.banded and 0.15 < band.profile.delta_v < 1 - 0.07 / 0.0949
     assert band.profile.mu > _example_mu(0.07)
-    assert band.profile.mu == pytest.approx(0.4225424, abs=1e-3)  # rule value, test_continuum_selection
-
+    assert band.profile.mu == pytest.approx(rule[0], abs=1e-3)
