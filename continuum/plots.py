@@ -19,7 +19,8 @@ def plot_profile(profile: ShearProfile, path, title=""):
     ax_v.set_xlabel(r"$v_x / (\dot\gamma H)$")
     ax_v.set_ylabel(r"$y / H$")
     ax_v.legend(loc="upper left", fontsize=8)
-    ax_i.semilogx(profile.I.clip(min=1e-12), profile.y / profile.period, color="C1")
+    floor = max(1e-8 * profile.I.max(), 1e-300)  # show eight decades of the creep tail
+    ax_i.semilogx(profile.I.clip(min=floor), profile.y / profile.period, color="C1")
     ax_i.axvline(profile.I_mean, color="0.5", ls="--")
     ax_i.set_xlabel(r"$I(y)$")
     state = "banded" if profile.banded else "homogeneous"

@@ -14,8 +14,9 @@ Newton on (I, mu), with dt growing as the steps converge; dt -> inf is Newton on
 points: "band" (a tanh band at the equal-area plateaus, of lever-rule width), "noise" (the homogeneous
 state plus a seeded perturbation, followed in time like a DEM start-up; dt is then kept below 1/(2 s) of
 the fastest growing mode while the flow is near homogeneous, so that implicit Euler cannot damp the
-instability), or "auto" (band if the homogeneous state is linearly unstable, noise otherwise; if a band
-seed collapses to the unstable homogeneous root, the noise start is run instead).
+instability), or "auto" (band if the homogeneous state is linearly unstable, noise otherwise; if the band
+seed collapses to the unstable homogeneous root or does not converge, the noise start is run after it,
+and `SteadyState.start` says so).
 """
 from __future__ import annotations
 
@@ -174,28 +175,40 @@ def solve_steady(flow: FlowCurve, I_mean, period, l, *, n_elements=800, start="a
         raise ValueError(f"start = {start!r} is not allowed; allowed: {', '.join(STARTS)}")
     I_mean, period, l = float(I_mean), float(period), float(l)
     cell = LeesEdwardsCell(period, n_elements)
-    binodal = equal_area_stress(flow)
+    try:
+        binodal = equal_area_stress(flow)
+        no_band = f"{flow.label} is monotonic" if binodal is None else ""
+    except ValueError as exc:  # weakening, but no coexisting flowing branch below I_top
+        binodal, no_band = None, str(exc)
     L_c = critical_period(flow, I_mean, l)
     unstable = period > L_c
+    requested = start
     if start == "auto":
-        start = "band" if unstable else "noise"
+        start = "band" if unstable and binodal is not None else "noise"
     problem = _SteadyProblem(flow, cell, I_mean, l, t0)
     residuals: list[float] = []
+    steps = iterations = 0
     if start == "band":
         if binodal is None:
-            raise ValueError(f"start = 'band' needs a shear-weakening flow curve; {flow.label} is monotonic")
-        I, mu, steps, iterations = _continuation(problem, band_seed(cell, flow, binodal, I_mean, l, band_centre),
-                                                 binodal.mu, math.inf, 10.0 * t0, tol, max_steps,
-                                                 max_newton, residuals)
-        contrast = (I.max() - I.min()) / I_mean
-        if unstable and contrast < 1e-6:  # fell on the unstable homogeneous root: follow the instability
-            start = "noise"
+            raise ValueError(f"start = 'band' needs a shear-weakening flow curve with a binodal; {no_band}")
+        seed_profile = band_seed(cell, flow, binodal, I_mean, l, band_centre)
+        try:
+            I, mu, steps, iterations = _continuation(problem, seed_profile, binodal.mu, math.inf, 10.0 * t0,
+                                                     tol, max_steps, max_newton, residuals)
+        except ConvergenceError:
+            if requested != "auto":
+                raise
+            start = "noise"  # auto: follow the instability from noise instead
+        else:
+            if unstable and (I.max() - I.min()) / I_mean < 1e-6:  # fell on the unstable homogeneous root
+                start = "noise"
     if start == "noise":
         fastest = float(growth_rate(flow, I_mean, l, 2.0 * math.pi / period, t0))
         dt_cap = 0.5 / fastest if fastest > 0 else math.inf
-        I, mu, steps, iterations = _continuation(problem, noise_seed(cell, I_mean, perturbation, seed),
-                                                 float(flow.mu(I_mean)), dt_cap, min(t0, dt_cap), tol,
-                                                 max_steps, max_newton, residuals)
+        I, mu, more_steps, more_iterations = _continuation(
+            problem, noise_seed(cell, I_mean, perturbation, seed), float(flow.mu(I_mean)), dt_cap,
+            min(t0, dt_cap), tol, max_steps, max_newton, residuals)
+        steps, iterations = steps + more_steps, iterations + more_iterations
     profile = shear_profile(cell.y, cell.velocity(I, I_mean), I, mu, I_mean, period, l)
     return SteadyState(profile, iterations, np.array(residuals), steps, start, binodal, L_c, unstable)
 

@@ -17,6 +17,7 @@ import numpy as np
 from cohesive.cli import UsageError
 from continuum import (ConvergenceError, equal_area_stress, flow_curve_from_law, lever_rule_delta_v,
                        mesh_spacing_bound, solve_steady)
+from continuum.flow_curve import DEFAULT_I_FLOOR
 from continuum.plots import plot_profile
 from continuum.stability import instability_drive
 from continuum.steady import STARTS
@@ -80,6 +81,8 @@ def register(subparsers):
     p.add_argument("--l", type=float, default=0.5, help="regularisation length l = A d (default 0.5)")
     p.add_argument("--elements", type=int, default=None,
                    help=f"P1 elements over the period (default: h <= mesh_spacing_bound, at least 400, at most {MAX_ELEMENTS})")
+    p.add_argument("--I-floor", type=float, default=DEFAULT_I_FLOOR,
+                   help=f"the law is evaluated at max(I, I_floor) in jammed regions (default {DEFAULT_I_FLOOR:g})")
     p.add_argument("--start", choices=STARTS, default="auto", help="steady-solve starting point (default auto)")
     p.add_argument("--out", metavar="DIR", help="write prediction.json, profile.csv and profile.png to DIR")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
@@ -88,14 +91,18 @@ def register(subparsers):
 
 def run(args) -> int:
     law, values = law_and_values(args)
-    for name in ("I", "L", "l"):
+    for name in ("I", "L", "l", "I_floor"):
         if not (math.isfinite(getattr(args, name)) and getattr(args, name) > 0):
-            raise UsageError(f"--{name} = {getattr(args, name)} is out of range; allowed: --{name} > 0")
+            option = "--" + name.replace("_", "-")
+            raise UsageError(f"{option} = {getattr(args, name)} is out of range; allowed: {option} > 0")
     out = Path(args.out) if args.out else None
     if out is not None and not out.is_dir():
         raise UsageError(f"--out {out}: no such folder")
-    flow = flow_curve_from_law(law, args.C, args.K, values)
-    binodal = equal_area_stress(flow)
+    flow = flow_curve_from_law(law, args.C, args.K, values, I_floor=args.I_floor)
+    try:
+        binodal, no_band = equal_area_stress(flow), "the flow curve is monotonic, no band can coexist"
+    except ValueError as exc:
+        binodal, no_band = None, str(exc)
     n = args.elements
     if n is None:
         n = min(max(400, math.ceil(args.L / mesh_spacing_bound(flow, binodal, args.l))), MAX_ELEMENTS)
@@ -115,7 +122,7 @@ def run(args) -> int:
         "mu_loc": float(flow.mu(args.I)), "instability_drive": float(instability_drive(flow, args.I)),
         "critical_period": state.critical_period, "unstable": state.unstable,
         "equal_area": None if binodal is None else {"mu": binodal.mu, "I_lo": binodal.I_lo, "I_hi": binodal.I_hi},
-        "lever_rule_delta_v": lever,
+        "lever_rule_delta_v": lever, "no_binodal": None if binodal is not None else no_band,
         "mu": p.mu, "delta_v2": p.delta_v2, "delta_v": p.delta_v, "banded": p.banded,
         "band_count": p.band_count, "band_width": p.band_width,
         "start": state.start, "iterations": state.iterations, "pseudo_steps": state.pseudo_steps,
@@ -150,7 +157,7 @@ def _print_summary(s, label):
           f"{'unstable' if s['unstable'] else 'linearly stable'}")
     ea = s["equal_area"]
     if ea is None:
-        print("equal-area rule: the flow curve is monotonic, no band can coexist")
+        print(f"equal-area rule: {s['no_binodal']}")
     else:
         lever = "" if s["lever_rule_delta_v"] is None else f", lever-rule Delta v = {s['lever_rule_delta_v']:.4g}"
         print(f"equal-area rule: mu* = {ea['mu']:.6g}, plateaus I_lo = {ea['I_lo']:.4g}, I_hi = {ea['I_hi']:.4g}{lever}")
