@@ -39,15 +39,10 @@ def shear_rate_load(v, w):
     return w["I"] * v
 
 
-@LinearForm
-def stress_divergence(v, w):
-    """int tau v' dy, so that int rho_b dw/dt v + int tau v' = 0 is rho_b dw/dt = dtau/dy."""
-    return w["tau"] * v.grad[0]
-
-
 @BilinearForm
-def stress_divergence_tangent(u, v, _):
-    """int u v' dy, with u the stress (P0) and v the velocity test function (P1)."""
+def stress_divergence(u, v, _):
+    """int tau v' dy with tau = u (P0) and v the velocity test function (P1), so that
+    int rho_b dw/dt v + int tau v' = 0 is rho_b dw/dt = dtau/dy (linear in tau: also its own tangent)."""
     return u * v.grad[0]
 
 

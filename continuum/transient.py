@@ -29,7 +29,7 @@ from rheology.homogeneity import delta_v, is_homogeneous
 from .cell import LeesEdwardsCell
 from .convergence import ConvergenceError
 from .flow_curve import FlowCurve
-from .forms import (fluidity_source, gradient_penalty, kinematic_mismatch, mass, stress_divergence_tangent,
+from .forms import (fluidity_source, gradient_penalty, kinematic_mismatch, mass, stress_divergence,
                     velocity_gradient, weighted_mass)
 from .profile import ShearProfile, bands_at_half_maximum, shear_profile
 from .steady import noise_seed
@@ -63,7 +63,7 @@ class _TransientProblem:
         b, b0 = cell.basis, cell.basis_p0
         self.mass = mass.assemble(b)
         self.diffusion = (l * l) * gradient_penalty.assemble(b)
-        self.divergence = stress_divergence_tangent.assemble(b0, b)   # rows w-test, columns tau
+        self.divergence = stress_divergence.assemble(b0, b)   # rows w-test, columns tau
         self.gradient = velocity_gradient.assemble(b, b0)             # rows tau-test, columns w
         self.weights_p0 = np.full(b0.N, cell.spacing)  # int chi_e dy of each P0 dof
         self.n, self.n0 = b.N, b0.N
