@@ -58,13 +58,16 @@ class TransientRun:
 
 
 class _TransientProblem:
+    """Residual and tangent of one implicit Euler step of model A, unknowns x = (w, tau, g), rows scaled
+    by int phi_i dy so that the residual reads pointwise."""
+
     def __init__(self, flow, cell, I_mean, l, t0, rho_b):
         self.flow, self.cell, self.I_mean, self.t0, self.rho_b = flow, cell, I_mean, t0, rho_b
         b, b0 = cell.basis, cell.basis_p0
         self.mass = mass.assemble(b)
         self.diffusion = (l * l) * gradient_penalty.assemble(b)
-        self.divergence = stress_divergence.assemble(b0, b)   # rows w-test, columns tau
-        self.gradient = velocity_gradient.assemble(b, b0)             # rows tau-test, columns w
+        self.divergence = stress_divergence.assemble(b0, b)  # rows: w test functions, columns: tau
+        self.gradient = velocity_gradient.assemble(b, b0)    # rows: tau test functions, columns: w
         self.weights_p0 = np.full(b0.N, cell.spacing)  # int chi_e dy of each P0 dof
         self.n, self.n0 = b.N, b0.N
 
@@ -89,6 +92,9 @@ class _TransientProblem:
         return np.concatenate([R_w / self.cell.weights, R_tau / self.weights_p0, R_g / self.cell.weights])
 
     def jacobian(self, x, dt):
+        """Blocks (I = g tau):  [rho_b/dt M,  int dtau v',  0]
+                                [int dw' chi, -int g dtau chi, -int tau dg chi]
+                                [0, -int (1 - mu_loc' g) g dtau phi, t0/dt M + l^2 K - int ((tau - mu_loc) - mu_loc' tau g) dg phi]"""
         w, tau, g = self.split(x)
         _, tq, gq, mu_loc, dmu = self._fields(w, tau, g)
         b, b0 = self.cell.basis, self.cell.basis_p0
