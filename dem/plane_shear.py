@@ -27,6 +27,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from rheology.domain import check_nonnegative
@@ -36,6 +37,9 @@ from .params import ShearParams
 from .placement import lattice_placement, random_diameters
 from .state import State, new_state
 from .timestep import run_steps
+
+# Below this many grains one thread is faster than two (a parallel region per sub-step costs ~10 us).
+SERIAL_BELOW = 2000
 
 
 def prepare(params: ShearParams) -> State:
@@ -81,17 +85,32 @@ def kernel_constants(params: ShearParams, state: State):
             float(params.skin), r_list)
 
 
-def advance(state: State, params: ShearParams, nsteps: int) -> ChunkAverages:
+def advance(state: State, params: ShearParams, nsteps: int, *, threads=None) -> ChunkAverages:
     """Integrate ``nsteps`` time steps in place (order of sub-steps: module docstring).
 
     The pair list is rebuilt, when the criterion asks for it, between steps; a rebuild does not change
-    the trajectory (the list holds every pair within the skin), only the work.
+    the trajectory (the list holds every pair within the skin), only the work.  ``threads``: Numba threads
+    for this call (default: numba.get_num_threads(), or 1 below SERIAL_BELOW grains, where thread
+    start-up costs more than it saves).  The result is bit-identical for any number of threads.
     """
     check_nonnegative("nsteps", nsteps)
     if int(nsteps) != nsteps:
         raise ValueError(f"nsteps = {nsteps!r} is out of range; allowed: an integer >= 0")
     if state.n_grains != params.n_grains:
         raise ValueError(f"state has {state.n_grains} grains but params.n_grains = {params.n_grains}")
+    if threads is None:
+        threads = 1 if state.n_grains < SERIAL_BELOW else numba.get_num_threads()
+    if int(threads) != threads or not 1 <= threads <= numba.config.NUMBA_NUM_THREADS:
+        raise ValueError(f"threads = {threads!r} is out of range; allowed: 1 to {numba.config.NUMBA_NUM_THREADS}")
+    caller_threads = numba.get_num_threads()
+    numba.set_num_threads(int(threads))
+    try:
+        return _advance(state, params, int(nsteps))
+    finally:
+        numba.set_num_threads(caller_threads)
+
+
+def _advance(state, params, nsteps):
     consts = kernel_constants(params, state)
     sums = np.zeros(7)
     rebuilds0, lost0 = state.rebuilds, state.lost_contacts
@@ -108,8 +127,8 @@ def advance(state: State, params: ShearParams, nsteps: int) -> ChunkAverages:
         pairs = (state.pair_i, state.pair_j, state.pair_first, state.partner_first, state.partner_pairs,
                  state.pair_history, state.pair_touching, out)
         done = run_steps(remaining, grains, pairs, box, consts, state.stress, sums)
-        state.height, state.height_rate, state.shift, state.pressure = box[1], box[2], box[3], box[4]
-        state.build_shift, state.strain, state.seam_momentum = box[6], box[7], box[8]
+        state.height, state.height_rate, state.shift, state.pressure = (float(v) for v in box[1:5])
+        state.build_shift, state.strain, state.seam_momentum = (float(v) for v in box[6:9])
         state.crossings = int(box[9])
         state.needs_rebuild = bool(box[10])
         state.step += done

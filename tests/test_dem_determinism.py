@@ -1,0 +1,40 @@
+"""Determinism: the same seed gives bit-identical states; 1 and 2 threads agree bit for bit."""
+import dataclasses
+
+import numba
+import numpy as np
+import pytest
+
+import dem
+from dem import ShearParams, advance
+
+
+def run(seed, steps=1500, threads=None):
+    params = dataclasses.replace(ShearParams.from_numbers(0.1, 0.5, 1e-3, N=300, seed=seed), eta_b=0.5)
+    state = dem.prepare(params)
+    chunk = advance(state, params, steps, threads=threads)
+    return state, chunk
+
+
+def assert_identical(a, b):
+    da, db = a.to_dict(), b.to_dict()
+    for name in da:
+        assert np.array_equal(np.asarray(da[name]), np.asarray(db[name])), name
+
+
+def test_same_seed_same_state_bit_for_bit():
+    a, ca = run(7)
+    b, cb = run(7)
+    assert a.rebuilds > 3 and np.count_nonzero(a.pair_touching) > 0
+    assert_identical(a, b)
+    assert np.array_equal(ca.stress, cb.stress) and ca.coordination == cb.coordination
+    c, _ = run(8)
+    assert not np.array_equal(a.gear_pos, c.gear_pos)
+
+
+@pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs 2 Numba threads")
+def test_one_and_two_threads_agree_bit_for_bit():
+    one, c1 = run(5, steps=600, threads=1)
+    two, c2 = run(5, steps=600, threads=2)
+    assert_identical(one, two)
+    assert np.array_equal(c1.stress, c2.stress)
