@@ -1,0 +1,139 @@
+"""Runs as a product (dem.run): inputs, files, the fitting-table row, blow-ups, kill and resume."""
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from dem import checkpoint, run
+from rheology.numbers import inertial_number
+from rheology.table import load_table
+
+
+@pytest.fixture(autouse=True)
+def one_thread():
+    """Small cells run fastest on one thread (and two threads give the same bits, dem.timestep)."""
+    import numba
+    before = numba.get_num_threads()
+    numba.set_num_threads(1)
+    yield
+    numba.set_num_threads(before)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(I=0.0), r"I = 0.0 is out of range; allowed: I > 0"),
+    (dict(I=-0.1), r"I = -0.1 is out of range"),
+    (dict(C=-1.0), r"C = -1.0 is out of range; allowed: C >= 0"),
+    (dict(K=0.0), r"K = 0.0 is out of range; allowed: K in \(0.0, 0.1\]"),
+    (dict(K=0.2), r"K = 0.2 is out of range"),
+    (dict(e=0.0), r"e = 0.0 is out of range; allowed: e in \(0.0, 1.0\]"),
+    (dict(e=1.5), r"e = 1.5 is out of range"),
+    (dict(N=50), r"N = 50 is out of range; allowed: an integer N >= 100"),
+    (dict(strain=0.0), r"strain = 0.0 is out of range"),
+])
+def test_invalid_inputs_are_one_line_errors(kwargs, match):
+    base = dict(I=0.1, C=0.0, K=1e-3, N=200)
+    with pytest.raises(ValueError, match=match) as info:
+        run.RunInputs(**{**base, **kwargs})
+    assert "\n" not in str(info.value)
+
+
+def test_minimum_grains_fills_the_pair_list_grid():
+    # width N^(1/2), height at phi = 0.9 must hold 3 ranges r_list = d_max + skin = 1.5
+    n = run.minimum_grains(0.2, 0.3)
+    grain_area = np.pi / 4 * (1 + 0.2**2 / 3)
+    assert np.sqrt(n) * grain_area / 0.9 >= 3 * 1.5 or n == 100
+
+
+def row(**values):
+    base = {"strain": 1.0, "step": 100, "P": 1.0, "tau": 0.3, "H": 20.0, "phi": 0.8, "max_overlap": 0.01}
+    return {**base, **values}
+
+
+class FakeState:
+    gear_pos = np.zeros((3, 5, 2))
+
+
+@pytest.mark.parametrize("values, cause", [
+    (dict(P=float("nan")), "NaN/inf"),
+    (dict(max_overlap=0.7), "overlap 0.7 d > 0.5 d"),
+    (dict(phi=0.97), "collapsed"),
+    (dict(phi=0.1), "exploded"),
+])
+def test_blow_up_names_what_and_the_likely_cause(values, cause):
+    inputs = run.RunInputs(I=0.1, C=10.0, K=0.05, N=200)
+    diagnosis = run.blow_up(inputs, row(**values), FakeState())
+    assert cause in diagnosis and "likely cause" in diagnosis
+    assert run.blow_up(inputs, row(), FakeState()) is None
+
+
+def test_a_blow_up_stops_the_run_and_keeps_the_last_good_checkpoint(tmp_path):
+    # C K = 5: a bond pulls two grains 5 d into each other, far past MAX_OVERLAP
+    with pytest.raises(run.RunAborted, match=r"overlap .* likely cause: .*C K = 5") as info:
+        run.run_shear(0.1, 50.0, 0.1, N=100, strain=5.0, out=tmp_path, checkpoint_every_s=0.0)
+    assert "last good checkpoint is kept" in str(info.value)
+    kept = checkpoint.load_checkpoint(tmp_path / run.CHECKPOINT)
+    assert run.max_overlap(kept.state) <= run.MAX_OVERLAP
+    assert json.loads((tmp_path / "result.json").read_text())["status"] == "aborted"
+
+
+def test_out_folder_of_another_run_is_refused(tmp_path):
+    (tmp_path / run.CHECKPOINT).write_bytes(b"")
+    with pytest.raises(ValueError, match="already holds a run"):
+        run.run_shear(0.1, 0.0, 1e-3, N=100, strain=0.1, out=tmp_path)
+
+
+def short_inputs(strain):
+    return run.RunInputs(I=0.1, C=0.5, K=1e-3, N=120, strain=strain, seed=3, sample_strain=0.02)
+
+
+def test_killed_and_resumed_run_is_bit_identical(tmp_path):
+    whole = run.ShearRun.start(short_inputs(0.3)).run()
+    first = run.ShearRun.start(short_inputs(0.3), out=tmp_path)
+    first.run(max_samples=6)  # ... then the process dies; only the checkpoint survives
+    del first
+    second = run.ShearRun.resume(tmp_path)
+    assert second.progress["samples"] == 6 and second.progress["sessions"] == 2
+    second.run()
+    assert whole.progress["samples"] == second.progress["samples"] == whole.total_samples
+    for name, value in whole.state.to_dict().items():
+        assert np.array_equal(getattr(second.state, name), value), name
+    a, b = whole.accumulators(), second.accumulators()
+    for name in a:
+        assert np.array_equal(a[name], b[name], equal_nan=True), name
+
+
+def test_resume_to_a_larger_strain_continues_the_same_trajectory(tmp_path):
+    whole = run.ShearRun.start(short_inputs(0.3)).run()
+    run.ShearRun.start(short_inputs(0.2), out=tmp_path).run()
+    longer = run.ShearRun.resume(tmp_path, strain=0.3).run()
+    assert np.array_equal(longer.timeseries()["P"], whole.timeseries()["P"])
+    with pytest.raises(checkpoint.CheckpointError, match=r"another run; C: checkpoint 0.5, requested 0.0"):
+        run.ShearRun.resume(tmp_path, expect=run.RunInputs(I=0.1, C=0.0, K=1e-3, N=120, seed=3, sample_strain=0.02))
+
+
+def test_run_writes_the_files_and_a_table_row_the_fitter_reads(tmp_path):
+    result = run.run_shear(0.1, 0.0, 1e-3, N=150, strain=2.5, out=tmp_path, checkpoint_every_s=1e9)
+    for name in ("result.json", "timeseries.parquet", "profile.parquet", "table_row.csv", run.CHECKPOINT):
+        assert (tmp_path / name).exists(), name
+    ts = pd.read_parquet(tmp_path / "timeseries.parquet")
+    assert list(ts.columns) == list(run.COLUMNS)
+    assert np.all(np.diff(ts["step"]) > 0) and ts["stage"].is_monotonic_increasing
+    table = load_table(tmp_path / "table_row.csv")
+    for column in ("I", "C", "K", "mu", "mu_err", "phi", "phi_err", "Z", "e", "alpha", "W", "delta_v", "N",
+                   "strain", "seed", "I_imposed"):
+        assert column in table.columns, column
+    record = json.loads((tmp_path / "result.json").read_text())
+    # the measured I comes from the measured P and the imposed shear rate
+    assert table["I"][0] == pytest.approx(float(inertial_number(record["physical"]["shear_rate"],
+                                                                P=record["averages"]["P"]["mean"])))
+    assert table["I_imposed"][0] == 0.1
+    # window averages are those of the time series over the window
+    window = ts.iloc[record["steady_window"]["start_sample"]:]
+    assert record["averages"]["mu"]["mean"] == pytest.approx(window["mu"].mean())
+    assert np.all(window["stage"] == 1)
+    assert record["provenance"]["version"] and record["provenance"]["seed"] == 0
+    assert record["run"]["steps"] == int(ts["step"].iloc[-1]) and record["run"]["lost_contacts"] == 0
+    profile = pd.read_parquet(tmp_path / "profile.parquet")
+    assert np.corrcoef(profile["y"], profile["vx"])[0, 1] > 0.95  # a sheared profile, roughly linear
+    assert result.homogeneity.delta_v2 >= 0
