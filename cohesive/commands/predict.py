@@ -101,8 +101,8 @@ def run(args) -> int:
     flow = flow_curve_from_law(law, args.C, args.K, values, I_floor=args.I_floor)
     try:
         binodal, no_band = equal_area_stress(flow), "the flow curve is monotonic, no band can coexist"
-    except ValueError as exc:
-        binodal, no_band = None, str(exc)
+    except ValueError as exc:  # e.g. the search for the flowing branch left the law's domain
+        binodal, no_band = None, f"not available ({exc})"
     n = args.elements
     if n is None:
         n = min(max(400, math.ceil(args.L / mesh_spacing_bound(flow, binodal, args.l))), MAX_ELEMENTS)
