@@ -36,6 +36,29 @@ def growth_rate(flow: FlowCurve, I_mean, l, wavenumber, t0=1.0):
     return (-(l * wavenumber) ** 2 + instability_drive(flow, I_mean)) / t0
 
 
+def inertial_growth_rate(flow: FlowCurve, I_mean, l, wavenumber, t0=1.0, rho_b=0.8):
+    """Growth rate of mode k in the transient model with inertia (continuum.transient, model A).
+
+    Linearising rho_b dw/dt = tau', I + w' = g tau, t0 dg/dt = l^2 g'' + (tau - mu_loc(g tau)) g about
+    tau0 = mu_loc(I), g0 = I/tau0 gives, with a = k^2/rho_b and D = l^2 k^2 + I mu_loc'(I),
+
+        t0 g0 s^2 + [t0 a + g0 D + I (1 - mu_loc' g0)] s + a D = 0,
+
+    whose larger root is returned.  It is positive iff D < 0, the threshold of :func:`growth_rate`, and
+    tends to growth_rate as rho_b -> 0; inertia slows the growth of long waves.
+    """
+    check_positive("I_mean", I_mean)
+    check_positive("t0", t0)
+    check_positive("rho_b", rho_b)
+    check_positive("wavenumber", wavenumber)
+    tau0 = float(flow.mu(I_mean))
+    g0, slope = I_mean / tau0, float(flow.dmu_dI(I_mean))
+    a = wavenumber**2 / rho_b
+    D = (l * wavenumber) ** 2 + I_mean * slope
+    A, B, C = t0 * g0, t0 * a + g0 * D + I_mean * (1.0 - slope * g0), a * D
+    return float((-B + math.sqrt(B * B - 4.0 * A * C)) / (2.0 * A))
+
+
 def critical_period(flow: FlowCurve, I_mean, l):
     """L_c = 2 pi l / sqrt(-I mu_loc'(I)); inf where the flow curve rises (no cell is unstable)."""
     check_positive("I_mean", I_mean)

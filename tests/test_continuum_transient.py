@@ -77,3 +77,20 @@ def test_two_bands_coarsen_into_one():
     steady = solve_steady(example_flow_curve(), 0.04, 80.0, 1.0, n_elements=800).profile
     assert run.profile.delta_v == pytest.approx(steady.delta_v, abs=1e-3)
     assert np.abs(run.momentum).max() < 1e-12
+
+
+def test_linear_growth_follows_the_inertial_dispersion_relation():
+    """L = 40 > L_c: only m = 1 grows; in the linear phase Delta v ~ exp(s t) with s the larger root of the
+    model-A quadratic (continuum.stability.inertial_growth_rate).  Implicit Euler at dt = 0.5 adds s dt/2."""
+    from continuum.stability import growth_rate, inertial_growth_rate
+
+    flow, k = example_flow_curve(), 2 * math.pi / 40.0
+    run = solve_transient(flow, 0.04, 40.0, 1.0, n_elements=100, t_end=400.0, rho_b=0.8, dt_initial=0.5,
+                          dt_max=0.5, growth=1.0)
+    window = run.times > 150.0
+    assert run.delta_v[window].max() < 1e-3  # still linear
+    measured = np.polyfit(run.times[window], np.log(run.delta_v[window]), 1)[0]
+    expected = inertial_growth_rate(flow, 0.04, 1.0, k, rho_b=0.8)
+    assert measured == pytest.approx(expected, rel=5e-3)
+    assert expected < 0.5 * growth_rate(flow, 0.04, 1.0, k)  # inertia matters here
+    assert inertial_growth_rate(flow, 0.04, 1.0, k, rho_b=1e-9) == pytest.approx(growth_rate(flow, 0.04, 1.0, k), rel=1e-6)
