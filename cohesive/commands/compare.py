@@ -3,14 +3,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import pandas as pd
-
-from rheology.compare import compare
-from rheology.enhancement import fit_cohesion_slopes
 from rheology.laws import LAWS
-from rheology.plots import plot_enhancement, plot_flow_curves, plot_residuals
-from rheology.provenance import atomic_write_csv, atomic_write_json, provenance
-from rheology.table import load_table
 
 
 def register(subparsers):
@@ -24,6 +17,14 @@ def register(subparsers):
 
 
 def run(args) -> int:
+    import pandas as pd
+
+    from rheology.compare import compare
+    from rheology.enhancement import fit_cohesion_slopes
+    from rheology.plots import plot_enhancement, plot_flow_curves, plot_residuals
+    from rheology.provenance import atomic_write_csv, atomic_write_json, provenance
+    from rheology.table import load_table
+
     table = load_table(args.table)
     fits = {}
     frame = compare(table, args.laws, folds=args.folds, seed=args.seed, fits=fits)

@@ -16,9 +16,9 @@ import numpy as np
 
 from cohesive.cli import UsageError
 from continuum import (ConvergenceError, equal_area_stress, flow_curve_from_law, lever_rule_delta_v,
-                       mesh_spacing_bound, solve_steady)
+                       mesh_spacing_bound, solve_steady, solve_transient)
 from continuum.flow_curve import DEFAULT_I_FLOOR
-from continuum.plots import plot_profile
+from continuum.plots import plot_profile, plot_transient
 from continuum.stability import instability_drive
 from continuum.steady import STARTS
 from rheology.laws import LAWS
@@ -84,14 +84,19 @@ def register(subparsers):
     p.add_argument("--I-floor", type=float, default=DEFAULT_I_FLOOR,
                    help=f"the law is evaluated at max(I, I_floor) in jammed regions (default {DEFAULT_I_FLOOR:g})")
     p.add_argument("--start", choices=STARTS, default="auto", help="steady-solve starting point (default auto)")
-    p.add_argument("--out", metavar="DIR", help="write prediction.json, profile.csv and profile.png to DIR")
+    p.add_argument("--transient", type=float, metavar="T_END", default=None,
+                   help="also integrate the start-up from noise (model A, with inertia) to T_END t_i")
+    p.add_argument("--t0", type=float, default=1.0, help="fluidity relaxation time in t_i (default 1)")
+    p.add_argument("--rho-b", type=float, default=0.8, help="bulk density phi rho for --transient (default 0.8)")
+    p.add_argument("--out", metavar="DIR",
+                   help="write prediction.json, profile.csv and profile.png (and transient.png) to DIR")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
     law, values = law_and_values(args)
-    for name in ("I", "L", "l", "I_floor"):
+    for name in ("I", "L", "l", "I_floor", "t0", "rho_b") + (("transient",) if args.transient is not None else ()):
         if not (math.isfinite(getattr(args, name)) and getattr(args, name) > 0):
             option = "--" + name.replace("_", "-")
             raise UsageError(f"{option} = {getattr(args, name)} is out of range; allowed: {option} > 0")
@@ -108,7 +113,9 @@ def run(args) -> int:
         n = min(max(400, math.ceil(args.L / mesh_spacing_bound(flow, binodal, args.l))), MAX_ELEMENTS)
     started = time.perf_counter()
     try:
-        state = solve_steady(flow, args.I, args.L, args.l, n_elements=n, start=args.start)
+        state = solve_steady(flow, args.I, args.L, args.l, n_elements=n, start=args.start, t0=args.t0)
+        run = None if args.transient is None else solve_transient(
+            flow, args.I, args.L, args.l, n_elements=n, t_end=args.transient, t0=args.t0, rho_b=args.rho_b)
     except ConvergenceError as exc:
         raise UsageError(f"{exc} (law {flow.label}, I = {args.I:g}, L = {args.L:g}, l = {args.l:g})") from None
     wall = time.perf_counter() - started
@@ -128,9 +135,19 @@ def run(args) -> int:
         "start": state.start, "iterations": state.iterations, "pseudo_steps": state.pseudo_steps,
         "final_residual": float(state.residuals[-1]) if state.residuals.size else None,
     }
+    if run is not None:
+        summary["transient"] = {
+            "t_end": float(run.times[-1]), "strain": float(args.I * run.times[-1]), "reached_steady": run.reached_steady,
+            "mu": run.profile.mu, "delta_v": run.profile.delta_v, "band_count": run.profile.band_count,
+            "steps": run.steps, "iterations": run.iterations}
     if out is not None:
         record = dict(summary, profile={"y": p.y.tolist(), "v": p.v.tolist(), "I": p.I.tolist()},
                       provenance=provenance(wall_time_s=wall))
+        if run is not None:
+            record["transient"] = dict(summary["transient"], times=run.times.tolist(),
+                                       delta_v_history=run.delta_v.tolist(), mu_history=run.mu.tolist(),
+                                       band_count_history=run.band_count.tolist())
+            plot_transient(run, args.I, out / "transient.png", title=f"{flow.label}, I = {args.I:g}, L = {args.L:g}")
         atomic_write_json(out / "prediction.json", record)
         rows = "\n".join(f"{y:.10g},{v:.10g},{i:.10g}" for y, v, i in zip(p.y, p.v, p.I))
         atomic_write_text(out / "profile.csv", "y,v,I\n" + rows + "\n")
@@ -165,3 +182,8 @@ def _print_summary(s, label):
              else "homogeneous")
     print(f"steady state ({s['start']} start, {s['iterations']} Newton iterations): mu = {s['mu']:.6g}, "
           f"Delta v = {s['delta_v']:.4g} -> {state}")
+    if "transient" in s:
+        tr = s["transient"]
+        print(f"transient from noise to t = {tr['t_end']:.4g} t_i (strain {tr['strain']:.3g}, "
+              f"{'steady' if tr['reached_steady'] else 'not yet steady'}): mu = {tr['mu']:.6g}, "
+              f"Delta v = {tr['delta_v']:.4g}, {tr['band_count']} band(s)")

@@ -9,8 +9,6 @@ import sys
 from pathlib import Path
 
 from cohesive.campaign import load_campaign, with_settings
-from cohesive.sweep import sweep
-from dem.run import CHECKPOINT
 
 
 def register(subparsers):
@@ -26,6 +24,9 @@ def register(subparsers):
 
 
 def run(args) -> int:
+    from cohesive.sweep import sweep
+    from dem.run import CHECKPOINT
+
     campaign = load_campaign(args.spec)
     overrides = {k: v for k, v in (("N", args.N), ("strain", args.strain)) if v is not None}
     if overrides:

@@ -8,11 +8,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import pandas as pd
-
-from cohesive.banding import DEFAULT_LENGTH
-from cohesive.verify import verify
-from rheology.table import load_table
+DEFAULT_LENGTH = 1.0  # = cohesive.banding.DEFAULT_LENGTH (checked by a test); kept here for a light import
 
 DEFAULT_TABLE = Path(__file__).resolve().parents[2] / "data" / "synthetic_macaulay.csv"
 
@@ -30,6 +26,11 @@ def register(subparsers):
 
 
 def run(args) -> int:
+    import pandas as pd
+
+    from cohesive.verify import verify
+    from rheology.table import load_table
+
     table = load_table(args.table)
     report = verify(table, args.out, source=str(args.table), folds=args.folds, length=args.length)
     with pd.option_context("display.width", 200, "display.max_columns", 20, "display.precision", 4):
