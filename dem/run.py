@@ -9,16 +9,17 @@ Run loop (one iteration per sample, `sample_strain` of shear):
     lost contacts and the largest overlap; bin the grains' mass and x momentum in y/H (dem.profile);
  3. blow-up check (non-finite state, overlap above MAX_OVERLAP d, phi outside PHI_RANGE): raise
     RunAborted naming the likely cause, before any checkpoint, so the last checkpoint stays good;
- 4. triggered actions: switch from the compaction stage to the seed's barostat once the mean P of the
-    last COMPACTION_WINDOW samples reaches P0;
-    checkpoint when `checkpoint_every_s` of wall time have passed; report progress to `on_sample`.
+ 4. triggered actions: end the compaction stage (below); checkpoint when `checkpoint_every_s` of wall
+    time have passed; report progress to `on_sample`.
 
 Preparation: grains are placed without contact at solid fraction ~0.6 (dem.prepare).  The seed's barostat,
 eta_b = 20 P0 t_i/d, caps the compaction speed at |dH/dt| <= P0/eta_b = 0.05 d/t_i, which takes ~300 t_i
 for a cell 50 d tall.  The run therefore starts in a *compaction stage* with eta_b = `compaction_eta_b`
-(1 P0 t_i/d by default), shear applied, until the measured pressure, averaged over the last
-COMPACTION_WINDOW samples, reaches P0; from then on the seed's eta_b acts.  The seed reports that eta_b does not significantly affect the flow; the steady window is
-searched only in the second stage (dem.steady.steady_window).
+(1 P0 t_i/d by default), shear applied, until the measured pressure averaged over the last
+COMPACTION_WINDOW samples reaches P0, and then for COMPACTION_SETTLE t_i more, so that H settles near
+<P> = P0 (the fast barostat relaxes H in ~1 t_i, the seed's in ~15 t_i: P is steep in phi).  From then
+on the seed's eta_b acts; the seed reports that eta_b does not significantly affect the flow.  The steady
+window is searched only in this second stage (dem.steady.steady_window).
 """
 from __future__ import annotations
 
@@ -41,7 +42,7 @@ from . import observables
 from .boundary import minimum_image
 from .checkpoint import check_compatible, load_checkpoint, save_checkpoint
 from .params import ShearParams
-from .plane_shear import advance, prepare
+from .plane_shear import SERIAL_BELOW, advance, prepare
 from .profile import bin_momentum, default_bins, window_profile
 from .steady import block_mean, steady_window
 
@@ -52,7 +53,8 @@ COLUMNS = ("sample", "step", "strain", "time", "stage", "P", "tau", "mu", "H", "
            "rebuilds", "lost_contacts", "max_overlap")
 AVERAGED = ("mu", "P", "tau", "phi", "Z", "H", "kinetic_energy")
 CHECKPOINT = "checkpoint.npz"
-COMPACTION_WINDOW = 10  # samples: the compaction stage ends when their mean P reaches P0
+COMPACTION_WINDOW = 10  # samples: the compaction stage ends when their mean P reaches P0 ...
+COMPACTION_SETTLE = 10.0  # ... and this many t_i later
 
 
 class RunAborted(RuntimeError):
@@ -111,6 +113,11 @@ def engine_params(inputs):
     """The engine's ShearParams of a run (the seed's barostat; dt = t_k/20)."""
     return ShearParams.from_numbers(inputs.I, inputs.C, inputs.K, N=inputs.N, e=inputs.e, mu_p=inputs.mu_p,
                                     seed=inputs.seed, polydispersity=inputs.polydispersity)
+
+
+def engine_threads(inputs):
+    """Threads the engine uses for this run (dem.plane_shear.advance: serial below SERIAL_BELOW grains)."""
+    return 1 if inputs.N < SERIAL_BELOW else numba.get_num_threads()
 
 
 @njit(cache=True)
@@ -224,7 +231,11 @@ class ShearRun:
         self.profile_mass.append(mass)
         self.profile_momentum.append(momentum)
         self.progress["samples"] += 1
-        if not shearing and np.mean(self.rows["P"][-COMPACTION_WINDOW:]) >= self.params.P0:
+        stage = self.progress["stage"]
+        if stage == "compaction" and np.mean(self.rows["P"][-COMPACTION_WINDOW:]) >= self.params.P0:
+            self.progress["stage"] = "settling"
+            self.progress["settled_at"] = state.time + COMPACTION_SETTLE
+        elif stage == "settling" and state.time >= self.progress["settled_at"]:
             self.progress["stage"] = "shear"
         return row
 
@@ -322,7 +333,7 @@ class ShearResult:
                     "width": params.width, "collision_time": params.collision_time}
         return cls(inputs, physical, ts, window, averages, I, I * P.error / (2 * P.mean),
                    float(cohesion_energy_number(inputs.I, inputs.C, inputs.K)), profile, homogeneity, record,
-                   provenance(seed=inputs.seed, threads=numba.get_num_threads(), wall_time_s=wall))
+                   provenance(seed=inputs.seed, threads=engine_threads(inputs), wall_time_s=wall))
 
     def to_dict(self):
         """The content of result.json."""
@@ -367,7 +378,7 @@ def _finish(run, checkpoint_every_s, on_sample):
             atomic_write_parquet(run.out / "timeseries.parquet", run.timeseries())
             atomic_write_json(run.out / "result.json", {
                 "status": "aborted", "reason": str(exc), "inputs": dataclasses.asdict(run.inputs),
-                "provenance": provenance(seed=run.inputs.seed, threads=numba.get_num_threads(),
+                "provenance": provenance(seed=run.inputs.seed, threads=engine_threads(run.inputs),
                                          wall_time_s=run.wall_time())})
         raise
     result = run.result()
