@@ -14,6 +14,9 @@ This module imports nothing from lmfit: fitting lives in :mod:`rheology.fit`.
 """
 from __future__ import annotations
 
+import json
+from importlib import resources
+
 import numpy as np
 
 from .domain import check_in_interval, check_nonnegative, check_positive
@@ -238,6 +241,27 @@ LAWS = {
             "Gu, Chialvo & Sundaresan 2014, ESI eq. 12"),
     )
 }
+
+
+
+def with_fitted_defaults(laws: dict, path) -> dict:
+    """Replace every default that is not a published constant by its value fitted to this project's DEM
+    dataset, when `rheology/fitted_defaults.json` exists (written by scripts/fit_defaults.py, which names
+    the dataset, command and version that each value comes from)."""
+    if not path.is_file():
+        return laws
+    record = json.loads(path.read_text())
+    source = f"fit to {record['dataset']} ({record['command']}, version {record['version']})"
+    out = dict(laws)
+    for name, values in record["laws"].items():
+        law = laws[name]
+        kept = {p.name for p in law.parameter_specs if p.source.startswith("published")}
+        out[name] = law.with_defaults({k: v for k, v in values.items() if k not in kept}, source)
+    return out
+
+
+FITTED_DEFAULTS = "fitted_defaults.json"
+LAWS = with_fitted_defaults(LAWS, resources.files("rheology") / FITTED_DEFAULTS)
 
 __all__ = ["LAWS", "Law", "Parameter", "mu_d", "dmu_d_dI", "macaulay", "rognon", "roy", "berger",
            "mandal", "gu", "effective_cohesion_number"]

@@ -144,3 +144,19 @@ def test_registry_metadata():
         kwonly = [p.name for p in inspect.signature(law.function).parameters.values() if p.kind == p.KEYWORD_ONLY]
         assert set(kwonly) == set(law.parameters) | set(law.extra_inputs)
     assert laws.__all__
+
+
+def test_fitted_defaults_replace_starting_values_but_not_published_constants(tmp_path):
+    import json
+
+    from rheology.laws import with_fitted_defaults
+
+    record = {"dataset": "data/dem/table.parquet", "command": "python scripts/fit_defaults.py x", "version": "9",
+              "laws": {"macaulay": {"b": 0.123, "I_1": 0.045}, "roy": {"a": 2.0, "K_0": 0.3}}}
+    path = tmp_path / "fitted_defaults.json"
+    path.write_text(json.dumps(record))
+    laws = with_fitted_defaults(LAWS, path)
+    assert laws["macaulay"].defaults["b"] == 0.123 and "fit to data/dem/table.parquet" in laws["macaulay"].sources["b"]
+    assert laws["macaulay"].defaults["mu_s"] == LAWS["macaulay"].defaults["mu_s"]
+    assert laws["roy"].defaults["a"] == 1.47 and laws["roy"].defaults["K_0"] == 0.3  # published a is kept
+    assert with_fitted_defaults(LAWS, tmp_path / "absent.json") is LAWS

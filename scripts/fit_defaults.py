@@ -1,0 +1,43 @@
+"""Fit the six laws to a DEM table and write rheology/fitted_defaults.json, their new default parameters.
+
+    python scripts/fit_defaults.py data/dem/table.parquet
+
+Published constants (Roy's a = 1.47) are kept; every other default becomes the fitted value, and
+`cohesive laws` then names this dataset, the command and the version as its source.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import rheology
+from rheology.fit import fit_law
+from rheology.laws import FITTED_DEFAULTS, LAWS
+from rheology.provenance import atomic_write_json, git_commit
+from rheology.table import load_table
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("table")
+    args = parser.parse_args(argv)
+    table = load_table(args.table)
+    laws = {}
+    for name, law in LAWS.items():
+        if any(k not in table.columns for k in law.extra_inputs):
+            print(f"{name}: skipped, the table lacks {law.extra_inputs}", file=sys.stderr)
+            continue
+        fixed = {p.name: p.default for p in law.parameter_specs if p.source.startswith("published")}
+        result = fit_law(table, name, fixed=fixed)
+        laws[name] = {k: v for k, v in result.params.items() if k not in fixed}
+        print(f"{name}: " + ", ".join(f"{k} = {v:.4g} +/- {result.stderr[k] or float('nan'):.2g}"
+                                      for k, v in laws[name].items()))
+    target = Path(rheology.__file__).with_name(FITTED_DEFAULTS)
+    atomic_write_json(target, {"dataset": args.table, "command": "python scripts/fit_defaults.py " + args.table,
+                               "version": rheology.__version__, "commit": git_commit(), "laws": laws})
+    print(f"wrote {target}")
+
+
+if __name__ == "__main__":
+    main()
