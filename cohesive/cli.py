@@ -8,6 +8,9 @@ import argparse
 import importlib
 import sys
 
+DESCRIPTION = ("cohesive-rheology: simulate plane shear of cohesive grains (DEM), fit and compare cohesive "
+               "friction laws, and predict velocity profiles and shear banding (continuum).")
+
 # Sub-command modules, in the order `cohesive --help` lists them.
 COMMANDS = ("laws", "fit", "compare", "shear", "sweep", "predict", "bandmap", "verify")
 
@@ -22,7 +25,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="cohesive", description=__doc__.splitlines()[0])
+    parser = _Parser(prog="cohesive", description=DESCRIPTION)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
     for name in COMMANDS:
@@ -35,6 +38,9 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)
+    except BrokenPipeError:  # output piped into `head` and cut: not an error of ours
+        sys.stderr.close()
+        return 0
     except (UsageError, ValueError, FileNotFoundError, KeyError) as exc:
         msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
         print(f"cohesive {args.command}: error: {msg}", file=sys.stderr)
