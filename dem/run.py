@@ -40,7 +40,7 @@ from rheology.provenance import atomic_write_csv, atomic_write_json, atomic_writ
 
 from . import observables
 from .boundary import minimum_image
-from .checkpoint import check_compatible, load_checkpoint, save_checkpoint
+from .checkpoint import CheckpointError, check_compatible, load_checkpoint, save_checkpoint
 from .params import ShearParams
 from .plane_shear import SERIAL_BELOW, advance, prepare
 from .profile import bin_momentum, default_bins, window_profile
@@ -186,7 +186,10 @@ class ShearRun:
         RunInputs, must then define the same trajectory (CheckpointError otherwise)."""
         path = Path(out) / CHECKPOINT
         saved = load_checkpoint(path)
-        inputs = RunInputs(**{**saved.params, "strain": strain if strain is not None else saved.progress["strain"]})
+        try:
+            inputs = RunInputs(**{**saved.params, "strain": saved.progress["strain"] if strain is None else strain})
+        except (TypeError, KeyError) as exc:
+            raise CheckpointError(f"checkpoint {path} was written by an incompatible version ({exc})") from exc
         if expect is not None:
             check_compatible(path, saved.params, expect.identity())
         progress = dict(saved.progress, sessions=saved.progress["sessions"] + 1)
@@ -313,7 +316,8 @@ class ShearResult:
             raise ValueError(f"run too short to analyse: {len(ts) - first} samples after the compaction stage "
                              f"(at strain {run.state.strain:.3g}); continue it with a larger strain")
         found = steady_window(ts.iloc[first:].reset_index(drop=True))
-        window = dataclasses.replace(found, start=first + found.start, stop=len(ts))
+        window = dataclasses.replace(found, start=first + found.start, stop=len(ts),
+                                     starts={k: first + v for k, v in found.starts.items()})
         part = ts.iloc[window.start:]
         averages = {name: block_mean(part[name].to_numpy()) for name in AVERAGED}
         params, inputs = run.params, run.inputs

@@ -189,6 +189,6 @@ def steady_window(series, *, names=STEADY_SERIES, z=3.0, min_samples=32, max_sta
     if failures:
         reason = "no steady window: " + "; ".join(failures) + "; run longer"
         return SteadyWindow(start, n, False, reason, starts, drift)
-    reason = f"steady from sample {start} of {n}: " + ", ".join(
+    reason = f"steady after {start} of {n} samples: " + ", ".join(
         f"{name} half-means agree within {drift[name]:.1f} sigma" for name in names)
     return SteadyWindow(start, n, True, reason, starts, drift)

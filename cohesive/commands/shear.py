@@ -73,8 +73,10 @@ class ProgressBar:
 
 def _summary(result, folder):
     a, h = result.averages, result.homogeneity
+    ts = result.timeseries
     lines = [
-        f"{'steady' if result.steady else 'NOT STEADY'}: {result.window.reason}",
+        f"{'steady' if result.steady else 'NOT STEADY'}: {result.window.reason} (window: strain "
+        f"{ts['strain'].iloc[result.window.start]:.3g} to {ts['strain'].iloc[-1]:.3g})",
         f"mu = {a['mu'].mean:.4f} +- {a['mu'].error:.4f}, P = {a['P'].mean:.4f} +- {a['P'].error:.4f}, "
         f"phi = {a['phi'].mean:.4f} +- {a['phi'].error:.4f}, Z = {a['Z'].mean:.3f} +- {a['Z'].error:.3f}",
         f"I = {result.I:.4g} +- {result.I_err:.2g} (imposed {result.inputs.I:g}), W = {result.W:.4g}, "
@@ -83,8 +85,10 @@ def _summary(result, folder):
         f"{result.run['steps']} steps, {result.run['rebuilds']} rebuilds, {result.run['wall_time_s']:.1f} s; "
         f"wrote {folder}/result.json, timeseries.parquet, profile.parquet, table_row.csv",
     ]
-    if not all(v.converged for v in a.values()):
-        lines.append("note: the steady window is short for its correlation time; error bars are lower bounds")
+    short = [name for name, v in a.items() if not v.converged]
+    if short:
+        lines.append(f"note: the window holds fewer than 20 independent samples of {', '.join(short)}; "
+                     f"their error bars are lower bounds")
     return "\n".join(lines)
 
 
