@@ -62,14 +62,16 @@ def plot_banding(predictions: pd.DataFrame, path) -> Path:
     return path
 
 
-def verify(table: pd.DataFrame, out, *, source="table", folds=5, seed=0, length=DEFAULT_LENGTH,
+def verify(table: pd.DataFrame, out, *, source="table", laws=None, folds=5, seed=0, length=DEFAULT_LENGTH,
            progress=True) -> VerifyReport:
-    """Run the whole verification on `table` and write its outputs and report.md into `out`."""
+    """Run the whole verification on `table` and write its outputs and report.md into `out`.
+
+    `laws` restricts the comparison (default: all six; Macaulay's law is always fitted, for I_1)."""
     table = validate_table(table, source=source)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     fits = {}
-    comparison = compare(table, folds=folds, seed=seed, fits=fits)
+    comparison = compare(table, laws, folds=folds, seed=seed, fits=fits)
     atomic_write_csv(out / "comparison.csv", comparison)
     atomic_write_json(out / "fits.json", {"table": source, "provenance": provenance(seed=seed),
                                           "fits": {k: v.to_dict() for k, v in fits.items()}})

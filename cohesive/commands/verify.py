@@ -22,6 +22,7 @@ def register(subparsers):
     p.add_argument("--length", type=float, default=DEFAULT_LENGTH,
                    help=f"continuum regularisation length l in d (default {DEFAULT_LENGTH:g})")
     p.add_argument("--folds", type=int, default=5, help="cross-validation folds (default 5)")
+    p.add_argument("--laws", nargs="+", metavar="LAW", help="laws to compare (default: all six)")
     p.set_defaults(func=run)
 
 
@@ -32,7 +33,8 @@ def run(args) -> int:
     from rheology.table import load_table
 
     table = load_table(args.table)
-    report = verify(table, args.out, source=str(args.table), folds=args.folds, length=args.length)
+    report = verify(table, args.out, source=str(args.table), laws=args.laws, folds=args.folds,
+                    length=args.length)
     with pd.option_context("display.width", 200, "display.max_columns", 20, "display.precision", 4):
         print(report.comparison.to_string(index=False))
     if report.slope_fit is not None:
