@@ -31,7 +31,7 @@ def lattice_placement(rng, diameter, width):
     row_gap = a * math.sqrt(3.0) / 2.0
     rows = math.ceil(n / columns)
     rows += rows % 2
-    sites = rng.permutation(rows * columns)[:n]
+    sites = np.sort(rng.permutation(rows * columns)[:n])   # grains numbered row by row: memory follows space
     row, col = np.divmod(sites, columns)
     x = (col + 0.5 * (row % 2)) * a
     y = (row + 0.5) * row_gap
