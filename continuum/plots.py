@@ -46,3 +46,17 @@ def plot_banding_map(bmap: BandingMap, path):
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
+
+
+def plot_transient(run, I_mean, path, title=""):
+    """Delta v against shear strain I_mean t during a transient, with the seed's 0.15 threshold."""
+    fig, ax = plt.subplots(figsize=(5.5, 3.8))
+    ax.plot(I_mean * run.times, run.delta_v, color="C0")
+    ax.axhline(0.15, color="0.5", ls="--", label="Delta v = 0.15")
+    ax.set_xlabel(r"strain $\dot\gamma t$")
+    ax.set_ylabel(r"$\Delta v$")
+    ax.legend(fontsize=8)
+    ax.set_title(title, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)

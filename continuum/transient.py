@@ -10,9 +10,8 @@ v = I_mean y + w, the stress ratio tau = shear stress / P (P0) and the fluidity 
 Implicit Euler in time and a monolithic Newton on (w, tau, g) per step, with the tangent written out
 below; g is clipped at 0 after each update so a jammed band is an exact rigid state (no singular
 viscosity, no NaN).  int w dy is conserved exactly (test the momentum equation with psi = 1).  The step
-starts at dt_initial, grows by `growth` after a step that needed <= 4 Newton iterations, up to dt_max, and
-is quartered when Newton fails.  The run stops at t_end, or earlier once both rates t0 |dg/dt| and
-rho_b |dw/dt| fall below steady_tol.
+is controlled by the local error of implicit Euler (see solve_transient).  The run stops at t_end, or
+earlier once both rates t0 |dg/dt| and rho_b |dw/dt| fall below steady_tol.
 """
 from __future__ import annotations
 
@@ -32,6 +31,7 @@ from .flow_curve import FlowCurve
 from .forms import (fluidity_source, gradient_penalty, kinematic_mismatch, mass, stress_divergence,
                     velocity_gradient, weighted_mass)
 from .profile import ShearProfile, bands_at_half_maximum, shear_profile
+from .stability import inertial_growth_rate, instability_drive
 from .steady import noise_seed
 
 
@@ -119,18 +119,25 @@ class _TransientProblem:
 
 
 def solve_transient(flow: FlowCurve, I_mean, period, l, *, n_elements=400, t_end=2000.0, t0=1.0,
-                    rho_b=0.8, dt_initial=0.2, dt_max=50.0, growth=1.1, perturbation=1e-3, seed=0,
-                    tol=1e-9, steady_tol=1e-9, max_newton=10, max_steps=20000) -> TransientRun:
+                    rho_b=0.8, dt_initial=0.2, dt_max=50.0, growth=1.5, time_tol=1e-3, growth_resolution=0.05,
+                    perturbation=1e-3, seed=0, tol=1e-9, steady_tol=1e-9, max_newton=10, max_steps=20000) -> TransientRun:
     """Integrate a start-up from homogeneous shear plus seeded noise in a cell of period L = H.
 
     flow : mu_loc(I) at the run's C, K;  I_mean : imposed mean shear rate;  l : regularisation length
     t0 : fluidity relaxation time;  rho_b : bulk density phi rho (about 0.8);  times in t_i.
     The initial state is w = 0, tau = mu_loc(I_mean), g = I_mean/tau (1 + perturbation xi) (`noise_seed`).
+    Step control: the local error of implicit Euler, dt/2 |dx/dt(n+1) - dx/dt(n)|, measured on g (scale
+    I_mean/tau0) and w (scale I_mean L), is kept below time_tol; the step changes by at most `growth`
+    per step, stays below dt_max, and is quartered when Newton fails.  While the flow is homogeneous
+    (Delta v <= 0.15) the step also keeps s_max dt <= growth_resolution, s_max the fastest linear growth
+    rate (`stability.inertial_growth_rate`), so that the growth of the tiny perturbation, which the error
+    measure above cannot see, is resolved to about growth_resolution/2.
     Raises ConvergenceError when the step would have to drop below 1e-6 dt_initial.
     """
     for name, value in (("I_mean", I_mean), ("period", period), ("l", l), ("t_end", t_end), ("t0", t0),
                         ("rho_b", rho_b), ("dt_initial", dt_initial), ("dt_max", dt_max), ("tol", tol),
-                        ("steady_tol", steady_tol), ("perturbation", perturbation)):
+                        ("steady_tol", steady_tol), ("perturbation", perturbation), ("time_tol", time_tol),
+                        ("growth_resolution", growth_resolution)):
         check_positive(name, value)
     if growth < 1.0:
         raise ValueError(f"growth = {growth} is out of range; allowed: growth >= 1")
@@ -139,23 +146,34 @@ def solve_transient(flow: FlowCurve, I_mean, period, l, *, n_elements=400, t_end
     tau0 = float(flow.mu(I_mean))
     x = np.concatenate([np.zeros(problem.n), np.full(problem.n0, tau0),
                         noise_seed(cell, I_mean, perturbation, seed) / tau0])
+    scales = (I_mean * period, I_mean / tau0)  # of w and g
+    s_max = fastest_growth_rate(flow, I_mean, period, l, t0, rho_b)
+    dt_linear = growth_resolution / s_max if s_max > 0 else math.inf
     t, dt, steps, iterations = 0.0, float(dt_initial), 0, 0
     times, dvs, mus, momenta, counts, residuals = [], [], [], [], [], []
+    previous_rates = None
     reached_steady = False
     while t < t_end * (1 - 1e-12) and steps < max_steps:
-        dt = min(dt, t_end - t)
+        dt = min(dt, t_end - t, dt_linear if not dvs or is_homogeneous(dvs[-1]) else math.inf)
         x_new, used, converged = _implicit_euler_step(problem, x, dt, tol, max_newton, residuals)
         iterations += used
         if not converged:
             dt *= 0.25
-            if dt < 1e-6 * dt_initial:
-                raise ConvergenceError(
-                    f"transient: Newton failed with dt = {dt:.2g} t_i at t = {t:.4g} after {iterations} "
-                    f"iterations (last residual {residuals[-1]:.3g}); try more elements or a smaller dt_initial")
+            _check_step(dt, dt_initial, t, iterations, residuals)
             continue
         w_new, tau_new, g_new = problem.split(x_new)
         w_old, _, g_old = problem.split(x)
-        rate = max(t0 * np.abs(g_new - g_old).max(), rho_b * np.abs(w_new - w_old).max()) / dt
+        rates = ((w_new - w_old) / dt, (g_new - g_old) / dt)
+        factor = growth
+        if previous_rates is not None:
+            error = 0.5 * dt * max(np.abs(r - p).max() / scale for r, p, scale in zip(rates, previous_rates, scales))
+            if error > time_tol:
+                dt *= max(0.2, 0.9 * math.sqrt(time_tol / error))
+                _check_step(dt, dt_initial, t, iterations, residuals)
+                continue
+            if error > 0:
+                factor = min(growth, 0.9 * math.sqrt(time_tol / error))
+        previous_rates = rates
         x, t, steps = x_new, t + dt, steps + 1
         times.append(t)
         dvs.append(delta_v(cell.y, I_mean * cell.y + w_new, I_mean, period))
@@ -163,17 +181,31 @@ def solve_transient(flow: FlowCurve, I_mean, period, l, *, n_elements=400, t_end
         counts.append(bands_at_half_maximum(cell.y, g_new, period)[0] if banded else 0)
         mus.append(float(tau_new.mean()))
         momenta.append(float(cell.weights @ w_new))
-        if rate < steady_tol:
+        if max(t0 * np.abs(rates[1]).max(), rho_b * np.abs(rates[0]).max()) < steady_tol:
             reached_steady = True
             break
-        if used <= 4:
-            dt = min(dt * growth, dt_max)
+        dt = min(dt * max(factor, 0.2), dt_max)
     w, tau, g = problem.split(x)
     I_nodes = problem.shear_rate_at_nodes(tau, g)
     profile = shear_profile(cell.y, I_mean * cell.y + w, I_nodes, float(tau.mean()), I_mean, period, l)
     return TransientRun(np.array(times), np.array(dvs), np.array(mus), np.array(momenta), np.array(counts),
-                        profile, steps,
-                        iterations, np.array(residuals), reached_steady)
+                        profile, steps, iterations, np.array(residuals), reached_steady)
+
+
+def fastest_growth_rate(flow, I_mean, period, l, t0, rho_b):
+    """max over the cell's modes k = 2 pi m/L of `inertial_growth_rate` (<= 0 if none grows)."""
+    drive = float(instability_drive(flow, I_mean))
+    unstable_modes = int(period * math.sqrt(max(drive, 0.0)) / (2.0 * math.pi * l)) + 1
+    return max(inertial_growth_rate(flow, I_mean, l, 2.0 * math.pi * m / period, t0, rho_b)
+               for m in range(1, unstable_modes + 1))
+
+
+def _check_step(dt, dt_initial, t, iterations, residuals):
+    if dt < 1e-6 * dt_initial:
+        last = residuals[-1] if residuals else float("nan")
+        raise ConvergenceError(
+            f"transient: Newton failed or the step collapsed, dt = {dt:.2g} t_i at t = {t:.4g} after "
+            f"{iterations} iterations (last residual {last:.3g}); try more elements or a smaller dt_initial")
 
 
 def _implicit_euler_step(problem, x_old, dt, tol, max_newton, residuals):

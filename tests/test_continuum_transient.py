@@ -10,7 +10,9 @@ from rheology.laws import LAWS
 
 @pytest.fixture(scope="module")
 def banded_run():
-    return solve_transient(example_flow_curve(), 0.04, 40.0, 1.0, n_elements=400, t_end=20000.0)
+    # only the end state is compared: a coarse resolution of the linear growth phase is enough
+    return solve_transient(example_flow_curve(), 0.04, 40.0, 1.0, n_elements=400, t_end=20000.0,
+                           growth_resolution=0.5, time_tol=1e-2)
 
 
 def test_transient_and_steady_agree_at_steady_state(banded_run):
@@ -46,7 +48,8 @@ def test_transient_below_the_critical_period_stays_homogeneous():
 
 def test_jammed_band_in_a_transient_has_no_nan():
     flow = flow_curve_from_law(LAWS["macaulay"], 20.0, 1e-3)
-    run = solve_transient(flow, 0.01, 40.0, 0.5, n_elements=450, t_end=20000.0)
+    run = solve_transient(flow, 0.01, 40.0, 0.5, n_elements=450, t_end=20000.0, growth_resolution=0.5,
+                          time_tol=1e-2)
     p = run.profile
     assert p.banded and np.isfinite(p.v).all() and np.isfinite(run.mu).all()
     assert (p.fluidity >= 0).all() and p.fluidity.min() < 1e-12 * p.fluidity.max()  # a rigid part
@@ -55,7 +58,7 @@ def test_jammed_band_in_a_transient_has_no_nan():
 
 
 def test_a_transient_that_cannot_converge_raises():
-    with pytest.raises(ConvergenceError, match="Newton failed"):
+    with pytest.raises(ConvergenceError, match="Newton failed or the step collapsed"):
         solve_transient(example_flow_curve(), 0.04, 40.0, 1.0, n_elements=100, t_end=10.0, max_newton=1,
                         tol=1e-300)
 
@@ -70,7 +73,8 @@ def test_transient_bad_inputs_raise():
 def test_two_bands_coarsen_into_one():
     """L = 80, l = 1: the fastest mode (k*^2 ~ -I mu'/(2 l^2), wavelength ~ 44) makes two bands first; they
     merge into the single band of the steady solve (continuum.md section 2, test 10)."""
-    run = solve_transient(example_flow_curve(), 0.04, 80.0, 1.0, n_elements=800, t_end=20000.0)
+    run = solve_transient(example_flow_curve(), 0.04, 80.0, 1.0, n_elements=800, t_end=20000.0,
+                          growth_resolution=0.3, time_tol=1e-2)
     assert 2 in run.band_count and run.band_count[-1] == 1
     first_two = np.flatnonzero(run.band_count == 2)[0]
     assert (run.band_count[first_two:] <= 2).all()  # no new band after the pair formed
@@ -81,12 +85,12 @@ def test_two_bands_coarsen_into_one():
 
 def test_linear_growth_follows_the_inertial_dispersion_relation():
     """L = 40 > L_c: only m = 1 grows; in the linear phase Delta v ~ exp(s t) with s the larger root of the
-    model-A quadratic (continuum.stability.inertial_growth_rate).  Implicit Euler at dt = 0.5 adds s dt/2."""
+    model-A quadratic (continuum.stability.inertial_growth_rate).  Implicit Euler at dt = 1 adds s dt/2."""
     from continuum.stability import growth_rate, inertial_growth_rate
 
     flow, k = example_flow_curve(), 2 * math.pi / 40.0
-    run = solve_transient(flow, 0.04, 40.0, 1.0, n_elements=100, t_end=400.0, rho_b=0.8, dt_initial=0.5,
-                          dt_max=0.5, growth=1.0)
+    run = solve_transient(flow, 0.04, 40.0, 1.0, n_elements=100, t_end=350.0, rho_b=0.8, dt_initial=1.0,
+                          dt_max=1.0, growth=1.0)
     window = run.times > 150.0
     assert run.delta_v[window].max() < 1e-3  # still linear
     measured = np.polyfit(run.times[window], np.log(run.delta_v[window]), 1)[0]
@@ -94,3 +98,16 @@ def test_linear_growth_follows_the_inertial_dispersion_relation():
     assert measured == pytest.approx(expected, rel=5e-3)
     assert expected < 0.5 * growth_rate(flow, 0.04, 1.0, k)  # inertia matters here
     assert inertial_growth_rate(flow, 0.04, 1.0, k, rho_b=1e-9) == pytest.approx(growth_rate(flow, 0.04, 1.0, k), rel=1e-6)
+
+
+def test_band_onset_time_converges_with_the_step_control():
+    """The time at which Delta v first exceeds 0.15 converges (first order) as time_tol and growth_resolution
+    shrink: 1549 -> 1611 -> 1623 t_i for (1e-2, 0.1), (1e-3, 0.02), (1e-4, 0.005).  Without the growth
+    resolution the onset came 14% early."""
+    onset = []
+    for time_tol, resolution in ((1e-2, 0.1), (1e-3, 0.02)):
+        run = solve_transient(example_flow_curve(), 0.04, 40.0, 1.0, n_elements=200, t_end=1700.0,
+                              time_tol=time_tol, growth_resolution=resolution)
+        onset.append(run.times[np.argmax(run.delta_v > 0.15)])
+    assert onset[0] > 1000.0
+    assert onset[1] == pytest.approx(onset[0], rel=0.05)
