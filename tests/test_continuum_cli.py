@@ -102,3 +102,16 @@ def test_predict_reads_what_cohesive_fit_writes(tmp_path, monkeypatch, capsys):
     assert summary["law"] == "macaulay"
     assert summary["params"] == pytest.approx(fitted)
     assert summary["params"]["b"] == pytest.approx(0.3, rel=1e-3)  # noise-free table: the truth comes back
+
+
+def test_predict_transient_ends_on_the_steady_state(tmp_path, capsys):
+    argv = _predict("--law", "macaulay", "--L", "20", "--transient", "3000", "--out", str(tmp_path), "--json")
+    assert cli.main(argv) == 0
+    summary = json.loads(capsys.readouterr().out)
+    tr = summary["transient"]
+    assert tr["reached_steady"] and tr["band_count"] == 1
+    assert tr["mu"] == pytest.approx(summary["mu"], abs=1e-4)
+    assert tr["delta_v"] == pytest.approx(summary["delta_v"], abs=1e-3)
+    record = json.loads((tmp_path / "prediction.json").read_text())
+    assert len(record["transient"]["delta_v_history"]) == tr["steps"]
+    assert (tmp_path / "transient.png").stat().st_size > 0
