@@ -214,13 +214,16 @@ def solve_steady(flow: FlowCurve, I_mean, period, l, *, n_elements=800, start="a
 
 
 def _continuation(problem, I, mu, dt_cap, dt, tol, max_steps, max_newton, residuals):
-    """Pseudo-transient continuation from (I, mu): returns (I, mu, steps, Newton iterations)."""
+    """Pseudo-transient continuation from (I, mu): returns (I, mu, steps, Newton iterations).
+
+    dt_cap applies while the flow is near homogeneous (max I - min I < I_mean); dt grows x10 after a step
+    of <= 3 Newton iterations, x2 otherwise, becomes inf (plain Newton) past 1e12 t0, and is quartered
+    when Newton fails.
+    """
     iterations = 0
-    near_homogeneous_cap = dt_cap
     for step in range(1, max_steps + 1):
-        contrast = (I.max() - I.min()) / problem.I_mean
-        cap = near_homogeneous_cap if contrast < 1.0 else math.inf
-        dt = min(dt, cap)
+        near_homogeneous = (I.max() - I.min()) < problem.I_mean
+        dt = min(dt, dt_cap if near_homogeneous else math.inf)
         if dt > 1e12 * problem.t0:
             dt = math.inf
         I_new, mu_new, used, converged = _newton(problem, I, mu, I, dt, tol, max_newton, residuals)
