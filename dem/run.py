@@ -64,7 +64,7 @@ class RunAborted(RuntimeError):
 def minimum_grains(polydispersity=0.2, skin=0.3):
     """Smallest N whose cell (width N^(1/2) d, height at phi <= 0.9) is 3 pair-list ranges tall, so that
     the neighbour grid holds 3 cells per side, and at least 100 (10 grains per side)."""
-    r_list = 2 * (1 + polydispersity) / 2 + skin
+    r_list = (1 + polydispersity) + skin  # largest diameter + skin
     grain_area = math.pi / 4 * (1 + polydispersity**2 / 3)
     return max(100, math.ceil((3 * r_list * 0.9 / grain_area) ** 2))
 
@@ -96,6 +96,7 @@ class RunInputs:
         check_positive("sample_strain", self.sample_strain)
         check_positive("compaction_eta_b", self.compaction_eta_b)
         check_nonnegative("n_bins", self.n_bins)
+        check_in_interval("polydispersity", self.polydispersity, 0.0, 1.0, high_open=True)
         n_min = minimum_grains(self.polydispersity)
         if int(self.N) != self.N or self.N < n_min:
             raise ValueError(f"N = {self.N!r} is out of range; allowed: an integer N >= {n_min} "
@@ -121,7 +122,8 @@ def engine_threads(inputs):
 
 
 @njit(cache=True)
-def _max_overlap(gp, radius, pair_i, pair_j, touching, width, height, shift):
+def _max_overlap(gp, radius, pair_i, pair_j, touching, box):
+    width, height, shift = box
     largest = 0.0
     for p in range(pair_i.size):
         if touching[p]:
@@ -134,7 +136,7 @@ def _max_overlap(gp, radius, pair_i, pair_j, touching, width, height, shift):
 def max_overlap(state):
     """Largest overlap delta = (d_i + d_j)/2 - r among the pairs touching in the last force pass (d)."""
     return float(_max_overlap(state.gear_pos, 0.5 * state.diameter, state.pair_i, state.pair_j,
-                              state.pair_touching, state.width, state.height, state.shift))
+                              state.pair_touching, (state.width, state.height, state.shift)))
 
 
 def blow_up(inputs, row, state):

@@ -137,3 +137,19 @@ def test_run_writes_the_files_and_a_table_row_the_fitter_reads(tmp_path):
     profile = pd.read_parquet(tmp_path / "profile.parquet")
     assert np.corrcoef(profile["y"], profile["vx"])[0, 1] > 0.95  # a sheared profile, roughly linear
     assert result.homogeneity.delta_v2 >= 0
+
+
+def test_max_overlap_sees_contacts_across_the_lees_edwards_seam():
+    from dem.state import new_state
+    # grain 1 sits just below the top; its image one period down is shifted by -delta (dem.boundary):
+    # (5.0 - 2.5, 9.6 - 10) = (2.5, -0.4), and grain 0 at (2.8, 0.1) is 0.3 right of it and 0.5 above
+    state = new_state(np.array([1.0, 1.2, 1.0]), np.array([[2.8, 0.1], [5.0, 9.6], [2.0, 5.0]]), np.zeros((3, 2)),
+                      10.0, 10.0, dt=0.01)
+    state.shift = 2.5
+    state.pair_i = np.array([0, 0], dtype=np.int32)
+    state.pair_j = np.array([1, 2], dtype=np.int32)
+    state.pair_touching = np.array([1, 0], dtype=np.uint8)
+    expected = 0.5 * (1.0 + 1.2) - np.hypot(0.3, 0.5)
+    assert run.max_overlap(state) == pytest.approx(expected, abs=1e-12)
+    state.pair_touching[:] = 0
+    assert run.max_overlap(state) == 0.0
