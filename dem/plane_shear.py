@@ -123,7 +123,7 @@ def _advance(state, params, nsteps):
                         state.build_height, state.build_shift, state.strain, state.seam_momentum,
                         float(state.crossings), 0.0])
         grains = (state.gear_pos, state.gear_rot, radius, state.mass, state.inertia, state.build_position)
-        out = np.empty((state.n_pairs, 4))
+        out = np.zeros((state.n_pairs, 4))
         pairs = (state.pair_i, state.pair_j, state.pair_first, state.partner_first, state.partner_pairs,
                  state.pair_history, state.pair_touching, out)
         done = run_steps(remaining, grains, pairs, box, consts, state.stress, sums)

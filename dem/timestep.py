@@ -21,18 +21,22 @@ from .contact import pair_contact
 from .gear import correct, correct_angle, predict, predict_angle
 
 NCHUNK = 4
+# fastmath without nnan/ninf (the kernel compares with inf): same code on any thread count, so still
+# bit-identical between 1 and 2 threads
+FAST_MATH = {"nsz", "arcp", "contract", "afn"}
 BOX_FIELDS = ("width", "height", "height_rate", "shift", "pressure", "build_height", "build_shift", "strain",
               "seam_momentum", "crossings", "needs_rebuild")
 # accumulated over the steps of a call: stress xx, xy, yx, yy (compression positive), height, contacts, steps
 SUM_FIELDS = ("sxx", "sxy", "syx", "syy", "height", "contacts", "steps")
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, fastmath=FAST_MATH)
 def run_steps(nsteps, grains, pairs, box, consts, stress, sums):
     """Advance up to nsteps steps in place; stop after a step whose end fires the rebuild criterion.
 
     grains = (gear_pos (N,5,2), gear_rot (N,5), radius, mass, inertia, build_position (N,2));
-    pairs = (pair_i, pair_j, pair_first, partner_first, partner_pairs, history, touching, out (P,4)).
+    pairs = (pair_i, pair_j, pair_first, partner_first, partner_pairs, history, touching, out (P,4));
+    out holds each pair's (f_x, f_y, tau_i, tau_j) and must start at zero for pairs not touching.
     stress (2,2) receives the last step's tensor.  Returns the number of steps taken.
     """
     gp, gr, radius, mass, inertia, build_pos = grains
@@ -41,6 +45,7 @@ def run_steps(nsteps, grains, pairs, box, consts, stress, sums):
     n = radius.size
     npair = pair_i.size
     half_dt2 = 0.5 * dt * dt
+    inv_dt = 1.0 / dt
     chunk_contact = np.zeros((NCHUNK, 5))   # sxx, sxy, syx, syy, contacts
     chunk_grain = np.zeros((NCHUNK, 9))     # kinetic sxx, sxy, syy; seam momentum; crossings; u bounding box
     width = box[0]
@@ -75,11 +80,14 @@ def run_steps(nsteps, grains, pairs, box, consts, stress, sums):
                 j = pair_j[p]
                 dx, dy, img = minimum_image(gp[i, 0, 0] - gp[j, 0, 0], gp[i, 0, 1] - gp[j, 0, 1],
                                             width, height, shift)
-                dvx = (gp[i, 1, 0] - gp[j, 1, 0]) / dt - img * velocity_jump
-                dvy = (gp[i, 1, 1] - gp[j, 1, 1]) / dt
+                reach = radius[i] + radius[j]
+                if dx * dx + dy * dy >= reach * reach and touch[p] == 0:
+                    continue    # still apart: out[p] and hist[p] already hold zeros
+                dvx = (gp[i, 1, 0] - gp[j, 1, 0]) * inv_dt - img * velocity_jump
+                dvy = (gp[i, 1, 1] - gp[j, 1, 1]) * inv_dt
                 on, fx, fy, ft, li, lj, spring = pair_contact(
-                    dx, dy, dvx, dvy, gr[i, 1] / dt, gr[j, 1] / dt, radius[i], radius[j], mass[i], mass[j],
-                    hist[p], dt, k, kt, alpha, f0, mu_p)
+                    dx, dy, dvx, dvy, gr[i, 1] * inv_dt, gr[j, 1] * inv_dt, radius[i], radius[j], mass[i],
+                    mass[j], hist[p], dt, k, kt, alpha, f0, mu_p)
                 hist[p] = spring
                 touch[p] = 1 if on else 0
                 out[p, 0] = fx
