@@ -113,7 +113,7 @@ def test_resume_to_a_larger_strain_continues_the_same_trajectory(tmp_path):
 
 
 def test_run_writes_the_files_and_a_table_row_the_fitter_reads(tmp_path):
-    result = run.run_shear(0.1, 0.0, 1e-3, N=150, strain=2.5, out=tmp_path, checkpoint_every_s=1e9)
+    result = run.run_shear(0.1, 0.0, 1e-3, N=150, strain=3.5, out=tmp_path, checkpoint_every_s=1e9)
     for name in ("result.json", "timeseries.parquet", "profile.parquet", "table_row.csv", run.CHECKPOINT):
         assert (tmp_path / name).exists(), name
     ts = pd.read_parquet(tmp_path / "timeseries.parquet")

@@ -22,7 +22,7 @@ def one_thread():
     yield
     numba.set_num_threads(before)
 
-ARGS = ["--I", "0.1", "--C", "0", "--K", "1e-3", "--N", "300", "--strain", "2.5", "--sample-strain", "0.02"]
+ARGS = ["--I", "0.1", "--C", "0", "--K", "1e-3", "--N", "300", "--strain", "3.5", "--sample-strain", "0.02"]
 
 
 def test_kill_and_resume_from_the_command_line(tmp_path, capsys):
