@@ -125,6 +125,11 @@ def run(args) -> int:
         bar.close()
         print(f"cohesive shear: run aborted: {exc}", file=sys.stderr)
         return 1
+    except KeyboardInterrupt:
+        bar.close()
+        print(f"cohesive shear: interrupted; continue from the last checkpoint with: cohesive shear --resume "
+              f"{args.resume or args.out}", file=sys.stderr)
+        return 130
     finally:
         bar.close()
     print(_summary(result, folder))
