@@ -14,10 +14,10 @@ import pandas as pd
 from tqdm import tqdm
 
 from continuum import ConvergenceError, flow_curve_from_law, solve_steady
+from continuum.steady import DEFAULT_LENGTH, element_count
 from rheology.fit import FitResult, get_law
 from rheology.homogeneity import HOMOGENEOUS_DELTA_V
 
-DEFAULT_LENGTH = 1.0  # regularisation length l = A d with A = 1 (continuum.md 1.3: A ~ 0.5-1)
 SEED_CELL_HEIGHT = 100.0  # the seed's cell: about 100 d tall
 
 
@@ -32,8 +32,7 @@ def cell_height(row) -> tuple[float, str]:
     return SEED_CELL_HEIGHT, "seed's 100 d"
 
 
-def predict_banding(table: pd.DataFrame, fit: FitResult, *, l=DEFAULT_LENGTH, n_elements=800,
-                    progress=True) -> pd.DataFrame:
+def predict_banding(table: pd.DataFrame, fit: FitResult, *, l=DEFAULT_LENGTH, progress=True) -> pd.DataFrame:
     """One row per DEM row: the continuum's Delta v, banded flag, selected mu, stability, beside the DEM's.
 
     A point where the continuum solve does not converge is reported with its error in `continuum_error`
@@ -50,7 +49,7 @@ def predict_banding(table: pd.DataFrame, fit: FitResult, *, l=DEFAULT_LENGTH, n_
                "delta_v_dem": float(row["delta_v"]) if "delta_v" in row else np.nan}
         try:
             flow = flow_curve_from_law(law, row["C"], row["K"], values)
-            state = solve_steady(flow, float(row["I"]), period, l, n_elements=n_elements)
+            state = solve_steady(flow, float(row["I"]), period, l, n_elements=element_count(flow, period, l))
         except (ValueError, ConvergenceError) as exc:
             out.update(delta_v_continuum=np.nan, mu_continuum=np.nan, unstable=None, band_count=None,
                        continuum_error=str(exc))

@@ -38,6 +38,8 @@ from .selection import Binodal, equal_area_stress, lever_fraction
 from .stability import critical_period, growth_rate
 
 STARTS = ("auto", "band", "noise")
+DEFAULT_LENGTH = 0.5  # l = A d with A = 0.5 (continuum.md 1.3: A = 0.48 for glass beads, 0.5 in the NGF sandbox)
+MIN_ELEMENTS, MAX_ELEMENTS = 400, 20000
 
 
 @dataclass(frozen=True)
@@ -130,6 +132,20 @@ def mesh_spacing_bound(flow: FlowCurve, binodal: Binodal | None, l):
         lengths.append(l / math.sqrt(max(float(flow.mu(0.0)) - binodal.mu, 1e-300)))
         lengths.append(l / math.sqrt(max(float(binodal.I_hi * flow.dmu_dI(binodal.I_hi)), 1e-300)))
     return min(lengths) / 5.0
+
+
+def element_count(flow: FlowCurve, period, l, binodal: Binodal | None = None):
+    """P1 elements over one period so that h <= mesh_spacing_bound, within [MIN_ELEMENTS, MAX_ELEMENTS].
+
+    `binodal` defaults to the equal-area prediction of `flow` (None where the rule is not available).
+    """
+    check_positive("period", period)
+    if binodal is None:
+        try:
+            binodal = equal_area_stress(flow)
+        except ValueError:  # monotonic law, or the search left the law's domain: bound by l alone
+            binodal = None
+    return min(max(MIN_ELEMENTS, math.ceil(period / mesh_spacing_bound(flow, binodal, l))), MAX_ELEMENTS)
 
 
 def band_seed(cell, flow, binodal, I_mean, l, centre=0.0):

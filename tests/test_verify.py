@@ -3,8 +3,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from cohesive.banding import DEFAULT_LENGTH, agreement, confusion_table, predict_banding
-from cohesive.commands import verify as verify_command
+from cohesive.banding import agreement, confusion_table, predict_banding
 from cohesive.claims import evaluate_claims
 from cohesive.verify import verify
 from rheology.compare import compare
@@ -63,5 +62,3 @@ def test_verify_writes_the_report(macaulay_table, tmp_path):
     assert "## Laws ranked by AIC" in text and "figure 1" in text and "agree on banding" in text
     assert 0.0 <= report.agreement <= 1.0
     assert set(report.banding["period_source"]) == {"sqrt(N a/phi)"}
-def test_verify_command_default_length_is_the_harness_default():
-    assert verify_command.DEFAULT_LENGTH == DEFAULT_LENGTH

@@ -16,15 +16,14 @@ import numpy as np
 
 from cohesive.cli import UsageError
 from continuum import (ConvergenceError, equal_area_stress, flow_curve_from_law, lever_rule_delta_v,
-                       mesh_spacing_bound, solve_steady, solve_transient)
+                       solve_steady, solve_transient)
 from continuum.flow_curve import DEFAULT_I_FLOOR
 from continuum.plots import plot_profile, plot_transient
 from continuum.stability import instability_drive
-from continuum.steady import STARTS
+from continuum.steady import DEFAULT_LENGTH, MAX_ELEMENTS, STARTS, element_count
 from rheology.laws import LAWS
 from rheology.provenance import atomic_write_json, atomic_write_text, provenance
 
-MAX_ELEMENTS = 20000
 
 
 def _assignment(item):
@@ -78,7 +77,8 @@ def register(subparsers):
     p.add_argument("--C", type=float, required=True, help="cohesion number (>= 0)")
     p.add_argument("--K", type=float, required=True, help="softness (> 0)")
     p.add_argument("--L", type=float, default=100.0, help="cell period L = H in grain diameters (default 100)")
-    p.add_argument("--l", type=float, default=0.5, help="regularisation length l = A d (default 0.5)")
+    p.add_argument("--l", type=float, default=DEFAULT_LENGTH,
+                   help=f"regularisation length l = A d (default {DEFAULT_LENGTH:g})")
     p.add_argument("--elements", type=int, default=None,
                    help=f"P1 elements over the period (default: h <= mesh_spacing_bound, at least 400, at most {MAX_ELEMENTS})")
     p.add_argument("--I-floor", type=float, default=DEFAULT_I_FLOOR,
@@ -108,9 +108,7 @@ def run(args) -> int:
         binodal, no_band = equal_area_stress(flow), "the flow curve is monotonic, no band can coexist"
     except ValueError as exc:  # e.g. the search for the flowing branch left the law's domain
         binodal, no_band = None, f"not available ({exc})"
-    n = args.elements
-    if n is None:
-        n = min(max(400, math.ceil(args.L / mesh_spacing_bound(flow, binodal, args.l))), MAX_ELEMENTS)
+    n = args.elements if args.elements is not None else element_count(flow, args.L, args.l, binodal)
     started = time.perf_counter()
     try:
         state = solve_steady(flow, args.I, args.L, args.l, n_elements=n, start=args.start, t0=args.t0)

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-DEFAULT_LENGTH = 1.0  # = cohesive.banding.DEFAULT_LENGTH (checked by a test); kept here for a light import
+from continuum.steady import DEFAULT_LENGTH
 
 DEFAULT_TABLE = Path(__file__).resolve().parents[2] / "data" / "synthetic_macaulay.csv"
 
