@@ -199,3 +199,38 @@ def test_momentum_change_under_shear_equals_seam_crossings(sheared):
     assert abs(expected) > 1e-3 * scale / state.n_grains         # crossings did change the momentum
     assert abs(change[0] - expected) < 1e-12 * scale
     assert abs(change[1]) < 1e-12 * scale
+
+
+
+def overlapping_pairs_missing_from_the_list(state):
+    """Keys of overlapping pairs (nearest image, brute force) that the pair list does not hold."""
+    x = state.gear_pos[:, 0, :]
+    dy = x[:, None, 1] - x[None, :, 1]
+    n_img = np.rint(dy / state.height)
+    dy -= n_img * state.height
+    dx = x[:, None, 0] - x[None, :, 0] - n_img * state.shift
+    dx -= np.rint(dx / state.width) * state.width
+    overlap = (state.diameter[:, None] + state.diameter[None, :]) / 2 - np.hypot(dx, dy)
+    i, j = np.nonzero(np.triu(overlap > 0, k=1))
+    keys = i.astype(np.int64) * state.n_grains + j
+    return np.setdiff1d(keys, state.pair_i.astype(np.int64) * state.n_grains + state.pair_j)
+
+
+@pytest.mark.parametrize("strain_term", [True, False])
+def test_rebuild_criterion_needs_its_strain_term(monkeypatch, strain_term):
+    """Lattice rows sliding affinely past each other (no non-affine motion): only the strain term of the
+    criterion sees the shear.  Without it (negative control) the list goes stale and misses contacts."""
+    from dem import plane_shear
+
+    params = dataclasses.replace(ShearParams.from_numbers(0.5, 0.0, 1e-3, N=100, seed=4), eta_b=math.inf,
+                                 skin=0.05)
+    state = dem.prepare(params)
+    if not strain_term:
+        real = plane_shear.kernel_constants
+        monkeypatch.setattr(plane_shear, "kernel_constants", lambda p, s: real(p, s)[:10] + (0.0,))
+    missing = 0
+    for _ in range(30):
+        advance(state, params, 50)
+        missing += overlapping_pairs_missing_from_the_list(state).size
+    assert np.count_nonzero(state.pair_touching) > 0 or missing > 0     # the rows did collide
+    assert (missing == 0) == strain_term
