@@ -63,7 +63,7 @@ def profile(state, params, steps=600):
     grains = (bare.gear_pos, bare.gear_rot, 0.5 * bare.diameter, bare.mass, bare.inertia, bare.build_position)
     pairs = (empty, empty, np.zeros(bare.n_grains + 1, dtype=np.int64), np.zeros(bare.n_grains + 1, dtype=np.int64),
              np.zeros(0, dtype=np.int64), np.zeros(0), np.zeros(0, dtype=np.uint8), np.zeros((0, 4)))
-    box = np.array([bare.width, bare.height, 0.0, bare.shift, params.P0, bare.height, 0.0, 0.0, 0.0, 0.0, 0.0])
+    box = np.array([bare.width, bare.height, 0.0, bare.shift, params.P0, bare.height, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
     consts = kernel_constants(params, bare)
     consts = consts[:9] + (1e9,) + consts[10:]     # no rebuild
     run_steps(1, grains, pairs, box, consts, np.zeros((2, 2)), np.zeros(7))

@@ -16,6 +16,10 @@ Order of the sub-steps of one time step (dem.timestep.run_steps), after Macaulay
  6. stress of the step and its pressure P; rebuild criterion (dem.neighbours).  When it fires the pair list
     is rebuilt, carrying the contact history, before the next step.
 
+Steps 5 and 2 of the next step run in one pass over the grains (the predictor is fused into the
+corrector's loop; the dilation is applied on the fly in the pair pass and to the stored y in the grain
+pass), so one step costs two parallel regions.  Between ``advance`` calls the state is always corrected.
+
 Velocities are not changed by the dilation (the dilation rate is left out of every pair's relative
 velocity, dem.md 1.5 item 3 option b).
 
@@ -116,12 +120,13 @@ def _advance(state, params, nsteps):
     rebuilds0, lost0 = state.rebuilds, state.lost_contacts
     remaining = int(nsteps)
     radius = 0.5 * state.diameter
+    predicted = 0.0   # 1 while the Gear arrays hold the next step's prediction (between segments only)
     while remaining > 0:
         if state.needs_rebuild:
             build_pair_list(state, params)
         box = np.array([state.width, state.height, state.height_rate, state.shift, state.pressure,
                         state.build_height, state.build_shift, state.strain, state.seam_momentum,
-                        float(state.crossings), 0.0])
+                        float(state.crossings), 0.0, predicted])
         grains = (state.gear_pos, state.gear_rot, radius, state.mass, state.inertia, state.build_position)
         out = np.zeros((state.n_pairs, 4))
         pairs = (state.pair_i, state.pair_j, state.pair_first, state.partner_first, state.partner_pairs,
@@ -131,6 +136,7 @@ def _advance(state, params, nsteps):
         state.build_shift, state.strain, state.seam_momentum = (float(v) for v in box[6:9])
         state.crossings = int(box[9])
         state.needs_rebuild = bool(box[10])
+        predicted = box[11]
         state.step += done
         state.time = state.step * params.dt
         remaining -= done

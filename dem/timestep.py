@@ -1,10 +1,16 @@
-"""The time-step kernel: predict, cell height, forces, correct, seam remap, repeated until a rebuild is due.
+"""The time-step kernel: cell height, forces, correct, seam remap, predict, repeated until a rebuild is due.
 
-Threads: every parallel loop runs over NCHUNK fixed chunks (of grains or of pairs), and each chunk writes
-only its own rows of the partial-sum arrays, which are then added in chunk order.  The arithmetic is
-therefore the same on any number of threads, so 1 and 2 threads agree bit for bit (dem.md section 2.2).
-Forces are written per pair and gathered per grain through the pair list's CSR (pair_first for the
-pairs where the grain is first, partner_first/partner_pairs where it is second): no scatter, no race.
+One step costs two parallel regions: the pair pass (forces) and the grain pass (dilation, corrector,
+remap, and the *next* step's predictor, fused).  Only the first step of a call runs a separate predictor
+pass; the last step of a call does not predict, so between calls the state holds corrected values.
+
+Threads: every parallel loop runs over NCHUNK fixed chunks of grains (a pair belongs to the chunk of its
+first grain), and each chunk writes only its own rows of the partial-sum arrays, which are then added in
+chunk order.  The arithmetic is therefore the same on any number of threads, so 1 and 2 threads agree bit
+for bit (dem.md section 2.2).  Pairs not touching add nothing to any sum, so the trajectory does not depend
+on which extra pairs the list holds, i.e. not on when it was rebuilt.  Forces are written per pair and
+gathered per grain through the pair list's CSR (pair_first for the pairs where the grain is first,
+partner_first/partner_pairs where it is second): no scatter, no race.
 
 Arrays of the box (in/out, float64): see BOX_FIELDS.  Scalars reach the kernel as one tuple, ``consts``:
 (dt, k, kt, alpha, f0, mu_p, shear_rate, inverse_eta_b, P0, skin, r_list).
@@ -23,9 +29,9 @@ from .gear import correct, correct_angle, predict, predict_angle
 NCHUNK = 4
 # fastmath without nnan/ninf (the kernel compares with inf): same code on any thread count, so still
 # bit-identical between 1 and 2 threads
-FAST_MATH = {"nsz", "arcp", "contract", "afn"}
+FAST_MATH = {"nsz", "arcp", "contract"}
 BOX_FIELDS = ("width", "height", "height_rate", "shift", "pressure", "build_height", "build_shift", "strain",
-              "seam_momentum", "crossings", "needs_rebuild")
+              "seam_momentum", "crossings", "needs_rebuild", "predicted")
 # accumulated over the steps of a call: stress xx, xy, yx, yy (compression positive), height, contacts, steps
 SUM_FIELDS = ("sxx", "sxy", "syx", "syy", "height", "contacts", "steps")
 
@@ -33,6 +39,9 @@ SUM_FIELDS = ("sxx", "sxy", "syx", "syy", "height", "contacts", "steps")
 @njit(cache=True, parallel=True, fastmath=FAST_MATH)
 def run_steps(nsteps, grains, pairs, box, consts, stress, sums):
     """Advance up to nsteps steps in place; stop after a step whose end fires the rebuild criterion.
+
+    If box[11] ("predicted") is 1 on entry the Gear arrays already hold the first step's prediction; on
+    return it says whether they hold the next step's (a rebuild stopped the call before its last step).
 
     grains = (gear_pos (N,5,2), gear_rot (N,5), radius, mass, inertia, build_position (N,2));
     pairs = (pair_i, pair_j, pair_first, partner_first, partner_pairs, history, touching, out (P,4));
@@ -43,7 +52,6 @@ def run_steps(nsteps, grains, pairs, box, consts, stress, sums):
     pair_i, pair_j, pair_first, partner_first, partner_pairs, hist, touch, out = pairs
     dt, k, kt, alpha, f0, mu_p, gdot, inv_eta, p0, skin, r_list = consts
     n = radius.size
-    npair = pair_i.size
     half_dt2 = 0.5 * dt * dt
     inv_dt = 1.0 / dt
     chunk_contact = np.zeros((NCHUNK, 5))   # sxx, sxy, syx, syy, contacts
@@ -54,8 +62,17 @@ def run_steps(nsteps, grains, pairs, box, consts, stress, sums):
     pressure = box[4]
     build_height = box[5]
     build_shift = box[6]
+    if nsteps <= 0:
+        return 0
+    if box[11] == 0.0:
+        for c in prange(NCHUNK):
+            for i in range(n * c // NCHUNK, n * (c + 1) // NCHUNK):
+                predict(gp, i, 0)
+                predict(gp, i, 1)
+                predict_angle(gr, i)
     done = 0
-    for _ in range(nsteps):
+    for step in range(nsteps):
+        predict_next = step + 1 < nsteps
         # cell height from the last measured pressure, then the Lees-Edwards offset of the new cell
         height_rate = (pressure - p0) * inv_eta
         new_height = height + height_rate * dt
@@ -64,21 +81,14 @@ def run_steps(nsteps, grains, pairs, box, consts, stress, sums):
         velocity_jump = gdot * height
         shift, _turns = wrap_into(shift + velocity_jump * dt, width)
         build_shift += velocity_jump * dt
-        # 1. predict every grain, 2. affine dilation of y
-        for c in prange(NCHUNK):
-            for i in range(n * c // NCHUNK, n * (c + 1) // NCHUNK):
-                predict(gp, i, 0)
-                predict(gp, i, 1)
-                predict_angle(gr, i)
-                gp[i, 0, 1] *= dilation
-        # 3. contact forces at the predicted state, history advanced once
+        # 3. contact forces at the predicted state, y dilated affinely on the fly; history advanced once
         for c in prange(NCHUNK):
             sxx = sxy = syx = syy = 0.0
             contacts = 0.0
-            for p in range(npair * c // NCHUNK, npair * (c + 1) // NCHUNK):
+            for p in range(pair_first[n * c // NCHUNK], pair_first[n * (c + 1) // NCHUNK]):
                 i = pair_i[p]
                 j = pair_j[p]
-                dx, dy, img = minimum_image(gp[i, 0, 0] - gp[j, 0, 0], gp[i, 0, 1] - gp[j, 0, 1],
+                dx, dy, img = minimum_image(gp[i, 0, 0] - gp[j, 0, 0], (gp[i, 0, 1] - gp[j, 0, 1]) * dilation,
                                             width, height, shift)
                 reach = radius[i] + radius[j]
                 if dx * dx + dy * dy >= reach * reach and touch[p] == 0:
@@ -105,7 +115,8 @@ def run_steps(nsteps, grains, pairs, box, consts, stress, sums):
             chunk_contact[c, 2] = syx
             chunk_contact[c, 3] = syy
             chunk_contact[c, 4] = contacts
-        # 4. gather, correct, seam remap, x wrap, non-affine displacement, kinetic stress
+        # 4. dilation, gather, correct, seam remap, x wrap, non-affine displacement, kinetic stress,
+        #    and the next step's predictor
         for c in prange(NCHUNK):
             kxx = kxy = kyy = 0.0
             ux_lo = uy_lo = np.inf
@@ -113,6 +124,7 @@ def run_steps(nsteps, grains, pairs, box, consts, stress, sums):
             momentum = 0.0
             crossed = 0.0
             for i in range(n * c // NCHUNK, n * (c + 1) // NCHUNK):
+                gp[i, 0, 1] *= dilation
                 fx = fy = tq = 0.0
                 for p in range(pair_first[i], pair_first[i + 1]):
                     fx += out[p, 0]
@@ -147,6 +159,10 @@ def run_steps(nsteps, grains, pairs, box, consts, stress, sums):
                 kxx += mass[i] * vx * vx
                 kxy += mass[i] * vx * vy
                 kyy += mass[i] * vy * vy
+                if predict_next:
+                    predict(gp, i, 0)
+                    predict(gp, i, 1)
+                    predict_angle(gr, i)
             chunk_grain[c, 0] = kxx
             chunk_grain[c, 1] = kxy
             chunk_grain[c, 2] = kyy
@@ -191,6 +207,7 @@ def run_steps(nsteps, grains, pairs, box, consts, stress, sums):
         if spread + strain_since_build * r_list >= skin:
             box[10] = 1.0
             break
+    box[11] = 1.0 if done < nsteps else 0.0
     box[1] = height
     box[3] = shift
     box[4] = pressure

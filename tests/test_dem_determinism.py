@@ -38,3 +38,20 @@ def test_one_and_two_threads_agree_bit_for_bit():
     two, c2 = run(5, steps=600, threads=2)
     assert_identical(one, two)
     assert np.array_equal(c1.stress, c2.stress)
+
+
+def test_trajectory_does_not_depend_on_chunks_skin_or_rebuilds():
+    """Pairs that do not touch add nothing, so neither the call boundaries nor the list's extra pairs
+    (skin, rebuild times) change a single bit of the trajectory."""
+    params = dataclasses.replace(ShearParams.from_numbers(0.1, 0.5, 1e-3, N=300, seed=9), eta_b=0.5)
+    wide = dataclasses.replace(params, skin=0.6)
+    one, split, other_skin = dem.prepare(params), dem.prepare(params), dem.prepare(wide)
+    advance(one, params, 1500)
+    for n in (1, 299, 700, 500):
+        advance(split, params, n)
+    advance(other_skin, wide, 1500)
+    assert other_skin.rebuilds < one.rebuilds and other_skin.n_pairs > one.n_pairs
+    for state in (split, other_skin):
+        assert np.array_equal(state.gear_pos, one.gear_pos)
+        assert np.array_equal(state.gear_rot, one.gear_rot)
+        assert (state.height, state.shift, state.pressure) == (one.height, one.shift, one.pressure)
