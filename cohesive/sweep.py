@@ -41,7 +41,7 @@ def run_point(point: dict, folder: str, threads: int = 1) -> str:
     if (folder / RESULT).exists():
         return str(folder)
     if (folder / CHECKPOINT).exists():
-        resume_shear(folder)
+        resume_shear(folder, strain=point["strain"])
     else:
         run_shear(point["I"], point["C"], point["K"], N=point["N"], strain=point["strain"], e=point["e"],
                   mu_p=point["mu_p"], seed=point["seed"], out=folder)

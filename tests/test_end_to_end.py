@@ -1,0 +1,55 @@
+"""A tiny real campaign through sweep -> table -> fit -> continuum predictions -> report."""
+import json
+
+import pandas as pd
+import pytest
+
+from cohesive.campaign import parse_campaign
+from cohesive.sweep import sweep
+from cohesive.verify import verify
+from dem.run import run_shear
+
+SPEC = """
+[run]
+N = 300
+strain = 6.0
+seed = 0
+
+[[grid]]
+I = [0.3, 0.25, 0.2, 0.15]
+C = [0, 5]
+K = [1e-3]
+"""
+
+
+def test_tiny_campaign_end_to_end(tmp_path):
+    campaign = parse_campaign(SPEC)
+    runs = tmp_path / "runs"
+    # one point was interrupted in an earlier session: its folder holds a checkpoint and no result
+    first = campaign.points[0]
+    with pytest.raises(ValueError, match="run too short to analyse"):
+        run_shear(first.I, first.C, first.K, N=first.N, seed=first.seed, strain=0.5, out=runs / first.folder)
+    assert (runs / first.folder / "checkpoint.npz").exists() and not (runs / first.folder / "result.json").exists()
+
+    report = sweep(campaign, runs, n_workers=2, progress=False)
+    assert not report.failed and len(report.finished) == len(campaign.points) == 8
+    resumed = json.loads((runs / first.folder / "result.json").read_text())
+    assert resumed["run"]["sessions"] == 2  # continued from its checkpoint, not restarted
+
+    table = pd.read_parquet(runs / "table.parquet")
+    assert len(table) == 8
+    by_I = table.pivot_table(index="I_imposed", columns="C", values="mu")
+    assert (by_I[5.0] > by_I[0.0]).all()  # cohesion raises friction at every inertial number
+    dry = table[table["C"] == 0].sort_values("I")
+    assert dry["mu"].is_monotonic_increasing  # mu(I) rises without cohesion
+    assert ((dry["mu"] > 0.2) & (dry["mu"] < 0.7)).all()
+
+    steady = table[table["steady"]]
+    assert len(steady) >= 6, table[["I", "C", "steady"]]
+    out = tmp_path / "verify"
+    result = verify(table, out, laws=["macaulay", "rognon"], folds=len(steady), progress=False)
+    assert set(result.comparison["law"]) == {"macaulay", "rognon"}
+    assert len(result.left_out) == len(table) - len(steady)
+    assert len(result.banding) == len(steady) and (result.banding["continuum_error"] == "").all()
+    assert result.banding["delta_v_dem"].notna().all()
+    assert "## Banding: continuum prediction against the DEM" in (out / "report.md").read_text()
