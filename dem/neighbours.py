@@ -33,8 +33,8 @@ def _cell_order(pos, width, height, ncx, ncy):
     cell = np.empty(n, dtype=np.int64)
     count = np.zeros(ncx * ncy + 1, dtype=np.int64)
     for i in range(n):
-        cx = min(int(pos[i, 0, 0] / width * ncx), ncx - 1)
-        cy = min(int(pos[i, 0, 1] / height * ncy), ncy - 1)
+        cx = min(int(pos[i, 0] / width * ncx), ncx - 1)
+        cy = min(int(pos[i, 1] / height * ncy), ncy - 1)
         cell[i] = cy * ncx + cx
         count[cell[i] + 1] += 1
     for c in range(ncx * ncy):
@@ -56,7 +56,7 @@ def _list_pairs(pos, radius, box, skin, ncx, ncy, cell_start, order, offset, out
     wy = height / ncy
     r_list = 2.0 * radius.max() + skin
     for i in prange(n):
-        xi, yi = pos[i, 0, 0], pos[i, 0, 1]
+        xi, yi = pos[i, 0], pos[i, 1]
         cy = min(int(yi / height * ncy), ncy - 1)
         found = 0
         at = offset[i]
@@ -79,7 +79,7 @@ def _list_pairs(pos, radius, box, skin, ncx, ncy, cell_start, order, offset, out
                     j = order[q]
                     if j <= i:
                         continue
-                    dx, dy, m = minimum_image(xi - pos[j, 0, 0], yi - pos[j, 0, 1], width, height, shift)
+                    dx, dy, m = minimum_image(xi - pos[j, 0], yi - pos[j, 1], width, height, shift)
                     reach = radius[i] + radius[j] + skin
                     if dx * dx + dy * dy < reach * reach:
                         if fill:
@@ -140,6 +140,20 @@ def grid_shape(width, height, r_list):
     return ncx, ncy
 
 
+def binning_positions(state):
+    """(N, 2) grain positions mapped into [0, L) x [0, H) by the Lees-Edwards wrap (y -= n H, x -= n delta).
+
+    The state itself may hold positions a predictor step outside the cell (a rebuild in the middle of a
+    call); the copy is only for the cells, distances use the minimum image either way.
+    """
+    x, y = state.gear_pos[:, 0, 0], state.gear_pos[:, 0, 1]
+    turns = np.floor(y / state.height)
+    y = y - turns * state.height
+    x = np.mod(x - turns * state.shift, state.width)
+    below_h, below_l = np.nextafter(state.height, 0.0), np.nextafter(state.width, 0.0)
+    return np.column_stack((np.clip(x, 0.0, below_l), np.clip(y, 0.0, below_h)))
+
+
 def build_pair_list(state, params):
     """Rebuild the pair list of ``state`` in place, carrying the contact history over by pair key."""
     n = state.n_grains
@@ -147,13 +161,14 @@ def build_pair_list(state, params):
     r_list = 2.0 * radius.max() + params.skin
     ncx, ncy = grid_shape(state.width, state.height, r_list)
     box = (state.width, state.height, state.shift)
-    cell_start, order = _cell_order(state.gear_pos, state.width, state.height, ncx, ncy)
+    pos = binning_positions(state)
+    cell_start, order = _cell_order(pos, state.width, state.height, ncx, ncy)
     offset = np.zeros(n + 1, dtype=np.int64)
     dummy = np.zeros(0, dtype=np.int32)
-    _list_pairs(state.gear_pos, radius, box, params.skin, ncx, ncy, cell_start, order, offset, dummy, False)
+    _list_pairs(pos, radius, box, params.skin, ncx, ncy, cell_start, order, offset, dummy, False)
     offset = np.cumsum(offset)
     new_j = np.empty(offset[-1], dtype=np.int32)
-    _list_pairs(state.gear_pos, radius, box, params.skin, ncx, ncy, cell_start, order, offset, new_j, True)
+    _list_pairs(pos, radius, box, params.skin, ncx, ncy, cell_start, order, offset, new_j, True)
     new_i = np.repeat(np.arange(n, dtype=np.int32), np.diff(offset))
     hist, touch, lost = _carry_history(state.pair_i, state.pair_j, state.pair_history, state.pair_touching,
                                        new_i, new_j, n)
