@@ -19,8 +19,8 @@ from dataclasses import dataclass
 from rheology.domain import check_in_interval, check_nonnegative, check_positive
 from rheology.numbers import collision_time, dissipation_coefficient, inertial_time, physical_parameters
 
-# The seed's cell: 10^4 grains in a cell 100 d wide, about as tall as wide.
-GRAINS_PER_WIDTH2 = 1.0
+# The seed's cell: 10^4 grains in a cell 100 d wide, about as tall as wide: width = this * sqrt(N) d.
+WIDTH_PER_ROOT_N = 1.0
 # Default Verlet skin (in d): the list holds pairs with gap < skin; see dem.neighbours.
 DEFAULT_SKIN = 0.3
 
@@ -87,12 +87,12 @@ class ShearParams:
         """The seed's run at inertial number I, cohesion number C and softness K (P0 = d = rho = 1).
 
         gdot, f0, k from rheology.numbers.physical_parameters; eta_b = 20 P0 t_i/d; dt = t_k/20 with
-        t_k = (<m>/k)^(1/2); width sqrt(N/GRAINS_PER_WIDTH2) d unless given (100 d for N = 10^4).
+        t_k = (<m>/k)^(1/2); width sqrt(N) d unless given (100 d for N = 10^4).
         """
         phys = physical_parameters(I, C, K)
         check_positive("N", N)
         if width is None:
-            width = math.sqrt(N / GRAINS_PER_WIDTH2)
+            width = WIDTH_PER_ROOT_N * math.sqrt(N)
         return cls(n_grains=N, shear_rate=phys.shear_rate, f0=phys.f0, k=phys.k, restitution=e, mu_p=mu_p,
                    polydispersity=polydispersity, seed=seed, width=width, eta_b=20.0 * inertial_time(),
                    skin=skin, I=float(I), C=float(C), K=float(K))
