@@ -44,14 +44,15 @@ from .checkpoint import CheckpointError, check_compatible, load_checkpoint, save
 from .params import ShearParams
 from .plane_shear import SERIAL_BELOW, advance, prepare
 from .profile import bin_momentum, default_bins, window_profile
-from .steady import block_mean, steady_window
+from .steady import block_mean, ratio_mean, steady_window
 
 MAX_OVERLAP = 0.5  # d: a larger overlap means the contact integration has failed
 PHI_RANGE = (0.25, 0.95)  # solid fractions outside: the cell exploded or collapsed
 K_MAX = 0.1  # softness above which grains are too soft for the seed's rigid-grain rheology
 COLUMNS = ("sample", "step", "strain", "time", "stage", "P", "tau", "mu", "H", "phi", "Z", "kinetic_energy",
            "rebuilds", "lost_contacts", "max_overlap")
-AVERAGED = ("mu", "P", "tau", "phi", "Z", "H", "kinetic_energy")
+MONITORED = ("tau", "H")  # steady-window series: tau rather than mu, which is undefined where a sample's P = 0
+AVERAGED = ("P", "tau", "phi", "Z", "H", "kinetic_energy")  # block means; mu = <tau>/<P> (ratio_mean)
 CHECKPOINT = "checkpoint.npz"
 COMPACTION_WINDOW = 10  # samples: the compaction stage ends when their mean P reaches P0 ...
 COMPACTION_SETTLE = 10.0  # ... and this many t_i later
@@ -317,11 +318,12 @@ class ShearResult:
         if len(ts) - first < 8:
             raise ValueError(f"run too short to analyse: {len(ts) - first} samples after the compaction stage "
                              f"(at strain {run.state.strain:.3g}); continue it with a larger strain")
-        found = steady_window(ts.iloc[first:].reset_index(drop=True))
+        found = steady_window(ts.iloc[first:].reset_index(drop=True), names=MONITORED)
         window = dataclasses.replace(found, start=first + found.start, stop=len(ts),
                                      starts={k: first + v for k, v in found.starts.items()})
         part = ts.iloc[window.start:]
-        averages = {name: block_mean(part[name].to_numpy()) for name in AVERAGED}
+        averages = {"mu": ratio_mean(part["tau"].to_numpy(), part["P"].to_numpy())}
+        averages.update({name: block_mean(part[name].to_numpy()) for name in AVERAGED})
         params, inputs = run.params, run.inputs
         P = averages["P"]
         I = float(inertial_number(params.shear_rate, P=P.mean))

@@ -20,7 +20,8 @@ passes, or the series holds fewer than MIN_EFFECTIVE_SAMPLES effectively indepen
 (n/g < 20, where Jonsson's test has too little power to be trusted), the series is too short for its
 correlation time and the error is marked `converged=False`.
 
-Steady-state criterion (`steady_window`), applied to each monitored series (mu and H by default):
+Steady-state criterion (`steady_window`), applied to each monitored series (mu and H by default; dem.run monitors tau and H, since with strong cohesion a sample's P, and so
+its mu = tau/P, can reach 0 while the barostat holds <P> at P0):
 
 1. **Start.**  For candidate starts t0 on a grid over the first `max_start_fraction` of the series, the
    number of effectively independent samples after t0, N_eff(t0) = (n - t0)/g(x[t0:]), is computed; the
@@ -92,6 +93,25 @@ class BlockMean:
     block_length: int  # samples per block at the chosen blocking level
     n_blocks: int  # blocks at that level
     converged: bool  # False: series too short for its correlation time; the error is then a lower bound
+
+
+def ratio_mean(numerator, denominator):
+    """<a>/<b> of two correlated series and its block-averaging error, by the delta method:
+    the error of <a>/<b> is that of the mean of (a - r b)/<b>, r = <a>/<b>.
+
+    The friction of a run is mu = <tau>/<P>: a mean of the ratios tau/P would be biased, and undefined
+    wherever a sample's P reaches 0 (cohesive flows under tension).
+    """
+    a = _series("numerator", numerator, minimum=4)
+    b = _series("denominator", denominator, minimum=4)
+    if a.shape != b.shape:
+        raise ValueError(f"numerator and denominator have different lengths ({a.size}, {b.size})")
+    b_mean = float(b.mean())
+    if b_mean == 0:
+        raise ValueError("the denominator averages to 0: the ratio of means is undefined")
+    r = float(a.mean()) / b_mean
+    linear = block_mean((a - r * b) / b_mean)
+    return BlockMean(r, linear.error, linear.block_length, linear.n_blocks, linear.converged)
 
 
 def block_mean(x):

@@ -130,7 +130,8 @@ def test_run_writes_the_files_and_a_table_row_the_fitter_reads(tmp_path):
     assert table["I_imposed"][0] == 0.1
     # window averages are those of the time series over the window
     window = ts.iloc[record["steady_window"]["start_sample"]:]
-    assert record["averages"]["mu"]["mean"] == pytest.approx(window["mu"].mean())
+    # mu is the ratio of the window means <tau>/<P>, not a mean of ratios
+    assert record["averages"]["mu"]["mean"] == pytest.approx(window["tau"].mean() / window["P"].mean())
     assert np.all(window["stage"] == 1)
     assert record["provenance"]["version"] and record["provenance"]["seed"] == 0
     assert record["run"]["steps"] == int(ts["step"].iloc[-1]) and record["run"]["lost_contacts"] == 0

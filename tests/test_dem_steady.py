@@ -100,3 +100,24 @@ def test_bad_input_is_named():
         steady.steady_window({"mu": np.zeros(100), "H": np.zeros(90)})
     with pytest.raises(ValueError, match="max_start_fraction"):
         steady.equilibration_start(np.zeros(100), max_start_fraction=1.0)
+
+
+def test_ratio_of_means_and_its_delta_method_error():
+    from dem.steady import ratio_mean
+
+    rng = np.random.default_rng(7)
+    n, reps = 4000, 300
+    estimates, errors = [], []
+    for _ in range(reps):
+        P = 1.0 + 0.5 * rng.standard_normal(n)  # fluctuates through 0 now and then
+        tau = 0.4 * P + 0.05 * rng.standard_normal(n)
+        r = ratio_mean(tau, P)
+        estimates.append(r.mean)
+        errors.append(r.error)
+    estimates = np.array(estimates)
+    assert (P <= 0).any()  # a mean of tau/P would be undefined or wild here
+    assert estimates.mean() == pytest.approx(0.4, abs=3 * estimates.std() / np.sqrt(reps))
+    # the error estimate matches the scatter of independent estimates
+    assert np.mean(errors) == pytest.approx(estimates.std(ddof=1), rel=0.15)
+    exact = ratio_mean(0.3 * np.arange(1.0, 9.0), np.arange(1.0, 9.0))
+    assert exact.mean == pytest.approx(0.3) and exact.error == pytest.approx(0.0, abs=1e-15)
