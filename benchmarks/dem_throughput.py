@@ -7,6 +7,11 @@ state is made once (fast barostat compaction, then shear at the seed's eta_b), t
 for 10,000 and 40,000 grains (the tiling respects the Lees-Edwards lattice: the copy one cell up sits at
 x + delta and moves faster by gdot H), and each size is sheared a little before it is timed.  The first
 call of the kernels (compilation, or loading them from Numba's cache) is timed and printed apart.
+
+Two threads pay off only when two cores are free: with the OpenMP layer every parallel region (two per
+step) waits for both threads, so a core shared with another busy process makes 2 threads many times
+slower than 1; with TBB (``pip install tbb``, NUMBA_THREADING_LAYER=tbb) the idle thread's chunks are
+taken over and 2 threads are never much slower than 1.  Check the load printed first.
 """
 from __future__ import annotations
 
@@ -126,7 +131,9 @@ def main():
     start = time.perf_counter()
     probe, probe_params = sheared_base(n=300)
     advance(probe, probe_params, 1, threads=1)
-    print(f"first kernel calls (compile or cache load) + a 300-grain run: {time.perf_counter() - start:.1f} s")
+    advance(probe, probe_params, 1, threads=min(2, numba.config.NUMBA_NUM_THREADS))
+    print(f"first kernel calls (compile or cache load) + a 300-grain run: {time.perf_counter() - start:.1f} s; "
+          f"threading layer: {numba.threading_layer()}")
     start = time.perf_counter()
     base, params = sheared_base(reuse=not args.fresh)
     print(f"sheared 2,500-grain base state made in {time.perf_counter() - start:.1f} s "
