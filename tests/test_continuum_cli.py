@@ -51,14 +51,15 @@ def test_predict_reads_a_fit_and_shows_homogeneous_flow_for_a_monotonic_law(tmp_
     (["--law", "macaulay", "--set", "mu_sss=0.3"], "mu_sss"),
     (["--law", "macaulay", "--set", "b"], "NAME=VALUE"),
     (["--law", "macaulay", "--L", "-5"], "--L"),
-    (["--law", "macaulay", "--out", "NO_SUCH_FOLDER"], "no such folder"),
+    (["--law", "macaulay", "--out", "A_FILE"], "is not a folder"),
     ([], "--law"),
     (["--law", "gu"], "phi"),
 ])
 def test_predict_bad_arguments_give_one_line_and_status_2(tmp_path, capsys, argv, message):
     fit = tmp_path / "fit.json"
     fit.write_text(json.dumps({"law": "macaulay", "params": {}}))
-    argv = [str(fit) if a == "FIT" else str(tmp_path / a) if a in ("MISSING.json", "NO_SUCH_FOLDER") else a
+    (tmp_path / "A_FILE").write_text("")
+    argv = [str(fit) if a == "FIT" else str(tmp_path / a) if a in ("MISSING.json", "A_FILE") else a
             for a in argv]
     assert cli.main(_predict(*argv)) == 2
     err = capsys.readouterr().err

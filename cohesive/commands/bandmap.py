@@ -46,8 +46,10 @@ def run(args) -> int:
         if not 1 <= getattr(args, name) <= 2000:
             raise UsageError(f"--{name.replace('_', '-')} = {getattr(args, name)} is out of range; allowed: 1 to 2000")
     out = Path(args.out) if args.out else None
-    if out is not None and not out.is_dir():
-        raise UsageError(f"--out {out}: no such folder")
+    if out is not None:
+        if out.exists() and not out.is_dir():
+            raise UsageError(f"--out {out}: exists and is not a folder")
+        out.mkdir(parents=True, exist_ok=True)
     started = time.perf_counter()
     bmap = banding_map(law, np.geomspace(I_lo, I_hi, args.n_I), np.linspace(C_lo, C_hi, args.n_C), args.K,
                        args.l, args.L, values)

@@ -101,8 +101,10 @@ def run(args) -> int:
             option = "--" + name.replace("_", "-")
             raise UsageError(f"{option} = {getattr(args, name)} is out of range; allowed: {option} > 0")
     out = Path(args.out) if args.out else None
-    if out is not None and not out.is_dir():
-        raise UsageError(f"--out {out}: no such folder")
+    if out is not None:
+        if out.exists() and not out.is_dir():
+            raise UsageError(f"--out {out}: exists and is not a folder")
+        out.mkdir(parents=True, exist_ok=True)
     flow = flow_curve_from_law(law, args.C, args.K, values, I_floor=args.I_floor)
     try:
         binodal, no_band = equal_area_stress(flow), "the flow curve is monotonic, no band can coexist"
