@@ -33,19 +33,18 @@ from dem.timestep import run_steps
 BASE_FILE = Path("out/dem_throughput_base_{n}.npz")
 
 
-def sheared_base(n=2500, seed=0, reuse=True):
+def sheared_base(n=2500, seed=0, remake=False):
     """A sheared state of n grains at the benchmark's (I, C, K); kept in out/ for the next run."""
     params = ShearParams.from_numbers(0.07, 0.0, 1e-3, N=n, seed=seed)
     path = Path(str(BASE_FILE).format(n=n))
-    if reuse and path.exists():
+    if path.exists() and not remake:
         with np.load(path) as fields:
             return State.from_dict(fields), params
     state = dem.prepare(params)
     advance(state, dataclasses.replace(params, eta_b=0.5), 12000)   # compaction at a fast barostat
     advance(state, params, 3000)                                     # then the seed's eta_b
-    if reuse:
-        path.parent.mkdir(exist_ok=True)
-        np.savez(path, **state.to_dict())
+    path.parent.mkdir(exist_ok=True)
+    np.savez(path, **state.to_dict())
     return state, params
 
 
@@ -129,13 +128,13 @@ def main():
     print(f"cores: {os.cpu_count()}  numba threads available: {numba.config.NUMBA_NUM_THREADS}  "
           f"load average: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     start = time.perf_counter()
-    probe, probe_params = sheared_base(n=300)
+    probe, probe_params = sheared_base(n=300, remake=True)
     advance(probe, probe_params, 1, threads=1)
     advance(probe, probe_params, 1, threads=min(2, numba.config.NUMBA_NUM_THREADS))
     print(f"first kernel calls (compile or cache load) + a 300-grain run: {time.perf_counter() - start:.1f} s; "
           f"threading layer: {numba.threading_layer()}")
     start = time.perf_counter()
-    base, params = sheared_base(reuse=not args.fresh)
+    base, params = sheared_base(remake=args.fresh)
     print(f"sheared 2,500-grain base state made in {time.perf_counter() - start:.1f} s "
           f"(phi = {dem.observables.solid_fraction(base):.3f}, Z = {dem.observables.coordination_number(base):.2f})")
     print(f"{'N':>7} {'threads':>7} {'particle-steps/s':>17} {'steps':>7} {'s':>5} {'pairs/N':>7} {'rebuild every':>13}")
