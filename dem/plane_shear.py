@@ -34,8 +34,6 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from rheology.domain import check_nonnegative
-
 from .neighbours import build_pair_list
 from .params import ShearParams
 from .placement import lattice_placement, random_diameters
@@ -97,11 +95,13 @@ def advance(state: State, params: ShearParams, nsteps: int, *, threads=None) -> 
     for this call (default: numba.get_num_threads(), or 1 below SERIAL_BELOW grains, where thread
     start-up costs more than it saves).  The result is bit-identical for any number of threads.
     """
-    check_nonnegative("nsteps", nsteps)
-    if int(nsteps) != nsteps:
-        raise ValueError(f"nsteps = {nsteps!r} is out of range; allowed: an integer >= 0")
+    if isinstance(nsteps, bool) or int(nsteps) != nsteps or nsteps < 1:
+        raise ValueError(f"nsteps = {nsteps!r} is out of range; allowed: an integer >= 1")
     if state.n_grains != params.n_grains:
         raise ValueError(f"state has {state.n_grains} grains but params.n_grains = {params.n_grains}")
+    if state.dt != params.dt:
+        raise ValueError(f"state was integrated with dt = {state.dt!r} but params.dt = {params.dt!r}; "
+                         "a state continues only with the time step of its Gear arrays")
     if threads is None:
         threads = 1 if state.n_grains < SERIAL_BELOW else numba.get_num_threads()
     if int(threads) != threads or not 1 <= threads <= numba.config.NUMBA_NUM_THREADS:

@@ -20,6 +20,7 @@ class State:
     """Cell, grains, pair list and contact history of a run (reduced units d = rho = P0 = 1)."""
 
     step: int                      # number of time steps taken
+    dt: float                      # the time step the Gear arrays are scaled with (params.dt)
     time: float                    # simulated time (t_i), step * dt
     strain: float                  # accumulated shear strain, sum of gdot dt
     width: float                   # L_x, cell width (periodic in x)
@@ -106,7 +107,7 @@ def new_state(diameter, position, velocity, width, height, *, angular_velocity=N
         gear_rot[:, 1] = np.asarray(angular_velocity, dtype=np.float64) * dt
     empty_i = np.zeros(0, dtype=np.int32)
     return State(
-        step=0, time=0.0, strain=0.0, width=float(width), height=float(height), height_rate=0.0, shift=0.0,
+        step=0, dt=float(dt), time=0.0, strain=0.0, width=float(width), height=float(height), height_rate=0.0, shift=0.0,
         pressure=0.0, stress=np.zeros((2, 2)), diameter=diameter, mass=mass, inertia=mass * diameter**2 / 8.0,
         gear_pos=gear_pos, gear_rot=gear_rot, pair_i=empty_i, pair_j=empty_i.copy(),
         pair_history=np.zeros(0), pair_touching=np.zeros(0, dtype=np.uint8),

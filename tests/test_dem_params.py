@@ -33,3 +33,30 @@ def test_constants_follow_the_seed():
 def test_bad_input_names_the_parameter(args, name):
     with pytest.raises(ValueError, match=name):
         ShearParams.from_numbers(**args)
+
+
+@pytest.mark.parametrize("nsteps", [0, -3, 2.5])
+def test_advance_rejects_a_bad_step_count(nsteps):
+    import dem
+
+    params = ShearParams.from_numbers(0.1, 0.0, 1e-3, N=100)
+    with pytest.raises(ValueError, match="nsteps"):
+        dem.advance(dem.prepare(params), params, nsteps)
+
+
+def test_advance_rejects_a_state_of_other_params():
+    import dem
+
+    params = ShearParams.from_numbers(0.1, 0.0, 1e-3, N=100)
+    with pytest.raises(ValueError, match="n_grains"):
+        dem.advance(dem.prepare(params), ShearParams.from_numbers(0.1, 0.0, 1e-3, N=121), 1)
+
+
+def test_advance_rejects_a_state_of_another_time_step():
+    import dataclasses
+
+    import dem
+
+    params = ShearParams.from_numbers(0.1, 0.0, 1e-3, N=100)
+    with pytest.raises(ValueError, match="dt"):
+        dem.advance(dem.prepare(params), dataclasses.replace(params, dt=params.dt / 2), 1)
