@@ -78,3 +78,43 @@ def test_cohesive_pair_settles_at_f0_over_k():
     overlap = 1.0 - (state.gear_pos[1, 0, 0] - state.gear_pos[0, 0, 0])
     assert overlap == pytest.approx(f0 / params.k, rel=1e-6)
     assert np.abs(velocities(state, params)).max() < 1e-8
+
+
+def separates_analytically(speed, params, f0):
+    """Exact linear solution with z = delta - f0/k: z'' + 2 alpha w z' + w^2 z = 0, z(0) = -f0/k,
+    z'(0) = speed.  The grains separate if z comes back down to -f0/k (delta = 0) before it turns."""
+    m_ij = math.pi / 8
+    w = math.sqrt(params.k / m_ij)
+    zeta = params.alpha
+    wd = w * math.sqrt(1 - zeta**2)
+    z0 = -f0 / params.k
+    b = (speed + zeta * w * z0) / wd
+    t = np.linspace(1e-9, 2 * math.pi / wd, 20001)
+    z = np.exp(-zeta * w * t) * (z0 * np.cos(wd * t) + b * np.sin(wd * t))
+    dz = np.gradient(z, t)
+    turn = np.flatnonzero((dz[:-1] < 0) & (dz[1:] >= 0))[0]      # first minimum of z
+    return z[: turn + 1].min() <= z0
+
+
+def capture_speed(params, f0):
+    lo, hi = 1e-4, 10.0
+    for _ in range(60):
+        mid = math.sqrt(lo * hi)
+        lo, hi = (lo, mid) if separates_analytically(mid, params, f0) else (mid, hi)
+    return hi
+
+
+@pytest.mark.parametrize("factor, sticks", [(0.95, True), (1.05, False)])
+def test_cohesive_collision_sticks_below_the_capture_speed(factor, sticks):
+    f0 = 1.0
+    params = pair_params(e=0.5, f0=f0)
+    v = factor * capture_speed(params, f0)
+    gap = 2.3 * v * params.dt
+    state = new_state(np.ones(2), [[3.0, 5.0], [4.0 + gap, 5.0]], [[v / 2, 0.0], [-v / 2, 0.0]], 10.0, 10.0,
+                      dt=params.dt)
+    build_pair_list(state, params)
+    advance(state, params, 600)
+    distance = state.gear_pos[1, 0, 0] - state.gear_pos[0, 0, 0]
+    assert (distance < 1.0) == sticks
+    if not sticks:
+        assert velocities(state, params)[1, 0] - velocities(state, params)[0, 0] > 0    # flying apart
