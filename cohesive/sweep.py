@@ -3,8 +3,9 @@
     report = sweep(load_campaign("campaign.toml"), "runs/campaign")          # LocalCluster, 1 worker/core
     report = sweep(campaign, out, scheduler="tcp://host:8786")              # an existing cluster
 
-Each point runs in its own folder (``RunPoint.folder``).  A point whose folder holds ``result.json`` is
-done and skipped; one whose folder holds a checkpoint resumes from it; a point that raises is retried once,
+Each point runs in its own folder (``RunPoint.folder``).  A point whose folder holds ``result.json`` for at
+least the strain the spec asks is done and skipped; one whose folder holds a checkpoint resumes from it
+(to a larger strain, if the spec now asks for more); a point that raises is retried once,
 then reported (``failures.json``, with its error) and never lost from the report.  The finished points'
 ``table_row.csv`` gather into ``table.parquet``, written atomically.
 
@@ -12,6 +13,7 @@ On SLURM or PBS, start the cluster with dask-jobqueue and pass its scheduler add
 """
 from __future__ import annotations
 
+import json
 import os
 import time
 import traceback
@@ -30,6 +32,14 @@ RESULT = "result.json"
 ROW = "table_row.csv"
 
 
+def is_done(point: RunPoint, folder) -> bool:
+    """The folder holds a result of `point` run to at least the strain it asks for."""
+    result = Path(folder) / RESULT
+    if not result.exists():
+        return False
+    return json.loads(result.read_text())["inputs"]["strain"] >= point.strain
+
+
 def run_point(point: dict, folder: str, threads: int = 1) -> str:
     """Run (or resume) one DEM point in `folder`; returns the folder.  Executed on a Dask worker."""
     import numba
@@ -38,7 +48,7 @@ def run_point(point: dict, folder: str, threads: int = 1) -> str:
 
     numba.set_num_threads(threads)
     folder = Path(folder)
-    if (folder / RESULT).exists():
+    if is_done(RunPoint(**point), folder):
         return str(folder)
     if (folder / CHECKPOINT).exists():
         resume_shear(folder, strain=point["strain"])
@@ -65,7 +75,7 @@ def gather_table(campaign: Campaign, out) -> pd.DataFrame:
     rows = []
     for point in campaign.points:
         row_file = out / point.folder / ROW
-        if (out / point.folder / RESULT).exists() and row_file.exists():
+        if is_done(point, out / point.folder) and row_file.exists():
             row = pd.read_csv(row_file)
             row["run"] = point.folder
             rows.append(row)
@@ -96,7 +106,7 @@ def sweep(campaign: Campaign, out, *, scheduler=None, n_workers=None, runner=run
     report = SweepReport()
     todo = []
     for point in campaign.points:
-        if (out / point.folder / RESULT).exists():
+        if is_done(point, out / point.folder):
             report.skipped.append(point.folder)
         else:
             todo.append(point)

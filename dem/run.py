@@ -16,9 +16,11 @@ Preparation: grains are placed without contact at solid fraction ~0.6 (dem.prepa
 eta_b = 20 P0 t_i/d, caps the compaction speed at |dH/dt| <= P0/eta_b = 0.05 d/t_i, which takes ~300 t_i
 for a cell 50 d tall.  The run therefore starts in a *compaction stage* with eta_b = `compaction_eta_b`
 (1 P0 t_i/d by default), shear applied, until the measured pressure averaged over the last
-COMPACTION_WINDOW samples reaches P0, and then for COMPACTION_SETTLE t_i more, so that H settles near
-<P> = P0 (the fast barostat relaxes H in ~1 t_i, the seed's in ~15 t_i: P is steep in phi).  From then
-on the seed's eta_b acts; the seed reports that eta_b does not significantly affect the flow.  The steady
+COMPACTION_WINDOW samples reaches P0, and then on (settling) until H is stationary: the mean H of the
+last SETTLE_WINDOW t_i within SETTLE_TOLERANCE of the window before (at most SETTLE_MAX t_i).  Shear
+dilates cohesive packings a lot (phi falls from ~0.78 to ~0.6 at C = 35), and under the seed's barostat
+H then creeps for hundreds of t_i; the fast barostat brings it to its steady height first.  From then on
+the seed's eta_b acts; the seed reports that eta_b does not significantly affect the flow.  The steady
 window is searched only in this second stage (dem.steady.steady_window).
 """
 from __future__ import annotations
@@ -55,7 +57,9 @@ MONITORED = ("tau", "H")  # steady-window series: tau rather than mu, which is u
 AVERAGED = ("P", "tau", "phi", "Z", "H", "kinetic_energy")  # block means; mu = <tau>/<P> (ratio_mean)
 CHECKPOINT = "checkpoint.npz"
 COMPACTION_WINDOW = 10  # samples: the compaction stage ends when their mean P reaches P0 ...
-COMPACTION_SETTLE = 10.0  # ... and this many t_i later
+SETTLE_WINDOW = 5.0  # t_i: settling ends when the mean H of the last SETTLE_WINDOW t_i ...
+SETTLE_TOLERANCE = 2e-3  # ... differs from that of the window before by less than this fraction ...
+SETTLE_MAX = 200.0  # ... or after this many t_i of settling at the latest
 
 
 class RunAborted(RuntimeError):
@@ -240,10 +244,24 @@ class ShearRun:
         stage = self.progress["stage"]
         if stage == "compaction" and np.mean(self.rows["P"][-COMPACTION_WINDOW:]) >= self.params.P0:
             self.progress["stage"] = "settling"
-            self.progress["settled_at"] = state.time + COMPACTION_SETTLE
-        elif stage == "settling" and state.time >= self.progress["settled_at"]:
+            self.progress["settling_from"] = state.time
+        elif stage == "settling" and self._settled(state.time):
             self.progress["stage"] = "shear"
         return row
+
+    def _settled(self, now):
+        """H has settled under the fast barostat: the mean H of the last SETTLE_WINDOW t_i is within
+        SETTLE_TOLERANCE of the window before (at least 2 windows into settling; at most SETTLE_MAX)."""
+        elapsed = now - self.progress["settling_from"]
+        if elapsed >= SETTLE_MAX:
+            return True
+        if elapsed < 2 * SETTLE_WINDOW:
+            return False
+        time = np.asarray(self.rows["time"])
+        height = np.asarray(self.rows["H"])
+        last = height[time > now - SETTLE_WINDOW]
+        before = height[(time > now - 2 * SETTLE_WINDOW) & (time <= now - SETTLE_WINDOW)]
+        return abs(last.mean() - before.mean()) < SETTLE_TOLERANCE * last.mean()
 
     def accumulators(self):
         acc = {c: np.asarray(self.rows[c], dtype=float) for c in COLUMNS}

@@ -63,6 +63,7 @@ def _fake_dem(fail_C=None):
 
     Built as a closure so that Dask ships it to its worker processes by value."""
     def runner(point, folder):
+        import json
         from pathlib import Path
 
         import pandas as pd
@@ -74,7 +75,7 @@ def _fake_dem(fail_C=None):
         (folder / "calls").open("a").write("x")
         pd.DataFrame([{"I": point["I"], "C": point["C"], "K": point["K"], "mu": 0.3 + 0.01 * point["C"]}]).to_csv(
             folder / "table_row.csv", index=False)
-        (folder / "result.json").write_text("{}")
+        (folder / "result.json").write_text(json.dumps({"inputs": {"strain": point["strain"]}}))
         return str(folder)
     return runner
 
@@ -96,6 +97,9 @@ def test_sweep_on_a_local_cluster_reports_failures_skips_done_and_gathers(tmp_pa
     for point in campaign.points:  # each finished run ran exactly once
         assert (tmp_path / point.folder / "calls").read_text() == "x"
     assert len(gather_table(campaign, tmp_path)) == 5
+    # asking for more strain makes every run unfinished again
+    longer = with_settings(campaign, strain=10.0)
+    assert not sweep(longer, tmp_path, runner=_fake_dem(), n_workers=1, progress=False).skipped
 
 
 def test_gather_without_results_is_an_error(tmp_path):

@@ -24,7 +24,7 @@ def register(subparsers):
 
 
 def run(args) -> int:
-    from cohesive.sweep import sweep
+    from cohesive.sweep import is_done, sweep
     from dem.run import CHECKPOINT
 
     campaign = load_campaign(args.spec)
@@ -36,7 +36,7 @@ def run(args) -> int:
     if args.dry_run:
         for p in campaign.points:
             folder = Path(args.out) / p.folder
-            state = ("done" if (folder / "result.json").exists() else
+            state = ("done" if is_done(p, folder) else
                      "resumes" if (folder / CHECKPOINT).exists() else "to run")
             print(f"{p.folder:45s} strain {p.strain:g}  {state}")
         return 0
