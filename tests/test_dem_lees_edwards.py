@@ -14,8 +14,9 @@ from dem import ShearParams, advance, build_pair_list, new_state
 from dem.observables import contact_forces, momentum
 
 
-def brute_force(state, params, slip_dt=0.0):
-    """(N, 3) forces and torques from every overlapping pair, history looked up by (i, j)."""
+def brute_force(state, params, slip_dt=0.0, with_stress=False):
+    """(N, 3) forces and torques from every overlapping pair, history looked up by (i, j); with_stress
+    also returns the contact sum of f (x) l (f on i, l = r_i - r_j at the nearest image)."""
     x = state.gear_pos[:, 0, :]
     v = state.gear_pos[:, 1, :] / params.dt
     w = state.gear_rot[:, 1] / params.dt
@@ -25,6 +26,7 @@ def brute_force(state, params, slip_dt=0.0):
     history = {(i, j): s for i, j, s in zip(state.pair_i, state.pair_j, state.pair_history)}
     images = [(m, q) for m in (-1, 0, 1) for q in range(-2, 3)]
     out = np.zeros((state.n_grains, 3))
+    contact_stress = np.zeros((2, 2))
     for i in range(state.n_grains - 1):
         j = np.arange(i + 1, state.n_grains)
         dxs = np.stack([x[i, 0] - (x[j, 0] + m * shift + q * length) for m, q in images])
@@ -50,10 +52,11 @@ def brute_force(state, params, slip_dt=0.0):
             force = normal * n - params.kt * spring * t
             out[i, :2] += force
             out[jj, :2] -= force
+            contact_stress += np.outer(force, [dx[c], dy[c]])
             lever_i, lever_j = -arm_i * n, arm_j * n       # centre -> contact point
             out[i, 2] += lever_i[0] * force[1] - lever_i[1] * force[0]
             out[jj, 2] -= lever_j[0] * force[1] - lever_j[1] * force[0]
-    return out
+    return (out, contact_stress) if with_stress else out
 
 
 def dense_sheared(seed=3, n=300, steps=6000, eta_b=0.5, I=0.1, C=0.0):
@@ -99,7 +102,7 @@ def test_step_forces_equal_brute_force_at_the_predicted_state(sheared):
     predicted.gear_pos[:, 0, 1] *= new_height / state.height
     predicted.height = new_height
     predicted.shift = (state.shift + params.shear_rate * new_height * params.dt) % state.width
-    twin = brute_force(predicted, params, slip_dt=params.dt)
+    twin, contact_stress = brute_force(predicted, params, slip_dt=params.dt, with_stress=True)
     assert not state.needs_rebuild
     advance(state, params, 1)
     half_dt2 = 0.5 * params.dt**2
@@ -107,6 +110,15 @@ def test_step_forces_equal_brute_force_at_the_predicted_state(sheared):
     torque = state.gear_rot[:, 2] / half_dt2 * state.inertia
     assert np.abs(force - twin[:, :2]).max() < 1e-8 * scale_of(twin)
     assert np.abs(torque - twin[:, 2]).max() < 1e-8 * scale_of(twin)
+    # Love-Weber stress of the step: contact part at the predicted state, kinetic part from the corrected
+    # velocities about the mean shear, over the new cell area
+    v = state.gear_pos[:, 1, :] / params.dt
+    v[:, 0] -= params.shear_rate * (state.gear_pos[:, 0, 1] - state.height / 2)
+    kinetic = np.einsum("n,na,nb->ab", state.mass, v, v)
+    expected = (contact_stress + kinetic) / (state.width * state.height)
+    assert state.height == pytest.approx(new_height, rel=1e-14)
+    assert np.abs(state.stress - expected).max() < 1e-9 * np.abs(expected).max()
+    assert state.pressure == state.stress[1, 1]
 
 
 def test_list_is_complete_and_has_no_duplicates(sheared):
