@@ -34,8 +34,12 @@ def test_same_seed_same_state_bit_for_bit():
 
 @pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs 2 Numba threads")
 def test_one_and_two_threads_agree_bit_for_bit():
-    one, c1 = run(5, steps=600, threads=1)
-    two, c2 = run(5, steps=600, threads=2)
+    base, _ = run(5, steps=4000, threads=1)              # compacted and sheared: contacts, rebuilds
+    params = dataclasses.replace(ShearParams.from_numbers(0.1, 0.5, 1e-3, N=300, seed=5), eta_b=0.5)
+    one, two = base.copy(), base.copy()
+    c1 = advance(one, params, 300, threads=1)
+    c2 = advance(two, params, 300, threads=2)
+    assert c1.rebuilds >= 1 and np.count_nonzero(one.pair_touching) > 100
     assert_identical(one, two)
     assert np.array_equal(c1.stress, c2.stress)
 
