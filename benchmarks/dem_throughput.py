@@ -39,7 +39,10 @@ def sheared_base(n=2500, seed=0, remake=False):
     path = Path(str(BASE_FILE).format(n=n))
     if path.exists() and not remake:
         with np.load(path) as fields:
-            return State.from_dict(fields), params
+            try:
+                return State.from_dict(fields), params
+            except ValueError:      # written by an older State: make it again
+                pass
     state = dem.prepare(params)
     advance(state, dataclasses.replace(params, eta_b=0.5), 12000)   # compaction at a fast barostat
     advance(state, params, 3000)                                     # then the seed's eta_b
