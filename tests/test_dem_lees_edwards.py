@@ -246,3 +246,21 @@ def test_rebuild_criterion_needs_its_strain_term(monkeypatch, strain_term):
         missing += overlapping_pairs_missing_from_the_list(state).size
     assert np.count_nonzero(state.pair_touching) > 0 or missing > 0     # the rows did collide
     assert (missing == 0) == strain_term
+
+
+@pytest.mark.parametrize("dx, dy", [(0.0, 7.3), (4.1, 0.0), (2.5, -11.9)])
+def test_forces_are_invariant_under_a_translation_of_the_whole_cell(sheared, dx, dy):
+    """Moving every grain by (dx, dy), with the Lees-Edwards remap of those that leave the cell
+    (x -= n delta, v_x -= n gdot H), changes no force: the seam is not a special place."""
+    state, params = sheared[0].copy(), sheared[1]
+    before = contact_forces(state, params)
+    x, y = state.gear_pos[:, 0, 0] + dx, state.gear_pos[:, 0, 1] + dy
+    turns = np.floor(y / state.height)
+    state.gear_pos[:, 0, 1] = y - turns * state.height
+    state.gear_pos[:, 0, 0] = np.mod(x - turns * state.shift, state.width)
+    state.gear_pos[:, 1, 0] -= turns * params.shear_rate * state.height * params.dt
+    assert np.any(turns != 0) == (dy != 0)
+    build_pair_list(state, params)
+    assert state.lost_contacts == sheared[0].lost_contacts      # every contact found again
+    after = contact_forces(state, params)
+    assert np.abs(after - before).max() < 1e-9 * np.abs(before).max()
