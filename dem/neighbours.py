@@ -157,6 +157,9 @@ def binning_positions(state):
 def build_pair_list(state, params):
     """Rebuild the pair list of ``state`` in place, carrying the contact history over by pair key."""
     n = state.n_grains
+    if not np.isfinite(state.gear_pos[:, :2, :]).all():
+        raise ValueError(f"non-finite grain positions or velocities at step {state.step}: the run blew up "
+                         "(time step too large for the overlaps, or a bad initial state)")
     radius = 0.5 * state.diameter
     r_list = 2.0 * radius.max() + params.skin
     ncx, ncy = grid_shape(state.width, state.height, r_list)

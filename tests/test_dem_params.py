@@ -60,3 +60,16 @@ def test_advance_rejects_a_state_of_another_time_step():
     params = ShearParams.from_numbers(0.1, 0.0, 1e-3, N=100)
     with pytest.raises(ValueError, match="dt"):
         dem.advance(dem.prepare(params), dataclasses.replace(params, dt=params.dt / 2), 1)
+
+
+def test_a_blown_up_state_is_reported_not_binned():
+    import numpy as np
+
+    import dem
+
+    params = ShearParams.from_numbers(0.1, 0.0, 1e-3, N=100)
+    state = dem.prepare(params)
+    state.gear_pos[3, 0, 0] = np.nan
+    state.needs_rebuild = True
+    with pytest.raises(ValueError, match="blew up"):
+        dem.advance(state, params, 1)
