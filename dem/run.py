@@ -54,6 +54,8 @@ K_MAX = 0.1  # softness above which grains are too soft for the seed's rigid-gra
 COLUMNS = ("sample", "step", "strain", "time", "stage", "P", "tau", "mu", "H", "phi", "Z", "kinetic_energy",
            "rebuilds", "lost_contacts", "max_overlap")
 MONITORED = ("tau", "H")  # steady-window series: tau rather than mu, which is undefined where a sample's P = 0
+# drifts of the half-means below these fractions are negligible: 0.2 % of H is ~0.1 d in a 50 d cell
+DRIFT_TOLERANCES = {"tau": 0.02, "H": 0.002}
 AVERAGED = ("P", "tau", "phi", "Z", "H", "kinetic_energy")  # block means; mu = <tau>/<P> (ratio_mean)
 CHECKPOINT = "checkpoint.npz"
 COMPACTION_WINDOW = 10  # samples: the compaction stage ends when their mean P reaches P0 ...
@@ -336,7 +338,8 @@ class ShearResult:
         if len(ts) - first < 8:
             raise ValueError(f"run too short to analyse: {len(ts) - first} samples after the compaction stage "
                              f"(at strain {run.state.strain:.3g}); continue it with a larger strain")
-        found = steady_window(ts.iloc[first:].reset_index(drop=True), names=MONITORED)
+        found = steady_window(ts.iloc[first:].reset_index(drop=True), names=MONITORED,
+                              tolerances=DRIFT_TOLERANCES)
         window = dataclasses.replace(found, start=first + found.start, stop=len(ts),
                                      starts={k: first + v for k, v in found.starts.items()})
         part = ts.iloc[window.start:]

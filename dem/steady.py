@@ -172,9 +172,14 @@ class SteadyWindow:
     drift_sigma: dict  # per monitored series: |m1 - m2| / (e1^2 + e2^2)^(1/2)
 
 
-def steady_window(series, *, names=STEADY_SERIES, z=3.0, min_samples=32, max_start_fraction=0.75):
+def steady_window(series, *, names=STEADY_SERIES, z=3.0, min_samples=32, max_start_fraction=0.75,
+                  tolerances=None):
     """Find the steady window of the time series `series` (a mapping name -> 1-D array of equal length,
-    such as a DataFrame) using the criterion of this module's docstring, applied to `names`."""
+    such as a DataFrame) using the criterion of this module's docstring, applied to `names`.
+
+    `tolerances` (name -> relative tolerance, optional): a drift between the half-means smaller than
+    this fraction of the mean is too small to matter and does not fail the window, however many sigma it
+    is (slow series such as H have block errors that are only lower bounds in short windows)."""
     check_positive("z", z)
     check_positive("min_samples", min_samples)
     names = tuple(names)
@@ -203,7 +208,8 @@ def steady_window(series, *, names=STEADY_SERIES, z=3.0, min_samples=32, max_sta
         gap = abs(second.mean - first.mean)
         sigma = float(gap / spread) if spread > 0 else (0.0 if gap == 0 else float("inf"))
         drift[name] = sigma
-        if sigma > z:
+        negligible = gap <= (tolerances or {}).get(name, 0.0) * abs(first.mean + second.mean) / 2
+        if sigma > z and not negligible:
             failures.append(f"{name} drifts from {first.mean:.4g} +- {first.error:.2g} to "
                             f"{second.mean:.4g} +- {second.error:.2g} ({sigma:.1f} sigma)")
     if failures:

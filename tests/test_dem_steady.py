@@ -121,3 +121,18 @@ def test_ratio_of_means_and_its_delta_method_error():
     assert np.mean(errors) == pytest.approx(estimates.std(ddof=1), rel=0.15)
     exact = ratio_mean(0.3 * np.arange(1.0, 9.0), np.arange(1.0, 9.0))
     assert exact.mean == pytest.approx(0.3) and exact.error == pytest.approx(0.0, abs=1e-15)
+
+
+def test_a_negligible_drift_does_not_fail_the_window():
+    rng = np.random.default_rng(3)
+    n = 2000
+    H = 50.0 + 1e-4 * rng.standard_normal(n) + np.linspace(0.0, 0.02, n)  # 0.04 % drift, many sigma
+    mu = 0.4 + 0.01 * rng.standard_normal(n)
+    frame = {"mu": mu, "H": H}
+    strict = steady.steady_window(frame)
+    assert not strict.steady and "H drifts" in strict.reason
+    tolerant = steady.steady_window(frame, tolerances={"H": 0.002})
+    assert tolerant.steady
+    # a drift above the tolerance still fails
+    big = {"mu": mu, "H": 50.0 + np.linspace(0.0, 1.0, n)}
+    assert not steady.steady_window(big, tolerances={"H": 0.002}).steady
