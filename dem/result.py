@@ -66,6 +66,9 @@ class ShearResult:
         averages.update({name: block_mean(part[name].to_numpy()) for name in AVERAGED})
         params, inputs = run.params, run.inputs
         P = averages["P"]
+        if P.mean <= 0:
+            raise ValueError(f"mean P over the window is {P.mean:.3g} <= 0: the cell is in tension, not at its "
+                             f"steady height (strain {run.state.strain:.3g}); continue it with a larger strain")
         I = float(inertial_number(params.shear_rate, P=P.mean))
         acc = run.accumulators()
         profile, homogeneity = window_profile(acc["profile_mass"][window.start:],
