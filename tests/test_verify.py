@@ -53,7 +53,7 @@ def test_banding_predictions_follow_the_slope_of_the_law(macaulay_table):
 def test_verify_writes_the_report(macaulay_table, tmp_path):
     table = macaulay_table.assign(delta_v=np.where((macaulay_table["C"] >= 20) & (macaulay_table["I"] < 0.02), 0.5, 0.05),
                                   N=2000, steady=True)
-    table.loc[3, "steady"] = False  # a run without a steady window: reported, not fitted
+    table.loc[0, "steady"] = False  # a run without a steady window (homogeneous row): reported, not fitted
     report = verify(table, tmp_path, folds=3, progress=False)
     text = (tmp_path / "report.md").read_text()
     assert report.comparison["law"].iloc[0] == "macaulay"
@@ -62,6 +62,10 @@ def test_verify_writes_the_report(macaulay_table, tmp_path):
         assert (tmp_path / name).exists(), name
     assert "## Laws ranked by AIC" in text and "figure 1" in text and "agree on banding" in text
     assert 0.0 <= report.agreement <= 1.0
-    assert len(report.left_out) == 1 and report.fits["macaulay"].ndata == len(table) - 1
+    banded = int((table["delta_v"] > 0.15).sum())
+    assert len(report.left_out) == 1 and len(report.banded) == banded > 0
+    assert report.fits["macaulay"].ndata == len(table) - 1 - banded  # fitted: steady and homogeneous rows
+    assert len(report.banding) == len(table) - 1  # every steady row is compared for banding
     assert "1 left out because their run found no steady window" in text
+    assert f"{banded} banded rows" in text
     assert set(report.banding["period_source"]) == {"sqrt(N a/phi)"}
