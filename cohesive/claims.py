@@ -48,18 +48,24 @@ def captures(comparison, table) -> dict:
             for row in comparison.itertuples()}
 
 
-def shear_weakening(table: pd.DataFrame, fit: FitResult) -> tuple[bool, str]:
-    """At the highest C of the table, does mu fall with I at the lowest I (data), and does the fit agree?"""
+def shear_weakening(table: pd.DataFrame, fit: FitResult, min_points=3) -> tuple[bool, str]:
+    """At the main softness (the most common K) and the highest C with at least `min_points` inertial
+    numbers: does mu fall with I at the lowest three I (data), and does the fitted law fall there too?"""
     law = get_law(fit.law)
-    top = table[table["C"] == table["C"].max()].sort_values("I")
-    if len(top) < 2:
-        return False, f"only {len(top)} point(s) at the highest C = {table['C'].max():g}"
-    data_slope = float(np.polyfit(np.log(top["I"].iloc[:3]), top["mu"].iloc[:3], 1)[0])
-    extra = {k: float(top[k].iloc[0]) for k in law.extra_inputs}
-    fit_slope = float(law.dmu_dI(top["I"].iloc[0], top["C"].iloc[0], top["K"].iloc[0], **extra, **fit.params))
+    at_K = table[np.isclose(table["K"], table["K"].mode().iloc[0])]
+    counts = at_K.groupby("C")["I"].nunique()
+    candidates = counts[counts >= min_points]
+    if candidates.empty:
+        return False, f"no cohesion number has {min_points} inertial numbers at K = {at_K['K'].iloc[0]:g}"
+    top = at_K[at_K["C"] == candidates.index.max()].sort_values("I")
+    low = top.iloc[:3]
+    data_slope = float(np.polyfit(np.log(low["I"]), low["mu"], 1)[0])
+    extra = {k: float(low[k].iloc[0]) for k in law.extra_inputs}
+    fit_slope = float(law.dmu_dI(low["I"].iloc[0], low["C"].iloc[0], low["K"].iloc[0], **extra, **fit.params))
     holds = data_slope < 0 and fit_slope < 0
-    return holds, (f"at C = {top['C'].iloc[0]:g}, K = {top['K'].iloc[0]:g}: dmu/dlnI of the data at the lowest I "
-                   f"= {data_slope:+.3g}; fitted {fit.law} dmu/dI = {fit_slope:+.3g}")
+    return holds, (f"at C = {low['C'].iloc[0]:g}, K = {low['K'].iloc[0]:g}, I = {low['I'].min():.3g} to "
+                   f"{low['I'].max():.3g}: dmu/dlnI of the data = {data_slope:+.3g}; fitted {fit.law} dmu/dI "
+                   f"at I = {low['I'].iloc[0]:.3g} = {fit_slope:+.3g}")
 
 
 def evaluate_claims(comparison: pd.DataFrame, table: pd.DataFrame, fits: dict) -> list[Claim]:

@@ -128,7 +128,8 @@ def fit_law(table: pd.DataFrame, name: str, *, fixed=None, initial=None) -> FitR
     params = lmfit.Parameters()
     for p in law.parameter_specs:
         lo, hi = p.bounds
-        value = float(np.clip(start[p.name], lo, hi))
+        margin = 0.0 if p.name in fixed else 1e-3 * (hi - lo)  # a start on a bound stalls the minimiser
+        value = float(np.clip(start[p.name], lo + margin, hi - margin))
         params.add(p.name, value=value, min=lo, max=hi, vary=p.name not in fixed)
     if not any(params[p].vary for p in params):
         raise ValueError(f"fixed: every parameter of '{name}' is fixed; nothing to fit")

@@ -52,7 +52,9 @@ class Law:
 
     def with_defaults(self, values: dict[str, float], source: str) -> "Law":
         """A copy of this law whose defaults are `values` (e.g. a fit), each labelled with `source`."""
-        self.resolve(values)  # names must be known
+        unknown = sorted(set(values) - set(self.parameters))
+        if unknown:
+            raise ValueError(f"unknown parameter(s) {unknown} for law '{self.name}'; allowed: {list(self.parameters)}")
         specs = tuple(
             Parameter(p.name, float(values[p.name]), p.bounds, source) if p.name in values else p
             for p in self.parameter_specs

@@ -57,6 +57,8 @@ def plot_flow_curves(table, fits, path, *, K=None):
         ax.set_ylabel(r"$\mu = \tau/P$")
     for ax in list(axes.flat)[len(fits):]:
         ax.set_visible(False)
+    low, high = float(sub["mu"].min()), float(sub["mu"].max())
+    axes[0][0].set_ylim(low - 0.1 * (high - low), high + 0.25 * (high - low))  # the data, not stray curves
     axes[0][0].legend(fontsize=6, ncol=2)
     fig.suptitle(f"flow curves at K = {K:g}: data (symbols) and fitted laws (lines)")
     return _save(fig, path)

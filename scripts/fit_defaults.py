@@ -2,7 +2,8 @@
 
     python scripts/fit_defaults.py data/dem/table.parquet
 
-Published constants (Roy's a = 1.47) are kept; every other default becomes the fitted value, and
+The laws are fitted to the steady homogeneous rows (as `cohesive verify` does).  Published constants
+(Roy's a = 1.47) are kept; every other default becomes the fitted value, and
 `cohesive laws` then names this dataset, the command and the version as its source.
 """
 from __future__ import annotations
@@ -16,13 +17,15 @@ from rheology.fit import fit_law
 from rheology.laws import FITTED_DEFAULTS, LAWS
 from rheology.provenance import atomic_write_json, git_commit
 from rheology.table import load_table
+from cohesive.verify import split_rows
 
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("table")
     args = parser.parse_args(argv)
-    table = load_table(args.table)
+    table, banded, unsteady = split_rows(load_table(args.table))  # steady homogeneous rows, as verify fits
+    print(f"fitting {len(table)} steady homogeneous rows ({len(banded)} banded and {len(unsteady)} unsteady left out)")
     laws = {}
     for name, law in LAWS.items():
         if any(k not in table.columns for k in law.extra_inputs):
@@ -30,11 +33,17 @@ def main(argv=None):
             continue
         fixed = {p.name: p.default for p in law.parameter_specs if p.source.startswith("published")}
         result = fit_law(table, name, fixed=fixed)
-        laws[name] = {k: v for k, v in result.params.items() if k not in fixed}
+        bounds = law.bounds
+        at_bound = [k for k, v in result.params.items()
+                    if k not in fixed and min(v - bounds[k][0], bounds[k][1] - v) <= 1e-6 * (bounds[k][1] - bounds[k][0])]
+        if at_bound:  # not determined by the data: keep the previous default
+            print(f"{name}: {at_bound} ended on a bound; their defaults are kept", file=sys.stderr)
+        laws[name] = {k: v for k, v in result.params.items() if k not in fixed and k not in at_bound}
         print(f"{name}: " + ", ".join(f"{k} = {v:.4g} +/- {result.stderr[k] or float('nan'):.2g}"
                                       for k, v in laws[name].items()))
     target = Path(rheology.__file__).with_name(FITTED_DEFAULTS)
-    atomic_write_json(target, {"dataset": args.table, "command": "python scripts/fit_defaults.py " + args.table,
+    atomic_write_json(target, {"dataset": args.table, "rows": "steady homogeneous rows (Delta v <= 0.15)",
+                               "command": "python scripts/fit_defaults.py " + args.table,
                                "version": rheology.__version__, "commit": git_commit(), "laws": laws})
     print(f"wrote {target}")
 
