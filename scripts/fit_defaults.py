@@ -41,10 +41,12 @@ def main(argv=None):
         laws[name] = {k: v for k, v in result.params.items() if k not in fixed and k not in at_bound}
         print(f"{name}: " + ", ".join(f"{k} = {v:.4g} +/- {result.stderr[k] or float('nan'):.2g}"
                                       for k, v in laws[name].items()))
+    commit, dirty = git_commit()
     target = Path(rheology.__file__).with_name(FITTED_DEFAULTS)
     atomic_write_json(target, {"dataset": args.table, "rows": "steady homogeneous rows (Delta v <= 0.15)",
                                "command": "python scripts/fit_defaults.py " + args.table,
-                               "version": rheology.__version__, "commit": git_commit(), "laws": laws})
+                               "version": rheology.__version__, "commit": commit, "git_dirty": dirty,
+                               "laws": laws})
     print(f"wrote {target}")
 
 
