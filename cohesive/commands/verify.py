@@ -10,14 +10,14 @@ from pathlib import Path
 
 from continuum.steady import DEFAULT_LENGTH
 
-DEFAULT_TABLE = Path(__file__).resolve().parents[2] / "data" / "synthetic_macaulay.csv"
+DEFAULT_TABLE = Path(__file__).resolve().parents[2] / "data" / "dem" / "table.parquet"
 
 
 def register(subparsers):
     p = subparsers.add_parser("verify", help="fit, compare, predict banding and report (the main job)",
                               description=__doc__)
     p.add_argument("table", nargs="?", default=str(DEFAULT_TABLE),
-                   help=f"CSV or Parquet table (default: the shipped dataset, {DEFAULT_TABLE.name})")
+                   help="CSV or Parquet table (default: the shipped DEM dataset, data/dem/table.parquet)")
     p.add_argument("--out", default="out/verify", metavar="DIR", help="output folder (default out/verify)")
     p.add_argument("--length", type=float, default=DEFAULT_LENGTH,
                    help=f"continuum regularisation length l in d (default {DEFAULT_LENGTH:g})")
