@@ -17,8 +17,13 @@ def _predict(*extra):
     return ["predict", "--I", "0.01", "--C", "20", "--K", "1e-3", *extra]
 
 
+# a shear-weakening Macaulay law (the registry's starting values before the fit to the DEM data), pinned so
+# that these tests do not follow the fitted defaults
+WEAKENING = ("--set", "mu_s=0.26", "--set", "mu_2=0.9", "--set", "I_0=0.5", "--set", "b=0.2", "--set", "I_1=0.02")
+
+
 def test_predict_shows_a_band_for_a_weakening_macaulay_law(tmp_path, capsys):
-    assert cli.main(_predict("--law", "macaulay", "--out", str(tmp_path))) == 0
+    assert cli.main(_predict("--law", "macaulay", *WEAKENING, "--out", str(tmp_path))) == 0
     out = capsys.readouterr().out
     assert "BANDED" in out and "unstable" in out
     record = json.loads((tmp_path / "prediction.json").read_text())
@@ -106,7 +111,7 @@ def test_predict_reads_what_cohesive_fit_writes(tmp_path, monkeypatch, capsys):
 
 
 def test_predict_transient_ends_on_the_steady_state(tmp_path, capsys):
-    argv = _predict("--law", "macaulay", "--L", "20", "--transient", "3000", "--out", str(tmp_path), "--json")
+    argv = _predict("--law", "macaulay", *WEAKENING, "--L", "20", "--transient", "3000", "--out", str(tmp_path), "--json")
     assert cli.main(argv) == 0
     summary = json.loads(capsys.readouterr().out)
     tr = summary["transient"]

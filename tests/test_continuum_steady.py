@@ -10,6 +10,10 @@ from scipy.optimize import brentq
 from continuum import ConvergenceError, example_flow_curve, flow_curve_from_law, solve_steady
 from rheology.laws import LAWS
 
+# a shear-weakening Macaulay law (the registry's starting values before the fit to the DEM data), pinned so
+# that these tests do not follow the fitted defaults
+WEAKENING = {"mu_s": 0.26, "mu_2": 0.9, "I_0": 0.5, "b": 0.2, "I_1": 0.02}
+
 
 def _example_mu(I):
     return (0.26 + I) * (1 + 0.02 / (I + 0.01))
@@ -116,7 +120,7 @@ def test_creep_tail_decays_with_the_solid_length():
 
 def test_jammed_band_has_nonnegative_fluidity_and_no_nan():
     """Strong cohesion: mu_loc(0) - mu* ~ 1.2, so the solid band is jammed down to round-off."""
-    flow = flow_curve_from_law(LAWS["macaulay"], 20.0, 1e-3)
+    flow = flow_curve_from_law(LAWS["macaulay"], 20.0, 1e-3, WEAKENING)
     p = solve_steady(flow, 0.01, 100.0, 0.5, n_elements=1100).profile
     assert p.banded and p.band_count == 1
     assert np.isfinite(p.I).all() and np.isfinite(p.v).all()

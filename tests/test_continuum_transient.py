@@ -7,6 +7,10 @@ import pytest
 from continuum import ConvergenceError, example_flow_curve, flow_curve_from_law, solve_steady, solve_transient
 from rheology.laws import LAWS
 
+# a shear-weakening Macaulay law (the registry's starting values before the fit to the DEM data), pinned so
+# that these tests do not follow the fitted defaults
+WEAKENING = {"mu_s": 0.26, "mu_2": 0.9, "I_0": 0.5, "b": 0.2, "I_1": 0.02}
+
 
 @pytest.fixture(scope="module")
 def banded_run():
@@ -47,7 +51,7 @@ def test_transient_below_the_critical_period_stays_homogeneous():
 
 
 def test_jammed_band_in_a_transient_has_no_nan():
-    flow = flow_curve_from_law(LAWS["macaulay"], 20.0, 1e-3)
+    flow = flow_curve_from_law(LAWS["macaulay"], 20.0, 1e-3, WEAKENING)
     run = solve_transient(flow, 0.01, 40.0, 0.5, n_elements=450, t_end=20000.0, growth_resolution=0.5,
                           time_tol=1e-2)
     p = run.profile
