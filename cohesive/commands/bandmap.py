@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from cohesive.cli import UsageError
-from cohesive.commands.predict import add_law_arguments, law_and_values
+from cohesive.commands.predict import add_law_arguments, law_and_values, output_folder
 from continuum import banding_map
 from continuum.plots import plot_banding_map
 from rheology.provenance import atomic_write_json, provenance
@@ -45,11 +45,7 @@ def run(args) -> int:
     for name in ("n_I", "n_C"):
         if not 1 <= getattr(args, name) <= 2000:
             raise UsageError(f"--{name.replace('_', '-')} = {getattr(args, name)} is out of range; allowed: 1 to 2000")
-    out = Path(args.out) if args.out else None
-    if out is not None:
-        if out.exists() and not out.is_dir():
-            raise UsageError(f"--out {out}: exists and is not a folder")
-        out.mkdir(parents=True, exist_ok=True)
+    out = output_folder(args.out)
     started = time.perf_counter()
     bmap = banding_map(law, np.geomspace(I_lo, I_hi, args.n_I), np.linspace(C_lo, C_hi, args.n_C), args.K,
                        args.l, args.L, values)

@@ -44,6 +44,17 @@ def add_law_arguments(parser):
                         help="override a law parameter or give an extra input (phi, alpha); repeatable")
 
 
+def output_folder(out):
+    """The --out folder, created if needed (None without --out); a file of that name is an error."""
+    if not out:
+        return None
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"--out {out}: exists and is not a folder")
+    out.mkdir(parents=True, exist_ok=True)
+    return out
+
+
 def law_and_values(args):
     """(law, values) from --law/--params/--set; a disagreement between --law and the fit is an error."""
     values = {}
@@ -100,11 +111,7 @@ def run(args) -> int:
         if not (math.isfinite(getattr(args, name)) and getattr(args, name) > 0):
             option = "--" + name.replace("_", "-")
             raise UsageError(f"{option} = {getattr(args, name)} is out of range; allowed: {option} > 0")
-    out = Path(args.out) if args.out else None
-    if out is not None:
-        if out.exists() and not out.is_dir():
-            raise UsageError(f"--out {out}: exists and is not a folder")
-        out.mkdir(parents=True, exist_ok=True)
+    out = output_folder(args.out)
     flow = flow_curve_from_law(law, args.C, args.K, values, I_floor=args.I_floor)
     try:
         binodal, no_band = equal_area_stress(flow), "the flow curve is monotonic, no band can coexist"
