@@ -53,7 +53,6 @@ def _list_pairs(pos, radius, box, skin, ncx, ncy, cell_start, order, offset, out
     n = pos.shape[0]
     width, height, shift = box
     wx = width / ncx
-    wy = height / ncy
     r_list = 2.0 * radius.max() + skin
     for i in prange(n):
         xi, yi = pos[i, 0], pos[i, 1]
