@@ -38,7 +38,7 @@ def test_cohesionless_friction_law_in_the_2d_range(tmp_path):
 
 
 def test_friction_rises_with_cohesion(tmp_path):
-    results = [steady_run(tmp_path, 0.1, C, 10.0) for C in (0.0, 2.0, 5.0)]
+    results = [steady_run(tmp_path, 0.1, C, 20.0) for C in (0.0, 2.0, 5.0)]
     mu = np.array([r.averages["mu"].mean for r in results])
     err = np.array([r.averages["mu"].error for r in results])
     print(tmp_path, "mu(C)", mu, "+-", err)
