@@ -129,13 +129,7 @@ def test_list_is_complete_and_has_no_duplicates(sheared):
     assert np.all(state.pair_i < state.pair_j)
     assert np.all(np.diff(keys) > 0)             # sorted and unique
     # every pair with gap < skin is listed, and only those (nearest image, brute force)
-    x = state.gear_pos[:, 0, :]
-    dy = x[:, None, 1] - x[None, :, 1]
-    n_img = np.rint(dy / state.height)
-    dy -= n_img * state.height
-    dx = x[:, None, 0] - x[None, :, 0] - n_img * state.shift
-    dx -= np.rint(dx / state.width) * state.width
-    gap = np.hypot(dx, dy) - (state.diameter[:, None] + state.diameter[None, :]) / 2
+    gap = surface_gaps(state)
     i, j = np.nonzero(np.triu(gap < params.skin, k=1))
     assert np.array_equal(np.sort(i.astype(np.int64) * state.n_grains + j), keys)
     # the CSR views list every pair once from each side
@@ -214,16 +208,21 @@ def test_momentum_change_under_shear_equals_seam_crossings(sheared):
 
 
 
-def overlapping_pairs_missing_from_the_list(state):
-    """Keys of overlapping pairs (nearest image, brute force) that the pair list does not hold."""
+def surface_gaps(state):
+    """Surface-to-surface gaps of all pairs through the nearest Lees-Edwards image (brute force, O(N^2)):
+    n = rint(dy/H), dy -= n H, dx -= n delta, then dx wrapped; negative where grains overlap."""
     x = state.gear_pos[:, 0, :]
     dy = x[:, None, 1] - x[None, :, 1]
     n_img = np.rint(dy / state.height)
     dy -= n_img * state.height
     dx = x[:, None, 0] - x[None, :, 0] - n_img * state.shift
     dx -= np.rint(dx / state.width) * state.width
-    overlap = (state.diameter[:, None] + state.diameter[None, :]) / 2 - np.hypot(dx, dy)
-    i, j = np.nonzero(np.triu(overlap > 0, k=1))
+    return np.hypot(dx, dy) - (state.diameter[:, None] + state.diameter[None, :]) / 2
+
+
+def overlapping_pairs_missing_from_the_list(state):
+    """Keys of overlapping pairs (nearest image, brute force) that the pair list does not hold."""
+    i, j = np.nonzero(np.triu(surface_gaps(state) < 0, k=1))
     keys = i.astype(np.int64) * state.n_grains + j
     return np.setdiff1d(keys, state.pair_i.astype(np.int64) * state.n_grains + state.pair_j)
 

@@ -10,14 +10,7 @@ from rheology.numbers import inertial_number
 from rheology.table import load_table
 
 
-@pytest.fixture(autouse=True)
-def one_thread():
-    """Small cells run fastest on one thread (and two threads give the same bits, dem.timestep)."""
-    import numba
-    before = numba.get_num_threads()
-    numba.set_num_threads(1)
-    yield
-    numba.set_num_threads(before)
+pytestmark = pytest.mark.usefixtures("one_thread")
 
 
 @pytest.mark.parametrize("kwargs, match", [

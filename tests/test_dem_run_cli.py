@@ -13,14 +13,7 @@ from cohesive.cli import main
 from dem import checkpoint, run
 
 
-@pytest.fixture(autouse=True)
-def one_thread():
-    """Small cells run fastest on one thread (and two threads give the same bits, dem.timestep)."""
-    import numba
-    before = numba.get_num_threads()
-    numba.set_num_threads(1)
-    yield
-    numba.set_num_threads(before)
+pytestmark = pytest.mark.usefixtures("one_thread")
 
 ARGS = ["--I", "0.1", "--C", "0", "--K", "1e-3", "--N", "300", "--strain", "3.5", "--sample-strain", "0.02"]
 
