@@ -22,7 +22,8 @@ from rheology.compare import compare  # noqa: E402
 from rheology.enhancement import SlopeFit, fit_cohesion_slopes  # noqa: E402
 from rheology.homogeneity import HOMOGENEOUS_DELTA_V  # noqa: E402
 from rheology.plots import plot_enhancement, plot_flow_curves, plot_residuals  # noqa: E402
-from rheology.provenance import atomic_write_csv, atomic_write_json, atomic_write_text, provenance  # noqa: E402
+from rheology.provenance import (atomic_write_csv, atomic_write_figure, atomic_write_json,  # noqa: E402
+                                 atomic_write_text, provenance)
 from rheology.table import validate_table  # noqa: E402
 
 from .banding import DEFAULT_LENGTH, agreement, confusion_table, predict_banding  # noqa: E402
@@ -56,12 +57,7 @@ def plot_banding(predictions: pd.DataFrame, path) -> Path:
     ax.set_xlabel(r"DEM $\Delta v$")
     ax.set_ylabel(r"continuum $\Delta v$")
     fig.colorbar(sc, label=r"$\log_{10} I$")
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    fig.savefig(tmp, dpi=120, bbox_inches="tight")
-    plt.close(fig)
-    tmp.replace(path)
-    return path
+    return atomic_write_figure(path, fig, tight=True)
 
 
 def split_rows(table: pd.DataFrame, *, homogeneous_only=True):

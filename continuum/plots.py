@@ -6,6 +6,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+from rheology.provenance import atomic_write_figure  # noqa: E402
+
 from .profile import ShearProfile  # noqa: E402
 from .stability import BandingMap  # noqa: E402
 
@@ -26,8 +28,7 @@ def plot_profile(profile: ShearProfile, path, title=""):
     state = "banded" if profile.banded else "homogeneous"
     fig.suptitle(f"{title}  mu = {profile.mu:.4g}, Delta v = {profile.delta_v:.3f} ({state})".strip(), fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    atomic_write_figure(path, fig)
 
 
 def plot_banding_map(bmap: BandingMap, path):
@@ -44,8 +45,7 @@ def plot_banding_map(bmap: BandingMap, path):
     ax.set_title(f"{bmap.law}: unstable where -I mu' > l^2 (2 pi/L)^2\nK = {bmap.K:g}, l = {bmap.l:g}, "
                  f"L = H = {bmap.period:g}", fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    atomic_write_figure(path, fig)
 
 
 def plot_transient(run, I_mean, path, title=""):
@@ -58,5 +58,4 @@ def plot_transient(run, I_mean, path, title=""):
     ax.legend(fontsize=8)
     ax.set_title(title, fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    atomic_write_figure(path, fig)

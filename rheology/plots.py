@@ -18,15 +18,12 @@ import numpy as np  # noqa: E402
 
 from .enhancement import SlopeFit, fit_base_law, group_inertial_number  # noqa: E402
 from .laws import mu_d  # noqa: E402
+from .provenance import atomic_write_figure  # noqa: E402
 
 def _save(fig, path):
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp{path.suffix}")
-    fig.savefig(tmp, dpi=120, bbox_inches="tight")
-    plt.close(fig)
-    tmp.replace(path)
-    return path
+    return atomic_write_figure(path, fig, tight=True)
 
 
 def plot_flow_curves(table, fits, path, *, K=None):

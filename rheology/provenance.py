@@ -97,6 +97,20 @@ def _json_safe(value, where):
     raise ValueError(f"{where} of type {type(value).__name__} cannot be written to JSON")
 
 
+def atomic_write_figure(path, fig, *, dpi=120, tight=False) -> Path:
+    """Render a matplotlib figure in the format of `path`'s suffix, write it atomically, close the figure."""
+    import matplotlib.pyplot as plt
+
+    path = Path(path)
+    buffer = io.BytesIO()
+    try:
+        fig.savefig(buffer, format=path.suffix.lstrip(".") or "png", dpi=dpi,
+                    bbox_inches="tight" if tight else None)
+    finally:
+        plt.close(fig)
+    return atomic_write_bytes(path, buffer.getvalue())
+
+
 def atomic_write_json(path, obj) -> Path:
     """Write `obj` (made JSON-safe by :func:`json_safe`) as indented JSON, atomically."""
     text = json.dumps(json_safe(obj), indent=2, allow_nan=False) + "\n"

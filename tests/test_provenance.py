@@ -80,3 +80,19 @@ def test_git_commit_inside_a_repository(tmp_path):
     assert len(commit) == 40 and dirty is False
     (tmp_path / "f").write_text("y")
     assert prov.git_commit(tmp_path) == (commit, True)
+
+
+def test_atomic_write_figure_leaves_a_whole_png_and_no_temporary(tmp_path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from rheology.provenance import atomic_write_figure
+
+    fig, ax = plt.subplots()
+    ax.plot([0, 1], [0, 1])
+    path = atomic_write_figure(tmp_path / "f.png", fig, tight=True)
+    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert [p.name for p in tmp_path.iterdir()] == ["f.png"]
+    assert not plt.fignum_exists(fig.number)  # closed
