@@ -122,8 +122,14 @@ def parse_campaign(text: str, source: str = "spec") -> Campaign:
     if not points:
         raise ValueError(f"{source}: the campaign has no points; add a [[grid]] or [[points]] table")
     unique = tuple(dict.fromkeys(points))
+    by_folder = {}
     for p in unique:
         _check_point(source, p)
+        other = by_folder.setdefault(p.folder, p)
+        if other is not p:  # same run folder, other settings: the two would overwrite each other
+            diff = {k: (v, getattr(p, k)) for k, v in other.as_dict().items() if getattr(p, k) != v}
+            raise ValueError(f"{source}: point {p.folder} is given twice with different settings {diff}; "
+                             f"give it once")
     return Campaign(points=unique, source=source)
 
 

@@ -52,6 +52,8 @@ def test_parse_grid_points_and_defaults():
     ("[run]\nN=100", r"the campaign has no points"),
     ("[[grid]\n", r"not valid TOML"),
     ("[sweep]\nx=1", r"unknown table\(s\) \['sweep'\]"),
+    ("[[grid]]\nI=[0.1]\nC=[0]\nK=[1e-3]\n[[points]]\nI=0.1\nC=0\nK=1e-3\nstrain=20",
+     r"point I0.1_C0_K0.001_N2000_seed0 is given twice with different settings \{'strain': \(10.0, 20.0\)\}"),
 ])
 def test_spec_errors_name_table_and_key(text, match):
     with pytest.raises(ValueError, match=match):
