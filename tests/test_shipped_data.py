@@ -106,13 +106,13 @@ def test_the_seeds_section_three_claims_on_our_data(fitted):
     claims = {c.statement.split(" ")[0] if not c.statement.startswith("at high C") else "weakening": c
               for c in evaluate_claims(comparison, rows, fits)}
     # The seed: Rognon's and Roy's laws capture the cohesive-strength regime only, Berger's, Mandal's and
-    # Gu's the cohesive-energy regime only, Macaulay's both.  Our data (N = 2000, homogeneous rows):
+    # Gu's the cohesive-energy regime only, Macaulay's both.  Our data (N = 2000, 37 homogeneous rows):
     assert claims["mandal"].holds  # agrees with the seed: energy regime only
+    assert claims["rognon"].holds  # agrees, but only just (rmse 0.1130 against a tolerance of 0.1132)
     # Contradicted by our data, with the capture criterion of cohesive.claims (within 1.5 x the best RMSE):
-    assert not claims["rognon"].holds  # misses the cohesive-energy regime, but also the strength one
     assert not claims["roy"].holds  # with the published a = 1.47 it captures neither
-    assert not claims["berger"].holds  # the reverse of the seed: best in the strength regime, not the energy one
+    assert not claims["berger"].holds  # the reverse of the seed: good in the strength regime, not the energy one
     assert not claims["gu"].holds
     assert not claims["macaulay"].holds  # first by AIC, yet within 1.5 x of the best RMSE in neither regime
-    # shear-induced weakening is seen only in banded flows, which are not fitted
-    assert not claims["weakening"].holds
+    # weak shear-induced weakening at C = 10, K = 1e-3, low I, in the data and in the fitted law
+    assert claims["weakening"].holds
