@@ -15,6 +15,7 @@ from tqdm import tqdm
 
 from continuum import ConvergenceError, flow_curve_from_law, solve_steady
 from continuum.steady import DEFAULT_LENGTH, element_count
+from dem.params import ShearParams, mean_grain_mass
 from rheology.fit import FitResult, get_law
 from rheology.homogeneity import HOMOGENEOUS_DELTA_V
 
@@ -27,7 +28,7 @@ def cell_height(row) -> tuple[float, str]:
     if "H" in row and np.isfinite(row["H"]):
         return float(row["H"]), "H"
     if "N" in row and "phi" in row:
-        mean_area = math.pi / 4 * (1 + 0.4**2 / 12)  # E[d^2] for diameters uniform in [0.8, 1.2]
+        mean_area = mean_grain_mass(ShearParams.polydispersity)  # the DEM's default grains; rho = d = 1: mean area
         return math.sqrt(row["N"] * mean_area / row["phi"]), "sqrt(N a/phi)"
     return SEED_CELL_HEIGHT, "seed's 100 d"
 

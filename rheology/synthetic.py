@@ -13,12 +13,14 @@ from .fit import get_law
 from .domain import check_nonnegative
 from .numbers import dissipation_coefficient
 
+
 def synthetic_solid_fraction(I, C):
     """A made-up, smooth solid fraction phi = 0.81 - 0.3 I - 0.002 C, clipped to [0.5, 0.85].
 
     Shaped like 2D DEM dilatancy (da Cruz et al. 2005, recalled), only so that Gu's law has a phi input.
     """
     return np.clip(0.81 - 0.3 * np.asarray(I) - 0.002 * np.asarray(C), 0.5, 0.85)
+
 
 def synthetic_table(name, params=None, *, I, C, K, noise=0.01, e=0.5, seed=0) -> pd.DataFrame:
     """A table on the grid I x C x K with mu = law(I, C, K) (1 + noise N(0, 1)), mu_err = noise |mu|.
