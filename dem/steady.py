@@ -20,27 +20,41 @@ passes, or the series holds fewer than MIN_EFFECTIVE_SAMPLES effectively indepen
 (n/g < 20, where Jonsson's test has too little power to be trusted), the series is too short for its
 correlation time and the error is marked `converged=False`.
 
-Steady-state criterion (`steady_window`), applied to each monitored series (mu and H by default; dem.run monitors tau and H, since with strong cohesion a sample's P, and so
-its mu = tau/P, can reach 0 while the barostat holds <P> at P0):
+Steady-state criterion (`steady_window`), applied to each monitored series (dem.result monitors the
+shear stress tau and the height H: with strong cohesion a sample's P, and so its tau/P, can reach 0 while
+the barostat holds <P> at P0):
 
 1. **Start.**  For candidate starts t0 on a grid over the first `max_start_fraction` of the series, the
    number of effectively independent samples after t0, N_eff(t0) = (n - t0)/g(x[t0:]), is computed; the
    start of the series is the t0 that maximises it (Chodera 2016).  A transient inflates g (it looks like
    a long correlation), so starting after it gains more than the samples it discards.  The start of the
-   steady window is the latest of the starts of the monitored series.
-2. **Stationarity.**  The window is split into halves; it is steady when, for every monitored series,
-   the two half-means agree within `z` combined block standard errors, |m1 - m2| <= z (e1^2 + e2^2)^(1/2),
-   and the window holds at least `min_samples` samples.  A drift or an unfinished transient fails this
-   test, and the report names the series and the size of the disagreement.
+   steady window is the latest of the starts of the monitored series.  This finds where a transient
+   ends; it is not a test of stationarity, which the tests below are.
+2. **Tests.**  The window is steady only when every one of these passes (each is recorded with its
+   numbers, and the failing ones name the verdict, `SteadyWindow.decided_by`):
+
+   - ``length``: at least `min_samples` samples and, given the strain, a span of `min_strain`;
+   - ``converged``: the block errors of both halves of every monitored series converged (Jonsson's test
+     passed and n/g >= MIN_EFFECTIVE_SAMPLES): an unconverged error is a lower bound, and every test
+     below would then pass too easily;
+   - ``halves:<series>``: the half-means agree, |m1 - m2| <= z (e1^2 + e2^2)^(1/2);
+   - ``trend:<series>``: the drift of a straight line through block means (:func:`linear_drift`, an
+     autocorrelation-aware trend test) is within z standard errors of zero, over at least
+     MIN_TREND_BLOCKS independent blocks;
+   - ``pressure`` (given the pressure series): the barostat identity |<P> - P0| <= z_pressure sigma_P.
+
+   A drift (halves or trend) smaller than a stated fraction of the mean (`tolerances`) is negligible and
+   passes however many sigma it is; a series whose drifts are both negligible needs no converged errors.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.stats import chi2
 
-from rheology.domain import check_in_interval, check_positive
+from rheology.domain import check_in_interval, check_nonnegative, check_positive
 
 STEADY_SERIES = ("mu", "H")
 MIN_EFFECTIVE_SAMPLES = 20
@@ -161,60 +175,155 @@ def equilibration_start(x, *, max_start_fraction=0.75, n_candidates=100):
 
 
 @dataclass(frozen=True)
+class Drift:
+    """Linear drift of a series over its whole span, from a straight line through its block means."""
+
+    drift: float  # fitted change over the span (last sample minus first), in the series' units
+    error: float  # standard error of `drift`
+    block_length: int  # samples per block (the blocking level of the detrended series)
+    n_blocks: int  # blocks the line was fitted to
+    converged: bool  # the detrended series' block error converged and >= MIN_TREND_BLOCKS blocks
+
+
+MIN_TREND_BLOCKS = 8
+
+
+def linear_drift(x):
+    """Drift of `x` over its span with an autocorrelation-aware error.
+
+    The series is detrended by a least-squares line; block averaging of the residual (:func:`block_mean`)
+    picks a block length beyond the correlation time, free of the drift itself (a drift left in would look
+    like a long correlation and inflate the blocks, hiding the drift it is meant to find).  A line through
+    the means of blocks of that length then has nearly independent residuals, and its slope's ordinary
+    standard error (n_blocks - 2 degrees of freedom) is honest.  drift = slope x span.
+    """
+    x = _series("x", x, minimum=8)
+    n = x.size
+    t = np.arange(n, dtype=float)
+    slope, intercept = np.polyfit(t, x, 1)
+    detrended = block_mean(x - (slope * t + intercept))
+    length = max(1, detrended.block_length)
+    n_blocks = n // length
+    if n_blocks < 3:
+        return Drift(float(slope * (n - 1)), float("inf"), length, n_blocks, False)
+    used = n_blocks * length
+    means = x[:used].reshape(n_blocks, length).mean(axis=1)
+    centres = t[:used].reshape(n_blocks, length).mean(axis=1)
+    b_slope, b_intercept = np.polyfit(centres, means, 1)
+    resid = means - (b_slope * centres + b_intercept)
+    spread = np.sum((centres - centres.mean()) ** 2)
+    slope_error = math.sqrt(np.sum(resid**2) / (n_blocks - 2) / spread) if n_blocks > 2 else math.inf
+    return Drift(float(b_slope * (n - 1)), float(slope_error * (n - 1)), length, n_blocks,
+                 bool(detrended.converged and n_blocks >= MIN_TREND_BLOCKS))
+
+
+@dataclass(frozen=True)
 class SteadyWindow:
     """The steady window [start, stop) of a run's time series, and why it is (not) steady."""
 
     start: int  # first sample of the window
     stop: int  # one past the last sample (the series length)
-    steady: bool  # True when every monitored series passed the stationarity test
-    reason: str  # one line: the verdict and, if not steady, which series failed and by how much
+    steady: bool  # True when every test of `tests` passed
+    reason: str  # one line: the verdict and, if not steady, which tests failed and by how much
     starts: dict  # per monitored series: its own start t0
-    drift_sigma: dict  # per monitored series: |m1 - m2| / (e1^2 + e2^2)^(1/2)
+    drift_sigma: dict  # per monitored series: |m1 - m2| / (e1^2 + e2^2)^(1/2) of the half-means
+    tests: dict = field(default_factory=dict)  # test name -> {"passed": bool, "detail": str}
+    decided_by: str = ""  # the tests that failed ("all tests passed" when steady)
+
+
+def _test(tests, name, passed, detail):
+    tests[name] = {"passed": bool(passed), "detail": detail}
 
 
 def steady_window(series, *, names=STEADY_SERIES, z=3.0, min_samples=32, max_start_fraction=0.75,
-                  tolerances=None):
+                  tolerances=None, strain=None, min_strain=0.0, pressure=None, target_pressure=None,
+                  z_pressure=2.0, require_converged=True):
     """Find the steady window of the time series `series` (a mapping name -> 1-D array of equal length,
-    such as a DataFrame) using the criterion of this module's docstring, applied to `names`.
+    such as a DataFrame) by the tests of this module's docstring, applied to the series `names`.
 
-    `tolerances` (name -> relative tolerance, optional): a drift between the half-means smaller than
-    this fraction of the mean is too small to matter and does not fail the window, however many sigma it
-    is (slow series such as H have block errors that are only lower bounds in short windows)."""
+    Parameters
+    ----------
+    tolerances : mapping name -> relative tolerance, optional
+        A drift (trend or half-means) smaller than this fraction of the mean is too small to matter and
+        does not fail the window, however many sigma it is.
+    strain, min_strain : key of the strain series in `series` and the smallest strain the window must span
+        (test "length"); without `strain` only `min_samples` applies.
+    pressure, target_pressure, z_pressure : key of the pressure series, the imposed pressure P0 and the
+        tolerance of the barostat test |<P> - P0| <= z_pressure sigma_P (test "pressure").  Under the
+        viscous barostat dH/dt = (P - P0)/eta_b exactly, so <P> - P0 = eta_b (H_stop - H_start)/T: a
+        window whose mean pressure misses P0 is one in which H still moves.
+    require_converged : the block errors of both halves of every monitored series must be converged
+        (test "converged"): otherwise the errors that every other test relies on are lower bounds.
+    """
     check_positive("z", z)
     check_positive("min_samples", min_samples)
+    check_nonnegative("min_strain", min_strain)
+    check_positive("z_pressure", z_pressure)
     names = tuple(names)
     if not names:
         raise ValueError("names must list at least one series to test for stationarity")
-    missing = [name for name in names if name not in series]
+    wanted = names + tuple(k for k in (strain, pressure) if k is not None)
+    missing = [name for name in wanted if name not in series]
     if missing:
         raise ValueError(f"steady_window: series {missing} missing; available: {list(series.keys())}")
-    arrays = {name: _series(name, series[name], minimum=8) for name in names}
+    if pressure is not None and target_pressure is None:
+        raise ValueError("steady_window: a pressure series needs target_pressure (the imposed P0)")
+    arrays = {name: _series(name, series[name], minimum=8) for name in wanted}
     lengths = {a.size for a in arrays.values()}
     if len(lengths) != 1:
         raise ValueError(f"steady_window: series have different lengths {sorted(lengths)}")
     n = lengths.pop()
-    starts = {name: equilibration_start(a, max_start_fraction=max_start_fraction)[0] for name, a in arrays.items()}
+    tolerances = dict(tolerances or {})
+    starts = {name: equilibration_start(arrays[name], max_start_fraction=max_start_fraction)[0] for name in names}
     start = max(starts.values())
-    drift = {}
-    failures = []
     length = n - start
-    if length < min_samples:
-        return SteadyWindow(start, n, False, f"no steady window: {length} samples after the transient, "
-                            f"fewer than {min_samples}; run longer", starts, drift)
+    tests, drift = {}, {}
+    span = float(arrays[strain][-1] - arrays[strain][start]) if strain is not None else None
+    short = length < min_samples or (span is not None and span < min_strain)
+    _test(tests, "length", not short, f"{length} samples" + ("" if span is None else f" over strain {span:.3g}")
+          + f" after the transient (at least {min_samples}" + ("" if span is None else f" and strain {min_strain:g}")
+          + " needed)")
+    if length < max(min_samples, 8):
+        reason = f"no steady window: {length} samples after the transient, fewer than {min_samples}; run longer"
+        return SteadyWindow(start, n, False, reason, starts, drift, tests, "length")
     half = start + length // 2
-    for name, a in arrays.items():
+    unconverged = []
+    for name in names:
+        a = arrays[name]
+        mean = float(a[start:].mean())
+        negligible_at = tolerances.get(name, 0.0) * abs(mean)
         first, second = block_mean(a[start:half]), block_mean(a[half:])
+        trend = linear_drift(a[start:])
+        negligible = max(abs(second.mean - first.mean), abs(trend.drift)) <= negligible_at
+        if not negligible:  # a drift within the tolerance passes whatever its error bars
+            unconverged += [f"{name} ({which} half)" for which, part in (("first", first), ("second", second))
+                            if not part.converged]
         spread = np.hypot(first.error, second.error)
         gap = abs(second.mean - first.mean)
         sigma = float(gap / spread) if spread > 0 else (0.0 if gap == 0 else float("inf"))
         drift[name] = sigma
-        negligible = gap <= (tolerances or {}).get(name, 0.0) * abs(first.mean + second.mean) / 2
-        if sigma > z and not negligible:
-            failures.append(f"{name} drifts from {first.mean:.4g} +- {first.error:.2g} to "
-                            f"{second.mean:.4g} +- {second.error:.2g} ({sigma:.1f} sigma)")
-    if failures:
-        reason = "no steady window: " + "; ".join(failures) + "; run longer"
-        return SteadyWindow(start, n, False, reason, starts, drift)
+        _test(tests, f"halves:{name}", sigma <= z or gap <= negligible_at,
+              f"{name} drifts from {first.mean:.4g} +- {first.error:.2g} to {second.mean:.4g} +- "
+              f"{second.error:.2g} ({sigma:.1f} sigma)")
+        t_sigma = abs(trend.drift) / trend.error if trend.error > 0 else (0.0 if trend.drift == 0 else math.inf)
+        _test(tests, f"trend:{name}", (t_sigma <= z and trend.converged) or abs(trend.drift) <= negligible_at,
+              f"{name} trend {trend.drift:+.3g} +- {trend.error:.2g} over the window ({t_sigma:.1f} sigma, "
+              f"{trend.n_blocks} blocks of {trend.block_length}"
+              + ("" if trend.converged else ", too few independent blocks") + ")")
+    if require_converged:
+        _test(tests, "converged", not unconverged,
+              "block errors converged on both halves" if not unconverged else
+              "block errors not converged (too short for the correlation time): " + ", ".join(unconverged))
+    if pressure is not None:
+        P = block_mean(arrays[pressure][start:])
+        off = (P.mean - target_pressure) / P.error if P.error > 0 else (0.0 if P.mean == target_pressure else math.inf)
+        _test(tests, "pressure", abs(off) <= z_pressure and P.converged,
+              f"<P> = {P.mean:.4g} +- {P.error:.2g} against P0 = {target_pressure:g} ({off:+.1f} sigma"
+              + ("" if P.converged else ", error not converged") + ")")
+    failed = [k for k, v in tests.items() if not v["passed"]]
+    if failed:
+        reason = "no steady window: " + "; ".join(tests[k]["detail"] for k in failed) + "; run longer"
+        return SteadyWindow(start, n, False, reason, starts, drift, tests, ", ".join(failed))
     reason = f"steady after {start} of {n} samples: " + ", ".join(
         f"{name} half-means agree within {drift[name]:.1f} sigma" for name in names)
-    return SteadyWindow(start, n, True, reason, starts, drift)
+    return SteadyWindow(start, n, True, reason, starts, drift, tests, "all tests passed")
