@@ -7,6 +7,8 @@
     seed = 0
     e = 0.5
     mu_p = 0.5
+    target_error = 0.0    # > 0: a run stops once measured: steady window of min_window strain, relative
+    min_window = 5.0      #   error of mu <= target_error, banding class resolved; strain is then the largest
 
     [[grid]]              # a Cartesian product; several [[grid]] tables add up
     I = [0.01, 0.05, 0.1]
@@ -29,7 +31,7 @@ import tomllib
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
-RUN_DEFAULTS = dict(N=2000, strain=10.0, seed=0, e=0.5, mu_p=0.5)
+RUN_DEFAULTS = dict(N=2000, strain=10.0, seed=0, e=0.5, mu_p=0.5, target_error=0.0, min_window=5.0)
 _POINT_KEYS = ("I", "C", "K")
 _INTEGER = ("N", "seed")
 
@@ -46,6 +48,8 @@ class RunPoint:
     seed: int
     e: float
     mu_p: float
+    target_error: float = 0.0  # > 0: stop once measured (dem.run.RunInputs); `strain` is then the largest
+    min_window: float = 5.0  # strain the steady window must span
 
     @property
     def folder(self) -> str:
@@ -136,7 +140,9 @@ def parse_campaign(text: str, source: str = "spec") -> Campaign:
 def _check_point(source, p: RunPoint):
     checks = [("I", p.I > 0, "I > 0"), ("C", p.C >= 0, "C >= 0"), ("K", p.K > 0, "K > 0"),
               ("N", p.N > 0, "N > 0"), ("strain", p.strain > 0, "strain > 0"),
-              ("e", 0 < p.e <= 1, "0 < e <= 1"), ("mu_p", p.mu_p >= 0, "mu_p >= 0")]
+              ("e", 0 < p.e <= 1, "0 < e <= 1"), ("mu_p", p.mu_p >= 0, "mu_p >= 0"),
+              ("target_error", 0 <= p.target_error < 1, "0 <= target_error < 1"),
+              ("min_window", p.min_window >= 0, "min_window >= 0")]
     for name, ok, allowed in checks:
         if not ok:
             raise ValueError(f"{source}: point {p.folder}: {name} = {getattr(p, name)!r} is out of range; "

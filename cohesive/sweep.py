@@ -50,11 +50,12 @@ def run_point(point: dict, folder: str, threads: int = 1) -> str:
     folder = Path(folder)
     if is_done(RunPoint(**point), folder):
         return str(folder)
+    targets = {"target_error": point.get("target_error", 0.0), "min_window": point.get("min_window", 5.0)}
     if (folder / CHECKPOINT).exists():
-        resume_shear(folder, strain=point["strain"])
+        resume_shear(folder, strain=point["strain"], **targets)
     else:
         run_shear(point["I"], point["C"], point["K"], N=point["N"], strain=point["strain"], e=point["e"],
-                  mu_p=point["mu_p"], seed=point["seed"], out=folder)
+                  mu_p=point["mu_p"], seed=point["seed"], out=folder, **targets)
     return str(folder)
 
 

@@ -1,32 +1,84 @@
-"""The measured steady state of a plane-shear run (`ShearResult`), from the samples of a `dem.run.ShearRun`.
+"""The measured steady state of a plane-shear run (`ShearResult`), from a live `dem.run.ShearRun` or from the
+files of a run folder (re-analysis without new steps).
 
 1. the samples before the end of the compaction and settling stages are left out;
-2. the steady window (dem.steady.steady_window) is searched in the shear stress tau and the height H,
-   with drifts of the half-means below DRIFT_TOLERANCES counted as negligible;
+2. the steady window (dem.steady.steady_window) is searched in the shear stress tau and the height H and
+   tested: converged block errors on both halves, no trend, the barostat identity |<P> - P0| <= 2 sigma_P,
+   a span of at least `RunInputs.min_window` strain (drifts below DRIFT_TOLERANCES are negligible);
 3. over the window: mu = <tau>/<P> with its delta-method block error (dem.steady.ratio_mean), block means
-   of P, tau, phi, Z, H and the kinetic energy; the measured I = gdot d (rho/<P>)^(1/2); W;
-4. the velocity profile in bins of y/H and its homogeneity Delta v (dem.profile, rheology.homogeneity);
-5. outputs: result.json, timeseries.parquet, profile.parquet and table_row.csv (rheology.table schema).
+   of P, tau, phi, Z, H and the kinetic energy; the numbers I, C, K at the measured <P> (what the flow
+   felt) beside the imposed ones; W;
+4. the velocity profile in bins of y/H (dem.profile) from the bin sums grouped over BIN_GROUP_STRAIN of
+   strain, and banding over time (dem.shear_bands): noise-corrected Delta v of the window and of short
+   blocks, the banded fraction, the band's position track and the class (homogeneous, banded,
+   intermittent, unresolved);
+5. outputs: result.json, timeseries.parquet, profile.parquet, banding.parquet, bins.npz (the grouped bin
+   sums, so that a later analysis needs no rerun) and table_row.csv (rheology.table schema).
 """
 from __future__ import annotations
 
 import dataclasses
+import io
+import json
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from rheology.numbers import cohesion_energy_number, inertial_number
-from rheology.provenance import atomic_write_csv, atomic_write_json, atomic_write_parquet, provenance
+from rheology.numbers import cohesion_energy_number, dimensionless_numbers
+from rheology.provenance import (atomic_write_bytes, atomic_write_csv, atomic_write_json, atomic_write_parquet,
+                                 provenance)
 
-from .profile import window_profile
+from .profile import Homogeneity, window_profile
+from .shear_bands import Banding, banding, group_sums
 from .steady import block_mean, ratio_mean, steady_window
 
 MONITORED = ("tau", "H")  # steady-window series: tau rather than mu, which is undefined where a sample's P = 0
 # drifts of the half-means below these fractions are negligible: 0.2 % of H is ~0.1 d in a 50 d cell
 DRIFT_TOLERANCES = {"tau": 0.02, "H": 0.002}
+Z_PRESSURE = 2.0  # the barostat test: |<P> - P0| <= Z_PRESSURE sigma_P
 AVERAGED = ("P", "tau", "phi", "Z", "H", "kinetic_energy")  # block means; mu = <tau>/<P> (ratio_mean)
+BIN_GROUP_STRAIN = 0.05  # the bin sums are stored summed over groups of samples spanning this strain
+BINS = "bins.npz"
+
+
+def sample_group(sample_strain):
+    """Samples per stored group of bin sums (BIN_GROUP_STRAIN of strain, at least 1)."""
+    return max(1, int(round(BIN_GROUP_STRAIN / sample_strain)))
+
+
+@dataclass(frozen=True)
+class GroupedBins:
+    """Bin sums of mass and x momentum over groups of `group` consecutive samples, from sample 0."""
+
+    group: int  # samples per group
+    mass: np.ndarray  # (n_groups, n_bins)
+    momentum: np.ndarray  # (n_groups, n_bins)
+    height: np.ndarray  # (n_groups,) mean H over the group
+
+    @classmethod
+    def from_samples(cls, mass, momentum, height, group):
+        return cls(int(group), group_sums(mass, group), group_sums(momentum, group),
+                   group_sums(np.asarray(height, dtype=float)[:, None], group)[:, 0] / group)
+
+    def window(self, start_sample, stop_sample):
+        """The groups lying wholly inside samples [start_sample, stop_sample)."""
+        first = -(-int(start_sample) // self.group)
+        last = int(stop_sample) // self.group
+        return self.mass[first:last], self.momentum[first:last], self.height[first:last]
+
+    def to_bytes(self) -> bytes:
+        buffer = io.BytesIO()
+        np.savez_compressed(buffer, group=np.array(self.group), mass=self.mass, momentum=self.momentum,
+                            height=self.height)
+        return buffer.getvalue()
+
+    @classmethod
+    def load(cls, path):
+        with np.load(path, allow_pickle=False) as data:
+            return cls(int(data["group"]), data["mass"], data["momentum"], data["height"])
 
 
 @dataclass
@@ -34,88 +86,207 @@ class ShearResult:
     """The measured steady state of a run and where it came from."""
 
     inputs: object  # dem.run.RunInputs: what was asked for
-    physical: dict  # derived parameters: shear_rate, f0, k, dt, eta_b, alpha, width, steps_per_sample
-    timeseries: pd.DataFrame  # one row per sample (COLUMNS)
+    physical: dict  # derived parameters: shear_rate, f0, k, dt, eta_b, alpha, width, collision_time
+    timeseries: pd.DataFrame  # one row per sample (dem.run.COLUMNS)
     window: object  # dem.steady.SteadyWindow, indices into `timeseries`
-    averages: dict  # name -> dem.steady.BlockMean over the window (AVERAGED)
-    I: float  # measured inertial number gdot d (rho/<P>)^(1/2)
-    I_err: float  # its standard error, I/2 * P_err/<P>
+    averages: dict  # name -> dem.steady.BlockMean over the window (AVERAGED and mu)
+    numbers: dict  # I, C, K at the measured <P> (with I's error) and the imposed ones
     W: float  # cohesion-energy number C K^(1/2)/I (independent of P, so the imposed numbers give it exactly)
     profile: pd.DataFrame  # dem.profile.window_profile over the window
-    homogeneity: object  # dem.profile.Homogeneity
-    run: dict  # steps, samples, rebuilds, lost_contacts, wall time, checkpoints, sessions
+    homogeneity: object  # dem.profile.Homogeneity of the window's mean profile (the seed's Delta v)
+    banding: Banding | None  # dem.shear_bands.banding over the window; None without stored bin sums
+    bins: GroupedBins | None
+    run: dict  # steps, samples, rebuilds, lost_contacts, wall time, checkpoints, sessions, stop reason
     provenance: dict  # rheology.provenance.provenance
 
     @property
     def steady(self):
         return self.window.steady
 
+    @property
+    def I(self):  # noqa: E743 - the physics' name
+        return self.numbers["I"]
+
+    @property
+    def I_err(self):
+        return self.numbers["I_err"]
+
+    @property
+    def classification(self) -> str:
+        return self.banding.classification if self.banding is not None else "unresolved"
+
+    @property
+    def classification_reason(self) -> str:
+        return self.banding.reason if self.banding is not None else \
+            "unresolved: the run stored no per-sample bin sums (bins.npz), so banding over time is unknown"
+
     @classmethod
     def from_run(cls, run):
-        ts = run.timeseries()
-        first = int(np.searchsorted(ts["stage"].to_numpy(), 1))
-        if len(ts) - first < 8:
-            raise ValueError(f"run too short to analyse: {len(ts) - first} samples after the compaction stage "
-                             f"(at strain {run.state.strain:.3g}); continue it with a larger strain")
-        found = steady_window(ts.iloc[first:].reset_index(drop=True), names=MONITORED,
-                              tolerances=DRIFT_TOLERANCES)
-        window = dataclasses.replace(found, start=first + found.start, stop=len(ts),
-                                     starts={k: first + v for k, v in found.starts.items()})
-        part = ts.iloc[window.start:]
-        averages = {"mu": ratio_mean(part["tau"].to_numpy(), part["P"].to_numpy())}
-        averages.update({name: block_mean(part[name].to_numpy()) for name in AVERAGED})
-        params, inputs = run.params, run.inputs
-        P = averages["P"]
-        if P.mean <= 0:
-            raise ValueError(f"mean P over the window is {P.mean:.3g} <= 0: the cell is in tension, not at its "
-                             f"steady height (strain {run.state.strain:.3g}); continue it with a larger strain")
-        I = float(inertial_number(params.shear_rate, P=P.mean))
         acc = run.accumulators()
-        profile, homogeneity = window_profile(acc["profile_mass"][window.start:],
-                                              acc["profile_momentum"][window.start:], part["H"].to_numpy(),
-                                              params.shear_rate)
+        bins = GroupedBins.from_samples(acc["profile_mass"], acc["profile_momentum"], acc["H"],
+                                        sample_group(run.inputs.sample_strain))
         wall = run.wall_time()
-        record = {"steps": run.state.step, "samples": len(ts), "steps_per_sample": run.steps_per_sample,
-                  "rebuilds": run.state.rebuilds, "lost_contacts": run.state.lost_contacts,
-                  "wall_time_s": wall, "steps_per_s": run.state.step / wall if wall > 0 else None, "checkpoints": run.progress["checkpoints"],
-                  "sessions": run.progress["sessions"]}
+        record = {"steps": run.state.step, "samples": int(acc["H"].size), "steps_per_sample": run.steps_per_sample,
+                  "rebuilds": run.state.rebuilds, "lost_contacts": run.state.lost_contacts, "wall_time_s": wall,
+                  "steps_per_s": run.state.step / wall if wall > 0 else None,
+                  "checkpoints": run.progress["checkpoints"], "sessions": run.progress["sessions"],
+                  "stop_reason": run.progress.get("stop_reason", "")}
+        params = run.params
         physical = {"shear_rate": params.shear_rate, "f0": params.f0, "k": params.k, "dt": params.dt,
-                    "eta_b": params.eta_b, "compaction_eta_b": inputs.compaction_eta_b, "alpha": params.alpha,
-                    "width": params.width, "collision_time": params.collision_time}
-        return cls(inputs, physical, ts, window, averages, I, I * P.error / (2 * P.mean),
-                   float(cohesion_energy_number(inputs.I, inputs.C, inputs.K)), profile, homogeneity, record,
-                   provenance(seed=inputs.seed, threads=run.threads(), wall_time_s=wall))
+                    "eta_b": params.eta_b, "compaction_eta_b": run.inputs.compaction_eta_b, "alpha": params.alpha,
+                    "width": params.width, "collision_time": params.collision_time, "P0": params.P0}
+        return analyse(run.inputs, physical, run.timeseries(), bins, record,
+                       provenance(seed=run.inputs.seed, threads=run.threads(), wall_time_s=wall))
+
+    @classmethod
+    def from_folder(cls, folder):
+        """Re-analyse the run saved in `folder` from its files (result.json, timeseries.parquet, and
+        bins.npz, or the per-sample sums of its checkpoint): no step is taken.  The provenance of the run
+        is kept; the analysis's own is added under provenance["reanalysis"]."""
+        from .checkpoint import load_checkpoint
+        from .run import CHECKPOINT, RunInputs
+
+        folder = Path(folder)
+        record = json.loads((folder / "result.json").read_text())
+        if record.get("status") == "aborted":
+            raise ValueError(f"{folder}: the run was aborted ({record.get('reason', '')}); nothing to analyse")
+        timeseries = pd.read_parquet(folder / "timeseries.parquet")
+        inputs = RunInputs(**record["inputs"])
+        bins = None
+        if (folder / BINS).exists():
+            bins = GroupedBins.load(folder / BINS)
+        elif (folder / CHECKPOINT).exists():
+            acc = load_checkpoint(folder / CHECKPOINT).accumulators
+            if acc["profile_mass"].shape[0] == len(timeseries):
+                bins = GroupedBins.from_samples(acc["profile_mass"], acc["profile_momentum"], acc["H"],
+                                                sample_group(inputs.sample_strain))
+        stored = None
+        if bins is None:
+            old = record.get("homogeneity", {})
+            stored = (pd.read_parquet(folder / "profile.parquet"),
+                      Homogeneity(old["delta_v2"], old["delta_v"], old.get("delta_v2_noise", math.nan),
+                                  old["homogeneous"]))
+        physical = dict(record["physical"])
+        physical.setdefault("P0", 1.0)
+        prov = dict(record["provenance"])
+        prov["reanalysis"] = provenance(seed=inputs.seed)
+        return analyse(inputs, physical, timeseries, bins, record["run"], prov, stored_profile=stored)
 
     def to_dict(self):
         """The content of result.json."""
         ts, w = self.timeseries, self.window
         return {
-            "status": "steady" if w.steady else "not steady",
+            "status": "finished", "steady": bool(w.steady), "classification": self.classification,
             "inputs": dataclasses.asdict(self.inputs), "physical": self.physical,
-            "steady_window": {"steady": w.steady, "reason": w.reason, "start_sample": w.start, "stop_sample": w.stop,
+            "steady_window": {"steady": w.steady, "reason": w.reason, "decided_by": w.decided_by, "tests": w.tests,
+                              "start_sample": w.start, "stop_sample": w.stop,
                               "strain_start": float(ts["strain"].iloc[w.start]),
                               "strain_stop": float(ts["strain"].iloc[-1]), "drift_sigma": w.drift_sigma},
             "averages": {k: dataclasses.asdict(v) for k, v in self.averages.items()},
-            "I_measured": {"mean": self.I, "error": self.I_err}, "I_imposed": self.inputs.I, "W": self.W,
-            "homogeneity": dataclasses.asdict(self.homogeneity), "run": self.run, "provenance": self.provenance,
+            "numbers": self.numbers, "I_measured": {"mean": self.I, "error": self.I_err},
+            "I_imposed": self.inputs.I, "W": self.W,
+            "homogeneity": dataclasses.asdict(self.homogeneity),
+            "banding": {"classification": self.classification, "reason": self.classification_reason}
+            if self.banding is None else _finite_or_none(self.banding.summary()),
+            "run": self.run, "provenance": self.provenance,
         }
 
     def table_row(self):
-        """One row in the schema of rheology.table (I is the measured inertial number)."""
-        a, h, i = self.averages, self.homogeneity, self.inputs
-        row = {"I": self.I, "I_err": self.I_err, "I_imposed": i.I, "C": i.C, "K": i.K,
-               "mu": a["mu"].mean, "mu_err": a["mu"].error, "P": a["P"].mean, "P_err": a["P"].error,
+        """One row in the schema of rheology.table: I, C, K at the measured <P>; the imposed ones beside."""
+        a, h, i, n = self.averages, self.homogeneity, self.inputs, self.numbers
+        b = self.banding
+        row = {"I": n["I"], "I_err": n["I_err"], "C": n["C"], "K": n["K"],
+               "I_imposed": i.I, "C_imposed": i.C, "K_imposed": i.K,
+               "mu": a["mu"].mean, "mu_err": a["mu"].error, "mu_err_converged": a["mu"].converged,
+               "P": a["P"].mean, "P_err": a["P"].error, "H": a["H"].mean, "H_err": a["H"].error,
                "phi": a["phi"].mean, "phi_err": a["phi"].error, "Z": a["Z"].mean, "Z_err": a["Z"].error,
-               "e": i.e, "alpha": self.physical["alpha"], "mu_p": i.mu_p, "W": self.W, "delta_v": h.delta_v,
-               "delta_v2": h.delta_v2, "homogeneous": h.homogeneous, "steady": self.window.steady, "N": i.N,
+               "e": i.e, "alpha": self.physical["alpha"], "mu_p": i.mu_p, "W": self.W,
+               "delta_v": h.delta_v, "delta_v2": h.delta_v2,
+               "delta_v2_noise": math.nan if b is None else b.window_noise,
+               "delta_v_corrected": math.nan if b is None else b.window_delta_v_corrected,
+               "banding_class": self.classification,
+               "banded_fraction": math.nan if b is None else b.banded_fraction,
+               "block_strain": math.nan if b is None else b.block_strain,
+               "block_noise": math.nan if b is None else b.block_noise,
+               "block_delta_v": math.nan if b is None else b.block_delta_v_median,
+               "band_width": math.nan if b is None else b.band_width,
+               "homogeneous": bool(self.steady and self.classification == "homogeneous"),
+               "steady": self.window.steady, "steady_decided_by": self.window.decided_by, "N": i.N,
                "strain": float(self.timeseries["strain"].iloc[-1]),
-               "strain_start": float(self.timeseries["strain"].iloc[self.window.start]), "seed": i.seed}
+               "strain_start": float(self.timeseries["strain"].iloc[self.window.start]),
+               "window_strain": float(self.timeseries["strain"].iloc[-1] - self.timeseries["strain"].iloc[self.window.start]),
+               "stop_reason": self.run.get("stop_reason", ""), "seed": i.seed}
         return pd.DataFrame([row])
 
+    def summary(self) -> str:
+        """A few lines for a person: the state measured, whether it is steady, and the flow's class."""
+        a, w = self.averages, self.window
+        lines = [f"I = {self.I:.4g} +- {self.I_err:.2g} (imposed {self.inputs.I:g}), C = {self.numbers['C']:.4g}, "
+                 f"K = {self.numbers['K']:.3g}, W = {self.W:.3g}",
+                 f"mu = {a['mu'].mean:.4f} +- {a['mu'].error:.4f}" + ("" if a["mu"].converged else " (error not converged)")
+                 + f", phi = {a['phi'].mean:.4f}, Z = {a['Z'].mean:.3f}, <P> = {a['P'].mean:.4f} +- {a['P'].error:.2g}",
+                 ("steady" if w.steady else "NOT steady") + f": {w.reason}",
+                 f"flow: {self.classification} ({self.classification_reason})"
+                 + f"; window Delta v = {self.homogeneity.delta_v:.3f}"]
+        if self.run.get("stop_reason"):
+            lines.append(f"stopped: {self.run['stop_reason']}")
+        return "\n".join(lines)
+
     def write(self, out):
-        """result.json, timeseries.parquet, profile.parquet and table_row.csv in folder `out`, atomically."""
+        """The run's result files in folder `out`, each atomically, result.json last."""
         out = Path(out)
         atomic_write_parquet(out / "timeseries.parquet", self.timeseries)
         atomic_write_parquet(out / "profile.parquet", self.profile)
+        if self.banding is not None:
+            atomic_write_parquet(out / "banding.parquet", self.banding.track)
+        if self.bins is not None:
+            atomic_write_bytes(out / BINS, self.bins.to_bytes())
         atomic_write_csv(out / "table_row.csv", self.table_row())
         atomic_write_json(out / "result.json", self.to_dict())
+
+
+def _finite_or_none(record):
+    return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in record.items()}
+
+
+def analyse(inputs, physical, ts, bins, record, prov, stored_profile=None) -> ShearResult:
+    """The analysis of steps 1-4 of the module docstring on a run's samples.
+
+    Without `bins` (a run written before bins.npz existed, whose checkpoint is gone) the profile and the
+    seed's Delta v of the old window are taken from `stored_profile` = (profile frame, Homogeneity) and
+    the flow is "unresolved": banding over time needs the bin sums."""
+    first = int(np.searchsorted(ts["stage"].to_numpy(), 1))
+    strain_now = float(ts["strain"].iloc[-1]) if len(ts) else 0.0
+    if len(ts) - first < 8:
+        raise ValueError(f"run too short to analyse: {len(ts) - first} samples after the compaction stage "
+                         f"(at strain {strain_now:.3g}); continue it with a larger strain")
+    P0 = float(physical.get("P0", 1.0))
+    found = steady_window(ts.iloc[first:].reset_index(drop=True), names=MONITORED, tolerances=DRIFT_TOLERANCES,
+                          strain="strain", min_strain=inputs.min_window, pressure="P", target_pressure=P0,
+                          z_pressure=Z_PRESSURE)
+    window = dataclasses.replace(found, start=first + found.start, stop=len(ts),
+                                 starts={k: first + v for k, v in found.starts.items()})
+    part = ts.iloc[window.start:]
+    averages = {"mu": ratio_mean(part["tau"].to_numpy(), part["P"].to_numpy())}
+    averages.update({name: block_mean(part[name].to_numpy()) for name in AVERAGED})
+    P = averages["P"]
+    if P.mean <= 0:
+        raise ValueError(f"mean P over the window is {P.mean:.3g} <= 0: the cell is in tension, not at its "
+                         f"steady height (strain {strain_now:.3g}); continue it with a larger strain")
+    shear_rate = physical["shear_rate"]
+    I, C, K = dimensionless_numbers(shear_rate, physical["f0"], physical["k"], P=P.mean)
+    numbers = {"I": I, "I_err": I * P.error / (2 * P.mean), "C": C, "K": K, "P": P.mean,
+               "I_imposed": inputs.I, "C_imposed": inputs.C, "K_imposed": inputs.K}
+    if bins is not None:
+        mass, momentum, heights = bins.window(window.start, window.stop)
+        profile, homogeneity = window_profile(mass, momentum, heights, shear_rate)
+        band = banding(mass, momentum, heights, shear_rate, group_strain=bins.group * inputs.sample_strain)
+    elif stored_profile is not None:
+        profile, homogeneity = stored_profile
+        band = None
+    else:
+        raise ValueError("the run has no bin sums of its velocity profile (bins.npz or a checkpoint): the "
+                         "profile and banding cannot be analysed")
+    return ShearResult(inputs, physical, ts, window, averages, numbers,
+                       float(cohesion_energy_number(inputs.I, inputs.C, inputs.K)), profile, homogeneity, band,
+                       bins, dict(record), prov)

@@ -57,6 +57,8 @@ COMPACTION_WINDOW = 10  # samples: the compaction stage ends when their mean P r
 SETTLE_WINDOW = 5.0  # t_i: settling ends when the mean H of the last SETTLE_WINDOW t_i ...
 SETTLE_TOLERANCE = 2e-3  # ... differs from that of the window before by less than this fraction ...
 SETTLE_MAX = 200.0  # ... or after this many t_i of settling at the latest
+STOP_TARGETS = ("strain", "target_error", "min_window")  # when to stop: not part of a trajectory
+CHECK_STRAIN = 0.5  # with a target error, whether the run is measured is checked every this much strain
 
 
 class RunAborted(RuntimeError):
@@ -87,6 +89,8 @@ class RunInputs:
     sample_strain: float = 0.01  # shear strain between samples
     n_bins: int = 0  # bins of the velocity profile (0: dem.profile.default_bins(N))
     compaction_eta_b: float = 1.0  # barostat viscosity of the compaction stage (P0 t_i/d)
+    target_error: float = 0.0  # stop early once measured (see ShearRun.measured); 0: run to `strain`
+    min_window: float = 5.0  # strain the steady window must span (dem.result, dem.steady "length" test)
 
     def __post_init__(self):
         check_positive("I", self.I)
@@ -98,6 +102,8 @@ class RunInputs:
         check_positive("sample_strain", self.sample_strain)
         check_positive("compaction_eta_b", self.compaction_eta_b)
         check_nonnegative("n_bins", self.n_bins)
+        check_in_interval("target_error", self.target_error, 0.0, 1.0, high_open=True)
+        check_nonnegative("min_window", self.min_window)
         check_in_interval("polydispersity", self.polydispersity, 0.0, 1.0, high_open=True)
         n_min = minimum_grains(self.polydispersity)
         if int(self.N) != self.N or self.N < n_min:
@@ -108,8 +114,9 @@ class RunInputs:
         object.__setattr__(self, "n_bins", int(self.n_bins) or default_bins(self.N))
 
     def identity(self):
-        """The inputs that define the trajectory (all but the target strain): a resume must match them."""
-        return {k: v for k, v in dataclasses.asdict(self).items() if k != "strain"}
+        """The inputs that define the trajectory (all but the targets of when to stop): a resume must match
+        them."""
+        return {k: v for k, v in dataclasses.asdict(self).items() if k not in STOP_TARGETS}
 
 
 def engine_params(inputs):
@@ -185,13 +192,16 @@ class ShearRun:
         return cls(inputs, prepare(engine_params(inputs)), {}, progress, out)
 
     @classmethod
-    def resume(cls, out, *, strain=None, expect=None):
-        """Continue the run saved in folder `out`, optionally to a new target `strain`.  `expect`, a
-        RunInputs, must then define the same trajectory (CheckpointError otherwise)."""
+    def resume(cls, out, *, strain=None, target_error=None, min_window=None, expect=None):
+        """Continue the run saved in folder `out`, optionally to new targets (`strain`, the largest strain;
+        `target_error`, `min_window`: see RunInputs).  `expect`, a RunInputs, must then define the same
+        trajectory (CheckpointError otherwise)."""
         path = Path(out) / CHECKPOINT
         saved = load_checkpoint(path)
+        asked = {"strain": strain, "target_error": target_error, "min_window": min_window}
+        targets = {k: (saved.progress[k] if v is None and k in saved.progress else v) for k, v in asked.items()}
         try:
-            inputs = RunInputs(**{**saved.params, "strain": saved.progress["strain"] if strain is None else strain})
+            inputs = RunInputs(**{**saved.params, **{k: v for k, v in targets.items() if v is not None}})
         except (TypeError, KeyError) as exc:
             raise CheckpointError(f"checkpoint {path} was written by an incompatible version ({exc})") from exc
         if expect is not None:
@@ -209,7 +219,32 @@ class ShearRun:
 
     @property
     def done(self):
-        return self.progress["samples"] >= self.total_samples
+        return self.progress["samples"] >= self.total_samples or bool(self.progress.get("measured"))
+
+    def measured(self):
+        """(measured, why): with a target error, the run is measured when its steady window passes every test
+        of dem.steady (a span of min_window strain included), the relative block error of mu is converged and
+        at most target_error, and the flow's banding class is resolved (dem.shear_bands)."""
+        try:
+            result = self.result()
+        except ValueError as exc:
+            return False, str(exc)
+        mu = result.averages["mu"]
+        missing = []
+        if not result.steady:
+            missing.append(f"steady window ({result.window.decided_by})")
+        relative = mu.error / abs(mu.mean) if mu.mean else math.inf
+        if not mu.converged:
+            missing.append(f"mu error not converged ({relative:.2%})")
+        elif relative > self.inputs.target_error:
+            missing.append(f"mu error {relative:.2%} > target {self.inputs.target_error:.2%}")
+        if result.classification == "unresolved":
+            missing.append("banding class unresolved")
+        if missing:
+            return False, "; ".join(missing)
+        return True, (f"measured at strain {self.state.strain:.3g}: steady over strain "
+                      f"{result.table_row()['window_strain'].iloc[0]:.3g}, mu error {relative:.2%} <= "
+                      f"{self.inputs.target_error:.2%}, flow {result.classification}")
 
     def wall_time(self):
         return self.progress["wall_time_s"] + time.monotonic() - self._clock
@@ -274,7 +309,8 @@ class ShearRun:
         if self.out is None:
             raise ValueError("this run has no output folder (out=None); nothing to checkpoint into")
         self.progress["checkpoints"] += 1
-        progress = dict(self.progress, wall_time_s=self.wall_time(), strain=self.inputs.strain)
+        progress = dict(self.progress, wall_time_s=self.wall_time(),
+                        **{k: getattr(self.inputs, k) for k in STOP_TARGETS})
         save_checkpoint(self.out / CHECKPOINT, self.state, params=self.inputs.identity(),
                         accumulators=self.accumulators(), progress=progress)
         self._last_checkpoint = time.monotonic()
@@ -283,13 +319,26 @@ class ShearRun:
         """Run the loop until the target strain (or `max_samples` more samples); checkpoint at the end."""
         check_nonnegative("checkpoint_every_s", checkpoint_every_s)
         taken = 0
+        check = max(1, round(CHECK_STRAIN / self.inputs.sample_strain))
+        if self.progress.get("measured") and self.progress["samples"] < self.total_samples:
+            self.progress["measured"] = False  # asked again (a resume with other targets): check anew
         while not self.done and (max_samples is None or taken < max_samples):
             row = self.run_sample()
             taken += 1
+            if (self.inputs.target_error > 0 and self.progress["stage"] == "shear"
+                    and self.progress["samples"] % check == 0):
+                measured, why = self.measured()
+                self.progress["measured"] = measured
+                self.progress["stop_reason"] = why if measured else ""
+                self.progress["unmeasured"] = "" if measured else why
             if self.out is not None and time.monotonic() - self._last_checkpoint >= checkpoint_every_s:
                 self.save_checkpoint()
             if on_sample is not None:
                 on_sample(self, row)
+        if self.done and not self.progress.get("measured"):
+            why = self.progress.get("unmeasured") if self.inputs.target_error > 0 else ""
+            self.progress["stop_reason"] = (f"strain {self.inputs.strain:g} reached" +
+                                            (f": not converged ({why})" if why else ""))
         if self.out is not None:
             self.save_checkpoint()
         return self
@@ -327,8 +376,13 @@ def _finish(run, checkpoint_every_s, on_sample):
 
 
 def run_shear(I, C, K, *, N=10000, strain=10.0, e=0.5, mu_p=0.5, seed=0, out=None, polydispersity=0.2,
-              sample_strain=0.01, n_bins=0, compaction_eta_b=1.0, checkpoint_every_s=180.0, on_sample=None):
+              sample_strain=0.01, n_bins=0, compaction_eta_b=1.0, target_error=0.0, min_window=5.0,
+              checkpoint_every_s=180.0, on_sample=None):
     """Shear N grains at (I, C, K) to `strain`; return the :class:`ShearResult`.
+
+    With `target_error` > 0 the run stops as soon as it is measured (:meth:`ShearRun.measured`: a steady
+    window of at least `min_window` strain, mu's relative error at most `target_error`, a resolved banding
+    class), and at `strain` at the latest; result.json says why it stopped (run.stop_reason).
 
     With `out` (a folder, created if needed) the run checkpoints there every `checkpoint_every_s` seconds of
     wall time and at the end, and writes result.json, timeseries.parquet, profile.parquet, table_row.csv.
@@ -337,12 +391,14 @@ def run_shear(I, C, K, *, N=10000, strain=10.0, e=0.5, mu_p=0.5, seed=0, out=Non
     """
     inputs = RunInputs(I=I, C=C, K=K, N=N, strain=strain, e=e, mu_p=mu_p, seed=seed,
                        polydispersity=polydispersity, sample_strain=sample_strain, n_bins=n_bins,
-                       compaction_eta_b=compaction_eta_b)
+                       compaction_eta_b=compaction_eta_b, target_error=target_error, min_window=min_window)
     if out is not None:
         Path(out).mkdir(parents=True, exist_ok=True)
     return _finish(ShearRun.start(inputs, out), checkpoint_every_s, on_sample)
 
 
-def resume_shear(out, *, strain=None, checkpoint_every_s=180.0, on_sample=None):
-    """Continue the run checkpointed in folder `out` (to `strain` if given, else to its own target)."""
-    return _finish(ShearRun.resume(out, strain=strain), checkpoint_every_s, on_sample)
+def resume_shear(out, *, strain=None, target_error=None, min_window=None, checkpoint_every_s=180.0,
+                 on_sample=None):
+    """Continue the run checkpointed in folder `out` (to the targets given, else to its own)."""
+    run = ShearRun.resume(out, strain=strain, target_error=target_error, min_window=min_window)
+    return _finish(run, checkpoint_every_s, on_sample)

@@ -68,3 +68,21 @@ def delta_v(y, v, shear_rate, height):
 def is_homogeneous(delta_v_value, threshold=HOMOGENEOUS_DELTA_V):
     """The seed's criterion: homogeneous when Delta v <= 0.15."""
     return bool(delta_v_value <= threshold)
+
+
+def delta_v2_noise(variance, shear_rate, height):
+    """The bias that noise of variance var_j in each of n equal bins adds to :func:`delta_v2`:
+
+        E[Delta v^2] - Delta v^2_true = 3/(2 gdot^2 h^3) sum_j var_j (height/n),   h = height/2,
+
+    since Delta v^2 is a quadratic form of the profile (E[x^2] = x_true^2 + var x); the removal of the mean
+    deviation lowers it by a further factor (n - 1)/n, which is kept.
+    """
+    check_positive("shear_rate", shear_rate)
+    check_positive("height", height)
+    variance = np.asarray(variance, dtype=float)
+    if variance.ndim != 1 or variance.size < 2 or not np.isfinite(variance).all() or (variance < 0).any():
+        raise ValueError(f"variance must be a 1-D array of >= 2 finite values >= 0, got shape {variance.shape}")
+    n = variance.size
+    h = 0.5 * height
+    return float(3.0 * np.sum(variance) * (height / n) * (n - 1) / n / (2.0 * shear_rate**2 * h**3))

@@ -1,0 +1,254 @@
+"""Shear banding measured over time: the seed's Delta v^2 (ESI eq. 1) of short blocks, corrected for noise.
+
+A run stores its velocity profile as bin sums (dem.profile): in every sample, the mass m_tj and x momentum
+p_tj of each bin j of y/H, summed here over groups of consecutive samples (what `bins.npz` of a run folder
+holds).  Over a block b of groups (a strain of `block_strain`) the profile is the ratio estimator
+v_bj = sum p / sum m, and u_bj = v_bj - gdot y_j (mean over j removed: a Lees-Edwards cell has no fixed
+reference velocity) is its departure from the affine profile.  D_b = Delta v^2 of block b, computed by
+:func:`rheology.homogeneity.delta_v2`, the function the continuum solver uses too.
+
+Noise.  Delta v^2 is a quadratic form Q of u, so noise in u adds Q of its variance to every D_b
+(:func:`rheology.homogeneity.delta_v2_noise`).  What counts as noise here is what does not persist from one
+block to the next: in slow flows the profile of a short block departs from the affine one by Delta v ~ 0.1
+even without cohesion, and these departures renew within a strain of order 0.5 (they are the correlated
+velocity fluctuations of dense flow, not a band).  The per-bin variance of that part is estimated from
+the differences of neighbouring blocks, var_j = <(u_bj - u_b+1,j)^2>/2, which a band persisting over
+several blocks does not enter; its Q is the block noise nu.  Each block's corrected value is D_b - nu
+(signed: averaging signed values keeps the estimate unbiased).  The scatter of the sub-samples within one
+block would be far too small a noise estimate (those samples are correlated over the whole block).
+
+The time-averaged profile of the whole window has its own noise floor: the scatter *between* blocks,
+c sum_j var_b(u_bj)/n_blocks (the batch-means error of the window's mean profile), subtracted from the
+seed's Delta v^2 of the window.  A band that wanders is averaged away in that value: the blocks keep it.
+
+Classification (threshold D* = HOMOGENEOUS_DELTA_V^2 = 0.0225, the seed's Delta v <= 0.15 applied to the
+noise-corrected block values):
+
+- with f the fraction of blocks whose corrected D_b exceeds D*: *homogeneous* if f <= HOMOGENEOUS_FRACTION,
+  *banded* if f >= BANDED_FRACTION, else *intermittent*;
+- *unresolved*: at every block length tried (BLOCK_STRAINS, with at least MIN_BLOCKS blocks) the class
+  changes when the noise correction is varied from 0 to twice its estimate (noise comparable to the
+  threshold), or the window is too short for MIN_BLOCKS blocks.
+
+The C = 0 runs at the same N and I are the baseline of what homogeneous flow looks like: their class and
+banded fraction are reported beside the cohesive runs' (:func:`baseline_check`).
+
+Band position.  For each block the band centre is where the local shear rate, the smoothed derivative of
+the block's velocity profile (periodic in y), is largest; the track of these positions (in y/H) shows a
+band that wanders.  The width of the band is the full width at half maximum of the local shear rate of the
+banded blocks' profiles, each rolled so that its band centre sits at y/H = 1/2, then averaged.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from rheology.domain import check_positive
+from rheology.homogeneity import HOMOGENEOUS_DELTA_V, delta_v2, delta_v2_noise
+
+BLOCK_STRAINS = (0.5, 0.25, 1.0)  # block lengths tried in this order (strain units)
+MIN_BLOCKS = 8  # blocks needed for a banded fraction and a noise estimate
+HOMOGENEOUS_FRACTION = 0.25  # at most this fraction of banded blocks: homogeneous
+BANDED_FRACTION = 0.75  # at least this fraction: banded (in between: intermittent)
+CLASSES = ("homogeneous", "banded", "intermittent", "unresolved")
+THRESHOLD = HOMOGENEOUS_DELTA_V**2
+
+
+def group_sums(values, group):
+    """Sums over consecutive groups of `group` rows of a (n_samples, ...) array; the incomplete tail is
+    dropped."""
+    values = np.asarray(values, dtype=float)
+    check_positive("group", group)
+    n = values.shape[0] // int(group)
+    return values[: n * int(group)].reshape((n, int(group)) + values.shape[1:]).sum(axis=1)
+
+
+@dataclass(frozen=True)
+class BlockProfiles:
+    """Velocity profiles of consecutive blocks: departures u from the affine profile, one row per block."""
+
+    strain: np.ndarray  # (n_blocks,) strain at the middle of each block, from the window's start
+    height: np.ndarray  # (n_blocks,) mean cell height of each block
+    u: np.ndarray  # (n_blocks, n_bins) v_x - gdot y, mean over the bins removed
+    delta_v2: np.ndarray  # (n_blocks,) Delta v^2 of each block (raw)
+
+
+def block_profiles(mass, momentum, height, shear_rate, per_block, group_strain):
+    """Profiles of blocks of `per_block` groups from grouped bin sums (mass, momentum: (n_groups, n_bins);
+    height: (n_groups,) mean H of each group)."""
+    check_positive("shear_rate", shear_rate)
+    mass, momentum, height = (np.asarray(a, dtype=float) for a in (mass, momentum, height))
+    n_blocks = mass.shape[0] // per_block
+    n_bins = mass.shape[1]
+    s = (np.arange(n_bins) + 0.5) / n_bins
+    m = group_sums(mass[: n_blocks * per_block], per_block)
+    p = group_sums(momentum[: n_blocks * per_block], per_block)
+    if n_blocks and (m <= 0).any():
+        raise ValueError("a block has an empty bin: too many bins for the grains; use fewer bins")
+    H = height[: n_blocks * per_block].reshape(n_blocks, per_block).mean(axis=1) if n_blocks else np.zeros(0)
+    u = p / m - shear_rate * s * H[:, None] if n_blocks else np.zeros((0, n_bins))
+    u = u - u.mean(axis=1, keepdims=True)
+    d2 = np.array([delta_v2(s * Hb, ub + shear_rate * s * Hb, shear_rate, Hb) for ub, Hb in zip(u, H)])
+    strain = (np.arange(n_blocks) + 0.5) * per_block * group_strain
+    return BlockProfiles(strain, H, u, d2)
+
+
+def band_centre(u, shear_rate, height, smooth=2):
+    """y/H of the largest local shear rate of one profile u (periodic central differences, smoothed by a
+    periodic running mean over 2 `smooth` + 1 bins)."""
+    n = u.size
+    rate = shear_rate + (np.roll(u, -1) - np.roll(u, 1)) / (2 * height / n)
+    kernel = np.ones(2 * smooth + 1) / (2 * smooth + 1)
+    padded = np.concatenate([rate[-smooth:], rate, rate[:smooth]]) if smooth else rate
+    smoothed = np.convolve(padded, kernel, mode="valid")
+    return (int(np.argmax(smoothed)) + 0.5) / n
+
+
+def band_width(profiles: BlockProfiles, banded, shear_rate):
+    """Full width at half maximum (in d) of the local shear rate of the banded blocks, each rolled so that
+    its band centre sits in the middle, then averaged; NaN without banded blocks."""
+    rows = np.flatnonzero(banded)
+    if rows.size == 0:
+        return math.nan
+    n = profiles.u.shape[1]
+    rates = []
+    for b in rows:
+        u, H = profiles.u[b], profiles.height[b]
+        shift = n // 2 - int(band_centre(u, shear_rate, H) * n)
+        rates.append(np.roll(shear_rate + (np.roll(u, -1) - np.roll(u, 1)) / (2 * H / n), shift))
+    rate = np.mean(rates, axis=0)
+    base, peak = np.median(rate), rate.max()
+    above = np.flatnonzero(rate >= base + 0.5 * (peak - base))
+    return float(above.size * np.mean(profiles.height[rows]) / n)
+
+
+@dataclass(frozen=True)
+class Banding:
+    """Banding of a run over its steady window (see the module docstring)."""
+
+    classification: str  # one of CLASSES
+    reason: str  # one line: why this class
+    block_strain: float  # strain of each block (NaN when no block length resolved)
+    n_blocks: int
+    block_noise: float  # nu: Q of the non-persistent part of a block's profile
+    banded_fraction: float  # share of blocks with corrected Delta v^2 > THRESHOLD (NaN if unresolved)
+    block_delta_v_median: float  # sqrt of the median corrected block Delta v^2 (clipped at 0)
+    window_delta_v2: float  # the seed's Delta v^2 of the window's mean profile (raw)
+    window_noise: float  # its noise floor from the scatter between blocks
+    window_delta_v2_corrected: float  # window_delta_v2 - window_noise (signed)
+    band_width: float  # FWHM of the banded blocks' local shear rate (d); NaN without banded blocks
+    track: pd.DataFrame = field(repr=False)  # per block: strain, delta_v2, delta_v2_corrected, banded, centre
+
+    @property
+    def homogeneous(self) -> bool:
+        return self.classification == "homogeneous"
+
+    @property
+    def window_delta_v_corrected(self) -> float:
+        return math.sqrt(max(0.0, self.window_delta_v2_corrected))
+
+    def summary(self) -> dict:
+        """The scalar fields (what result.json and the table row carry)."""
+        return {k: v for k, v in self.__dict__.items() if k != "track"}
+
+
+def _label(fraction):
+    if fraction <= HOMOGENEOUS_FRACTION:
+        return "homogeneous"
+    return "banded" if fraction >= BANDED_FRACTION else "intermittent"
+
+
+def _window_floor(profiles, shear_rate, height):
+    if profiles.u.shape[0] < 2:
+        return math.inf
+    variance = profiles.u.var(axis=0, ddof=1) / profiles.u.shape[0]
+    return float(delta_v2_noise(variance, shear_rate, height))
+
+
+def banding(mass, momentum, height, shear_rate, *, group_strain, block_strains=BLOCK_STRAINS,
+            min_blocks=MIN_BLOCKS) -> Banding:
+    """Classify the flow of a window from its grouped bin sums (see the module docstring).
+
+    Parameters
+    ----------
+    mass, momentum : arrays (n_groups, n_bins)
+        Bin sums of mass and x momentum, each row a group of consecutive samples spanning `group_strain`.
+    height : array (n_groups,)
+        Mean cell height of each group.
+    shear_rate : float
+        Imposed shear rate gdot.
+    group_strain : float
+        Strain spanned by one group.
+    """
+    check_positive("group_strain", group_strain)
+    mass, momentum, height = (np.asarray(a, dtype=float) for a in (mass, momentum, height))
+    if mass.ndim != 2 or mass.shape != momentum.shape or height.shape != mass.shape[:1]:
+        raise ValueError(f"mass {mass.shape}, momentum {momentum.shape} and height {height.shape} must be "
+                         f"(n_groups, n_bins), (n_groups, n_bins), (n_groups,)")
+    if (mass.sum(axis=0) <= 0).any():
+        raise ValueError("a bin received no grain over the window; use fewer bins")
+    n_bins = mass.shape[1]
+    H = float(height.mean())
+    s = (np.arange(n_bins) + 0.5) / n_bins
+    v = momentum.sum(axis=0) / mass.sum(axis=0)
+    window_d2 = float(delta_v2(s * H, v, shear_rate, H))
+    tried = []
+    chosen = None
+    for strain in block_strains:
+        per_block = max(1, int(round(strain / group_strain)))
+        profiles = block_profiles(mass, momentum, height, shear_rate, per_block, group_strain)
+        n_blocks = profiles.u.shape[0]
+        if n_blocks < min_blocks:
+            tried.append(f"{n_blocks} blocks of strain {strain:g} (fewer than {min_blocks})")
+            continue
+        difference = np.diff(profiles.u, axis=0)
+        nu = float(delta_v2_noise(np.mean(difference**2, axis=0) / 2.0, shear_rate, H))
+        low, high = (_label(np.mean(profiles.delta_v2 - c * nu > THRESHOLD)) for c in (2.0, 0.0))
+        if low != high:
+            tried.append(f"with blocks of strain {strain:g} the noise {nu:.3g} decides between {low} and {high}")
+            continue
+        chosen = (strain, profiles, nu)
+        break
+    if chosen is None:
+        profiles = block_profiles(mass, momentum, height, shear_rate,
+                                  max(1, int(round(block_strains[0] / group_strain))), group_strain)
+        floor = _window_floor(profiles, shear_rate, H)
+        track = pd.DataFrame({"strain": profiles.strain, "delta_v2": profiles.delta_v2})
+        return Banding("unresolved", "unresolved: " + "; ".join(tried), math.nan, int(profiles.u.shape[0]),
+                       math.nan, math.nan, math.nan, window_d2, floor, window_d2 - floor, math.nan, track)
+    strain, profiles, nu = chosen
+    corrected = profiles.delta_v2 - nu
+    banded = corrected > THRESHOLD
+    fraction = float(banded.mean())
+    centres = np.array([band_centre(u, shear_rate, Hb) for u, Hb in zip(profiles.u, profiles.height)])
+    label = _label(fraction)
+    reason = (f"{label}: {int(banded.sum())} of {banded.size} blocks of strain {strain:g} have a noise-corrected "
+              f"Delta v above {HOMOGENEOUS_DELTA_V} (block noise {nu:.3g})")
+    floor = _window_floor(profiles, shear_rate, H)
+    track = pd.DataFrame({"strain": profiles.strain, "delta_v2": profiles.delta_v2, "delta_v2_corrected": corrected,
+                          "banded": banded, "centre": centres})
+    return Banding(label, reason, float(strain), int(banded.size), nu, fraction,
+                   math.sqrt(max(0.0, float(np.median(corrected)))), window_d2, floor, window_d2 - floor,
+                   band_width(profiles, banded, shear_rate), track)
+
+
+def baseline_check(table: pd.DataFrame) -> pd.DataFrame:
+    """For each cohesive row, the class and banded fraction of the C = 0 run at the same N, K and imposed
+    I (columns baseline_class, baseline_banded_fraction; empty where the table has no such run)."""
+    keys = [k for k in ("N", "K_imposed" if "K_imposed" in table else "K", "I_imposed") if k in table]
+    out = table.copy()
+    out["baseline_class"] = ""
+    out["baseline_banded_fraction"] = math.nan
+    if "banding_class" not in table or len(keys) < 3:
+        return out
+    dry = table[table["C_imposed" if "C_imposed" in table else "C"] == 0].set_index(keys)
+    for i, row in out.iterrows():
+        key = tuple(row[k] for k in keys)
+        if key in dry.index:
+            base = dry.loc[[key]].iloc[0]
+            out.at[i, "baseline_class"] = base["banding_class"]
+            out.at[i, "baseline_banded_fraction"] = base.get("banded_fraction", math.nan)
+    return out
