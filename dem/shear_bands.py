@@ -26,9 +26,10 @@ noise-corrected block values):
 
 - with f the fraction of blocks whose corrected D_b exceeds D*: *homogeneous* if f <= HOMOGENEOUS_FRACTION,
   *banded* if f >= BANDED_FRACTION, else *intermittent*;
-- *unresolved*: at every block length tried (BLOCK_STRAINS, with at least MIN_BLOCKS blocks) the class
-  changes when the noise correction is varied from 0 to twice its estimate (noise comparable to the
-  threshold), or the window is too short for MIN_BLOCKS blocks.
+- *unresolved*: noise comparable to the threshold, at every block length tried (BLOCK_STRAINS, with at
+  least MIN_BLOCKS blocks): the class changes when the blocks within two single-block noise deviations
+  of the threshold are counted either way, or when nu is moved by two of its standard errors; or the
+  window is too short for MIN_BLOCKS blocks.
 
 The C = 0 runs at the same N and I are the baseline of what homogeneous flow looks like: their class and
 banded fraction are reported beside the cohesive runs' (:func:`baseline_check`).
@@ -155,6 +156,25 @@ class Banding:
         return {k: v for k, v in self.__dict__.items() if k != "track"}
 
 
+def _block_noise(profiles, shear_rate, height):
+    """(nu, its standard error, the noise of one block's value) from the differences of neighbouring blocks.
+
+    Each difference d = (u_b+1 - u_b)/2^(1/2) holds twice the non-persistent part of one block; its Q is one
+    estimate of nu.  Differences across the start or end of a band episode are outliers of these estimates
+    (a change of the flow, not noise) and are left out: those above the median by more than 4 scaled median
+    absolute deviations.  nu is Q of the mean squared kept difference; the scatter of the kept estimates is
+    the noise of one block's value, and that over (n_kept/2)^(1/2) the error of nu (neighbouring differences
+    share a block)."""
+    difference = np.diff(profiles.u, axis=0) / math.sqrt(2.0)
+    single = np.array([delta_v2_noise(d**2, shear_rate, height) for d in difference])
+    median = float(np.median(single))
+    mad = 1.4826 * float(np.median(np.abs(single - median)))
+    kept = single <= median + 4.0 * mad
+    nu = float(delta_v2_noise(np.mean(difference[kept] ** 2, axis=0), shear_rate, height))
+    spread = float(np.std(single[kept], ddof=1)) if kept.sum() > 1 else math.inf
+    return nu, spread * math.sqrt(2.0 / kept.sum()), spread
+
+
 def _label(fraction):
     if fraction <= HOMOGENEOUS_FRACTION:
         return "homogeneous"
@@ -204,11 +224,16 @@ def banding(mass, momentum, height, shear_rate, *, group_strain, block_strains=B
         if n_blocks < min_blocks:
             tried.append(f"{n_blocks} blocks of strain {strain:g} (fewer than {min_blocks})")
             continue
-        difference = np.diff(profiles.u, axis=0)
-        nu = float(delta_v2_noise(np.mean(difference**2, axis=0) / 2.0, shear_rate, H))
-        low, high = (_label(np.mean(profiles.delta_v2 - c * nu > THRESHOLD)) for c in (2.0, 0.0))
-        if low != high:
-            tried.append(f"with blocks of strain {strain:g} the noise {nu:.3g} decides between {low} and {high}")
+        nu, nu_error, spread = _block_noise(profiles, shear_rate, H)
+        labels = set()
+        for shift in (-2.0 * nu_error, 0.0, 2.0 * nu_error):
+            corrected = profiles.delta_v2 - (nu + shift)
+            surely = corrected > THRESHOLD + 2.0 * spread
+            maybe = corrected > THRESHOLD - 2.0 * spread
+            labels |= {_label(np.mean(surely)), _label(np.mean(maybe))}
+        if len(labels) > 1:
+            tried.append(f"with blocks of strain {strain:g} the noise (nu = {nu:.3g} +- {nu_error:.2g}, one block "
+                         f"+- {spread:.2g}) decides between {' and '.join(sorted(labels))}")
             continue
         chosen = (strain, profiles, nu)
         break

@@ -1,0 +1,59 @@
+"""Re-analysing a campaign from its run folders with the current analysis, without a single new step.
+
+    table = reanalyse(load_campaign("data/dem/campaign.toml"), "data/dem")
+
+Every point whose folder holds a finished run is analysed anew from its files
+(:meth:`dem.result.ShearResult.from_folder`: result.json, timeseries.parquet and the bin sums of bins.npz
+or of its checkpoint), its result files are rewritten, and the rows are gathered into table.parquet, with
+each cohesive row's C = 0 baseline beside it (:func:`dem.shear_bands.baseline_check`).  A run's own
+provenance is kept; the re-analysis adds its own under ``provenance.reanalysis``.
+"""
+from __future__ import annotations
+
+from collections import Counter
+from pathlib import Path
+
+import pandas as pd
+
+from dem.result import ShearResult
+from dem.shear_bands import baseline_check
+from rheology.provenance import atomic_write_parquet
+from rheology.table import validate_table
+
+from .campaign import Campaign
+
+
+def reanalyse(campaign: Campaign, out, *, on_run=None) -> pd.DataFrame:
+    """Re-analyse every finished run of `campaign` under folder `out`, rewrite its result files, gather
+    and write out/table.parquet; returns the table.  Points without a finished run are skipped;
+    `on_run(folder, result_or_error)` is called after each point (progress)."""
+    out = Path(out)
+    rows = []
+    for point in campaign.points:
+        folder = out / point.folder
+        if not (folder / "result.json").exists():
+            if on_run is not None:
+                on_run(point.folder, "no result.json: not run yet")
+            continue
+        try:
+            result = ShearResult.from_folder(folder)
+        except ValueError as exc:
+            if on_run is not None:
+                on_run(point.folder, str(exc))
+            continue
+        result.write(folder)
+        row = result.table_row()
+        row["run"] = point.folder
+        rows.append(row)
+        if on_run is not None:
+            on_run(point.folder, result)
+    if not rows:
+        raise ValueError(f"{out}: no finished run to re-analyse")
+    table = baseline_check(validate_table(pd.concat(rows, ignore_index=True), source=f"{out} (re-analysed rows)"))
+    atomic_write_parquet(out / "table.parquet", table)
+    return table
+
+
+def class_counts(table: pd.DataFrame) -> dict:
+    """Rows per (steady, banding class)."""
+    return dict(Counter(zip(table["steady"].map({True: "steady", False: "not steady"}), table["banding_class"])))
