@@ -16,9 +16,27 @@ phi_err    no        standard error of phi, >= 0
 e          no        normal restitution coefficient, in (0, 1]; gives alpha when alpha is absent
 alpha      no        dissipation coefficient alpha(e), in (0, 1]; needed by Mandal's law
 I_imposed  no        the imposed inertial number of a DEM run (groups runs for the figure-1 analysis)
+C_imposed  no        the imposed cohesion number (with K_imposed: the run's series, for grouped
+                     cross-validation and bootstraps); >= 0
+K_imposed  no        the imposed softness, > 0
+H          no        mean cell height of a DEM run (d): the Lees-Edwards period of the continuum, > 0
 =========  ========  =====================================================================
 
-Other columns (Z, W, delta_v, N, seed, ...) are kept untouched.
+Rows written by this project's DEM (dem.result) give I, C and K at the measured mean pressure <P> (what the
+flow felt: I = gdot d (rho/<P>)^(1/2), C = f0/(<P> d^2), K = <P> d/k) and the imposed values beside them,
+and also carry (kept untouched, not checked here):
+
+=====================  ============================================================================
+steady                 the steady window passed every test of dem.steady (steady_decided_by: which
+                       failed)
+banding_class          homogeneous, banded, intermittent or unresolved (dem.shear_bands)
+homogeneous            steady and banding_class == "homogeneous": the rows a local law is fitted to
+delta_v, delta_v2      the seed's Delta v (ESI eq. 1) of the window's mean profile, raw
+delta_v_corrected      the same less its noise floor from the scatter between blocks
+banded_fraction        share of short blocks whose noise-corrected Delta v exceeds 0.15
+mu_err_converged       whether mu's block error converged (otherwise a lower bound)
+P, Z, W, N, seed, ...  mean pressure, coordination number, C K^(1/2)/I, grains, placement seed
+=====================  ============================================================================
 """
 from __future__ import annotations
 
@@ -30,7 +48,7 @@ import pandas as pd
 from .numbers import dissipation_coefficient
 
 REQUIRED = ("I", "C", "K", "mu")
-OPTIONAL = ("mu_err", "phi", "phi_err", "e", "alpha", "I_imposed")
+OPTIONAL = ("mu_err", "phi", "phi_err", "e", "alpha", "I_imposed", "C_imposed", "K_imposed", "H")
 
 # column -> (test, description of the allowed range)
 _DOMAINS = {
@@ -44,6 +62,9 @@ _DOMAINS = {
     "e": (lambda x: (x > 0) & (x <= 1), "0 < e <= 1"),
     "alpha": (lambda x: (x > 0) & (x <= 1), "0 < alpha <= 1"),
     "I_imposed": (lambda x: x > 0, "I_imposed > 0"),
+    "C_imposed": (lambda x: x >= 0, "C_imposed >= 0"),
+    "K_imposed": (lambda x: x > 0, "K_imposed > 0"),
+    "H": (lambda x: x > 0, "H > 0"),
 }
 
 

@@ -147,3 +147,32 @@ def test_max_overlap_sees_contacts_across_the_lees_edwards_seam():
     assert run.max_overlap(state) == pytest.approx(expected, abs=1e-12)
     state.pair_touching[:] = 0
     assert run.max_overlap(state) == 0.0
+
+
+def test_a_run_folder_reanalysed_from_its_files_gives_the_same_row(tmp_path):
+    from dem.result import BINS, ShearResult
+
+    live = run.run_shear(0.1, 2.0, 1e-3, N=150, strain=3.5, out=tmp_path, checkpoint_every_s=1e9, min_window=1.0)
+    (tmp_path / run.CHECKPOINT).unlink()  # the grouped bin sums of bins.npz are enough
+    assert (tmp_path / BINS).exists() and (tmp_path / "banding.parquet").exists()
+    again = ShearResult.from_folder(tmp_path)
+    pd.testing.assert_frame_equal(again.table_row(), live.table_row())
+    assert again.provenance["git_commit"] == live.provenance["git_commit"] and "reanalysis" in again.provenance
+    # the numbers of the row are those at the measured pressure, the imposed ones beside them
+    row = live.table_row().iloc[0]
+    f0, k, P = live.physical["f0"], live.physical["k"], live.averages["P"].mean
+    assert row["C"] == pytest.approx(f0 / P) and row["K"] == pytest.approx(P / k) and row["C_imposed"] == 2.0
+    assert row["H"] == pytest.approx(live.averages["H"].mean) and row["homogeneous"] <= row["steady"]
+
+
+def test_a_run_with_a_target_error_stops_once_measured_and_says_why(tmp_path):
+    inputs = dict(N=150, out=tmp_path, checkpoint_every_s=1e9, min_window=1.0)
+    result = run.run_shear(0.3, 0.0, 1e-3, strain=30.0, target_error=0.2, **inputs)  # a loose target: met early
+    stop = json.loads((tmp_path / "result.json").read_text())["run"]["stop_reason"]
+    assert stop.startswith("measured at strain") and result.steady
+    assert float(result.timeseries["strain"].iloc[-1]) < 30.0
+    assert result.averages["mu"].error / result.averages["mu"].mean <= 0.2
+    other = tmp_path / "strict"
+    strict = run.run_shear(0.3, 0.0, 1e-3, strain=8.0, target_error=1e-6, **{**inputs, "out": other})
+    reason = json.loads((other / "result.json").read_text())["run"]["stop_reason"]
+    assert reason.startswith("strain 8 reached: not converged") and strict.table_row()["stop_reason"][0] == reason

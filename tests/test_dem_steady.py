@@ -136,3 +136,49 @@ def test_a_negligible_drift_does_not_fail_the_window():
     # a drift above the tolerance still fails
     big = {"mu": mu, "H": 50.0 + np.linspace(0.0, 1.0, n)}
     assert not steady.steady_window(big, tolerances={"H": 0.002}).steady
+
+
+def test_linear_drift_error_is_honest_for_correlated_noise():
+    """Over many AR(1) series without a trend the fitted drift scatters as its error says, and a drift of
+    six such errors is found every time."""
+    rng = np.random.default_rng(21)
+    z = []
+    for _ in range(60):
+        x = ar1(4000, 0.9, rng)
+        d = steady.linear_drift(x)
+        assert d.converged
+        z.append(d.drift / d.error)
+    assert 0.7 < np.std(z) < 1.4 and np.mean(np.abs(np.array(z)) > 3) < 0.05
+    x = ar1(4000, 0.9, rng)
+    error = steady.linear_drift(x).error
+    assert abs(steady.linear_drift(x + np.linspace(0, 6 * error, 4000)).drift) > 3 * error
+
+
+def frame(rng, n=2000, P_mean=1.0):
+    return {"tau": 0.4 + ar1(n, 0.8, rng, 0.01), "H": 50.0 + ar1(n, 0.8, rng, 0.05),
+            "P": P_mean + ar1(n, 0.8, rng, 0.05), "strain": np.linspace(0.0, 10.0, n)}
+
+
+def test_the_barostat_test_fails_a_mean_pressure_off_target():
+    rng = np.random.default_rng(22)
+    args = dict(names=("tau", "H"), strain="strain", min_strain=5.0, pressure="P", target_pressure=1.0)
+    good = steady.steady_window(frame(rng), **args)
+    assert good.steady and good.decided_by == "all tests passed" and good.tests["pressure"]["passed"]
+    off = steady.steady_window(frame(rng, P_mean=0.97), **args)  # ~10 sigma below P0
+    assert not off.steady and off.decided_by == "pressure" and "against P0 = 1" in off.reason
+
+
+def test_a_window_shorter_than_the_minimum_strain_is_not_steady():
+    rng = np.random.default_rng(23)
+    window = steady.steady_window(frame(rng), names=("tau", "H"), strain="strain", min_strain=12.0)
+    assert not window.steady and window.decided_by == "length" and "strain 12 needed" in window.reason
+
+
+def test_errors_not_converged_are_not_a_steady_window():
+    """A series far longer correlated than the window: its half-means may agree, but only because their
+    errors are lower bounds; the window is not steady."""
+    rng = np.random.default_rng(24)
+    series = {"tau": ar1(400, 0.995, rng, 0.01), "H": 50.0 + ar1(400, 0.5, rng, 0.05)}
+    window = steady.steady_window(series, names=("tau", "H"))
+    assert not window.steady and "converged" in window.decided_by
+    assert "tau" in window.tests["converged"]["detail"]
