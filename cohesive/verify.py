@@ -26,7 +26,8 @@ from rheology.provenance import (atomic_write_csv, atomic_write_figure, atomic_w
                                  atomic_write_text, provenance)
 from rheology.table import validate_table  # noqa: E402
 
-from .banding import DEFAULT_LENGTH, agreement, confusion_table, predict_banding  # noqa: E402
+from .banding import (LengthCalibration, agreement, banded_comparison, calibrate_length,  # noqa: E402
+                      confusion_table, predict_banding, summary_numbers)
 from .claims import Claim, evaluate_claims  # noqa: E402
 
 
@@ -43,20 +44,28 @@ class VerifyReport:
     folder: Path
     left_out: pd.DataFrame  # rows without a steady window, not fitted
     banded: pd.DataFrame  # steady banded rows (Delta v > 0.15), left out of the fits
+    length: LengthCalibration | None = None  # the continuum's regularisation length and its source
 
 
 def plot_banding(predictions: pd.DataFrame, path) -> Path:
-    """Continuum against DEM Delta v, one point per DEM run, with the 0.15 threshold on both axes."""
-    p = predictions.dropna(subset=["delta_v_dem", "delta_v_continuum"])
-    fig, ax = plt.subplots(figsize=(5, 4.5))
-    sc = ax.scatter(p["delta_v_dem"], p["delta_v_continuum"], c=np.log10(p["I"]), cmap="viridis", s=25)
-    top = max(1.0, float(p[["delta_v_dem", "delta_v_continuum"]].max().max()) if len(p) else 1.0)
+    """Continuum Delta v against the DEM's (its typical block value over time where measured, else the window
+    value), one point per DEM run, marked by the DEM's class, with the 0.15 threshold on both axes."""
+    p = predictions.dropna(subset=["delta_v_continuum"])
+    dem = p["block_delta_v_dem"].where(p["block_delta_v_dem"].notna(), p["delta_v_dem"]) if len(p) else p["delta_v_dem"]
+    fig, ax = plt.subplots(figsize=(5.5, 4.5))
+    markers = {"homogeneous": "o", "banded": "s", "intermittent": "^", "unresolved": "x"}
+    for label, marker in markers.items():
+        mask = (p["class_dem"] == label).to_numpy()
+        if mask.any():
+            ax.scatter(dem[mask], p["delta_v_continuum"][mask], marker=marker, s=28, label=f"DEM {label} ({mask.sum()})")
+    top = max(1.0, float(np.nanmax(np.r_[dem.to_numpy(float), p["delta_v_continuum"].to_numpy(float)])) if len(p) else 1.0)
     ax.plot([0, top], [0, top], "k:", lw=0.8)
     ax.axvline(HOMOGENEOUS_DELTA_V, color="r", lw=0.8)
     ax.axhline(HOMOGENEOUS_DELTA_V, color="r", lw=0.8)
-    ax.set_xlabel(r"DEM $\Delta v$")
+    ax.set_xlabel(r"DEM $\Delta v$ (typical short block, noise-corrected)")
     ax.set_ylabel(r"continuum $\Delta v$")
-    fig.colorbar(sc, label=r"$\log_{10} I$")
+    ax.set_title("Shear banding: continuum against DEM")
+    ax.legend(fontsize=8, loc="upper left")
     return atomic_write_figure(path, fig, tight=True)
 
 
@@ -73,14 +82,18 @@ def split_rows(table: pd.DataFrame, *, homogeneous_only=True):
         steady = table["steady"].astype(str).str.lower().isin(("true", "1"))
         unsteady, table = table[~steady], table[steady].reset_index(drop=True)
     banded = table.iloc[:0]
-    if homogeneous_only and "delta_v" in table.columns:
+    if homogeneous_only and "banding_class" in table.columns:
+        is_banded = table["banding_class"] != "homogeneous"
+        banded = table[is_banded].reset_index(drop=True)
+        table = table[~is_banded].reset_index(drop=True)
+    elif homogeneous_only and "delta_v" in table.columns:
         is_banded = table["delta_v"] > HOMOGENEOUS_DELTA_V
         banded = table[is_banded].reset_index(drop=True)
         table = table[~is_banded].reset_index(drop=True)
     return table, banded, unsteady
 
 
-def verify(table: pd.DataFrame, out, *, source="table", laws=None, folds=5, seed=0, length=DEFAULT_LENGTH,
+def verify(table: pd.DataFrame, out, *, source="table", laws=None, folds=5, seed=0, length=None,
            homogeneous_only=True, progress=True) -> VerifyReport:
     """Run the whole verification on `table` and write its outputs and report.md into `out`.
 
@@ -107,17 +120,20 @@ def verify(table: pd.DataFrame, out, *, source="table", laws=None, folds=5, seed
     except ValueError as exc:
         slope_fit, slope_error = None, str(exc)
     claims = evaluate_claims(comparison, table, fits)
-    banding = confusion = share = None
+    banding = confusion = share = calibration = None
     if "delta_v" in table.columns:
         best = fits[comparison["law"].iloc[0]]
-        banding = predict_banding(steady_rows, best, l=length, progress=progress)
+        calibration = (calibrate_length(steady_rows, best) if length is None else
+                       LengthCalibration(float(length), f"set: l = {length:g} d", pd.DataFrame()))
+        banding = predict_banding(steady_rows, best, l=calibration.l)
         atomic_write_csv(out / "banding.csv", banding)
         plot_banding(banding, out / "banding.png")
         confusion = confusion_table(banding)
-        share = agreement(banding) if int(confusion.to_numpy().sum()) else None
+        decided = int(confusion.loc[["DEM homogeneous", "DEM banded"]].to_numpy().sum())
+        share = agreement(banding) if decided else None
     report = VerifyReport(comparison, fits, slope_fit, slope_error, claims, banding, confusion, share, out,
-                          left_out, banded)
-    atomic_write_text(out / "report.md", render_report(report, source=source, length=length))
+                          left_out, banded, calibration)
+    atomic_write_text(out / "report.md", render_report(report, source=source))
     return report
 
 
@@ -133,7 +149,38 @@ def _points(rows) -> str:
     return ", ".join(f"(I={row.I:.3g}, C={row.C:g}, K={row.K:g})" for row in rows.itertuples())
 
 
-def render_report(r: VerifyReport, *, source, length) -> str:
+def render_banding(r: VerifyReport, best: str) -> str:
+    """The banding section of the report: the continuum (best law) against the DEM's classes over time."""
+    parts = ["## Banding: continuum prediction against the DEM\n"]
+    if r.banding is None:
+        parts.append("The table has no `delta_v` column (the DEM's homogeneity metric), so there is nothing to "
+                     "compare the continuum predictions with.\n")
+        return "\n".join(parts)
+    n = summary_numbers(r.banding)
+    parts.append(f"Best law ({best}) in the fluidity model, one Lees-Edwards period = the DEM cell's own mean "
+                 f"height H; regularisation length {r.length.source}. The DEM side is each run's class over "
+                 f"time (short blocks of its steady window, noise-corrected Delta v > {HOMOGENEOUS_DELTA_V} "
+                 f"counts as banded); intermittent and unresolved runs are counted apart.\n")
+    parts.append(_markdown(r.confusion.reset_index().rename(columns={"index": ""}), ".0f"))
+    if r.agreement is not None:
+        parts.append(f"\nThe continuum and the DEM agree on banding for {100 * r.agreement:.0f} % of the "
+                     f"{n['decided']} decided points ({n['apart']} intermittent or unresolved apart).")
+    parts.append(f"\nOf {n['predicted_banded']} bands the continuum predicts, {n['extrapolated']} lie on a weakening "
+                 f"branch that no homogeneous row of their (C, K) series constrains (extrapolated). "
+                 f"{n['homogeneous_weakening']} homogeneous DEM rows sit where the fitted law is shear-weakening.")
+    comparison = banded_comparison(r.banding)
+    if len(comparison):
+        parts.append(f"\nBanded DEM runs: their mu against the equal-area stress mu* of the law (median relative "
+                     f"difference {100 * n['mu_star_relative_error']:.0f} %), their typical block Delta v against "
+                     f"the continuum's:\n")
+        parts.append(_markdown(comparison))
+    if n["failed"]:
+        parts.append(f"\n{n['failed']} continuum solve(s) did not converge (see banding.csv).")
+    parts.append("\n![banding](banding.png)\n")
+    return "\n".join(parts)
+
+
+def render_report(r: VerifyReport, *, source) -> str:
     best = r.comparison["law"].iloc[0]
     parts = [f"# Verification report\n\nTable: `{source}`. Generated by `cohesive verify`; "
              f"provenance in `fits.json`.\n",
@@ -157,20 +204,7 @@ def render_report(r: VerifyReport, *, source, length) -> str:
     for claim in r.claims:
         parts.append(f"- **{'holds' if claim.holds else 'does NOT hold'}**: {claim.statement}. {claim.evidence}.")
     parts.append("")
-    parts.append("## Banding: continuum prediction against the DEM\n")
-    if r.banding is None:
-        parts.append("The table has no `delta_v` column (the DEM's homogeneity metric), so there is nothing to "
-                     "compare the continuum predictions with.\n")
-    else:
-        failed = r.banding[r.banding["continuum_error"] != ""]
-        parts.append(f"Best law ({best}) in the fluidity model with l = {length:g} d, one Lees-Edwards period "
-                     f"= the DEM cell height. Banded means Delta v > {HOMOGENEOUS_DELTA_V}.\n")
-        parts.append(_markdown(r.confusion.reset_index().rename(columns={"index": ""}), ".0f"))
-        if r.agreement is not None:
-            parts.append(f"\nThe continuum and the DEM agree on banding for {100 * r.agreement:.0f} % of the points.")
-        if len(failed):
-            parts.append(f"\n{len(failed)} continuum solve(s) did not converge (see banding.csv).")
-        parts.append("\n![banding](banding.png)\n")
+    parts.append(render_banding(r, best))
     return "\n".join(parts) + "\n"
 
 

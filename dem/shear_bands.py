@@ -37,7 +37,8 @@ banded fraction are reported beside the cohesive runs' (:func:`baseline_check`).
 Band position.  For each block the band centre is where the local shear rate, the smoothed derivative of
 the block's velocity profile (periodic in y), is largest; the track of these positions (in y/H) shows a
 band that wanders.  The width of the band is the full width at half maximum of the local shear rate of the
-banded blocks' profiles, each rolled so that its band centre sits at y/H = 1/2, then averaged.
+banded blocks' profiles, each rolled so that its band centre sits at y/H = 1/2, then averaged (above half
+way between its minimum and maximum, as continuum.profile measures the continuum's bands).
 """
 from __future__ import annotations
 
@@ -121,9 +122,14 @@ def band_width(profiles: BlockProfiles, banded, shear_rate):
         shift = n // 2 - int(band_centre(u, shear_rate, H) * n)
         rates.append(np.roll(shear_rate + (np.roll(u, -1) - np.roll(u, 1)) / (2 * H / n), shift))
     rate = np.mean(rates, axis=0)
-    base, peak = np.median(rate), rate.max()
-    above = np.flatnonzero(rate >= base + 0.5 * (peak - base))
-    return float(above.size * np.mean(profiles.height[rows]) / n)
+    above = rate > 0.5 * (rate.min() + rate.max())  # the continuum's definition (continuum.profile)
+    centre = n // 2
+    left, right = centre, centre
+    while left > 0 and above[left - 1]:
+        left -= 1
+    while right < n - 1 and above[right + 1]:
+        right += 1
+    return float((right - left + 1) * np.mean(profiles.height[rows]) / n)
 
 
 @dataclass(frozen=True)

@@ -51,7 +51,7 @@ def test_tiny_campaign_end_to_end(tmp_path):
     assert (table["homogeneous"] <= table["steady"]).all()  # homogeneous implies steady
     # N = 300 runs of a few strain units rarely pass every steady test (converged errors, no trend, the
     # barostat identity): the rest of the loop is exercised on all rows, marked as the fits require
-    table = table.assign(steady=True, delta_v=table["delta_v"].clip(upper=0.1))
+    table = table.assign(steady=True, homogeneous=True, banding_class="homogeneous")
     out = tmp_path / "verify"
     result = verify(table, out, laws=["macaulay", "rognon"], folds=4, progress=False)
     assert set(result.comparison["law"]) == {"macaulay", "rognon"}

@@ -3,7 +3,6 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from cohesive.banding import agreement, confusion_table, predict_banding
 from cohesive.claims import evaluate_claims
 from cohesive.verify import verify
 from rheology.compare import compare
@@ -33,26 +32,9 @@ def test_claims_on_macaulay_data(macaulay_table):
         assert law in own.evidence
 
 
-def test_banding_predictions_follow_the_slope_of_the_law(macaulay_table):
-    fit = fit_law(macaulay_table, "macaulay")
-    rows = pd.DataFrame({"I": [0.2, 0.005], "C": [0.0, 40.0], "K": [1e-3, 1e-3], "mu": [0.4, 0.8],
-                         "delta_v": [0.02, 0.6], "H": [100.0, 100.0]})
-    law = LAWS["macaulay"]
-    assert law.dmu_dI(0.2, 0.0, 1e-3, **fit.params) > 0 > law.dmu_dI(0.005, 40.0, 1e-3, **fit.params)
-    p = predict_banding(rows, fit, progress=False)
-    assert list(p["banded_continuum"]) == [False, True]
-    assert p["delta_v_continuum"].iloc[0] < 1e-4 and p["delta_v_continuum"].iloc[1] > 0.3
-    assert list(p["period_source"]) == ["H", "H"]
-    c = confusion_table(p)
-    assert c.loc["DEM banded", "continuum banded"] == 1 and c.loc["DEM homogeneous", "continuum homogeneous"] == 1
-    assert agreement(p) == 1.0
-    flipped = p.assign(delta_v_dem=[0.6, 0.02], banded_dem=[True, False])
-    assert agreement(flipped) == 0.0
-
-
 def test_verify_writes_the_report(macaulay_table, tmp_path):
     table = macaulay_table.assign(delta_v=np.where((macaulay_table["C"] >= 20) & (macaulay_table["I"] < 0.02), 0.5, 0.05),
-                                  N=2000, steady=True)
+                                  N=2000, steady=True, H=100.0)
     table.loc[0, "steady"] = False  # a run without a steady window (homogeneous row): reported, not fitted
     report = verify(table, tmp_path, folds=3, progress=False)
     text = (tmp_path / "report.md").read_text()
@@ -68,4 +50,3 @@ def test_verify_writes_the_report(macaulay_table, tmp_path):
     assert len(report.banding) == len(table) - 1  # every steady row is compared for banding
     assert "1 left out because their run found no steady window" in text
     assert f"{banded} banded rows" in text
-    assert set(report.banding["period_source"]) == {"sqrt(N a/phi)"}

@@ -19,8 +19,9 @@ def register(subparsers):
     p.add_argument("table", nargs="?", default=str(DEFAULT_TABLE),
                    help="CSV or Parquet table (default: the shipped DEM dataset, data/dem/table.parquet)")
     p.add_argument("--out", default="out/verify", metavar="DIR", help="output folder (default out/verify)")
-    p.add_argument("--length", type=float, default=DEFAULT_LENGTH,
-                   help=f"continuum regularisation length l in d (default {DEFAULT_LENGTH:g})")
+    p.add_argument("--length", type=float, default=None,
+                   help="continuum regularisation length l in d (default: measured from the DEM's band widths, "
+                        f"else {DEFAULT_LENGTH:g})")
     p.add_argument("--folds", type=int, default=5, help="cross-validation folds (default 5)")
     p.add_argument("--laws", nargs="+", metavar="LAW", help="laws to compare (default: all six)")
     p.set_defaults(func=run)
