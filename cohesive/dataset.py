@@ -1,0 +1,250 @@
+"""What a DEM dataset shows, measured: the figures and numbers of a campaign's table, and finite-size
+differences against a second dataset.
+
+    report = dataset_report(load_table("data/dem/table.parquet"), "out/dataset",
+                            other=load_table("data/dem-n2000/table.parquet"))
+
+- the flow curve without cohesion (mu and phi against I), beside the other dataset and the 2D reference
+  values (da Cruz et al. 2005 as recalled in the project's literature notes: mu_min ~ 0.25-0.30,
+  phi_max ~ 0.80-0.82, dphi/dI ~ -0.3);
+- the enhancement g = mu/mu_d against C at each I, mu_d the C = 0 row at the same imposed I and K;
+- the collapse of the softness series: g - 1 against C K^(1/2) at each I, one symbol per K (Macaulay's law
+  puts every K on one line at fixed I; a law whose cohesion term ignores K does not);
+- where banding appears in (I, C): each run's banding class;
+- the seed-to-seed scatter of replicated points against their block errors;
+- at the points both datasets hold, the finite-size difference of mu and phi in combined standard errors.
+
+Rows enter the g and collapse figures only when steady and homogeneous (the laws are local); the banding
+map shows every row, unsteady ones marked.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from rheology.provenance import atomic_write_csv, atomic_write_figure, atomic_write_text
+
+KEYS = ("I_imposed", "C_imposed", "K_imposed")
+CLASS_MARKERS = {"homogeneous": "o", "banded": "s", "intermittent": "^", "unresolved": "x"}
+
+
+def _imposed(table: pd.DataFrame) -> pd.DataFrame:
+    t = table.copy()
+    for key, column in zip(KEYS, ("I", "C", "K")):
+        if key not in t:
+            t[key] = t[column]
+    t["seed"] = t["seed"] if "seed" in t else 0
+    return t
+
+
+def _flag(table, column):
+    return table[column].astype(bool) if column in table else pd.Series(True, index=table.index)
+
+
+def enhancement(table: pd.DataFrame) -> pd.DataFrame:
+    """Steady homogeneous cohesive rows with g = mu/mu_d and its error, mu_d (and its error) from the C = 0
+    row of the same imposed I, K and seed (else of any seed), and X = C K^(1/2) at the measured pressure."""
+    t = _imposed(table)
+    t = t[_flag(t, "steady") & _flag(t, "homogeneous")]
+    dry = t[t["C_imposed"] == 0]
+    rows = []
+    for _, row in t[t["C_imposed"] > 0].iterrows():
+        same = dry[np.isclose(dry["I_imposed"], row["I_imposed"]) & np.isclose(dry["K_imposed"], row["K_imposed"])]
+        if same.empty:
+            continue
+        base = same[same["seed"] == row["seed"]] if (same["seed"] == row["seed"]).any() else same
+        mu_d, mu_d_err = float(base["mu"].mean()), float(base["mu_err"].mean()) if "mu_err" in base else 0.0
+        g = row["mu"] / mu_d
+        err = g * math.hypot(row.get("mu_err", 0.0) / row["mu"], mu_d_err / mu_d)
+        rows.append({**{k: row[k] for k in KEYS}, "I": row["I"], "C": row["C"], "K": row["K"], "seed": row["seed"],
+                     "g": g, "g_err": err, "X": row["C"] * math.sqrt(row["K"])})
+    return pd.DataFrame(rows, columns=list(KEYS) + ["I", "C", "K", "seed", "g", "g_err", "X"])
+
+
+def replica_scatter(table: pd.DataFrame, columns=("mu", "phi")) -> pd.DataFrame:
+    """Points run with more than one seed: per quantity the spread between the seeds against the block
+    errors, z = (x_1 - x_2)/(e_1^2 + e_2^2)^(1/2) for the first two seeds."""
+    t = _imposed(table)
+    t = t[_flag(t, "steady")]
+    rows = []
+    for key, group in t.groupby(list(KEYS)):
+        if group["seed"].nunique() < 2:
+            continue
+        a, b = group.sort_values("seed").iloc[0], group.sort_values("seed").iloc[1]
+        row = dict(zip(KEYS, key))
+        for c in columns:
+            e = math.hypot(a[f"{c}_err"], b[f"{c}_err"])
+            row.update({f"{c}_1": a[c], f"{c}_2": b[c], f"{c}_z": (a[c] - b[c]) / e if e > 0 else math.nan})
+        if "delta_v_corrected" in group:
+            row.update(delta_v_1=a["delta_v_corrected"], delta_v_2=b["delta_v_corrected"])
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def finite_size(table: pd.DataFrame, other: pd.DataFrame, columns=("mu", "phi")) -> pd.DataFrame:
+    """At the imposed points both tables hold (steady rows, first seed), the difference of each quantity
+    and its size in combined standard errors."""
+    a, b = (_imposed(t)[_flag(t, "steady")] for t in (table, other))
+    a = a.sort_values("seed").drop_duplicates(list(KEYS))
+    b = b.sort_values("seed").drop_duplicates(list(KEYS))
+    merged = a.merge(b, on=list(KEYS), suffixes=("", "_other"))
+    out = merged[list(KEYS)].copy()
+    out["N"], out["N_other"] = merged["N"], merged["N_other"]
+    for c in columns:
+        out[c], out[f"{c}_other"] = merged[c], merged[f"{c}_other"]
+        error = np.hypot(merged[f"{c}_err"], merged[f"{c}_err_other"])
+        out[f"{c}_difference"] = merged[c] - merged[f"{c}_other"]
+        out[f"{c}_z"] = out[f"{c}_difference"] / error
+    if "banding_class" in merged:
+        out["class"], out["class_other"] = merged["banding_class"], merged["banding_class_other"]
+    return out
+
+
+def plot_flow_curve(table, other=None, ax=None):
+    """mu(I) and phi(I) without cohesion at the most common K, with the 2D reference bands."""
+    import matplotlib.pyplot as plt
+
+    if ax is None:
+        fig, ax = plt.subplots(1, 2, figsize=(9, 3.8))
+    fig = ax[0].figure
+    for data, label, marker in ((table, "this dataset", "o"), (other, "other dataset", "s")):
+        if data is None:
+            continue
+        t = _imposed(data)
+        K = t["K_imposed"].mode().iloc[0]
+        dry = t[(t["C_imposed"] == 0) & np.isclose(t["K_imposed"], K) & _flag(t, "steady")].sort_values("I")
+        n = int(dry["N"].iloc[0]) if "N" in dry and len(dry) else 0
+        ax[0].errorbar(dry["I"], dry["mu"], yerr=dry.get("mu_err"), fmt=marker, ms=4, label=f"{label}, N = {n}")
+        ax[1].errorbar(dry["I"], dry["phi"], yerr=dry.get("phi_err"), fmt=marker, ms=4, label=f"{label}, N = {n}")
+    ax[0].axhspan(0.25, 0.30, color="0.85", label=r"2D reference $\mu_{min}$")
+    ax[1].axhspan(0.80, 0.82, color="0.85", label=r"2D reference $\phi_{max}$")
+    for a, y in zip(ax, (r"$\mu$", r"$\phi$")):
+        a.set_xscale("log")
+        a.set_xlabel(r"$I$")
+        a.set_ylabel(y)
+        a.legend(fontsize=7)
+    ax[0].set_title("Flow curve without cohesion (C = 0)")
+    return fig
+
+
+def plot_collapse(enh: pd.DataFrame, ax=None):
+    """g - 1 against X = C K^(1/2), one panel per imposed I held by more than one softness."""
+    import matplotlib.pyplot as plt
+
+    levels = sorted(enh["I_imposed"].unique())
+    if ax is None:
+        n = max(1, len(levels))
+        fig, ax = plt.subplots(1, n, figsize=(3.0 * n, 3.2), squeeze=False)
+        ax = ax[0]
+    fig = ax[0].figure
+    for a, I in zip(ax, levels):
+        at = enh[np.isclose(enh["I_imposed"], I)]
+        for K, group in at.groupby("K_imposed"):
+            a.errorbar(group["X"], group["g"] - 1, yerr=group["g_err"], fmt="o", ms=4, label=f"K = {K:g}")
+        a.set_title(f"I = {I:g}")
+        a.set_xlabel(r"$C K^{1/2}$")
+        a.legend(fontsize=7)
+    ax[0].set_ylabel(r"$g - 1 = \mu/\mu_d - 1$")
+    return fig
+
+
+def plot_banding_map(table, ax=None):
+    """Each run's banding class in the (I, C) plane at the most common softness; unsteady runs hollow."""
+    import matplotlib.pyplot as plt
+
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(5.5, 4.2))
+    fig = ax.figure
+    t = _imposed(table)
+    K = t["K_imposed"].mode().iloc[0]
+    t = t[np.isclose(t["K_imposed"], K)]
+    steady = _flag(t, "steady")
+    for colour, (label, marker) in enumerate(CLASS_MARKERS.items()):
+        for is_steady in (True, False):
+            part = t[(t.get("banding_class", "unresolved") == label) & (steady == is_steady)]
+            if part.empty:
+                continue
+            ax.scatter(part["I_imposed"], part["C_imposed"], marker=marker, s=40, color=f"C{colour}",
+                       alpha=1.0 if is_steady else 0.3,
+                       label=f"{label}{'' if is_steady else ' (not steady)'} ({len(part)})")
+    ax.set_xscale("log")
+    ax.set_xlabel(r"$I$ (imposed)")
+    ax.set_ylabel(r"$C$ (imposed)")
+    ax.set_title(f"Banding over time, K = {K:g}")
+    ax.legend(fontsize=7)
+    return fig
+
+
+@dataclass
+class DatasetReport:
+    table: pd.DataFrame
+    enhancement: pd.DataFrame
+    replicas: pd.DataFrame
+    finite_size: pd.DataFrame | None
+    folder: Path
+
+
+def _markdown(frame: pd.DataFrame, floatfmt=".4g") -> str:
+    cols = list(frame.columns)
+    lines = ["| " + " | ".join(map(str, cols)) + " |", "|" + "---|" * len(cols)]
+    for row in frame.itertuples(index=False):
+        lines.append("| " + " | ".join(format(v, floatfmt) if isinstance(v, float) else str(v) for v in row) + " |")
+    return "\n".join(lines)
+
+
+def dataset_report(table: pd.DataFrame, out, *, other=None, source="table", other_source="other") -> DatasetReport:
+    """Write the figures, tables and report.md of a dataset (module docstring) into folder `out`."""
+    import matplotlib.pyplot as plt
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    enh = enhancement(table)
+    replicas = replica_scatter(table)
+    sizes = finite_size(table, other) if other is not None else None
+    figures = {"flow_curve.png": plot_flow_curve(table, other)}
+    if len(enh):
+        figures["collapse.png"] = plot_collapse(enh)
+    figures["banding_map.png"] = plot_banding_map(table)
+    for name, fig in figures.items():
+        atomic_write_figure(out / name, fig, tight=True)
+        plt.close(fig)
+    atomic_write_csv(out / "enhancement.csv", enh)
+    if len(replicas):
+        atomic_write_csv(out / "replicas.csv", replicas)
+    if sizes is not None:
+        atomic_write_csv(out / "finite_size.csv", sizes)
+    t = _imposed(table)
+    counts = t.groupby([_flag(t, "steady").map({True: "steady", False: "not steady"}),
+                        t.get("banding_class", pd.Series("unresolved", index=t.index))]).size()
+    parts = [f"# Dataset: `{source}`\n", f"{len(t)} runs, N = {sorted(t['N'].unique().tolist()) if 'N' in t else '?'}; "
+             "rows by steady test and banding class:\n", _markdown(counts.rename("runs").reset_index()), "",
+             "## Flow curve without cohesion\n", "![flow curve](flow_curve.png)\n"]
+    dry = t[(t["C_imposed"] == 0) & _flag(t, "steady")].sort_values("I")
+    if len(dry) >= 2:
+        slope = np.polyfit(dry["I"], dry["phi"], 1)[0]
+        parts.append(f"mu from {dry['mu'].iloc[0]:.3f} (I = {dry['I'].iloc[0]:.3g}) to {dry['mu'].iloc[-1]:.3f} "
+                     f"(I = {dry['I'].iloc[-1]:.3g}); phi from {dry['phi'].iloc[0]:.3f} to {dry['phi'].iloc[-1]:.3f}, "
+                     f"dphi/dI = {slope:.3f} (2D reference: mu_min 0.25-0.30, phi_max 0.80-0.82, dphi/dI ~ -0.3).\n")
+    parts += ["## Enhancement and the collapse of the softness series\n",
+              f"{len(enh)} steady homogeneous cohesive rows with a C = 0 partner (enhancement.csv).\n"]
+    if len(enh):
+        parts.append("![collapse](collapse.png)\n")
+    parts += ["## Where banding appears\n", "![banding map](banding_map.png)\n", "## Seed-to-seed scatter\n"]
+    if len(replicas):
+        parts.append(_markdown(replicas))
+        parts.append(f"\nrms z of mu between seeds: {np.sqrt(np.nanmean(replicas['mu_z'] ** 2)):.2f} (1 if the block "
+                     f"errors describe the seed-to-seed scatter).\n")
+    else:
+        parts.append("No point was run with two seeds.\n")
+    if sizes is not None:
+        parts.append(f"## Finite size: against `{other_source}`\n")
+        parts.append(_markdown(sizes) if len(sizes) else "No imposed point is in both datasets.")
+        if len(sizes):
+            parts.append(f"\nrms z of mu: {np.sqrt(np.nanmean(sizes['mu_z'] ** 2)):.2f}, of phi: "
+                         f"{np.sqrt(np.nanmean(sizes['phi_z'] ** 2)):.2f} over {len(sizes)} shared points.\n")
+    atomic_write_text(out / "report.md", "\n".join(parts) + "\n")
+    return DatasetReport(table, enh, replicas, sizes, out)

@@ -1,0 +1,48 @@
+"""The dataset report (cohesive.dataset) on small synthetic campaign tables with known answers."""
+import numpy as np
+import pandas as pd
+import pytest
+
+from cohesive.dataset import dataset_report, enhancement, finite_size, replica_scatter
+
+
+def table(N=10000, shift=0.0, seeds=(1,)):
+    rows = []
+    for seed in seeds:
+        for I in (0.02, 0.1):
+            for K in (1e-4, 1e-3):
+                for C in (0.0, 5.0):
+                    mu = 0.3 + 0.5 * I + C * np.sqrt(K) * 2.0 + shift + 0.001 * (seed - 1)
+                    rows.append({"I": I, "C": C, "K": K, "I_imposed": I, "C_imposed": C, "K_imposed": K, "mu": mu,
+                                 "mu_err": 0.002, "phi": 0.8 - 0.3 * I, "phi_err": 0.001, "N": N, "seed": seed,
+                                 "steady": True, "homogeneous": C < 5 or I > 0.05,
+                                 "banding_class": "homogeneous" if (C < 5 or I > 0.05) else "banded",
+                                 "delta_v_corrected": 0.05})
+    return pd.DataFrame(rows)
+
+
+def test_enhancement_divides_by_the_dry_row_of_the_same_point_and_keeps_homogeneous_rows():
+    e = enhancement(table())
+    assert set(e["I_imposed"]) == {0.1}  # at I = 0.02 the C = 5 rows are banded: not in the figure
+    row = e[np.isclose(e["K_imposed"], 1e-3)].iloc[0]
+    assert row["g"] == pytest.approx((0.35 + 5 * np.sqrt(1e-3) * 2) / 0.35)
+    assert row["X"] == pytest.approx(5 * np.sqrt(1e-3))
+
+
+def test_replicas_and_finite_size_in_combined_errors():
+    two = table(seeds=(1, 2))
+    r = replica_scatter(two)
+    assert len(r) == 8 and r["mu_z"].to_numpy() == pytest.approx(-0.001 / np.hypot(0.002, 0.002))
+    f = finite_size(table(), table(N=2000, shift=0.01))
+    assert len(f) == 8 and f["mu_difference"].to_numpy() == pytest.approx(-0.01)
+    assert f["mu_z"].to_numpy() == pytest.approx(-0.01 / np.hypot(0.002, 0.002))
+
+
+def test_report_writes_its_figures_and_numbers(tmp_path):
+    report = dataset_report(table(seeds=(1, 2)), tmp_path, other=table(N=2000))
+    for name in ("report.md", "flow_curve.png", "collapse.png", "banding_map.png", "enhancement.csv",
+                 "replicas.csv", "finite_size.csv"):
+        assert (tmp_path / name).exists(), name
+    text = (tmp_path / "report.md").read_text()
+    assert "Seed-to-seed scatter" in text and "rms z of mu between seeds" in text and "Finite size" in text
+    assert len(report.finite_size) == 8
