@@ -11,8 +11,9 @@ Layout: one uncompressed ``.npz`` (a zip of ``.npy`` members, each with its CRC-
 Nothing is pickled (``np.load(..., allow_pickle=False)``).  The file is written to a temporary file in the
 same folder, fsync'ed and renamed over the old one (:func:`rheology.provenance.atomic_write_bytes`), so a
 run killed mid-write keeps its previous checkpoint.  Reading a file that is truncated, corrupted, of
-another format or version, or inconsistent with its own header raises :class:`CheckpointError` naming the
-file and what is wrong.
+another format or version, inconsistent with its own header, or holding a State that fails
+:func:`dem.state_check.check_state` (shapes, pair indices, non-finite values) raises :class:`CheckpointError`
+naming the file and what is wrong.
 """
 from __future__ import annotations
 
@@ -28,6 +29,7 @@ import rheology
 from rheology.provenance import atomic_write_bytes, json_safe
 
 from .state import State
+from .state_check import check_state
 
 FORMAT = "cohesive-rheology/dem-checkpoint"
 FORMAT_VERSION = 1
@@ -120,7 +122,14 @@ def load_checkpoint(path):
         if np.asarray(value).dtype != state_fields[name].dtype:
             raise CheckpointError(f"checkpoint {path}: state field {name} has dtype {state_fields[name].dtype}, "
                                   f"the engine expects {np.asarray(value).dtype}")
+    try:
+        check_state(state)
+    except ValueError as exc:
+        raise CheckpointError(f"checkpoint {path} holds an invalid state: {exc}; the file is damaged or was not "
+                              f"written by this program; delete it to start the run again") from None
     accumulators = {name[len("acc/"):]: a for name, a in arrays.items() if name.startswith("acc/")}
+    if not isinstance(header.get("params"), dict) or not isinstance(header.get("progress"), dict):
+        raise CheckpointError(f"checkpoint {path} has a header without params or progress")
     return Checkpoint(state, header["params"], accumulators, header["progress"], header.get("version", "?"))
 
 

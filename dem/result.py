@@ -18,9 +18,10 @@ import numpy as np
 import pandas as pd
 
 from rheology.numbers import cohesion_energy_number, inertial_number
-from rheology.provenance import atomic_write_csv, atomic_write_json, atomic_write_parquet, provenance
+from rheology.provenance import csv_text, json_text, parquet_bytes, provenance
 
 from .profile import window_profile
+from .run_folder import write_output_set
 from .steady import block_mean, ratio_mean, steady_window
 
 MONITORED = ("tau", "H")  # steady-window series: tau rather than mu, which is undefined where a sample's P = 0
@@ -113,9 +114,9 @@ class ShearResult:
         return pd.DataFrame([row])
 
     def write(self, out):
-        """result.json, timeseries.parquet, profile.parquet and table_row.csv in folder `out`, atomically."""
-        out = Path(out)
-        atomic_write_parquet(out / "timeseries.parquet", self.timeseries)
-        atomic_write_parquet(out / "profile.parquet", self.profile)
-        atomic_write_csv(out / "table_row.csv", self.table_row())
-        atomic_write_json(out / "result.json", self.to_dict())
+        """result.json, timeseries.parquet, profile.parquet and table_row.csv in folder `out`, replaced as one
+        set with result.json last (dem.run_folder.write_output_set): a reader never sees a mix."""
+        write_output_set(Path(out), {"timeseries.parquet": parquet_bytes(self.timeseries),
+                                     "profile.parquet": parquet_bytes(self.profile),
+                                     "table_row.csv": csv_text(self.table_row()),
+                                     "result.json": json_text(self.to_dict())})

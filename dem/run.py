@@ -9,8 +9,15 @@ Run loop (one iteration per sample, `sample_strain` of shear):
     lost contacts and the largest overlap; bin the grains' mass and x momentum in y/H (dem.profile);
  3. blow-up check (non-finite state, overlap above MAX_OVERLAP d, phi outside PHI_RANGE): raise
     RunAborted naming the likely cause, before any checkpoint, so the last checkpoint stays good;
- 4. triggered actions: end the compaction stage (below); checkpoint when `checkpoint_every_s` of wall
-    time have passed; report progress to `on_sample`.
+ 4. triggered actions: end the compaction stage (below); checkpoint when the compaction stage has ended
+    (the first checkpoint, early) and whenever `checkpoint_every_s` of wall time have passed; report
+    progress to `on_sample`;
+ 5. stop request (dem.stop: SIGINT or SIGTERM received, checked before every sample and at the end):
+    checkpoint, then raise RunInterrupted.
+
+A run with an output folder holds that folder's lock while it runs (dem.run_folder), refuses a folder that
+holds another run, records its sessions (dem.session: commit, dirty tree and diff, wall time, steps) and
+writes its result files as one set, result.json last.
 
 Preparation: grains are placed without contact at solid fraction ~0.6 (dem.prepare).  The seed's barostat,
 eta_b = 20 P0 t_i/d, caps the compaction speed at |dH/dt| <= P0/eta_b = 0.05 d/t_i, which takes ~300 t_i
@@ -28,7 +35,6 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -36,23 +42,26 @@ import numba
 import pandas as pd
 from numba import njit
 
-from rheology.domain import check_in_interval, check_nonnegative, check_positive
-from rheology.provenance import atomic_write_json, atomic_write_parquet, provenance
+from rheology.domain import check_nonnegative, check_positive
+from rheology.provenance import json_text, parquet_bytes, provenance
 
 from . import observables
 from .boundary import minimum_image
 from .checkpoint import CheckpointError, check_compatible, load_checkpoint, save_checkpoint
+from .inputs import I_MAX, K_MAX, N_MAX, RunInputs, check_sampling, minimum_grains  # noqa: F401 (re-exported)
 from .params import ShearParams
 from .plane_shear import SERIAL_BELOW, advance, prepare
-from .profile import bin_momentum, default_bins
+from .profile import bin_momentum
 from .result import ShearResult
+from .run_folder import CHECKPOINT, check_new_run_folder, check_output_paths, claimed, write_output_set
+from .session import open_session, past_sessions
+from .stop import RunInterrupted, StopOnSignal
 
 MAX_OVERLAP = 0.5  # d: a larger overlap means the contact integration has failed
 PHI_RANGE = (0.25, 0.95)  # solid fractions outside: the cell exploded or collapsed
-K_MAX = 0.1  # softness above which grains are too soft for the seed's rigid-grain rheology
+STAGES = ("compaction", "settling", "shear")
 COLUMNS = ("sample", "step", "strain", "time", "stage", "P", "tau", "mu", "H", "phi", "Z", "kinetic_energy",
            "rebuilds", "lost_contacts", "max_overlap")
-CHECKPOINT = "checkpoint.npz"
 COMPACTION_WINDOW = 10  # samples: the compaction stage ends when their mean P reaches P0 ...
 SETTLE_WINDOW = 5.0  # t_i: settling ends when the mean H of the last SETTLE_WINDOW t_i ...
 SETTLE_TOLERANCE = 2e-3  # ... differs from that of the window before by less than this fraction ...
@@ -61,55 +70,6 @@ SETTLE_MAX = 200.0  # ... or after this many t_i of settling at the latest
 
 class RunAborted(RuntimeError):
     """The run blew up; the message names what was seen and its likely cause."""
-
-
-def minimum_grains(polydispersity=0.2, skin=0.3):
-    """Smallest N whose cell (width N^(1/2) d, height at phi <= 0.9) is 3 pair-list ranges tall, so that
-    the neighbour grid holds 3 cells per side, and at least 100 (10 grains per side)."""
-    r_list = (1 + polydispersity) + skin  # largest diameter + skin
-    grain_area = math.pi / 4 * (1 + polydispersity**2 / 3)
-    return max(100, math.ceil((3 * r_list * 0.9 / grain_area) ** 2))
-
-
-@dataclass(frozen=True)
-class RunInputs:
-    """What the user chooses; checked on construction (ValueError naming the parameter and range)."""
-
-    I: float  # imposed inertial number, > 0
-    C: float  # cohesion number, >= 0
-    K: float  # softness, in (0, 0.1]
-    N: int = 10000  # number of grains
-    strain: float = 10.0  # total shear strain to run
-    e: float = 0.5  # restitution coefficient, in (0, 1]
-    mu_p: float = 0.5  # grain friction coefficient
-    seed: int = 0  # seed of the placement
-    polydispersity: float = 0.2  # diameters uniform in [1 - p, 1 + p]
-    sample_strain: float = 0.01  # shear strain between samples
-    n_bins: int = 0  # bins of the velocity profile (0: dem.profile.default_bins(N))
-    compaction_eta_b: float = 1.0  # barostat viscosity of the compaction stage (P0 t_i/d)
-
-    def __post_init__(self):
-        check_positive("I", self.I)
-        check_nonnegative("C", self.C)
-        check_in_interval("K", self.K, 0.0, K_MAX, low_open=True)
-        check_in_interval("e", self.e, 0.0, 1.0, low_open=True)
-        check_nonnegative("mu_p", self.mu_p)
-        check_positive("strain", self.strain)
-        check_positive("sample_strain", self.sample_strain)
-        check_positive("compaction_eta_b", self.compaction_eta_b)
-        check_nonnegative("n_bins", self.n_bins)
-        check_in_interval("polydispersity", self.polydispersity, 0.0, 1.0, high_open=True)
-        n_min = minimum_grains(self.polydispersity)
-        if int(self.N) != self.N or self.N < n_min:
-            raise ValueError(f"N = {self.N!r} is out of range; allowed: an integer N >= {n_min} "
-                             f"(fewer grains do not fill a Lees-Edwards cell 3 pair-list ranges tall)")
-        object.__setattr__(self, "N", int(self.N))
-        object.__setattr__(self, "seed", int(self.seed))
-        object.__setattr__(self, "n_bins", int(self.n_bins) or default_bins(self.N))
-
-    def identity(self):
-        """The inputs that define the trajectory (all but the target strain): a resume must match them."""
-        return {k: v for k, v in dataclasses.asdict(self).items() if k != "strain"}
 
 
 def engine_params(inputs):
@@ -163,7 +123,9 @@ def blow_up(inputs, row, state):
 class ShearRun:
     """A run in progress: inputs, engine params and state, accumulated samples, and its own progress."""
 
-    def __init__(self, inputs, state, accumulators, progress, out=None):
+    def __init__(self, inputs, state, accumulators, progress, out=None, *, exclude=()):
+        """`progress["sessions"]` lists the past sessions; this one is appended (dem.session), its diff
+        written into `out` when the source tree is dirty outside `out` and the folders in `exclude`."""
         self.inputs = inputs
         self.params = engine_params(inputs)
         self.compaction = dataclasses.replace(self.params, eta_b=inputs.compaction_eta_b)
@@ -171,33 +133,44 @@ class ShearRun:
         self.rows = {c: list(accumulators.get(c, ())) for c in COLUMNS}
         self.profile_mass = list(accumulators.get("profile_mass", ()))
         self.profile_momentum = list(accumulators.get("profile_momentum", ()))
-        self.progress = progress
         self.out = None if out is None else Path(out)
+        past = past_sessions(progress.get("sessions"))
+        self.session = open_session(len(past) + 1, out=self.out, threads=engine_threads(inputs), exclude=exclude)
+        self.progress = dict(progress, sessions=past + [self.session])
+        self._session_step = state.step
         self._clock = time.monotonic()
         self._last_checkpoint = self._clock
 
     @classmethod
-    def start(cls, inputs, out=None):
-        """A fresh run (dem.prepare); `out` is the folder for checkpoints and results (None: in memory)."""
-        if out is not None and (Path(out) / CHECKPOINT).exists():
-            raise ValueError(f"{out} already holds a run ({CHECKPOINT}); resume it or choose another folder")
-        progress = {"samples": 0, "stage": "compaction", "wall_time_s": 0.0, "checkpoints": 0, "sessions": 1}
-        return cls(inputs, prepare(engine_params(inputs)), {}, progress, out)
+    def start(cls, inputs, out=None, *, exclude=()):
+        """A fresh run (dem.prepare); `out` is the folder for checkpoints and results (None: in memory).
+        A folder that holds a checkpoint or anything but a run of the same inputs is refused
+        (dem.run_folder.check_new_run_folder)."""
+        if out is not None:
+            check_new_run_folder(out, inputs.identity())
+        params = engine_params(inputs)
+        check_sampling(inputs, params)
+        progress = {"samples": 0, "stage": "compaction", "wall_time_s": 0.0, "checkpoints": 0, "sessions": []}
+        return cls(inputs, prepare(params), {}, progress, out, exclude=exclude)
 
     @classmethod
-    def resume(cls, out, *, strain=None, expect=None):
+    def resume(cls, out, *, strain=None, expect=None, exclude=()):
         """Continue the run saved in folder `out`, optionally to a new target `strain`.  `expect`, a
         RunInputs, must then define the same trajectory (CheckpointError otherwise)."""
         path = Path(out) / CHECKPOINT
+        if strain is not None:
+            check_positive("strain", strain)
         saved = load_checkpoint(path)
         try:
             inputs = RunInputs(**{**saved.params, "strain": saved.progress["strain"] if strain is None else strain})
         except (TypeError, KeyError) as exc:
             raise CheckpointError(f"checkpoint {path} was written by an incompatible version ({exc})") from exc
+        except ValueError as exc:
+            raise CheckpointError(f"checkpoint {path} holds invalid inputs: {exc}") from None
         if expect is not None:
             check_compatible(path, saved.params, expect.identity())
-        progress = dict(saved.progress, sessions=saved.progress["sessions"] + 1)
-        return cls(inputs, saved.state, saved.accumulators, progress, out)
+        _check_saved_progress(path, saved, inputs)
+        return cls(inputs, saved.state, saved.accumulators, saved.progress, out, exclude=exclude)
 
     @property
     def steps_per_sample(self):
@@ -269,30 +242,52 @@ class ShearRun:
             if self.profile_momentum else np.zeros(shape)
         return acc
 
+    def _update_session(self):
+        self.session["wall_time_s"] = time.monotonic() - self._clock
+        self.session["steps"] = int(self.state.step - self._session_step)
+
     def save_checkpoint(self):
         """Write the checkpoint now (atomically) and restart the wall-clock trigger."""
         if self.out is None:
             raise ValueError("this run has no output folder (out=None); nothing to checkpoint into")
         self.progress["checkpoints"] += 1
+        self._update_session()
         progress = dict(self.progress, wall_time_s=self.wall_time(), strain=self.inputs.strain)
         save_checkpoint(self.out / CHECKPOINT, self.state, params=self.inputs.identity(),
                         accumulators=self.accumulators(), progress=progress)
         self._last_checkpoint = time.monotonic()
 
-    def run(self, *, checkpoint_every_s=180.0, on_sample=None, max_samples=None):
-        """Run the loop until the target strain (or `max_samples` more samples); checkpoint at the end."""
+    def run(self, *, checkpoint_every_s=180.0, on_sample=None, max_samples=None, stop=None):
+        """Run the loop until the target strain (or `max_samples` more samples); checkpoint at the end.
+
+        `stop` (a dem.stop.StopOnSignal) is checked before every sample and at the end: once it holds a
+        signal, the run checkpoints (with an output folder) and raises RunInterrupted."""
         check_nonnegative("checkpoint_every_s", checkpoint_every_s)
         taken = 0
         while not self.done and (max_samples is None or taken < max_samples):
+            self._honour(stop)
+            compacting = self.progress["stage"] == "compaction"
             row = self.run_sample()
             taken += 1
-            if self.out is not None and time.monotonic() - self._last_checkpoint >= checkpoint_every_s:
+            early = compacting and self.progress["stage"] != "compaction"  # the first checkpoint, early
+            if self.out is not None and (early or time.monotonic() - self._last_checkpoint >= checkpoint_every_s):
                 self.save_checkpoint()
             if on_sample is not None:
                 on_sample(self, row)
         if self.out is not None:
             self.save_checkpoint()
+        else:
+            self._update_session()
+        self._honour(stop, saved=True)
         return self
+
+    def _honour(self, stop, saved=False):
+        """Step 5 of the run loop: on a stop request, checkpoint (unless just `saved`) and stop."""
+        if stop is None or stop.signal is None:
+            return
+        if self.out is not None and not saved:
+            self.save_checkpoint()
+        raise RunInterrupted(stop.signal, None if self.out is None else self.out / CHECKPOINT, self.state.strain)
 
     def timeseries(self):
         frame = pd.DataFrame({c: np.asarray(self.rows[c]) for c in COLUMNS})
@@ -309,40 +304,93 @@ class ShearRun:
         return ShearResult.from_run(self)
 
 
-def _finish(run, checkpoint_every_s, on_sample):
+def _check_saved_progress(path, saved, inputs):
+    """The checkpoint's progress and accumulators agree with each other and with its state."""
+    progress, acc = saved.progress, saved.accumulators
+    samples = progress.get("samples")
+    problem = None
+    if not isinstance(samples, int) or isinstance(samples, bool) or samples < 0:
+        problem = f"progress samples = {samples!r} is not a count"
+    elif progress.get("stage") not in STAGES:
+        problem = f"progress stage = {progress.get('stage')!r}; allowed: {', '.join(STAGES)}"
+    elif progress.get("stage") != "compaction" and not isinstance(progress.get("settling_from"), (int, float)):
+        problem = "progress has no settling_from time after the compaction stage"
+    elif saved.state.n_grains != inputs.N:
+        problem = f"the state holds {saved.state.n_grains} grains, its inputs N = {inputs.N}"
+    else:
+        shapes = {c: (samples,) for c in COLUMNS}
+        shapes.update(profile_mass=(samples, inputs.n_bins), profile_momentum=(samples, inputs.n_bins))
+        for name, shape in shapes.items():
+            found = None if name not in acc else list(acc[name].shape)
+            if found != list(shape):
+                problem = f"accumulator {name} has shape {found}, expected {list(shape)} for {samples} samples"
+                break
+    if problem is not None:
+        raise CheckpointError(f"checkpoint {path} is inconsistent: {problem}; delete it to start the run again")
+
+
+def _stamp_provenance(record, run):
+    """The git state of a result is that of the session that produced it (dem.session), which leaves the
+    run's own folder out of the dirty test, rather than the tree as it is at analysis time."""
+    record.update(git_commit=run.session["commit"], git_dirty=run.session["dirty"], git_diff=run.session["diff"])
+    return record
+
+
+def _finish(run, checkpoint_every_s, on_sample, stop=None):
     try:
-        run.run(checkpoint_every_s=checkpoint_every_s, on_sample=on_sample)
+        run.run(checkpoint_every_s=checkpoint_every_s, on_sample=on_sample, stop=stop)
     except RunAborted as exc:
         if run.out is not None:
-            atomic_write_parquet(run.out / "timeseries.parquet", run.timeseries())
-            atomic_write_json(run.out / "result.json", {
-                "status": "aborted", "reason": str(exc), "inputs": dataclasses.asdict(run.inputs),
-                "provenance": provenance(seed=run.inputs.seed, threads=engine_threads(run.inputs),
-                                         wall_time_s=run.wall_time())})
+            record = {"status": "aborted", "reason": str(exc), "inputs": dataclasses.asdict(run.inputs),
+                      "run": {"samples": run.progress["samples"], "steps": run.state.step,
+                              "sessions": run.progress["sessions"]},
+                      "provenance": _stamp_provenance(provenance(seed=run.inputs.seed, threads=run.threads(),
+                                                                 wall_time_s=run.wall_time()), run)}
+            write_output_set(run.out, {"timeseries.parquet": parquet_bytes(run.timeseries()),
+                                       "result.json": json_text(record)},
+                             remove=("profile.parquet", "table_row.csv"))
         raise
     result = run.result()
+    _stamp_provenance(result.provenance, run)
     if run.out is not None:
         result.write(run.out)
     return result
 
 
 def run_shear(I, C, K, *, N=10000, strain=10.0, e=0.5, mu_p=0.5, seed=0, out=None, polydispersity=0.2,
-              sample_strain=0.01, n_bins=0, compaction_eta_b=1.0, checkpoint_every_s=180.0, on_sample=None):
+              sample_strain=0.01, n_bins=0, compaction_eta_b=1.0, checkpoint_every_s=180.0, on_sample=None,
+              exclude=()):
     """Shear N grains at (I, C, K) to `strain`; return the :class:`ShearResult`.
 
-    With `out` (a folder, created if needed) the run checkpoints there every `checkpoint_every_s` seconds of
-    wall time and at the end, and writes result.json, timeseries.parquet, profile.parquet, table_row.csv.
-    `on_sample(run, row)` is called after every sample (the command line's progress bar).
-    Raises ValueError for bad inputs and RunAborted when the run blows up.
+    With `out` (a folder, created if needed) the run holds the folder's lock, checkpoints there after the
+    compaction stage, every `checkpoint_every_s` seconds of wall time, at the end and on SIGINT/SIGTERM
+    (dem.stop; then RunInterrupted), and writes result.json, timeseries.parquet, profile.parquet,
+    table_row.csv as one set.  A folder holding a checkpoint or anything but a run of the same inputs is
+    refused.  Changes under `out` and the folders in `exclude` (a campaign folder) do not make the source
+    tree dirty (dem.session).  `on_sample(run, row)` is called after every sample (the progress bar).
+    Raises ValueError for bad inputs or folders, RunAborted when the run blows up.
     """
     inputs = RunInputs(I=I, C=C, K=K, N=N, strain=strain, e=e, mu_p=mu_p, seed=seed,
                        polydispersity=polydispersity, sample_strain=sample_strain, n_bins=n_bins,
                        compaction_eta_b=compaction_eta_b)
-    if out is not None:
-        Path(out).mkdir(parents=True, exist_ok=True)
-    return _finish(ShearRun.start(inputs, out), checkpoint_every_s, on_sample)
+    check_nonnegative("checkpoint_every_s", checkpoint_every_s)
+    check_sampling(inputs, engine_params(inputs))
+    if out is None:
+        return _finish(ShearRun.start(inputs), checkpoint_every_s, on_sample)
+    check_new_run_folder(out, inputs.identity())
+    with StopOnSignal() as stop, claimed(out) as folder:
+        return _finish(ShearRun.start(inputs, folder, exclude=exclude), checkpoint_every_s, on_sample, stop)
 
 
-def resume_shear(out, *, strain=None, checkpoint_every_s=180.0, on_sample=None):
-    """Continue the run checkpointed in folder `out` (to `strain` if given, else to its own target)."""
-    return _finish(ShearRun.resume(out, strain=strain), checkpoint_every_s, on_sample)
+def resume_shear(out, *, strain=None, checkpoint_every_s=180.0, on_sample=None, expect=None, exclude=()):
+    """Continue the run checkpointed in folder `out` (to `strain` if given, else to its own target), holding
+    the folder's lock; `expect` (RunInputs) must define the same trajectory.  As :func:`run_shear` otherwise."""
+    if strain is not None:
+        check_positive("strain", strain)
+    check_nonnegative("checkpoint_every_s", checkpoint_every_s)
+    if not (Path(out) / CHECKPOINT).is_file():
+        raise CheckpointError(f"checkpoint {Path(out) / CHECKPOINT} does not exist")
+    check_output_paths(out)
+    with StopOnSignal() as stop, claimed(out, create=False) as folder:
+        run = ShearRun.resume(folder, strain=strain, expect=expect, exclude=exclude)
+        return _finish(run, checkpoint_every_s, on_sample, stop)

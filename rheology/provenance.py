@@ -18,6 +18,7 @@ import socket
 import subprocess
 import sys
 import tempfile
+from dataclasses import dataclass
 from importlib.metadata import PackageNotFoundError, version as _dist_version
 from pathlib import Path
 
@@ -111,42 +112,120 @@ def atomic_write_figure(path, fig, *, dpi=120, tight=False) -> Path:
     return atomic_write_bytes(path, buffer.getvalue())
 
 
+def json_text(obj) -> str:
+    """`obj` made JSON-safe (:func:`json_safe`) as indented JSON text, as :func:`atomic_write_json` writes it."""
+    return json.dumps(json_safe(obj), indent=2, allow_nan=False) + "\n"
+
+
+def parquet_bytes(frame) -> bytes:
+    """A pandas DataFrame as Parquet bytes (pyarrow, index not stored)."""
+    buffer = io.BytesIO()
+    frame.to_parquet(buffer, engine="pyarrow", index=False)
+    return buffer.getvalue()
+
+
+def csv_text(frame) -> str:
+    """A pandas DataFrame as CSV text (no index, full float precision)."""
+    return frame.to_csv(index=False, float_format="%.17g")
+
+
 def atomic_write_json(path, obj) -> Path:
     """Write `obj` (made JSON-safe by :func:`json_safe`) as indented JSON, atomically."""
-    text = json.dumps(json_safe(obj), indent=2, allow_nan=False) + "\n"
-    return atomic_write_text(path, text)
+    return atomic_write_text(path, json_text(obj))
 
 
 def atomic_write_parquet(path, frame) -> Path:
     """Write a pandas DataFrame as Parquet (pyarrow), atomically; the index is not stored."""
-    buffer = io.BytesIO()
-    frame.to_parquet(buffer, engine="pyarrow", index=False)
-    return atomic_write_bytes(path, buffer.getvalue())
+    return atomic_write_bytes(path, parquet_bytes(frame))
 
 
 def atomic_write_csv(path, frame) -> Path:
     """Write a pandas DataFrame as CSV (no index, full float precision), atomically."""
-    return atomic_write_text(path, frame.to_csv(index=False, float_format="%.17g"))
+    return atomic_write_text(path, csv_text(frame))
+
+
+@dataclass(frozen=True)
+class SourceTree:
+    """The git state of the code that runs.
+
+    Dirty means tracked files differ from HEAD or untracked files that git does not ignore exist, outside
+    the excluded folders (a run's own output folder); ignored files (virtual environments, ``out/``) never
+    count.
+    """
+
+    commit: str | None  # HEAD; None outside a git work tree or without git
+    dirty: bool | None  # None when unknown
+    changes: tuple[str, ...] = ()  # `git status --porcelain` lines (paths relative to the tree's top)
+    diff: str = ""  # `git diff HEAD --binary` of the tracked changes
+    untracked: tuple[str, ...] = ()  # untracked, not ignored files (their content is not in `diff`)
+
+    def summary(self, most=3) -> str:
+        """The first changed paths, for a one-line message: 'dem/run.py, notes.txt and 4 more'."""
+        paths = [line[3:] for line in self.changes]
+        shown = ", ".join(paths[:most])
+        return shown + (f" and {len(paths) - most} more" if len(paths) > most else "")
+
+    def diff_text(self, title) -> str:
+        """The diff as a file that ``git apply`` reads (it skips the leading comment lines)."""
+        head = [f"# {title}", f"# commit {self.commit}; rebuild the tree with: git checkout {self.commit} && "
+                              f"git apply THIS_FILE",
+                f"# untracked files, not in this diff: {', '.join(self.untracked) or 'none'}", ""]
+        return "\n".join(head) + "\n" + self.diff
+
+
+GIT_TIMEOUT_S = 30
+
+
+def _git(args, cwd):
+    return subprocess.run(["git", *args], cwd=cwd, capture_output=True, text=True, timeout=GIT_TIMEOUT_S)
+
+
+def _pathspec(top: Path, exclude) -> list[str]:
+    """`-- . :(exclude)REL ...` for the excluded folders that lie inside the tree `top`."""
+    spec = ["--", "."]
+    top = Path(os.path.realpath(top))
+    for folder in exclude:
+        relative = Path(os.path.relpath(os.path.realpath(folder), top))
+        if relative.parts and relative.parts[0] != ".." and str(relative) != ".":
+            spec.append(f":(exclude){relative.as_posix()}")
+    return spec
+
+
+def source_tree(folder=None, *, exclude=(), with_diff=True) -> SourceTree:
+    """The :class:`SourceTree` of the git work tree holding `folder` (default: this package's code).
+
+    Changes under the folders in `exclude` are left out, so that a run writing into the repository (a
+    campaign in ``data/dem``) does not make its own tree dirty.  Outside git: SourceTree(None, None).
+    """
+    folder = Path(folder) if folder is not None else Path(__file__).resolve().parent
+    try:
+        top = _git(["rev-parse", "--show-toplevel"], folder)
+        if top.returncode != 0:
+            return SourceTree(None, None)
+        top = Path(top.stdout.strip())
+        head = _git(["rev-parse", "HEAD"], top)
+        if head.returncode != 0:
+            return SourceTree(None, None)
+        spec = _pathspec(top, exclude)
+        status = _git(["status", "--porcelain", "--untracked-files=all", *spec], top)
+        if status.returncode != 0:
+            return SourceTree(head.stdout.strip(), None)
+        changes = tuple(line for line in status.stdout.splitlines() if line.strip())
+        diff, untracked = "", ()
+        if changes and with_diff:
+            diff = _git(["diff", "HEAD", "--binary", *spec], top).stdout
+            untracked = tuple(_git(["ls-files", "--others", "--exclude-standard", *spec], top).stdout.split("\n"))
+            untracked = tuple(name for name in untracked if name)
+    except (OSError, subprocess.SubprocessError):
+        return SourceTree(None, None)
+    return SourceTree(head.stdout.strip(), bool(changes), changes, diff, untracked)
 
 
 def git_commit(folder=None):
     """(commit hash, dirty flag) of the git work tree holding `folder` (default: this package), or
-    (None, None) when there is none or git is not installed."""
-    folder = Path(folder) if folder is not None else Path(__file__).resolve().parent
-    try:
-        head = subprocess.run(
-            ["git", "rev-parse", "HEAD"], cwd=folder, capture_output=True, text=True, timeout=10
-        )
-        if head.returncode != 0:
-            return None, None
-        status = subprocess.run(
-            ["git", "status", "--porcelain", "--untracked-files=no"],
-            cwd=folder, capture_output=True, text=True, timeout=10,
-        )
-    except (OSError, subprocess.SubprocessError):
-        return None, None
-    dirty = bool(status.stdout.strip()) if status.returncode == 0 else None
-    return head.stdout.strip(), dirty
+    (None, None) when there is none or git is not installed (:func:`source_tree`)."""
+    tree = source_tree(folder, with_diff=False)
+    return tree.commit, tree.dirty
 
 
 def _installed_version(name):

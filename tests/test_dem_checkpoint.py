@@ -19,6 +19,9 @@ def a_state(seed=0, n=30):
     state.pair_j = np.array([3, 4, 5], dtype=np.int32)
     state.pair_history = rng.normal(size=3) * 1e-3
     state.pair_touching = np.array([1, 0, 1], dtype=np.uint8)
+    state.pair_first = np.searchsorted(state.pair_i, np.arange(n + 1)).astype(np.int64)
+    state.partner_first = np.searchsorted(state.pair_j, np.arange(n + 1)).astype(np.int64)
+    state.partner_pairs = np.arange(3, dtype=np.int64)
     state.needs_rebuild = False
     return state
 

@@ -14,15 +14,24 @@ pytestmark = pytest.mark.usefixtures("one_thread")
 
 
 @pytest.mark.parametrize("kwargs, match", [
-    (dict(I=0.0), r"I = 0.0 is out of range; allowed: I > 0"),
+    (dict(I=0.0), r"I = 0.0 is out of range; allowed: I in \(0.0, 1.0\]"),
     (dict(I=-0.1), r"I = -0.1 is out of range"),
+    (dict(I=1e300), r"I = 1e\+300 is out of range"),  # once a tqdm TypeError after the first sample
+    (dict(C=float("inf")), r"C = inf is not finite"),
     (dict(C=-1.0), r"C = -1.0 is out of range; allowed: C >= 0"),
     (dict(K=0.0), r"K = 0.0 is out of range; allowed: K in \(0.0, 0.1\]"),
     (dict(K=0.2), r"K = 0.2 is out of range"),
     (dict(e=0.0), r"e = 0.0 is out of range; allowed: e in \(0.0, 1.0\]"),
     (dict(e=1.5), r"e = 1.5 is out of range"),
     (dict(N=50), r"N = 50 is out of range; allowed: an integer N >= 100"),
+    (dict(N=10**9), r"N = 1000000000 is out of range; allowed: an integer N <= 1000000"),
+    (dict(N=150.5), r"N = 150.5 is out of range"),
     (dict(strain=0.0), r"strain = 0.0 is out of range"),
+    (dict(seed=-1), r"seed = -1 is out of range; allowed: an integer in \[0, 2\^63 - 1\]"),
+    (dict(seed=2**64), r"seed = 18446744073709551616 is out of range"),
+    (dict(seed=1.5), r"seed = 1.5 is out of range"),
+    (dict(n_bins=1), r"n_bins = 1 is out of range; allowed: 0 \(the default, 8 bins\) or an integer in \[2, N = 200\]"),
+    (dict(n_bins=10**6), r"n_bins = 1000000 is out of range"),
 ])
 def test_invalid_inputs_are_one_line_errors(kwargs, match):
     base = dict(I=0.1, C=0.0, K=1e-3, N=200)
@@ -86,7 +95,7 @@ def test_killed_and_resumed_run_is_bit_identical(tmp_path):
     first.run(max_samples=6)  # ... then the process dies; only the checkpoint survives
     del first
     second = run.ShearRun.resume(tmp_path)
-    assert second.progress["samples"] == 6 and second.progress["sessions"] == 2
+    assert second.progress["samples"] == 6 and [s["session"] for s in second.progress["sessions"]] == [1, 2]
     second.run()
     assert whole.progress["samples"] == second.progress["samples"] == whole.total_samples
     for name, value in whole.state.to_dict().items():

@@ -1,0 +1,92 @@
+"""What a user chooses for a plane-shear run (`RunInputs`) and the limits it is held to.
+
+Every limit is checked on construction, before any work, with the one-line message of rheology.domain
+(parameter, value, allowed range).  `dem.run` re-exports these names.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+from rheology.domain import check_in_interval, check_nonnegative, check_positive
+
+from .profile import default_bins
+
+K_MAX = 0.1  # softness above which grains are too soft for the seed's rigid-grain rheology
+I_MAX = 1.0  # inertial numbers above: no dense flow, a granular gas (the seed's flows have I <= 0.3)
+N_MAX = 1_000_000  # grains: memory and time beyond what this engine is for
+SEED_MAX = 2**63 - 1  # seeds are stored as int64 in the table
+
+
+def minimum_grains(polydispersity=0.2, skin=0.3):
+    """Smallest N whose cell (width N^(1/2) d, height at phi <= 0.9) is 3 pair-list ranges tall, so that
+    the neighbour grid holds 3 cells per side, and at least 100 (10 grains per side)."""
+    r_list = (1 + polydispersity) + skin  # largest diameter + skin
+    grain_area = math.pi / 4 * (1 + polydispersity**2 / 3)
+    return max(100, math.ceil((3 * r_list * 0.9 / grain_area) ** 2))
+
+
+@dataclass(frozen=True)
+class RunInputs:
+    """What the user chooses; checked on construction (ValueError naming the parameter and range)."""
+
+    I: float  # imposed inertial number, > 0
+    C: float  # cohesion number, >= 0
+    K: float  # softness, in (0, 0.1]
+    N: int = 10000  # number of grains
+    strain: float = 10.0  # total shear strain to run
+    e: float = 0.5  # restitution coefficient, in (0, 1]
+    mu_p: float = 0.5  # grain friction coefficient
+    seed: int = 0  # seed of the placement
+    polydispersity: float = 0.2  # diameters uniform in [1 - p, 1 + p]
+    sample_strain: float = 0.01  # shear strain between samples
+    n_bins: int = 0  # bins of the velocity profile (0: dem.profile.default_bins(N))
+    compaction_eta_b: float = 1.0  # barostat viscosity of the compaction stage (P0 t_i/d)
+
+    def __post_init__(self):
+        check_in_interval("I", self.I, 0.0, I_MAX, low_open=True)
+        check_nonnegative("C", self.C)
+        check_in_interval("K", self.K, 0.0, K_MAX, low_open=True)
+        check_in_interval("e", self.e, 0.0, 1.0, low_open=True)
+        check_nonnegative("mu_p", self.mu_p)
+        check_positive("strain", self.strain)
+        check_positive("sample_strain", self.sample_strain)
+        check_positive("compaction_eta_b", self.compaction_eta_b)
+        check_in_interval("polydispersity", self.polydispersity, 0.0, 1.0, high_open=True)
+        n_min = minimum_grains(self.polydispersity)
+        if not _whole(self.N) or self.N < n_min:
+            raise ValueError(f"N = {self.N!r} is out of range; allowed: an integer N >= {n_min} "
+                             f"(fewer grains do not fill a Lees-Edwards cell 3 pair-list ranges tall)")
+        if self.N > N_MAX:
+            raise ValueError(f"N = {self.N!r} is out of range; allowed: an integer N <= {N_MAX}")
+        if not _whole(self.seed) or not 0 <= self.seed <= SEED_MAX:
+            raise ValueError(f"seed = {self.seed!r} is out of range; allowed: an integer in [0, 2^63 - 1]")
+        if not _whole(self.n_bins) or not (self.n_bins == 0 or 2 <= self.n_bins <= self.N):
+            raise ValueError(f"n_bins = {self.n_bins!r} is out of range; allowed: 0 (the default, "
+                             f"{default_bins(int(self.N))} bins) or an integer in [2, N = {int(self.N)}]")
+        object.__setattr__(self, "N", int(self.N))
+        object.__setattr__(self, "seed", int(self.seed))
+        object.__setattr__(self, "n_bins", int(self.n_bins) or default_bins(self.N))
+
+    def identity(self):
+        """The inputs that define the trajectory (all but the target strain): a resume must match them."""
+        return {k: v for k, v in dataclasses.asdict(self).items() if k != "strain"}
+
+
+def _whole(value):
+    """An integer, or a float holding one (not a bool)."""
+    if isinstance(value, bool):
+        return False
+    try:
+        return math.isfinite(value) and float(value) == int(value)
+    except (TypeError, ValueError, OverflowError):
+        return False
+
+
+def check_sampling(inputs, params):
+    """A sample must span at least one time step: sample_strain >= gdot dt."""
+    per_step = params.shear_rate * params.dt
+    if inputs.sample_strain < per_step:
+        raise ValueError(f"sample_strain = {inputs.sample_strain:g} is out of range; allowed: sample_strain >= "
+                         f"gdot dt = {per_step:.3g} (one time step at I = {inputs.I:g})")
