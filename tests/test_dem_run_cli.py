@@ -15,7 +15,8 @@ from dem import checkpoint, run
 
 pytestmark = pytest.mark.usefixtures("one_thread")
 
-ARGS = ["--I", "0.1", "--C", "0", "--K", "1e-3", "--N", "300", "--strain", "3.5", "--sample-strain", "0.02"]
+ARGS = ["--I", "0.1", "--C", "0", "--K", "1e-3", "--N", "300", "--strain", "3.5", "--sample-strain", "0.02",
+        "--allow-dirty"]  # tests run from developer trees
 
 
 def test_kill_and_resume_from_the_command_line(tmp_path, capsys):
@@ -37,7 +38,7 @@ def test_kill_and_resume_from_the_command_line(tmp_path, capsys):
     if process.returncode != -signal.SIGKILL:
         pytest.skip(f"the run ended before it could be killed (status {process.returncode})")
     assert not (killed / "result.json").exists()
-    assert main(["shear", "--resume", str(killed), "--no-progress"]) == 0
+    assert main(["shear", "--resume", str(killed), "--no-progress", "--allow-dirty"]) == 0
     assert "wrote" in capsys.readouterr().out
     assert main(["shear", *ARGS, "--out", str(whole), "--no-progress"]) == 0
     a = pd.read_parquet(killed / "timeseries.parquet")

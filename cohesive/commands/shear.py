@@ -4,15 +4,21 @@
     cohesive shear --resume runs/x [--strain 20]
 
 Writes result.json, timeseries.parquet, profile.parquet and table_row.csv (one row of the fitting table,
-read by `cohesive fit`) in the output folder, and checkpoints there every few minutes of wall time.
+read by `cohesive fit`) in the output folder, and checkpoints there after the compaction stage, every few
+minutes of wall time, and on Ctrl-C or SIGTERM before it stops.  A run holds its folder's lock, and
+refuses to start from a source tree with uncommitted changes unless given --allow-dirty.
 """
 from __future__ import annotations
 
 import math
+import shlex
+import signal
 import sys
 import time
+from pathlib import Path
 
 from cohesive.cli import UsageError
+from cohesive.preflight import require_clean_tree
 
 FRESH_ONLY = ("I", "C", "K", "N", "e", "mu_p", "seed", "polydispersity", "sample_strain", "bins")
 
@@ -38,6 +44,8 @@ def register(subparsers):
                    help="wall time between checkpoints (default 180)")
     p.add_argument("--threads", type=int, help="Numba threads (default: all cores)")
     p.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
+    p.add_argument("--allow-dirty", action="store_true",
+                   help="run from a git tree with uncommitted changes (their diff is stored in the run folder)")
     p.set_defaults(func=run)
 
 
@@ -92,45 +100,85 @@ def _summary(result, folder):
     return "\n".join(lines)
 
 
-def run(args) -> int:
-    from dem.run import RunAborted, resume_shear, run_shear
+def _raise_interrupt(signum, _frame):
+    raise KeyboardInterrupt(signal.Signals(signum).name)
 
+
+def _check(args):
+    """Every argument checked before any work: returns (folder, inputs or None for a resume)."""
+    from dem.run import RunInputs, check_sampling, engine_params
+    from dem.checkpoint import load_checkpoint
+    from dem.run_folder import CHECKPOINT, check_new_run_folder
+    from rheology.domain import check_nonnegative, check_positive
+
+    check_nonnegative("--checkpoint-every", args.checkpoint_every)
     if args.threads is not None:
         import numba
         if not 1 <= args.threads <= numba.config.NUMBA_NUM_THREADS:
             raise UsageError(f"--threads {args.threads} is out of range; allowed: 1 to "
                              f"{numba.config.NUMBA_NUM_THREADS}")
+    if args.resume:
+        given = [f"--{name.replace('_', '-')}" for name in FRESH_ONLY if getattr(args, name) is not None]
+        if given or args.out:
+            raise UsageError(f"--resume takes its inputs from the checkpoint; drop {given or ['--out']}")
+        if args.strain is not None:
+            check_positive("--strain", args.strain)
+        load_checkpoint(Path(args.resume) / CHECKPOINT)  # a missing or broken checkpoint is an argument error
+        return args.resume, None
+    missing = [f"--{name}" for name in ("I", "C", "K") if getattr(args, name) is None]
+    if missing or not args.out:
+        raise UsageError(f"a new run needs {missing + ([] if args.out else ['--out'])} "
+                         f"(or --resume DIR to continue one)")
+    chosen = {name: getattr(args, name) for name in FRESH_ONLY[3:] if getattr(args, name) is not None}
+    if "bins" in chosen:
+        chosen["n_bins"] = chosen.pop("bins")
+    inputs = RunInputs(args.I, args.C, args.K, strain=10.0 if args.strain is None else args.strain, **chosen)
+    check_sampling(inputs, engine_params(inputs))
+    check_new_run_folder(args.out, inputs.identity())
+    return args.out, inputs
+
+
+def _again(args, folder):
+    """The command that continues or restarts this run."""
+    if (Path(folder) / "checkpoint.npz").is_file():
+        return ("resume with: cohesive shear --resume " + shlex.quote(str(folder))
+                + (" --allow-dirty" if args.allow_dirty else ""))
+    return "nothing was saved; start again with: cohesive " + shlex.join(getattr(args, "argv", None) or ["shear", "..."])
+
+
+def run(args) -> int:
+    from dem.run import RunAborted, RunInterrupted, resume_shear, run_shear
+
+    folder, inputs = _check(args)
+    require_clean_tree(args.allow_dirty, exclude=[folder])
+    if args.threads is not None:
+        import numba
         numba.set_num_threads(args.threads)
     bar = ProgressBar(args.progress)
+    previous = signal.signal(signal.SIGTERM, _raise_interrupt)  # the run itself stops at a sample boundary
     try:
-        if args.resume:
-            given = [f"--{name.replace('_', '-')}" for name in FRESH_ONLY if getattr(args, name) is not None]
-            if given or args.out:
-                raise UsageError(f"--resume takes its inputs from the checkpoint; drop {given or ['--out']}")
-            folder = args.resume
+        if inputs is None:
             result = resume_shear(folder, strain=args.strain, checkpoint_every_s=args.checkpoint_every,
                                   on_sample=bar)
         else:
-            missing = [f"--{name}" for name in ("I", "C", "K") if getattr(args, name) is None]
-            if missing or not args.out:
-                raise UsageError(f"a new run needs {missing + ([] if args.out else ['--out'])} "
-                                 f"(or --resume DIR to continue one)")
-            folder = args.out
-            chosen = {name: getattr(args, name) for name in FRESH_ONLY[3:] if getattr(args, name) is not None}
-            if "bins" in chosen:
-                chosen["n_bins"] = chosen.pop("bins")
-            result = run_shear(args.I, args.C, args.K, strain=10.0 if args.strain is None else args.strain,
-                               out=folder, checkpoint_every_s=args.checkpoint_every, on_sample=bar, **chosen)
+            result = run_shear(inputs.I, inputs.C, inputs.K, N=inputs.N, strain=inputs.strain, e=inputs.e,
+                               mu_p=inputs.mu_p, seed=inputs.seed, polydispersity=inputs.polydispersity,
+                               sample_strain=inputs.sample_strain, n_bins=inputs.n_bins, out=folder,
+                               checkpoint_every_s=args.checkpoint_every, on_sample=bar)
     except RunAborted as exc:
         bar.close()
         print(f"cohesive shear: run aborted: {exc}", file=sys.stderr)
         return 1
+    except RunInterrupted as exc:
+        bar.close()
+        print(f"cohesive shear: {exc}; {_again(args, folder)}", file=sys.stderr)
+        return exc.exit_status
     except KeyboardInterrupt:
         bar.close()
-        print(f"cohesive shear: interrupted; continue from the last checkpoint with: cohesive shear --resume "
-              f"{args.resume or args.out}", file=sys.stderr)
+        print(f"cohesive shear: interrupted; {_again(args, folder)}", file=sys.stderr)
         return 130
     finally:
         bar.close()
+        signal.signal(signal.SIGTERM, previous)
     print(_summary(result, folder))
     return 0

@@ -1,0 +1,113 @@
+"""Checks the commands make before any work starts, each failing with a one-line UsageError.
+
+- :func:`output_folder`: an ``--out`` folder that can be created and written, removed again (when this
+  command created it and left it empty) if the command fails;
+- :func:`output_file`: an ``--out`` file whose folder exists and which is not itself a folder;
+- :func:`require_clean_tree`: the code runs from a committed git tree, unless ``--allow-dirty``;
+- :func:`check_scheduler`: a Dask scheduler address that answers.
+"""
+from __future__ import annotations
+
+import contextlib
+import os
+import socket
+import tempfile
+from pathlib import Path
+
+from rheology.provenance import source_tree
+
+from .cli import UsageError
+
+CONNECT_TIMEOUT_S = 5.0
+
+
+def _first_existing(path: Path) -> Path:
+    return next((p for p in (path, *path.parents) if p.exists()), Path("."))
+
+
+def check_output_folder(path, option="--out") -> Path:
+    """Raise UsageError unless `path` is a folder, or can be created as one (nothing is created)."""
+    folder = Path(path)
+    if folder.exists() and not folder.is_dir():
+        raise UsageError(f"{option} {folder}: exists and is not a folder")
+    ancestor = _first_existing(folder)
+    if not ancestor.is_dir():
+        raise UsageError(f"{option} {folder}: cannot be created, {ancestor} is a file")
+    return folder
+
+
+@contextlib.contextmanager
+def output_folder(path, option="--out"):
+    """The folder `path`, created and checked writable; None stays None.  If the block fails, the folders
+    this call created are removed again where they are still empty."""
+    if not path:
+        yield None
+        return
+    folder = check_output_folder(path, option)
+    created = [p for p in (folder, *folder.parents) if not p.exists()]
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(prefix=".write-test.", dir=folder)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        _remove_empty(created)
+        raise UsageError(f"{option} {folder}: cannot write there ({exc.strerror})") from None
+    try:
+        yield folder
+    except BaseException:
+        _remove_empty(created)
+        raise
+
+
+def _remove_empty(folders):
+    for folder in folders:  # innermost first
+        try:
+            folder.rmdir()
+        except OSError:
+            return
+
+
+def output_file(path, option="--out") -> Path:
+    """Raise UsageError unless `path` can be written as a file (its folder exists; it is no folder)."""
+    path = Path(path)
+    if path.is_dir():
+        raise UsageError(f"{option} {path}: is a folder; give a file name, e.g. {path / 'fit.json'}")
+    folder = path.parent
+    if not folder.is_dir():
+        what = "is a file" if folder.exists() else "does not exist"
+        raise UsageError(f"{option} {path}: its folder {folder} {what}")
+    return path
+
+
+def require_clean_tree(allow_dirty: bool, *, exclude=()) -> None:
+    """Refuse to run from a git tree with uncommitted changes (outside `exclude`) unless `allow_dirty`."""
+    if allow_dirty:
+        return
+    tree = source_tree(exclude=exclude, with_diff=False)
+    if tree.dirty:
+        raise UsageError(f"the source tree has uncommitted changes ({tree.summary()}); commit them for a "
+                         f"run you can rebuild, or pass --allow-dirty (the diff is then stored in the run "
+                         f"folder)")
+
+
+def check_scheduler(address: str, timeout=CONNECT_TIMEOUT_S) -> None:
+    """A tcp:// (or tls://) Dask scheduler address must accept a connection within `timeout` seconds."""
+    scheme, sep, rest = address.partition("://")
+    if not sep:
+        scheme, rest = "tcp", address
+    if scheme not in ("tcp", "tls"):
+        return  # inproc://, ucx://: left to Dask
+    host, _, port = rest.rpartition(":")
+    try:
+        port = int(port)
+    except ValueError:
+        port = -1
+    if not host or not 0 < port < 65536:
+        raise UsageError(f"--scheduler {address}: expected tcp://HOST:PORT")
+    try:
+        socket.create_connection((host.strip("[]"), port), timeout=timeout).close()
+    except OSError as exc:
+        reason = exc.strerror or str(exc) or type(exc).__name__
+        raise UsageError(f"--scheduler {address}: cannot connect ({reason}); is a Dask scheduler running "
+                         f"there?") from None
