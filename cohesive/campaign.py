@@ -1,6 +1,7 @@
 """A DEM campaign: the points (I, C, K) and run settings read from a TOML spec.
 
     # campaign.toml
+    allow_dirty = false   # optional, before any table: run even from a source tree with uncommitted changes
     [run]                 # settings shared by every point (all optional; these are the defaults)
     N = 2000
     strain = 10.0
@@ -20,7 +21,9 @@
     strain = 20
 
 Every point has its own folder, named from its parameters, so that a campaign is idempotent: a point
-whose folder holds a result is done, one whose folder holds a checkpoint resumes from it.
+whose folder holds a result is done, one whose folder holds a checkpoint resumes from it.  Every point's
+values pass the same checks as `cohesive shear` (dem.run.RunInputs), with the spec's name and the point
+in the message.
 """
 from __future__ import annotations
 
@@ -55,6 +58,10 @@ class RunPoint:
     def as_dict(self) -> dict:
         return asdict(self)
 
+    def identity(self) -> dict:
+        """The inputs a run folder's result must match (all but the target strain)."""
+        return {k: v for k, v in asdict(self).items() if k != "strain"}
+
 
 @dataclass(frozen=True)
 class Campaign:
@@ -62,6 +69,7 @@ class Campaign:
 
     points: tuple[RunPoint, ...]
     source: str
+    allow_dirty: bool = False  # the spec's allow_dirty: run from a source tree with uncommitted changes
 
 
 def _number(where, key, value):
@@ -89,9 +97,12 @@ def parse_campaign(text: str, source: str = "spec") -> Campaign:
         spec = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ValueError(f"{source}: not valid TOML: {exc}") from None
-    unknown = sorted(set(spec) - {"run", "grid", "points"})
+    unknown = sorted(set(spec) - {"run", "grid", "points", "allow_dirty"})
     if unknown:
-        raise ValueError(f"{source}: unknown table(s) {unknown}; allowed: run, grid, points")
+        raise ValueError(f"{source}: unknown table(s) {unknown}; allowed: run, grid, points (and allow_dirty)")
+    allow_dirty = spec.get("allow_dirty", False)
+    if not isinstance(allow_dirty, bool):
+        raise ValueError(f"{source}: allow_dirty = {allow_dirty!r} is not allowed; allowed: true or false")
     run = spec.get("run", {})
     if set(run) & set(_POINT_KEYS):
         raise ValueError(f"{source}: [run] holds settings only; put I, C, K in [[grid]] or [[points]]")
@@ -130,17 +141,18 @@ def parse_campaign(text: str, source: str = "spec") -> Campaign:
             diff = {k: (v, getattr(p, k)) for k, v in other.as_dict().items() if getattr(p, k) != v}
             raise ValueError(f"{source}: point {p.folder} is given twice with different settings {diff}; "
                              f"give it once")
-    return Campaign(points=unique, source=source)
+    return Campaign(points=unique, source=source, allow_dirty=allow_dirty)
 
 
 def _check_point(source, p: RunPoint):
-    checks = [("I", p.I > 0, "I > 0"), ("C", p.C >= 0, "C >= 0"), ("K", p.K > 0, "K > 0"),
-              ("N", p.N > 0, "N > 0"), ("strain", p.strain > 0, "strain > 0"),
-              ("e", 0 < p.e <= 1, "0 < e <= 1"), ("mu_p", p.mu_p >= 0, "mu_p >= 0")]
-    for name, ok, allowed in checks:
-        if not ok:
-            raise ValueError(f"{source}: point {p.folder}: {name} = {getattr(p, name)!r} is out of range; "
-                             f"allowed: {allowed}")
+    """The checks of `cohesive shear` (dem.run.RunInputs), named after the spec and the point."""
+    from dem.run import RunInputs, check_sampling, engine_params
+
+    try:
+        inputs = RunInputs(**p.as_dict())
+        check_sampling(inputs, engine_params(inputs))
+    except ValueError as exc:
+        raise ValueError(f"{source}: point {p.folder}: {exc}") from None
 
 
 def load_campaign(path) -> Campaign:
@@ -152,4 +164,7 @@ def load_campaign(path) -> Campaign:
 
 def with_settings(campaign: Campaign, **settings) -> Campaign:
     """The same points with some run settings replaced (e.g. a smaller N for a quick look)."""
-    return Campaign(points=tuple(replace(p, **settings) for p in campaign.points), source=campaign.source)
+    points = tuple(replace(p, **settings) for p in campaign.points)
+    for p in points:
+        _check_point(campaign.source, p)
+    return Campaign(points=points, source=campaign.source, allow_dirty=campaign.allow_dirty)

@@ -3,26 +3,30 @@
     report = sweep(load_campaign("campaign.toml"), "runs/campaign")          # LocalCluster, 1 worker/core
     report = sweep(campaign, out, scheduler="tcp://host:8786")              # an existing cluster
 
-Each point runs in its own folder (``RunPoint.folder``).  A point whose folder holds ``result.json`` for at
-least the strain the spec asks is done and skipped; one whose folder holds a checkpoint resumes from it
-(to a larger strain, if the spec now asks for more); a point that raises is retried once,
-then reported (``failures.json``, with its error) and never lost from the report.  The finished points'
-``table_row.csv`` gather into ``table.parquet``, written atomically.
+Each point runs in its own folder (``RunPoint.folder``).  A point is done when its folder holds a result of
+the point's inputs with a finished status, run to at least the strain the spec asks, beside a readable
+``table_row.csv`` (:func:`not_done` says why a point is not).  Other points run: one whose folder holds a
+checkpoint resumes from it (to a larger strain, if the spec now asks for more), the others start (again).
+A point that raises, or returns without being done, is retried once, then reported with its reason
+(``failures.json``, one line each) and never lost from the report.  The done points' ``table_row.csv``
+gather into ``table.parquet``, written atomically.  The campaign folder is locked (``sweep.lock``) while a
+sweep runs; Ctrl-C stops the workers (:class:`SweepInterrupted`, whose report says which points are done).
 
 On SLURM or PBS, start the cluster with dask-jobqueue and pass its scheduler address (README).
 """
 from __future__ import annotations
 
-import json
+import contextlib
+import logging
 import os
 import time
-import traceback
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import pandas as pd
 from tqdm import tqdm
 
+from dem.run_folder import FINISHED_STATUSES, FolderLock, RunFolderError, read_result
 from rheology.provenance import atomic_write_json, atomic_write_parquet, provenance
 from rheology.table import validate_table
 
@@ -30,31 +34,79 @@ from .campaign import Campaign, RunPoint
 
 RESULT = "result.json"
 ROW = "table_row.csv"
+SWEEP_LOCK = "sweep.lock"
+CONNECT_TIMEOUT = "20s"  # to an existing Dask scheduler
+
+
+def read_row(folder) -> pd.DataFrame:
+    """The run's table_row.csv: one row in the table schema (ValueError naming the file otherwise)."""
+    path = Path(folder) / ROW
+    if not path.is_file():
+        raise ValueError(f"{path} is missing")
+    try:
+        row = pd.read_csv(path)
+    except (OSError, UnicodeDecodeError, ValueError) as exc:  # pandas' ParserError is a ValueError
+        raise ValueError(f"{path} cannot be read ({' '.join(str(exc).split())})") from None
+    if len(row) != 1:
+        raise ValueError(f"{path} holds {len(row)} rows; a run's row file holds one")
+    return validate_table(row, source=str(path))
+
+
+def not_done(point: RunPoint, folder) -> str | None:
+    """None when `folder` holds a finished run of `point`, else the reason it does not (one line)."""
+    folder = Path(folder)
+    try:
+        record = read_result(folder)
+    except RunFolderError as exc:
+        return str(exc)
+    if record is None:
+        return "no result yet"
+    status = record.get("status")
+    if status == "aborted":
+        return f"the run aborted: {record.get('reason', 'no reason given')}"
+    if status not in FINISHED_STATUSES:
+        return f"{folder / RESULT} has status {status!r}, not a finished run"
+    inputs = record["inputs"]
+    differ = {k: (inputs.get(k), v) for k, v in point.identity().items() if inputs.get(k) != v}
+    if differ:
+        shown = ", ".join(f"{k} = {a!r}, the spec asks {b!r}" for k, (a, b) in differ.items())
+        return f"{folder / RESULT} is the result of other inputs ({shown})"
+    strain = inputs.get("strain")
+    if not isinstance(strain, (int, float)) or strain < point.strain:
+        return f"run to strain {strain!r}, the spec asks {point.strain:g}"
+    try:
+        read_row(folder)
+    except ValueError as exc:
+        return str(exc)
+    return None
 
 
 def is_done(point: RunPoint, folder) -> bool:
-    """The folder holds a result of `point` run to at least the strain it asks for."""
-    result = Path(folder) / RESULT
-    if not result.exists():
-        return False
-    return json.loads(result.read_text())["inputs"]["strain"] >= point.strain
+    """The folder holds a finished run of `point` (:func:`not_done` is None)."""
+    return not_done(point, folder) is None
 
 
 def run_point(point: dict, folder: str, threads: int = 1) -> str:
-    """Run (or resume) one DEM point in `folder`; returns the folder.  Executed on a Dask worker."""
+    """Run (or resume) one DEM point in `folder`; returns the folder.  Executed on a Dask worker.
+
+    Raises when the run fails, or when it returns without the point being done (the reason named)."""
     import numba
 
-    from dem.run import CHECKPOINT, resume_shear, run_shear
+    from dem.run import CHECKPOINT, RunInputs, resume_shear, run_shear
 
     numba.set_num_threads(threads)
-    folder = Path(folder)
-    if is_done(RunPoint(**point), folder):
+    folder, p = Path(folder), RunPoint(**point)
+    if is_done(p, folder):
         return str(folder)
+    campaign = (folder.parent,)  # other points' files do not make this run's source tree dirty
     if (folder / CHECKPOINT).exists():
-        resume_shear(folder, strain=point["strain"])
+        resume_shear(folder, strain=p.strain, expect=RunInputs(**p.as_dict()), exclude=campaign)
     else:
-        run_shear(point["I"], point["C"], point["K"], N=point["N"], strain=point["strain"], e=point["e"],
-                  mu_p=point["mu_p"], seed=point["seed"], out=folder)
+        run_shear(p.I, p.C, p.K, N=p.N, strain=p.strain, e=p.e, mu_p=p.mu_p, seed=p.seed, out=folder,
+                  exclude=campaign)
+    reason = not_done(p, folder)
+    if reason is not None:
+        raise RuntimeError(f"the run ended, but the point is not done: {reason}")
     return str(folder)
 
 
@@ -64,19 +116,28 @@ class SweepReport:
 
     skipped: list = field(default_factory=list)
     finished: list = field(default_factory=list)
-    failed: dict = field(default_factory=dict)  # folder -> error text
+    failed: dict = field(default_factory=dict)  # folder -> one-line reason
     table: pd.DataFrame | None = None
     wall_time_s: float = 0.0
+    interrupted: bool = False
+    unfinished: list = field(default_factory=list)  # after an interrupt: the points not done
+
+
+class SweepInterrupted(Exception):
+    """Ctrl-C (or SIGTERM) stopped a sweep; `report` says which points finished before."""
+
+    def __init__(self, report: SweepReport):
+        self.report = report
+        super().__init__(f"interrupted: {len(report.finished)} run(s) finished, {len(report.unfinished)} not")
 
 
 def gather_table(campaign: Campaign, out) -> pd.DataFrame:
-    """The rows of every finished point, in campaign order, validated against the fitting schema."""
+    """The rows of every done point, in campaign order, validated against the fitting schema."""
     out = Path(out)
     rows = []
     for point in campaign.points:
-        row_file = out / point.folder / ROW
-        if is_done(point, out / point.folder) and row_file.exists():
-            row = pd.read_csv(row_file)
+        if is_done(point, out / point.folder):
+            row = read_row(out / point.folder)
             row["run"] = point.folder
             rows.append(row)
     if not rows:
@@ -88,10 +149,19 @@ def _client(scheduler, n_workers):
     from dask.distributed import Client, LocalCluster
 
     if scheduler:
-        return Client(scheduler), None
+        try:
+            return Client(scheduler, timeout=CONNECT_TIMEOUT), None
+        except (OSError, TimeoutError) as exc:
+            raise ValueError(f"cannot connect to the Dask scheduler at {scheduler} ({exc})") from None
+    # silence_logs: a failing point is reported once, in one line, not as the workers' tracebacks
     cluster = LocalCluster(n_workers=n_workers or os.cpu_count() or 1, threads_per_worker=1,
-                           processes=True, dashboard_address=":0")
+                           processes=True, dashboard_address=":0", silence_logs=logging.CRITICAL)
     return Client(cluster), cluster
+
+
+def _one_line(exc) -> str:
+    text = " ".join(str(exc).split())
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
 
 
 def sweep(campaign: Campaign, out, *, scheduler=None, n_workers=None, runner=run_point,
@@ -99,9 +169,15 @@ def sweep(campaign: Campaign, out, *, scheduler=None, n_workers=None, runner=run
     """Run every unfinished point of `campaign` under `out` on Dask and gather the table.
 
     `runner(point_dict, folder)` runs one point (default :func:`run_point`); it is retried once on error.
+    Raises SweepInterrupted on Ctrl-C, after stopping the workers and writing sweep.json.
     """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
+    with FolderLock(out, SWEEP_LOCK):
+        return _sweep(campaign, out, scheduler, n_workers, runner, progress)
+
+
+def _sweep(campaign, out, scheduler, n_workers, runner, progress):
     start = time.time()
     report = SweepReport()
     todo = []
@@ -112,19 +188,26 @@ def sweep(campaign: Campaign, out, *, scheduler=None, n_workers=None, runner=run
             todo.append(point)
     if todo:
         _run_all(todo, out, scheduler, n_workers, runner, progress, report)
+    if report.interrupted:  # what is on disk is what finished
+        report.finished = [p.folder for p in todo if is_done(p, out / p.folder)]
+        report.unfinished = [p.folder for p in todo if p.folder not in report.finished]
+        report.failed = {k: v for k, v in report.failed.items() if k in report.unfinished}
     report.wall_time_s = time.time() - start
     atomic_write_json(out / "sweep.json", {
         "source": campaign.source, "points": [p.as_dict() | {"folder": p.folder} for p in campaign.points],
         "skipped": report.skipped, "finished": report.finished, "failed": report.failed,
+        "interrupted": report.interrupted, "unfinished": report.unfinished,
         "wall_time_s": report.wall_time_s, "provenance": provenance(),
     })
     if report.failed:
         atomic_write_json(out / "failures.json", report.failed)
-    elif (out / "failures.json").exists():
+    elif (out / "failures.json").exists() and not report.interrupted:
         (out / "failures.json").unlink()
     if report.skipped or report.finished:
         report.table = gather_table(campaign, out)
         atomic_write_parquet(out / "table.parquet", report.table)
+    if report.interrupted:
+        raise SweepInterrupted(report)
     return report
 
 
@@ -132,6 +215,7 @@ def _run_all(todo: list[RunPoint], out, scheduler, n_workers, runner, progress, 
     from dask.distributed import as_completed
 
     client, cluster = _client(scheduler, n_workers)
+    futures = {}
     try:
         futures = {client.submit(runner, p.as_dict(), str(out / p.folder), key=f"run-{p.folder}",
                                  retries=1, pure=False): p for p in todo}
@@ -139,14 +223,23 @@ def _run_all(todo: list[RunPoint], out, scheduler, n_workers, runner, progress, 
         for future in as_completed(futures):
             point = futures[future]
             if future.status == "finished":
-                report.finished.append(point.folder)
+                reason = not_done(point, out / point.folder)
+                if reason is None:
+                    report.finished.append(point.folder)
+                else:
+                    report.failed[point.folder] = f"the run ended, but the point is not done: {reason}"
             else:
-                exc = future.exception()
-                report.failed[point.folder] = "".join(traceback.format_exception_only(type(exc), exc)).strip()
+                report.failed[point.folder] = _one_line(future.exception())
             bar.update(1)
             bar.set_postfix(done=len(report.finished), failed=len(report.failed))
         bar.close()
+    except KeyboardInterrupt:
+        report.interrupted = True
+        with contextlib.suppress(Exception):
+            client.cancel(list(futures))
     finally:
-        client.close()
+        with contextlib.suppress(Exception):
+            client.close()
         if cluster is not None:
-            cluster.close()
+            with contextlib.suppress(Exception):
+                cluster.close()

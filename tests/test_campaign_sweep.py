@@ -39,7 +39,7 @@ def test_parse_grid_points_and_defaults():
     assert (last.strain, last.seed, last.N) == (4.0, 3, 300)
     assert last.folder == "I0.05_C20_K0.0001_N300_seed3"
     assert len({p.folder for p in campaign.points}) == 5
-    assert with_settings(campaign, N=50).points[0].N == 50
+    assert with_settings(campaign, N=500).points[0].N == 500
     assert parse_campaign("[[grid]]\nI=[0.1]\nC=[0]\nK=[1e-3]").points[0].N == RUN_DEFAULTS["N"]
 
 
@@ -47,7 +47,13 @@ def test_parse_grid_points_and_defaults():
     ("[[grid]]\nI=[0.1]\nC=[0]", r"\[\[grid\]\] #1: missing K"),
     ("[run]\nNN=3\n[[grid]]\nI=[0.1]\nC=[0]\nK=[1e-3]", r"\[run\]: unknown key\(s\) \['NN'\]"),
     ("[[grid]]\nI=[0.1]\nC=['x']\nK=[1e-3]", r"C = 'x' is not a number"),
-    ("[[grid]]\nI=[-0.1]\nC=[0]\nK=[1e-3]", r"I = -0.1 is out of range; allowed: I > 0"),
+    ("[[grid]]\nI=[-0.1]\nC=[0]\nK=[1e-3]", r"point I-0.1_C0_K0.001_N2000_seed0: I = -0.1 is out of range; allowed: I in"),
+    # the spec's values pass the checks of `cohesive shear` (dem.run.RunInputs), not weaker ones of its own
+    ("[[grid]]\nI=[0.1]\nC=[0]\nK=[0.5]", r"K = 0.5 is out of range; allowed: K in \(0.0, 0.1\]"),
+    ("[run]\nN=50\n[[grid]]\nI=[0.1]\nC=[0]\nK=[1e-3]", r"N = 50 is out of range; allowed: an integer N >= 100"),
+    ("[run]\nseed=-2\n[[grid]]\nI=[0.1]\nC=[0]\nK=[1e-3]", r"seed = -2 is out of range"),
+    ("[[grid]]\nI=[5.0]\nC=[0]\nK=[1e-3]", r"I = 5.0 is out of range"),
+    ("allow_dirty = 1\n[[grid]]\nI=[0.1]\nC=[0]\nK=[1e-3]", r"allow_dirty = 1 is not allowed; allowed: true or false"),
     ("[run]\nN=2.5\n[[grid]]\nI=[0.1]\nC=[0]\nK=[1e-3]", r"N = 2.5 must be a whole number"),
     ("[run]\nN=100", r"the campaign has no points"),
     ("[[grid]\n", r"not valid TOML"),
@@ -77,7 +83,7 @@ def _fake_dem(fail_C=None):
         (folder / "calls").open("a").write("x")
         pd.DataFrame([{"I": point["I"], "C": point["C"], "K": point["K"], "mu": 0.3 + 0.01 * point["C"]}]).to_csv(
             folder / "table_row.csv", index=False)
-        (folder / "result.json").write_text(json.dumps({"inputs": {"strain": point["strain"]}}))
+        (folder / "result.json").write_text(json.dumps({"status": "steady", "inputs": point}))
         return str(folder)
     return runner
 

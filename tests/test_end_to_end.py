@@ -34,7 +34,7 @@ def test_tiny_campaign_end_to_end(tmp_path):
     report = sweep(campaign, runs, n_workers=2, progress=False)
     assert not report.failed and len(report.finished) == len(campaign.points) == 8
     resumed = json.loads((runs / first.folder / "result.json").read_text())
-    assert resumed["run"]["sessions"] == 2  # continued from its checkpoint, not restarted
+    assert [s["session"] for s in resumed["run"]["sessions"]] == [1, 2]  # continued, not restarted
 
     table = pd.read_parquet(runs / "table.parquet")
     assert len(table) == 8

@@ -1,14 +1,18 @@
 """`cohesive sweep SPEC --out DIR`: run a DEM campaign (a TOML spec) on Dask and gather its table.
 
 Finished runs are skipped and interrupted ones resume from their checkpoints, so the same command
-continues a campaign.  Results gather into DIR/table.parquet in the fitting schema.
+continues a campaign.  Results gather into DIR/table.parquet in the fitting schema.  Exit status: 0 when
+every point is done, 1 when a point failed (one line each on stderr, all in DIR/failures.json), 130 after
+Ctrl-C or SIGTERM, 2 for a bad argument or spec.
 """
 from __future__ import annotations
 
+import signal
 import sys
 from pathlib import Path
 
 from cohesive.campaign import load_campaign, with_settings
+from cohesive.preflight import check_scheduler, output_folder, require_clean_tree
 
 
 def register(subparsers):
@@ -20,12 +24,31 @@ def register(subparsers):
     p.add_argument("--N", type=int, help="override the number of grains of every point")
     p.add_argument("--strain", type=float, help="override the strain of every point")
     p.add_argument("--dry-run", action="store_true", help="list the points and their state, run nothing")
+    p.add_argument("--allow-dirty", action="store_true",
+                   help="run from a git tree with uncommitted changes (each run stores the diff); the spec "
+                        "may say allow_dirty = true instead")
     p.set_defaults(func=run)
 
 
-def run(args) -> int:
-    from cohesive.sweep import is_done, sweep
+def _dry_run(campaign, out):
+    from cohesive.sweep import not_done
     from dem.run import CHECKPOINT
+
+    for p in campaign.points:
+        folder = Path(out) / p.folder
+        reason = not_done(p, folder)
+        state = ("done" if reason is None else "resumes" if (folder / CHECKPOINT).exists() else "to run")
+        note = "" if reason in (None, "no result yet") else f"  ({reason})"
+        print(f"{p.folder:45s} strain {p.strain:g}  {state}{note}")
+    return 0
+
+
+def _raise_interrupt(signum, _frame):
+    raise KeyboardInterrupt(signal.Signals(signum).name)
+
+
+def run(args) -> int:
+    from cohesive.sweep import SweepInterrupted, sweep
 
     campaign = load_campaign(args.spec)
     overrides = {k: v for k, v in (("N", args.N), ("strain", args.strain)) if v is not None}
@@ -34,17 +57,26 @@ def run(args) -> int:
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers = {args.workers} is out of range; allowed: >= 1")
     if args.dry_run:
-        for p in campaign.points:
-            folder = Path(args.out) / p.folder
-            state = ("done" if is_done(p, folder) else
-                     "resumes" if (folder / CHECKPOINT).exists() else "to run")
-            print(f"{p.folder:45s} strain {p.strain:g}  {state}")
-        return 0
-    report = sweep(campaign, args.out, scheduler=args.scheduler, n_workers=args.workers)
+        return _dry_run(campaign, args.out)
+    require_clean_tree(args.allow_dirty or campaign.allow_dirty, exclude=[args.out])
+    if args.scheduler:
+        check_scheduler(args.scheduler)
+    previous = signal.signal(signal.SIGTERM, _raise_interrupt)
+    try:
+        with output_folder(args.out) as out:
+            report = sweep(campaign, out, scheduler=args.scheduler, n_workers=args.workers)
+    except SweepInterrupted as exc:
+        r = exc.report
+        print(f"cohesive sweep: interrupted; {len(r.finished)} run(s) finished in this sweep"
+              + (f" ({', '.join(r.finished)})" if r.finished else "")
+              + f", {len(r.unfinished)} not; run the same command to continue them", file=sys.stderr)
+        return 130
+    finally:
+        signal.signal(signal.SIGTERM, previous)
     print(f"{len(report.finished)} run(s) finished, {len(report.skipped)} already done, "
           f"{len(report.failed)} failed, in {report.wall_time_s:.0f} s")
     for folder, error in report.failed.items():
         print(f"failed: {folder}: {error}", file=sys.stderr)
     if report.table is not None:
-        print(f"table: {args.out}/table.parquet ({len(report.table)} rows)")
+        print(f"table: {Path(args.out) / 'table.parquet'} ({len(report.table)} rows)")
     return 1 if report.failed else 0
