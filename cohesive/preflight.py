@@ -1,7 +1,7 @@
 """Checks the commands make before any work starts, each failing with a one-line UsageError.
 
-- :func:`output_folder`: an ``--out`` folder that can be created and written, removed again (when this
-  command created it and left it empty) if the command fails;
+- :func:`output_folder`: an ``--out`` folder that can be created and written, removed again if the
+  command created it and then fails;
 - :func:`output_file`: an ``--out`` file whose folder exists and which is not itself a folder;
 - :func:`require_clean_tree`: the code runs from a committed git tree, unless ``--allow-dirty``;
 - :func:`check_scheduler`: a Dask scheduler address that answers.
@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import shutil
 import socket
 import tempfile
 from pathlib import Path
@@ -26,20 +27,24 @@ def _first_existing(path: Path) -> Path:
 
 
 def check_output_folder(path, option="--out") -> Path:
-    """Raise UsageError unless `path` is a folder, or can be created as one (nothing is created)."""
+    """Raise UsageError unless `path` is a writable folder or can be created as one (nothing is created)."""
     folder = Path(path)
     if folder.exists() and not folder.is_dir():
         raise UsageError(f"{option} {folder}: exists and is not a folder")
     ancestor = _first_existing(folder)
     if not ancestor.is_dir():
         raise UsageError(f"{option} {folder}: cannot be created, {ancestor} is a file")
+    if not os.access(ancestor, os.W_OK | os.X_OK):
+        raise UsageError(f"{option} {folder}: cannot write into {ancestor} (permission denied)")
     return folder
 
 
 @contextlib.contextmanager
-def output_folder(path, option="--out"):
-    """The folder `path`, created and checked writable; None stays None.  If the block fails, the folders
-    this call created are removed again where they are still empty."""
+def output_folder(path, option="--out", *, keep_partial=False):
+    """The folder `path`, created and checked writable by writing a probe file; None stays None.
+
+    If the block fails, a folder this call created is removed again: with everything written into it
+    meanwhile, or, with `keep_partial` (a campaign's runs), only where it is still empty."""
     if not path:
         yield None
         return
@@ -51,17 +56,21 @@ def output_folder(path, option="--out"):
         os.close(fd)
         os.unlink(probe)
     except OSError as exc:
-        _remove_empty(created)
+        _remove(created, keep_partial=True)
         raise UsageError(f"{option} {folder}: cannot write there ({exc.strerror})") from None
     try:
         yield folder
     except BaseException:
-        _remove_empty(created)
+        _remove(created, keep_partial=keep_partial)
         raise
 
 
-def _remove_empty(folders):
-    for folder in folders:  # innermost first
+def _remove(created, *, keep_partial):
+    """Remove the folders in `created` (innermost first), all of them this command's own."""
+    if created and not keep_partial:
+        shutil.rmtree(created[-1], ignore_errors=True)
+        return
+    for folder in created:
         try:
             folder.rmdir()
         except OSError:

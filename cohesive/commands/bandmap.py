@@ -12,6 +12,8 @@ import numpy as np
 
 from cohesive.cli import UsageError
 from cohesive.commands.predict import add_law_arguments, law_and_values, output_folder
+from cohesive.limits import check_numbers
+from cohesive.preflight import check_output_folder
 from continuum import banding_map
 from continuum.plots import plot_banding_map
 from rheology.provenance import atomic_write_json, provenance
@@ -44,7 +46,18 @@ def run(args) -> int:
     for name in ("n_I", "n_C"):
         if not 1 <= getattr(args, name) <= 2000:
             raise UsageError(f"--{name.replace('_', '-')} = {getattr(args, name)} is out of range; allowed: 1 to 2000")
-    out = output_folder(args.out)
+    check_numbers(0.0, args.K)
+    for option, value in (("--L", args.L), ("--l", args.l)):
+        if not (math.isfinite(value) and value > 0):
+            raise UsageError(f"{option} = {value} is out of range; allowed: {option} > 0")
+    if args.out:
+        check_output_folder(args.out)
+    with output_folder(args.out) as out:
+        return _map(args, law, values, out, (I_lo, I_hi), (C_lo, C_hi))
+
+
+def _map(args, law, values, out, I_range, C_range) -> int:
+    (I_lo, I_hi), (C_lo, C_hi) = I_range, C_range
     started = time.perf_counter()
     bmap = banding_map(law, np.geomspace(I_lo, I_hi, args.n_I), np.linspace(C_lo, C_hi, args.n_C), args.K,
                        args.l, args.L, values)

@@ -1,8 +1,6 @@
 """`cohesive compare TABLE [--out DIR]`: fit every law to a table, rank them, write the table and figures."""
 from __future__ import annotations
 
-from pathlib import Path
-
 from rheology.laws import LAWS
 
 
@@ -19,12 +17,12 @@ def register(subparsers):
 def run(args) -> int:
     import pandas as pd
 
+    from cohesive.preflight import check_output_folder, output_folder
     from rheology.compare import compare
-    from rheology.enhancement import fit_cohesion_slopes
-    from rheology.plots import plot_enhancement, plot_flow_curves, plot_residuals
-    from rheology.provenance import atomic_write_csv, atomic_write_json, provenance
     from rheology.table import load_table
 
+    if args.out:
+        check_output_folder(args.out)
     table = load_table(args.table)
     fits = {}
     frame = compare(table, args.laws, folds=args.folds, seed=args.seed, fits=fits)
@@ -33,8 +31,16 @@ def run(args) -> int:
     print(f"\nregimes split at I_1 = {frame.attrs['I_1']:.4g} (Macaulay fit); ranked by AIC")
     if not args.out:
         return 0
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    with output_folder(args.out) as out:
+        _write(args, out, table, frame, fits)
+    return 0
+
+
+def _write(args, out, table, frame, fits):
+    from rheology.enhancement import fit_cohesion_slopes
+    from rheology.plots import plot_enhancement, plot_flow_curves, plot_residuals
+    from rheology.provenance import atomic_write_csv, atomic_write_json, provenance
+
     atomic_write_csv(out / "comparison.csv", frame)
     atomic_write_json(out / "fits.json", {"table": str(args.table), "provenance": provenance(seed=args.seed),
                                           "fits": {k: v.to_dict() for k, v in fits.items()}})
@@ -50,4 +56,3 @@ def run(args) -> int:
         print(f"figure 1: b = {slope_fit.b:.4g} +/- {slope_fit.b_err or float('nan'):.2g}, "
               f"I_1 = {slope_fit.I_1:.4g} +/- {slope_fit.I_1_err or float('nan'):.2g}, R^2 = {slope_fit.r_squared:.4f}")
     print("wrote " + ", ".join(str(p) for p in written))
-    return 0

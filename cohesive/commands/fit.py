@@ -35,9 +35,17 @@ def register(subparsers):
 
 
 def run(args) -> int:
+    from cohesive.limits import check_law_values
+    from cohesive.preflight import output_file
+
+    fixed, initial = _assignments(args.fix, "--fix"), _assignments(args.initial, "--initial")
+    law = LAWS[args.law]
+    check_law_values(law, {k: v for k, v in fixed.items() if k in law.bounds}, option="--fix")
+    check_law_values(law, {k: v for k, v in initial.items() if k in law.bounds}, option="--initial")
+    if args.out:
+        output_file(args.out)
     table = load_table(args.table)
-    result = fit_law(table, args.law, fixed=_assignments(args.fix, "--fix"),
-                     initial=_assignments(args.initial, "--initial"))
+    result = fit_law(table, args.law, fixed=fixed, initial=initial)
     summary = result.to_dict()
     summary["table"] = str(args.table)
     if args.out:

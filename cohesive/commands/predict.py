@@ -15,6 +15,9 @@ from pathlib import Path
 import numpy as np
 
 from cohesive.cli import UsageError
+from cohesive.limits import check_law_values, check_mesh, check_numbers
+from cohesive.preflight import check_output_folder
+from cohesive.preflight import output_folder as _output_folder
 from continuum import (ConvergenceError, equal_area_stress, flow_curve_from_law, lever_rule_delta_v,
                        solve_steady, solve_transient)
 from continuum.flow_curve import DEFAULT_I_FLOOR
@@ -45,14 +48,8 @@ def add_law_arguments(parser):
 
 
 def output_folder(out):
-    """The --out folder, created if needed (None without --out); a file of that name is an error."""
-    if not out:
-        return None
-    out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise UsageError(f"--out {out}: exists and is not a folder")
-    out.mkdir(parents=True, exist_ok=True)
-    return out
+    """The --out folder (cohesive.preflight.output_folder): created, and removed again if the command fails."""
+    return _output_folder(out)
 
 
 def law_and_values(args):
@@ -71,11 +68,17 @@ def law_and_values(args):
         if law_name is not None and law_name != fit["law"]:
             raise UsageError(f"--law {law_name} disagrees with --params {args.params}, a fit of law {fit['law']!r}")
         law_name = fit["law"]
-        values.update({k: float(v) for k, v in fit["params"].items()})
+        try:
+            values.update({k: float(v) for k, v in fit["params"].items()})
+        except (TypeError, ValueError):
+            raise UsageError(f"--params {args.params}: the parameters must be numbers") from None
+        check_law_values(LAWS[law_name], {k: v for k, v in values.items()}, option=f"--params {args.params}:")
     if law_name is None:
         raise UsageError("give --law NAME or --params FIT.json")
-    values.update(dict(_assignment(item) for item in args.set or ()))
+    given = dict(_assignment(item) for item in args.set or ())
     law = LAWS[law_name]
+    check_law_values(law, given)
+    values.update(given)
     law.resolve(values)  # unknown names and missing extra inputs raise here, with the allowed names
     return law, values
 
@@ -111,7 +114,15 @@ def run(args) -> int:
         if not (math.isfinite(getattr(args, name)) and getattr(args, name) > 0):
             option = "--" + name.replace("_", "-")
             raise UsageError(f"{option} = {getattr(args, name)} is out of range; allowed: {option} > 0")
-    out = output_folder(args.out)
+    check_numbers(args.C, args.K)
+    check_mesh(args.L, args.l, args.elements)
+    if args.out:
+        check_output_folder(args.out)
+    with output_folder(args.out) as out:
+        return _predict(args, law, values, out)
+
+
+def _predict(args, law, values, out) -> int:
     flow = flow_curve_from_law(law, args.C, args.K, values, I_floor=args.I_floor)
     try:
         binodal, no_band = equal_area_stress(flow), "the flow curve is monotonic, no band can coexist"

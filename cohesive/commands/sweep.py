@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 
 from cohesive.campaign import load_campaign, with_settings
-from cohesive.preflight import check_scheduler, output_folder, require_clean_tree
+from cohesive.preflight import check_output_folder, check_scheduler, output_folder, require_clean_tree
 
 
 def register(subparsers):
@@ -58,12 +58,13 @@ def run(args) -> int:
         raise ValueError(f"--workers = {args.workers} is out of range; allowed: >= 1")
     if args.dry_run:
         return _dry_run(campaign, args.out)
+    check_output_folder(args.out)
     require_clean_tree(args.allow_dirty or campaign.allow_dirty, exclude=[args.out])
     if args.scheduler:
         check_scheduler(args.scheduler)
     previous = signal.signal(signal.SIGTERM, _raise_interrupt)
     try:
-        with output_folder(args.out) as out:
+        with output_folder(args.out, keep_partial=True) as out:
             report = sweep(campaign, out, scheduler=args.scheduler, n_workers=args.workers)
     except SweepInterrupted as exc:
         r = exc.report

@@ -10,13 +10,14 @@ from pathlib import Path
 
 from continuum.steady import DEFAULT_LENGTH
 
-DEFAULT_TABLE = Path(__file__).resolve().parents[2] / "data" / "dem" / "table.parquet"
+DEFAULT_NAME = "data/dem/table.parquet"  # how reports name the default table: never this machine's path
+DEFAULT_TABLE = Path(__file__).resolve().parents[2] / DEFAULT_NAME
 
 
 def register(subparsers):
     p = subparsers.add_parser("verify", help="fit, compare, predict banding and report (the main job)",
                               description=__doc__)
-    p.add_argument("table", nargs="?", default=str(DEFAULT_TABLE),
+    p.add_argument("table", nargs="?", default=None,
                    help="CSV or Parquet table (default: the shipped DEM dataset, data/dem/table.parquet)")
     p.add_argument("--out", default="out/verify", metavar="DIR", help="output folder (default out/verify)")
     p.add_argument("--length", type=float, default=DEFAULT_LENGTH,
@@ -29,12 +30,15 @@ def register(subparsers):
 def run(args) -> int:
     import pandas as pd
 
+    from cohesive.preflight import check_output_folder, output_folder
     from cohesive.verify import verify
     from rheology.table import load_table
 
-    table = load_table(args.table)
-    report = verify(table, args.out, source=str(args.table), laws=args.laws, folds=args.folds,
-                    length=args.length)
+    check_output_folder(args.out)
+    source = args.table or DEFAULT_NAME  # as given (relative), for report.md and fits.json
+    table = load_table(args.table or DEFAULT_TABLE)
+    with output_folder(args.out) as out:
+        report = verify(table, out, source=source, laws=args.laws, folds=args.folds, length=args.length)
     with pd.option_context("display.width", 200, "display.max_columns", 20, "display.precision", 4):
         print(report.comparison.to_string(index=False))
     if report.slope_fit is not None:
