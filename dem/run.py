@@ -53,7 +53,8 @@ from .params import ShearParams
 from .plane_shear import SERIAL_BELOW, advance, prepare
 from .profile import bin_momentum
 from .result import ShearResult
-from .run_folder import CHECKPOINT, check_new_run_folder, check_output_paths, claimed, write_output_set
+from .run_folder import (CHECKPOINT, check_new_run_folder, check_not_in_use, check_output_paths, claimed,
+                         write_output_set)
 from .session import open_session, past_sessions
 from .stop import RunInterrupted, StopOnSignal
 
@@ -388,6 +389,7 @@ def resume_shear(out, *, strain=None, checkpoint_every_s=180.0, on_sample=None, 
     if strain is not None:
         check_positive("strain", strain)
     check_nonnegative("checkpoint_every_s", checkpoint_every_s)
+    check_not_in_use(out)
     if not (Path(out) / CHECKPOINT).is_file():
         raise CheckpointError(f"checkpoint {Path(out) / CHECKPOINT} does not exist")
     check_output_paths(out)

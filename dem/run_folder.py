@@ -65,8 +65,31 @@ def differing_inputs(saved: dict, identity: dict) -> dict:
     return {k: (saved.get(k), v) for k, v in identity.items() if saved.get(k) != v}
 
 
+def check_not_in_use(folder, name=LOCK) -> None:
+    """Raise RunFolderError when a live process holds the lock of `folder` (nothing is created)."""
+    import fcntl
+
+    try:
+        fd = os.open(Path(folder) / name, os.O_RDWR)
+    except OSError:
+        return  # no lock file (or none we could open): nobody holds it
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        holder = FolderLock._read(fd)
+        if holder.get("pid") != os.getpid() or holder.get("host") != socket.gethostname():  # not our own
+            raise RunFolderError(f"{folder} is in use by another run ({_describe(holder)}); wait for it to end "
+                                 f"or choose another folder") from None
+    except OSError:
+        pass  # no locks on this file system: FolderLock.acquire judges by the pid
+    finally:
+        os.close(fd)
+
+
 def check_output_paths(folder) -> None:
-    """Every result file of a run can be replaced: none of their names is taken by a folder."""
+    """Nobody else runs in `folder`, and every result file of a run can be replaced there: none of their
+    names is taken by a folder."""
+    check_not_in_use(folder)
     for name in OUTPUTS + (CHECKPOINT,):
         path = Path(folder) / name
         if path.is_dir():
@@ -83,6 +106,7 @@ def check_new_run_folder(folder, identity: dict) -> None:
         return
     if not folder.is_dir():
         raise RunFolderError(f"{folder} exists and is not a folder; choose a new or empty folder")
+    check_not_in_use(folder)
     if (folder / CHECKPOINT).exists():
         raise RunFolderError(f"{folder} already holds a run ({CHECKPOINT}); resume it with --resume {folder} "
                              f"or choose another folder")
@@ -294,7 +318,8 @@ def write_output_set(folder, files: dict, *, remove=(), commit=RESULT) -> None:
         for name in (commit, *remove):
             (folder / name).unlink(missing_ok=True)
         for name in order:
-            os.replace(temporary.pop(name), folder / name)
+            os.replace(temporary[name], folder / name)
+            del temporary[name]
     finally:
         for tmp in temporary.values():
             with contextlib.suppress(OSError):

@@ -25,7 +25,7 @@ from rheology.provenance import atomic_write_text, source_tree
 
 def open_session(number: int, *, out=None, threads=1, exclude=()) -> dict:
     """The entry of session `number` (1 for the start); writes its diff into `out` when the tree is dirty."""
-    tree = source_tree(exclude=(*([out] if out is not None else []), *exclude))
+    tree = source_tree(exclude=(*([out] if out is not None else []), *exclude), with_diff=out is not None)
     entry = {"session": int(number), "commit": tree.commit, "dirty": tree.dirty, "diff": None,
              "version": rheology.__version__, "host": socket.gethostname(), "threads": int(threads),
              "started": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),

@@ -108,7 +108,7 @@ def _check(args):
     """Every argument checked before any work: returns (folder, inputs or None for a resume)."""
     from dem.run import RunInputs, check_sampling, engine_params
     from dem.checkpoint import load_checkpoint
-    from dem.run_folder import CHECKPOINT, check_new_run_folder
+    from dem.run_folder import CHECKPOINT, check_new_run_folder, check_not_in_use
     from rheology.domain import check_nonnegative, check_positive
 
     check_nonnegative("--checkpoint-every", args.checkpoint_every)
@@ -123,6 +123,7 @@ def _check(args):
             raise UsageError(f"--resume takes its inputs from the checkpoint; drop {given or ['--out']}")
         if args.strain is not None:
             check_positive("--strain", args.strain)
+        check_not_in_use(args.resume)
         load_checkpoint(Path(args.resume) / CHECKPOINT)  # a missing or broken checkpoint is an argument error
         return args.resume, None
     missing = [f"--{name}" for name in ("I", "C", "K") if getattr(args, name) is None]
