@@ -1,0 +1,130 @@
+"""A sweep counts a point done only when it is: aborted, corrupt and partial points are retried and reported,
+never counted as finished (cohesive.sweep.not_done), and Ctrl-C stops the workers and says what finished."""
+import json
+import os
+import signal
+import time
+from pathlib import Path
+
+import pytest
+
+from cohesive.campaign import parse_campaign
+from cohesive.cli import main
+from cohesive.sweep import SweepInterrupted, not_done, sweep
+
+from test_campaign_sweep import _fake_dem
+
+# the reproduction of issue 12: once "2 run(s) finished, 0 failed", exit 0
+ABORTING = """
+[run]
+N = 100
+strain = 2
+
+[[points]]
+I = 0.1
+C = 1e300
+K = 1e-3
+
+[[points]]
+I = 0.01
+C = 2
+K = 1e-3
+"""
+
+
+def test_an_aborted_point_is_retried_reported_and_never_counted_as_finished(tmp_path, capfd):
+    spec, out = tmp_path / "ab.toml", tmp_path / "camp"
+    spec.write_text(ABORTING)
+    assert main(["sweep", str(spec), "--out", str(out), "--workers", "1", "--allow-dirty"]) == 1
+    captured = capfd.readouterr()  # at file-descriptor level: the Dask workers' output too
+    assert "1 run(s) finished, 0 already done, 1 failed" in captured.out
+    aborted = "I0.1_C1e+300_K0.001_N100_seed0"
+    failures = [line for line in captured.err.splitlines() if line.startswith("failed: ")]
+    assert failures == [line for line in captured.err.splitlines() if aborted in line]
+    assert len(failures) == 1 and "RunAborted: the state became NaN/inf" in failures[0]
+    assert "Traceback" not in captured.err and "Compute Failed" not in captured.err
+    assert "RunAborted" in json.loads((out / "failures.json").read_text())[aborted]
+    point = parse_campaign(ABORTING).points[0]
+    assert not_done(point, out / aborted).startswith("the run aborted: the state became NaN/inf")
+    assert main(["sweep", str(spec), "--out", str(out), "--dry-run"]) == 0
+    assert f"{aborted:45s} strain 2  to run  (the run aborted" in capfd.readouterr().out
+    # a later sweep retries it, rather than skipping it as done
+    assert main(["sweep", str(spec), "--out", str(out), "--workers", "1", "--allow-dirty"]) == 1
+    assert "0 run(s) finished, 1 already done, 1 failed" in capfd.readouterr().out
+
+
+def _done_folder(tmp_path, **changes):
+    point = parse_campaign("[run]\nN=300\n[[grid]]\nI=[0.1]\nC=[0]\nK=[1e-3]").points[0]
+    folder = tmp_path / point.folder
+    _fake_dem()(point.as_dict(), str(folder))
+    assert not_done(point, folder) is None
+    record = json.loads((folder / "result.json").read_text())
+    record.update(changes)
+    (folder / "result.json").write_text(json.dumps(record))
+    return point, folder
+
+
+@pytest.mark.parametrize("damage, reason", [
+    (lambda f: (f / "table_row.csv").write_text('I,C\n"x'), "table_row.csv cannot be read"),
+    (lambda f: (f / "table_row.csv").unlink(), "table_row.csv is missing"),
+    (lambda f: (f / "table_row.csv").write_text("I,C,K,mu\n0.1,0,0.001,0.3\n0.1,0,0.001,0.3\n"), "holds 2 rows"),
+    (lambda f: (f / "table_row.csv").write_text("I,C,K,mu\n-0.1,0,0.001,0.3\n"), "table_row.csv: column 'I'"),
+    (lambda f: (f / "result.json").write_text('{"status": "steady", "inp'), "result.json cannot be read"),
+    (lambda f: (f / "result.json").write_text('{"status": "running", "inputs": {}}'), "status 'running'"),
+])
+def test_corrupt_or_partial_points_are_not_done(tmp_path, damage, reason):
+    point, folder = _done_folder(tmp_path)
+    damage(folder)
+    assert reason in not_done(point, folder)
+
+
+def test_a_result_of_other_inputs_or_a_shorter_run_is_not_done(tmp_path):
+    point, folder = _done_folder(tmp_path)
+    record = json.loads((folder / "result.json").read_text())
+    (folder / "result.json").write_text(json.dumps(dict(record, inputs=dict(record["inputs"], e=0.9))))
+    assert "other inputs (e = 0.9, the spec asks 0.5)" in not_done(point, folder)
+    (folder / "result.json").write_text(json.dumps(dict(record, inputs=dict(record["inputs"], strain=1.0))))
+    assert "run to strain 1.0, the spec asks 10" in not_done(point, folder)
+
+
+def test_a_corrupt_row_is_run_again_and_a_runner_that_leaves_none_fails(tmp_path):
+    campaign = parse_campaign("[run]\nN=300\n[[grid]]\nI=[0.1]\nC=[0, 1]\nK=[1e-3]")
+    assert len(sweep(campaign, tmp_path, runner=_fake_dem(), n_workers=1, progress=False).finished) == 2
+    first = tmp_path / campaign.points[0].folder
+    (first / "table_row.csv").write_text('I,C\n"x')  # once: exit 0, one row fewer in the table
+    report = sweep(campaign, tmp_path, runner=_fake_dem(), n_workers=1, progress=False)
+    assert report.finished == [first.name] and (first / "calls").read_text() == "xx"
+    assert len(report.table) == 2
+
+    def rowless(point, folder):
+        _fake_dem()(point, folder)
+        Path(folder, "table_row.csv").unlink()
+        return folder
+
+    longer = parse_campaign("[run]\nN=300\nstrain=20\n[[grid]]\nI=[0.1]\nC=[0]\nK=[1e-3]")
+    report = sweep(longer, tmp_path, runner=rowless, n_workers=1, progress=False)
+    assert "the run ended, but the point is not done" in report.failed[first.name]
+    assert "table_row.csv is missing" in report.failed[first.name]
+
+
+def test_ctrl_c_stops_the_workers_and_says_which_points_finished(tmp_path):
+    campaign = parse_campaign("[run]\nN=300\n[[grid]]\nI=[0.1]\nC=[0, 1]\nK=[1e-3]")
+    fake, parent = _fake_dem(), os.getpid()
+    done_first = tmp_path / campaign.points[0].folder / "table_row.csv"
+
+    def runner(point, folder):
+        if point["C"] == 1.0:  # wait until the other point is done, then press Ctrl-C in the sweep
+            while not done_first.exists():
+                time.sleep(0.05)
+            os.kill(parent, signal.SIGINT)
+            time.sleep(600)  # still running when the workers are stopped
+        return fake(point, folder)
+
+    with pytest.raises(SweepInterrupted) as info:
+        sweep(campaign, tmp_path, runner=runner, n_workers=2, progress=False)
+    report = info.value.report
+    assert report.interrupted and report.finished == [campaign.points[0].folder]
+    assert report.unfinished == [campaign.points[1].folder]
+    record = json.loads((tmp_path / "sweep.json").read_text())
+    assert record["interrupted"] and record["finished"] == report.finished
+    assert not (tmp_path / "sweep.lock").exists()
