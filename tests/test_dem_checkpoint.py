@@ -112,3 +112,44 @@ def test_resuming_with_other_parameters_is_refused(tmp_path):
     with pytest.raises(checkpoint.CheckpointError, match=r"another run; I: checkpoint 0.1, requested 0.2"):
         checkpoint.check_compatible(tmp_path / "c.npz", PARAMS, {**PARAMS, "I": 0.2})
     checkpoint.check_compatible(tmp_path / "c.npz", PARAMS, dict(PARAMS))
+
+
+def _rewrite(path, **members):
+    """The checkpoint at `path` with some members replaced, and a header that agrees with them: a file that
+    passes the CRC and header checks but holds a state no kernel may see."""
+    with np.load(path) as archive:
+        arrays = {name: archive[name] for name in archive.files}
+    header = json.loads(str(arrays.pop("header")))
+    arrays.update(members)
+    header["members"] = {name: [a.dtype.str, list(a.shape)] for name, a in arrays.items()}
+    np.savez(path, header=np.array(json.dumps(header)), **arrays)
+
+
+@pytest.mark.parametrize("members, match", [
+    ({"state/pair_j": np.array([3, 4, 30], dtype=np.int32)}, r"pair_j holds grain 30; allowed: 0 to N - 1 = 29"),
+    ({"state/pair_i": np.array([0, 1, -2], dtype=np.int32)}, r"pair_i holds grain -2"),
+    ({"state/pair_i": np.array([0, 4, 2], dtype=np.int32)}, r"pair_i is not below pair_j|not sorted"),
+    ({"state/gear_pos": np.full((30, 5, 2), np.nan)}, r"gear_pos holds a non-finite value"),
+    ({"state/gear_rot": np.zeros((29, 5))}, r"gear_rot has shape \[29, 5\]; expected \[30, 5\]"),
+    ({"state/pair_first": np.zeros(31, dtype=np.int64)}, r"pair_first\[1\] = 0 is inconsistent"),
+    ({"state/partner_pairs": np.array([0, 1, 7], dtype=np.int64)}, r"partner_pairs holds a pair outside"),
+    ({"state/height": np.array(-1.0)}, r"height = -1 is out of range"),
+    ({"state/pair_touching": np.array([1, 0, 7], dtype=np.uint8)}, r"pair_touching holds values other than"),
+])
+def test_a_crafted_checkpoint_is_refused_naming_the_field(tmp_path, members, match):
+    path = tmp_path / "c.npz"
+    save(path, a_state())
+    checkpoint.load_checkpoint(path)  # the original is fine
+    _rewrite(path, **members)
+    with pytest.raises(checkpoint.CheckpointError, match=r"holds an invalid state: .*" + match):
+        checkpoint.load_checkpoint(path)
+
+
+def test_accumulators_that_disagree_with_the_progress_are_refused(tmp_path):
+    from dem import run
+
+    inputs = run.RunInputs(I=0.1, C=0.5, K=1e-3, N=120, strain=0.1, seed=3, sample_strain=0.02)
+    run.ShearRun.start(inputs, out=tmp_path).run(max_samples=3)
+    _rewrite(tmp_path / "checkpoint.npz", **{"acc/P": np.zeros(2)})
+    with pytest.raises(checkpoint.CheckpointError, match=r"inconsistent: accumulator P has shape \[2\], expected \[3\]"):
+        run.ShearRun.resume(tmp_path)
