@@ -1,5 +1,8 @@
-"""Write PROVENANCE.md for a campaign folder: the spec, the command, and for every run its version,
-commit, seed, threads, steps and wall time, read from the runs' own result.json files.
+"""Write PROVENANCE.md for a campaign folder: the spec, the command, and for every run its version, every
+commit it ran on (one per session: the start and each resumption, marked dirty with the stored diff where
+the tree had uncommitted changes), seed, threads, steps and wall time, read from the runs' own result.json
+files; and the totals: wall time, core-hours (sum over sessions of wall time x threads) and particle-steps
+(N x steps).
 
     python scripts/dataset_provenance.py data/dem
 """
@@ -13,6 +16,43 @@ from cohesive.campaign import load_campaign
 from rheology.provenance import atomic_write_text
 
 
+def sessions_of(record) -> list:
+    """The run's sessions as dicts; results written before sessions were recorded hold only their count,
+    and give one entry with the commit, threads and wall time of their provenance."""
+    run, prov = record.get("run", {}), record.get("provenance", {})
+    sessions = run.get("sessions")
+    if isinstance(sessions, list):
+        return sessions
+    return [{"session": f"1-{sessions}" if sessions else "?", "commit": prov.get("git_commit"),
+             "dirty": prov.get("git_dirty"), "diff": None, "threads": prov.get("threads"),
+             "wall_time_s": run.get("wall_time_s"), "steps": run.get("steps"), "legacy": True}]
+
+
+def commits_text(sessions) -> str:
+    """'4eeca42e62 (sessions 1-2), 91b5c51118 (dirty: session-3.diff)': each commit once, in order."""
+    seen = {}
+    for s in sessions:
+        key = (str(s.get("commit"))[:10], bool(s.get("dirty")))
+        seen.setdefault(key, []).append(s)
+    parts = []
+    for (commit, dirty), group in seen.items():
+        notes = []
+        if group[0].get("legacy"):
+            notes.append(f"sessions {group[0]['session']}, the last one's commit")
+        else:
+            notes.append("session " + ", ".join(str(s["session"]) for s in group))
+        if dirty:
+            diffs = [s["diff"] for s in group if s.get("diff")]
+            notes.append("dirty" + (": " + ", ".join(diffs) if diffs else ""))
+        parts.append(f"{commit} ({'; '.join(notes)})")
+    return ", ".join(parts)
+
+
+def core_hours(sessions) -> float:
+    """Sum over the sessions of wall time x threads, in hours (a session with unknown threads counts 1)."""
+    return sum((s.get("wall_time_s") or 0.0) * (s.get("threads") or 1) for s in sessions) / 3600
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("folder")
@@ -20,19 +60,26 @@ def main(argv=None):
     folder = Path(args.folder)
     spec = folder / "campaign.toml"
     campaign = load_campaign(spec)
-    rows, missing = [], []
+    rows, missing, aborted = [], [], []
+    wall = hours = particle_steps = 0.0
     for point in campaign.points:
         result = folder / point.folder / "result.json"
         if not result.exists():
             missing.append(point.folder)
             continue
         r = json.loads(result.read_text())
-        p, run = r["provenance"], r["run"]
-        rows.append(f"| {point.folder} | {p.get('version')} | {str(p.get('git_commit'))[:10]}{' (dirty)' if p.get('git_dirty') else ''} | "
-                    f"{r['inputs']['seed']} | {p.get('threads')} | {run['steps']} | {run['wall_time_s']:.0f} | "
-                    f"{run['sessions']} | {r['steady_window']['steady']} |")
-    total = sum(json.loads((folder / f / "result.json").read_text())["run"]["wall_time_s"]
-                for f in (p.folder for p in campaign.points) if (folder / f / "result.json").exists())
+        if r.get("status") == "aborted":
+            aborted.append(f"{point.folder} ({r.get('reason', 'no reason given')})")
+            continue
+        p, run, sessions = r["provenance"], r["run"], sessions_of(r)
+        threads = sorted({s.get("threads") for s in sessions if s.get("threads") is not None}) or [p.get("threads")]
+        wall += run["wall_time_s"]
+        hours += core_hours(sessions)
+        particle_steps += r["inputs"]["N"] * run["steps"]
+        rows.append(f"| {point.folder} | {p.get('version')} | {commits_text(sessions)} | {r['inputs']['seed']} | "
+                    f"{', '.join(map(str, threads))} | {run['steps']} | {run['wall_time_s']:.0f} | "
+                    f"{core_hours(sessions):.3f} | {len(sessions) if isinstance(run.get('sessions'), list) else run.get('sessions')} | "
+                    f"{r['steady_window']['steady']} |")
     text = "\n".join([
         f"# Provenance of {folder}",
         "",
@@ -43,16 +90,20 @@ def main(argv=None):
         f"from the spec `{spec.name}` (reproduced below), and gathered into `table.parquet` (the fitting",
         "schema of `rheology.table`; rows of runs without a steady window carry `steady = False`). Each run's",
         "folder holds its `result.json` (inputs, derived parameters, averages with errors, steady window,",
-        "provenance), `timeseries.parquet`, `profile.parquet` and `table_row.csv`.",
+        "provenance, and its sessions: the commit, threads, wall time and steps of the start and of each",
+        "resumption), `timeseries.parquet`, `profile.parquet` and `table_row.csv`; a session run from a tree",
+        "with uncommitted changes left its diff there as `session-<n>.diff`.",
         "",
-        f"{len(rows)} of {len(campaign.points)} runs finished; total wall time {total / 3600:.2f} h "
-        "(one core per run).",
+        f"{len(rows)} of {len(campaign.points)} runs finished; total wall time {wall / 3600:.2f} h, "
+        f"{hours:.2f} core-hours (wall time x threads, over every session), {particle_steps:.4g} particle-steps "
+        "(N x steps).",
         "",
-        "| run | version | commit | seed | threads | steps | wall time (s) | sessions | steady |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| run | version | commits (sessions) | seed | threads | steps | wall time (s) | core-hours | sessions | steady |",
+        "|---|---|---|---|---|---|---|---|---|---|",
         *rows,
         "",
         *([f"Not finished yet: {', '.join(missing)}.", ""] if missing else []),
+        *([f"Aborted: {'; '.join(aborted)}.", ""] if aborted else []),
         "## Spec",
         "",
         "```toml",
