@@ -71,6 +71,8 @@ CASES = [
     # cohesive verify
     (["verify", "missing.parquet", "--out", "v"], "table file not found"),
     (["verify", "t.csv", "--out", "A_FILE"], "exists and is not a folder"),
+    (["verify", "t.csv", "--out", "v", "--laws", "bogus"], "unknown law 'bogus'"),  # once left an empty v/
+    (["verify", "t.csv", "--out", "v/deeper", "--folds", "1"], "folds = 1 is out of range"),
 ]
 
 
@@ -114,3 +116,18 @@ def test_bad_arguments_give_one_line_status_2_and_leave_nothing(workplace, capsy
     assert message in err, err
     assert err.count("\n") == 1 and err.endswith("\n"), err
     assert _tree(workplace) == before
+
+
+def test_verify_names_the_default_table_as_given_not_by_this_machines_path(workplace, monkeypatch):
+    import cohesive.verify
+
+    seen = {}
+
+    def fake_verify(table, out, *, source, **kwargs):
+        seen["source"], seen["rows"] = source, len(table)
+        raise ValueError("stop here")
+
+    monkeypatch.setattr(cohesive.verify, "verify", fake_verify)
+    assert _main(["verify", "--out", "v"]) == 2
+    assert seen["source"] == "data/dem/table.parquet" and seen["rows"] > 0  # the shipped table, named relatively
+    assert not (workplace / "v").exists()  # and the failed verify left no empty folder
