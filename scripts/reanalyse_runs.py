@@ -25,7 +25,7 @@ def main(argv=None):
     for point in campaign.points:
         run = folder / point.folder
         if is_done(point, run) and (run / CHECKPOINT).exists():
-            result = resume_shear(run)
+            result = resume_shear(run, exclude=(folder,))  # the campaign's own files are not a dirty tree
             print(f"{point.folder}: mu = {result.averages['mu'].mean:.4f} +- {result.averages['mu'].error:.4f}, "
                   f"steady = {result.steady}")
     table = gather_table(campaign, folder)
