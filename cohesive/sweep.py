@@ -120,6 +120,7 @@ class SweepReport:
     table: pd.DataFrame | None = None
     wall_time_s: float = 0.0
     interrupted: bool = False
+    stopped_by: str = ""  # after an interrupt: "SIGINT" (Ctrl-C) or "SIGTERM"
     unfinished: list = field(default_factory=list)  # after an interrupt: the points not done
 
 
@@ -196,7 +197,7 @@ def _sweep(campaign, out, scheduler, n_workers, runner, progress):
     atomic_write_json(out / "sweep.json", {
         "source": campaign.source, "points": [p.as_dict() | {"folder": p.folder} for p in campaign.points],
         "skipped": report.skipped, "finished": report.finished, "failed": report.failed,
-        "interrupted": report.interrupted, "unfinished": report.unfinished,
+        "interrupted": report.interrupted, "stopped_by": report.stopped_by, "unfinished": report.unfinished,
         "wall_time_s": report.wall_time_s, "provenance": provenance(),
     })
     if report.failed:
@@ -233,8 +234,8 @@ def _run_all(todo: list[RunPoint], out, scheduler, n_workers, runner, progress, 
             bar.update(1)
             bar.set_postfix(done=len(report.finished), failed=len(report.failed))
         bar.close()
-    except KeyboardInterrupt:
-        report.interrupted = True
+    except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM turned into one by the command line
+        report.interrupted, report.stopped_by = True, "SIGTERM" if "SIGTERM" in str(exc) else "SIGINT"
         with contextlib.suppress(Exception):
             client.cancel(list(futures))
     finally:

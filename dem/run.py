@@ -342,6 +342,7 @@ def _finish(run, checkpoint_every_s, on_sample, stop=None):
         run.run(checkpoint_every_s=checkpoint_every_s, on_sample=on_sample, stop=stop)
     except RunAborted as exc:
         if run.out is not None:
+            run._update_session()
             record = {"status": "aborted", "reason": str(exc), "inputs": dataclasses.asdict(run.inputs),
                       "run": {"samples": run.progress["samples"], "steps": run.state.step,
                               "sessions": run.progress["sessions"]},

@@ -128,3 +128,22 @@ def test_ctrl_c_stops_the_workers_and_says_which_points_finished(tmp_path):
     record = json.loads((tmp_path / "sweep.json").read_text())
     assert record["interrupted"] and record["finished"] == report.finished
     assert not (tmp_path / "sweep.lock").exists()
+
+
+@pytest.mark.parametrize("stopped_by, status", [("SIGINT", 130), ("SIGTERM", 143)])
+def test_the_command_line_says_which_points_finished_when_interrupted(tmp_path, monkeypatch, capsys,
+                                                                      stopped_by, status):
+    import cohesive.sweep
+    from cohesive.sweep import SweepReport
+
+    def interrupted(campaign, out, **kwargs):
+        raise SweepInterrupted(SweepReport(finished=["I0.1_C0"], unfinished=["I0.1_C1"], interrupted=True,
+                                           stopped_by=stopped_by))
+
+    monkeypatch.setattr(cohesive.sweep, "sweep", interrupted)
+    spec = tmp_path / "spec.toml"
+    spec.write_text("[run]\nN=300\n[[grid]]\nI=[0.1]\nC=[0, 1]\nK=[1e-3]\n")
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "c"), "--allow-dirty"]) == status
+    err = capsys.readouterr().err
+    assert err == ("cohesive sweep: interrupted; 1 run(s) finished in this sweep (I0.1_C0), 1 not; run the same "
+                   "command to continue them\n")

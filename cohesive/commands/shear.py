@@ -14,6 +14,7 @@ import math
 import shlex
 import signal
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -144,7 +145,8 @@ def _again(args, folder):
     if (Path(folder) / "checkpoint.npz").is_file():
         return ("resume with: cohesive shear --resume " + shlex.quote(str(folder))
                 + (" --allow-dirty" if args.allow_dirty else ""))
-    return "nothing was saved; start again with: cohesive " + shlex.join(getattr(args, "argv", None) or ["shear", "..."])
+    argv = getattr(args, "argv", None) or ["shear", "..."]
+    return "nothing was saved; start again with: cohesive " + shlex.join(argv)
 
 
 def run(args) -> int:
@@ -156,7 +158,9 @@ def run(args) -> int:
         import numba
         numba.set_num_threads(args.threads)
     bar = ProgressBar(args.progress)
-    previous = signal.signal(signal.SIGTERM, _raise_interrupt)  # the run itself stops at a sample boundary
+    main_thread = threading.current_thread() is threading.main_thread()
+    if main_thread:  # SIGTERM outside the run loop (which stops at a sample boundary) as a KeyboardInterrupt
+        previous = signal.signal(signal.SIGTERM, _raise_interrupt)
     try:
         if inputs is None:
             result = resume_shear(folder, strain=args.strain, checkpoint_every_s=args.checkpoint_every,
@@ -174,12 +178,13 @@ def run(args) -> int:
         bar.close()
         print(f"cohesive shear: {exc}; {_again(args, folder)}", file=sys.stderr)
         return exc.exit_status
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
         bar.close()
         print(f"cohesive shear: interrupted; {_again(args, folder)}", file=sys.stderr)
-        return 130
+        return 143 if "SIGTERM" in str(exc) else 130
     finally:
         bar.close()
-        signal.signal(signal.SIGTERM, previous)
+        if main_thread:
+            signal.signal(signal.SIGTERM, previous)
     print(_summary(result, folder))
     return 0

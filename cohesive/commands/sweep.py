@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import signal
 import sys
+import threading
 from pathlib import Path
 
 from cohesive.campaign import load_campaign, with_settings
@@ -62,7 +63,9 @@ def run(args) -> int:
     require_clean_tree(args.allow_dirty or campaign.allow_dirty, exclude=[args.out])
     if args.scheduler:
         check_scheduler(args.scheduler)
-    previous = signal.signal(signal.SIGTERM, _raise_interrupt)
+    main_thread = threading.current_thread() is threading.main_thread()
+    if main_thread:  # SIGTERM (a batch system's walltime) stops the sweep like Ctrl-C
+        previous = signal.signal(signal.SIGTERM, _raise_interrupt)
     try:
         with output_folder(args.out, keep_partial=True) as out:
             report = sweep(campaign, out, scheduler=args.scheduler, n_workers=args.workers)
@@ -71,9 +74,10 @@ def run(args) -> int:
         print(f"cohesive sweep: interrupted; {len(r.finished)} run(s) finished in this sweep"
               + (f" ({', '.join(r.finished)})" if r.finished else "")
               + f", {len(r.unfinished)} not; run the same command to continue them", file=sys.stderr)
-        return 130
+        return 143 if r.stopped_by == "SIGTERM" else 130
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        if main_thread:
+            signal.signal(signal.SIGTERM, previous)
     print(f"{len(report.finished)} run(s) finished, {len(report.skipped)} already done, "
           f"{len(report.failed)} failed, in {report.wall_time_s:.0f} s")
     for folder, error in report.failed.items():
