@@ -157,31 +157,67 @@ class FolderLock:
         self.record = {"host": socket.gethostname(), "pid": os.getpid(),
                        "started": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")}
 
-    def _open(self):
+    def _flock(self, fd) -> bool:
+        """Take the kernel lock on `fd`: True, or False where the file system has none; busy: RunFolderError."""
+        import fcntl
+
         try:
-            return os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = self._read(fd)
+            os.close(fd)
+            raise RunFolderError(f"{self.folder} is in use by another run ({_describe(holder)}); wait for it "
+                                 f"to end or choose another folder") from None
+        except OSError as exc:
+            if exc.errno not in (errno.ENOLCK, errno.EOPNOTSUPP, errno.ENOSYS, errno.EINVAL):
+                os.close(fd)
+                raise
+            return False  # no locks on this file system: the holder is judged by its pid
+        return True
+
+    def _create(self):
+        """Make the lock file appear whole: written and locked under a temporary name, then linked into
+        place (which fails if another process made one meanwhile: None)."""
+        try:
+            fd, tmp = tempfile.mkstemp(prefix=f".{self.path.name}.", suffix=".tmp", dir=self.folder)
         except OSError as exc:
             raise RunFolderError(f"cannot write into {self.folder} ({exc.strerror}); choose a writable folder") \
                 from None
+        try:
+            self._flock(fd)
+            self.fd = fd
+            self._write()
+            try:
+                os.link(tmp, self.path)
+            except FileExistsError:
+                self.fd = None
+                os.close(fd)
+                return None
+            except OSError:  # no hard links here: create it in place (a moment without content)
+                self.fd = None
+                os.close(fd)
+                fd = os.open(self.path, os.O_RDWR | os.O_CREAT | os.O_EXCL, 0o644)
+                self._flock(fd)
+                self.fd = fd
+                self._write()
+            return self
+        except FileExistsError:
+            return None
+        finally:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
 
     def acquire(self):
-        import fcntl
-
         for _attempt in range(10):
-            fd = self._open()
-            kernel_lock = True
             try:
-                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except BlockingIOError:
-                holder = self._read(fd)
-                os.close(fd)
-                raise RunFolderError(f"{self.folder} is in use by another run ({_describe(holder)}); wait for it "
-                                     f"to end or choose another folder") from None
+                fd = os.open(self.path, os.O_RDWR)
+            except FileNotFoundError:
+                if self._create() is not None:
+                    return self
+                continue
             except OSError as exc:
-                if exc.errno not in (errno.ENOLCK, errno.EOPNOTSUPP, errno.ENOSYS, errno.EINVAL):
-                    os.close(fd)
-                    raise
-                kernel_lock = False  # no locks on this file system: judge the holder by its pid
+                raise RunFolderError(f"cannot open {self.path} ({exc.strerror})") from None
+            kernel_lock = self._flock(fd)
             try:
                 same = os.stat(self.path).st_ino == os.fstat(fd).st_ino
             except FileNotFoundError:
