@@ -1,8 +1,8 @@
 """A run's output folder: claimed by one run at a time, refused when it holds something else, and its result
 files replaced as one set.
 
-- **The lock.**  A run holds ``run.lock`` (JSON: host, pid, start time) with an exclusive ``flock`` for as
-  long as it runs.  The kernel drops the flock when the process ends, however it ends (SIGKILL included),
+- **The lock.**  A run holds ``run.lock`` (JSON: host, pid, start time; it appears whole, linked into place
+  once written and locked) with an exclusive ``flock`` for as long as it runs.  The kernel drops the flock when the process ends, however it ends (SIGKILL included),
   so a lock file nobody holds is stale: the next run takes it over and says so (a logger warning).  Where
   the file system has no locks (some NFS mounts) the pid is checked instead on the same host; a lock of
   another host is then refused with the command that clears it.
