@@ -38,8 +38,9 @@ def test_kill_and_resume_from_the_command_line(tmp_path, capsys):
     if process.returncode != -signal.SIGKILL:
         pytest.skip(f"the run ended before it could be killed (status {process.returncode})")
     assert not (killed / "result.json").exists()
+    assert (killed / "run.lock").exists()  # left behind by the killed run, held by nobody: taken over
     assert main(["shear", "--resume", str(killed), "--no-progress", "--allow-dirty"]) == 0
-    assert "wrote" in capsys.readouterr().out
+    assert "wrote" in capsys.readouterr().out and not (killed / "run.lock").exists()
     assert main(["shear", *ARGS, "--out", str(whole), "--no-progress"]) == 0
     a = pd.read_parquet(killed / "timeseries.parquet")
     b = pd.read_parquet(whole / "timeseries.parquet")
