@@ -28,10 +28,10 @@ import numpy as np
 import pandas as pd
 
 from rheology.numbers import cohesion_energy_number, dimensionless_numbers
-from rheology.provenance import (atomic_write_bytes, atomic_write_csv, atomic_write_json, atomic_write_parquet,
-                                 provenance)
+from rheology.provenance import csv_text, json_text, parquet_bytes, provenance
 
 from .profile import Homogeneity, window_profile
+from .run_folder import write_output_set
 from .shear_bands import Banding, banding, group_sums
 from .steady import block_mean, ratio_mean, steady_window
 
@@ -233,16 +233,15 @@ class ShearResult:
         return "\n".join(lines)
 
     def write(self, out):
-        """The run's result files in folder `out`, each atomically, result.json last."""
-        out = Path(out)
-        atomic_write_parquet(out / "timeseries.parquet", self.timeseries)
-        atomic_write_parquet(out / "profile.parquet", self.profile)
+        """The run's result files in folder `out`, replaced as one set with result.json last
+        (dem.run_folder.write_output_set): a reader never sees a mix."""
+        files = {"timeseries.parquet": parquet_bytes(self.timeseries), "profile.parquet": parquet_bytes(self.profile)}
         if self.banding is not None:
-            atomic_write_parquet(out / "banding.parquet", self.banding.track)
+            files["banding.parquet"] = parquet_bytes(self.banding.track)
         if self.bins is not None:
-            atomic_write_bytes(out / BINS, self.bins.to_bytes())
-        atomic_write_csv(out / "table_row.csv", self.table_row())
-        atomic_write_json(out / "result.json", self.to_dict())
+            files[BINS] = self.bins.to_bytes()
+        files.update({"table_row.csv": csv_text(self.table_row()), "result.json": json_text(self.to_dict())})
+        write_output_set(Path(out), files)
 
 
 def _finite_or_none(record):
@@ -279,6 +278,10 @@ def analyse(inputs, physical, ts, bins, record, prov, stored_profile=None) -> Sh
                "I_imposed": inputs.I, "C_imposed": inputs.C, "K_imposed": inputs.K}
     if bins is not None:
         mass, momentum, heights = bins.window(window.start, window.stop)
+        if mass.shape[0] < 4:
+            raise ValueError(f"run too short to analyse: its window holds {mass.shape[0]} groups of bin sums "
+                             f"(of {bins.group} samples), at least 4 are needed for a profile (at strain "
+                             f"{strain_now:.3g}); continue it with a larger strain")
         profile, homogeneity = window_profile(mass, momentum, heights, shear_rate)
         band = banding(mass, momentum, heights, shear_rate, group_strain=bins.group * inputs.sample_strain)
     elif stored_profile is not None:

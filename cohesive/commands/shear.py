@@ -4,15 +4,22 @@
     cohesive shear --resume runs/x [--strain 20]
 
 Writes result.json, timeseries.parquet, profile.parquet and table_row.csv (one row of the fitting table,
-read by `cohesive fit`) in the output folder, and checkpoints there every few minutes of wall time.
+read by `cohesive fit`) in the output folder, and checkpoints there after the compaction stage, every few
+minutes of wall time, and on Ctrl-C or SIGTERM before it stops.  A run holds its folder's lock, and
+refuses to start from a source tree with uncommitted changes unless given --allow-dirty.
 """
 from __future__ import annotations
 
 import math
+import shlex
+import signal
 import sys
+import threading
 import time
+from pathlib import Path
 
 from cohesive.cli import UsageError
+from cohesive.preflight import require_clean_tree
 
 FRESH_ONLY = ("I", "C", "K", "N", "e", "mu_p", "seed", "polydispersity", "sample_strain", "bins")
 
@@ -24,7 +31,13 @@ def register(subparsers):
     p.add_argument("--C", type=float, help="cohesion number, >= 0")
     p.add_argument("--K", type=float, help="softness, in (0, 0.1]")
     p.add_argument("--N", type=int, help="number of grains (default 10000)")
-    p.add_argument("--strain", type=float, help="total shear strain (default 10; with --resume: a new target)")
+    p.add_argument("--strain", "--max-strain", dest="strain", type=float,
+                   help="total shear strain, the largest with --target-error (default 10; with --resume: a new target)")
+    p.add_argument("--target-error", dest="target_error", type=float,
+                   help="stop once measured: steady window of --min-window strain, relative error of mu at most "
+                        "this (e.g. 0.01), banding class resolved (default 0: run to --strain)")
+    p.add_argument("--min-window", dest="min_window", type=float,
+                   help="strain the steady window must span (default 5)")
     p.add_argument("--e", type=float, help="restitution coefficient, in (0, 1] (default 0.5)")
     p.add_argument("--mu-p", dest="mu_p", type=float, help="grain friction coefficient (default 0.5)")
     p.add_argument("--seed", type=int, help="seed of the initial placement (default 0)")
@@ -38,6 +51,8 @@ def register(subparsers):
                    help="wall time between checkpoints (default 180)")
     p.add_argument("--threads", type=int, help="Numba threads (default: all cores)")
     p.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
+    p.add_argument("--allow-dirty", action="store_true",
+                   help="run from a git tree with uncommitted changes (their diff is stored in the run folder)")
     p.set_defaults(func=run)
 
 
@@ -72,65 +87,103 @@ class ProgressBar:
 
 
 def _summary(result, folder):
-    a, h = result.averages, result.homogeneity
-    ts = result.timeseries
-    lines = [
-        f"{'steady' if result.steady else 'NOT STEADY'}: {result.window.reason} (window: strain "
-        f"{ts['strain'].iloc[result.window.start]:.3g} to {ts['strain'].iloc[-1]:.3g})",
-        f"mu = {a['mu'].mean:.4f} +- {a['mu'].error:.4f}, P = {a['P'].mean:.4f} +- {a['P'].error:.4f}, "
-        f"phi = {a['phi'].mean:.4f} +- {a['phi'].error:.4f}, Z = {a['Z'].mean:.3f} +- {a['Z'].error:.3f}",
-        f"I = {result.I:.4g} +- {result.I_err:.2g} (imposed {result.inputs.I:g}), W = {result.W:.4g}, "
-        f"Delta v = {h.delta_v:.3f} ({'homogeneous' if h.homogeneous else 'banded'}; noise floor of "
-        f"Delta v^2 {h.delta_v2_noise:.2g})",
-        f"{result.run['steps']} steps, {result.run['rebuilds']} rebuilds, {result.run['wall_time_s']:.1f} s; "
-        f"wrote {folder}/result.json, timeseries.parquet, profile.parquet, table_row.csv",
-    ]
-    short = [name for name, v in a.items() if not v.converged]
-    if short:
-        lines.append(f"note: the window holds fewer than 20 independent samples of {', '.join(short)}; "
-                     f"their error bars are lower bounds")
-    return "\n".join(lines)
+    files = "result.json, timeseries.parquet, profile.parquet, banding.parquet, bins.npz, table_row.csv"
+    return (result.summary() + f"\n{result.run['steps']} steps, {result.run['rebuilds']} rebuilds, "
+            f"{result.run['wall_time_s']:.1f} s; wrote {folder}/: {files}")
 
 
-def run(args) -> int:
-    from dem.run import RunAborted, resume_shear, run_shear
+def _raise_interrupt(signum, _frame):
+    raise KeyboardInterrupt(signal.Signals(signum).name)
 
+
+def _check(args):
+    """Every argument checked before any work: returns (folder, inputs or None for a resume)."""
+    from dem.run import RunInputs, check_sampling, engine_params
+    from dem.checkpoint import load_checkpoint
+    from dem.run_folder import CHECKPOINT, check_new_run_folder, check_not_in_use
+    from rheology.domain import check_in_interval, check_nonnegative, check_positive
+
+    check_nonnegative("--checkpoint-every", args.checkpoint_every)
     if args.threads is not None:
         import numba
         if not 1 <= args.threads <= numba.config.NUMBA_NUM_THREADS:
             raise UsageError(f"--threads {args.threads} is out of range; allowed: 1 to "
                              f"{numba.config.NUMBA_NUM_THREADS}")
+    if args.resume:
+        given = [f"--{name.replace('_', '-')}" for name in FRESH_ONLY if getattr(args, name) is not None]
+        if given or args.out:
+            raise UsageError(f"--resume takes its inputs from the checkpoint; drop {given or ['--out']}")
+        if args.strain is not None:
+            check_positive("--strain", args.strain)
+        if args.target_error is not None:
+            check_in_interval("--target-error", args.target_error, 0.0, 1.0, high_open=True)
+        if args.min_window is not None:
+            check_nonnegative("--min-window", args.min_window)
+        check_not_in_use(args.resume)
+        load_checkpoint(Path(args.resume) / CHECKPOINT)  # a missing or broken checkpoint is an argument error
+        return args.resume, None
+    missing = [f"--{name}" for name in ("I", "C", "K") if getattr(args, name) is None]
+    if missing or not args.out:
+        raise UsageError(f"a new run needs {missing + ([] if args.out else ['--out'])} "
+                         f"(or --resume DIR to continue one)")
+    chosen = {name: getattr(args, name) for name in FRESH_ONLY[3:] if getattr(args, name) is not None}
+    if "bins" in chosen:
+        chosen["n_bins"] = chosen.pop("bins")
+    chosen.update({name: getattr(args, name) for name in ("target_error", "min_window")
+                   if getattr(args, name) is not None})
+    inputs = RunInputs(args.I, args.C, args.K, strain=10.0 if args.strain is None else args.strain, **chosen)
+    check_sampling(inputs, engine_params(inputs))
+    check_new_run_folder(args.out, inputs.identity())
+    return args.out, inputs
+
+
+def _again(args, folder):
+    """The command that continues or restarts this run."""
+    if (Path(folder) / "checkpoint.npz").is_file():
+        return ("resume with: cohesive shear --resume " + shlex.quote(str(folder))
+                + (" --allow-dirty" if args.allow_dirty else ""))
+    argv = getattr(args, "argv", None) or ["shear", "..."]
+    return "nothing was saved; start again with: cohesive " + shlex.join(argv)
+
+
+def run(args) -> int:
+    from dem.run import RunAborted, RunInterrupted, resume_shear, run_shear
+
+    folder, inputs = _check(args)
+    require_clean_tree(args.allow_dirty, exclude=[folder])
+    if args.threads is not None:
+        import numba
         numba.set_num_threads(args.threads)
     bar = ProgressBar(args.progress)
+    main_thread = threading.current_thread() is threading.main_thread()
+    if main_thread:  # SIGTERM outside the run loop (which stops at a sample boundary) as a KeyboardInterrupt
+        previous = signal.signal(signal.SIGTERM, _raise_interrupt)
     try:
-        if args.resume:
-            given = [f"--{name.replace('_', '-')}" for name in FRESH_ONLY if getattr(args, name) is not None]
-            if given or args.out:
-                raise UsageError(f"--resume takes its inputs from the checkpoint; drop {given or ['--out']}")
-            folder = args.resume
-            result = resume_shear(folder, strain=args.strain, checkpoint_every_s=args.checkpoint_every,
+        if inputs is None:
+            result = resume_shear(folder, strain=args.strain, target_error=args.target_error,
+                                  min_window=args.min_window, checkpoint_every_s=args.checkpoint_every,
                                   on_sample=bar)
         else:
-            missing = [f"--{name}" for name in ("I", "C", "K") if getattr(args, name) is None]
-            if missing or not args.out:
-                raise UsageError(f"a new run needs {missing + ([] if args.out else ['--out'])} "
-                                 f"(or --resume DIR to continue one)")
-            folder = args.out
-            chosen = {name: getattr(args, name) for name in FRESH_ONLY[3:] if getattr(args, name) is not None}
-            if "bins" in chosen:
-                chosen["n_bins"] = chosen.pop("bins")
-            result = run_shear(args.I, args.C, args.K, strain=10.0 if args.strain is None else args.strain,
-                               out=folder, checkpoint_every_s=args.checkpoint_every, on_sample=bar, **chosen)
+            result = run_shear(inputs.I, inputs.C, inputs.K, N=inputs.N, strain=inputs.strain, e=inputs.e,
+                               mu_p=inputs.mu_p, seed=inputs.seed, polydispersity=inputs.polydispersity,
+                               sample_strain=inputs.sample_strain, n_bins=inputs.n_bins,
+                               target_error=inputs.target_error, min_window=inputs.min_window, out=folder,
+                               checkpoint_every_s=args.checkpoint_every, on_sample=bar)
     except RunAborted as exc:
         bar.close()
         print(f"cohesive shear: run aborted: {exc}", file=sys.stderr)
         return 1
-    except KeyboardInterrupt:
+    except RunInterrupted as exc:
         bar.close()
-        print(f"cohesive shear: interrupted; continue from the last checkpoint with: cohesive shear --resume "
-              f"{args.resume or args.out}", file=sys.stderr)
-        return 130
+        print(f"cohesive shear: {exc}; {_again(args, folder)}", file=sys.stderr)
+        return exc.exit_status
+    except KeyboardInterrupt as exc:
+        bar.close()
+        print(f"cohesive shear: interrupted; {_again(args, folder)}", file=sys.stderr)
+        return 143 if "SIGTERM" in str(exc) else 130
     finally:
         bar.close()
+        if main_thread:
+            signal.signal(signal.SIGTERM, previous)
     print(_summary(result, folder))
     return 0
