@@ -1,90 +1,180 @@
 """Fitting a friction law of :data:`rheology.laws.LAWS` to a table of steady flows, with lmfit.
 
-The residual is (mu_law - mu)/mu_err when the table has mu_err, else mu_law - mu.  The statistics
-(chisqr, redchi, aic, bic, standard errors) are lmfit's own, computed together in its minimizer; nothing
-is re-derived here.  lmfit's nan_policy is 'raise'.
+The residual of row i is (mu_law,i - mu_i)/sigma_i with sigma_i from an :class:`~rheology.error_model.ErrorModel`
+(default: the table's mu_err plus a relative floor f mu_law fitted by maximum likelihood).  When the floor
+is fitted, or when sigma depends on the law (a relative floor), the residual vector lmfit minimises is
+augmented with sqrt(ln sigma_i^2 + c), c > -min ln sigma_i^2, so that its sum of squares is -2 ln L up to a
+constant: one bounded least-squares fit (lmfit's 'least_squares', scipy's trust-region reflective method,
+which handles parameters on a bound far better than MINPACK) gives the joint ML estimate of the law's
+parameters and the floor.  The covariance is lmfit's inverse of J^T J with scale_covar=False (the misfit is
+in sigma already, so scaling by redchi would count it twice); for the floor this Gauss-Newton covariance is
+approximate, and the bootstrap (:mod:`rheology.bootstrap`) gives the intervals to trust.
+
+The statistics (chisqr = sum r^2/sigma^2, ln L, AIC, AICc, BIC) come from one code path,
+:func:`rheology.error_model.information_criteria`.  lmfit's nan_policy is 'raise'.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import lmfit
 import numpy as np
 import pandas as pd
 
+from .error_model import DEFAULT_ERROR_MODEL, FLOOR_MAX, FLOOR_START, ErrorModel, information_criteria, \
+    neg2_log_likelihood, variance_floor
+from .law_registry import Law
 from .laws import LAWS, mu_d
 from .table import law_inputs, validate_table
 
 _BASE_PARAMETERS = ("mu_s", "mu_2", "I_0")
+FLOOR = "floor"  # the name of the error floor among the fitted quantities
 
 
 def get_law(name):
-    """The law called `name`; an unknown name raises ValueError listing the known ones."""
+    """The law called `name` (a Law passes through); an unknown name raises ValueError listing the known ones."""
+    if isinstance(name, Law):
+        return name
     try:
         return LAWS[name]
     except KeyError:
         raise ValueError(f"unknown law '{name}'; allowed: {sorted(LAWS)}") from None
 
 
+def _finite_or_none(value):
+    return None if value is None or not math.isfinite(value) else float(value)
+
+
 @dataclass
 class FitResult:
-    """A fitted law: parameter values with standard errors and lmfit's goodness-of-fit statistics."""
+    """A fitted law: parameter values with standard errors, the error model and its floor, and the
+    statistics of the fit.  `minimizer` keeps lmfit's MinimizerResult (covariance, correlations) in
+    memory; :meth:`to_dict` writes the rest as JSON-safe plain data and :meth:`from_dict` reloads it."""
 
     law: str
     params: dict  # name -> fitted (or fixed) value
     stderr: dict  # name -> standard error; None where lmfit could not estimate it (or fixed)
     fixed: tuple  # names held fixed
-    chisqr: float
-    redchi: float
+    chisqr: float  # sum of ((model - data)/sigma)^2
+    redchi: float  # chisqr/(ndata - nvarys)
     aic: float
     bic: float
     ndata: int
-    nvarys: int
-    residuals: np.ndarray = field(repr=False)  # (model - data) [/ mu_err], one per row
-    weighted: bool = False
+    nvarys: int  # estimated quantities: the law's free parameters, plus the floor when fitted
+    residuals: np.ndarray = field(repr=False)  # (model - data)/sigma, one per row
+    weighted: bool = False  # the table had mu_err
     success: bool = True
     message: str = ""
+    aicc: float = float("nan")
+    loglike: float = float("nan")  # ln L of the error model at the optimum
+    error_model: str = "none"  # kind: relative, absolute or none
+    floor: float = 0.0  # the floor's value (fitted or fixed)
+    floor_stderr: float | None = None
+    floor_fitted: bool = False
+    start: dict = field(default_factory=dict)  # starting values (after clipping into the bounds)
+    bounds: dict = field(default_factory=dict)  # name -> (low, high)
+    correl: dict = field(default_factory=dict)  # name -> {name: correlation}
+    intervals: dict = field(default_factory=dict)  # name -> (low, high), from a bootstrap when run
+    interval_level: float = 0.95
+    bootstrap: dict = field(default_factory=dict)  # B, failed, unit of the bootstrap behind `intervals`
+    warnings: list = field(default_factory=list)  # one line each: on a bound, at its start, stderr large
+    sigma: np.ndarray = field(default=None, repr=False)  # sigma_i of each row
+    minimizer: object = field(default=None, repr=False, compare=False)  # lmfit's MinimizerResult
+    law_object: Law | None = field(default=None, repr=False, compare=False)  # when not in LAWS
+
+    @property
+    def n_law_varys(self) -> int:
+        return self.nvarys - int(self.floor_fitted)
+
+    @property
+    def model(self) -> ErrorModel:
+        """The error model of this fit with its floor fixed at the fitted value."""
+        return ErrorModel(self.error_model, None if self.error_model == "none" else self.floor)
+
+    def _law(self) -> Law:
+        return self.law_object if self.law_object is not None else get_law(self.law)
 
     def predict(self, table: pd.DataFrame) -> np.ndarray:
         """mu of the fitted law at the rows of `table` (columns I, C, K and the law's extra inputs)."""
-        law = get_law(self.law)
+        law = self._law()
         table = validate_table(table, source="prediction table") if "mu" in table else table
         extra = law_inputs(table, law.extra_inputs)
         return np.asarray(law.function(table["I"].to_numpy(float), table["C"].to_numpy(float),
                                        table["K"].to_numpy(float), **extra, **self.params), dtype=float)
 
+    def variance(self, table: pd.DataFrame, mu_model=None) -> np.ndarray:
+        """sigma_i^2 of the rows of `table` under this fit's error model and floor."""
+        mu_model = self.predict(table) if mu_model is None else mu_model
+        err = table["mu_err"].to_numpy(float) if "mu_err" in table.columns else None
+        return self.model.variance(err, mu_model, self.floor)
+
+    def report(self, *, min_correl=0.1) -> str:
+        """A text report in the manner of lmfit's fit_report (see :func:`rheology.fit_report.fit_report`)."""
+        from .fit_report import fit_report
+
+        return fit_report(self, min_correl=min_correl)
+
     def to_dict(self) -> dict:
         """A JSON-safe summary (no arrays, no NaN): what `cohesive fit --json` prints."""
-        law = get_law(self.law)
+        law = self._law()
         return {
-            "law": self.law,
-            "equation": law.equation,
-            "citation": law.citation,
+            "law": self.law, "equation": law.equation, "citation": law.citation,
             "params": {k: float(v) for k, v in self.params.items()},
-            "stderr": {k: (None if v is None else float(v)) for k, v in self.stderr.items()},
+            "stderr": {k: _finite_or_none(v) for k, v in self.stderr.items()},
             "fixed": list(self.fixed),
-            "chisqr": float(self.chisqr),
-            "redchi": float(self.redchi),
-            "aic": float(self.aic),
-            "bic": float(self.bic),
-            "ndata": int(self.ndata),
-            "nvarys": int(self.nvarys),
-            "weighted": bool(self.weighted),
-            "success": bool(self.success),
-            "message": str(self.message),
+            "error_model": self.error_model, "floor": float(self.floor),
+            "floor_stderr": _finite_or_none(self.floor_stderr), "floor_fitted": bool(self.floor_fitted),
+            "chisqr": float(self.chisqr), "redchi": _finite_or_none(self.redchi),
+            "loglike": _finite_or_none(self.loglike), "aic": float(self.aic), "aicc": _finite_or_none(self.aicc),
+            "bic": float(self.bic), "ndata": int(self.ndata), "nvarys": int(self.nvarys),
+            "weighted": bool(self.weighted), "success": bool(self.success), "message": str(self.message),
+            "start": {k: float(v) for k, v in self.start.items()},
+            "bounds": {k: [float(lo), float(hi)] for k, (lo, hi) in self.bounds.items()},
+            "correl": {k: {q: float(r) for q, r in v.items()} for k, v in self.correl.items()},
+            "intervals": {k: [float(lo), float(hi)] for k, (lo, hi) in self.intervals.items()},
+            "interval_level": float(self.interval_level), "bootstrap": dict(self.bootstrap),
+            "warnings": list(self.warnings),
         }
 
+    @classmethod
+    def from_dict(cls, d: dict) -> "FitResult":
+        """The FitResult that :meth:`to_dict` wrote (without the per-row arrays and lmfit's result)."""
+        def num(key, default=float("nan")):
+            value = d.get(key)
+            return default if value is None else float(value)
 
-def guess(table: pd.DataFrame, name: str) -> dict:
-    """Starting values for `name` on `table`: the law's defaults, with the non-cohesive part first fitted
-    to the rows with C = 0 when there are at least three distinct I among them (lmfit's `guess()` habit)."""
+        law = d["law"]
+        return cls(
+            law=law, params={k: float(v) for k, v in d["params"].items()},
+            stderr={k: (None if v is None else float(v)) for k, v in d.get("stderr", {}).items()},
+            fixed=tuple(d.get("fixed", ())), chisqr=num("chisqr"), redchi=num("redchi"), aic=num("aic"),
+            bic=num("bic"), ndata=int(d.get("ndata", 0)), nvarys=int(d.get("nvarys", 0)),
+            residuals=np.array([]), weighted=bool(d.get("weighted", False)), success=bool(d.get("success", True)),
+            message=str(d.get("message", "")), aicc=num("aicc", float("inf")), loglike=num("loglike"),
+            error_model=d.get("error_model", "none"), floor=num("floor", 0.0),
+            floor_stderr=None if d.get("floor_stderr") is None else float(d["floor_stderr"]),
+            floor_fitted=bool(d.get("floor_fitted", False)),
+            start={k: float(v) for k, v in d.get("start", {}).items()},
+            bounds={k: (float(v[0]), float(v[1])) for k, v in d.get("bounds", {}).items()},
+            correl={k: {q: float(r) for q, r in v.items()} for k, v in d.get("correl", {}).items()},
+            intervals={k: (float(v[0]), float(v[1])) for k, v in d.get("intervals", {}).items()},
+            interval_level=num("interval_level", 0.95), bootstrap=dict(d.get("bootstrap", {})),
+            warnings=list(d.get("warnings", [])), sigma=np.array([]),
+        )
+
+
+def guess(table: pd.DataFrame, name) -> dict:
+    """Starting values for law `name` (or a Law) on `table`: the law's defaults, with the non-cohesive part
+    first fitted to the rows with C = 0 when there are at least three distinct I among them (lmfit's
+    `guess()` habit)."""
     law = get_law(name)
     start = law.defaults
     dry = table[table["C"] == 0]
     if dry["I"].nunique() < 3:
         return start
     I, mu = dry["I"].to_numpy(float), dry["mu"].to_numpy(float)
-    if name == "rognon":
+    if law.name == "rognon":
         slope, intercept = np.polyfit(I, mu, 1)
         start.update(mu_min0=float(intercept), b0=float(slope))
         return start
@@ -99,31 +189,40 @@ def guess(table: pd.DataFrame, name: str) -> dict:
     return start
 
 
-def fit_law(table: pd.DataFrame, name: str, *, fixed=None, initial=None) -> FitResult:
-    """Fit law `name` to `table` (see :mod:`rheology.table` for the schema).
+def fit_law(table: pd.DataFrame, name, *, fixed=None, initial=None, error_model: ErrorModel | None = None,
+            check=True) -> FitResult:
+    """Fit law `name` (a name of LAWS, or a Law) to `table` (see :mod:`rheology.table` for the schema).
 
     Parameters
     ----------
     fixed : dict name -> value, or a sequence of names (held at their starting value); optional.
-    initial : dict name -> starting value; optional.  Unknown names in either raise ValueError.
+    initial : dict name -> starting value (``floor`` included); optional.  Unknown names raise ValueError.
+    error_model : how rows are weighted (default: mu_err plus a fitted relative floor).
+    check : validate the table first (pass False for a table already validated, e.g. in a bootstrap).
     """
+    from .fit_report import fit_warnings
+
     law = get_law(name)
-    table = validate_table(table)
+    model = DEFAULT_ERROR_MODEL if error_model is None else error_model
+    table = validate_table(table) if check else table
     fixed = dict(fixed) if isinstance(fixed, dict) else {k: None for k in (fixed or ())}
     initial = dict(initial or {})
+    floor_start = initial.pop(FLOOR, None)
     for label, names in (("fixed", fixed), ("initial", initial)):
         unknown = sorted(set(names) - set(law.parameters))
         if unknown:
-            raise ValueError(f"{label}: unknown parameter(s) {unknown} for law '{name}'; "
+            raise ValueError(f"{label}: unknown parameter(s) {unknown} for law '{law.name}'; "
                              f"allowed: {list(law.parameters)}")
-    start = guess(table, name)
+    free = [p for p in law.parameters if p not in fixed]
+    start = law.defaults if set(free) <= set(initial) else guess(table, law)
     start.update(initial)
     start.update({k: v for k, v in fixed.items() if v is not None})
 
     I, C, K, mu = (table[c].to_numpy(float) for c in ("I", "C", "K", "mu"))
     extra = law_inputs(table, law.extra_inputs)
     weighted = "mu_err" in table.columns
-    weight = 1.0 / table["mu_err"].to_numpy(float) if weighted else 1.0
+    err = table["mu_err"].to_numpy(float) if weighted else None
+    model.check(weighted)
 
     params = lmfit.Parameters()
     for p in law.parameter_specs:
@@ -132,21 +231,64 @@ def fit_law(table: pd.DataFrame, name: str, *, fixed=None, initial=None) -> FitR
         value = float(np.clip(start[p.name], lo + margin, hi - margin))
         params.add(p.name, value=value, min=lo, max=hi, vary=p.name not in fixed)
     if not any(params[p].vary for p in params):
-        raise ValueError(f"fixed: every parameter of '{name}' is fixed; nothing to fit")
+        raise ValueError(f"fixed: every parameter of '{law.name}' is fixed; nothing to fit")
+    var_min = variance_floor(err, mu)
+    if model.fitted:
+        low = 0.0 if weighted else np.sqrt(var_min) / max(float(np.median(np.abs(mu))), 1e-300)
+        high = FLOOR_MAX[model.kind]
+        value = FLOOR_START[model.kind] if floor_start is None else float(floor_start)
+        params.add(FLOOR, value=float(np.clip(value, low + 1e-6 * high, 0.999 * high)), min=low, max=high)
     n_free = sum(params[p].vary for p in params)
     if len(table) <= n_free:
-        raise ValueError(f"the table has {len(table)} rows; fitting '{name}' needs more than {n_free}")
+        raise ValueError(f"the table has {len(table)} rows; fitting '{law.name}' needs more than {n_free}")
+    fixed_floor = 0.0 if model.floor is None else model.floor
+    augmented = model.fitted or (model.kind == "relative" and fixed_floor > 0)
+    offset = 1.0 - np.log(var_min)  # ln sigma^2 + offset >= 1 for every admissible sigma
+
+    def pieces(values):
+        floor = values.pop(FLOOR, fixed_floor)
+        m = law.function(I, C, K, **extra, **values)
+        var = np.maximum(model.variance(err, m, floor), var_min)
+        return m, var
 
     def residual(q):
-        return (law.function(I, C, K, **extra, **q.valuesdict()) - mu) * weight
+        m, var = pieces(q.valuesdict())
+        z = (m - mu) / np.sqrt(var)
+        return np.concatenate([z, np.sqrt(np.log(var) + offset)]) if augmented else z
 
-    out = lmfit.minimize(residual, params, nan_policy="raise")
-    return FitResult(
-        law=name,
-        params={k: float(v.value) for k, v in out.params.items()},
-        stderr={k: (None if (v.stderr is None or not v.vary) else float(v.stderr)) for k, v in out.params.items()},
-        fixed=tuple(k for k in law.parameters if k in fixed),
-        chisqr=float(out.chisqr), redchi=float(out.redchi), aic=float(out.aic), bic=float(out.bic),
-        ndata=int(out.ndata), nvarys=int(out.nvarys), residuals=np.asarray(out.residual, dtype=float),
-        weighted=weighted, success=bool(out.success), message=str(out.message),
+    out = lmfit.minimize(residual, params, method="least_squares", nan_policy="raise", scale_covar=False)
+    values = {k: float(v.value) for k, v in out.params.items()}
+    m, var = pieces(dict(values))
+    z = (m - mu) / np.sqrt(var)
+    n, k = len(mu), int(out.nvarys)
+    neg2lnl = neg2_log_likelihood(m - mu, var)
+    criteria = information_criteria(neg2lnl, k, n)
+    chisqr = float(np.sum(z**2))
+    correl = {p: {q: float(r) for q, r in (v.correl or {}).items()} for p, v in out.params.items()
+              if v.vary and v.correl}
+    floor_param = out.params.get(FLOOR)
+    result = FitResult(
+        law=law.name,
+        params={p: values[p] for p in law.parameters},
+        stderr={p: (None if (out.params[p].stderr is None or not out.params[p].vary) else float(out.params[p].stderr))
+                for p in law.parameters},
+        fixed=tuple(p for p in law.parameters if p in fixed),
+        chisqr=chisqr, redchi=chisqr / (n - k) if n > k else float("nan"),
+        aic=criteria["aic"], bic=criteria["bic"], aicc=criteria["aicc"], loglike=-0.5 * neg2lnl,
+        ndata=n, nvarys=k, residuals=np.asarray(z, dtype=float), weighted=weighted, success=bool(out.success),
+        message=str(out.message), error_model=model.kind,
+        floor=float(values.get(FLOOR, fixed_floor)) if model.kind != "none" else 0.0,
+        floor_stderr=None if floor_param is None or floor_param.stderr is None else float(floor_param.stderr),
+        floor_fitted=model.fitted,
+        start={p: float(params[p].value) for p in params},
+        bounds={p: (float(params[p].min), float(params[p].max)) for p in params},
+        correl=correl, sigma=np.sqrt(var), minimizer=out,
+        law_object=None if law.name in LAWS and LAWS[law.name] is law else law,
     )
+    result.warnings = fit_warnings(result)
+    return result
+
+
+fit_model = fit_law  # the same function, for a Law that is not in the registry
+
+__all__ = ["FitResult", "fit_law", "fit_model", "get_law", "guess", "FLOOR"]

@@ -1,0 +1,129 @@
+"""The text report of a fit, in the manner of lmfit's `fit_report`, and the warnings it carries.
+
+A warning is one line starting "WARNING:" for: a parameter at or within 0.1 % of a bound (relative to
+the parameter's size, max(|value|, |start|, |bound|): a small I_1 far from its lower bound 1e-5 is not
+flagged, Gu's mu_s = 4e-5 on its bound 0 is), a parameter unchanged from its starting value (the data do not constrain it, e.g. the cohesive
+parameters on a table with C = 0 only), a free parameter without a standard error or with one larger
+than its value, a floor on its upper bound, and a minimiser that did not converge.  A fitted floor of 0 is
+not a warning: it says the stat errors already explain the scatter.
+"""
+from __future__ import annotations
+
+import math
+
+BOUND_TOLERANCE = 1e-3  # share of a parameter's size that counts as "on a bound"
+START_TOLERANCE = 1e-9  # share of |start| + range below which a parameter "kept its start"
+
+
+def _on_bound(value, start, low, high) -> str | None:
+    """'lower' or 'upper' when value is within BOUND_TOLERANCE x max(|value|, |start|, |bound|) of that
+    bound, else None (so a = 0.06 far from its bound 0 when it started at 1.47 is not flagged, and
+    mu_s = 4e-5 with bound 0 and start 0.27 is)."""
+    start = abs(start or 0.0)
+    if math.isfinite(low) and value - low <= BOUND_TOLERANCE * max(abs(value), start, abs(low), 1e-300):
+        return "lower"
+    if math.isfinite(high) and high - value <= BOUND_TOLERANCE * max(abs(value), start, abs(high), 1e-300):
+        return "upper"
+    return None
+
+
+def fit_warnings(result) -> list[str]:
+    """The WARNING lines of a FitResult (see the module docstring)."""
+    out = []
+    if not result.success:
+        out.append(f"WARNING: the minimiser did not converge: {result.message}")
+    free = [p for p in result.params if p not in result.fixed]
+    for p in free:
+        value = result.params[p]
+        low, high = result.bounds.get(p, (-math.inf, math.inf))
+        start = result.start.get(p)
+        side = _on_bound(value, start, low, high)
+        if side:
+            bound = low if side == "lower" else high
+            out.append(f"WARNING: {p} = {value:.4g} is on its {side} bound {bound:g}: the data do not determine "
+                       f"it within the bounds (fix it, or widen the bounds)")
+        if start is not None and abs(value - start) <= START_TOLERANCE * (abs(start) + (high - low if
+                                                                                         math.isfinite(high - low) else 1.0)):
+            out.append(f"WARNING: {p} = {value:.4g} is unchanged from its starting value: the data do not "
+                       f"constrain it")
+        err = result.stderr.get(p)
+        if err is None:
+            out.append(f"WARNING: {p} has no standard error (singular covariance: a parameter the data do not "
+                       f"determine, or one on a bound)")
+        elif err > abs(value):
+            out.append(f"WARNING: {p} = {value:.4g} +/- {err:.3g}: the standard error exceeds |value|")
+    if result.floor_fitted:
+        low, high = result.bounds.get("floor", (0.0, math.inf))
+        if _on_bound(result.floor, None, low, high) == "upper":
+            out.append(f"WARNING: the error floor = {result.floor:.4g} is on its upper bound {high:g}")
+    return out
+
+
+def _interval(result, name) -> str:
+    if name not in result.intervals:
+        return ""
+    low, high = result.intervals[name]
+    return f" [{100 * result.interval_level:g} % bootstrap: {low:.4g}, {high:.4g}]"
+
+
+def _plus_minus(value, err) -> str:
+    if err is None:
+        return f"{value:.6g} +/- (not estimated)"
+    share = f" ({100 * abs(err / value):.2f}%)" if value else ""
+    return f"{value:.6g} +/- {err:.3g}{share}"
+
+
+def fit_report(result, *, min_correl=0.1) -> str:
+    """lmfit-like text: statistics, error floor, parameters (stderr, bootstrap interval, start, bounds),
+    correlations with |r| > min_correl, warnings."""
+    law = result._law()
+    n_law = result.n_law_varys
+    lines = ["[[Fit Statistics]]",
+             f"    law                = {result.law}: {law.equation}  ({law.citation})",
+             f"    error model        = {result.model.describe(result.floor, fitted=result.floor_fitted)}"
+             + ("" if result.weighted else "  (the table has no mu_err)"),
+             f"    # data points      = {result.ndata}",
+             f"    # variables        = {result.nvarys} ({n_law} of the law"
+             + (" + the floor)" if result.floor_fitted else ")"),
+             f"    chi-square         = {result.chisqr:.6g}",
+             f"    reduced chi-square = {result.redchi:.6g}",
+             f"    log-likelihood     = {result.loglike:.6g}",
+             f"    AIC / AICc / BIC   = {result.aic:.6g} / {result.aicc:.6g} / {result.bic:.6g}"]
+    if result.bootstrap:
+        b = result.bootstrap
+        lines.append(f"    bootstrap          = {b.get('B')} resamples of {b.get('unit', 'run')}s, "
+                     f"{b.get('failed', 0)} failed refits")
+    if result.error_model != "none":
+        symbol = "f" if result.error_model == "relative" else "s"
+        lines.append("[[Error floor]]")
+        if result.floor_fitted:
+            lines.append(f"    {symbol} = {_plus_minus(result.floor, result.floor_stderr)}{_interval(result, 'floor')}"
+                         "  (maximum likelihood; the Gauss-Newton stderr is approximate)")
+        else:
+            lines.append(f"    {symbol} = {result.floor:.6g} (fixed)")
+    lines.append("[[Variables]]")
+    width = max(len(p) for p in result.params)
+    for p, value in result.params.items():
+        if p in result.fixed:
+            lines.append(f"    {p + ':':<{width + 1}} {value:.6g} (fixed)")
+            continue
+        low, high = result.bounds.get(p, (-math.inf, math.inf))
+        lines.append(f"    {p + ':':<{width + 1}} {_plus_minus(value, result.stderr.get(p))}{_interval(result, p)}"
+                     f" (init = {result.start.get(p, float('nan')):.4g}, bounds [{low:g}, {high:g}])")
+    pairs = {}
+    for p, row in result.correl.items():
+        for q, r in row.items():
+            key = tuple(sorted((p, q)))
+            if abs(r) > min_correl:
+                pairs[key] = r
+    if pairs:
+        lines.append(f"[[Correlations]] (unreported correlations are < {min_correl:.3f})")
+        for (p, q), r in sorted(pairs.items(), key=lambda kv: -abs(kv[1])):
+            lines.append(f"    C({p}, {q}) = {r:+.4f}")
+    if result.warnings:
+        lines.append("[[Warnings]]")
+        lines.extend(f"    {w}" for w in result.warnings)
+    return "\n".join(lines)
+
+
+__all__ = ["fit_report", "fit_warnings"]
