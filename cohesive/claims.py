@@ -1,94 +1,221 @@
-"""The claims of the seed's section 3, checked on a table through `rheology.compare`.
+"""The claims of the seed's section 3, each restated as a rule the data can test, decided by bootstrap.
 
-Macaulay & Rognon (2021, ESI 3.6): existing models "appear to successfully capture either the cohesive-energy
-(Berger's, Mandal's, Gu's) or the cohesive-strength (Rognon's, Roy's) regimes. However, none seem to
-capture both", while Macaulay's law captures both, with shear-induced weakening at high C.
+Macaulay & Rognon (2021, ESI 3.6): existing models "appear to successfully capture either the
+cohesive-energy (Berger's, Mandal's, Gu's) or the cohesive-strength (Rognon's, Roy's) regimes. However,
+none seem to capture both", while Macaulay's law captures both, with shear-induced weakening at high C
+(3.1, 3.3); its two limits (eqs 6-7) say g - 1 is independent of I in the strength regime and scales
+with W = C K^(1/2)/I in the energy regime, and the softness enters through C K^(1/2) (3.2, 3.5).
 
-A law *captures* a regime when its RMSE there is within a factor CAPTURE_FACTOR of the best law's RMSE in
-that regime, or within twice the median measurement error mu_err of the regime when the table has one.
-Each claim is reported as holding or not, with the numbers: where the data contradict the paper, the
-report says so plainly.
+Each :class:`Claim` is a rule fixed in advance that gives True or False (or None: not evaluable) on an
+:class:`~cohesive.analysis.Analysis`.  The rule is applied to every bootstrap resample of the runs; its
+share p among the resamples where it could be evaluated decides (statistics.md section 3):
+holds if p >= 0.95, fails if p <= 0.05, undecided otherwise, and undecided when fewer than half of the
+resamples could evaluate it.  The thresholds of the rules:
+
+- CAPTURE_TOLERANCE = 0.05: a law *captures* a regime when its extra relative scatter there beyond the
+  stat errors, f_R (:func:`rheology.error_model.regime_floor`), is <= 5 % of mu.  Five per cent is what
+  separates a description from a miss on these data: the cohesive enhancement g - 1 is 0.5 to 4 at the
+  C of the regimes, so a law that misses the regime's trend misses by tens of per cent, while seed-to-seed
+  and finite-size (N = 2000) variations of mu in 2D plane shear are a few per cent.  At least
+  MIN_REGIME_ROWS = 3 distinct runs are needed in a regime.
+- PLATEAU_FACTOR = 2: the strength regime is sampled (g - 1 independent of I below I_1) when figure 1's
+  I_1 is at least twice the smallest cohesive I at its softness, so that a(I) there is within 2/3 of its
+  plateau a(0).
+- EXPONENT_MARGIN = 0.25: g - 1 scales with W above I_1 when a(I) ~ (I + I_1)^-n there with |n - 1| <= 0.25
+  (equivalence margin: n = 0, no I dependence, and n = 2 are both far outside).
+- SOFTNESS_MARGIN = 0.2: the K-collapse holds when beta in g - 1 ~ C K^beta satisfies |beta - 1/2| <= 0.2,
+  which excludes beta = 0 (Roy's and Gu's cohesion terms) and beta = 1.
+- Shear weakening: the weighted slope d mu/d ln I below I_1 at the highest C with >= 3 inertial numbers
+  there (main softness) is < 0; p >= 0.95 makes it a significant slope.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, field
+from typing import Callable
 
-import numpy as np
-import pandas as pd
+from rheology.regimes import ENERGY, STRENGTH
 
-from rheology.fit import FitResult, get_law
+from .analysis import Analysis
 
-CAPTURE_FACTOR = 1.5
-STRENGTH, ENERGY = "strength", "energy"
+CAPTURE_TOLERANCE = 0.05
+PLATEAU_FACTOR = 2.0
+EXPONENT_MARGIN = 0.25
+SOFTNESS_MARGIN = 0.2
+HOLDS, FAILS = 0.95, 0.05  # bootstrap fractions that decide
+MIN_EVALUATED = 0.5  # share of resamples that must evaluate a rule for it to be decided
+HOLD, FAIL, UNDECIDED = "holds", "fails", "undecided"
 
 
 @dataclass(frozen=True)
 class Claim:
+    """A statement of the seed in a form the data can test."""
+
+    name: str
+    statement: str  # the testable form
+    seed: str  # what the seed says, and where
+    rule: Callable[[Analysis], bool | None] = field(repr=False)
+    evidence: Callable[[Analysis], str] = field(repr=False)  # the numbers behind the rule, on one analysis
+    laws: tuple = ()  # laws the rule needs
+
+
+def captures(a: Analysis, law: str, regime: str) -> bool | None:
+    """f_R <= CAPTURE_TOLERANCE, or None (the law failed, or too few rows in the regime)."""
+    floors = a.floors.get(law)
+    if floors is None or floors.get(regime) is None:
+        return None
+    return floors[regime] <= CAPTURE_TOLERANCE
+
+
+def _both(x, y):
+    return None if x is None or y is None else bool(x and y)
+
+
+def _floors(law):
+    def evidence(a):
+        f = a.floors.get(law) or {}
+        show = lambda v: "n/a" if v is None else f"{100 * v:.1f} %"  # noqa: E731
+        return (f"f_R strength {show(f.get(STRENGTH))}, energy {show(f.get(ENERGY))} "
+                f"(tolerance {100 * CAPTURE_TOLERANCE:g} %, I_1 = {a.I_1:.3g})" if a.I_1 else "no Macaulay fit")
+    return evidence
+
+
+def _law_claim(law, good, bad, section):
+    statement = (f"{law}'s law captures the cohesive-{good} regime (f_R <= {100 * CAPTURE_TOLERANCE:g} %) "
+                 f"and not the cohesive-{bad} regime (f_R > {100 * CAPTURE_TOLERANCE:g} %)")
+    rule = lambda a: _both(captures(a, law, good), None if captures(a, law, bad) is None  # noqa: E731
+                           else not captures(a, law, bad))
+    return Claim(law, statement, f"ESI {section} and 3.6: {law}'s model captures the cohesive-{good} regime only",
+                 rule, _floors(law), (law,))
+
+
+def _plateau(a):
+    if a.slope_fit is None or math.isnan(a.I_min):
+        return None
+    return a.slope_fit.I_1 >= PLATEAU_FACTOR * a.I_min
+
+
+def _energy(a):
+    return None if a.energy_exponent is None else abs(a.energy_exponent[0] - 1.0) <= EXPONENT_MARGIN
+
+
+def _softness(a):
+    return None if a.beta is None else abs(a.beta - 0.5) <= SOFTNESS_MARGIN
+
+
+def _weakening(a):
+    return None if a.weakening is None else a.weakening.slope < 0
+
+
+def _evidence_plateau(a):
+    if a.slope_fit is None:
+        return "figure 1 not available"
+    return f"figure-1 I_1 = {a.slope_fit.I_1:.3g}, smallest cohesive I = {a.I_min:.3g}"
+
+
+def _evidence_energy(a):
+    if a.energy_exponent is None:
+        return "fewer than 3 inertial numbers above figure 1's I_1 (or a slope a <= 0)"
+    n, err = a.energy_exponent
+    return f"n = {n:.3g} +/- {err:.2g} above I_1 = {a.slope_fit.I_1:.3g}"
+
+
+def _evidence_softness(a):
+    if a.softness is None:
+        return "one softness among the cohesive rows"
+    err = a.softness.stderr.get("beta")
+    return f"beta = {a.beta:.3g}" + ("" if err is None else f" +/- {err:.2g}")
+
+
+def _evidence_weakening(a):
+    w = a.weakening
+    if w is None:
+        return "no cohesion number with 3 inertial numbers below I_1 at the main softness"
+    return (f"at C = {w.C:g}, K = {w.K:g}, I = {w.I_range[0]:.3g} to {w.I_range[1]:.3g} ({w.n} inertial numbers): "
+            f"d mu/d ln I = {w.slope:+.3g} +/- {w.slope_err:.2g}")
+
+
+CLAIMS = (
+    _law_claim("rognon", STRENGTH, ENERGY, "3.1"),
+    _law_claim("roy", STRENGTH, ENERGY, "3.2"),
+    _law_claim("berger", ENERGY, STRENGTH, "3.3"),
+    _law_claim("mandal", ENERGY, STRENGTH, "3.4"),
+    _law_claim("gu", ENERGY, STRENGTH, "3.5"),
+    Claim("macaulay", f"Macaulay's law captures both regimes (f_R <= {100 * CAPTURE_TOLERANCE:g} % in each)",
+          "ESI 3.6: Macaulay's model reconciles the two regimes", lambda a: _both(captures(a, "macaulay", STRENGTH),
+                                                                                 captures(a, "macaulay", ENERGY)),
+          _floors("macaulay"), ("macaulay",)),
+    Claim("weakening", "at high C, friction falls with I below I_1 (shear-induced weakening): d mu/d ln I < 0 "
+          "at the highest C with >= 3 inertial numbers below I_1", "ESI 3.1 and 3.3: shear-induced weakening at "
+          "high cohesion numbers", _weakening, _evidence_weakening),
+    Claim("strength plateau", f"in the cohesive-strength regime g - 1 is independent of I: a(I) saturates, "
+          f"figure 1's I_1 >= {PLATEAU_FACTOR:g} x the smallest cohesive I", "ESI eq. 6: g(I << I_1) = 1 + b C "
+          "K^(1/2)/I_1", _plateau, _evidence_plateau),
+    Claim("energy scaling", f"in the cohesive-energy regime g - 1 scales with W: a(I) ~ (I + I_1)^-n above I_1 "
+          f"with |n - 1| <= {EXPONENT_MARGIN:g}", "ESI eq. 7: g(I >> I_1) = 1 + b W", _energy, _evidence_energy),
+    Claim("K-collapse", f"the softness enters through C K^(1/2): g - 1 ~ C K^beta with |beta - 1/2| <= "
+          f"{SOFTNESS_MARGIN:g}", "ESI 3.2, 3.4, 3.5: C K^(1/2) drives the effect of cohesion (Roy's and Gu's "
+          "cohesion terms lack it)", _softness, _evidence_softness),
+)
+
+
+def decide(p, evaluated, B) -> str:
+    """holds / fails / undecided from the bootstrap fraction p of `evaluated` out of B resamples."""
+    if p is None or evaluated < MIN_EVALUATED * B:
+        return UNDECIDED
+    return HOLD if p >= HOLDS else (FAIL if p <= FAILS else UNDECIDED)
+
+
+@dataclass
+class Verdict:
+    """A claim decided: the bootstrap fraction, its decision and what the robustness variants say."""
+
+    name: str
     statement: str
-    holds: bool
-    evidence: str
+    seed: str
+    decision: str  # holds / fails / undecided, after the robustness check
+    p: float | None  # share of evaluated resamples where the rule holds
+    B: int
+    evaluated: int
+    on_data: bool | None  # the rule on the data themselves
+    evidence: str  # on the data
+    bootstrap_decision: str  # from p alone
+    robustness: dict = field(default_factory=dict)  # variant -> True / False / None
+    flipped_by: list = field(default_factory=list)
+
+    @property
+    def not_evaluable(self) -> int:
+        return self.B - self.evaluated
+
+    def report_line(self) -> str:
+        p = "n/a" if self.p is None else f"{self.p:.2f}"
+        flips = f"; flipped by {', '.join(self.flipped_by)}" if self.flipped_by else ""
+        return (f"**{self.decision}** (p = {p}, {self.evaluated} of {self.B} resamples evaluable{flips}): "
+                f"{self.statement}. On the data: {self.evidence}.")
 
 
-def regime_tolerance(comparison: pd.DataFrame, table: pd.DataFrame, regime: str) -> float:
-    """The RMSE below which a law captures `regime` (see the module docstring)."""
-    best = float(comparison[f"rmse_{regime}"].min())
-    tolerance = CAPTURE_FACTOR * best
-    if "mu_err" in table:
-        I_1 = comparison.attrs["I_1"]
-        mask = table["I"] < I_1 if regime == STRENGTH else table["I"] >= I_1
-        if mask.any():
-            tolerance = max(tolerance, 2.0 * float(np.median(table.loc[mask, "mu_err"])))
-    return tolerance
+def evaluate(claim: Claim, data: Analysis, resamples, variants: dict) -> Verdict:
+    """Decide `claim` from the analyses of the data, of each bootstrap resample (None: failed), and of
+    each robustness variant (label -> Analysis or None)."""
+    values = [None if a is None else claim.rule(a) for a in resamples]
+    evaluated = [v for v in values if v is not None]
+    p = sum(evaluated) / len(evaluated) if evaluated else None
+    first = decide(p, len(evaluated), len(values))
+    robustness = {label: (None if a is None else claim.rule(a)) for label, a in variants.items()}
+    robustness = {"the data (fitted floor)": claim.rule(data), **robustness}
+    flipped = []
+    if first in (HOLD, FAIL):
+        flipped = [label for label, v in robustness.items() if v is not None and v != (first == HOLD)]
+    return Verdict(claim.name, claim.statement, claim.seed, UNDECIDED if flipped else first, p, len(values),
+                   len(evaluated), robustness["the data (fitted floor)"], claim.evidence(data), first, robustness,
+                   flipped)
 
 
-def captures(comparison, table) -> dict:
-    """law -> {regime: bool}."""
-    tol = {r: regime_tolerance(comparison, table, r) for r in (STRENGTH, ENERGY)}
-    return {row.law: {r: bool(getattr(row, f"rmse_{r}") <= tol[r]) for r in tol}
-            for row in comparison.itertuples()}
+def evaluate_claims(data: Analysis, resamples, variants: dict, *, laws=None) -> list[Verdict]:
+    """Every claim of CLAIMS whose laws are among `laws` (default: all)."""
+    return [evaluate(c, data, resamples, variants) for c in CLAIMS
+            if laws is None or all(law in laws for law in c.laws)]
 
 
-def shear_weakening(table: pd.DataFrame, fit: FitResult, min_points=3) -> tuple[bool, str]:
-    """At the main softness (the most common K) and the highest C with at least `min_points` inertial
-    numbers: does mu fall with I at the lowest three I (data), and does the fitted law fall there too?"""
-    law = get_law(fit.law)
-    at_K = table[np.isclose(table["K"], table["K"].mode().iloc[0])]
-    counts = at_K.groupby("C")["I"].nunique()
-    candidates = counts[counts >= min_points]
-    if candidates.empty:
-        return False, f"no cohesion number has {min_points} inertial numbers at K = {at_K['K'].iloc[0]:g}"
-    top = at_K[at_K["C"] == candidates.index.max()].sort_values("I")
-    low = top.iloc[:3]
-    data_slope = float(np.polyfit(np.log(low["I"]), low["mu"], 1)[0])
-    extra = {k: float(low[k].iloc[0]) for k in law.extra_inputs}
-    fit_slope = float(law.dmu_dI(low["I"].iloc[0], low["C"].iloc[0], low["K"].iloc[0], **extra, **fit.params))
-    holds = data_slope < 0 and fit_slope < 0
-    return holds, (f"at C = {low['C'].iloc[0]:g}, K = {low['K'].iloc[0]:g}, I = {low['I'].min():.3g} to "
-                   f"{low['I'].max():.3g}: dmu/dlnI of the data = {data_slope:+.3g}; fitted {fit.law} dmu/dI "
-                   f"at I = {low['I'].iloc[0]:.3g} = {fit_slope:+.3g}")
-
-
-def evaluate_claims(comparison: pd.DataFrame, table: pd.DataFrame, fits: dict) -> list[Claim]:
-    """The seed's section-3 claims, each with whether this table supports it and the evidence."""
-    cap = captures(comparison, table)
-    tol = {r: regime_tolerance(comparison, table, r) for r in (STRENGTH, ENERGY)}
-    rmse = comparison.set_index("law")
-
-    def numbers(law):
-        return (f"{law}: rmse strength {rmse.loc[law, 'rmse_strength']:.4f} (tolerance {tol[STRENGTH]:.4f}), "
-                f"energy {rmse.loc[law, 'rmse_energy']:.4f} (tolerance {tol[ENERGY]:.4f})")
-
-    claims = []
-    for laws, good, bad in ((("rognon", "roy"), STRENGTH, ENERGY), (("berger", "mandal", "gu"), ENERGY, STRENGTH)):
-        for law in laws:
-            if law not in cap:
-                continue
-            claims.append(Claim(f"{law} captures the cohesive-{good} regime but not the cohesive-{bad} one",
-                                cap[law][good] and not cap[law][bad], numbers(law)))
-    if "macaulay" in cap:
-        claims.append(Claim("macaulay captures both regimes", cap["macaulay"][STRENGTH] and cap["macaulay"][ENERGY],
-                            numbers("macaulay")))
-        holds, evidence = shear_weakening(table, fits["macaulay"])
-        claims.append(Claim("at high C, friction falls with I (shear-induced weakening) and macaulay's fit shows it",
-                            holds, evidence))
-    return claims
+__all__ = ["CLAIMS", "Claim", "Verdict", "evaluate", "evaluate_claims", "decide", "captures",
+           "CAPTURE_TOLERANCE", "PLATEAU_FACTOR", "EXPONENT_MARGIN", "SOFTNESS_MARGIN", "HOLD", "FAIL", "UNDECIDED"]

@@ -1,14 +1,17 @@
-"""The verification loop: DEM table -> six fitted laws -> continuum predictions -> Delta v against the DEM.
+"""The verification loop: DEM table -> six fitted laws, ranked with an error model -> the seed's claims
+decided by bootstrap, checked for robustness -> continuum predictions -> Delta v against the DEM.
 
-    report = verify(load_table("data/dem_campaign.parquet"), "out/verify")
+    report = verify(load_table("data/dem/table.parquet"), "out/verify")
 
-Writes into the output folder: comparison.csv, fits.json, flow_curves.png, residuals.png, enhancement.png
-(the seed's figure 1), banding.csv, banding.png (continuum against DEM Delta v), and report.md, which puts
-them together with the claims of the seed's section 3 checked on the data.
+Writes into the output folder: comparison.csv (the ranking), ranking_robustness.csv, claims.csv (each
+verdict with its bootstrap fraction and robustness), fits.json, fit_reports.txt, flow_curves.png,
+residuals.png, enhancement.png (the seed's figure 1), banding.csv, banding.png (continuum against DEM
+Delta v), and report.md, which puts them together.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+import time
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import matplotlib
@@ -18,16 +21,26 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
+from rheology.bootstrap import BootstrapRuns, bootstrap as run_bootstrap, parameter_intervals, \
+    percentile_interval, win_shares  # noqa: E402
 from rheology.compare import compare  # noqa: E402
-from rheology.enhancement import SlopeFit, fit_cohesion_slopes  # noqa: E402
+from rheology.enhancement import Reconciliation, SlopeFit, reconcile  # noqa: E402
+from rheology.error_model import DEFAULT_ERROR_MODEL, ErrorModel  # noqa: E402
 from rheology.homogeneity import HOMOGENEOUS_DELTA_V  # noqa: E402
+from rheology.laws import LAWS  # noqa: E402
 from rheology.plots import plot_enhancement, plot_flow_curves, plot_residuals  # noqa: E402
 from rheology.provenance import (atomic_write_csv, atomic_write_figure, atomic_write_json,  # noqa: E402
                                  atomic_write_text, provenance)
+from rheology.selection import UNSTEADY, select_rows  # noqa: E402
 from rheology.table import validate_table  # noqa: E402
 
+from .analysis import Analysis, analyse  # noqa: E402
 from .banding import DEFAULT_LENGTH, agreement, confusion_table, predict_banding  # noqa: E402
-from .claims import Claim, evaluate_claims  # noqa: E402
+from .claims import Claim, Verdict, evaluate_claims  # noqa: E402
+from .robustness import FLOORS, Robustness, headline, robustness  # noqa: E402
+from .verdict_report import claims_section, figure1_section, markdown, ranking_section, warnings_section  # noqa: E402
+
+DEFAULT_BOOTSTRAP = 200
 
 
 @dataclass
@@ -36,13 +49,22 @@ class VerifyReport:
     fits: dict
     slope_fit: SlopeFit | None
     slope_error: str
-    claims: list
+    claims: list  # Verdicts
     banding: pd.DataFrame | None
     confusion: pd.DataFrame | None
     agreement: float | None
     folder: Path
     left_out: pd.DataFrame  # rows without a steady window, not fitted
-    banded: pd.DataFrame  # steady banded rows (Delta v > 0.15), left out of the fits
+    banded: pd.DataFrame  # steady banded rows (not homogeneous), left out of the fits
+    analysis: Analysis | None = None  # of the fitted rows
+    bootstrap: BootstrapRuns | None = None
+    robustness: Robustness | None = None
+    reconciliation: Reconciliation | None = None
+    win_shares: dict = field(default_factory=dict)
+    best: str | None = None  # the best law, only when the ranking is decided
+    headline: str = ""
+    error_model: ErrorModel = DEFAULT_ERROR_MODEL
+    seconds: dict = field(default_factory=dict)  # wall time of each stage
 
 
 def plot_banding(predictions: pd.DataFrame, path) -> Path:
@@ -61,72 +83,116 @@ def plot_banding(predictions: pd.DataFrame, path) -> Path:
 
 
 def split_rows(table: pd.DataFrame, *, homogeneous_only=True):
-    """(fitted, banded, unsteady): the rows a local law is fitted to, and the two kinds left out of the fit.
-
-    A row whose DEM run found no steady window (steady = False) measures nothing.  A banded row
-    (Delta v > 0.15) is a steady flow, but not a local measurement of mu(I): the seed's laws are fitted to
-    homogeneous flows (ESI section 1: "most results ... correspond to flow with Delta v <= 0.15"), so with
-    `homogeneous_only` banded rows are left out of the fits; they still enter the banding comparison.
-    """
-    unsteady = table.iloc[:0]
-    if "steady" in table.columns:
-        steady = table["steady"].astype(str).str.lower().isin(("true", "1"))
-        unsteady, table = table[~steady], table[steady].reset_index(drop=True)
-    banded = table.iloc[:0]
-    if homogeneous_only and "delta_v" in table.columns:
-        is_banded = table["delta_v"] > HOMOGENEOUS_DELTA_V
-        banded = table[is_banded].reset_index(drop=True)
-        table = table[~is_banded].reset_index(drop=True)
-    return table, banded, unsteady
+    """(fitted, banded, unsteady): the rows a local law is fitted to, and the two kinds left out of the fit
+    (:func:`rheology.selection.select_rows`).  Banded rows still enter the banding comparison."""
+    kept, dropped = select_rows(table, steady=True, homogeneous=homogeneous_only)
+    is_unsteady = (dropped["reason"] == UNSTEADY).to_numpy()
+    unsteady = dropped[is_unsteady].drop(columns="reason").reset_index(drop=True)
+    banded = dropped[~is_unsteady].drop(columns="reason").reset_index(drop=True)
+    return kept, banded, unsteady
 
 
-def verify(table: pd.DataFrame, out, *, source="table", laws=None, folds=5, seed=0, length=DEFAULT_LENGTH,
-           homogeneous_only=True, progress=True) -> VerifyReport:
+def _laws_for(table, laws):
+    """The laws to compare: `laws`, or every law whose extra inputs (phi, alpha) the table has."""
+    if laws is not None:
+        return list(laws)
+    return [name for name, law in LAWS.items() if all(k in table.columns for k in law.extra_inputs)]
+
+
+def _stage(progress, stage):
+    if not callable(progress):
+        return None
+    return lambda done, total: progress(stage, done, total)
+
+
+def verify(table: pd.DataFrame, out, *, source="table", laws=None, folds=None, seed=0, length=DEFAULT_LENGTH,
+           homogeneous_only=True, steady_only=True, progress=True, bootstrap=DEFAULT_BOOTSTRAP, error_model=None,
+           floors=FLOORS) -> VerifyReport:
     """Run the whole verification on `table` and write its outputs and report.md into `out`.
 
-    `laws` restricts the comparison (default: all six; Macaulay's law is always fitted, for I_1).  The laws
-    are fitted to the rows of :func:`split_rows`; the banding comparison takes every steady row."""
+    The laws (default: every law the table has inputs for; Macaulay's law is always fitted, for I_1) are
+    fitted to the steady homogeneous rows (:func:`split_rows`; `steady_only` / `homogeneous_only` False
+    keep the others) under `error_model` (default: mu_err plus a fitted relative floor), ranked by AICc
+    with grouped cross-validation (`folds` of whole series; None: leave one series out), refitted on
+    `bootstrap` resamples of the runs (seeded by `seed`) for intervals, win shares and the claims, and
+    again under the robustness variants (fixed relative `floors`, and leave-one-series-out).  The banding
+    comparison takes every steady row.  `progress`: a callable(stage, done, total), or a bool for the
+    banding stage's own bar."""
+    clock = {"start": time.perf_counter()}
     table = validate_table(table, source=source)
-    fitted, banded, left_out = split_rows(table, homogeneous_only=homogeneous_only)
-    if fitted.empty:
+    model = DEFAULT_ERROR_MODEL if error_model is None else error_model
+    kept, dropped = select_rows(table, steady=steady_only, homogeneous=homogeneous_only)
+    is_unsteady = (dropped["reason"] == UNSTEADY).to_numpy()
+    left_out = dropped[is_unsteady].reset_index(drop=True)
+    banded = dropped[~is_unsteady].reset_index(drop=True)
+    if kept.empty:
         raise ValueError(f"{source}: no steady{' homogeneous' if homogeneous_only else ''} row to fit")
-    steady_rows = pd.concat([fitted, banded], ignore_index=True)
-    table = fitted
+    steady_rows = pd.concat([kept, banded.drop(columns="reason")], ignore_index=True)
+    fitted = kept
+    laws = _laws_for(fitted, laws)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    fits = {}
-    comparison = compare(table, laws, folds=folds, seed=seed, fits=fits)
+
+    details = {}
+    comparison = compare(fitted, laws, folds=folds, seed=seed, error_model=model, details=details,
+                         progress=_stage(progress, "cross-validation"))
+    fits, cv = details["fits"], details["cross_validation"]
+    data = analyse(fitted, laws, error_model=model, fits=fits)
+    clock["ranking"] = time.perf_counter()
+    runs = run_bootstrap(fitted, lambda sample: analyse(sample, laws, error_model=model, reference=data), B=bootstrap,
+                         seed=seed, progress=_stage(progress, "bootstrap"))
+    resamples = runs.values
+    for law, fit in fits.items():
+        fit.intervals = parameter_intervals([None if a is None else a.fits.get(law) for a in resamples])
+        failed = sum(1 for a in resamples if a is None or a.fits.get(law) is None)
+        fit.bootstrap = {"B": runs.B, "failed": failed, "unit": runs.unit, "seed": runs.seed}
+    shares = win_shares([None if a is None else a.aicc for a in resamples])
+    slope_fit = data.slope_fit
+    if slope_fit is not None:
+        slope_fit.intervals = {name: percentile_interval([getattr(a.slope_fit, name) for a in runs.ok
+                                                          if a.slope_fit is not None]) for name in ("b", "I_1")}
+    clock["bootstrap"] = time.perf_counter()
+    loso = folds is None and cv is not None
+    robust = robustness(fitted, laws, data, floors=floors, cv_fits=cv.fits if loso else None,
+                        progress=_stage(progress, "robustness"))
+    verdicts = evaluate_claims(data, resamples, robust.variants, laws=set(laws) | {"macaulay"})
+    best, head = headline(data, robust.ranking, shares)
+    reconciliation = None
+    if slope_fit is not None and fits.get("macaulay") is not None:
+        reconciliation = reconcile(slope_fit, fits["macaulay"], fitted, error_model=model)
+    clock["robustness"] = time.perf_counter()
+
+    comparison = comparison.assign(win_share=[shares.get(law, np.nan) for law in comparison["law"]])
     atomic_write_csv(out / "comparison.csv", comparison)
+    atomic_write_csv(out / "ranking_robustness.csv", robust.ranking)
+    atomic_write_csv(out / "claims.csv", pd.DataFrame([
+        {"claim": v.name, "decision": v.decision, "p": v.p, "B": v.B, "evaluated": v.evaluated,
+         "on_data": v.on_data, "bootstrap_decision": v.bootstrap_decision, "flipped_by": "; ".join(v.flipped_by),
+         "statement": v.statement, **{f"variant: {k}": x for k, x in v.robustness.items()}} for v in verdicts]))
     atomic_write_json(out / "fits.json", {"table": source, "provenance": provenance(seed=seed),
+                                          "error_model": model.label(), "bootstrap": runs.describe(),
                                           "fits": {k: v.to_dict() for k, v in fits.items()}})
-    plot_flow_curves(table, fits, out / "flow_curves.png")
-    plot_residuals(table, fits, out / "residuals.png")
-    try:
-        slope_fit, slope_error = fit_cohesion_slopes(table), ""
-        plot_enhancement(table, slope_fit, out / "enhancement.png")
-    except ValueError as exc:
-        slope_fit, slope_error = None, str(exc)
-    claims = evaluate_claims(comparison, table, fits)
+    atomic_write_text(out / "fit_reports.txt", "\n\n".join(fit.report() for fit in fits.values()) + "\n")
+    plot_flow_curves(fitted, fits, out / "flow_curves.png")
+    plot_residuals(fitted, fits, out / "residuals.png")
+    slope_error = data.errors.get("figure 1", "")
+    if slope_fit is not None:
+        plot_enhancement(fitted, slope_fit, out / "enhancement.png")
     banding = confusion = share = None
-    if "delta_v" in table.columns:
-        best = fits[comparison["law"].iloc[0]]
-        banding = predict_banding(steady_rows, best, l=length, progress=progress)
+    if "delta_v" in fitted.columns:
+        law_for_banding = best or comparison["law"].iloc[0]
+        banding = predict_banding(steady_rows, fits[law_for_banding], l=length, progress=bool(progress))
         atomic_write_csv(out / "banding.csv", banding)
         plot_banding(banding, out / "banding.png")
         confusion = confusion_table(banding)
         share = agreement(banding) if int(confusion.to_numpy().sum()) else None
-    report = VerifyReport(comparison, fits, slope_fit, slope_error, claims, banding, confusion, share, out,
-                          left_out, banded)
+    clock["end"] = time.perf_counter()
+    seconds = {"ranking": clock["ranking"] - clock["start"], "bootstrap": clock["bootstrap"] - clock["ranking"],
+               "robustness": clock["robustness"] - clock["bootstrap"], "total": clock["end"] - clock["start"]}
+    report = VerifyReport(comparison, fits, slope_fit, slope_error, verdicts, banding, confusion, share, out,
+                          left_out, banded, data, runs, robust, reconciliation, shares, best, head, model, seconds)
     atomic_write_text(out / "report.md", render_report(report, source=source, length=length))
     return report
-
-
-def _markdown(frame: pd.DataFrame, floatfmt=".4g") -> str:
-    cols = list(frame.columns)
-    lines = ["| " + " | ".join(map(str, cols)) + " |", "|" + "---|" * len(cols)]
-    for row in frame.itertuples(index=False):
-        lines.append("| " + " | ".join(format(v, floatfmt) if isinstance(v, float) else str(v) for v in row) + " |")
-    return "\n".join(lines)
 
 
 def _points(rows) -> str:
@@ -134,38 +200,31 @@ def _points(rows) -> str:
 
 
 def render_report(r: VerifyReport, *, source, length) -> str:
-    best = r.comparison["law"].iloc[0]
-    parts = [f"# Verification report\n\nTable: `{source}`. Generated by `cohesive verify`; "
-             f"provenance in `fits.json`.\n",
-             f"{r.fits[best].ndata} rows fitted (steady, homogeneous)"
-             + (f"; {len(r.banded)} banded rows (Delta v > {HOMOGENEOUS_DELTA_V}) left out of the fits: "
-                + _points(r.banded) if len(r.banded) else "")
+    best = r.best or r.comparison["law"].iloc[0]
+    n_fitted = r.fits[r.comparison["law"].iloc[0]].ndata
+    parts = [f"# Verification report\n\nTable: `{source}`. Generated by `cohesive verify` in "
+             f"{r.seconds.get('total', float('nan')):.0f} s (ranking {r.seconds.get('ranking', float('nan')):.0f} s, "
+             f"bootstrap {r.seconds.get('bootstrap', float('nan')):.0f} s, robustness "
+             f"{r.seconds.get('robustness', float('nan')):.0f} s); provenance in `fits.json`.\n",
+             f"**{r.headline[0].upper() + r.headline[1:]}.**\n",
+             f"{n_fitted} rows fitted (steady, homogeneous)"
+             + (f"; {len(r.banded)} banded rows left out of the fits: " + _points(r.banded) if len(r.banded) else "")
              + (f"; {len(r.left_out)} left out because their run found no steady window: " + _points(r.left_out)
                 if len(r.left_out) else "") + ".\n",
-             "## Laws ranked by AIC\n", _markdown(r.comparison),
-             f"\nRegimes split at I_1 = {r.comparison.attrs['I_1']:.4g} (Macaulay fit). Best law: **{best}**.\n",
+             ranking_section(r),
+             f"Regimes split at I_1 = {r.comparison.attrs['I_1']:.4g} (Macaulay fit).\n",
              "![flow curves](flow_curves.png)\n\n![residuals](residuals.png)\n",
-             "## The seed's figure 1: g = mu/mu_d against C, and a(I)\n"]
-    if r.slope_fit is not None:
-        s = r.slope_fit
-        parts.append(f"At K = {s.K:g}: a(I) = b K^(1/2)/(I + I_1) with b = {s.b:.4g} +/- {s.b_err or float('nan'):.2g}, "
-                     f"I_1 = {s.I_1:.4g} +/- {s.I_1_err or float('nan'):.2g}, R^2 = {s.r_squared:.4f}.\n\n"
-                     "![figure 1](enhancement.png)\n")
-    else:
-        parts.append(f"Not drawn: {r.slope_error}\n")
-    parts.append("## The seed's section-3 claims on these data\n")
-    for claim in r.claims:
-        parts.append(f"- **{'holds' if claim.holds else 'does NOT hold'}**: {claim.statement}. {claim.evidence}.")
-    parts.append("")
+             warnings_section(r), figure1_section(r), claims_section(r)]
     parts.append("## Banding: continuum prediction against the DEM\n")
     if r.banding is None:
         parts.append("The table has no `delta_v` column (the DEM's homogeneity metric), so there is nothing to "
                      "compare the continuum predictions with.\n")
     else:
         failed = r.banding[r.banding["continuum_error"] != ""]
-        parts.append(f"Best law ({best}) in the fluidity model with l = {length:g} d, one Lees-Edwards period "
+        parts.append(f"{'Best law' if r.best else 'Lowest-AICc law (the ranking is undecided)'} ({best}) in the "
+                     f"fluidity model with l = {length:g} d, one Lees-Edwards period "
                      f"= the DEM cell height. Banded means Delta v > {HOMOGENEOUS_DELTA_V}.\n")
-        parts.append(_markdown(r.confusion.reset_index().rename(columns={"index": ""}), ".0f"))
+        parts.append(markdown(r.confusion.reset_index().rename(columns={"index": ""}), ".0f"))
         if r.agreement is not None:
             parts.append(f"\nThe continuum and the DEM agree on banding for {100 * r.agreement:.0f} % of the points.")
         if len(failed):
@@ -174,4 +233,4 @@ def render_report(r: VerifyReport, *, source, length) -> str:
     return "\n".join(parts) + "\n"
 
 
-__all__ = ["verify", "VerifyReport", "Claim", "render_report", "plot_banding"]
+__all__ = ["verify", "VerifyReport", "Claim", "Verdict", "render_report", "plot_banding", "split_rows"]

@@ -1,27 +1,31 @@
-"""Comparing the six laws on one table: information criteria, cross-validation and regime-wise errors.
+"""Comparing the laws on one table: likelihood, information criteria, grouped cross-validation, and the
+laws' extra scatter in each regime.
 
-The regimes are those of the seed (ESI eqs 6-7): cohesive strength for I < I_1 and cohesive energy for
-I > I_1, with I_1 taken from the Macaulay fit of the same table.
+Every law is fitted under the same error model (default: mu_err plus a relative floor fitted per law,
+:mod:`rheology.error_model`) to the same rows, and ranked by AICc; Akaike weights come from AICc.  The
+cross-validation holds out whole (C, K) series (:mod:`rheology.crossval`).  The regimes are those of the
+seed (ESI eqs 6-7): cohesive strength for I < I_1 and cohesive energy for I >= I_1, cohesive rows only,
+with I_1 from the Macaulay fit of the same table; floor_strength and floor_energy are each law's extra
+relative scatter there beyond the stat errors (:func:`rheology.error_model.regime_floor`).
 """
 from __future__ import annotations
 
 import numpy as np
 import pandas as pd
 
-from .domain import check_positive
+from .crossval import cross_validate
+from .error_model import DEFAULT_ERROR_MODEL, akaike_weights
 from .fit import fit_law, get_law
 from .laws import LAWS
+from .regimes import ENERGY, STRENGTH, regime_floors, regime_masks
+from .selection import series_keys
 from .table import validate_table
 
-COLUMNS = ("law", "nvarys", "chisqr", "redchi", "aic", "bic", "akaike_weight", "rmse", "cv_rmse",
-           "rmse_strength", "rmse_energy", "n_strength", "n_energy")
+COLUMNS = ("law", "nvarys", "floor", "floor_err", "redchi", "loglike", "aic", "aicc", "bic", "akaike_weight",
+           "rmse", "cv_rmse", "cv_nll", "floor_strength", "floor_energy", "rmse_strength", "rmse_energy",
+           "n_strength", "n_energy", "warnings")
 
-
-def akaike_weights(aic) -> np.ndarray:
-    """w_i = exp(-(AIC_i - AIC_min)/2) / sum_j exp(-(AIC_j - AIC_min)/2)   (Burnham & Anderson 2002)."""
-    aic = np.asarray(aic, dtype=float)
-    rel = np.exp(-0.5 * (aic - aic.min()))
-    return rel / rel.sum()
+__all__ = ["compare", "akaike_weights", "COLUMNS"]
 
 
 def _rmse(residual) -> float:
@@ -29,53 +33,59 @@ def _rmse(residual) -> float:
     return float(np.sqrt(np.mean(residual**2))) if residual.size else float("nan")
 
 
-def cross_validated_rmse(table: pd.DataFrame, name: str, *, folds=5, seed=0) -> float:
-    """k-fold cross-validated RMSE of mu: fit on k-1 folds, predict the held-out fold, over all rows.
+def compare(table: pd.DataFrame, names=None, *, folds=None, seed=0, fits=None, error_model=None, details=None,
+            progress=None) -> pd.DataFrame:
+    """One row per law, sorted by AICc (see COLUMNS): estimated quantities (the floor included when
+    fitted), the fitted floor and its stderr, reduced chi-square, ln L, AIC, AICc, BIC, Akaike weight
+    (AICc), rmse on mu, grouped cross-validated rmse and held-out -2 ln L, the regime floors and rmse,
+    rows per regime, and the number of fit warnings.
 
-    Folds are a seeded random partition of the rows, the same for every law for a given seed.
-    """
-    check_positive("folds", folds)
-    if folds < 2 or folds > len(table):
-        raise ValueError(f"folds = {folds} is out of range; allowed: 2 <= folds <= number of rows ({len(table)})")
-    order = np.random.default_rng(seed).permutation(len(table))
-    errors = np.empty(len(table))
-    for part in np.array_split(order, int(folds)):
-        train = table.drop(index=table.index[part])
-        result = fit_law(train, name)
-        held = table.iloc[part]
-        errors[part] = result.predict(held) - held["mu"].to_numpy(float)
-    return _rmse(errors)
-
-
-def compare(table: pd.DataFrame, names=None, *, folds=5, seed=0, fits=None) -> pd.DataFrame:
-    """One row per law, sorted by AIC: nvarys, chisqr, redchi, aic, bic, Akaike weight, rmse (unweighted,
-    on mu), k-fold cross-validated rmse, and rmse in the cohesive-strength (I < I_1) and cohesive-energy
-    (I > I_1) regimes, I_1 from the Macaulay fit.
-
-    `fits`, if given, is a dict that receives each law's :class:`~rheology.fit.FitResult`.
+    `folds`: folds of whole series (None: leave one series out).  `fits`, if given, receives each law's
+    FitResult; `details`, if given, receives 'fits' and 'cross_validation'.  `progress(done, total)` is
+    called after each cross-validation fold.  The frame's attrs carry I_1, the error model and the folds.
     """
     table = validate_table(table)
+    model = DEFAULT_ERROR_MODEL if error_model is None else error_model
     names = list(LAWS) if names is None else list(names)
     for name in names:
         get_law(name)
-    results = {name: fit_law(table, name) for name in names}
-    macaulay = results["macaulay"] if "macaulay" in results else fit_law(table, "macaulay")
+    results = {name: fit_law(table, name, error_model=model, check=False) for name in names}
+    macaulay = results["macaulay"] if "macaulay" in results else fit_law(table, "macaulay", error_model=model,
+                                                                          check=False)
     I_1 = macaulay.params["I_1"]
-    strength = table["I"].to_numpy(float) < I_1
+    masks = regime_masks(table, I_1)
+    n_series = len(set(series_keys(table)))
+    cv = None
+    if n_series >= 2:
+        starts = {name: fit.starting_point() for name, fit in results.items()}
+        cv = cross_validate(table, names, error_model=model, folds=folds, seed=seed, initial=starts,
+                            progress=progress)
     rows = []
+    mu = table["mu"].to_numpy(float)
     for name, result in results.items():
-        error = result.predict(table) - table["mu"].to_numpy(float)
+        error = result.predict(table, check=False) - mu
+        floors = regime_floors(result, table, I_1)
+        score = cv.scores.set_index("law").loc[name] if cv is not None else {}
         rows.append({
-            "law": name, "nvarys": result.nvarys, "chisqr": result.chisqr, "redchi": result.redchi,
-            "aic": result.aic, "bic": result.bic, "rmse": _rmse(error),
-            "cv_rmse": cross_validated_rmse(table, name, folds=folds, seed=seed),
-            "rmse_strength": _rmse(error[strength]), "rmse_energy": _rmse(error[~strength]),
-            "n_strength": int(strength.sum()), "n_energy": int((~strength).sum()),
+            "law": name, "nvarys": result.nvarys, "floor": result.floor,
+            "floor_err": np.nan if result.floor_stderr is None else result.floor_stderr,
+            "redchi": result.redchi, "loglike": result.loglike, "aic": result.aic, "aicc": result.aicc,
+            "bic": result.bic, "rmse": _rmse(error),
+            "cv_rmse": float(score["cv_rmse"]) if cv is not None else np.nan,
+            "cv_nll": float(score["cv_nll"]) if cv is not None else np.nan,
+            "floor_strength": np.nan if floors[STRENGTH] is None else floors[STRENGTH],
+            "floor_energy": np.nan if floors[ENERGY] is None else floors[ENERGY],
+            "rmse_strength": _rmse(error[masks[STRENGTH]]), "rmse_energy": _rmse(error[masks[ENERGY]]),
+            "n_strength": int(masks[STRENGTH].sum()), "n_energy": int(masks[ENERGY].sum()),
+            "warnings": len(result.warnings),
         })
     frame = pd.DataFrame(rows)
-    frame["akaike_weight"] = akaike_weights(frame["aic"])
-    frame = frame.sort_values("aic").reset_index(drop=True)
-    frame.attrs["I_1"] = I_1
+    frame["akaike_weight"] = akaike_weights(frame["aicc"])
+    frame = frame.sort_values("aicc", kind="stable").reset_index(drop=True)[list(COLUMNS)]
+    frame.attrs.update(I_1=I_1, error_model=model.label(), n_series=n_series,
+                       folds=cv.describe() if cv is not None else "none (fewer than 2 series)")
     if fits is not None:
         fits.update(results)
-    return frame[list(COLUMNS)]
+    if details is not None:
+        details.update(fits=results, cross_validation=cv)
+    return frame

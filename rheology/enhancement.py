@@ -1,41 +1,61 @@
 """The seed's figure-1 analysis: the friction enhancement g = mu/mu_d and its slope a(I) = dg/dC.
 
 At fixed softness K, Macaulay's law (ESI eq. 5) gives g = 1 + a(I) C with a(I) = b K^(1/2)/(I + I_1).
-So for each inertial number a straight line through g(C = 0) = 1 gives a(I), and a fit of a(I) gives b
-and I_1 independently of the full law fit.
+So mu_d(I) is fitted to the rows with C = 0, g = mu/mu_d(I) is formed for the cohesive rows, a straight
+line through g(C = 0) = 1 gives a(I) for each inertial number, and a fit of a(I) gives b and I_1
+independently of the full law fit.  Every step is weighted: sigma_i^2 = mu_err_i^2 + (f mu_i)^2 with
+the relative floor f of the caller's error model (the full Macaulay fit's, in `cohesive verify`), so
+sigma_g = sigma/mu_d and a_err = (sum C^2/sigma_g^2)^(-1/2).  These errors ignore the uncertainty of
+mu_d; the bootstrap over runs (`cohesive verify`) gives the intervals to trust.
+
+:func:`reconcile` compares (b, I_1) of figure 1 with the full Macaulay fit's and, when their intervals do
+not overlap, finds why by refitting Macaulay's law on figure 1's rows, then with figure 1's mu_d held.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import lmfit
 import numpy as np
 import pandas as pd
 
+from .fit import FitResult, fit_law
 from .laws import LAWS, mu_d
+from .selection import imposed, main_softness
 from .table import validate_table
 
+BASE = ("mu_s", "mu_2", "I_0")
 
-def fit_base_law(table: pd.DataFrame) -> dict:
-    """mu_d(I) = mu_s + (mu_2 - mu_s)/(1 + I_0/I) fitted to the non-cohesive rows (C = 0) of `table`."""
+
+def _sigma(table: pd.DataFrame, floor: float) -> np.ndarray:
+    """sigma_i from mu_err (when present) and a relative floor on the measured mu; 1 for neither."""
+    mu = table["mu"].to_numpy(float)
+    err = table["mu_err"].to_numpy(float) if "mu_err" in table.columns else np.zeros_like(mu)
+    sigma = np.sqrt(err**2 + (floor * mu) ** 2)
+    return sigma if np.all(sigma > 0) else np.ones_like(mu)
+
+
+def fit_base_law(table: pd.DataFrame, *, floor=0.0) -> dict:
+    """mu_d(I) = mu_s + (mu_2 - mu_s)/(1 + I_0/I) fitted (weighted) to the non-cohesive rows of `table`."""
     dry = table[table["C"] == 0]
-    if dry["I"].nunique() < 3:
+    if len(set(imposed(dry, "I"))) < 3:
         raise ValueError(
             f"the figure-1 analysis needs non-cohesive rows (C = 0) at >= 3 distinct I to fit mu_d(I); "
-            f"found {dry['I'].nunique()}"
+            f"found {len(set(imposed(dry, 'I')))}"
         )
-    specs = LAWS["macaulay"].parameter_specs[:3]
     params = lmfit.Parameters()
-    for p in specs:
-        params.add(p.name, value=p.default, min=p.bounds[0], max=p.bounds[1])
-    I, mu = dry["I"].to_numpy(float), dry["mu"].to_numpy(float)
-    out = lmfit.minimize(lambda q: mu_d(I, **q.valuesdict()) - mu, params, nan_policy="raise")
+    for p in LAWS["macaulay"].parameter_specs[:3]:
+        lo, hi = p.bounds
+        params.add(p.name, value=float(np.clip(p.default, lo + 1e-3 * (hi - lo), hi - 1e-3 * (hi - lo))), min=lo, max=hi)
+    I, mu, sigma = dry["I"].to_numpy(float), dry["mu"].to_numpy(float), _sigma(dry, floor)
+    out = lmfit.minimize(lambda q: (mu_d(I, **q.valuesdict()) - mu) / sigma, params, method="least_squares",
+                         nan_policy="raise")
     return {k: float(v) for k, v in out.params.valuesdict().items()}
 
 
 def group_inertial_number(table: pd.DataFrame) -> pd.Series:
     """The inertial number that groups rows into one flow curve: I_imposed when present, else I."""
-    return table["I_imposed"] if "I_imposed" in table.columns else table["I"]
+    return pd.Series(imposed(table, "I"), index=table.index)
 
 
 @dataclass
@@ -48,57 +68,140 @@ class SlopeFit:
     I_1: float
     I_1_err: float | None
     r_squared: float
-    slopes: pd.DataFrame  # columns I, a, a_err, n
+    slopes: pd.DataFrame  # columns I, I_group, a, a_err, n
+    base: dict = field(default_factory=dict)  # the mu_d parameters used for g
+    floor: float = 0.0
+    redchi: float = float("nan")  # of the a(I) fit, with the a_err above
+    intervals: dict = field(default_factory=dict)  # b, I_1 -> bootstrap interval, when run
 
     def a(self, I):
         return self.b * np.sqrt(self.K) / (np.asarray(I, dtype=float) + self.I_1)
 
 
-def cohesion_slopes(table: pd.DataFrame, base: dict) -> pd.DataFrame:
-    """For each inertial number, a = dg/dC from the least-squares line g = 1 + a C (ESI figure 1).
-
-    g = mu/mu_d(I) with mu_d given by `base`; rows with C = 0 constrain nothing and are left out of the
-    slope.  Returns I (the group's mean measured I), a, its standard error a_err, and n (rows used).
-    """
+def cohesion_slopes(table: pd.DataFrame, base: dict, *, floor=0.0) -> pd.DataFrame:
+    """For each inertial number, a = dg/dC from the weighted line g = 1 + a C (ESI figure 1), over >= 2
+    distinct cohesive C; rows with C = 0 constrain nothing.  Returns I (the group's mean measured I),
+    I_group, a, a_err and n (cohesive rows used)."""
     rows = []
     for I_group, group in table.groupby(group_inertial_number(table)):
-        wet = group[group["C"] > 0]
-        if len(wet) < 2:
+        wet = group["C"] > 0
+        if group.loc[wet, "C"].nunique() < 2:
             continue
-        C = wet["C"].to_numpy(float)
-        g = wet["mu"].to_numpy(float) / mu_d(wet["I"].to_numpy(float), **base)
-        a = float(np.sum(C * (g - 1.0)) / np.sum(C**2))
-        resid = g - 1.0 - a * C
-        a_err = float(np.sqrt(np.sum(resid**2) / (len(C) - 1) / np.sum(C**2)))
-        rows.append({"I": float(group["I"].mean()), "I_group": float(I_group), "a": a, "a_err": a_err,
-                     "n": len(C)})
+        sub = group[wet]
+        C = sub["C"].to_numpy(float)
+        base_mu = mu_d(sub["I"].to_numpy(float), **base)
+        g = sub["mu"].to_numpy(float) / base_mu
+        w = (base_mu / _sigma(sub, floor)) ** 2
+        a = float(np.sum(w * C * (g - 1.0)) / np.sum(w * C**2))
+        rows.append({"I": float(group["I"].mean()), "I_group": float(I_group), "a": a,
+                     "a_err": float(1.0 / np.sqrt(np.sum(w * C**2))), "n": len(C)})
     return pd.DataFrame(rows, columns=["I", "I_group", "a", "a_err", "n"])
 
 
-def fit_cohesion_slopes(table: pd.DataFrame, *, K=None) -> SlopeFit:
-    """The whole figure-1 analysis at one softness: mu_d from C = 0, a(I) per I, then b and I_1 with R^2.
+def fit_cohesion_slopes(table: pd.DataFrame, *, K=None, floor=0.0, check=True) -> SlopeFit:
+    """The whole figure-1 analysis at one softness: mu_d from C = 0, a(I) per I, then b and I_1.
 
-    `K` selects the rows (default: the table's most common K).
+    `K` selects the rows (default: the main softness, :func:`rheology.selection.main_softness`); `floor`
+    is the relative error floor added to mu_err in the weights.
     """
-    table = validate_table(table)
-    if K is None:
-        K = float(table["K"].mode().iloc[0])
-    at_K = table[np.isclose(table["K"], K, rtol=1e-9)]
+    table = validate_table(table) if check else table
+    K = main_softness(table) if K is None else K
+    at_K = table[np.isclose(imposed(table, "K"), K, rtol=1e-9)]
     if at_K.empty:
-        raise ValueError(f"K = {K} matches no row; the table has K in {sorted(table['K'].unique())}")
-    slopes = cohesion_slopes(at_K, fit_base_law(at_K))
+        raise ValueError(f"K = {K} matches no row; the table has K in {sorted(set(imposed(table, 'K')))}")
+    base = fit_base_law(at_K, floor=floor)
+    slopes = cohesion_slopes(at_K, base, floor=floor)
     if len(slopes) < 3:
-        raise ValueError(f"the slope fit needs >= 3 inertial numbers with >= 2 cohesive rows each at K = {K}; "
+        raise ValueError(f"the slope fit needs >= 3 inertial numbers with >= 2 cohesive C each at K = {K:g}; "
                          f"found {len(slopes)}")
     params = lmfit.Parameters()
     params.add("b", value=1.0, min=0.0)
     params.add("I_1", value=0.02, min=1e-6)
     I, a, a_err = (slopes[c].to_numpy(float) for c in ("I", "a", "a_err"))
-    weight = 1.0 / np.where(a_err > 0, a_err, np.max(a_err[a_err > 0], initial=1.0))
     model = lambda q: q["b"] * np.sqrt(K) / (I + q["I_1"])  # noqa: E731
-    out = lmfit.minimize(lambda q: (model(q) - a) * weight, params, nan_policy="raise")
+    out = lmfit.minimize(lambda q: (model(q) - a) / a_err, params, method="least_squares", nan_policy="raise",
+                         scale_covar=False)
     ss_res = np.sum((model(out.params) - a) ** 2)
     ss_tot = np.sum((a - a.mean()) ** 2)
     return SlopeFit(K=K, b=float(out.params["b"].value), b_err=out.params["b"].stderr,
                     I_1=float(out.params["I_1"].value), I_1_err=out.params["I_1"].stderr,
-                    r_squared=float(1.0 - ss_res / ss_tot), slopes=slopes)
+                    r_squared=float(1.0 - ss_res / ss_tot), slopes=slopes, base=base, floor=float(floor),
+                    redchi=float(out.chisqr / max(len(a) - 2, 1)))
+
+
+def energy_exponent(slope_fit: SlopeFit, *, min_groups=3) -> tuple[float, float] | None:
+    """(n, n_err) in a(I) proportional to (I + I_1)^(-n) over the inertial numbers I >= I_1 (the
+    cohesive-energy regime, where the seed's g - 1 = b W needs n = 1), a weighted line of ln a against
+    ln(I + I_1) with weights (a/a_err)^2; None with fewer than `min_groups` such I or a slope a <= 0."""
+    s = slope_fit.slopes
+    s = s[s["I"] >= slope_fit.I_1]
+    if len(s) < min_groups or (s["a"] <= 0).any():
+        return None
+    x = np.log(s["I"].to_numpy(float) + slope_fit.I_1)
+    y = np.log(s["a"].to_numpy(float))
+    w = (s["a"].to_numpy(float) / s["a_err"].to_numpy(float)) ** 2
+    X = np.column_stack([np.ones_like(x), x])
+    cov = np.linalg.inv(X.T @ (w[:, None] * X))
+    coef = cov @ X.T @ (w * y)
+    return float(-coef[1]), float(np.sqrt(cov[1, 1]))
+
+
+@dataclass
+class Reconciliation:
+    """Figure 1's (b, I_1) against the full Macaulay fit's, and why they differ if they do."""
+
+    agree: bool
+    figure1: dict  # b, I_1 and their intervals
+    full: dict  # the same for the full Macaulay fit
+    same_rows: dict  # Macaulay's law fitted to figure 1's rows (one softness)
+    same_base: dict  # ... and with figure 1's mu_d held fixed
+    reason: str
+
+
+def _interval(point, err, intervals, name):
+    if name in intervals and np.all(np.isfinite(intervals[name])):
+        return tuple(intervals[name])
+    err = 0.0 if err is None or not np.isfinite(err) else float(err)
+    return (point - 2 * err, point + 2 * err)
+
+
+def _inside(value, interval):
+    return interval[0] <= value <= interval[1]
+
+
+def reconcile(slope_fit: SlopeFit, macaulay: FitResult, table: pd.DataFrame, *, error_model=None) -> Reconciliation:
+    """Agree when the intervals of b and of I_1 overlap (bootstrap intervals where present, else
+    +/- 2 standard errors).  Otherwise the reason is found by two refits of Macaulay's law: on figure
+    1's rows only (same softness, same rows): if its (b, I_1) fall in figure 1's intervals, the difference
+    comes from the other rows (other softnesses); else with figure 1's mu_d held fixed: if that agrees,
+    it comes from fitting mu_d jointly with the cohesive part; else from the weighting (figure 1 weights
+    the a(I) of each I group, the full fit every row)."""
+    fig = {name: (getattr(slope_fit, name), _interval(getattr(slope_fit, name), getattr(slope_fit, f"{name}_err"),
+                                                       slope_fit.intervals, name)) for name in ("b", "I_1")}
+    full = {name: (macaulay.params[name], _interval(macaulay.params[name], macaulay.stderr.get(name),
+                                                     macaulay.intervals, name)) for name in ("b", "I_1")}
+    agree = all(fig[n][1][0] <= full[n][1][1] and full[n][1][0] <= fig[n][1][1] for n in ("b", "I_1"))
+    rows = table[np.isclose(imposed(table, "K"), slope_fit.K, rtol=1e-9)]
+    start = {k: v for k, v in macaulay.params.items()}
+    same_rows = fit_law(rows, "macaulay", error_model=error_model, initial=start, check=False)
+    same_base = fit_law(rows, "macaulay", error_model=error_model, check=False, fixed=dict(slope_fit.base),
+                        initial={k: start[k] for k in ("b", "I_1")})
+    pick = lambda fit: {n: fit.params[n] for n in ("b", "I_1")}  # noqa: E731
+    if agree:
+        reason = "the intervals of b and of I_1 overlap"
+    elif all(_inside(same_rows.params[n], fig[n][1]) for n in ("b", "I_1")):
+        reason = (f"they differ because of the rows: Macaulay's law fitted to figure 1's rows only (K = "
+                  f"{slope_fit.K:g}) agrees with figure 1; the rows at the other softnesses move the full fit")
+    elif all(_inside(same_base.params[n], fig[n][1]) for n in ("b", "I_1")):
+        reason = ("they differ because of the mu_d form: with figure 1's mu_d(I) (fitted to C = 0 only) held "
+                  "fixed, Macaulay's law on the same rows agrees; fitted jointly, mu_d absorbs part of the "
+                  "cohesive enhancement")
+    else:
+        reason = ("they differ because of the weighting: on the same rows and with the same mu_d, the full fit "
+                  "(every row weighted by its sigma) and figure 1 (one slope a(I) per inertial number, then "
+                  "a(I) weighted by its error) still disagree")
+    return Reconciliation(agree, fig, full, pick(same_rows), pick(same_base), reason)
+
+
+__all__ = ["fit_base_law", "cohesion_slopes", "fit_cohesion_slopes", "group_inertial_number", "SlopeFit",
+           "energy_exponent", "Reconciliation", "reconcile"]

@@ -153,7 +153,8 @@ def regime_floor(residual, mu_err, mu_model, *, upper=FLOOR_MAX["relative"]) -> 
         return float(np.sum(r**2 / v + np.log(v)))
 
     grid = np.concatenate([[0.0], np.geomspace(1e-4 * upper, upper, 41)])  # a sum of such terms can
-    values = [objective(f) for f in grid]                                    # have several minima
+    v = e2[None, :] + (grid[:, None] * m[None, :]) ** 2                       # have several minima
+    values = np.sum(r[None, :] ** 2 / v + np.log(v), axis=1)
     i = int(np.argmin(values))
     if i == 0:
         return 0.0

@@ -1,0 +1,103 @@
+"""How robust the verdicts are: the whole analysis again under fixed error floors and without each series.
+
+The variants are point estimates (no bootstrap inside each, to stay fast):
+
+- the relative floor fixed at f = 0, 2 and 5 % (FLOORS) instead of fitted;
+- each (C, K) series left out in turn, the floor fitted (the fits of a leave-one-series-out
+  cross-validation, when given, are these very fits and are reused).
+
+A claim whose decision a variant contradicts is reported undecided, naming the variant
+(:func:`cohesive.claims.evaluate`); the ranking under each variant is a table, and the headline names a
+best law only when every variant agrees with the data and the bootstrap (:func:`headline`).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from rheology.error_model import ErrorModel, akaike_weights
+from rheology.selection import series_keys
+
+from .analysis import Analysis, analyse
+
+FLOORS = (0.0, 0.02, 0.05)
+WIN_SHARE = 0.95  # bootstrap share of wins the headline needs, as a claim needs p >= 0.95
+
+
+@dataclass
+class Robustness:
+    """The analyses of the variants and the ranking under each."""
+
+    variants: dict  # label -> Analysis, or None where it could not be done
+    ranking: pd.DataFrame  # variant, best, delta_aicc (second minus best), ranking
+    errors: dict = field(default_factory=dict)  # label -> why a variant could not be done
+
+
+def floor_label(f) -> str:
+    return f"floor {100 * f:g} %"
+
+
+def ranking_row(label, a: Analysis | None) -> dict:
+    """One row of the ranking table."""
+    if a is None or not a.ranking():
+        return {"variant": label, "best": "n/a", "weight": np.nan, "delta_aicc": np.nan, "ranking": ""}
+    order = a.ranking()
+    aicc = [a.aicc[law] for law in order]
+    weights = akaike_weights(aicc)
+    failed = [law for law, fit in a.fits.items() if fit is None]
+    return {"variant": label, "best": order[0], "weight": float(weights[0]),
+            "delta_aicc": float(aicc[1] - aicc[0]) if len(aicc) > 1 else np.nan,
+            "ranking": " > ".join(order) + (f" (failed: {', '.join(failed)})" if failed else "")}
+
+
+def robustness(table: pd.DataFrame, laws, data: Analysis, *, floors=FLOORS, leave_out=True, cv_fits=None,
+               progress=None) -> Robustness:
+    """The variants of `data` (the analysis of `table` with the fitted floor): fixed relative floors and
+    leave-one-series-out.  `cv_fits` (fold label -> {law: FitResult}) from a leave-one-series-out
+    cross-validation supplies the laws' fits of those variants.  `progress(done, total)` after each."""
+    plan = [(floor_label(f), table, ErrorModel("relative", f), None) for f in floors]
+    if leave_out:
+        keys = series_keys(table)
+        names = sorted(set(keys))
+        if len(names) >= 2:
+            for name in names:
+                fits = None if cv_fits is None else cv_fits.get(name)
+                plan.append((f"without {name}", table[keys != name].reset_index(drop=True), None, fits))
+    variants, errors = {}, {}
+    for done, (label, rows, model, fits) in enumerate(plan, start=1):
+        try:
+            if model is not None:
+                model.check("mu_err" in rows.columns)
+            variants[label] = analyse(rows, laws, error_model=model, reference=data, fits=fits)
+        except ValueError as exc:
+            variants[label], errors[label] = None, str(exc)
+        if progress is not None:
+            progress(done, len(plan))
+    table_rows = [ranking_row("fitted floor (the data)", data)] + [ranking_row(k, v) for k, v in variants.items()]
+    return Robustness(variants, pd.DataFrame(table_rows), errors)
+
+
+def headline(data: Analysis, ranking: pd.DataFrame, shares: dict) -> tuple[str | None, str]:
+    """(best law or None, one sentence): a law is named best only if it is best by AICc under the fitted
+    floor, under every variant that could be done, and in >= WIN_SHARE of the bootstrap resamples."""
+    best = data.best
+    bests = [b for b in ranking["best"] if b != "n/a"]
+    contenders = sorted(set(bests) | {law for law, s in shares.items() if s >= 0.05})
+    share = shares.get(best, 0.0) if best else 0.0
+    if best is not None and set(bests) == {best} and share >= WIN_SHARE:
+        return best, (f"best law: **{best}** (lowest AICc under the fitted floor and every robustness variant, "
+                      f"best in {100 * share:.0f} % of the bootstrap resamples)")
+    why = []
+    if best is None:
+        why.append("not every law could be fitted to the data")
+    if len(set(bests)) > 1:
+        flips = ranking[ranking["best"] != best]
+        why.append("the best law changes under " + ", ".join(flips["variant"]))
+    if best is not None and share < WIN_SHARE:
+        why.append(f"{best} is best in only {100 * share:.0f} % of the bootstrap resamples")
+    return None, f"best law: **undecided** between {', '.join(contenders)} ({'; '.join(why)})"
+
+
+__all__ = ["robustness", "Robustness", "headline", "FLOORS", "floor_label", "ranking_row", "WIN_SHARE"]

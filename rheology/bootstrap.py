@@ -1,0 +1,151 @@
+"""The bootstrap over runs: resample the rows of a table with replacement, recompute a statistic on each.
+
+Each row of a DEM table is one run (its own simulation), so the resampling unit is the run (case
+resampling); `unit="series"` draws whole (C, K) series instead, for data whose rows within a series are
+correlated (statistics.md section 3: with few series the intervals come out too narrow).  The generator
+is seeded, so a bootstrap is reproducible.  A statistic that raises ValueError on a resample (a refit
+that cannot be done on it) is counted as failed, never dropped in silence.
+
+One set of resamples serves everything: :func:`bootstrap` returns the per-resample values, and
+:func:`percentile_interval`, :func:`parameter_intervals` and :func:`win_shares` turn them into parameter
+intervals and how often each law is best.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from .error_model import akaike_weights
+from .fit import FLOOR, fit_law
+from .selection import series_keys
+from .table import validate_table
+
+UNITS = ("run", "series")
+REFIT_TOL = 1e-6  # solver tolerance of the refits from a warm start (see rheology.fit.fit_law)
+
+
+def resample_indices(table: pd.DataFrame, B: int, seed=0, unit="run") -> list[np.ndarray]:
+    """B arrays of row indices, each a resample with replacement of the table's runs (or whole series)."""
+    if unit not in UNITS:
+        raise ValueError(f"bootstrap unit '{unit}' is unknown; allowed: {list(UNITS)}")
+    if int(B) != B or B < 1:
+        raise ValueError(f"B = {B} is out of range; allowed: an integer >= 1")
+    rng = np.random.default_rng(seed)
+    n = len(table)
+    if unit == "run":
+        return [rng.integers(0, n, n) for _ in range(int(B))]
+    keys = series_keys(table)
+    names = sorted(set(keys))
+    members = [np.flatnonzero(keys == name) for name in names]
+    return [np.concatenate([members[i] for i in rng.integers(0, len(names), len(names))]) for _ in range(int(B))]
+
+
+@dataclass
+class BootstrapRuns:
+    """The values of a statistic on B resamples; None where it failed (its message in `errors`)."""
+
+    B: int
+    seed: int
+    unit: str
+    values: list = field(repr=False)
+    errors: list = field(default_factory=list)  # (resample number, message)
+
+    @property
+    def failed(self) -> int:
+        return len(self.errors)
+
+    @property
+    def ok(self) -> list:
+        return [v for v in self.values if v is not None]
+
+    def describe(self) -> str:
+        return f"{self.B} resamples of {self.unit}s (seed {self.seed}), {self.failed} failed"
+
+
+def bootstrap(table: pd.DataFrame, statistic, *, B=200, seed=0, unit="run", progress=None) -> BootstrapRuns:
+    """statistic(resampled table) on B seeded resamples; `progress(done, B)` after each."""
+    values, errors = [], []
+    for i, idx in enumerate(resample_indices(table, B, seed, unit)):
+        try:
+            values.append(statistic(table.iloc[idx].reset_index(drop=True)))
+        except ValueError as exc:
+            values.append(None)
+            errors.append((i, str(exc)))
+        if progress is not None:
+            progress(i + 1, B)
+    return BootstrapRuns(int(B), int(seed), unit, values, errors)
+
+
+def percentile_interval(values, level=0.95) -> tuple[float, float]:
+    """The central `level` percentile interval of the finite values (NaN, NaN if there are none)."""
+    values = np.asarray([v for v in values if v is not None], dtype=float)
+    values = values[np.isfinite(values)]
+    if values.size == 0:
+        return float("nan"), float("nan")
+    tail = 100 * (1 - level) / 2
+    low, high = np.percentile(values, [tail, 100 - tail])
+    return float(low), float(high)
+
+
+def parameter_intervals(fits, level=0.95) -> dict:
+    """name -> percentile interval over the successful fits in `fits` (FitResults or None); the floor
+    is included when it was fitted."""
+    good = [f for f in fits if f is not None and f.success]
+    if not good:
+        return {}
+    names = [p for p in good[0].params if p not in good[0].fixed]
+    out = {p: percentile_interval([f.params[p] for f in good], level) for p in names}
+    if good[0].floor_fitted:
+        out[FLOOR] = percentile_interval([f.floor for f in good], level)
+    return out
+
+
+def win_shares(criteria) -> dict:
+    """law -> share of resamples in which it has the lowest criterion (AICc), from a list of dicts
+    law -> criterion; a resample where any law is missing (failed) is left out."""
+    complete = [c for c in criteria if c is not None and all(v is not None and np.isfinite(v) for v in c.values())]
+    if not complete:
+        return {}
+    laws = list(complete[0])
+    wins = {law: 0 for law in laws}
+    for c in complete:
+        wins[min(c, key=c.get)] += 1
+    return {law: wins[law] / len(complete) for law in laws}
+
+
+def mean_weights(criteria) -> dict:
+    """law -> mean Akaike weight over the complete resamples."""
+    complete = [c for c in criteria if c is not None and all(v is not None and np.isfinite(v) for v in c.values())]
+    if not complete:
+        return {}
+    laws = list(complete[0])
+    w = np.array([akaike_weights([c[law] for law in laws]) for c in complete])
+    return dict(zip(laws, w.mean(axis=0)))
+
+
+def bootstrap_fit(table: pd.DataFrame, name, *, error_model=None, fixed=None, B=200, seed=0, unit="run",
+                  level=0.95, progress=None):
+    """fit_law on the table and on B resamples of it: the full fit with `intervals` (percentile, at
+    `level`) and `bootstrap` (B, failed refits, unit) filled in."""
+    table = validate_table(table)
+    full = fit_law(table, name, error_model=error_model, fixed=fixed, check=False)
+    free_start = full.starting_point()
+
+    def refit(sample):
+        fit = fit_law(sample, name, error_model=error_model, check=False, initial=free_start, tol=REFIT_TOL,
+                      fixed={k: full.params[k] for k in full.fixed})
+        if not fit.success:
+            raise ValueError(f"refit did not converge: {fit.message}")
+        return fit
+
+    runs = bootstrap(table, refit, B=B, seed=seed, unit=unit, progress=progress)
+    full.intervals = parameter_intervals(runs.values, level)
+    full.interval_level = level
+    full.bootstrap = {"B": runs.B, "failed": runs.failed, "unit": unit, "seed": seed}
+    return full
+
+
+__all__ = ["bootstrap", "BootstrapRuns", "resample_indices", "percentile_interval", "parameter_intervals",
+           "win_shares", "mean_weights", "bootstrap_fit", "UNITS", "REFIT_TOL"]

@@ -1,0 +1,112 @@
+"""The statistics behind the seed's regime statements (ESI section 3), on one table.
+
+- :func:`regime_masks`: the cohesive-strength regime I < I_1 and the cohesive-energy regime I >= I_1
+  (ESI eqs 6-7), rows with C > 0 only: a C = 0 row tests no cohesive correction.
+- :func:`regime_floors`: a law's extra relative scatter f_R in each regime beyond the stat errors
+  (:func:`rheology.error_model.regime_floor`), from the residuals of the law fitted to all rows.
+- :func:`weakening_slope`: d mu/d ln I of the data at the highest C that has >= 3 inertial numbers below
+  I_1 at the main softness (shear-induced weakening, ESI 3.1 and 3.3), a weighted straight line.
+- :func:`softness_exponent`: beta in g - 1 proportional to C K^beta, from Macaulay's law with K^(1/2)
+  replaced by K_ref^(1/2) (K/K_ref)^beta (equal to it at beta = 1/2): Macaulay's law, Mandal's and Roy's
+  put the cohesion in through C K^(1/2) (or not at all: Roy's (1 + aC), Gu's C-only term, beta = 0).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from .error_model import regime_floor
+from .fit import FitResult, fit_law
+from .law_registry import Law, Parameter
+from .laws import LAWS, mu_d
+from .selection import distinct_runs, imposed, main_softness
+
+STRENGTH, ENERGY = "strength", "energy"
+REGIMES = (STRENGTH, ENERGY)
+MIN_REGIME_ROWS = 3  # distinct runs in a regime below which its floor is not evaluated
+
+
+def regime_masks(table: pd.DataFrame, I_1: float) -> dict:
+    """regime -> boolean mask of the cohesive rows (C > 0) on each side of I_1."""
+    I, C = table["I"].to_numpy(float), table["C"].to_numpy(float)
+    return {STRENGTH: (C > 0) & (I < I_1), ENERGY: (C > 0) & (I >= I_1)}
+
+
+def regime_floors(fit: FitResult, table: pd.DataFrame, I_1: float, *, min_rows=MIN_REGIME_ROWS) -> dict:
+    """regime -> f_R of `fit` in that regime, or None when it holds fewer than `min_rows` distinct runs."""
+    model = fit.predict(table, check=False)
+    r = model - table["mu"].to_numpy(float)
+    err = table["mu_err"].to_numpy(float) if "mu_err" in table.columns else None
+    out = {}
+    for regime, mask in regime_masks(table, I_1).items():
+        if distinct_runs(table[mask]) < min_rows:
+            out[regime] = None
+            continue
+        out[regime] = regime_floor(r[mask], None if err is None else err[mask], model[mask])
+    return out
+
+
+@dataclass(frozen=True)
+class Slope:
+    """A weighted straight line mu = a + slope ln I through one series."""
+
+    C: float
+    K: float
+    slope: float
+    slope_err: float
+    n: int  # distinct inertial numbers
+    I_range: tuple
+
+
+def weakening_slope(table: pd.DataFrame, I_1: float, fit: FitResult, *, min_points=3) -> Slope | None:
+    """d mu/d ln I below I_1 at the highest C with >= `min_points` distinct imposed I there, at the main
+    softness; weights 1/sigma^2 from `fit`'s error model (the stat errors and its floor).  None when no
+    cohesion number qualifies."""
+    K_main = main_softness(table)
+    K, C, I_imp = imposed(table, "K"), imposed(table, "C"), imposed(table, "I")
+    low = (np.isclose(K, K_main)) & (C > 0) & (table["I"].to_numpy(float) < I_1)
+    for c in sorted(set(C[low]), reverse=True):
+        rows = low & (C == c)
+        if len(set(I_imp[rows])) < min_points:
+            continue
+        sub = table[rows]
+        x = np.log(sub["I"].to_numpy(float))
+        y = sub["mu"].to_numpy(float)
+        w = 1.0 / fit.variance(sub)
+        X = np.column_stack([np.ones_like(x), x])
+        cov = np.linalg.inv(X.T @ (w[:, None] * X))
+        coef = cov @ X.T @ (w * y)
+        return Slope(float(c), K_main, float(coef[1]), float(np.sqrt(cov[1, 1])), len(set(I_imp[rows])),
+                     (float(np.exp(x.min())), float(np.exp(x.max()))))
+    return None
+
+
+def softness_law(K_ref: float) -> Law:
+    """Macaulay's law with the softness exponent free: g = 1 + b C K_ref^(1/2) (K/K_ref)^beta/(I + I_1)."""
+    base = LAWS["macaulay"]
+
+    def function(I, C, K, *, mu_s, mu_2, I_0, b, I_1, beta):
+        I, C, K = (np.asarray(v, dtype=float) for v in (I, C, K))
+        g = 1.0 + b * C * np.sqrt(K_ref) * (K / K_ref) ** beta / (I + I_1)
+        return mu_d(I, mu_s=mu_s, mu_2=mu_2, I_0=I_0) * g
+
+    specs = base.parameter_specs + (Parameter("beta", 0.5, (-2.0, 3.0), "1/2 is Macaulay's law"),)
+    return Law("macaulay_softness", function, None, specs, (), f"Macaulay's law with C K^(1/2) -> C "
+               f"K_ref^(1/2) (K/K_ref)^beta, K_ref = {K_ref:g}", "this project (the K-collapse test)")
+
+
+def softness_exponent(table: pd.DataFrame, *, error_model=None, initial=None, tol=None) -> FitResult | None:
+    """The fit of :func:`softness_law` (K_ref = the main softness), or None when the cohesive rows have
+    fewer than two softnesses (beta is not defined by one)."""
+    cohesive = table["C"].to_numpy(float) > 0
+    if len(set(imposed(table, "K")[cohesive])) < 2:
+        return None
+    law = softness_law(main_softness(table))
+    start = dict(initial or {})
+    return fit_law(table, law, error_model=error_model, check=False, initial=start or None, tol=tol)
+
+
+__all__ = ["regime_masks", "regime_floors", "weakening_slope", "softness_law", "softness_exponent", "Slope",
+           "STRENGTH", "ENERGY", "REGIMES", "MIN_REGIME_ROWS"]

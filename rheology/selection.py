@@ -1,0 +1,114 @@
+"""Which rows of a table a law is fitted to, and how rows group into series.
+
+A local friction law mu(I, C, K) is a statement about steady, homogeneous flows: a run without a steady
+window measures nothing, and a banded flow (ESI section 1: Delta v > 0.15) is not a local measurement of
+mu(I).  :func:`select_rows` keeps the rows that are both, from the table's `steady` and `homogeneous`
+columns (falling back on `delta_v` <= 0.15 where there is no `homogeneous` column), and returns the others
+with the reason each was dropped.  The command line (`cohesive fit`, `compare`, `verify`) calls it by
+default; the library functions take the table as given.
+
+A *series* is one flow curve: the runs at one imposed (C, K), i.e. the columns C_imposed, K_imposed where
+the table has them, else C and K rounded to 3 significant figures.  Cross-validation holds out whole series
+and the robustness analysis leaves one out at a time.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from .homogeneity import HOMOGENEOUS_DELTA_V
+
+UNSTEADY = "unsteady (steady = False)"
+BANDED = "banded (homogeneous = False)"
+BANDED_DELTA_V = f"banded (delta_v > {HOMOGENEOUS_DELTA_V})"
+
+
+def _flags(column: pd.Series) -> np.ndarray:
+    """A boolean column as bools; strings 'true'/'1' (any case) are True, as a CSV may carry them."""
+    if column.dtype == bool:
+        return column.to_numpy()
+    return column.astype(str).str.strip().str.lower().isin(("true", "1", "1.0")).to_numpy()
+
+
+def select_rows(table: pd.DataFrame, *, steady=True, homogeneous=True) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """(kept, dropped): the rows that are steady (when `steady`) and homogeneous (when `homogeneous`), and
+    the others with a column `reason` (the first that applies: unsteady before banded).
+
+    A table without the columns keeps every row: it makes no claim that any row is unsteady or banded.
+    """
+    reason = np.full(len(table), "", dtype=object)
+    if steady and "steady" in table.columns:
+        reason[~_flags(table["steady"])] = UNSTEADY
+    if homogeneous:
+        if "homogeneous" in table.columns:
+            banded, label = ~_flags(table["homogeneous"]), BANDED
+        elif "delta_v" in table.columns:
+            banded, label = table["delta_v"].to_numpy(float) > HOMOGENEOUS_DELTA_V, BANDED_DELTA_V
+        else:
+            banded, label = np.zeros(len(table), bool), ""
+        reason[(reason == "") & banded] = label
+    keep = reason == ""
+    kept = table[keep].reset_index(drop=True)
+    dropped = table[~keep].assign(reason=reason[~keep]).reset_index(drop=True)
+    return kept, dropped
+
+
+def describe_dropped(dropped: pd.DataFrame, total: int) -> str:
+    """'kept 37 of 73 rows; dropped 9 unsteady (steady = False), 27 banded (homogeneous = False)'."""
+    if dropped.empty:
+        return f"kept all {total} rows"
+    counts = dropped["reason"].value_counts()
+    parts = ", ".join(f"{n} {reason}" for reason, n in counts.items())
+    return f"kept {total - len(dropped)} of {total} rows; dropped {parts}"
+
+
+def _rounded(values, digits=3) -> np.ndarray:
+    values = np.asarray(values, dtype=float)
+    out = np.zeros_like(values)
+    nonzero = values != 0
+    scale = 10.0 ** (digits - 1 - np.floor(np.log10(np.abs(values[nonzero]))))
+    out[nonzero] = np.round(values[nonzero] * scale) / scale
+    return out
+
+
+def imposed(table: pd.DataFrame, name: str) -> np.ndarray:
+    """The imposed value of `name` (I, C or K) per row: column `<name>_imposed` where present, else the
+    column itself rounded to 3 significant figures (the imposed number up to the pressure's fluctuation)."""
+    column = f"{name}_imposed"
+    if column in table.columns:
+        return table[column].to_numpy(float)
+    return _rounded(table[name].to_numpy(float))
+
+
+def series_keys(table: pd.DataFrame) -> np.ndarray:
+    """One label per row naming its series, e.g. 'C=10, K=0.001'."""
+    C, K = imposed(table, "C"), imposed(table, "K")
+    return np.array([f"C={c:g}, K={k:g}" for c, k in zip(C, K)], dtype=object)
+
+
+def run_ids(table: pd.DataFrame) -> np.ndarray:
+    """An identifier per row that is equal for a row and its bootstrap copies: `run` where present, else
+    the row's (I, C, K)."""
+    if "run" in table.columns:
+        return table["run"].astype(str).to_numpy()
+    return np.array([f"{i:.6g}|{c:.6g}|{k:.6g}" for i, c, k in
+                     zip(table["I"], table["C"], table["K"])], dtype=object)
+
+
+def distinct_runs(table: pd.DataFrame) -> int:
+    """How many different runs a table (or a bootstrap resample, with repeats) holds."""
+    return len(set(run_ids(table)))
+
+
+def main_softness(table: pd.DataFrame) -> float:
+    """The most common imposed softness among the cohesive rows (all rows if none is cohesive); the
+    smallest of equally common ones."""
+    K = imposed(table, "K")
+    C = table["C"].to_numpy(float)
+    pool = K[C > 0] if (C > 0).any() else K
+    values, counts = np.unique(pool, return_counts=True)
+    return float(values[np.argmax(counts)])
+
+
+__all__ = ["select_rows", "describe_dropped", "series_keys", "run_ids", "distinct_runs", "imposed",
+           "main_softness", "UNSTEADY", "BANDED", "BANDED_DELTA_V"]
