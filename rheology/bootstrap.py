@@ -125,27 +125,45 @@ def mean_weights(criteria) -> dict:
     return dict(zip(laws, w.mean(axis=0)))
 
 
-def bootstrap_fit(table: pd.DataFrame, name, *, error_model=None, fixed=None, B=200, seed=0, unit="run",
-                  level=0.95, progress=None):
-    """fit_law on the table and on B resamples of it: the full fit with `intervals` (percentile, at
-    `level`) and `bootstrap` (B, failed refits, unit) filled in."""
-    table = validate_table(table)
-    full = fit_law(table, name, error_model=error_model, fixed=fixed, check=False)
-    free_start = full.starting_point()
-
+def bootstrap_laws(table: pd.DataFrame, fits: dict, *, error_model=None, B=200, seed=0, unit="run", level=0.95,
+                   progress=None) -> BootstrapRuns:
+    """Refit the laws of `fits` (law -> FitResult on the validated `table`) on B resamples, from warm
+    starts; fills each fit's `intervals` (percentile, at `level`) and `bootstrap` (B, failed refits,
+    unit) and returns the runs, whose values are dicts law -> FitResult or None (failed refit)."""
     def refit(sample):
-        fit = fit_law(sample, name, error_model=error_model, check=False, initial=free_start, tol=REFIT_TOL,
-                      fixed={k: full.params[k] for k in full.fixed})
-        if not fit.success:
-            raise ValueError(f"refit did not converge: {fit.message}")
-        return fit
+        out = {}
+        for law, full in fits.items():
+            try:
+                fit = fit_law(sample, full._law(), error_model=error_model, check=False, tol=REFIT_TOL,
+                              initial=full.starting_point(), fixed={k: full.params[k] for k in full.fixed})
+            except ValueError:
+                fit = None
+            out[law] = fit if fit is not None and fit.success else None
+        return out
 
     runs = bootstrap(table, refit, B=B, seed=seed, unit=unit, progress=progress)
-    full.intervals = parameter_intervals(runs.values, level)
-    full.interval_level = level
-    full.bootstrap = {"B": runs.B, "failed": runs.failed, "unit": unit, "seed": seed}
+    for law, full in fits.items():
+        sample_fits = [None if v is None else v[law] for v in runs.values]
+        full.intervals = parameter_intervals(sample_fits, level)
+        full.interval_level = level
+        full.bootstrap = {"B": runs.B, "failed": sum(f is None for f in sample_fits), "unit": unit, "seed": seed}
+    return runs
+
+
+def aicc_of(runs: BootstrapRuns) -> list:
+    """Per resample, law -> AICc (None for a failed refit), for :func:`win_shares`."""
+    return [None if v is None else {law: (None if f is None else f.aicc) for law, f in v.items()} for v in runs.values]
+
+
+def bootstrap_fit(table: pd.DataFrame, name, *, error_model=None, fixed=None, B=200, seed=0, unit="run",
+                  level=0.95, progress=None):
+    """fit_law on the table and on B resamples of it: the full fit with `intervals` and `bootstrap` filled."""
+    table = validate_table(table)
+    full = fit_law(table, name, error_model=error_model, fixed=fixed, check=False)
+    bootstrap_laws(table, {full.law: full}, error_model=error_model, B=B, seed=seed, unit=unit, level=level,
+                   progress=progress)
     return full
 
 
 __all__ = ["bootstrap", "BootstrapRuns", "resample_indices", "percentile_interval", "parameter_intervals",
-           "win_shares", "mean_weights", "bootstrap_fit", "UNITS", "REFIT_TOL"]
+           "win_shares", "mean_weights", "bootstrap_fit", "bootstrap_laws", "aicc_of", "UNITS", "REFIT_TOL"]

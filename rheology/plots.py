@@ -19,6 +19,7 @@ import numpy as np  # noqa: E402
 from .enhancement import SlopeFit, fit_base_law, group_inertial_number  # noqa: E402
 from .laws import mu_d  # noqa: E402
 from .provenance import atomic_write_figure  # noqa: E402
+from .selection import imposed  # noqa: E402
 
 def _save(fig, path):
     path = Path(path)
@@ -63,8 +64,8 @@ def plot_flow_curves(table, fits, path, *, K=None):
 
 def plot_enhancement(table, slope_fit: SlopeFit, path):
     """The seed's figure 1: g = mu/mu_d against C per I with g = 1 + a C; inset a(I) with its fit."""
-    sub = table[np.isclose(table["K"], slope_fit.K)]
-    base = fit_base_law(sub)
+    sub = table[np.isclose(imposed(table, "K"), slope_fit.K)]
+    base = slope_fit.base or fit_base_law(sub, floor=slope_fit.floor)  # the mu_d that figure 1 used
     fig, (ax, inset) = plt.subplots(1, 2, figsize=(11, 4.2))
     groups = sub.groupby(group_inertial_number(sub))
     colours = plt.cm.plasma(np.linspace(0, 0.85, len(groups)))

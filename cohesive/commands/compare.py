@@ -1,53 +1,80 @@
-"""`cohesive compare TABLE [--out DIR]`: fit every law to a table, rank them, write the table and figures."""
+"""`cohesive compare TABLE [--out DIR]`: fit every law to a table, rank them, write the table and figures.
+
+Rows with steady = False or homogeneous = False are dropped (--all-rows keeps them).  Every law is fitted
+under one error model (default: mu_err plus a relative floor fitted per law), ranked by AICc, and
+cross-validated by holding out whole (C, K) series; --bootstrap B adds parameter intervals and how often
+each law wins (lowest AICc) over B resamples of the runs.
+"""
 from __future__ import annotations
 
 from pathlib import Path
 
 from rheology.laws import LAWS
 
+from ._common import Bars, add_model_arguments, error_model, selected_rows
+
 
 def register(subparsers):
     p = subparsers.add_parser("compare", help="fit and rank all laws on a table", description=__doc__)
     p.add_argument("table", help="CSV or Parquet file in the table schema (see ARCHITECTURE.md)")
     p.add_argument("--laws", nargs="+", choices=sorted(LAWS), help="laws to compare (default: all six)")
-    p.add_argument("--folds", type=int, default=5, help="folds of the cross-validation (default 5)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the cross-validation folds (default 0)")
+    p.add_argument("--folds", type=int, default=None,
+                   help="folds of whole (C, K) series in the cross-validation (default: one series per fold)")
     p.add_argument("--out", metavar="DIR", help="write comparison.csv, fits.json and figures into DIR")
+    add_model_arguments(p, bootstrap=0)
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
     import pandas as pd
 
+    from rheology.bootstrap import aicc_of, bootstrap_laws, win_shares
     from rheology.compare import compare
     from rheology.enhancement import fit_cohesion_slopes
     from rheology.plots import plot_enhancement, plot_flow_curves, plot_residuals
-    from rheology.provenance import atomic_write_csv, atomic_write_json, provenance
+    from rheology.provenance import atomic_write_csv, atomic_write_json, atomic_write_text, provenance
     from rheology.table import load_table
 
-    table = load_table(args.table)
+    table = selected_rows(load_table(args.table), args)
+    model = error_model(args)
     fits = {}
-    frame = compare(table, args.laws, folds=args.folds, seed=args.seed, fits=fits)
-    with pd.option_context("display.width", 200, "display.max_columns", 20, "display.precision", 4):
-        print(frame.to_string(index=False))
-    print(f"\nregimes split at I_1 = {frame.attrs['I_1']:.4g} (Macaulay fit); ranked by AIC")
+    bars = Bars()
+    frame = compare(table, args.laws, folds=args.folds, seed=args.seed, fits=fits, error_model=model,
+                    progress=bars.stage("cross-validation"))
+    if args.bootstrap > 0:
+        runs = bootstrap_laws(table, fits, error_model=model, B=args.bootstrap, seed=args.seed,
+                              progress=bars.stage("bootstrap"))
+        shares = win_shares(aicc_of(runs))
+        frame["win_share"] = [shares.get(law, float("nan")) for law in frame["law"]]
+    shown = [c for c in frame.columns if c not in ("rmse_strength", "rmse_energy", "bic", "aic")]
+    with pd.option_context("display.width", 250, "display.max_columns", 30, "display.precision", 4):
+        print(frame[shown].to_string(index=False))
+    print(f"\nerror model: {frame.attrs['error_model']}; ranked by AICc; cross-validation: {frame.attrs['folds']}; "
+          f"regimes split at I_1 = {frame.attrs['I_1']:.4g} (Macaulay fit)")
+    for law, fit in fits.items():
+        for warning in fit.warnings:
+            print(f"{law}: {warning}")
     if not args.out:
         return 0
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_csv(out / "comparison.csv", frame)
     atomic_write_json(out / "fits.json", {"table": str(args.table), "provenance": provenance(seed=args.seed),
+                                          "error_model": model.label(),
                                           "fits": {k: v.to_dict() for k, v in fits.items()}})
-    written = [out / "comparison.csv", out / "fits.json",
+    atomic_write_text(out / "fit_reports.txt", "\n\n".join(fit.report() for fit in fits.values()) + "\n")
+    written = [out / "comparison.csv", out / "fits.json", out / "fit_reports.txt",
                plot_flow_curves(table, fits, out / "flow_curves.png"),
                plot_residuals(table, fits, out / "residuals.png")]
+    macaulay = fits.get("macaulay")
+    floor = macaulay.floor if macaulay is not None and macaulay.error_model == "relative" else 0.0
     try:
-        slope_fit = fit_cohesion_slopes(table)
+        slope_fit = fit_cohesion_slopes(table, floor=floor)
     except ValueError as exc:  # the table cannot support the figure-1 analysis: say why, keep the rest
         print(f"figure 1 (g against C) not drawn: {exc}")
     else:
         written.append(plot_enhancement(table, slope_fit, out / "enhancement.png"))
         print(f"figure 1: b = {slope_fit.b:.4g} +/- {slope_fit.b_err or float('nan'):.2g}, "
-              f"I_1 = {slope_fit.I_1:.4g} +/- {slope_fit.I_1_err or float('nan'):.2g}, R^2 = {slope_fit.r_squared:.4f}")
+              f"I_1 = {slope_fit.I_1:.4g} +/- {slope_fit.I_1_err or float('nan'):.2g} (weighted, floor f = {floor:.3g})")
     print("wrote " + ", ".join(str(p) for p in written))
     return 0

@@ -1,13 +1,22 @@
-"""`cohesive fit TABLE --law NAME`: fit one friction law to a CSV or Parquet table of steady flows."""
+"""`cohesive fit TABLE --law NAME`: fit one friction law to a CSV or Parquet table of steady flows.
+
+Rows with steady = False or homogeneous = False are dropped (--all-rows keeps them).  The fit weights
+each row by sigma^2 = mu_err^2 + (f mu)^2 with the floor f fitted by maximum likelihood (--error-model,
+--floor), and B bootstrap resamples of the runs give the parameter intervals (--bootstrap).  Prints an
+lmfit-style report with warnings for parameters on a bound or at their start.
+"""
 from __future__ import annotations
 
 import json
 import sys
 
+from rheology.bootstrap import bootstrap_laws
 from rheology.fit import fit_law
 from rheology.laws import LAWS
 from rheology.provenance import atomic_write_json
 from rheology.table import load_table
+
+from ._common import Bars, add_model_arguments, error_model, selected_rows
 
 
 def _assignments(items, option):
@@ -31,28 +40,28 @@ def register(subparsers):
     p.add_argument("--initial", action="append", metavar="NAME=VALUE", help="starting value (repeatable)")
     p.add_argument("--json", action="store_true", help="print the result as JSON (what `cohesive predict --params` reads)")
     p.add_argument("--out", metavar="FILE", help="also write the JSON result to FILE")
+    add_model_arguments(p, bootstrap=200)
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
     table = load_table(args.table)
-    result = fit_law(table, args.law, fixed=_assignments(args.fix, "--fix"),
-                     initial=_assignments(args.initial, "--initial"))
+    rows = selected_rows(table, args, stream=sys.stderr if args.json else sys.stdout)
+    model = error_model(args)
+    result = fit_law(rows, args.law, fixed=_assignments(args.fix, "--fix"),
+                     initial=_assignments(args.initial, "--initial"), error_model=model, check=False)
+    if args.bootstrap > 0 and result.success:
+        bootstrap_laws(rows, {result.law: result}, error_model=model, B=args.bootstrap, seed=args.seed,
+                       progress=Bars(not args.json).stage("bootstrap"))
     summary = result.to_dict()
     summary["table"] = str(args.table)
+    summary["rows"] = {"fitted": len(rows), "in table": len(table), "all_rows": bool(args.all_rows)}
     if args.out:
         atomic_write_json(args.out, summary)
     if args.json:
         print(json.dumps(summary, indent=2))
-        return 0
-    print(f"{result.law}: {summary['equation']}   ({summary['citation']})")
-    print(f"ndata = {result.ndata}, nvarys = {result.nvarys}, chisqr = {result.chisqr:.6g}, "
-          f"redchi = {result.redchi:.6g}, aic = {result.aic:.6g}, bic = {result.bic:.6g}"
-          + ("" if result.weighted else "  (unweighted: no mu_err column)"))
-    for name, value in result.params.items():
-        err = result.stderr[name]
-        note = "fixed" if name in result.fixed else ("no error estimate" if err is None else f"+/- {err:.3g}")
-        print(f"  {name:>8} = {value:.6g}  {note}")
+    else:
+        print(result.report())
     if not result.success:
         print(f"cohesive fit: the minimiser did not converge: {result.message}", file=sys.stderr)
         return 1

@@ -1,8 +1,11 @@
 """`cohesive verify [TABLE] [--out DIR]`: the main job, the whole DEM -> law -> continuum loop on a table.
 
-Fits all six laws and ranks them, reproduces the seed's figure 1, checks the seed's section-3 claims on the
-data, predicts with the best law and the continuum solver the Delta v of every DEM point beside the DEM's
-own, and writes a Markdown report with its figures into DIR (default out/verify).
+Fits all six laws to the steady homogeneous rows under an error model with a fitted floor and ranks them
+(AICc, grouped cross-validation, bootstrap win shares), reproduces the seed's figure 1 and reconciles it
+with the full Macaulay fit, decides each of the seed's section-3 claims by bootstrap over the runs and
+checks every verdict under fixed error floors and leave-one-series-out, predicts with the best law and the
+continuum solver the Delta v of every DEM point beside the DEM's own, and writes a Markdown report with its
+figures into DIR (default out/verify).
 """
 from __future__ import annotations
 
@@ -10,19 +13,23 @@ from pathlib import Path
 
 from continuum.steady import DEFAULT_LENGTH
 
+from ._common import Bars, add_model_arguments, error_model
+
 DEFAULT_TABLE = Path(__file__).resolve().parents[2] / "data" / "dem" / "table.parquet"
 
 
 def register(subparsers):
-    p = subparsers.add_parser("verify", help="fit, compare, predict banding and report (the main job)",
+    p = subparsers.add_parser("verify", help="fit, compare, decide the claims, predict banding and report (the main job)",
                               description=__doc__)
     p.add_argument("table", nargs="?", default=str(DEFAULT_TABLE),
                    help="CSV or Parquet table (default: the shipped DEM dataset, data/dem/table.parquet)")
     p.add_argument("--out", default="out/verify", metavar="DIR", help="output folder (default out/verify)")
     p.add_argument("--length", type=float, default=DEFAULT_LENGTH,
                    help=f"continuum regularisation length l in d (default {DEFAULT_LENGTH:g})")
-    p.add_argument("--folds", type=int, default=5, help="cross-validation folds (default 5)")
+    p.add_argument("--folds", type=int, default=None,
+                   help="cross-validation folds of whole (C, K) series (default: one series per fold)")
     p.add_argument("--laws", nargs="+", metavar="LAW", help="laws to compare (default: all six)")
+    add_model_arguments(p, bootstrap=200)
     p.set_defaults(func=run)
 
 
@@ -33,16 +40,26 @@ def run(args) -> int:
     from rheology.table import load_table
 
     table = load_table(args.table)
-    report = verify(table, args.out, source=str(args.table), laws=args.laws, folds=args.folds,
-                    length=args.length)
+    report = verify(table, args.out, source=str(args.table), laws=args.laws, folds=args.folds, length=args.length,
+                    seed=args.seed, bootstrap=args.bootstrap, error_model=error_model(args),
+                    homogeneous_only=not args.all_rows, steady_only=not args.all_rows, progress=Bars())
+    dropped = len(report.left_out) + len(report.banded)
+    print(f"{len(table) - dropped} of {len(table)} rows fitted; dropped {len(report.left_out)} unsteady and "
+          f"{len(report.banded)} banded" + ("" if args.all_rows else " (--all-rows keeps them)"))
+    shown = ["law", "nvarys", "floor", "aicc", "akaike_weight", "win_share", "cv_rmse", "cv_nll", "warnings"]
     with pd.option_context("display.width", 200, "display.max_columns", 20, "display.precision", 4):
-        print(report.comparison.to_string(index=False))
-    if report.slope_fit is not None:
+        print(report.comparison[shown].to_string(index=False))
+    print(report.headline.replace("**", ""))
+    if report.slope_fit is not None and report.reconciliation is not None:
         s = report.slope_fit
-        print(f"\nfigure 1 at K = {s.K:g}: b = {s.b:.4g}, I_1 = {s.I_1:.4g}, R^2 = {s.r_squared:.4f}")
-    for claim in report.claims:
-        print(f"{'holds' if claim.holds else 'does NOT hold'}: {claim.statement}")
+        print(f"figure 1 at K = {s.K:g}: b = {s.b:.4g}, I_1 = {s.I_1:.4g}; "
+              f"{'agrees' if report.reconciliation.agree else 'disagrees'} with the full Macaulay fit "
+              f"({report.reconciliation.reason})")
+    for v in report.claims:
+        p = "n/a" if v.p is None else f"{v.p:.3f}"
+        flips = f", flipped by {', '.join(v.flipped_by)}" if v.flipped_by else ""
+        print(f"{v.decision:>9} (p = {p}, {v.evaluated}/{v.B}{flips}): {v.statement}")
     if report.agreement is not None:
         print(f"continuum and DEM agree on banding for {100 * report.agreement:.0f} % of the points")
-    print(f"report: {Path(args.out) / 'report.md'}")
+    print(f"report: {Path(args.out) / 'report.md'} ({report.seconds['total']:.0f} s)")
     return 0

@@ -1,0 +1,69 @@
+"""Options shared by `cohesive fit`, `compare` and `verify`: the row selection, the error model, the
+bootstrap, and a tqdm bar for the library's progress callbacks."""
+from __future__ import annotations
+
+import sys
+
+from rheology.error_model import KINDS, ErrorModel
+from rheology.selection import describe_dropped, select_rows
+
+
+def add_model_arguments(parser, *, bootstrap: int):
+    """--all-rows, --error-model, --floor, --bootstrap B and --seed."""
+    parser.add_argument("--all-rows", action="store_true",
+                        help="fit every row; by default rows with steady = False or homogeneous = False are dropped")
+    parser.add_argument("--error-model", choices=KINDS, default="relative",
+                        help="sigma^2 = mu_err^2 + (f mu)^2 (relative, default), + s^2 (absolute), or mu_err only (none)")
+    parser.add_argument("--floor", default="fit", metavar="fit|VALUE",
+                        help="the error floor f (or s): 'fit' (maximum likelihood, default) or a fixed value, e.g. 0.02")
+    parser.add_argument("--bootstrap", type=int, default=bootstrap, metavar="B",
+                        help=f"bootstrap resamples of the runs for parameter intervals (default {bootstrap}; 0: none)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the bootstrap and of the folds (default 0)")
+
+
+def error_model(args) -> ErrorModel:
+    """The ErrorModel of --error-model and --floor (a bad floor raises ValueError: one line, status 2)."""
+    if args.floor == "fit":
+        return ErrorModel(args.error_model, None)
+    try:
+        floor = float(args.floor)
+    except ValueError:
+        raise ValueError(f"--floor {args.floor!r}: expected 'fit' or a number") from None
+    return ErrorModel(args.error_model, floor)
+
+
+def selected_rows(table, args, *, stream=sys.stdout):
+    """The rows to fit (all with --all-rows), saying how many were dropped and why."""
+    if args.all_rows:
+        print(f"all {len(table)} rows kept (--all-rows)", file=stream)
+        return table
+    kept, dropped = select_rows(table)
+    print(describe_dropped(dropped, len(table)) + ("; --all-rows keeps them" if len(dropped) else ""), file=stream)
+    if kept.empty:
+        raise ValueError("no steady homogeneous row is left to fit; --all-rows fits every row")
+    return kept
+
+
+class Bars:
+    """progress(stage, done, total) -> one tqdm bar per stage, on stderr."""
+
+    def __init__(self, enabled=True):
+        self.enabled = enabled
+        self.bars = {}
+
+    def __call__(self, stage, done, total):
+        if not self.enabled:
+            return
+        from tqdm import tqdm
+
+        bar = self.bars.get(stage)
+        if bar is None:
+            bar = self.bars[stage] = tqdm(total=total, desc=stage, unit="fit" if stage != "bootstrap" else "resample",
+                                          file=sys.stderr, leave=False)
+        bar.update(done - bar.n)
+        if done >= total:
+            bar.close()
+
+    def stage(self, stage):
+        """A progress(done, total) callback for one stage."""
+        return lambda done, total: self(stage, done, total)
