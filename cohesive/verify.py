@@ -21,8 +21,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from rheology.bootstrap import BootstrapRuns, bootstrap as run_bootstrap, parameter_intervals, \
-    percentile_interval, win_shares  # noqa: E402
+from rheology.bootstrap import BootstrapRuns  # noqa: E402
 from rheology.compare import compare  # noqa: E402
 from rheology.enhancement import Reconciliation, SlopeFit, reconcile  # noqa: E402
 from rheology.error_model import DEFAULT_ERROR_MODEL, ErrorModel  # noqa: E402
@@ -34,10 +33,11 @@ from rheology.provenance import (atomic_write_csv, atomic_write_figure, atomic_w
 from rheology.selection import UNSTEADY, select_rows  # noqa: E402
 from rheology.table import validate_table  # noqa: E402
 
-from .analysis import Analysis, analyse  # noqa: E402
+from .analysis import Analysis  # noqa: E402
 from .banding import DEFAULT_LENGTH, agreement, confusion_table, predict_banding  # noqa: E402
-from .claims import Claim, Verdict, evaluate_claims  # noqa: E402
-from .robustness import FLOORS, Robustness, headline, robustness  # noqa: E402
+from .claims import Claim, Verdict  # noqa: E402
+from .decide import decide_claims  # noqa: E402
+from .robustness import FLOORS, Robustness  # noqa: E402
 from .verdict_report import claims_section, figure1_section, markdown, ranking_section, warnings_section  # noqa: E402
 
 DEFAULT_BOOTSTRAP = 200
@@ -137,30 +137,18 @@ def verify(table: pd.DataFrame, out, *, source="table", laws=None, folds=None, s
     comparison = compare(fitted, laws, folds=folds, seed=seed, error_model=model, details=details,
                          progress=_stage(progress, "cross-validation"))
     fits, cv = details["fits"], details["cross_validation"]
-    data = analyse(fitted, laws, error_model=model, fits=fits)
     clock["ranking"] = time.perf_counter()
-    runs = run_bootstrap(fitted, lambda sample: analyse(sample, laws, error_model=model, reference=data), B=bootstrap,
-                         seed=seed, progress=_stage(progress, "bootstrap"))
-    resamples = runs.values
-    for law, fit in fits.items():
-        fit.intervals = parameter_intervals([None if a is None else a.fits.get(law) for a in resamples])
-        failed = sum(1 for a in resamples if a is None or a.fits.get(law) is None)
-        fit.bootstrap = {"B": runs.B, "failed": failed, "unit": runs.unit, "seed": runs.seed}
-    shares = win_shares([None if a is None else a.aicc for a in resamples])
-    slope_fit = data.slope_fit
-    if slope_fit is not None:
-        slope_fit.intervals = {name: percentile_interval([getattr(a.slope_fit, name) for a in runs.ok
-                                                          if a.slope_fit is not None]) for name in ("b", "I_1")}
-    clock["bootstrap"] = time.perf_counter()
     loso = folds is None and cv is not None
-    robust = robustness(fitted, laws, data, floors=floors, cv_fits=cv.fits if loso else None,
-                        progress=_stage(progress, "robustness"))
-    verdicts = evaluate_claims(data, resamples, robust.variants, laws=set(laws) | {"macaulay"})
-    best, head = headline(data, robust.ranking, shares)
+    decision = decide_claims(fitted, laws, error_model=model, B=bootstrap, seed=seed, floors=floors, fits=fits,
+                             cv_fits=cv.fits if loso else None, progress=progress if callable(progress) else None)
+    data, runs, robust, verdicts = decision.data, decision.runs, decision.robustness, decision.verdicts
+    shares, best, head = decision.win_shares, decision.best, decision.headline
+    fits = {law: fit for law, fit in data.fits.items() if fit is not None}  # Macaulay's included
+    slope_fit = data.slope_fit
+    clock["verdicts"] = time.perf_counter()
     reconciliation = None
     if slope_fit is not None and fits.get("macaulay") is not None:
         reconciliation = reconcile(slope_fit, fits["macaulay"], fitted, error_model=model)
-    clock["robustness"] = time.perf_counter()
 
     comparison = comparison.assign(win_share=[shares.get(law, np.nan) for law in comparison["law"]])
     atomic_write_csv(out / "comparison.csv", comparison)
@@ -187,8 +175,8 @@ def verify(table: pd.DataFrame, out, *, source="table", laws=None, folds=None, s
         confusion = confusion_table(banding)
         share = agreement(banding) if int(confusion.to_numpy().sum()) else None
     clock["end"] = time.perf_counter()
-    seconds = {"ranking": clock["ranking"] - clock["start"], "bootstrap": clock["bootstrap"] - clock["ranking"],
-               "robustness": clock["robustness"] - clock["bootstrap"], "total": clock["end"] - clock["start"]}
+    seconds = {"ranking": clock["ranking"] - clock["start"], "verdicts": clock["verdicts"] - clock["ranking"],
+               "figures and banding": clock["end"] - clock["verdicts"], "total": clock["end"] - clock["start"]}
     report = VerifyReport(comparison, fits, slope_fit, slope_error, verdicts, banding, confusion, share, out,
                           left_out, banded, data, runs, robust, reconciliation, shares, best, head, model, seconds)
     atomic_write_text(out / "report.md", render_report(report, source=source, length=length))
@@ -203,9 +191,9 @@ def render_report(r: VerifyReport, *, source, length) -> str:
     best = r.best or r.comparison["law"].iloc[0]
     n_fitted = r.fits[r.comparison["law"].iloc[0]].ndata
     parts = [f"# Verification report\n\nTable: `{source}`. Generated by `cohesive verify` in "
-             f"{r.seconds.get('total', float('nan')):.0f} s (ranking {r.seconds.get('ranking', float('nan')):.0f} s, "
-             f"bootstrap {r.seconds.get('bootstrap', float('nan')):.0f} s, robustness "
-             f"{r.seconds.get('robustness', float('nan')):.0f} s); provenance in `fits.json`.\n",
+             f"{r.seconds.get('total', float('nan')):.0f} s ("
+             + ", ".join(f"{k} {v:.0f} s" for k, v in r.seconds.items() if k != "total")
+             + "); provenance in `fits.json`.\n",
              f"**{r.headline[0].upper() + r.headline[1:]}.**\n",
              f"{n_fitted} rows fitted (steady, homogeneous)"
              + (f"; {len(r.banded)} banded rows left out of the fits: " + _points(r.banded) if len(r.banded) else "")

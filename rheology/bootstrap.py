@@ -6,6 +6,13 @@ correlated (statistics.md section 3: with few series the intervals come out too 
 is seeded, so a bootstrap is reproducible.  A statistic that raises ValueError on a resample (a refit
 that cannot be done on it) is counted as failed, never dropped in silence.
 
+For an ML variance-like quantity such as the error floor the resamples' fits see about 63 % distinct
+runs, so their floors come out low (by about p/N_distinct) and too tightly spread: the bias-corrected
+interval of :func:`percentile_interval` recentres them, but on synthetic tables (Macaulay's law, 105 rows,
+a 3 % floor) the 95 % interval of the floor still covered the true floor in only 7 of 10 tables, while
+the Gauss-Newton stderr of the fit matched the floor's spread over 40 tables.  Read the floor's interval
+as a lower bound on its uncertainty; the law's parameters' intervals covered in 8 to 10 of 10.
+
 One set of resamples serves everything: :func:`bootstrap` returns the per-resample values, and
 :func:`percentile_interval`, :func:`parameter_intervals` and :func:`win_shares` turn them into parameter
 intervals and how often each law is best.
@@ -16,6 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
+from scipy.stats import norm
 
 from .error_model import akaike_weights
 from .fit import FLOOR, fit_law
@@ -78,27 +86,39 @@ def bootstrap(table: pd.DataFrame, statistic, *, B=200, seed=0, unit="run", prog
     return BootstrapRuns(int(B), int(seed), unit, values, errors)
 
 
-def percentile_interval(values, level=0.95) -> tuple[float, float]:
-    """The central `level` percentile interval of the finite values (NaN, NaN if there are none)."""
+def percentile_interval(values, level=0.95, estimate=None) -> tuple[float, float]:
+    """The central `level` percentile interval of the finite values (NaN, NaN if there are none).
+
+    With `estimate` (the value on the full data) it is Efron's bias-corrected percentile interval: the
+    percentiles are shifted by z0 = Phi^-1(share of values below the estimate).  For an ML variance-like
+    quantity such as the error floor the resamples (with repeated runs) come out low, and the plain
+    percentile interval would sit below the estimate; for a symmetric distribution z0 = 0 and the two
+    intervals agree."""
     values = np.asarray([v for v in values if v is not None], dtype=float)
     values = values[np.isfinite(values)]
     if values.size == 0:
         return float("nan"), float("nan")
-    tail = 100 * (1 - level) / 2
-    low, high = np.percentile(values, [tail, 100 - tail])
+    tails = np.array([(1 - level) / 2, 1 - (1 - level) / 2])
+    if estimate is not None and np.isfinite(estimate):
+        below = (np.sum(values < estimate) + 0.5 * np.sum(values == estimate)) / values.size
+        z0 = norm.ppf(np.clip(below, 1 / (values.size + 1), values.size / (values.size + 1)))
+        tails = norm.cdf(2 * z0 + norm.ppf(tails))
+    low, high = np.percentile(values, 100 * tails)
     return float(low), float(high)
 
 
-def parameter_intervals(fits, level=0.95) -> dict:
-    """name -> percentile interval over the successful fits in `fits` (FitResults or None); the floor
-    is included when it was fitted."""
+def parameter_intervals(fits, level=0.95, reference=None) -> dict:
+    """name -> interval over the successful fits in `fits` (FitResults or None), bias-corrected about the
+    `reference` fit's values when given (:func:`percentile_interval`); the floor is included when fitted."""
     good = [f for f in fits if f is not None and f.success]
     if not good:
         return {}
     names = [p for p in good[0].params if p not in good[0].fixed]
-    out = {p: percentile_interval([f.params[p] for f in good], level) for p in names}
+    point = (lambda p: None) if reference is None else (lambda p: reference.params.get(p))  # noqa: E731
+    out = {p: percentile_interval([f.params[p] for f in good], level, point(p)) for p in names}
     if good[0].floor_fitted:
-        out[FLOOR] = percentile_interval([f.floor for f in good], level)
+        out[FLOOR] = percentile_interval([f.floor for f in good], level,
+                                         None if reference is None else reference.floor)
     return out
 
 
@@ -144,7 +164,7 @@ def bootstrap_laws(table: pd.DataFrame, fits: dict, *, error_model=None, B=200, 
     runs = bootstrap(table, refit, B=B, seed=seed, unit=unit, progress=progress)
     for law, full in fits.items():
         sample_fits = [None if v is None else v[law] for v in runs.values]
-        full.intervals = parameter_intervals(sample_fits, level)
+        full.intervals = parameter_intervals(sample_fits, level, reference=full)
         full.interval_level = level
         full.bootstrap = {"B": runs.B, "failed": sum(f is None for f in sample_fits), "unit": unit, "seed": seed}
     return runs

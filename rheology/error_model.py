@@ -64,7 +64,8 @@ class ErrorModel:
                 raise ValueError("an error model of kind 'none' needs the table's mu_err column; "
                                  "use kind 'absolute' (least squares with the ML variance) or 'relative'")
             return np.broadcast_to(stat, np.shape(mu_model)).astype(float)
-        extra = floor**2 if self.kind == "absolute" else (floor * np.asarray(mu_model, dtype=float)) ** 2
+        mu_model = np.asarray(mu_model, dtype=float)
+        extra = np.full(mu_model.shape, floor**2) if self.kind == "absolute" else (floor * mu_model) ** 2
         return stat + extra
 
     def check(self, has_errors: bool) -> None:

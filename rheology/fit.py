@@ -240,14 +240,14 @@ def fit_law(table: pd.DataFrame, name, *, fixed=None, initial=None, error_model:
         margin = 0.0 if p.name in fixed else 1e-3 * (hi - lo)  # a start on a bound stalls the minimiser
         value = float(np.clip(start[p.name], lo + margin, hi - margin))
         params.add(p.name, value=value, min=lo, max=hi, vary=p.name not in fixed)
-    if not any(params[p].vary for p in params):
-        raise ValueError(f"fixed: every parameter of '{law.name}' is fixed; nothing to fit")
     var_min = variance_floor(err, mu)
     if model.fitted:
         low = 0.0 if weighted else np.sqrt(var_min) / max(float(np.median(np.abs(mu))), 1e-300)
         high = FLOOR_MAX[model.kind]
         value = FLOOR_START[model.kind] if floor_start is None else float(floor_start)
         params.add(FLOOR, value=float(np.clip(value, low + 1e-6 * high, 0.999 * high)), min=low, max=high)
+    if not any(params[p].vary for p in params):
+        raise ValueError(f"fixed: every parameter of '{law.name}' is fixed and so is the error floor; nothing to fit")
     n_free = sum(params[p].vary for p in params)
     if len(table) <= n_free:
         raise ValueError(f"the table has {len(table)} rows; fitting '{law.name}' needs more than {n_free}")

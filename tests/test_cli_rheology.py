@@ -22,11 +22,13 @@ def table_file(tmp_path):
 
 
 def test_fit_round_trip_gives_the_api_numbers(table_file, tmp_path, capsys):
-    assert main(["fit", str(table_file), "--law", "macaulay", "--json", "--out", str(tmp_path / "fit.json")]) == 0
+    assert main(["fit", str(table_file), "--law", "macaulay", "--json", "--bootstrap", "20",
+                 "--out", str(tmp_path / "fit.json")]) == 0
     printed = json.loads(capsys.readouterr().out)
     api = fit_law(pd.read_csv(table_file), "macaulay").to_dict()
-    for key in ("chisqr", "aic", "bic", "ndata", "nvarys"):
+    for key in ("chisqr", "aic", "aicc", "bic", "ndata", "nvarys", "floor"):
         assert printed[key] == pytest.approx(api[key], rel=1e-12)
+    assert printed["bootstrap"]["B"] == 20 and set(printed["intervals"]) == set(api["params"]) | {"floor"}
     for name, value in api["params"].items():
         assert printed["params"][name] == pytest.approx(value, rel=1e-12)
     assert json.loads((tmp_path / "fit.json").read_text())["params"] == printed["params"]
@@ -36,8 +38,9 @@ def test_compare_writes_table_and_figures(table_file, tmp_path, capsys):
     out = tmp_path / "cmp"
     assert main(["compare", str(table_file), "--laws", "macaulay", "roy", "berger", "--folds", "3",
                  "--out", str(out)]) == 0
-    text = capsys.readouterr().out
-    assert text.splitlines()[1].split()[0] == "macaulay"  # ranked first on its own data
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0] == "kept all 24 rows"  # a table without steady/homogeneous columns keeps every row
+    assert lines[2].split()[0] == "macaulay"  # ranked first (by AICc) on its own data
     frame = pd.read_csv(out / "comparison.csv")
     assert list(frame["law"])[0] == "macaulay" and len(frame) == 3
     for name in ("flow_curves.png", "residuals.png", "enhancement.png", "fits.json"):

@@ -28,20 +28,23 @@ def test_fit_recovers_generating_parameters_within_three_standard_errors(name):
     table = synthetic_table(name, TRUE[name], **GRID, noise=0.01, seed=11)
     result = fit_law(table, name)
     assert result.success
-    assert result.ndata == len(table) and result.nvarys == len(LAWS[name].parameters)
+    # the law's parameters plus the fitted error floor, which comes out ~0: mu_err is the whole noise
+    assert result.ndata == len(table) and result.nvarys == len(LAWS[name].parameters) + 1
+    assert result.floor_fitted and result.floor < 0.003
     for p, true in TRUE[name].items():
         assert result.stderr[p] is not None and result.stderr[p] > 0
         assert abs(result.params[p] - true) < 3 * result.stderr[p], (p, result.params[p], true, result.stderr[p])
     # weighted by mu_err = noise |mu|: the reduced chi-square is about 1
     assert 0.7 < result.redchi < 1.4
-    np.testing.assert_allclose(result.predict(table) - table["mu"], result.residuals * table["mu_err"], atol=1e-12)
+    np.testing.assert_allclose(result.predict(table) - table["mu"], result.residuals * result.sigma, atol=1e-12)
+    np.testing.assert_allclose(result.sigma, np.sqrt(table["mu_err"] ** 2 + (result.floor * result.predict(table)) ** 2))
 
 
 def test_fixed_and_initial_parameters():
     table = synthetic_table("roy", TRUE["roy"], **GRID, noise=0.01, seed=3)
     result = fit_law(table, "roy", fixed={"a": 1.47}, initial={"K_0": 0.6})
     assert result.params["a"] == 1.47 and result.stderr["a"] is None and result.fixed == ("a",)
-    assert result.nvarys == 4
+    assert result.nvarys == 4 + 1 and result.n_law_varys == 4  # + the fitted floor
     d = result.to_dict()
     assert d["law"] == "roy" and d["params"]["a"] == 1.47 and d["fixed"] == ["a"]
     import json
@@ -60,8 +63,10 @@ def test_compare_ranks_the_generating_law_first(generator):
     assert frame["cv_rmse"].idxmin() == 0
     assert frame["akaike_weight"].iloc[0] > 0.99
     assert frame["akaike_weight"].sum() == pytest.approx(1.0)
-    assert list(frame["aic"]) == sorted(frame["aic"])
-    assert frame["n_strength"].iloc[0] + frame["n_energy"].iloc[0] == len(table)
+    assert list(frame["aicc"]) == sorted(frame["aicc"])
+    # the regimes hold the cohesive rows, split at I_1
+    assert frame["n_strength"].iloc[0] + frame["n_energy"].iloc[0] == int((table["C"] > 0).sum())
+    assert frame.attrs["folds"] == "4 folds of whole (C, K) series"
 
 
 def test_akaike_weights():

@@ -32,8 +32,10 @@ def error_model(args) -> ErrorModel:
     return ErrorModel(args.error_model, floor)
 
 
-def selected_rows(table, args, *, stream=sys.stdout):
-    """The rows to fit (all with --all-rows), saying how many were dropped and why."""
+def selected_rows(table, args, *, stream=None):
+    """The rows to fit (all with --all-rows), saying how many were dropped and why (on `stream`, default
+    stdout)."""
+    stream = sys.stdout if stream is None else stream
     if args.all_rows:
         print(f"all {len(table)} rows kept (--all-rows)", file=stream)
         return table
