@@ -57,14 +57,15 @@ def test_fitted_floor_is_the_maximum_of_the_profile_likelihood():
 
 def test_a_known_systematic_floor_and_the_parameters_are_recovered_with_bootstrap_intervals():
     table = synthetic_table("macaulay", MACAULAY, **GRID, noise=0.01, floor=0.03, seed=7)
-    fit = bootstrap_fit(table, "macaulay", B=100, seed=1)
+    # 99 % intervals: five parameters at once, so that a miss by chance has odds ~5 %, not ~23 %
+    fit = bootstrap_fit(table, "macaulay", B=100, seed=1, level=0.99)
     assert fit.bootstrap == {"B": 100, "failed": 0, "unit": "run", "seed": 1}
     # The floor: its Gauss-Newton stderr matched the spread of the ML floor over 40 such tables (0.0026
     # against 0.0025), so 3 stderr is a fair test of recovery.  Its bootstrap interval is too narrow (the
     # resamples see ~63 % distinct runs: rheology.bootstrap), so it is only required to hold the estimate.
     assert fit.floor == pytest.approx(0.03, abs=3 * fit.floor_stderr) and 0.002 < fit.floor_stderr < 0.004
     low, high = fit.intervals["floor"]
-    assert low < fit.floor < high and high - low < 0.015
+    assert low < fit.floor < high and high - low < 0.02
     for name, true in MACAULAY.items():
         low, high = fit.intervals[name]
         assert low <= true <= high, (name, true, fit.intervals[name])
