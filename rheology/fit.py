@@ -79,6 +79,7 @@ class FitResult:
     interval_level: float = 0.95
     bootstrap: dict = field(default_factory=dict)  # B, failed, unit of the bootstrap behind `intervals`
     warnings: list = field(default_factory=list)  # one line each: on a bound, at its start, stderr large
+    insensitive: tuple = ()  # free parameters the fitted residuals do not depend on (data cannot constrain)
     sigma: np.ndarray = field(default=None, repr=False)  # sigma_i of each row
     minimizer: object = field(default=None, repr=False, compare=False)  # lmfit's MinimizerResult
     law_object: Law | None = field(default=None, repr=False, compare=False)  # when not in LAWS
@@ -142,7 +143,7 @@ class FitResult:
             "correl": {k: {q: float(r) for q, r in v.items()} for k, v in self.correl.items()},
             "intervals": {k: [float(lo), float(hi)] for k, (lo, hi) in self.intervals.items()},
             "interval_level": float(self.interval_level), "bootstrap": dict(self.bootstrap),
-            "warnings": list(self.warnings),
+            "warnings": list(self.warnings), "insensitive": list(self.insensitive),
         }
 
     @classmethod
@@ -168,7 +169,7 @@ class FitResult:
             correl={k: {q: float(r) for q, r in v.items()} for k, v in d.get("correl", {}).items()},
             intervals={k: (float(v[0]), float(v[1])) for k, v in d.get("intervals", {}).items()},
             interval_level=num("interval_level", 0.95), bootstrap=dict(d.get("bootstrap", {})),
-            warnings=list(d.get("warnings", [])), sigma=np.array([]),
+            warnings=list(d.get("warnings", [])), insensitive=tuple(d.get("insensitive", ())), sigma=np.array([]),
         )
 
 
@@ -297,8 +298,27 @@ def fit_law(table: pd.DataFrame, name, *, fixed=None, initial=None, error_model:
         correl=correl, sigma=np.sqrt(var), minimizer=out,
         law_object=None if law.name in LAWS and LAWS[law.name] is law else law,
     )
+    result.insensitive = _insensitive(pieces, values, params, mu, law.parameters)
     result.warnings = fit_warnings(result)
     return result
+
+
+def _insensitive(pieces, values, params, mu, names) -> tuple:
+    """The free law parameters that do not change the model at all when stepped by 1e-3 of their size
+    (e.g. the cohesive parameters on a table with C = 0 only)."""
+    base, _ = pieces(dict(values))
+    out = []
+    for name in names:
+        p = params[name]
+        if not p.vary:
+            continue
+        step = 1e-3 * max(abs(values[name]), abs(p.value), 1e-6)
+        trial = dict(values)
+        trial[name] = values[name] + step if values[name] + step <= p.max else values[name] - step
+        moved, _ = pieces(trial)
+        if np.all(moved == base):
+            out.append(name)
+    return tuple(out)
 
 
 fit_model = fit_law  # the same function, for a Law that is not in the registry

@@ -3,7 +3,8 @@
 A warning is one line starting "WARNING:" for: a parameter at or within 0.1 % of a bound (relative to
 the parameter's size, max(|value|, |start|, |bound|): a small I_1 far from its lower bound 1e-5 is not
 flagged, Gu's mu_s = 4e-5 on its bound 0 is), a parameter unchanged from its starting value (the data do not constrain it, e.g. the cohesive
-parameters on a table with C = 0 only), a free parameter without a standard error or with one larger
+parameters on a table with C = 0 only; or one the model does not depend on at all, which the solver may
+nudge), a free parameter without a standard error or with one larger
 than its value, a floor on its upper bound, and a minimiser that did not converge.  A fitted floor of 0 is
 not a warning: it says the stat errors already explain the scatter.
 """
@@ -12,7 +13,7 @@ from __future__ import annotations
 import math
 
 BOUND_TOLERANCE = 1e-3  # share of a parameter's size that counts as "on a bound"
-START_TOLERANCE = 1e-9  # share of |start| + range below which a parameter "kept its start"
+START_TOLERANCE = 1e-6  # relative change below which a parameter "kept its start"
 
 
 def _on_bound(value, start, low, high) -> str | None:
@@ -42,9 +43,10 @@ def fit_warnings(result) -> list[str]:
             bound = low if side == "lower" else high
             out.append(f"WARNING: {p} = {value:.4g} is on its {side} bound {bound:g}: the data do not determine "
                        f"it within the bounds (fix it, or widen the bounds)")
-        if start is not None and abs(value - start) <= START_TOLERANCE * (abs(start) + (high - low if
-                                                                                         math.isfinite(high - low) else 1.0)):
-            out.append(f"WARNING: {p} = {value:.4g} is unchanged from its starting value: the data do not "
+        kept = start is not None and abs(value - start) <= START_TOLERANCE * max(abs(start), abs(value), 1e-300)
+        if kept or p in getattr(result, "insensitive", ()):
+            how = "unchanged from its starting value" if kept else f"free to stay at its start ({start:.4g})"
+            out.append(f"WARNING: {p} = {value:.4g} is {how}: the fit does not depend on it, the data do not "
                        f"constrain it")
         err = result.stderr.get(p)
         if err is None:
@@ -111,9 +113,10 @@ def fit_report(result, *, min_correl=0.1) -> str:
         lines.append(f"    {p + ':':<{width + 1}} {_plus_minus(value, result.stderr.get(p))}{_interval(result, p)}"
                      f" (init = {result.start.get(p, float('nan')):.4g}, bounds [{low:g}, {high:g}])")
     pairs = {}
+    order = [*result.params, "floor"]
     for p, row in result.correl.items():
         for q, r in row.items():
-            key = tuple(sorted((p, q)))
+            key = tuple(sorted((p, q), key=lambda name: order.index(name) if name in order else len(order)))
             if abs(r) > min_correl:
                 pairs[key] = r
     if pairs:
