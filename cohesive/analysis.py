@@ -30,7 +30,7 @@ class Analysis:
     I_1: float | None  # from the Macaulay fit
     floors: dict  # law -> {regime: f_R or None}
     slope_fit: SlopeFit | None  # figure 1
-    energy_exponent: tuple | None  # (n, n_err) of a(I) ~ (I + I_1)^-n above I_1, figure 1
+    energy_exponent: tuple | None  # (n, n_err) of a(I) = A (I + I_1)^-n, figure 1
     softness: FitResult | None  # the fit with beta free
     weakening: Slope | None
     n_rows: int

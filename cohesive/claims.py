@@ -21,8 +21,9 @@ resamples could evaluate it.  The thresholds of the rules:
 - PLATEAU_FACTOR = 2: the strength regime is sampled (g - 1 independent of I below I_1) when figure 1's
   I_1 is at least twice the smallest cohesive I at its softness, so that a(I) there is within 2/3 of its
   plateau a(0).
-- EXPONENT_MARGIN = 0.25: g - 1 scales with W above I_1 when a(I) ~ (I + I_1)^-n there with |n - 1| <= 0.25
-  (equivalence margin: n = 0, no I dependence, and n = 2 are both far outside).
+- EXPONENT_MARGIN = 0.25: g - 1 scales with W in the energy regime when a(I) = A (I + I_1)^-n, fitted to
+  figure 1's slopes with A, I_1 and n free, has |n - 1| <= 0.25 (equivalence margin: n = 0, an
+  enhancement that does not fall with I, and n = 2 are both far outside).
 - SOFTNESS_MARGIN = 0.2: the K-collapse holds when beta in g - 1 ~ C K^beta satisfies |beta - 1/2| <= 0.2,
   which excludes beta = 0 (Roy's and Gu's cohesion terms) and beta = 1.
 - Shear weakening: the weighted slope d mu/d ln I below I_1 at the highest C with >= 3 inertial numbers
@@ -115,9 +116,9 @@ def _evidence_plateau(a):
 
 def _evidence_energy(a):
     if a.energy_exponent is None:
-        return "fewer than 3 inertial numbers above figure 1's I_1 (or a slope a <= 0)"
+        return "figure 1 has fewer than 4 inertial numbers"
     n, err = a.energy_exponent
-    return f"n = {n:.3g} +/- {err:.2g} above I_1 = {a.slope_fit.I_1:.3g}"
+    return f"n = {n:.3g} +/- {err:.2g}"
 
 
 def _evidence_softness(a):
@@ -151,8 +152,8 @@ CLAIMS = (
     Claim("strength plateau", f"in the cohesive-strength regime g - 1 is independent of I: a(I) saturates, "
           f"figure 1's I_1 >= {PLATEAU_FACTOR:g} x the smallest cohesive I", "ESI eq. 6: g(I << I_1) = 1 + b C "
           "K^(1/2)/I_1", _plateau, _evidence_plateau),
-    Claim("energy scaling", f"in the cohesive-energy regime g - 1 scales with W: a(I) ~ (I + I_1)^-n above I_1 "
-          f"with |n - 1| <= {EXPONENT_MARGIN:g}", "ESI eq. 7: g(I >> I_1) = 1 + b W", _energy, _evidence_energy),
+    Claim("energy scaling", f"in the cohesive-energy regime g - 1 scales with W: a(I) = A (I + I_1)^-n with "
+          f"|n - 1| <= {EXPONENT_MARGIN:g} (figure 1's slopes, A, I_1, n fitted)", "ESI eq. 7: g(I >> I_1) = 1 + b W", _energy, _evidence_energy),
     Claim("K-collapse", f"the softness enters through C K^(1/2): g - 1 ~ C K^beta with |beta - 1/2| <= "
           f"{SOFTNESS_MARGIN:g}", "ESI 3.2, 3.4, 3.5: C K^(1/2) drives the effect of cohesion (Roy's and Gu's "
           "cohesion terms lack it)", _softness, _evidence_softness),

@@ -5,8 +5,9 @@ So mu_d(I) is fitted to the rows with C = 0, g = mu/mu_d(I) is formed for the co
 line through g(C = 0) = 1 gives a(I) for each inertial number, and a fit of a(I) gives b and I_1
 independently of the full law fit.  Every step is weighted: sigma_i^2 = mu_err_i^2 + (f mu_i)^2 with
 the relative floor f of the caller's error model (the full Macaulay fit's, in `cohesive verify`), so
-sigma_g = sigma/mu_d and a_err = (sum C^2/sigma_g^2)^(-1/2).  These errors ignore the uncertainty of
-mu_d; the bootstrap over runs (`cohesive verify`) gives the intervals to trust.
+sigma_g = sigma/mu_d, and a_err = (sum C^2/sigma_g^2)^(-1/2) plus the error of mu_d that a whole I group
+shares (:func:`cohesion_slopes`).  The errors of different I groups through mu_d are correlated, which
+the a(I) fit ignores; the bootstrap over runs (`cohesive verify`) gives the intervals to trust.
 
 :func:`reconcile` compares (b, I_1) of figure 1 with the full Macaulay fit's and, when their intervals do
 not overlap, finds why by refitting Macaulay's law on figure 1's rows, then with figure 1's mu_d held.
@@ -37,6 +38,11 @@ def _sigma(table: pd.DataFrame, floor: float) -> np.ndarray:
 
 def fit_base_law(table: pd.DataFrame, *, floor=0.0) -> dict:
     """mu_d(I) = mu_s + (mu_2 - mu_s)/(1 + I_0/I) fitted (weighted) to the non-cohesive rows of `table`."""
+    return _base_fit(table, floor)[0]
+
+
+def _base_fit(table: pd.DataFrame, floor: float):
+    """(parameters, their covariance or None) of :func:`fit_base_law`."""
     dry = table[table["C"] == 0]
     if len(set(imposed(dry, "I"))) < 3:
         raise ValueError(
@@ -48,9 +54,20 @@ def fit_base_law(table: pd.DataFrame, *, floor=0.0) -> dict:
         lo, hi = p.bounds
         params.add(p.name, value=float(np.clip(p.default, lo + 1e-3 * (hi - lo), hi - 1e-3 * (hi - lo))), min=lo, max=hi)
     I, mu, sigma = dry["I"].to_numpy(float), dry["mu"].to_numpy(float), _sigma(dry, floor)
-    out = lmfit.minimize(lambda q: (mu_d(I, **q.valuesdict()) - mu) / sigma, params, method="least_squares",
-                         nan_policy="raise")
-    return {k: float(v) for k, v in out.params.valuesdict().items()}
+    with np.errstate(invalid="ignore", divide="ignore"):  # lmfit's correlations of a singular covariance
+        out = lmfit.minimize(lambda q: (mu_d(I, **q.valuesdict()) - mu) / sigma, params, method="least_squares",
+                             nan_policy="raise", scale_covar=False)
+    covar = out.covar if out.covar is not None and out.nvarys == 3 and np.all(np.isfinite(out.covar)) else None
+    return {k: float(v) for k, v in out.params.valuesdict().items()}, covar
+
+
+def _base_variance(I, base, covar) -> np.ndarray:
+    """Relative variance of mu_d(I) from the covariance of its parameters (mu_s, mu_2, I_0), linearised."""
+    if covar is None:
+        return np.zeros_like(I)
+    x = I / (I + base["I_0"])
+    jac = np.column_stack([1 - x, x, -(base["mu_2"] - base["mu_s"]) * I / (I + base["I_0"]) ** 2])
+    return np.einsum("ij,jk,ik->i", jac, covar, jac) / mu_d(I, **base) ** 2
 
 
 def group_inertial_number(table: pd.DataFrame) -> pd.Series:
@@ -78,10 +95,14 @@ class SlopeFit:
         return self.b * np.sqrt(self.K) / (np.asarray(I, dtype=float) + self.I_1)
 
 
-def cohesion_slopes(table: pd.DataFrame, base: dict, *, floor=0.0) -> pd.DataFrame:
+def cohesion_slopes(table: pd.DataFrame, base: dict, *, floor=0.0, base_covar=None) -> pd.DataFrame:
     """For each inertial number, a = dg/dC from the weighted line g = 1 + a C (ESI figure 1), over >= 2
     distinct cohesive C; rows with C = 0 constrain nothing.  Returns I (the group's mean measured I),
-    I_group, a, a_err and n (cohesive rows used)."""
+    I_group, a, a_err and n (cohesive rows used).
+
+    a_err adds to the line's own error the error of mu_d shared by the whole group (from `base_covar`,
+    the covariance of mu_d's parameters): a relative error d of mu_d moves every g - 1 by about
+    -d (1 + a C), hence a by -d sum w C (1 + a C)/sum w C^2, which dominates where a is small (high I)."""
     rows = []
     for I_group, group in table.groupby(group_inertial_number(table)):
         wet = group["C"] > 0
@@ -93,8 +114,10 @@ def cohesion_slopes(table: pd.DataFrame, base: dict, *, floor=0.0) -> pd.DataFra
         g = sub["mu"].to_numpy(float) / base_mu
         w = (base_mu / _sigma(sub, floor)) ** 2
         a = float(np.sum(w * C * (g - 1.0)) / np.sum(w * C**2))
+        lever = np.sum(w * C * (1.0 + a * C)) / np.sum(w * C**2)
+        shared = float(np.mean(_base_variance(sub["I"].to_numpy(float), base, base_covar)))
         rows.append({"I": float(group["I"].mean()), "I_group": float(I_group), "a": a,
-                     "a_err": float(1.0 / np.sqrt(np.sum(w * C**2))), "n": len(C)})
+                     "a_err": float(np.sqrt(1.0 / np.sum(w * C**2) + lever**2 * shared)), "n": len(C)})
     return pd.DataFrame(rows, columns=["I", "I_group", "a", "a_err", "n"])
 
 
@@ -109,8 +132,8 @@ def fit_cohesion_slopes(table: pd.DataFrame, *, K=None, floor=0.0, check=True) -
     at_K = table[np.isclose(imposed(table, "K"), K, rtol=1e-9)]
     if at_K.empty:
         raise ValueError(f"K = {K} matches no row; the table has K in {sorted(set(imposed(table, 'K')))}")
-    base = fit_base_law(at_K, floor=floor)
-    slopes = cohesion_slopes(at_K, base, floor=floor)
+    base, base_covar = _base_fit(at_K, floor)
+    slopes = cohesion_slopes(at_K, base, floor=floor, base_covar=base_covar)
     if len(slopes) < 3:
         raise ValueError(f"the slope fit needs >= 3 inertial numbers with >= 2 cohesive C each at K = {K:g}; "
                          f"found {len(slopes)}")
@@ -119,8 +142,9 @@ def fit_cohesion_slopes(table: pd.DataFrame, *, K=None, floor=0.0, check=True) -
     params.add("I_1", value=0.02, min=1e-6)
     I, a, a_err = (slopes[c].to_numpy(float) for c in ("I", "a", "a_err"))
     model = lambda q: q["b"] * np.sqrt(K) / (I + q["I_1"])  # noqa: E731
-    out = lmfit.minimize(lambda q: (model(q) - a) / a_err, params, method="least_squares", nan_policy="raise",
-                         scale_covar=False)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        out = lmfit.minimize(lambda q: (model(q) - a) / a_err, params, method="least_squares", nan_policy="raise",
+                             scale_covar=False)
     ss_res = np.sum((model(out.params) - a) ** 2)
     ss_tot = np.sum((a - a.mean()) ** 2)
     return SlopeFit(K=K, b=float(out.params["b"].value), b_err=out.params["b"].stderr,
@@ -129,21 +153,24 @@ def fit_cohesion_slopes(table: pd.DataFrame, *, K=None, floor=0.0, check=True) -
                     redchi=float(out.chisqr / max(len(a) - 2, 1)))
 
 
-def energy_exponent(slope_fit: SlopeFit, *, min_groups=3) -> tuple[float, float] | None:
-    """(n, n_err) in a(I) proportional to (I + I_1)^(-n) over the inertial numbers I >= I_1 (the
-    cohesive-energy regime, where the seed's g - 1 = b W needs n = 1), a weighted line of ln a against
-    ln(I + I_1) with weights (a/a_err)^2; None with fewer than `min_groups` such I or a slope a <= 0."""
+def energy_exponent(slope_fit: SlopeFit, *, min_groups=4) -> tuple[float, float] | None:
+    """(n, n_err) of a(I) = A (I + I_1)^(-n) fitted (weighted by a_err) to all the slopes of figure 1, with
+    A, I_1 and n free: n = 1 is the seed's g - 1 = b W in the cohesive-energy regime (ESI eq. 7), n = 0
+    an enhancement that does not fall with I.  Fitting I_1 with n (rather than fixing figure 1's I_1)
+    keeps a misplaced crossover from biasing n.  None with fewer than `min_groups` inertial numbers."""
     s = slope_fit.slopes
-    s = s[s["I"] >= slope_fit.I_1]
-    if len(s) < min_groups or (s["a"] <= 0).any():
+    if len(s) < min_groups:
         return None
-    x = np.log(s["I"].to_numpy(float) + slope_fit.I_1)
-    y = np.log(s["a"].to_numpy(float))
-    w = (s["a"].to_numpy(float) / s["a_err"].to_numpy(float)) ** 2
-    X = np.column_stack([np.ones_like(x), x])
-    cov = np.linalg.inv(X.T @ (w[:, None] * X))
-    coef = cov @ X.T @ (w * y)
-    return float(-coef[1]), float(np.sqrt(cov[1, 1]))
+    I, a, a_err = (s[c].to_numpy(float) for c in ("I", "a", "a_err"))
+    params = lmfit.Parameters()
+    params.add("A", value=max(slope_fit.b * np.sqrt(slope_fit.K), 1e-12), min=0.0)
+    params.add("I_1", value=max(slope_fit.I_1, 1e-5), min=1e-6, max=10.0)
+    params.add("n", value=1.0, min=0.0, max=5.0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        out = lmfit.minimize(lambda q: (q["A"] * (I + q["I_1"]) ** -q["n"] - a) / a_err, params,
+                             method="least_squares", nan_policy="raise", scale_covar=False)
+    err = out.params["n"].stderr
+    return float(out.params["n"].value), float("nan") if err is None or not np.isfinite(err) else float(err)
 
 
 @dataclass
