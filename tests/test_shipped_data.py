@@ -1,7 +1,9 @@
-"""The shipped DEM dataset (data/dem): provenance, the physics it shows, and the seed's section-3 claims.
+"""The shipped DEM dataset (data/dem): provenance, the physics it shows, and the form of its verdicts.
 
-These tests state what this project's own DEM data show.  Where the data contradict the paper, the test
-asserts what the data show and says so; the verification report (`cohesive verify`) says it too.
+These tests assert only what is decisive on these data: physics facts far from any threshold, and the
+structure and statistics of the verdicts (every "holds" has a bootstrap fraction >= 0.95 and survives
+every robustness variant, every "fails" <= 0.05 likewise).  They never pin which claims hold, nor which law
+ranks first: on 37 homogeneous rows of one seed those move with the noise, and the report says so.
 """
 import json
 from pathlib import Path
@@ -10,10 +12,12 @@ import numpy as np
 import pytest
 
 from cohesive.campaign import load_campaign
-from cohesive.claims import evaluate_claims
-from cohesive.verify import split_rows
-from rheology.compare import compare
-from rheology.enhancement import fit_cohesion_slopes
+from cohesive.claims import CLAIMS
+from cohesive.decide import decide_claims
+from rheology.error_model import ErrorModel
+from rheology.fit import fit_law
+from rheology.laws import LAWS
+from rheology.selection import select_rows, series_keys
 from rheology.table import load_table
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "dem"
@@ -24,12 +28,13 @@ def table():
     return load_table(DATA / "table.parquet")
 
 
+B = 40  # enough for the structure; `cohesive verify` uses 200
+
+
 @pytest.fixture(scope="module")
-def fitted(table):
-    rows, _, _ = split_rows(table)
-    fits = {}
-    comparison = compare(rows, folds=5, fits=fits)
-    return rows, comparison, fits
+def decided(table):
+    rows, _ = select_rows(table)
+    return rows, decide_claims(rows, list(LAWS), B=B, seed=0)
 
 
 def test_every_row_comes_from_a_run_of_the_campaign_with_its_provenance(table):
@@ -73,9 +78,10 @@ def test_cohesion_raises_friction_and_softer_grains_feel_it_more(table):
     # not through C alone (what tells C and W apart)
     def mu_at(I, C, K):
         return float(table[np.isclose(table["I_imposed"], I) & (table["C"] == C) & (table["K"] == K)]["mu"].iloc[0])
+    # (only the decisive pairs: more than 10 combined standard errors apart; at I = 0.01, C = 5 the two
+    # softnesses differ by 1.8 errors, which decides nothing)
     assert mu_at(0.2, 10, 1e-4) < mu_at(0.2, 10, 1e-3)
     assert mu_at(0.2, 5, 1e-3) < mu_at(0.2, 5, 1e-2)
-    assert mu_at(0.01, 5, 1e-3) < mu_at(0.01, 5, 1e-2)
 
 
 def test_cohesive_flows_band_at_low_inertial_number(table):
@@ -87,32 +93,42 @@ def test_cohesive_flows_band_at_low_inertial_number(table):
     assert (steady[steady["C"] == 0]["delta_v"] <= 0.15).all()
 
 
-def test_figure_one_slope_falls_with_inertial_number(fitted):
-    rows, _, _ = fitted
-    fit = fit_cohesion_slopes(rows, K=1e-3)
-    # the seed's figure 1 inset: a(I) = b K^(1/2)/(I + I_1) decreasing with I
-    assert fit.b > 0 and 0 < fit.I_1 < 0.3 and fit.r_squared > 0.8
-    slopes = fit.slopes.sort_values("I")
-    assert slopes["a"].iloc[0] > slopes["a"].iloc[-1]
+def test_figure_one_slope_falls_with_inertial_number(decided):
+    _, d = decided
+    slopes = d.data.slope_fit.slopes.sort_values("I")
+    low, high = slopes.iloc[0], slopes.iloc[-1]
+    # the seed's figure 1 inset: a(I) falls with I; here by more than 3 combined errors (mu_d's included)
+    assert low["a"] - high["a"] > 3 * np.hypot(low["a_err"], high["a_err"])
 
 
-def test_macaulay_ranks_first_by_aic(fitted):
-    _, comparison, _ = fitted
-    assert comparison["law"].iloc[0] == "macaulay" and comparison["akaike_weight"].iloc[0] > 0.9
+def test_the_stat_errors_alone_do_not_explain_the_scatter(decided):
+    rows, d = decided
+    # decisive: with mu_err alone Macaulay's law has a reduced chi-square far above 1, and the fitted floor's
+    # bootstrap interval is far from 0
+    assert fit_law(rows, "macaulay", error_model=ErrorModel("none")).redchi > 10
+    assert d.data.fits["macaulay"].intervals["floor"][0] > 0.02
 
 
-def test_the_seeds_section_three_claims_on_our_data(fitted):
-    rows, comparison, fits = fitted
-    claims = {c.statement.split(" ")[0] if not c.statement.startswith("at high C") else "weakening": c
-              for c in evaluate_claims(comparison, rows, fits)}
-    # The seed: Rognon's and Roy's laws capture the cohesive-strength regime only, Berger's, Mandal's and
-    # Gu's the cohesive-energy regime only, Macaulay's both.  Our data (N = 2000, 37 homogeneous rows):
-    assert claims["mandal"].holds  # agrees with the seed: energy regime only
-    assert claims["rognon"].holds  # agrees, but only just (rmse 0.1130 against a tolerance of 0.1132)
-    # Contradicted by our data, with the capture criterion of cohesive.claims (within 1.5 x the best RMSE):
-    assert not claims["roy"].holds  # with the published a = 1.47 it captures neither
-    assert not claims["berger"].holds  # the reverse of the seed: good in the strength regime, not the energy one
-    assert not claims["gu"].holds
-    assert not claims["macaulay"].holds  # first by AIC, yet within 1.5 x of the best RMSE in neither regime
-    # weak shear-induced weakening at C = 10, K = 1e-3, low I, in the data and in the fitted law
-    assert claims["weakening"].holds
+def test_every_verdict_is_decided_by_its_bootstrap_fraction_and_survives_every_variant(decided):
+    rows, d = decided
+    assert [v.name for v in d.verdicts] == [c.name for c in CLAIMS]  # every claim of the seed is reported
+    for v in d.verdicts:
+        assert v.B == B and 0 <= v.evaluated <= B
+        if v.decision == "holds":
+            assert v.p >= 0.95 and all(x is not False for x in v.robustness.values()), v
+        elif v.decision == "fails":
+            assert v.p <= 0.05 and all(x is not True for x in v.robustness.values()), v
+        else:
+            assert v.decision == "undecided"
+            assert v.flipped_by or v.p is None or 0.05 < v.p < 0.95 or v.evaluated < B / 2
+    n_series = len(set(series_keys(rows)))
+    assert len(d.robustness.ranking) == 1 + 3 + n_series
+
+
+def test_the_headline_names_a_law_only_when_every_variant_agrees(decided):
+    _, d = decided
+    bests = set(d.robustness.ranking["best"])
+    if d.best is None:
+        assert d.headline.startswith("best law: **undecided** between")
+    else:
+        assert bests == {d.best} and d.win_shares[d.best] >= 0.95

@@ -1,12 +1,10 @@
-"""The verification harness on synthetic tables: claims, banding predictions, confusion table, report."""
+"""The verification harness on synthetic tables: banding predictions, confusion table, the report and its verdicts."""
 import numpy as np
 import pandas as pd
 import pytest
 
 from cohesive.banding import agreement, confusion_table, predict_banding
-from cohesive.claims import evaluate_claims
 from cohesive.verify import verify
-from rheology.compare import compare
 from rheology.fit import fit_law
 from rheology.laws import LAWS
 from rheology.synthetic import synthetic_table
@@ -18,19 +16,6 @@ WEAKENING = dict(mu_s=0.27, mu_2=0.75, I_0=0.4, b=0.05, I_1=0.03)
 def macaulay_table():
     return synthetic_table("macaulay", WEAKENING, I=np.geomspace(0.005, 0.3, 7), C=[0, 5, 10, 20, 40],
                            K=[1e-3], noise=0.005, seed=4)
-
-
-def test_claims_on_macaulay_data(macaulay_table):
-    fits = {}
-    comparison = compare(macaulay_table, folds=3, fits=fits)
-    claims = {c.statement: c for c in evaluate_claims(comparison, macaulay_table, fits)}
-    assert claims["macaulay captures both regimes"].holds
-    weakening = [c for s, c in claims.items() if s.startswith("at high C")][0]
-    assert weakening.holds and "dmu/dI" in weakening.evidence
-    # on data made by Macaulay's law no other law captures both regimes
-    for law in ("rognon", "roy", "berger", "mandal", "gu"):
-        own = [c for s, c in claims.items() if s.startswith(law + " ")][0]
-        assert law in own.evidence
 
 
 def test_banding_predictions_follow_the_slope_of_the_law(macaulay_table):
@@ -54,13 +39,16 @@ def test_verify_writes_the_report(macaulay_table, tmp_path):
     table = macaulay_table.assign(delta_v=np.where((macaulay_table["C"] >= 20) & (macaulay_table["I"] < 0.02), 0.5, 0.05),
                                   N=2000, steady=True)
     table.loc[0, "steady"] = False  # a run without a steady window (homogeneous row): reported, not fitted
-    report = verify(table, tmp_path, folds=3, progress=False)
+    report = verify(table, tmp_path, folds=None, progress=False, bootstrap=20, laws=["macaulay", "rognon", "berger"])
     text = (tmp_path / "report.md").read_text()
     assert report.comparison["law"].iloc[0] == "macaulay"
-    for name in ("comparison.csv", "fits.json", "flow_curves.png", "residuals.png", "enhancement.png",
-                 "banding.csv", "banding.png"):
+    for name in ("comparison.csv", "ranking_robustness.csv", "claims.csv", "fits.json", "fit_reports.txt",
+                 "flow_curves.png", "residuals.png", "enhancement.png", "banding.csv", "banding.png"):
         assert (tmp_path / name).exists(), name
-    assert "## Laws ranked by AIC" in text and "figure 1" in text and "agree on banding" in text
+    for heading in ("## Laws ranked by AICc, with the fitted error floor", "### The ranking under each robustness variant",
+                    "## Fit warnings", "## The seed's figure 1", "## The seed's section-3 claims, tested",
+                    "### The claims under each robustness variant", "agree on banding"):
+        assert heading in text, heading
     assert 0.0 <= report.agreement <= 1.0
     banded = int((table["delta_v"] > 0.15).sum())
     assert len(report.left_out) == 1 and len(report.banded) == banded > 0
@@ -69,3 +57,18 @@ def test_verify_writes_the_report(macaulay_table, tmp_path):
     assert "1 left out because their run found no steady window" in text
     assert f"{banded} banded rows" in text
     assert set(report.banding["period_source"]) == {"sqrt(N a/phi)"}
+    # the verdicts: each decision follows from its bootstrap fraction and survives every variant
+    assert {v.name for v in report.claims} == {"rognon", "berger", "macaulay", "weakening", "strength plateau",
+                                               "energy scaling", "K-collapse"}
+    for v in report.claims:
+        assert v.B == 20 and f"| {v.name} | {v.decision} |" in text
+        if v.decision != "undecided":
+            holds = v.decision == "holds"
+            assert (v.p >= 0.95) if holds else (v.p <= 0.05)
+            assert all(x is None or x == holds for x in v.robustness.values())
+    assert report.fits["macaulay"].intervals and report.fits["macaulay"].bootstrap["B"] == 20
+    variants = set(report.robustness.ranking["variant"])
+    assert {"fitted floor (the data)", "floor 0 %", "floor 2 %", "floor 5 %"} <= variants
+    assert len(variants) == 4 + table[table["steady"]]["C"].nunique()  # one per series left out (one K)
+    if report.best is not None:
+        assert set(report.robustness.ranking["best"]) == {report.best}
