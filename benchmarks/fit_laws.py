@@ -3,7 +3,7 @@
     python benchmarks/fit_laws.py [--points 500] [--repeat 3]
 
 Prints seconds per fit (best of --repeat) and the total for the six laws, plus `compare` (which adds the
-5-fold cross-validation, i.e. six more fits per law).
+cross-validation holding out one (C, K) series at a time, i.e. one more fit per series and law).
 """
 from __future__ import annotations
 
@@ -38,7 +38,7 @@ def main():
         total += best
         print(f"  {name:>9}: {best * 1e3:8.1f} ms")
     print(f"  all six : {total * 1e3:8.1f} ms")
-    print(f"  compare (six fits + 5-fold CV each): {_timed(lambda: compare(table)):.2f} s")
+    print(f"  compare (six fits + cross-validation by series): {_timed(lambda: compare(table)):.2f} s")
 
 
 def _timed(fn):
