@@ -194,7 +194,7 @@ def render_report(r: VerifyReport, *, source, length) -> str:
              f"{r.seconds.get('total', float('nan')):.0f} s ("
              + ", ".join(f"{k} {v:.0f} s" for k, v in r.seconds.items() if k != "total")
              + "); provenance in `fits.json`.\n",
-             f"**{r.headline[0].upper() + r.headline[1:]}.**\n",
+             f"{r.headline[0].upper() + r.headline[1:]}.\n",
              f"{n_fitted} rows fitted (steady, homogeneous)"
              + (f"; {len(r.banded)} banded rows left out of the fits: " + _points(r.banded) if len(r.banded) else "")
              + (f"; {len(r.left_out)} left out because their run found no steady window: " + _points(r.left_out)
