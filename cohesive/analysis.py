@@ -100,8 +100,11 @@ def analyse(table: pd.DataFrame, laws, *, error_model=None, reference: Analysis 
             start = reference.softness.starting_point()
         softness = _try(errors, "softness exponent",
                         lambda: softness_exponent(table, error_model=error_model, initial=start, tol=tol))
+    series = {}  # the series the data chose: a resample tests the same one
+    if reference is not None and reference.weakening is not None:
+        series = {"C": reference.weakening.C, "K": reference.weakening.K}
     weakening = None if macaulay is None else _try(errors, "weakening",
-                                                   lambda: weakening_slope(table, I_1, macaulay))
+                                                   lambda: weakening_slope(table, I_1, macaulay, **series))
     cohesive = table["C"].to_numpy(float) > 0
     I_min = float(table.loc[cohesive, "I"].min()) if cohesive.any() else float("nan")
     if slope_fit is not None:

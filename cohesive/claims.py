@@ -10,7 +10,8 @@ Each :class:`Claim` is a rule fixed in advance that gives True or False (or None
 :class:`~cohesive.analysis.Analysis`.  The rule is applied to every bootstrap resample of the runs; its
 share p among the resamples where it could be evaluated decides (statistics.md section 3):
 holds if p >= 0.95, fails if p <= 0.05, undecided otherwise, and undecided when fewer than half of the
-resamples could evaluate it.  The thresholds of the rules:
+resamples could evaluate it.  A p within 2 Monte Carlo standard errors sqrt(p (1 - p)/n) of its threshold
+is undecided too: another seed of the bootstrap could move it across (the knife edge of issue 9).  The thresholds of the rules:
 
 - CAPTURE_TOLERANCE = 0.05: a law *captures* a regime when its extra relative scatter there beyond the
   stat errors, f_R (:func:`rheology.error_model.regime_floor`), is <= 5 % of mu.  Five per cent is what
@@ -27,7 +28,9 @@ resamples could evaluate it.  The thresholds of the rules:
 - SOFTNESS_MARGIN = 0.2: the K-collapse holds when beta in g - 1 ~ C K^beta satisfies |beta - 1/2| <= 0.2,
   which excludes beta = 0 (Roy's and Gu's cohesion terms) and beta = 1.
 - Shear weakening: the weighted slope d mu/d ln I below I_1 at the highest C with >= 3 inertial numbers
-  there (main softness) is < 0; p >= 0.95 makes it a significant slope.
+  there (main softness) is < 0; p >= 0.95 makes it a significant slope.  The series (C, K) is chosen on
+  the data and the same series is tested in every resample (not evaluable where it has < 3 inertial
+  numbers below the resample's I_1), so that the resamples do not drift to a lower C.
 """
 from __future__ import annotations
 
@@ -45,6 +48,8 @@ EXPONENT_MARGIN = 0.25
 SOFTNESS_MARGIN = 0.2
 HOLDS, FAILS = 0.95, 0.05  # bootstrap fractions that decide
 MIN_EVALUATED = 0.5  # share of resamples that must evaluate a rule for it to be decided
+MC_Z = 2.0  # a p within MC_Z Monte Carlo standard errors of its threshold decides nothing
+MONTE_CARLO = "Monte Carlo error of p (within 2 standard errors of the threshold: raise --bootstrap)"
 HOLD, FAIL, UNDECIDED = "holds", "fails", "undecided"
 
 
@@ -207,6 +212,9 @@ def evaluate(claim: Claim, data: Analysis, resamples, variants: dict) -> Verdict
     flipped = []
     if first in (HOLD, FAIL):
         flipped = [label for label, v in robustness.items() if v is not None and v != (first == HOLD)]
+        threshold = HOLDS if first == HOLD else FAILS
+        if abs(p - threshold) < MC_Z * (p * (1 - p) / len(evaluated)) ** 0.5:
+            flipped.append(MONTE_CARLO)
     return Verdict(claim.name, claim.statement, claim.seed, UNDECIDED if flipped else first, p, len(values),
                    len(evaluated), robustness["the data (fitted floor)"], claim.evidence(data), first, robustness,
                    flipped)

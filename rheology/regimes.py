@@ -60,15 +60,18 @@ class Slope:
     I_range: tuple
 
 
-def weakening_slope(table: pd.DataFrame, I_1: float, fit: FitResult, *, min_points=3) -> Slope | None:
+def weakening_slope(table: pd.DataFrame, I_1: float, fit: FitResult, *, min_points=3, C=None,
+                    K=None) -> Slope | None:
     """d mu/d ln I below I_1 at the highest C with >= `min_points` distinct imposed I there, at the main
     softness; weights 1/sigma^2 from `fit`'s error model (the stat errors and its floor).  None when no
-    cohesion number qualifies."""
-    K_main = main_softness(table)
-    K, C, I_imp = imposed(table, "K"), imposed(table, "C"), imposed(table, "I")
-    low = (np.isclose(K, K_main)) & (C > 0) & (table["I"].to_numpy(float) < I_1)
-    for c in sorted(set(C[low]), reverse=True):
-        rows = low & (C == c)
+    cohesion number qualifies.  `C` and `K` (e.g. those chosen on the full data, for a bootstrap
+    resample) fix the series instead: None when it has fewer than `min_points` I below I_1."""
+    K_main = main_softness(table) if K is None else K
+    K_all, C_all, I_imp = imposed(table, "K"), imposed(table, "C"), imposed(table, "I")
+    low = (np.isclose(K_all, K_main)) & (C_all > 0) & (table["I"].to_numpy(float) < I_1)
+    candidates = sorted(set(C_all[low]), reverse=True) if C is None else [C]
+    for c in candidates:
+        rows = low & np.isclose(C_all, c)
         if len(set(I_imp[rows])) < min_points:
             continue
         sub = table[rows]

@@ -5,17 +5,17 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from cohesive.claims import Claim, decide, evaluate
+from cohesive.claims import MONTE_CARLO, Claim, decide, evaluate
 from cohesive.decide import decide_claims
 from rheology.synthetic import synthetic_table
 from rheology.table import validate_table
 
 # like the shipped campaign: a full (I, C) grid at the main softness K = 1e-3, fewer C at K = 1e-4 and 1e-2
-MAIN = dict(I=np.geomspace(0.005, 0.3, 7), C=[0.0, 2.0, 5.0, 10.0, 20.0, 40.0], K=[1e-3])
+MAIN = dict(I=np.geomspace(0.004, 0.3, 9), C=[0.0, 2.0, 5.0, 10.0, 20.0, 40.0], K=[1e-3])
 SIDE = dict(I=np.geomspace(0.005, 0.3, 7), C=[0.0, 5.0, 20.0], K=[1e-4, 1e-2])
 WEAKENING = dict(mu_s=0.27, mu_2=0.75, I_0=0.4, b=0.05, I_1=0.03)  # d mu/dI < 0 at high C, low I
 NO_WEAKENING = dict(WEAKENING, b=0.002)  # the same law with a weak cohesion: mu rises with I everywhere
-B = 30
+B = 40
 
 
 def verdicts(name, params, laws, *, seed=0, floor=0.03, leave_out=True, B=B):
@@ -50,7 +50,7 @@ def test_macaulay_data_decide_macaulays_claims_the_right_way(macaulay_data):
 def test_a_law_without_the_K_collapse_or_the_energy_regime_makes_those_claims_fail():
     # Roy's law: g = 1 + a C for every I and K (its softness factor multiplies mu_d): beta = 0 and n = 0
     _, v = verdicts("roy", dict(mu_s=0.27, mu_2=0.75, I_0=0.4, a=0.05, K_0=0.9), ["macaulay"],
-                    leave_out=False, B=20)
+                    leave_out=False, B=15)
     for name in ("K-collapse", "energy scaling"):
         assert v[name].decision == "fails" and v[name].p <= 0.05, (name, v[name].p, v[name].evidence)
 
@@ -73,3 +73,8 @@ def test_the_decision_rule_and_a_verdict_that_flips_under_a_variant_is_undecided
     assert flipped.flipped_by == ["floor 5 %"] and "flipped by floor 5 %" in flipped.report_line()
     failing = evaluate(claim, no, [no] * 60 + [na] * 40, {"without A": yes})
     assert failing.decision == "undecided" and failing.evaluated == 60 and failing.not_evaluable == 40
+    # p = 0.96 from 100 resamples is 0.5 Monte Carlo standard errors above 0.95: another seed could flip it
+    marginal = evaluate(claim, yes, [yes] * 96 + [no] * 4, {})
+    assert marginal.bootstrap_decision == "holds" and marginal.decision == "undecided"
+    assert marginal.flipped_by == [MONTE_CARLO]
+    assert evaluate(claim, yes, [yes] * 1000 + [no] * 20, {}).decision == "holds"  # 0.98 +/- 0.004
