@@ -168,7 +168,8 @@ def energy_exponent(slope_fit: SlopeFit, *, min_groups=4) -> tuple[float, float]
     params.add("n", value=1.0, min=0.0, max=5.0)
     with np.errstate(invalid="ignore", divide="ignore"):
         out = lmfit.minimize(lambda q: (q["A"] * (I + q["I_1"]) ** -q["n"] - a) / a_err, params,
-                             method="least_squares", nan_policy="raise", scale_covar=False)
+                             method="least_squares", nan_policy="raise", scale_covar=False, max_nfev=400)
+    # (at n -> 0, I_1 drops out and the solver crawls along a flat valley; n is settled long before)
     err = out.params["n"].stderr
     return float(out.params["n"].value), float("nan") if err is None or not np.isfinite(err) else float(err)
 
