@@ -6,8 +6,8 @@ none seem to capture both", while Macaulay's law captures both, with shear-induc
 (3.1, 3.3); its two limits (eqs 6-7) say g - 1 is independent of I in the strength regime and scales
 with W = C K^(1/2)/I in the energy regime, and the softness enters through C K^(1/2) (3.2, 3.5).
 
-Each :class:`Claim` is a rule fixed in advance that gives True or False (or None: not evaluable) on an
-:class:`~cohesive.analysis.Analysis`.  The rule is applied to every bootstrap resample of the runs; its
+Each :class:`Claim` is a rule fixed in advance that gives True or False (or None: not evaluable; or a
+probability of being true, see shear weakening) on an :class:`~cohesive.analysis.Analysis`.  The rule is applied to every bootstrap resample of the runs; its
 share p among the resamples where it could be evaluated decides (statistics.md section 3):
 holds if p >= 0.95, fails if p <= 0.05, undecided otherwise, and undecided when fewer than half of the
 resamples could evaluate it.  A p within 2 Monte Carlo standard errors sqrt(p (1 - p)/n) of its threshold
@@ -28,7 +28,9 @@ is undecided too: another seed of the bootstrap could move it across (the knife 
 - SOFTNESS_MARGIN = 0.2: the K-collapse holds when beta in g - 1 ~ C K^beta satisfies |beta - 1/2| <= 0.2,
   which excludes beta = 0 (Roy's and Gu's cohesion terms) and beta = 1.
 - Shear weakening: the weighted slope d mu/d ln I below I_1 at the highest C with >= 3 inertial numbers
-  there (main softness) is < 0; p >= 0.95 makes it a significant slope.  The series (C, K) is chosen on
+  there (main softness) is < 0; p >= 0.95 makes it a significant slope.  On so few runs the resamples
+  redraw the same points, so each resample contributes P(slope < 0) from the slope's standard error
+  rather than a yes or no (p is then the mean of these probabilities).  The series (C, K) is chosen on
   the data and the same series is tested in every resample (not evaluable where it has < 3 inertial
   numbers below the resample's I_1), so that the resamples do not drift to a lower C.
 """
@@ -37,6 +39,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from typing import Callable
+
+from scipy.stats import norm
 
 from rheology.regimes import ENERGY, STRENGTH
 
@@ -60,7 +64,7 @@ class Claim:
     name: str
     statement: str  # the testable form
     seed: str  # what the seed says, and where
-    rule: Callable[[Analysis], bool | None] = field(repr=False)
+    rule: Callable[[Analysis], bool | float | None] = field(repr=False)  # True/False, or P(true), or None
     evidence: Callable[[Analysis], str] = field(repr=False)  # the numbers behind the rule, on one analysis
     laws: tuple = ()  # laws the rule needs
 
@@ -110,7 +114,13 @@ def _softness(a):
 
 
 def _weakening(a):
-    return None if a.weakening is None else a.weakening.slope < 0
+    """P(slope < 0) = Phi(-slope/slope_err): the slope comes from 3 to 5 runs, and resampling rows of so
+    short a series redraws the same few points, blind to their measurement noise; the slope's own
+    standard error puts that noise back (a bootstrap of the rows plus a Gaussian for each row's error)."""
+    w = a.weakening
+    if w is None:
+        return None
+    return float(norm.cdf(-w.slope / w.slope_err)) if w.slope_err > 0 else bool(w.slope < 0)
 
 
 def _evidence_plateau(a):
@@ -200,15 +210,20 @@ class Verdict:
                 f"{self.statement}. On the data: {self.evidence}.")
 
 
+def _truth(value) -> bool | None:
+    """A rule's value as True/False: a probability counts as true above 1/2."""
+    return None if value is None else bool(value > 0.5)
+
+
 def evaluate(claim: Claim, data: Analysis, resamples, variants: dict) -> Verdict:
     """Decide `claim` from the analyses of the data, of each bootstrap resample (None: failed), and of
     each robustness variant (label -> Analysis or None)."""
     values = [None if a is None else claim.rule(a) for a in resamples]
-    evaluated = [v for v in values if v is not None]
+    evaluated = [float(v) for v in values if v is not None]
     p = sum(evaluated) / len(evaluated) if evaluated else None
     first = decide(p, len(evaluated), len(values))
-    robustness = {label: (None if a is None else claim.rule(a)) for label, a in variants.items()}
-    robustness = {"the data (fitted floor)": claim.rule(data), **robustness}
+    robustness = {label: _truth(None if a is None else claim.rule(a)) for label, a in variants.items()}
+    robustness = {"the data (fitted floor)": _truth(claim.rule(data)), **robustness}
     flipped = []
     if first in (HOLD, FAIL):
         flipped = [label for label, v in robustness.items() if v is not None and v != (first == HOLD)]

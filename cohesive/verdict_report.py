@@ -103,7 +103,9 @@ def claims_section(r) -> str:
              f"**holds** if p >= {HOLDS}, **fails** if p <= {1 - HOLDS:.2f}, else undecided; a decision that any "
              f"robustness variant contradicts is reported undecided. A law captures a regime when its extra "
              f"relative scatter there beyond the stat errors, f_R, is <= {100 * CAPTURE_TOLERANCE:g} %; regimes "
-             f"hold the cohesive rows below / above I_1.\n"]
+             f"hold the cohesive rows below / above I_1. A p within 2 Monte Carlo standard errors of its threshold "
+             f"decides nothing. For shear weakening each resample contributes P(slope < 0) from the slope's "
+             f"standard error, since resampling 3 to 5 runs redraws the same points.\n"]
     table = pd.DataFrame({
         "claim": [v.name for v in r.claims], "decision": [v.decision for v in r.claims],
         "p": [np.nan if v.p is None else v.p for v in r.claims],
