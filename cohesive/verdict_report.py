@@ -114,7 +114,7 @@ def claims_section(r) -> str:
         "bootstrap alone": [v.bootstrap_decision for v in r.claims],
         "flipped by": [", ".join(v.flipped_by) or "-" for v in r.claims],
     })
-    parts.append(markdown(table, ".2f"))
+    parts.append(markdown(table, ".3f"))
     parts.append("")
     for v in r.claims:
         parts.append(f"- {v.report_line()} (Seed: {v.seed}.)")
