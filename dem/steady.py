@@ -317,9 +317,10 @@ def steady_window(series, *, names=STEADY_SERIES, z=3.0, min_samples=32, max_sta
     if pressure is not None:
         P = block_mean(arrays[pressure][start:])
         off = (P.mean - target_pressure) / P.error if P.error > 0 else (0.0 if P.mean == target_pressure else math.inf)
-        _test(tests, "pressure", abs(off) <= z_pressure and P.converged,
+        # an unconverged sigma_P is a lower bound: passing with it is the stricter test, so it is not required
+        _test(tests, "pressure", abs(off) <= z_pressure,
               f"<P> = {P.mean:.4g} +- {P.error:.2g} against P0 = {target_pressure:g} ({off:+.1f} sigma"
-              + ("" if P.converged else ", error not converged") + ")")
+              + ("" if P.converged else ", error not converged: a lower bound") + ")")
     failed = [k for k, v in tests.items() if not v["passed"]]
     if failed:
         reason = "no steady window: " + "; ".join(tests[k]["detail"] for k in failed) + "; run longer"
