@@ -128,3 +128,67 @@ def dimensionless_numbers(shear_rate, f0, k, P=1.0, d=1.0, rho=1.0):
         float(cohesion_number(f0, P, d)),
         float(softness(k, P, d)),
     )
+
+
+# ---- dimensional runs from other codes: (gdot, P, d, rho, f0, k or E*) -> (I, C, K) --------------------
+
+CONTACT_LAWS = ("hookean", "hertz", "dmt", "jkr")  # K = P d/k for hookean, K = P/E* for the Hertzian three
+
+
+def contact_modulus(E, nu):
+    """E* = E/(2 (1 - nu^2)): the contact modulus of two grains of one material (Young's modulus E,
+    Poisson ratio nu), from 1/E* = (1 - nu_1^2)/E_1 + (1 - nu_2^2)/E_2 (Johnson, Contact Mechanics, eq. 4.3)."""
+    check_positive("E", E)
+    check_in_interval("nu", nu, -1.0, 0.5, low_open=True, high_open=True)
+    return float(E) / (2.0 * (1.0 - float(nu) ** 2))
+
+
+def hertz_softness(P, E_star):
+    """K = P/E*: the softness of Hertzian grains (Hertz, DMT, JKR contacts), the strain P/E* under the
+    confining stress (the overlap is then delta/d ~ K^(2/3)).  E* from :func:`contact_modulus`."""
+    check_positive("P", P)
+    check_positive("E_star", E_star)
+    return float(P) / float(E_star)
+
+
+def as_cylinders(P, rho, d, dimension):
+    """(P, rho) in this project's convention (forces per area, masses per volume; grains of a 2D code read
+    as cylinders of height d).  dimension 3: unchanged.  dimension 2: a 2D code's stress is a force per
+    length and its density a mass per area (LAMMPS `dimension 2` with `density/disc`), so
+    P = P_line/d and rho = rho_area/d."""
+    if dimension not in (2, 3):
+        raise ValueError(f"dimension = {dimension!r} is out of range; allowed: 2 or 3")
+    check_positive("d", d)
+    return (float(P) / d, float(rho) / d) if dimension == 2 else (float(P), float(rho))
+
+
+def dimensional_numbers(shear_rate, P, *, d, rho, f0=0.0, law="hookean", k=None, E_star=None, dimension=3):
+    """(I, C, K) of a run given in any consistent units, at pressure P (the measured or imposed one).
+
+    With P and rho in the cylinder convention (:func:`as_cylinders`, for dimension = 2):
+
+        I = gdot d (rho/P)^(1/2),   C = f0/(P d^2),
+        K = P d/k (law "hookean": k the normal stiffness, a force per length)   or
+        K = P/E*  (laws "hertz", "dmt", "jkr": E* the contact modulus, a stress).
+
+    Dimension 2 in this convention gives I = gdot d (rho_area/P_line)^(1/2), C = f0/(P_line d) and
+    K = P_line/k.  Returns floats (I, C, K).
+    """
+    if law not in CONTACT_LAWS:
+        raise ValueError(f"law = {law!r} is not a contact law; allowed: {', '.join(CONTACT_LAWS)}")
+    check_positive("shear_rate", shear_rate)
+    check_positive("P", P)
+    check_nonnegative("f0", f0)
+    P3, rho3 = as_cylinders(P, rho, d, dimension)
+    check_positive("rho", rho3)
+    I = float(inertial_number(shear_rate, P3, d, rho3))
+    C = float(cohesion_number(f0, P3, d))
+    if law == "hookean":
+        if k is None or E_star is not None:
+            raise ValueError("a hookean contact needs the stiffness k (force per length) and no E*")
+        K = float(softness(k, P3, d))
+    else:
+        if E_star is None or k is not None:
+            raise ValueError(f"a {law} contact needs the contact modulus E* (or E and nu) and no stiffness k")
+        K = hertz_softness(P3, E_star)
+    return I, C, K

@@ -1,0 +1,50 @@
+"""`cohesive reduce FILE... --map MAP --out TABLE`: reduce time series of other codes (LAMMPS logs, fix
+ave/time files, CSV or Parquet) to rows of the table schema, with the same steady-state analysis as this
+project's DEM rows, ready for `cohesive fit`, `compare` and `verify`.
+
+    cohesive reduce runs/*/log.lammps --map map.toml --out table.csv
+    cohesive reduce run.csv --col strain=gamma --col P=p --col tau=s --set shear_rate=0.07 --set k=1000 \\
+        --set d=1 --set rho=1 --set dimension=2 --out table.csv
+
+The map (TOML) is documented in cohesive/reduce_spec.py and docs/table.md; --col and --set override it.
+"""
+from __future__ import annotations
+
+
+def register(subparsers):
+    p = subparsers.add_parser("reduce", help="reduce other codes' time series (LAMMPS, CSV) to table rows",
+                              description=__doc__.split("\n\n")[0])
+    p.add_argument("files", nargs="+", metavar="FILE", help="time series files, one run each")
+    p.add_argument("--map", metavar="TOML", help="the map: columns, selection and the run's conditions")
+    p.add_argument("--col", action="append", metavar="ROLE=EXPR",
+                   help="map a role (strain, time, P, tau, phi, H, Z) to a column or expression (repeatable)")
+    p.add_argument("--set", action="append", metavar="KEY=VALUE",
+                   help="a [run] value (shear_rate, k, d, rho, pressure, ...) or format, runs, where, min_window "
+                        "(repeatable; overrides the map)")
+    p.add_argument("--format", choices=("lammps-log", "ave-time", "csv", "parquet"),
+                   help="format of the files (default: told from each file)")
+    p.add_argument("--min-window", dest="min_window", type=float,
+                   help="strain the steady window must span (default 5, as cohesive shear)")
+    p.add_argument("--assume-homogeneous", dest="assume_homogeneous", action="store_true",
+                   help="declare the flows homogeneous (a time series cannot show it); recorded in each row")
+    p.add_argument("--out", required=True, metavar="TABLE", help="table to write (.csv or .parquet)")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from cohesive.reduce import reduce_files, write_table
+    from cohesive.reduce_spec import load_spec
+
+    settings = list(args.set or [])
+    if args.format:
+        settings.append(f"format={args.format}")
+    if args.min_window is not None:
+        settings.append(f"min_window={args.min_window}")
+    if args.assume_homogeneous:
+        settings.append("assume_homogeneous=true")
+    spec = load_spec(args.map, columns=args.col, settings=settings)
+    table, records = reduce_files(args.files, spec, on_run=lambda reduction: print(reduction.summary()))
+    out, sidecar = write_table(table, records, args.out)
+    steady = int(table["steady"].sum())
+    print(f"wrote {out} ({len(table)} rows, {steady} steady) and {sidecar}")
+    return 0

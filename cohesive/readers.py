@@ -1,0 +1,152 @@
+"""Time series of a run from another code, as a DataFrame with one row per sample and what the file says
+about itself (`Series.meta`).
+
+Formats (`read_series(path, format=None)`; without a format it is told from the name and first lines):
+
+==============  ==============================================================================
+``lammps-log``  a LAMMPS log file (log.lammps): its thermo output, read by the `lammps-logfile`
+                package; a column ``run`` numbers the thermo sections (one per `run` command) from 0,
+                and a row repeated where one run ends and the next starts is kept once.  The meta
+                holds the LAMMPS version, the `units` and `dimension` commands echoed in the log and
+                each run's loop time, steps and atoms (its throughput)
+``ave-time``    a file written by LAMMPS's ``fix ave/time ... file`` in scalar mode (one line per
+                output step; its column names from the second comment line)
+``csv``         a CSV file with a header line (MercuryDPM's .data files converted, LIGGGHTS, your own)
+``parquet``     a Parquet file (this project's timeseries.parquet, for one)
+==============  ==============================================================================
+
+Errors are one line (ValueError naming the file and what is wrong), as everywhere in the toolkit.
+"""
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+from importlib.metadata import PackageNotFoundError, version
+from pathlib import Path
+
+import pandas as pd
+
+FORMATS = ("lammps-log", "ave-time", "csv", "parquet")
+
+_VERSION = re.compile(r"^LAMMPS \((.+)\)\s*$")
+_UNITS = re.compile(r"^\s*units\s+(\S+)")
+_DIMENSION = re.compile(r"^\s*dimension\s+(\S+)")
+_LOOP = re.compile(r"^Loop time of (\S+) on (\d+) procs? for (\d+) steps with (\d+) atoms")
+
+
+@dataclass
+class Series:
+    """A run's samples and what its file says about itself."""
+
+    frame: pd.DataFrame  # one row per sample, the file's own column names
+    format: str  # one of FORMATS
+    path: Path
+    meta: dict = field(default_factory=dict)  # reader, version, units, dimension, loops (LAMMPS)
+
+
+def detect_format(path) -> str:
+    """The format of `path` from its suffix, then from its first lines."""
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix in (".parquet", ".pq"):
+        return "parquet"
+    if suffix == ".csv":
+        return "csv"
+    with open(path, "r", errors="replace") as handle:
+        head = [handle.readline() for _ in range(5)]
+    if head[0].startswith("# Time-averaged data"):
+        return "ave-time"
+    if any(_VERSION.match(line) for line in head) or path.name.startswith("log."):
+        return "lammps-log"
+    raise ValueError(f"{path}: cannot tell the format from its name or first lines; give one of "
+                     f"{', '.join(FORMATS)} (--format, or `format` in the map)")
+
+
+def read_series(path, format=None) -> Series:
+    """Read one run's time series (see the module docstring for the formats)."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"time series file not found: {path}")
+    format = format or detect_format(path)
+    if format not in FORMATS:
+        raise ValueError(f"format = {format!r} is unknown; allowed: {', '.join(FORMATS)}")
+    reader = {"lammps-log": read_lammps_log, "ave-time": read_ave_time, "csv": _read_table,
+              "parquet": _read_table}[format]
+    series = reader(path) if reader is not _read_table else _read_table(path, format)
+    if series.frame.empty:
+        raise ValueError(f"{path}: no samples found in the {format} file")
+    return series
+
+
+def _read_table(path, format) -> Series:
+    try:
+        frame = pd.read_parquet(path) if format == "parquet" else pd.read_csv(path)
+    except Exception as exc:  # a corrupt file: say which and why, in one line
+        raise ValueError(f"{path}: cannot be read as {format}: {exc}") from exc
+    return Series(frame, format, path, {"reader": f"pandas {pd.__version__}"})
+
+
+def read_lammps_log(path) -> Series:
+    """The thermo output of a LAMMPS log (lammps_logfile.read_log) and the log's own facts."""
+    try:
+        from lammps_logfile import read_log
+    except ImportError as exc:  # a declared dependency; only a broken install gets here
+        raise ValueError("reading LAMMPS logs needs the lammps-logfile package: pip install lammps-logfile") from exc
+    text = Path(path).read_text(errors="replace").splitlines()
+    meta = {"reader": f"lammps-logfile {_package_version('lammps-logfile')}", "loops": []}
+    for line in text:
+        if (m := _VERSION.match(line)) and "lammps_version" not in meta:
+            meta["lammps_version"] = m.group(1)
+        elif (m := _UNITS.match(line)) and "units" not in meta:
+            meta["units"] = m.group(1)
+        elif (m := _DIMENSION.match(line)) and "dimension" not in meta:
+            meta["dimension"] = _dimension(path, m.group(1))
+        elif m := _LOOP.match(line):
+            seconds, procs, steps, atoms = float(m.group(1)), int(m.group(2)), int(m.group(3)), int(m.group(4))
+            meta["loops"].append({"seconds": seconds, "procs": procs, "steps": steps, "atoms": atoms,
+                                  "particle_steps_per_s": atoms * steps / seconds if seconds > 0 else None})
+    frame = read_log(str(path))
+    if frame.empty:
+        raise ValueError(f"{path}: no thermo output found in the LAMMPS log (is it a log of a run?)")
+    frame = frame.rename(columns={"run_num": "run"})
+    if "Step" in frame.columns:  # the last row of a run is printed again as the first of the next
+        repeated = (frame["Step"].diff() == 0) & (frame["run"].diff() != 0)
+        frame = frame[~repeated].reset_index(drop=True)
+    return Series(frame, "lammps-log", Path(path), meta)
+
+
+def _dimension(path, word):
+    if word not in ("2", "3"):
+        raise ValueError(f"{path}: the log's `dimension {word}` is not 2 or 3")
+    return int(word)
+
+
+def read_ave_time(path) -> Series:
+    """A `fix ave/time ... file` output in scalar mode: '# TimeStep name ...' then one line per output."""
+    with open(path, "r", errors="replace") as handle:
+        comments = []
+        for line in handle:
+            if not line.startswith("#"):
+                break
+            comments.append(line[1:].split())
+    if len(comments) < 2 or not comments[1] or comments[1][0] != "TimeStep":
+        raise ValueError(f"{path}: not a fix ave/time file (its second line should be '# TimeStep <names>')")
+    names = comments[1]
+    if len(comments) > 2 or names[1:2] == ["Number-of-rows"]:
+        raise ValueError(f"{path}: a fix ave/time file in vector mode (blocks of rows); only scalar mode "
+                         f"(one line per output step) is read: write the values as scalars")
+    try:
+        frame = pd.read_csv(path, sep=r"\s+", comment="#", header=None, names=names)
+    except Exception as exc:
+        raise ValueError(f"{path}: cannot be read as a fix ave/time file: {exc}") from exc
+    bad = [c for c in names if not pd.api.types.is_numeric_dtype(frame[c])]
+    if bad:
+        raise ValueError(f"{path}: column(s) {bad} of the fix ave/time file hold non-numbers")
+    return Series(frame, "ave-time", Path(path), {"reader": "cohesive.readers.read_ave_time"})
+
+
+def _package_version(name):
+    try:
+        return version(name)
+    except PackageNotFoundError:
+        return "unknown"

@@ -1,0 +1,250 @@
+"""A run of another code reduced to one table row, with the same analysis as this project's DEM rows.
+
+    table, records = reduce_files(["runs/a/log.lammps", "runs/b/log.lammps"], load_spec("map.toml"))
+
+For each file (cohesive.readers) the map (cohesive.reduce_spec) selects the samples (LAMMPS runs, a
+query) and maps its columns to the roles strain (or time), P, tau and optionally phi, H, Z.  Then, as in
+dem.result.analyse:
+
+1. the steady window (dem.steady.steady_window) is searched in tau and, if mapped, H, with the DEM's
+   tests and thresholds: converged block errors on both halves, no trend, drifts below
+   dem.result.DRIFT_TOLERANCES negligible, a span of at least `min_window` strain, and, given the imposed
+   pressure, the barostat identity |<P> - P0| <= dem.result.Z_PRESSURE sigma_P;
+2. over the window: mu = <tau>/<P> with its delta-method block error (dem.steady.ratio_mean), block means
+   of P, tau, phi, H, Z;
+3. I, C, K at the measured <P> (rheology.numbers.dimensional_numbers, with the contact law named) and at
+   the imposed pressure beside them; the conversion is written into the row (`conversion`);
+4. the flow is "unresolved" (homogeneous = False): the seed's Delta v needs velocity profiles, which a
+   time series does not hold; a user who knows the flows are homogeneous says so (`assume_homogeneous`),
+   and the row records it (`homogeneity`).
+
+A series too short for a steady window (fewer than MIN_SAMPLES samples, or less than `min_window`
+strain) raises; a long enough one that is not steady gives a row with steady = False and the tests that
+failed (steady_decided_by), as the DEM's own rows do.
+"""
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from dem.result import DRIFT_TOLERANCES, MONITORED, Z_PRESSURE
+from dem.steady import block_mean, ratio_mean, steady_window
+from rheology.numbers import cohesion_energy_number, dimensional_numbers, dissipation_coefficient
+from rheology.provenance import atomic_write_csv, atomic_write_json, atomic_write_parquet, provenance
+from rheology.table import validate_table
+
+from .readers import Series, read_series
+from .reduce_spec import ReduceSpec, RunConditions, to_system
+
+MIN_SAMPLES = 32  # dem.steady.steady_window's default min_samples
+PRESSURE_MISMATCH = 2.0  # <P>/P0 beyond this factor (either way): the stress columns are in other units
+OPTIONAL_ROLES = ("phi", "H", "Z")
+
+
+@dataclass
+class Reduction:
+    """One run reduced: its window, averages, numbers and table row."""
+
+    source: str
+    samples: pd.DataFrame  # strain, P, tau and the optional roles, one row per selected sample
+    window: object  # dem.steady.SteadyWindow
+    averages: dict  # role -> dem.steady.BlockMean over the window; "mu" = <tau>/<P>
+    conditions: RunConditions
+    row: dict
+
+    def summary(self) -> str:
+        mu, r = self.averages["mu"], self.row
+        phi = f", phi = {r['phi']:.4f} +- {r['phi_err']:.4f}" if "phi" in r else ""
+        return (f"{self.source}: mu = {mu.mean:.4f} +- {mu.error:.4f}{phi}, I = {r['I']:.4g}, C = {r['C']:.4g}, "
+                f"K = {r['K']:.3g}; {'steady' if self.window.steady else 'NOT steady'} ({self.window.decided_by}), "
+                f"window strain {r['window_strain']:.3g}")
+
+
+def evaluate(frame: pd.DataFrame, expression: str, role: str, source: str) -> np.ndarray:
+    """The column, negated column ("-name") or pandas expression `expression` of `frame` as floats."""
+    if expression in frame.columns:
+        values = frame[expression]
+    elif expression.startswith("-") and expression[1:].strip() in frame.columns:
+        values = -frame[expression[1:].strip()]
+    else:
+        try:
+            values = frame.eval(expression, engine="python")
+        except Exception as exc:
+            if type(exc).__name__ == "UndefinedVariableError" or isinstance(exc, KeyError):
+                raise ValueError(f"{source}: missing column {expression!r} (mapped to {role}); the file has: "
+                                 f"{list(frame.columns)}") from None
+            raise ValueError(f"{source}: cannot evaluate {expression!r} (mapped to {role}): {exc}") from None
+    values = pd.to_numeric(pd.Series(values), errors="coerce").to_numpy(dtype=float)
+    if values.shape != (len(frame),):
+        raise ValueError(f"{source}: {expression!r} (mapped to {role}) is not a column of the samples")
+    return values
+
+
+def mapped_samples(series: Series, spec: ReduceSpec, conditions: RunConditions) -> pd.DataFrame:
+    """The selected samples of `series` with the columns strain, P, tau and the mapped optional roles."""
+    source, frame = str(series.path), series.frame
+    if spec.runs is not None:
+        if "run" not in frame.columns:
+            raise ValueError(f"{source}: `runs` selects thermo sections of a LAMMPS log; this {series.format} file "
+                             f"has none (use `where`)")
+        frame = frame[frame["run"].isin(spec.runs)]
+        if frame.empty:
+            raise ValueError(f"{source}: no samples in runs {list(spec.runs)}; the log has runs "
+                             f"{sorted(series.frame['run'].unique().tolist())}")
+    if spec.where:
+        try:
+            frame = frame.query(spec.where, engine="python")
+        except Exception as exc:
+            raise ValueError(f"{source}: where = {spec.where!r} cannot be applied: {exc}") from None
+        if frame.empty:
+            raise ValueError(f"{source}: where = {spec.where!r} leaves no sample")
+    frame = frame.reset_index(drop=True)
+    out = {role: evaluate(frame, expression, role, source) for role, expression in spec.columns.items()}
+    for role in ("P", "tau", "time"):
+        if role in out and role in spec.column_units:
+            scale = to_system(role, 1.0, conditions.units, conditions.dimension, unit=spec.column_units[role])
+            out[role] = out[role] * scale
+    if "strain" not in out:
+        out["strain"] = conditions.shear_rate * (out["time"] - out["time"][0])
+    samples = pd.DataFrame({role: out[role] for role in ("strain", "P", "tau") + OPTIONAL_ROLES if role in out})
+    for role in samples.columns:
+        finite = np.isfinite(samples[role].to_numpy())
+        if not finite.all():
+            raise ValueError(f"{source}: {role} ({spec.columns.get(role, 'from time')}) is not a finite number at "
+                             f"sample {int(np.argmin(finite))} of the selection")
+    steps = np.diff(samples["strain"].to_numpy())
+    if (steps <= 0).any():
+        raise ValueError(f"{source}: the strain does not increase at sample {int(np.argmax(steps <= 0)) + 1} of the "
+                         f"selection (several runs or a restart: select one with `runs` or `where`)")
+    return samples
+
+
+def conversion_text(c: RunConditions, P) -> str:
+    """The conversion (dimensional inputs -> I, C, K) in one line, for the row's provenance."""
+    cyl = " with P = P_line/d, rho = rho_area/d (2D)" if c.dimension == 2 else ""
+    softness = "K = <P> d/k" if c.contact_law == "hookean" else "K = <P>/E*"
+    stiffness = f"k = {c.k:.6g}" if c.contact_law == "hookean" else f"E* = {c.E_star:.6g}"
+    system = "reduced units" if c.units == "lj" else f"{c.units} base units"
+    return (f"{c.contact_law} contact, {c.dimension}D: I = gdot d (rho/<P>)^(1/2), C = f0/(<P> d^2), {softness}{cyl}; "
+            f"gdot = {c.shear_rate:.6g}, d = {c.d:.6g}, rho = {c.rho:.6g}, {stiffness}, f0 = {c.f0:.6g}, "
+            f"<P> = {P:.6g} ({system}; rheology.numbers.dimensional_numbers)")
+
+
+def _numbers(c: RunConditions, P):
+    return dimensional_numbers(c.shear_rate, P, d=c.d, rho=c.rho, f0=c.f0, law=c.contact_law, k=c.k,
+                               E_star=c.E_star, dimension=c.dimension)
+
+
+def reduce_samples(samples: pd.DataFrame, conditions: RunConditions, *, min_window=5.0, assume_homogeneous=False,
+                   source="series") -> Reduction:
+    """Steps 1-4 of the module docstring on mapped samples (strain, P, tau and optional phi, H, Z)."""
+    n = len(samples)
+    span = float(samples["strain"].iloc[-1] - samples["strain"].iloc[0]) if n else 0.0
+    if n < MIN_SAMPLES or span < min_window:
+        raise ValueError(f"{source}: the series is too short for a steady window: {n} samples over strain {span:.3g}; "
+                         f"at least {MIN_SAMPLES} samples and min_window = {min_window:g} strain are needed (run "
+                         f"longer, or pass a smaller min_window)")
+    P0 = conditions.pressure
+    window = steady_window(samples, names=tuple(m for m in MONITORED if m in samples), tolerances=DRIFT_TOLERANCES,
+                           strain="strain", min_strain=min_window, pressure="P" if P0 is not None else None,
+                           target_pressure=P0, z_pressure=Z_PRESSURE)
+    part = samples.iloc[window.start:]
+    averages = {"mu": ratio_mean(part["tau"].to_numpy(), part["P"].to_numpy())}
+    averages.update({role: block_mean(part[role].to_numpy()) for role in samples.columns if role != "strain"})
+    P = averages["P"]
+    if P.mean <= 0:
+        raise ValueError(f"{source}: the mean P over the window is {P.mean:.3g} <= 0: P must be the normal stress, "
+                         f"compression positive (map P = \"-name\" if the code counts tension positive)")
+    if P0 is not None and not 1 / PRESSURE_MISMATCH <= P.mean / P0 <= PRESSURE_MISMATCH:
+        raise ValueError(f"{source}: units that do not fit: the measured <P> = {P.mean:.4g} is {P.mean / P0:.3g} times "
+                         f"the imposed pressure = {conditions.given.get('pressure')!r}; give the stress columns' "
+                         f"units ([column_units] P, tau) or the pressure in the columns' units")
+    I, C, K = _numbers(conditions, P.mean)
+    ts = samples["strain"]
+    row = {"I": I, "I_err": I * P.error / (2 * P.mean), "C": C, "K": K}
+    if P0 is not None:
+        row.update(zip(("I_imposed", "C_imposed", "K_imposed"), _numbers(conditions, P0)))
+    row.update({"mu": averages["mu"].mean, "mu_err": averages["mu"].error,
+                "mu_err_converged": averages["mu"].converged, "P": P.mean, "P_err": P.error})
+    for role in OPTIONAL_ROLES:
+        if role in averages:
+            row[role], row[f"{role}_err"] = averages[role].mean, averages[role].error
+    if conditions.e is not None:
+        row["e"], row["alpha"] = float(conditions.e), dissipation_coefficient(conditions.e)
+    if conditions.mu_p is not None:
+        row["mu_p"] = float(conditions.mu_p)
+    imposed = (row.get("I_imposed", I), row.get("C_imposed", C), row.get("K_imposed", K))
+    homogeneous = bool(assume_homogeneous)
+    row.update({
+        "W": float(cohesion_energy_number(*imposed)),
+        "banding_class": "homogeneous" if homogeneous else "unresolved",
+        "homogeneous": bool(homogeneous and window.steady),
+        "homogeneity": "assumed by the user (assume_homogeneous): no velocity profile" if homogeneous else
+                       "unresolved: a time series holds no velocity profile, which the seed's Delta v needs",
+        "steady": bool(window.steady), "steady_decided_by": window.decided_by,
+        "strain": float(ts.iloc[-1]), "strain_start": float(ts.iloc[window.start]),
+        "window_strain": float(ts.iloc[-1] - ts.iloc[window.start]),
+        "contact_law": conditions.contact_law, "conversion": conversion_text(conditions, P.mean), "source": source,
+    })
+    if conditions.N is not None:
+        row["N"] = conditions.N
+    return Reduction(source, samples, window, averages, conditions, row)
+
+
+def reduce_file(path, spec: ReduceSpec) -> tuple[Reduction, dict]:
+    """Read, map and reduce one file; returns the reduction and its provenance record."""
+    series = read_series(path, spec.format)
+    source = str(path)
+    conditions = spec.conditions(series.meta.get("units"), series.meta.get("dimension"), source=source)
+    if series.format == "lammps-log" and "units" not in series.meta and conditions.units != "lj":
+        raise ValueError(f"{source}: units that do not fit: the log echoes no `units` command (LAMMPS's default is "
+                         f"lj) and the map says units = {conditions.units!r}")
+    samples = mapped_samples(series, spec, conditions)
+    reduction = reduce_samples(samples, conditions, min_window=spec.min_window,
+                               assume_homogeneous=spec.assume_homogeneous, source=source)
+    if "lammps_version" in series.meta:
+        reduction.row["code"] = f"LAMMPS ({series.meta['lammps_version']})"
+    w = reduction.window
+    record = {"source": source, "sha256": hashlib.sha256(Path(path).read_bytes()).hexdigest(),
+              "format": series.format, "file": series.meta,
+              "map": {"columns": spec.columns, "column_units": spec.column_units, "runs": spec.runs,
+                      "where": spec.where, "min_window": spec.min_window,
+                      "assume_homogeneous": spec.assume_homogeneous},
+              "run": conditions.given, "conversion": reduction.row["conversion"],
+              "steady_window": {"steady": w.steady, "reason": w.reason, "decided_by": w.decided_by, "tests": w.tests,
+                                "start_sample": w.start, "stop_sample": w.stop},
+              "samples": len(samples)}
+    return reduction, record
+
+
+def reduce_files(paths, spec: ReduceSpec, *, on_run=None) -> tuple[pd.DataFrame, list]:
+    """Reduce every file of `paths` into one validated table (rheology.table schema) and their records;
+    `on_run(reduction)` is called after each file (progress)."""
+    rows, records = [], []
+    for path in paths:
+        reduction, record = reduce_file(path, spec)
+        rows.append(reduction.row)
+        records.append(record)
+        if on_run is not None:
+            on_run(reduction)
+    if not rows:
+        raise ValueError("no time series given to reduce")
+    table = validate_table(pd.DataFrame(rows), source="the reduced rows")
+    return table, records
+
+
+def write_table(table: pd.DataFrame, records: list, out) -> tuple[Path, Path]:
+    """The table (CSV or Parquet, by the suffix of `out`) and its provenance beside it
+    (<stem>.provenance.json: the toolkit's provenance and each row's record)."""
+    out = Path(out)
+    suffix = out.suffix.lower()
+    if suffix not in (".csv", ".parquet", ".pq"):
+        raise ValueError(f"--out {out}: unknown table format {suffix!r}; allowed: .csv, .parquet")
+    (atomic_write_csv if suffix == ".csv" else atomic_write_parquet)(out, table)
+    sidecar = out.with_suffix(".provenance.json")
+    atomic_write_json(sidecar, {"table": out.name, "provenance": provenance(), "rows": records})
+    return out, sidecar

@@ -1,0 +1,290 @@
+"""How to read a run from another code and what that run was: the map of `cohesive reduce`.
+
+A map is a small TOML file (or the same keys on the command line, ``--col ROLE=EXPR`` and
+``--set KEY=VALUE``)::
+
+    format = "lammps-log"     # optional: lammps-log, ave-time, csv, parquet (else told from the file)
+    runs = [2]                # LAMMPS logs: the thermo sections to keep, numbered from 0 (optional)
+    where = "Strain >= 3"     # optional: a pandas query on the file's columns (names in `backticks`
+                              # where they are not identifiers, e.g. `c_ave[2]`)
+    min_window = 5.0          # strain the steady window must span (default 5, as `cohesive shear`)
+    assume_homogeneous = false  # true: declare the flows homogeneous (no velocity profile to test it)
+
+    [columns]                 # role = a column name, "-name", or an expression of columns
+    strain = "Strain"         # or time = "Time": strain = gdot (t - t_0)
+    P = "Pyy"                 # normal stress on the shear plane, compression positive
+    tau = "-Pxy"              # shear stress (LAMMPS's pressure tensor is compression positive)
+    phi = "phi"               # optional: solid fraction (Gu's law)
+    H = "Ly"                  # optional: cell height (monitored for the steady window)
+    Z = "Z"                   # optional: coordination number
+
+    [run]                     # plain numbers in `units`, or strings with their units ("1 mm", "10 kPa")
+    units = "lj"              # lj (reduced, any consistent set), si, cgs, micro or nano (LAMMPS's)
+    dimension = 2             # 2: stresses are forces per length, densities masses per area
+    contact_law = "hookean"   # hookean (needs k), or hertz, dmt, jkr (need E_star, or E and nu)
+    shear_rate = 0.07         # gdot
+    pressure = 1.0            # imposed P0 (optional: the barostat test and I, C, K_imposed)
+    k = 1000.0                # hookean normal stiffness (force per length)
+    f0 = 0.0                  # cohesive (pull-off) force
+    d = 1.0                   # mean grain diameter
+    rho = 1.0                 # grain density
+    e = 0.5                   # optional: restitution coefficient (gives alpha, Mandal's law)
+    mu_p = 0.5                # optional: grain friction coefficient
+    N = 2500                  # optional: number of grains
+
+    [column_units]            # optional, not with units = "lj": units of the stress and time columns
+    P = "kPa"                 # (default: those of the system, Pa, or N/m in 2D, for si)
+
+Quantities are checked against their physical dimension (pint); one that does not fit raises a one-line
+ValueError that names it, its units and what was expected.
+"""
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from rheology.numbers import CONTACT_LAWS, contact_modulus
+
+TOP_KEYS = ("format", "runs", "where", "min_window", "assume_homogeneous")
+SECTIONS = ("columns", "run", "column_units")
+ROLES = ("strain", "time", "P", "tau", "phi", "H", "Z")
+RUN_KEYS = ("units", "dimension", "contact_law", "shear_rate", "pressure", "k", "E_star", "E", "nu", "f0", "d",
+            "rho", "e", "mu_p", "N")
+# base units (length, mass, time) of each unit system; lj is reduced and takes plain numbers only
+SYSTEMS = {"si": ("m", "kg", "s"), "cgs": ("cm", "g", "s"), "micro": ("um", "pg", "us"), "nano": ("nm", "ag", "ns")}
+UNIT_SYSTEMS = ("lj",) + tuple(SYSTEMS)
+
+
+def _dimension_of(key, dimension):
+    """(length, mass, time) exponents and a description of the quantity `key` in `dimension` (2 or 3)."""
+    stress = ((0, 1, -2), "a force per length (2D)") if dimension == 2 else ((-1, 1, -2), "a stress")
+    return {
+        "shear_rate": ((0, 0, -1), "a rate (1/time)"),
+        "pressure": stress, "P": stress, "tau": stress,
+        "k": ((0, 1, -2), "a force per length"),
+        "E_star": ((-1, 1, -2), "a stress (modulus)"), "E": ((-1, 1, -2), "a stress (modulus)"),
+        "f0": ((1, 1, -2), "a force"),
+        "d": ((1, 0, 0), "a length"),
+        "rho": ((-2, 1, 0), "a mass per area (2D)") if dimension == 2 else ((-3, 1, 0), "a mass per volume"),
+        "time": ((0, 0, 1), "a time"),
+    }[key]
+
+
+_REGISTRY = None
+
+
+def _registry():
+    global _REGISTRY
+    if _REGISTRY is None:
+        import pint
+        _REGISTRY = pint.UnitRegistry()
+    return _REGISTRY
+
+
+def _system_unit(units, exponents):
+    length, mass, time = SYSTEMS[units]
+    a, b, c = exponents
+    return f"{length}**{a} * {mass}**{b} * {time}**{c}"
+
+
+def to_system(key, value, units, dimension, *, unit=None):
+    """The magnitude of quantity `key` in the base units of system `units` (a plain number in lj).
+
+    `value` is a number (in the system's units, or in `unit` when given) or a string with its units."""
+    if units == "lj":
+        if isinstance(value, str) or unit is not None:
+            raise ValueError(f"{key} = {value!r}{' ' + unit if unit else ''}: units that do not fit: units = 'lj' is a "
+                             f"reduced system: give plain numbers (or set units = 'si' and keep the units)")
+        return _number(key, value)
+    exponents, what = _dimension_of(key, dimension)
+    ureg = _registry()
+    try:
+        if isinstance(value, str):
+            quantity = ureg.Quantity(value)
+        else:
+            quantity = ureg.Quantity(_number(key, value), unit or _system_unit(units, exponents))
+    except ValueError:
+        raise
+    except Exception as exc:  # pint's UndefinedUnitError and parse errors: one line
+        raise ValueError(f"{key} = {value!r}: cannot be read as a quantity with units ({exc})") from None
+    expected = {"[length]": exponents[0], "[mass]": exponents[1], "[time]": exponents[2]}
+    got = {k: v for k, v in dict(quantity.dimensionality).items() if v}
+    if got != {k: v for k, v in expected.items() if v}:
+        base = ureg.Quantity(1.0, _system_unit("si", exponents)).to_reduced_units().units
+        raise ValueError(f"{key} = {value!r}{' ' + unit if unit else ''}: units that do not fit: {key} is {what} "
+                         f"(e.g. {base:~P} in SI), got {quantity.dimensionality}")
+    return float(quantity.to(_system_unit(units, exponents)).magnitude)
+
+
+def _number(key, value):
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ValueError(f"{key} = {value!r} is not a number")
+    return float(value)
+
+
+@dataclass(frozen=True)
+class RunConditions:
+    """What a run was, in the base units of its system: the inputs of rheology.numbers.dimensional_numbers."""
+
+    units: str
+    dimension: int
+    contact_law: str
+    shear_rate: float
+    d: float
+    rho: float
+    f0: float = 0.0
+    k: float | None = None  # hookean
+    E_star: float | None = None  # hertz, dmt, jkr
+    pressure: float | None = None  # imposed P0; None: not pressure-controlled (no barostat test)
+    e: float | None = None
+    mu_p: float | None = None
+    N: int | None = None
+    given: dict = field(default_factory=dict)  # the values as the user wrote them (provenance)
+
+
+@dataclass(frozen=True)
+class ReduceSpec:
+    """A map: how to read the series (columns, selection) and what the run was (conditions)."""
+
+    columns: dict  # role -> expression
+    run: dict  # [run] as given (converted per file, after the file's own units and dimension are known)
+    column_units: dict
+    format: str | None = None
+    runs: tuple | None = None
+    where: str | None = None
+    min_window: float = 5.0
+    assume_homogeneous: bool = False
+
+    def conditions(self, file_units=None, file_dimension=None, source="") -> RunConditions:
+        """The run's conditions, checked against what its file says (a LAMMPS log's units and dimension)."""
+        return run_conditions(self.run, file_units=file_units, file_dimension=file_dimension, source=source)
+
+
+def load_spec(path=None, *, columns=None, settings=None) -> ReduceSpec:
+    """A map from a TOML file and/or command-line items (`columns`: ROLE=EXPR, `settings`: KEY=VALUE,
+    which override the file's)."""
+    data = {}
+    if path is not None:
+        path = Path(path)
+        if not path.is_file():
+            raise FileNotFoundError(f"map file not found: {path}")
+        try:
+            data = tomllib.loads(path.read_text())
+        except tomllib.TOMLDecodeError as exc:
+            raise ValueError(f"{path}: not valid TOML: {exc}") from None
+    where = str(path) if path is not None else "the map"
+    unknown = [k for k in data if k not in TOP_KEYS + SECTIONS]
+    if unknown:
+        raise ValueError(f"{where}: unknown key(s) {unknown}; allowed: {list(TOP_KEYS + SECTIONS)}")
+    top = {k: data[k] for k in TOP_KEYS if k in data}
+    cols = dict(data.get("columns", {}))
+    run = dict(data.get("run", {}))
+    column_units = dict(data.get("column_units", {}))
+    for item in columns or ():
+        role, expression = _item(item, "--col")
+        cols[role] = expression
+    for item in settings or ():
+        key, value = _item(item, "--set")
+        value = _parse_value(value)
+        if key in TOP_KEYS:
+            top[key] = [int(v) for v in str(value).split(",")] if key == "runs" else value
+        else:
+            run[key] = value
+    for name, table, allowed in (("columns", cols, ROLES), ("run", run, RUN_KEYS),
+                                 ("column_units", column_units, ("P", "tau", "time"))):
+        bad = [k for k in table if k not in allowed]
+        if bad:
+            raise ValueError(f"{where}: unknown {name} key(s) {bad}; allowed: {list(allowed)}")
+    for role in ("P", "tau"):
+        if role not in cols:
+            raise ValueError(f"{where}: no column for {role!r}; map it in [columns] or with --col {role}=NAME")
+    if "strain" not in cols and "time" not in cols:
+        raise ValueError(f"{where}: neither 'strain' nor 'time' is mapped; map one (--col strain=NAME)")
+    runs = top.get("runs")
+    if runs is not None:
+        runs = tuple(int(r) for r in (runs if isinstance(runs, (list, tuple)) else [runs]))
+    min_window = float(top.get("min_window", 5.0))
+    if not min_window >= 0:
+        raise ValueError(f"min_window = {min_window!r} is out of range; allowed: min_window >= 0")
+    assume = top.get("assume_homogeneous", False)
+    if not isinstance(assume, bool):
+        raise ValueError(f"assume_homogeneous = {assume!r}: expected true or false")
+    return ReduceSpec({k: str(v) for k, v in cols.items()}, run, {k: str(v) for k, v in column_units.items()},
+                      top.get("format"), runs, top.get("where"), min_window, assume)
+
+
+def _item(item, option):
+    key, sep, value = item.partition("=")
+    if not sep or not key.strip():
+        raise ValueError(f"{option} {item!r}: expected KEY=VALUE")
+    return key.strip(), value.strip()
+
+
+def _parse_value(text):
+    lowered = text.lower()
+    if lowered in ("true", "false"):
+        return lowered == "true"
+    try:
+        number = float(text)
+    except ValueError:
+        return text
+    return int(number) if number.is_integer() and "." not in text and "e" not in lowered else number
+
+
+def run_conditions(run: dict, *, file_units=None, file_dimension=None, source="") -> RunConditions:
+    """[run] -> RunConditions in the base units of the run's system, after checking the units."""
+    at = f"{source}: " if source else ""
+    units = run.get("units", file_units or "lj")
+    if units not in UNIT_SYSTEMS:
+        raise ValueError(f"{at}units = {units!r} is unknown; allowed: {', '.join(UNIT_SYSTEMS)}")
+    if file_units is not None and file_units != units:
+        raise ValueError(f"{at}units that do not fit: the file ran in `units {file_units}` and the map says "
+                         f"units = {units!r}; give the map the file's units")
+    dimension = run.get("dimension", file_dimension)
+    if dimension not in (2, 3):
+        raise ValueError(f"{at}dimension = {dimension!r}: give dimension = 2 or 3 in [run] (2D or 3D code)")
+    if file_dimension is not None and file_dimension != dimension:
+        raise ValueError(f"{at}the file ran in `dimension {file_dimension}` and the map says dimension = {dimension}")
+    law = run.get("contact_law", "hookean")
+    if law not in CONTACT_LAWS:
+        raise ValueError(f"{at}contact_law = {law!r} is unknown; allowed: {', '.join(CONTACT_LAWS)}")
+    for key in ("shear_rate", "d", "rho"):
+        if key not in run:
+            raise ValueError(f"{at}[run] needs {key} (the run's {_dimension_of(key, dimension)[1]})")
+
+    def value(key, default=None):
+        return to_system(key, run[key], units, dimension) if key in run else default
+
+    k = E_star = None
+    if law == "hookean":
+        if "k" not in run or any(key in run for key in ("E_star", "E", "nu")):
+            raise ValueError(f"{at}contact_law = 'hookean' needs the normal stiffness k (force per length) in [run], "
+                             f"and no modulus (E_star, E, nu: for hertz, dmt, jkr)")
+        k = value("k")
+    else:
+        if "k" in run:
+            raise ValueError(f"{at}contact_law = {law!r} takes a modulus (E_star, or E and nu), not a stiffness k")
+        if "E_star" in run:
+            E_star = value("E_star")
+        elif "E" in run and "nu" in run:
+            E_star = contact_modulus(value("E"), _number("nu", run["nu"]))
+        else:
+            raise ValueError(f"{at}contact_law = {law!r} needs E_star, or E and nu, in [run]")
+    N = run.get("N")
+    if N is not None and (isinstance(N, bool) or not isinstance(N, int) or N < 1):
+        raise ValueError(f"{at}N = {N!r} is out of range; allowed: a positive integer")
+    for key in ("e", "mu_p"):
+        if key in run:
+            _number(key, run[key])
+    conditions = RunConditions(units, int(dimension), law, value("shear_rate"), value("d"), value("rho"),
+                               value("f0", 0.0), k, E_star, value("pressure"), run.get("e"), run.get("mu_p"), N,
+                               dict(run))
+    for key in ("shear_rate", "d", "rho", "k", "E_star", "pressure"):
+        number = getattr(conditions, key)
+        if number is not None and not (math.isfinite(number) and number > 0):
+            raise ValueError(f"{at}{key} = {run.get(key)!r} is out of range; allowed: {key} > 0")
+    if not (math.isfinite(conditions.f0) and conditions.f0 >= 0):
+        raise ValueError(f"{at}f0 = {run.get('f0')!r} is out of range; allowed: f0 >= 0")
+    return conditions
