@@ -7,8 +7,9 @@ Formats (`read_series(path, format=None)`; without a format it is told from the 
 ``lammps-log``  a LAMMPS log file (log.lammps): its thermo output, read by the `lammps-logfile`
                 package; a column ``run`` numbers the thermo sections (one per `run` command) from 0,
                 and a row repeated where one run ends and the next starts is kept once.  The meta
-                holds the LAMMPS version, the `units` and `dimension` commands echoed in the log and
-                each run's loop time, steps and atoms (its throughput)
+                holds the LAMMPS version, the `units` and `dimension` commands echoed in the log, the
+                equal-style variables whose echoed definition is a plain number (the last one wins)
+                and each run's loop time, steps and atoms (its throughput)
 ``ave-time``    a file written by LAMMPS's ``fix ave/time ... file`` in scalar mode (one line per
                 output step; its column names from the second comment line)
 ``csv``         a CSV file with a header line (MercuryDPM's .data files converted, LIGGGHTS, your own)
@@ -31,6 +32,7 @@ FORMATS = ("lammps-log", "ave-time", "csv", "parquet")
 _VERSION = re.compile(r"^LAMMPS \((.+)\)\s*$")
 _UNITS = re.compile(r"^\s*units\s+(\S+)")
 _DIMENSION = re.compile(r"^\s*dimension\s+(\S+)")
+_EQUAL = re.compile(r"^\s*variable\s+(\S+)\s+equal\s+(\S+)\s*$")
 _LOOP = re.compile(r"^Loop time of (\S+) on (\d+) procs? for (\d+) steps with (\d+) atoms")
 
 
@@ -93,9 +95,11 @@ def read_lammps_log(path) -> Series:
     except ImportError as exc:  # a declared dependency; only a broken install gets here
         raise ValueError("reading LAMMPS logs needs the lammps-logfile package: pip install lammps-logfile") from exc
     text = Path(path).read_text(errors="replace").splitlines()
-    meta = {"reader": f"lammps-logfile {_package_version('lammps-logfile')}", "loops": []}
+    meta = {"reader": f"lammps-logfile {_package_version('lammps-logfile')}", "loops": [], "variables": {}}
     for line in text:
-        if (m := _VERSION.match(line)) and "lammps_version" not in meta:
+        if (m := _EQUAL.match(line)) and _is_number(m.group(2)):  # as echoed after substitution
+            meta["variables"][m.group(1)] = float(m.group(2))
+        elif (m := _VERSION.match(line)) and "lammps_version" not in meta:
             meta["lammps_version"] = m.group(1)
         elif (m := _UNITS.match(line)) and "units" not in meta:
             meta["units"] = m.group(1)
@@ -113,6 +117,14 @@ def read_lammps_log(path) -> Series:
         repeated = (frame["Step"].diff() == 0) & (frame["run"].diff() != 0)
         frame = frame[~repeated].reset_index(drop=True)
     return Series(frame, "lammps-log", Path(path), meta)
+
+
+def _is_number(text):
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
 
 
 def _dimension(path, word):

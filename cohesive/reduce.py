@@ -3,7 +3,7 @@
     table, records = reduce_files(["runs/a/log.lammps", "runs/b/log.lammps"], load_spec("map.toml"))
 
 For each file (cohesive.readers) the map (cohesive.reduce_spec) selects the samples (LAMMPS runs, a
-query) and maps its columns to the roles strain (or time), P, tau and optionally phi, H, Z.  Then, as in
+query), takes the run's conditions (its own values where the map says "${name}") and maps its columns to the roles strain (or time), P, tau and optionally phi, H, Z.  Then, as in
 dem.result.analyse:
 
 1. the steady window (dem.steady.steady_window) is searched in tau and, if mapped, H, with the DEM's
@@ -84,8 +84,8 @@ def evaluate(frame: pd.DataFrame, expression: str, role: str, source: str) -> np
     return values
 
 
-def mapped_samples(series: Series, spec: ReduceSpec, conditions: RunConditions) -> pd.DataFrame:
-    """The selected samples of `series` with the columns strain, P, tau and the mapped optional roles."""
+def select_samples(series: Series, spec: ReduceSpec) -> pd.DataFrame:
+    """The rows of `series` that the map selects (`runs` of a LAMMPS log, then `where`)."""
     source, frame = str(series.path), series.frame
     if spec.runs is not None:
         if "run" not in frame.columns:
@@ -102,7 +102,25 @@ def mapped_samples(series: Series, spec: ReduceSpec, conditions: RunConditions) 
             raise ValueError(f"{source}: where = {spec.where!r} cannot be applied: {exc}") from None
         if frame.empty:
             raise ValueError(f"{source}: where = {spec.where!r} leaves no sample")
-    frame = frame.reset_index(drop=True)
+    return frame.reset_index(drop=True)
+
+
+def file_value(series: Series, frame: pd.DataFrame):
+    """lookup(name) for "${name}" in a map: the log's variable `name`, or the column `name` of the selected
+    samples when it is constant; None otherwise."""
+    def lookup(name):
+        if name in series.meta.get("variables", {}):
+            return series.meta["variables"][name]
+        if name in frame.columns:
+            values = pd.to_numeric(frame[name], errors="coerce").to_numpy(dtype=float)
+            if values.size and np.isfinite(values).all() and np.all(values == values[0]):
+                return float(values[0])
+        return None
+    return lookup
+
+
+def mapped_samples(frame: pd.DataFrame, spec: ReduceSpec, conditions: RunConditions, source: str) -> pd.DataFrame:
+    """The selected samples with the columns strain, P, tau and the mapped optional roles."""
     out = {role: evaluate(frame, expression, role, source) for role, expression in spec.columns.items()}
     for role in ("P", "tau", "time"):
         if role in out and role in spec.column_units:
@@ -199,11 +217,13 @@ def reduce_file(path, spec: ReduceSpec) -> tuple[Reduction, dict]:
     """Read, map and reduce one file; returns the reduction and its provenance record."""
     series = read_series(path, spec.format)
     source = str(path)
-    conditions = spec.conditions(series.meta.get("units"), series.meta.get("dimension"), source=source)
+    frame = select_samples(series, spec)
+    conditions = spec.conditions(series.meta.get("units"), series.meta.get("dimension"), source=source,
+                                 lookup=file_value(series, frame))
     if series.format == "lammps-log" and "units" not in series.meta and conditions.units != "lj":
         raise ValueError(f"{source}: units that do not fit: the log echoes no `units` command (LAMMPS's default is "
                          f"lj) and the map says units = {conditions.units!r}")
-    samples = mapped_samples(series, spec, conditions)
+    samples = mapped_samples(frame, spec, conditions, source)
     reduction = reduce_samples(samples, conditions, min_window=spec.min_window,
                                assume_homogeneous=spec.assume_homogeneous, source=source)
     if "lammps_version" in series.meta:

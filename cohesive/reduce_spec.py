@@ -18,7 +18,10 @@ A map is a small TOML file (or the same keys on the command line, ``--col ROLE=E
     H = "Ly"                  # optional: cell height (monitored for the steady window)
     Z = "Z"                   # optional: coordination number
 
-    [run]                     # plain numbers in `units`, or strings with their units ("1 mm", "10 kPa")
+    [run]                     # plain numbers in `units`, strings with their units ("1 mm", "10 kPa"), or
+                              # "${name}" (with units: "${name} 1/s"): a value read from each file, the
+                              # LAMMPS equal-style variable `name` echoed in a log as a plain number, or
+                              # a column `name` constant over the selected samples (CSV, Parquet)
     units = "lj"              # lj (reduced, any consistent set), si, cgs, micro or nano (LAMMPS's)
     dimension = 2             # 2: stresses are forces per length, densities masses per area
     contact_law = "hookean"   # hookean (needs k), or hertz, dmt, jkr (need E_star, or E and nu)
@@ -41,6 +44,7 @@ ValueError that names it, its units and what was expected.
 from __future__ import annotations
 
 import math
+import re
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -157,9 +161,11 @@ class ReduceSpec:
     min_window: float = 5.0
     assume_homogeneous: bool = False
 
-    def conditions(self, file_units=None, file_dimension=None, source="") -> RunConditions:
-        """The run's conditions, checked against what its file says (a LAMMPS log's units and dimension)."""
-        return run_conditions(self.run, file_units=file_units, file_dimension=file_dimension, source=source)
+    def conditions(self, file_units=None, file_dimension=None, source="", lookup=None) -> RunConditions:
+        """The run's conditions, with the file's own values for "${name}" (`lookup`), checked against what
+        its file says (a LAMMPS log's units and dimension)."""
+        run = resolve_references(self.run, lookup or (lambda name: None), source)
+        return run_conditions(run, file_units=file_units, file_dimension=file_dimension, source=source)
 
 
 def load_spec(path=None, *, columns=None, settings=None) -> ReduceSpec:
@@ -231,6 +237,26 @@ def _parse_value(text):
     except ValueError:
         return text
     return int(number) if number.is_integer() and "." not in text and "e" not in lowered else number
+
+
+_REFERENCE = re.compile(r"^\$\{(\w+)\}\s*(.*)$")
+
+
+def resolve_references(run: dict, lookup, source="") -> dict:
+    """[run] with every "${name}" (optionally followed by units) replaced by `lookup(name)`, a number
+    read from the file (None where the file has no such value)."""
+    out = {}
+    for key, value in run.items():
+        m = _REFERENCE.match(value) if isinstance(value, str) else None
+        if m is None:
+            out[key] = value
+            continue
+        number = lookup(m.group(1))
+        if number is None:
+            raise ValueError(f"{source}: {key} = {value!r}: the file has no value '{m.group(1)}' (a LAMMPS "
+                             f"equal-style variable echoed as a number, or a column constant over the samples)")
+        out[key] = f"{number!r} {m.group(2)}" if m.group(2) else number
+    return out
 
 
 def run_conditions(run: dict, *, file_units=None, file_dimension=None, source="") -> RunConditions:
