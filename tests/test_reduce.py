@@ -158,11 +158,15 @@ def test_several_runs_reduce_into_one_table_that_fits(tmp_path):
     assert main(["reduce", *map(str, logs), "--map", str(EXAMPLE / "map.toml"), "--assume-homogeneous",
                  "--out", str(table)]) == 0
     rows = pd.read_csv(table)
-    assert len(rows) == len(logs) and rows["homogeneous"].all()
-    assert rows["homogeneity"].str.startswith("assumed").all()
+    assert len(rows) == len(logs) and rows["homogeneity"].str.startswith("assumed").all()
+    assert (rows["homogeneous"] == rows["steady"]).all()
     assert rows.sort_values("I_imposed")["mu"].is_monotonic_increasing  # mu rises with I at C = 0
     assert (tmp_path / "lammps.provenance.json").exists()
-    assert main(["fit", str(table), "--law", "macaulay", "--fix", "b=0.74", "--fix", "I_1=0.13"]) == 0
+    steady = tmp_path / "steady.csv"
+    assert main(["reduce", *map(str, logs), "--map", str(EXAMPLE / "map.toml"), "--steady-only",
+                 "--out", str(steady)]) == 0
+    assert len(pd.read_csv(steady)) == int(rows["steady"].sum()) >= 3
+    assert main(["fit", str(steady), "--law", "rognon", "--fix", "mu_minC=0", "--fix", "bC=0"]) == 0
 
 
 # ---- bad inputs: one line on stderr, exit status 2 ------------------------------------------------------

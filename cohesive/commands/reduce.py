@@ -27,6 +27,8 @@ def register(subparsers):
                    help="strain the steady window must span (default 5, as cohesive shear)")
     p.add_argument("--assume-homogeneous", dest="assume_homogeneous", action="store_true",
                    help="declare the flows homogeneous (a time series cannot show it); recorded in each row")
+    p.add_argument("--steady-only", dest="steady_only", action="store_true",
+                   help="write only the rows whose steady window passed every test (the others are listed)")
     p.add_argument("--out", required=True, metavar="TABLE", help="table to write (.csv or .parquet)")
     p.set_defaults(func=run)
 
@@ -44,6 +46,14 @@ def run(args) -> int:
         settings.append("assume_homogeneous=true")
     spec = load_spec(args.map, columns=args.col, settings=settings)
     table, records = reduce_files(args.files, spec, on_run=lambda reduction: print(reduction.summary()))
+    if args.steady_only:
+        keep = table["steady"].to_numpy(dtype=bool)
+        for source in table.loc[~keep, "source"]:
+            print(f"left out (not steady): {source}")
+        if not keep.any():
+            raise ValueError("no steady row to write (--steady-only)")
+        table = table[keep].reset_index(drop=True)
+        records = [r for r, k in zip(records, keep) if k]
     out, sidecar = write_table(table, records, args.out)
     steady = int(table["steady"].sum())
     print(f"wrote {out} ({len(table)} rows, {steady} steady) and {sidecar}")
