@@ -72,9 +72,9 @@ def read_series(path, format=None) -> Series:
     format = format or detect_format(path)
     if format not in FORMATS:
         raise ValueError(f"format = {format!r} is unknown; allowed: {', '.join(FORMATS)}")
-    reader = {"lammps-log": read_lammps_log, "ave-time": read_ave_time, "csv": _read_table,
-              "parquet": _read_table}[format]
-    series = reader(path) if reader is not _read_table else _read_table(path, format)
+    readers = {"lammps-log": read_lammps_log, "ave-time": read_ave_time,
+               "csv": lambda p: _read_table(p, "csv"), "parquet": lambda p: _read_table(p, "parquet")}
+    series = readers[format](path)
     if series.frame.empty:
         raise ValueError(f"{path}: no samples found in the {format} file")
     return series

@@ -62,17 +62,18 @@ UNIT_SYSTEMS = ("lj",) + tuple(SYSTEMS)
 
 
 def _dimension_of(key, dimension):
-    """(length, mass, time) exponents and a description of the quantity `key` in `dimension` (2 or 3)."""
-    stress = ((0, 1, -2), "a force per length (2D)") if dimension == 2 else ((-1, 1, -2), "a stress")
+    """(length, mass, time) exponents, a description and the SI unit of quantity `key` in `dimension`."""
+    stress = ((0, 1, -2), "a force per length (2D)", "N/m") if dimension == 2 else ((-1, 1, -2), "a stress", "Pa")
     return {
-        "shear_rate": ((0, 0, -1), "a rate (1/time)"),
+        "shear_rate": ((0, 0, -1), "a rate (1/time)", "1/s"),
         "pressure": stress, "P": stress, "tau": stress,
-        "k": ((0, 1, -2), "a force per length"),
-        "E_star": ((-1, 1, -2), "a stress (modulus)"), "E": ((-1, 1, -2), "a stress (modulus)"),
-        "f0": ((1, 1, -2), "a force"),
-        "d": ((1, 0, 0), "a length"),
-        "rho": ((-2, 1, 0), "a mass per area (2D)") if dimension == 2 else ((-3, 1, 0), "a mass per volume"),
-        "time": ((0, 0, 1), "a time"),
+        "k": ((0, 1, -2), "a force per length", "N/m"),
+        "E_star": ((-1, 1, -2), "a stress (modulus)", "Pa"), "E": ((-1, 1, -2), "a stress (modulus)", "Pa"),
+        "f0": ((1, 1, -2), "a force", "N"),
+        "d": ((1, 0, 0), "a length", "m"),
+        "rho": ((-2, 1, 0), "a mass per area (2D)", "kg/m^2") if dimension == 2 else
+               ((-3, 1, 0), "a mass per volume", "kg/m^3"),
+        "time": ((0, 0, 1), "a time", "s"),
     }[key]
 
 
@@ -102,7 +103,7 @@ def to_system(key, value, units, dimension, *, unit=None):
             raise ValueError(f"{key} = {value!r}{' ' + unit if unit else ''}: units that do not fit: units = 'lj' is a "
                              f"reduced system: give plain numbers (or set units = 'si' and keep the units)")
         return _number(key, value)
-    exponents, what = _dimension_of(key, dimension)
+    exponents, what, si = _dimension_of(key, dimension)
     ureg = _registry()
     try:
         if isinstance(value, str):
@@ -116,9 +117,8 @@ def to_system(key, value, units, dimension, *, unit=None):
     expected = {"[length]": exponents[0], "[mass]": exponents[1], "[time]": exponents[2]}
     got = {k: v for k, v in dict(quantity.dimensionality).items() if v}
     if got != {k: v for k, v in expected.items() if v}:
-        base = ureg.Quantity(1.0, _system_unit("si", exponents)).to_reduced_units().units
         raise ValueError(f"{key} = {value!r}{' ' + unit if unit else ''}: units that do not fit: {key} is {what} "
-                         f"(e.g. {base:~P} in SI), got {quantity.dimensionality}")
+                         f"({si} in SI), got {quantity.dimensionality}")
     return float(quantity.to(_system_unit(units, exponents)).magnitude)
 
 
