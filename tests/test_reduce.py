@@ -161,7 +161,8 @@ def test_several_runs_reduce_into_one_table_that_fits(tmp_path):
     assert len(rows) == len(logs) and rows["homogeneity"].str.startswith("assumed").all()
     assert (rows["homogeneous"] == rows["steady"]).all()
     assert rows.sort_values("I_imposed")["mu"].is_monotonic_increasing  # mu rises with I at C = 0
-    assert rows.set_index("I_imposed").loc[[0.04, 0.07], "steady"].all()  # the two long enough in t_i
+    assert rows.set_index("I_imposed").loc[[0.04, 0.07, 0.15], "steady"].all()
+    assert not rows.set_index("I_imposed").loc[0.3, "steady"]  # too few independent samples
     assert (tmp_path / "lammps.provenance.json").exists()
     steady = tmp_path / "steady.csv"
     assert main(["reduce", *map(str, logs), "--map", str(EXAMPLE / "map.toml"), "--steady-only",
