@@ -42,11 +42,22 @@ def compare(table: pd.DataFrame, names=None, *, folds=None, seed=0, fits=None, e
 
     `folds`: folds of whole series (None: leave one series out).  `fits`, if given, receives each law's
     FitResult; `details`, if given, receives 'fits' and 'cross_validation'.  `progress(done, total)` is
-    called after each cross-validation fold.  The frame's attrs carry I_1, the error model and the folds.
+    called after each cross-validation fold.  The frame's attrs carry I_1, the error model, the folds and,
+    when `names` is None, the laws the table cannot evaluate with what they lack (`skipped`).
     """
     table = validate_table(table)
     model = DEFAULT_ERROR_MODEL if error_model is None else error_model
-    names = list(LAWS) if names is None else list(names)
+    skipped = {}
+    if names is None:  # every law the table can evaluate; the others are named with what they lack
+        names = []
+        for name, law in LAWS.items():
+            lacking = [k for k in law.extra_inputs if k not in table.columns]
+            if lacking:
+                skipped[name] = "needs the column(s) " + ", ".join(
+                    "alpha (or e)" if k == "alpha" else k for k in lacking)
+            else:
+                names.append(name)
+    names = list(names)
     for name in names:
         get_law(name)
     results = {name: fit_law(table, name, error_model=model, check=False) for name in names}
@@ -82,7 +93,7 @@ def compare(table: pd.DataFrame, names=None, *, folds=None, seed=0, fits=None, e
     frame = pd.DataFrame(rows)
     frame["akaike_weight"] = akaike_weights(frame["aicc"])
     frame = frame.sort_values("aicc", kind="stable").reset_index(drop=True)[list(COLUMNS)]
-    frame.attrs.update(I_1=I_1, error_model=model.label(), n_series=n_series,
+    frame.attrs.update(I_1=I_1, error_model=model.label(), n_series=n_series, skipped=skipped,
                        folds=cv.describe() if cv is not None else "none (fewer than 2 series)")
     if fits is not None:
         fits.update(results)

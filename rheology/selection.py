@@ -46,7 +46,12 @@ def select_rows(table: pd.DataFrame, *, steady=True, homogeneous=True) -> tuple[
             banded, label = table["delta_v"].to_numpy(float) > HOMOGENEOUS_DELTA_V, BANDED_DELTA_V
         else:
             banded, label = np.zeros(len(table), bool), ""
-        reason[(reason == "") & banded] = label
+        free = (reason == "") & banded
+        if "banding_class" in table.columns and "homogeneous" in table.columns:  # say which class
+            classes = table["banding_class"].astype(str).to_numpy()
+            reason[free] = [f"not homogeneous (banding class {c})" for c in classes[free]]
+        else:
+            reason[free] = label
     keep = reason == ""
     kept = table[keep].reset_index(drop=True)
     dropped = table[~keep].assign(reason=reason[~keep]).reset_index(drop=True)

@@ -51,6 +51,8 @@ def run(args) -> int:
         print(frame[shown].to_string(index=False))
     print(f"\nerror model: {frame.attrs['error_model']}; ranked by AICc; cross-validation: {frame.attrs['folds']}; "
           f"regimes split at I_1 = {frame.attrs['I_1']:.4g} (Macaulay fit)")
+    for law, reason in frame.attrs.get("skipped", {}).items():
+        print(f"{law}: not ranked: the table {reason}")
     for law, fit in fits.items():
         for warning in fit.warnings:
             print(f"{law}: {warning}")
