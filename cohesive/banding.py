@@ -19,6 +19,7 @@ same (C, K) series, or only *extrapolated* from rows elsewhere.
 """
 from __future__ import annotations
 
+import logging
 import math
 from dataclasses import dataclass
 
@@ -30,6 +31,8 @@ from continuum.selection import spinodal
 from continuum.steady import DEFAULT_LENGTH, element_count
 from rheology.fit import FitResult, get_law
 from rheology.homogeneity import HOMOGENEOUS_DELTA_V
+
+logger = logging.getLogger(__name__)
 
 DECIDED = ("homogeneous", "banded")  # DEM classes in the confusion table; intermittent is shown apart too
 APART = ("intermittent", "unresolved")
@@ -127,6 +130,7 @@ def predict_banding(table: pd.DataFrame, fit: FitResult, *, l=DEFAULT_LENGTH, pr
         try:
             flow, state = _solve(fit, row, l)
         except (ValueError, ConvergenceError) as exc:
+            logger.info("continuum solve at I = %g, C = %g, K = %g failed: %s", row["I"], row["C"], row["K"], exc)
             out.update(delta_v_continuum=np.nan, mu_continuum=np.nan, mu_star=np.nan, unstable=None,
                        band_count=None, band_width_continuum=np.nan, extrapolated=None, continuum_error=str(exc))
         else:

@@ -34,7 +34,11 @@ import tomllib
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
-RUN_DEFAULTS = dict(N=2000, strain=10.0, seed=0, e=0.5, mu_p=0.5, target_error=0.0, min_window=5.0)
+from dem.params import DEFAULT_MU_P, DEFAULT_RESTITUTION
+
+# A campaign's own default N (2000, the shipped dataset's) is smaller than a single run's (dem.params.DEFAULT_N).
+RUN_DEFAULTS = dict(N=2000, strain=10.0, seed=0, e=DEFAULT_RESTITUTION, mu_p=DEFAULT_MU_P, target_error=0.0,
+                    min_window=5.0)
 _POINT_KEYS = ("I", "C", "K")
 _INTEGER = ("N", "seed")
 

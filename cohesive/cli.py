@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import logging
 import sys
 
 DESCRIPTION = ("cohesive-rheology: simulate plane shear of cohesive grains (DEM), fit and compare cohesive "
@@ -26,6 +27,8 @@ class _Parser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="cohesive", description=DESCRIPTION)
+    parser.add_argument("-v", "--verbose", action="count", default=0,
+                        help="log what the library does: -v fallbacks and failed solves (INFO), -vv details (DEBUG)")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
     for name in COMMANDS:
@@ -45,11 +48,32 @@ def _one_line(exc) -> str:
     return " ".join(str(exc).split())
 
 
+def configure(verbose: int = 0) -> None:
+    """The edge of the toolkit: a non-interactive matplotlib backend (Agg) unless the user chose one with
+    MPLBACKEND, and the library's log records (WARNING; INFO with -v, DEBUG with -vv) on stderr."""
+    import os
+
+    if not os.environ.get("MPLBACKEND"):
+        import matplotlib
+
+        matplotlib.use("Agg")
+    level = logging.WARNING if verbose <= 0 else logging.INFO if verbose == 1 else logging.DEBUG
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(logging.Formatter("cohesive: %(levelname)s: %(name)s: %(message)s"))
+    for name in ("rheology", "dem", "continuum", "cohesive"):
+        log = logging.getLogger(name)
+        log.setLevel(level)
+        if not any(getattr(h, "_cohesive", False) for h in log.handlers):
+            handler._cohesive = True
+            log.addHandler(handler)
+
+
 def main(argv=None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     parser = build_parser()
     args = parser.parse_args(argv)
     args.argv = argv
+    configure(args.verbose)
     try:
         return int(args.func(args) or 0)
     except BrokenPipeError:  # output piped into `head` and cut: not an error of ours

@@ -22,15 +22,17 @@ import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Callable
 
 import pandas as pd
-from tqdm import tqdm
 
 from dem.run_folder import FINISHED_STATUSES, FolderLock, RunFolderError, read_result
 from rheology.provenance import atomic_write_json, atomic_write_parquet, provenance
 from rheology.table import validate_table
 
 from .campaign import Campaign, RunPoint
+
+logger = logging.getLogger(__name__)
 
 RESULT = "result.json"
 ROW = "table_row.csv"
@@ -173,12 +175,35 @@ def _one_line(exc) -> str:
     return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
 
 
-def sweep(campaign: Campaign, out, *, scheduler=None, n_workers=None, runner=run_point,
-          progress=True) -> SweepReport:
+def sweep(campaign: Campaign, out, *, scheduler: str | None = None, n_workers: int | None = None,
+          runner: Callable = run_point, progress: Callable[[int, int], None] | None = None) -> SweepReport:
     """Run every unfinished point of `campaign` under `out` on Dask and gather the table.
 
-    `runner(point_dict, folder)` runs one point (default :func:`run_point`); it is retried once on error.
-    Raises SweepInterrupted on Ctrl-C, after stopping the workers and writing sweep.json.
+    Parameters
+    ----------
+    campaign : Campaign
+        The points and their settings (:func:`cohesive.campaign.load_campaign`).
+    out : path-like
+        The campaign folder: one sub-folder per point, then ``table.parquet``.
+    scheduler : str, optional
+        Address of an existing Dask scheduler; None starts a LocalCluster.
+    n_workers : int, optional
+        Workers of the LocalCluster (default: one per core).
+    runner : callable
+        ``runner(point_dict, folder)`` runs one point (default :func:`run_point`); retried once on error.
+    progress : callable, optional
+        ``progress(done, total)`` after each point that ends (the command line draws a bar from it);
+        a bool is accepted and ignored (the library draws no bar itself).
+
+    Returns
+    -------
+    SweepReport
+        Which points were skipped, finished or failed, and the gathered table.
+
+    Raises
+    ------
+    SweepInterrupted
+        On Ctrl-C, after stopping the workers and writing sweep.json.
     """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -228,8 +253,7 @@ def _run_all(todo: list[RunPoint], out, scheduler, n_workers, runner, progress, 
     try:
         futures = {client.submit(runner, p.as_dict(), str(out / p.folder), key=f"run-{p.folder}",
                                  retries=1, pure=False): p for p in todo}
-        bar = tqdm(total=len(todo), desc="runs", unit="run", disable=not progress)
-        for future in as_completed(futures):
+        for done, future in enumerate(as_completed(futures), start=1):
             point = futures[future]
             if future.status == "finished":
                 reason = not_done(point, out / point.folder)
@@ -239,9 +263,9 @@ def _run_all(todo: list[RunPoint], out, scheduler, n_workers, runner, progress, 
                     report.failed[point.folder] = f"the run ended, but the point is not done: {reason}"
             else:
                 report.failed[point.folder] = _one_line(future.exception())
-            bar.update(1)
-            bar.set_postfix(done=len(report.finished), failed=len(report.failed))
-        bar.close()
+                logger.info("point %s failed: %s", point.folder, report.failed[point.folder])
+            if callable(progress):
+                progress(done, len(todo))
     except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM turned into one by the command line
         report.interrupted, report.stopped_by = True, "SIGTERM" if "SIGTERM" in str(exc) else "SIGINT"
         with contextlib.suppress(Exception):

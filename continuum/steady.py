@@ -20,6 +20,7 @@ and `SteadyState.start` says so).
 """
 from __future__ import annotations
 
+import logging
 import math
 from dataclasses import dataclass
 
@@ -36,6 +37,8 @@ from .forms import friction_excess, friction_excess_tangent, gradient_penalty, m
 from .profile import ShearProfile, shear_profile
 from .selection import Binodal, equal_area_stress, lever_fraction
 from .stability import critical_period, growth_rate
+
+logger = logging.getLogger(__name__)
 
 STARTS = ("auto", "band", "noise")
 DEFAULT_LENGTH = 0.5  # l = A d with A = 0.5 (continuum.md 1.3: A = 0.48 for glass beads, 0.5 in the NGF sandbox)
@@ -214,9 +217,13 @@ def solve_steady(flow: FlowCurve, I_mean, period, l, *, n_elements=800, start="a
         except ConvergenceError:
             if requested != "auto":
                 raise
+            logger.info("steady solve of %s at I = %g: the band start did not converge; starting from noise",
+                        flow.label, I_mean)
             start = "noise"  # auto: follow the instability from noise instead
         else:
             if unstable and (I.max() - I.min()) / I_mean < 1e-6:  # fell on the unstable homogeneous root
+                logger.info("steady solve of %s at I = %g: the band start fell on the unstable homogeneous "
+                            "root; starting from noise", flow.label, I_mean)
                 start = "noise"
     if start == "noise":
         fastest = float(growth_rate(flow, I_mean, l, 2.0 * math.pi / period, t0))

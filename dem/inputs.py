@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 from rheology.domain import check_in_interval, check_nonnegative, check_positive
 
+from .params import DEFAULT_MU_P, DEFAULT_N, DEFAULT_POLYDISPERSITY, DEFAULT_RESTITUTION
 from .profile import default_bins
 
 K_MAX = 0.1  # softness above which grains are too soft for the seed's rigid-grain rheology
@@ -20,7 +21,7 @@ SEED_MAX = 2**63 - 1  # seeds are stored as int64 in the table
 STOP_TARGETS = ("strain", "target_error", "min_window")  # when to stop: not part of a trajectory
 
 
-def minimum_grains(polydispersity=0.2, skin=0.3):
+def minimum_grains(polydispersity: float = DEFAULT_POLYDISPERSITY, skin: float = 0.3) -> int:
     """Smallest N whose cell (width N^(1/2) d, height at phi <= 0.9) is 3 pair-list ranges tall, so that
     the neighbour grid holds 3 cells per side, and at least 100 (10 grains per side)."""
     r_list = (1 + polydispersity) + skin  # largest diameter + skin
@@ -35,12 +36,12 @@ class RunInputs:
     I: float  # imposed inertial number, > 0
     C: float  # cohesion number, >= 0
     K: float  # softness, in (0, 0.1]
-    N: int = 10000  # number of grains
+    N: int = DEFAULT_N  # number of grains
     strain: float = 10.0  # total shear strain to run
-    e: float = 0.5  # restitution coefficient, in (0, 1]
-    mu_p: float = 0.5  # grain friction coefficient
+    e: float = DEFAULT_RESTITUTION  # restitution coefficient, in (0, 1]
+    mu_p: float = DEFAULT_MU_P  # grain friction coefficient
     seed: int = 0  # seed of the placement
-    polydispersity: float = 0.2  # diameters uniform in [1 - p, 1 + p]
+    polydispersity: float = DEFAULT_POLYDISPERSITY  # diameters uniform in [1 - p, 1 + p]
     sample_strain: float = 0.01  # shear strain between samples
     n_bins: int = 0  # bins of the velocity profile (0: dem.profile.default_bins(N))
     compaction_eta_b: float = 1.0  # barostat viscosity of the compaction stage (P0 t_i/d)

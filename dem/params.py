@@ -23,6 +23,12 @@ from rheology.numbers import collision_time, dissipation_coefficient, inertial_t
 WIDTH_PER_ROOT_N = 1.0
 # Default Verlet skin (in d): the list holds pairs with gap < skin; see dem.neighbours.
 DEFAULT_SKIN = 0.3
+# The seed's grains and cell (ESI "Method details"), written once: RunInputs, run_shear, the command line
+# and the campaign specs take their defaults from here.
+DEFAULT_N = 10000  # grains
+DEFAULT_RESTITUTION = 0.5  # e, normal restitution coefficient of a binary collision
+DEFAULT_MU_P = 0.5  # grain friction coefficient
+DEFAULT_POLYDISPERSITY = 0.2  # diameters uniform in [1 - p, 1 + p] d
 
 
 def mean_grain_mass(polydispersity, rho=1.0, d=1.0):
@@ -44,9 +50,9 @@ class ShearParams:
     shear_rate: float             # gdot, imposed mean shear rate (1/t_i); 0 means no Lees-Edwards shift
     f0: float                     # cohesion force, constant while in contact (P0 d)
     k: float                      # normal contact stiffness (P0)
-    restitution: float = 0.5      # e, normal restitution coefficient of a binary collision, in (0, 1]
-    mu_p: float = 0.5             # grain friction coefficient, |F_T| <= mu_p k delta
-    polydispersity: float = 0.2   # p: diameters uniform in [1-p, 1+p] (d)
+    restitution: float = DEFAULT_RESTITUTION  # e, normal restitution coefficient of a binary collision, in (0, 1]
+    mu_p: float = DEFAULT_MU_P    # grain friction coefficient, |F_T| <= mu_p k delta
+    polydispersity: float = DEFAULT_POLYDISPERSITY  # p: diameters uniform in [1-p, 1+p] (d)
     seed: int = 0                 # seed of the placement (the dynamics has no randomness)
     width: float = 100.0          # L_x, cell width (d), periodic
     dt: float | None = None       # time step (t_i); None means t_k/20 from the mean grain mass
@@ -82,8 +88,9 @@ class ShearParams:
             )
 
     @classmethod
-    def from_numbers(cls, I, C, K, *, N=10000, e=0.5, mu_p=0.5, seed=0, polydispersity=0.2,
-                     skin=DEFAULT_SKIN, width=None):
+    def from_numbers(cls, I: float, C: float, K: float, *, N: int = DEFAULT_N, e: float = DEFAULT_RESTITUTION,
+                     mu_p: float = DEFAULT_MU_P, seed: int = 0, polydispersity: float = DEFAULT_POLYDISPERSITY,
+                     skin: float = DEFAULT_SKIN, width: float | None = None) -> "ShearParams":
         """The seed's run at inertial number I, cohesion number C and softness K (P0 = d = rho = 1).
 
         gdot, f0, k from rheology.numbers.physical_parameters; eta_b = 20 P0 t_i/d; dt = t_k/20 with

@@ -3,7 +3,9 @@
 Lattice spacing a >= 1.02 d_max; rows a sqrt(3)/2 apart (an even number of rows, so the lattice is
 periodic across the seam at delta = 0).  Each grain takes a random site and a random displacement of
 length <= 0.45 (a - d_i), so two neighbours at distance a stay apart by at least (d_i + d_j)/2:
-a - 0.45 (a - d_i) - 0.45 (a - d_j) > (d_i + d_j)/2.  The solid fraction is about 0.5.
+a - 0.45 (a - d_i) - 0.45 (a - d_j) > (d_i + d_j)/2.  The solid fraction is about 0.6 for the default
+polydispersity p = 0.2 (0.59 at N = 2000, 0.60 at N = 10^4: the mean grain area over the area of a
+site, a^2 sqrt(3)/2) and about 0.8 for equal disks (p = 0).
 """
 from __future__ import annotations
 

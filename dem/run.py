@@ -50,7 +50,7 @@ from .boundary import minimum_image
 from .checkpoint import CheckpointError, check_compatible, load_checkpoint, save_checkpoint
 from .inputs import (I_MAX, K_MAX, N_MAX, STOP_TARGETS, RunInputs, check_sampling,  # noqa: F401 (re-exported)
                      minimum_grains)
-from .params import ShearParams
+from .params import DEFAULT_MU_P, DEFAULT_N, DEFAULT_POLYDISPERSITY, DEFAULT_RESTITUTION, ShearParams
 from .plane_shear import SERIAL_BELOW, advance, prepare
 from .profile import bin_momentum
 from .result import ShearResult
@@ -403,7 +403,8 @@ def _finish(run, checkpoint_every_s, on_sample, stop=None):
     return result
 
 
-def run_shear(I, C, K, *, N=10000, strain=10.0, e=0.5, mu_p=0.5, seed=0, out=None, polydispersity=0.2,
+def run_shear(I, C, K, *, N=DEFAULT_N, strain=10.0, e=DEFAULT_RESTITUTION, mu_p=DEFAULT_MU_P, seed=0, out=None,
+              polydispersity=DEFAULT_POLYDISPERSITY,
               sample_strain=0.01, n_bins=0, compaction_eta_b=1.0, target_error=0.0, min_window=5.0,
               checkpoint_every_s=180.0, on_sample=None, exclude=()):
     """Shear N grains at (I, C, K) to `strain`; return the :class:`ShearResult`.

@@ -25,7 +25,7 @@ import socket
 import tempfile
 from pathlib import Path
 
-from rheology.provenance import json_safe
+from rheology.provenance import file_mode, json_safe
 
 logger = logging.getLogger(__name__)
 
@@ -184,6 +184,7 @@ class FolderLock:
             raise RunFolderError(f"cannot write into {self.folder} ({exc.strerror}); choose a writable folder") \
                 from None
         try:
+            os.fchmod(fd, file_mode())
             self._flock(fd)
             self.fd = fd
             self._write()
@@ -324,6 +325,7 @@ def _remove_empty(folders):
 def _temporary(folder: Path, name: str, data: bytes) -> str:
     fd, tmp = tempfile.mkstemp(prefix=f".{name}.", suffix=".tmp", dir=folder)
     try:
+        os.fchmod(fd, file_mode())  # mkstemp's 0600 ignores the umask: a group may read the results
         with os.fdopen(fd, "wb") as handle:
             handle.write(data)
             handle.flush()

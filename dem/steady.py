@@ -56,7 +56,7 @@ from scipy.stats import chi2
 
 from rheology.domain import check_in_interval, check_nonnegative, check_positive
 
-STEADY_SERIES = ("mu", "H")
+STEADY_SERIES = ("mu", "H")  # steady_window's default series; a run's analysis monitors dem.result.MONITORED (tau, H)
 MIN_EFFECTIVE_SAMPLES = 20
 
 

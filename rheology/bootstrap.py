@@ -19,6 +19,7 @@ intervals and how often each law is best.
 """
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -28,6 +29,8 @@ from scipy.stats import norm
 from .error_model import akaike_weights
 from .fit import FLOOR, fit_law
 from .selection import series_keys
+
+logger = logging.getLogger(__name__)
 from .table import validate_table
 
 UNITS = ("run", "series")
@@ -81,6 +84,7 @@ def bootstrap(table: pd.DataFrame, statistic, *, B=200, seed=0, unit="run", prog
         except ValueError as exc:
             values.append(None)
             errors.append((i, str(exc)))
+            logger.info("bootstrap resample %d failed: %s", i, exc)
         if progress is not None:
             progress(i + 1, B)
     return BootstrapRuns(int(B), int(seed), unit, values, errors)

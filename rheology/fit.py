@@ -15,6 +15,7 @@ The statistics (chisqr = sum r^2/sigma^2, ln L, AIC, AICc, BIC) come from one co
 """
 from __future__ import annotations
 
+import logging
 import math
 from dataclasses import dataclass, field
 
@@ -25,10 +26,11 @@ import pandas as pd
 from .error_model import DEFAULT_ERROR_MODEL, FLOOR_MAX, FLOOR_START, ErrorModel, information_criteria, \
     neg2_log_likelihood, variance_floor
 from .law_registry import Law
-from .laws import LAWS, mu_d
+from .laws import LAWS
 from .table import law_inputs, validate_table
 
-_BASE_PARAMETERS = ("mu_s", "mu_2", "I_0")
+logger = logging.getLogger(__name__)
+
 FLOOR = "floor"  # the name of the error floor among the fitted quantities
 
 
@@ -173,29 +175,10 @@ class FitResult:
         )
 
 
-def guess(table: pd.DataFrame, name) -> dict:
-    """Starting values for law `name` (or a Law) on `table`: the law's defaults, with the non-cohesive part
-    first fitted to the rows with C = 0 when there are at least three distinct I among them (lmfit's
-    `guess()` habit)."""
-    law = get_law(name)
-    start = law.defaults
-    dry = table[table["C"] == 0]
-    if dry["I"].nunique() < 3:
-        return start
-    I, mu = dry["I"].to_numpy(float), dry["mu"].to_numpy(float)
-    if law.name == "rognon":
-        slope, intercept = np.polyfit(I, mu, 1)
-        start.update(mu_min0=float(intercept), b0=float(slope))
-        return start
-    if set(_BASE_PARAMETERS) <= set(law.parameters):
-        params = lmfit.Parameters()
-        for p in law.parameter_specs:
-            if p.name in _BASE_PARAMETERS:
-                params.add(p.name, value=p.default, min=p.bounds[0], max=p.bounds[1])
-        base = lmfit.minimize(lambda q: mu_d(I, **q.valuesdict()) - mu, params, nan_policy="raise")
-        if base.success:
-            start.update({k: float(v) for k, v in base.params.valuesdict().items()})
-    return start
+def guess(table: pd.DataFrame, name: str | Law) -> dict[str, float]:
+    """Starting values for law `name` (or a Law) on `table`: :meth:`Law.guess <rheology.law_registry.Law.guess>`,
+    the law's defaults refined from its non-cohesive rows (lmfit's ``guess()`` habit)."""
+    return get_law(name).guess(table)
 
 
 def fit_law(table: pd.DataFrame, name, *, fixed=None, initial=None, error_model: ErrorModel | None = None,
@@ -240,6 +223,9 @@ def fit_law(table: pd.DataFrame, name, *, fixed=None, initial=None, error_model:
         lo, hi = p.bounds
         margin = 0.0 if p.name in fixed else 1e-3 * (hi - lo)  # a start on a bound stalls the minimiser
         value = float(np.clip(start[p.name], lo + margin, hi - margin))
+        if value != start[p.name]:
+            logger.debug("fit of %s: start %s = %g clipped into its bounds to %g", law.name, p.name,
+                         start[p.name], value)
         params.add(p.name, value=value, min=lo, max=hi, vary=p.name not in fixed)
     var_min = variance_floor(err, mu)
     if model.fitted:
@@ -300,6 +286,8 @@ def fit_law(table: pd.DataFrame, name, *, fixed=None, initial=None, error_model:
     )
     result.insensitive = _insensitive(pieces, values, params, mu, law.parameters)
     result.warnings = fit_warnings(result)
+    if not result.success:
+        logger.warning("fit of %s did not converge: %s", law.name, result.message)
     return result
 
 

@@ -1,15 +1,21 @@
 """`Law` and `Parameter`: what the registry `rheology.laws.LAWS` knows about each friction law.
 
 A Law wraps a plain law function ``f(I, C, K, *, <extra inputs>, <parameters>)`` with its parameter
-defaults (and where each comes from), fitting bounds, its analytic derivative dmu/dI at fixed C and K,
-and the reduced viscosity eta/(d sqrt(rho P)) = mu/I.
+defaults (and where each comes from), fitting bounds, its starting guess on a table (lmfit's
+``Model.guess()`` habit: the fitter has no branch on a law's name), its analytic derivative dmu/dI at
+fixed C and K, and the reduced viscosity eta/(d sqrt(rho P)) = mu/I.
 """
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
-from typing import Callable
+from typing import Callable, Mapping
 
 import numpy as np
+import pandas as pd
+
+#: The fewest distinct inertial numbers among the rows with C = 0 for a law's guess to use them.
+MIN_GUESS_POINTS = 3
 
 
 @dataclass(frozen=True)
@@ -24,15 +30,37 @@ class Parameter:
 
 @dataclass(frozen=True)
 class Law:
-    """A cohesive friction law mu(I, C, K) with its constants."""
+    """A cohesive friction law mu(I, C, K) with its constants.
+
+    Attributes
+    ----------
+    name : str
+        The registry key, e.g. ``"macaulay"``.
+    function : callable
+        ``f(I, C, K, *, extra inputs, parameters) -> mu``.
+    derivative : callable or None
+        Same signature, returns dmu/dI at fixed C, K (and phi).
+    parameter_specs : tuple of Parameter
+        The constants, in the order of the signature.
+    extra_inputs : tuple of str
+        Inputs that are neither (I, C, K) nor fitted: ``"phi"``, ``"alpha"``.
+    equation : str
+        The law's equation in plain text.
+    citation : str
+        Where it comes from (with the seed's ESI equation number).
+    dry_guess : callable or None
+        ``dry_guess(I, mu, law) -> dict``: starting values of some parameters from the non-cohesive rows
+        (C = 0) of a table, used by :meth:`guess`; None keeps the defaults.
+    """
 
     name: str
-    function: Callable  # f(I, C, K, *, extra inputs, parameters) -> mu
-    derivative: Callable  # same signature -> dmu/dI at fixed C, K (and phi)
+    function: Callable
+    derivative: Callable | None
     parameter_specs: tuple[Parameter, ...]
-    extra_inputs: tuple[str, ...]  # inputs that are neither (I, C, K) nor fitted: "phi", "alpha"
-    equation: str
-    citation: str
+    extra_inputs: tuple[str, ...] = ()
+    equation: str = ""
+    citation: str = ""
+    dry_guess: Callable | None = dataclasses.field(default=None, compare=False)
 
     @property
     def parameters(self) -> tuple[str, ...]:
@@ -59,10 +87,32 @@ class Law:
             Parameter(p.name, float(values[p.name]), p.bounds, source) if p.name in values else p
             for p in self.parameter_specs
         )
-        return Law(self.name, self.function, self.derivative, specs, self.extra_inputs, self.equation,
-                   self.citation)
+        return dataclasses.replace(self, parameter_specs=specs)
 
-    def resolve(self, values: dict) -> dict:
+    def guess(self, table: pd.DataFrame) -> dict[str, float]:
+        """Starting values for a fit to `table`: the defaults, refined by the law's own :attr:`dry_guess`
+        on the rows with C = 0 when they hold at least MIN_GUESS_POINTS distinct I.
+
+        Parameters
+        ----------
+        table : pandas.DataFrame
+            Rows with at least the columns ``I``, ``C`` and ``mu``.
+
+        Returns
+        -------
+        dict
+            Parameter name -> starting value, one per parameter of the law.
+        """
+        start = self.defaults
+        if self.dry_guess is None:
+            return start
+        dry = table[table["C"] == 0]
+        if dry["I"].nunique() < MIN_GUESS_POINTS:
+            return start
+        start.update(self.dry_guess(dry["I"].to_numpy(float), dry["mu"].to_numpy(float), self))
+        return start
+
+    def resolve(self, values: Mapping[str, float]) -> dict[str, float]:
         """Merge `values` (parameters and extra inputs) with the defaults; unknown names raise."""
         allowed = set(self.parameters) | set(self.extra_inputs)
         unknown = sorted(set(values) - allowed)

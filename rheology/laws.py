@@ -18,6 +18,7 @@ import json
 from importlib import resources
 
 import numpy as np
+from scipy.optimize import least_squares
 
 from .domain import check_in_interval, check_nonnegative, check_positive
 from .law_registry import Law, Parameter
@@ -191,12 +192,39 @@ def _dgu_dI(I, C, K, *, phi, mu_s, mu_2, I_0, a0, a1, a2, a3, a4):
 
 
 # --------------------------------------------------------------------------------------------------
+# Starting guesses from the non-cohesive rows (each law's `dry_guess`)
+# --------------------------------------------------------------------------------------------------
+BASE_PARAMETERS = ("mu_s", "mu_2", "I_0")
+
+
+def guess_base(I, mu, law) -> dict:
+    """mu_s, mu_2, I_0 of mu_d(I) fitted (bounded least squares, from the law's defaults) to rows with
+    C = 0; {} when the fit fails.  The guess of every law built on mu_d."""
+    specs = [p for p in law.parameter_specs if p.name in BASE_PARAMETERS]
+    low = np.array([p.bounds[0] for p in specs])
+    high = np.array([p.bounds[1] for p in specs])
+    start = np.clip([p.default for p in specs], low + 1e-3 * (high - low), high - 1e-3 * (high - low))
+
+    def residual(x):
+        return mu_d(I, **dict(zip(BASE_PARAMETERS, x))) - mu
+
+    out = least_squares(residual, start, bounds=(low, high))
+    return {name: float(v) for name, v in zip(BASE_PARAMETERS, out.x)} if out.success else {}
+
+
+def guess_linear(I, mu, law) -> dict:
+    """mu_min0 and b0 of Rognon's law, the straight line through the rows with C = 0."""
+    slope, intercept = np.polyfit(I, mu, 1)
+    return {"mu_min0": float(intercept), "b0": float(slope)}
+
+
+# --------------------------------------------------------------------------------------------------
 # The registry
 # --------------------------------------------------------------------------------------------------
 _START = "starting value, no published constant for 2D disks (replaced by a fit to this project's DEM data)"
 _BASE = (
     Parameter("mu_s", 0.26, (0.0, 2.0), "starting value: 2D frictional disks, mu(I -> 0) ~ 0.25-0.30 "
-              "(da Cruz et al. 2005, recalled; literature.md section 8)"),
+              "(da Cruz et al. 2005, recalled; docs/references.rst)"),
     Parameter("mu_2", 0.90, (0.0, 5.0), _START),
     Parameter("I_0", 0.50, (1e-4, 10.0), _START),
 )
@@ -204,44 +232,56 @@ _BASE = (
 LAWS = {
     law.name: law
     for law in (
-        Law("macaulay", macaulay, _dmacaulay_dI, _BASE + (
-            Parameter("b", 0.2, (0.0, 100.0), _START),
-            Parameter("I_1", 0.02, (1e-5, 10.0), _START),
-        ), (), "mu = mu_d(I) (1 + b W/(1 + I_1/I)), W = C K^(1/2)/I", "Macaulay & Rognon 2021, ESI eqs 4-5"),
-        Law("rognon", rognon, _drognon_dI, (
-            Parameter("mu_min0", 0.26, (-1.0, 2.0), _START),
-            Parameter("mu_minC", 0.02, (-1.0, 5.0), _START),
-            Parameter("b0", 1.0, (-10.0, 20.0), _START),
-            Parameter("bC", 0.0, (-10.0, 20.0), _START),
-        ), (), "mu = (mu_min0 + mu_minC C) + (b0 + bC C) I", "Rognon et al. 2008, ESI eq. 8"),
-        Law("roy", roy, _droy_dI, _BASE + (
-            Parameter("a", 1.47, (0.0, 100.0), "published: Roy et al. 2017, quoted in ESI eq. 9"),
-            Parameter("K_0", 0.9, (1e-3, 100.0), "recalled, unverified: Roy et al. 2017, K_0 ~ 0.9 "
-                      "(literature.md section 3)"),
-        ), (), "mu = mu_d(I) (1 - (K/K_0)^(1/2)) (1 + a C)", "Roy, Luding & Weinhart 2017, ESI eq. 9"),
-        Law("berger", berger, _dberger_dI, _BASE + (
-            Parameter("a0", 0.05, (0.0, 10.0), _START),
-            Parameter("a1", 1.0, (0.0, 1000.0), _START),
-            Parameter("a2", 1.0, (0.0, 1000.0), _START),
-        ), (), "mu = mu_d(I) + a0 C/(1 - a1 ln(1 - I_c)), I_c = I/(1 + a2 C)^(1/2)",
-            "Berger et al. 2016, ESI eq. 11"),
-        Law("mandal", mandal, _dmandal_dI, _BASE + (
-            Parameter("a0", 0.5, (0.0, 100.0), _START),
-            Parameter("a1", 1.0, (0.0, 1000.0), _START),
-            Parameter("a2", 1.0, (0.0, 1000.0), _START),
-        ), ("alpha",), "Berger's form with C -> C_eff = C^(3/2) K^(1/2)/alpha^(1/4)",
-            "Mandal, Nicolas & Pouliquen 2020, ESI section 3.4"),
-        Law("gu", gu, _dgu_dI, _BASE + (
-            Parameter("a0", 0.05, (-5.0, 5.0), _START),
-            Parameter("a1", 0.01, (1e-6, 100.0), _START),
-            Parameter("a2", 0.5, (-100.0, 100.0), _START),
-            Parameter("a3", 0.5, (-5.0, 5.0), _START),
-            Parameter("a4", 1.0, (1e-6, 1000.0), _START),
-        ), ("phi",), "mu = mu_d(I) + a0/(I K^(1/2)/a1 + 1)^(3/2) + a2 phi (phi - a3) C/(I/(a4 C^(1/2)) + 1)",
-            "Gu, Chialvo & Sundaresan 2014, ESI eq. 12"),
+        Law(name="macaulay", function=macaulay, derivative=_dmacaulay_dI, dry_guess=guess_base,
+            parameter_specs=_BASE + (
+                Parameter("b", 0.2, (0.0, 100.0), _START),
+                Parameter("I_1", 0.02, (1e-5, 10.0), _START),
+            ),
+            equation="mu = mu_d(I) (1 + b W/(1 + I_1/I)), W = C K^(1/2)/I",
+            citation="Macaulay & Rognon 2021, ESI eqs 4-5"),
+        Law(name="rognon", function=rognon, derivative=_drognon_dI, dry_guess=guess_linear,
+            parameter_specs=(
+                Parameter("mu_min0", 0.26, (-1.0, 2.0), _START),
+                Parameter("mu_minC", 0.02, (-1.0, 5.0), _START),
+                Parameter("b0", 1.0, (-10.0, 20.0), _START),
+                Parameter("bC", 0.0, (-10.0, 20.0), _START),
+            ),
+            equation="mu = (mu_min0 + mu_minC C) + (b0 + bC C) I", citation="Rognon et al. 2008, ESI eq. 8"),
+        Law(name="roy", function=roy, derivative=_droy_dI, dry_guess=guess_base,
+            parameter_specs=_BASE + (
+                Parameter("a", 1.47, (0.0, 100.0), "published: Roy et al. 2017, quoted in ESI eq. 9"),
+                Parameter("K_0", 0.9, (1e-3, 100.0), "recalled, unverified: Roy et al. 2017, K_0 ~ 0.9 "
+                          "(docs/references.rst)"),
+            ),
+            equation="mu = mu_d(I) (1 - (K/K_0)^(1/2)) (1 + a C)", citation="Roy, Luding & Weinhart 2017, ESI eq. 9"),
+        Law(name="berger", function=berger, derivative=_dberger_dI, dry_guess=guess_base,
+            parameter_specs=_BASE + (
+                Parameter("a0", 0.05, (0.0, 10.0), _START),
+                Parameter("a1", 1.0, (0.0, 1000.0), _START),
+                Parameter("a2", 1.0, (0.0, 1000.0), _START),
+            ),
+            equation="mu = mu_d(I) + a0 C/(1 - a1 ln(1 - I_c)), I_c = I/(1 + a2 C)^(1/2)",
+            citation="Berger et al. 2016, ESI eq. 11"),
+        Law(name="mandal", function=mandal, derivative=_dmandal_dI, dry_guess=guess_base, extra_inputs=("alpha",),
+            parameter_specs=_BASE + (
+                Parameter("a0", 0.5, (0.0, 100.0), _START),
+                Parameter("a1", 1.0, (0.0, 1000.0), _START),
+                Parameter("a2", 1.0, (0.0, 1000.0), _START),
+            ),
+            equation="Berger's form with C -> C_eff = C^(3/2) K^(1/2)/alpha^(1/4)",
+            citation="Mandal, Nicolas & Pouliquen 2020, ESI section 3.4"),
+        Law(name="gu", function=gu, derivative=_dgu_dI, dry_guess=guess_base, extra_inputs=("phi",),
+            parameter_specs=_BASE + (
+                Parameter("a0", 0.05, (-5.0, 5.0), _START),
+                Parameter("a1", 0.01, (1e-6, 100.0), _START),
+                Parameter("a2", 0.5, (-100.0, 100.0), _START),
+                Parameter("a3", 0.5, (-5.0, 5.0), _START),
+                Parameter("a4", 1.0, (1e-6, 1000.0), _START),
+            ),
+            equation="mu = mu_d(I) + a0/(I K^(1/2)/a1 + 1)^(3/2) + a2 phi (phi - a3) C/(I/(a4 C^(1/2)) + 1)",
+            citation="Gu, Chialvo & Sundaresan 2014, ESI eq. 12"),
     )
 }
-
 
 
 def with_fitted_defaults(laws: dict, path) -> dict:
@@ -263,5 +303,5 @@ def with_fitted_defaults(laws: dict, path) -> dict:
 FITTED_DEFAULTS = "fitted_defaults.json"
 LAWS = with_fitted_defaults(LAWS, resources.files("rheology") / FITTED_DEFAULTS)
 
-__all__ = ["LAWS", "Law", "Parameter", "mu_d", "dmu_d_dI", "macaulay", "rognon", "roy", "berger",
+__all__ = ["LAWS", "Law", "Parameter", "mu_d", "guess_base", "guess_linear", "BASE_PARAMETERS", "dmu_d_dI", "macaulay", "rognon", "roy", "berger",
            "mandal", "gu", "effective_cohesion_number"]

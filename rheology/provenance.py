@@ -11,6 +11,7 @@ from __future__ import annotations
 import datetime
 import io
 import json
+import logging
 import math
 import os
 import platform
@@ -26,15 +27,52 @@ import numpy as np
 
 from . import __version__
 
+logger = logging.getLogger(__name__)
+
+# The packages whose versions decide a result: the DEM (numba), the fits (lmfit, scipy), the continuum
+# predictions (scikit-fem, scipy), the tables (pandas, pyarrow) and the figures (matplotlib).
+PACKAGES = ("numpy", "numba", "scipy", "lmfit", "scikit-fem", "pandas", "pyarrow", "matplotlib")
+
+
+def file_mode() -> int:
+    """The mode a new file gets under the process's umask (0o666 & ~umask): what ``open()`` would give.
+
+    :func:`tempfile.mkstemp` creates files 0600 whatever the umask; the atomic writers set this mode on
+    their temporary file so that a result is as readable as any file the user creates.  The umask is read
+    from ``/proc/self/status`` where there is one (no change of process state), else by setting and
+    restoring it.
+    """
+    try:
+        with open("/proc/self/status", encoding="ascii") as handle:
+            for line in handle:
+                if line.startswith("Umask:"):
+                    return 0o666 & ~int(line.split()[1], 8)
+    except (OSError, ValueError):
+        pass
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
+def _apply_mode(fd: int) -> None:
+    try:
+        os.fchmod(fd, file_mode())
+    except (AttributeError, OSError):  # no fchmod (Windows) or a file system without modes
+        logger.debug("could not set the mode of a new file; it keeps mkstemp's 0600")
+
 
 def atomic_write_bytes(path, data: bytes) -> Path:
-    """Write `data` to `path` atomically (temporary file in the same folder, fsync, os.replace)."""
+    """Write `data` to `path` atomically (temporary file in the same folder, fsync, os.replace).
+
+    The file gets the mode the umask gives a new file (:func:`file_mode`), as ``open()`` would.
+    """
     path = Path(path)
     folder = path.parent if str(path.parent) else Path(".")
     if not folder.is_dir():
         raise FileNotFoundError(f"cannot write {path}: folder {folder} does not exist")
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
     try:
+        _apply_mode(fd)
         with os.fdopen(fd, "wb") as handle:
             handle.write(data)
             handle.flush()
@@ -238,9 +276,11 @@ def _installed_version(name):
 def provenance(*, seed=None, threads=None, wall_time_s=None) -> dict:
     """The provenance record of a result: what produced it, where and when.
 
-    Keys: package, version (``rheology.__version__``), git_commit, git_dirty, python, numpy, numba,
-    host, platform, threads, seed, wall_time_s, time_utc (ISO 8601).  `threads` is the number of
-    threads the computation used, given by the caller (this package does not import Numba).
+    Keys: package, version (``rheology.__version__``), git_commit, git_dirty, python, then the version of
+    every package that shapes a result (:data:`PACKAGES`: numpy, numba, scipy, lmfit, scikit-fem,
+    pandas, pyarrow, matplotlib; None where one is not installed), host, platform, threads, seed,
+    wall_time_s, time_utc (ISO 8601).  `threads` is the number of threads the computation used, given by
+    the caller (this package does not import Numba).
     """
     commit, dirty = git_commit()
     return {
@@ -249,8 +289,7 @@ def provenance(*, seed=None, threads=None, wall_time_s=None) -> dict:
         "git_commit": commit,
         "git_dirty": dirty,
         "python": sys.version.split()[0],
-        "numpy": np.__version__,
-        "numba": _installed_version("numba"),
+        **{name: _installed_version(name) for name in PACKAGES},
         "host": socket.gethostname(),
         "platform": platform.platform(),
         "threads": None if threads is None else int(threads),

@@ -20,7 +20,7 @@ import pandas as pd
 from .error_model import regime_floor
 from .fit import FitResult, fit_law
 from .law_registry import Law, Parameter
-from .laws import LAWS, mu_d
+from .laws import LAWS, guess_base, mu_d
 from .selection import distinct_runs, imposed, main_softness
 
 STRENGTH, ENERGY = "strength", "energy"
@@ -96,8 +96,9 @@ def softness_law(K_ref: float) -> Law:
         return mu_d(I, mu_s=mu_s, mu_2=mu_2, I_0=I_0) * g
 
     specs = base.parameter_specs + (Parameter("beta", 0.5, (-2.0, 3.0), "1/2 is Macaulay's law"),)
-    return Law("macaulay_softness", function, None, specs, (), f"Macaulay's law with C K^(1/2) -> C "
-               f"K_ref^(1/2) (K/K_ref)^beta, K_ref = {K_ref:g}", "this project (the K-collapse test)")
+    return Law(name="macaulay_softness", function=function, derivative=None, parameter_specs=specs,
+               equation=f"Macaulay's law with C K^(1/2) -> C K_ref^(1/2) (K/K_ref)^beta, K_ref = {K_ref:g}",
+               citation="this project (the K-collapse test)", dry_guess=guess_base)
 
 
 def softness_exponent(table: pd.DataFrame, *, error_model=None, initial=None, tol=None) -> FitResult | None:

@@ -96,3 +96,29 @@ def test_atomic_write_figure_leaves_a_whole_png_and_no_temporary(tmp_path):
     assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert [p.name for p in tmp_path.iterdir()] == ["f.png"]
     assert not plt.fignum_exists(fig.number)  # closed
+
+
+def test_atomic_writes_honour_the_umask(tmp_path):
+    """mkstemp creates 0600 files whatever the umask; a result must be as readable as any new file."""
+    import os
+
+    from dem.run_folder import write_output_set
+
+    old = os.umask(0o022)
+    try:
+        text = prov.atomic_write_text(tmp_path / "a.txt", "x")
+        write_output_set(tmp_path, {"result.json": "{}", "b.csv": "y\n"})
+        os.umask(0o027)
+        group_only = prov.atomic_write_text(tmp_path / "c.txt", "x")
+    finally:
+        os.umask(old)
+    assert (text.stat().st_mode & 0o777) == 0o644
+    assert ((tmp_path / "b.csv").stat().st_mode & 0o777) == 0o644
+    assert ((tmp_path / "result.json").stat().st_mode & 0o777) == 0o644
+    assert (group_only.stat().st_mode & 0o777) == 0o640
+
+
+def test_provenance_lists_every_package_that_shapes_a_result():
+    record = prov.provenance()
+    for name in ("numpy", "numba", "scipy", "lmfit", "scikit-fem", "pandas", "pyarrow", "matplotlib"):
+        assert record[name], name

@@ -1,11 +1,56 @@
-"""Options shared by `cohesive fit`, `compare` and `verify`: the row selection, the error model, the
-bootstrap, and a tqdm bar for the library's progress callbacks."""
+"""Options shared by the commands: the row selection, the error model and the bootstrap of `cohesive fit`,
+`compare` and `verify`; NAME=VALUE assignments (`--fix`, `--initial`, `--set`); figure formats
+(`--format`); and tqdm bars for the library's progress callbacks."""
 from __future__ import annotations
 
 import sys
 
 from rheology.error_model import KINDS, ErrorModel
 from rheology.selection import describe_dropped, select_rows
+
+
+def parse_assignments(items, option: str) -> dict[str, float]:
+    """{NAME: VALUE} from repeated NAME=VALUE options (`--fix`, `--initial`, `--set`); a malformed item
+    raises ValueError naming the option (one line, exit status 2)."""
+    out = {}
+    for item in items or ():
+        name, sep, value = item.partition("=")
+        name = name.strip()
+        if not sep or not name:
+            raise ValueError(f"{option} {item!r}: expected NAME=VALUE")
+        try:
+            out[name] = float(value)
+        except ValueError:
+            raise ValueError(f"{option} {item!r}: {value!r} is not a number") from None
+    return out
+
+
+FORMATS = ("png", "pdf", "svg")
+
+
+def add_format_argument(parser):
+    """--format: the figure formats to write (PNG always, PDF and SVG on request)."""
+    parser.add_argument("--format", nargs="+", choices=FORMATS, default=["png"], metavar="FMT",
+                        help="figure formats to write: png (default), pdf, svg; several may be given")
+
+
+def save_figure(fig, path, formats=("png",)) -> list:
+    """Write `fig` as `path` with each suffix of `formats` (PNG at 200 dpi), atomically; close it; return
+    the paths written."""
+    import matplotlib.pyplot as plt
+
+    from rheology.provenance import atomic_write_figure
+
+    from pathlib import Path
+
+    path = Path(path)
+    written = []
+    try:
+        for fmt in dict.fromkeys(formats or ("png",)):
+            written.append(atomic_write_figure(path.with_suffix(f".{fmt}"), fig, close=False))
+    finally:
+        plt.close(fig)
+    return written
 
 
 def add_model_arguments(parser, *, bootstrap: int):
@@ -60,8 +105,8 @@ class Bars:
 
         bar = self.bars.get(stage)
         if bar is None:
-            bar = self.bars[stage] = tqdm(total=total, desc=stage, unit="fit" if stage != "bootstrap" else "resample",
-                                          file=sys.stderr, leave=False)
+            unit = {"bootstrap": "resample", "runs": "run", "continuum": "solve"}.get(stage, "fit")
+            bar = self.bars[stage] = tqdm(total=total, desc=stage, unit=unit, file=sys.stderr, leave=False)
         bar.update(done - bar.n)
         if done >= total:
             bar.close()

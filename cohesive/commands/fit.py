@@ -16,20 +16,7 @@ from rheology.laws import LAWS
 from rheology.provenance import atomic_write_json
 from rheology.table import load_table
 
-from ._common import Bars, add_model_arguments, error_model, selected_rows
-
-
-def _assignments(items, option):
-    out = {}
-    for item in items or ():
-        name, sep, value = item.partition("=")
-        if not sep:
-            raise ValueError(f"{option} {item!r}: expected NAME=VALUE")
-        try:
-            out[name] = float(value)
-        except ValueError:
-            raise ValueError(f"{option} {item!r}: {value!r} is not a number") from None
-    return out
+from ._common import Bars, add_model_arguments, error_model, parse_assignments, selected_rows
 
 
 def register(subparsers):
@@ -48,7 +35,7 @@ def run(args) -> int:
     from cohesive.limits import check_law_values
     from cohesive.preflight import output_file
 
-    fixed, initial = _assignments(args.fix, "--fix"), _assignments(args.initial, "--initial")
+    fixed, initial = parse_assignments(args.fix, "--fix"), parse_assignments(args.initial, "--initial")
     law = LAWS[args.law]
     check_law_values(law, {k: v for k, v in fixed.items() if k in law.bounds}, option="--fix")
     check_law_values(law, {k: v for k, v in initial.items() if k in law.bounds}, option="--initial")

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from cohesive.cli import UsageError
+from cohesive.commands._common import parse_assignments
 from cohesive.limits import check_law_values, check_mesh, check_numbers
 from cohesive.preflight import check_output_folder
 from cohesive.preflight import output_folder as _output_folder
@@ -27,16 +28,6 @@ from continuum.steady import DEFAULT_LENGTH, MAX_ELEMENTS, STARTS, element_count
 from rheology.laws import LAWS
 from rheology.provenance import atomic_write_json, atomic_write_text, provenance
 
-
-
-def _assignment(item):
-    name, sep, value = item.partition("=")
-    if not sep or not name:
-        raise UsageError(f"--set {item!r}: expected NAME=VALUE")
-    try:
-        return name, float(value)
-    except ValueError:
-        raise UsageError(f"--set {item!r}: {value!r} is not a number") from None
 
 
 def add_law_arguments(parser):
@@ -75,7 +66,7 @@ def law_and_values(args):
         check_law_values(LAWS[law_name], {k: v for k, v in values.items()}, option=f"--params {args.params}:")
     if law_name is None:
         raise UsageError("give --law NAME or --params FIT.json")
-    given = dict(_assignment(item) for item in args.set or ())
+    given = parse_assignments(args.set, "--set")
     law = LAWS[law_name]
     check_law_values(law, given)
     values.update(given)

@@ -20,6 +20,7 @@ from pathlib import Path
 
 from cohesive.cli import UsageError
 from cohesive.preflight import require_clean_tree
+from dem.params import DEFAULT_MU_P, DEFAULT_N, DEFAULT_POLYDISPERSITY, DEFAULT_RESTITUTION
 
 FRESH_ONLY = ("I", "C", "K", "N", "e", "mu_p", "seed", "polydispersity", "sample_strain", "bins")
 
@@ -30,7 +31,7 @@ def register(subparsers):
     p.add_argument("--I", type=float, help="imposed inertial number, > 0")
     p.add_argument("--C", type=float, help="cohesion number, >= 0")
     p.add_argument("--K", type=float, help="softness, in (0, 0.1]")
-    p.add_argument("--N", type=int, help="number of grains (default 10000)")
+    p.add_argument("--N", type=int, help=f"number of grains (default {DEFAULT_N})")
     p.add_argument("--strain", "--max-strain", dest="strain", type=float,
                    help="total shear strain, the largest with --target-error (default 10; with --resume: a new target)")
     p.add_argument("--target-error", dest="target_error", type=float,
@@ -38,10 +39,10 @@ def register(subparsers):
                         "this (e.g. 0.01), banding class resolved (default 0: run to --strain)")
     p.add_argument("--min-window", dest="min_window", type=float,
                    help="strain the steady window must span (default 5)")
-    p.add_argument("--e", type=float, help="restitution coefficient, in (0, 1] (default 0.5)")
-    p.add_argument("--mu-p", dest="mu_p", type=float, help="grain friction coefficient (default 0.5)")
+    p.add_argument("--e", type=float, help=f"restitution coefficient, in (0, 1] (default {DEFAULT_RESTITUTION:g})")
+    p.add_argument("--mu-p", dest="mu_p", type=float, help=f"grain friction coefficient (default {DEFAULT_MU_P:g})")
     p.add_argument("--seed", type=int, help="seed of the initial placement (default 0)")
-    p.add_argument("--polydispersity", type=float, help="diameters uniform in [1-p, 1+p] d (default 0.2)")
+    p.add_argument("--polydispersity", type=float, help=f"diameters uniform in [1-p, 1+p] d (default {DEFAULT_POLYDISPERSITY:g})")
     p.add_argument("--sample-strain", dest="sample_strain", type=float,
                    help="shear strain between samples (default 0.01)")
     p.add_argument("--bins", type=int, help="bins of the velocity profile (default: about 2 d thick)")

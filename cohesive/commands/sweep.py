@@ -15,6 +15,8 @@ from pathlib import Path
 from cohesive.campaign import load_campaign, with_settings
 from cohesive.preflight import check_output_folder, check_scheduler, output_folder, require_clean_tree
 
+from ._common import Bars
+
 
 def register(subparsers):
     p = subparsers.add_parser("sweep", help="run a DEM campaign on Dask", description=__doc__)
@@ -68,7 +70,8 @@ def run(args) -> int:
         previous = signal.signal(signal.SIGTERM, _raise_interrupt)
     try:
         with output_folder(args.out, keep_partial=True) as out:
-            report = sweep(campaign, out, scheduler=args.scheduler, n_workers=args.workers)
+            report = sweep(campaign, out, scheduler=args.scheduler, n_workers=args.workers,
+                           progress=Bars().stage("runs"))
     except SweepInterrupted as exc:
         r = exc.report
         print(f"cohesive sweep: interrupted; {len(r.finished)} run(s) finished in this sweep"
