@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from rheology.provenance import atomic_write_csv, atomic_write_figure, atomic_write_text
+from rheology.provenance import atomic_write_csv, atomic_write_text, save_figure
 
 KEYS = ("I_imposed", "C_imposed", "K_imposed")
 CLASS_MARKERS = {"homogeneous": "o", "banded": "s", "intermittent": "^", "unresolved": "x"}
@@ -196,10 +196,9 @@ def _markdown(frame: pd.DataFrame, floatfmt=".4g") -> str:
     return "\n".join(lines)
 
 
-def dataset_report(table: pd.DataFrame, out, *, other=None, source="table", other_source="other") -> DatasetReport:
-    """Write the figures, tables and report.md of a dataset (module docstring) into folder `out`."""
-    import matplotlib.pyplot as plt
-
+def dataset_report(table: pd.DataFrame, out, *, other=None, source="table", other_source="other",
+                   formats=("png",)) -> DatasetReport:
+    """Write the figures (in `formats`), tables and report.md of a dataset (module docstring) into `out`."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     enh = enhancement(table)
@@ -210,8 +209,7 @@ def dataset_report(table: pd.DataFrame, out, *, other=None, source="table", othe
         figures["collapse.png"] = plot_collapse(enh)
     figures["banding_map.png"] = plot_banding_map(table)
     for name, fig in figures.items():
-        atomic_write_figure(out / name, fig, tight=True)
-        plt.close(fig)
+        save_figure(fig, out / name, formats)
     atomic_write_csv(out / "enhancement.csv", enh)
     if len(replicas):
         atomic_write_csv(out / "replicas.csv", replicas)

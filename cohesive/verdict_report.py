@@ -89,6 +89,8 @@ def figure1_section(r) -> str:
                      f"b = {rec.same_base['b']:.3g}, I_1 = {rec.same_base['I_1']:.3g}.) The regimes of the claims are "
                      f"split at the full fit's I_1, that of each resample in the bootstrap.\n")
     parts.append("![figure 1](enhancement.png)\n")
+    parts.append("*(a) g = mu/mu_d(I) against C, one colour per inertial number, with the weighted lines "
+                 "g = 1 + a C; (b) their slopes a(I) with errors and the fit a = b K^(1/2)/(I + I_1).*\n")
     return "\n".join(parts)
 
 

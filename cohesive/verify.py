@@ -10,36 +10,39 @@ Delta v), and report.md, which puts them together.
 """
 from __future__ import annotations
 
+import logging
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING, Sequence
 
-import matplotlib
+import numpy as np
+import pandas as pd
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
+from rheology.bootstrap import BootstrapRuns
+from rheology.compare import compare
+from rheology.enhancement import Reconciliation, SlopeFit, reconcile
+from rheology.error_model import DEFAULT_ERROR_MODEL, ErrorModel
+from rheology.homogeneity import HOMOGENEOUS_DELTA_V
+from rheology.laws import LAWS
+from rheology.plots import plot_enhancement, plot_flow_curves, plot_residuals
+from rheology.provenance import atomic_write_csv, atomic_write_json, atomic_write_text, provenance, save_figure
+from rheology.selection import UNSTEADY, select_rows
+from rheology.table import validate_table
 
-from rheology.bootstrap import BootstrapRuns  # noqa: E402
-from rheology.compare import compare  # noqa: E402
-from rheology.enhancement import Reconciliation, SlopeFit, reconcile  # noqa: E402
-from rheology.error_model import DEFAULT_ERROR_MODEL, ErrorModel  # noqa: E402
-from rheology.homogeneity import HOMOGENEOUS_DELTA_V  # noqa: E402
-from rheology.laws import LAWS  # noqa: E402
-from rheology.plots import plot_enhancement, plot_flow_curves, plot_residuals  # noqa: E402
-from rheology.provenance import (atomic_write_csv, atomic_write_figure, atomic_write_json,  # noqa: E402
-                                 atomic_write_text, provenance)
-from rheology.selection import UNSTEADY, select_rows  # noqa: E402
-from rheology.table import validate_table  # noqa: E402
+from .analysis import Analysis
+from .banding import (LengthCalibration, agreement, banded_comparison, calibrate_length, confusion_table,
+                      predict_banding, summary_numbers)
+from .claims import Claim, Verdict
+from .decide import decide_claims
+from .robustness import FLOORS, Robustness
+from .verdict_report import claims_section, figure1_section, markdown, ranking_section, warnings_section
 
-from .analysis import Analysis  # noqa: E402
-from .banding import (LengthCalibration, agreement, banded_comparison, calibrate_length,  # noqa: E402
-                      confusion_table, predict_banding, summary_numbers)
-from .claims import Claim, Verdict  # noqa: E402
-from .decide import decide_claims  # noqa: E402
-from .robustness import FLOORS, Robustness  # noqa: E402
-from .verdict_report import claims_section, figure1_section, markdown, ranking_section, warnings_section  # noqa: E402
+if TYPE_CHECKING:  # pragma: no cover
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+logger = logging.getLogger(__name__)
 
 DEFAULT_BOOTSTRAP = 200
 
@@ -67,28 +70,67 @@ class VerifyReport:
     error_model: ErrorModel = DEFAULT_ERROR_MODEL
     seconds: dict = field(default_factory=dict)  # wall time of each stage
     length: LengthCalibration | None = None  # the continuum's regularisation length and its source
+    banding_note: str = ""  # why the banding comparison was not done, when it was not
 
 
-def plot_banding(predictions: pd.DataFrame, path) -> Path:
-    """Continuum Delta v against the DEM's (its typical block value over time where measured, else the window
-    value), one point per DEM run, marked by the DEM's class, with the 0.15 threshold on both axes."""
+MARKERS = {"homogeneous": "o", "banded": "s", "intermittent": "^", "unresolved": "x"}
+
+
+def plot_banding(predictions: pd.DataFrame, *, ax: "Axes | None" = None) -> "Figure":
+    """Continuum Delta v against the DEM's, one point per DEM run, marked by the DEM's class over time.
+
+    The DEM side is its typical short-block Delta v (noise-corrected) where measured, else the window
+    value.  The threshold Delta v = 0.15 on both axes splits the plane into four quadrants, each labelled
+    with its count of runs: agreement lies bottom-left (both homogeneous) and top-right (both banded).
+
+    Parameters
+    ----------
+    predictions : pandas.DataFrame
+        What :func:`cohesive.banding.predict_banding` returns.
+    ax : matplotlib Axes, optional
+        The axes to draw into; default a new figure.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
+    import matplotlib.pyplot as plt
+
     p = predictions.dropna(subset=["delta_v_continuum"])
-    dem = p["block_delta_v_dem"].where(p["block_delta_v_dem"].notna(), p["delta_v_dem"]) if len(p) else p["delta_v_dem"]
-    fig, ax = plt.subplots(figsize=(5.5, 4.5))
-    markers = {"homogeneous": "o", "banded": "s", "intermittent": "^", "unresolved": "x"}
-    for label, marker in markers.items():
+    dem = (p["block_delta_v_dem"].where(p["block_delta_v_dem"].notna(), p["delta_v_dem"]) if len(p)
+           else p["delta_v_dem"]).to_numpy(float)
+    cont = p["delta_v_continuum"].to_numpy(float)
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(4.6, 4.2), layout="constrained")
+    fig = ax.figure
+    for colour, (label, marker) in enumerate(MARKERS.items()):
         mask = (p["class_dem"] == label).to_numpy()
         if mask.any():
-            ax.scatter(dem[mask], p["delta_v_continuum"][mask], marker=marker, s=28, label=f"DEM {label} ({mask.sum()})")
-    top = max(1.0, float(np.nanmax(np.r_[dem.to_numpy(float), p["delta_v_continuum"].to_numpy(float)])) if len(p) else 1.0)
-    ax.plot([0, top], [0, top], "k:", lw=0.8)
-    ax.axvline(HOMOGENEOUS_DELTA_V, color="r", lw=0.8)
-    ax.axhline(HOMOGENEOUS_DELTA_V, color="r", lw=0.8)
+            ax.scatter(dem[mask], cont[mask], marker=marker, s=24, color=f"C{colour}", label=f"DEM {label} ({mask.sum()})",
+                       zorder=3)
+    values = np.r_[dem, cont]
+    top = max(1.0, float(np.nanmax(values)) * 1.05) if values.size else 1.0
+    ax.plot([0, top], [0, top], ":", color="0.4", lw=0.8, zorder=1, label="equal")
+    t = HOMOGENEOUS_DELTA_V
+    ax.axvline(t, color="0.3", lw=0.8, ls="--", zorder=1)
+    ax.axhline(t, color="0.3", lw=0.8, ls="--", zorder=1)
+    # the counts sit in margins that hold no data (Delta v >= 0, and below the top of the data)
+    ax.set_xlim(-0.03 * top, 1.02 * top)
+    ax.set_ylim(-0.13 * top, 1.13 * top)
+    quadrants = {(False, False): ("both homogeneous", 0.5 * t, -0.075 * top, "center"),
+                 (True, False): ("DEM banded only", 0.5 * (t + top), -0.075 * top, "center"),
+                 (False, True): ("continuum banded only", 0.0, 1.075 * top, "left"),
+                 (True, True): ("both banded", 0.5 * (t + top), 1.075 * top, "center")}
+    for (dem_banded, cont_banded), (text, x, y, ha) in quadrants.items():
+        n = int(np.sum(((dem > t) == dem_banded) & ((cont > t) == cont_banded)))
+        ax.text(x, y, f"{text}: {n}", ha=ha, va="center", fontsize=7,
+                bbox={"boxstyle": "round,pad=0.2", "fc": "white", "ec": "0.7", "lw": 0.5}, zorder=4)
     ax.set_xlabel(r"DEM $\Delta v$ (typical short block, noise-corrected)")
-    ax.set_ylabel(r"continuum $\Delta v$")
-    ax.set_title("Shear banding: continuum against DEM")
-    ax.legend(fontsize=8, loc="upper left")
-    return atomic_write_figure(path, fig, tight=True)
+    ax.set_ylabel(r"continuum $\Delta v$ (steady, cell period $L = H$)")
+    ax.set_title(rf"Shear banding: continuum against DEM ($\Delta v$ = {t:g} dashed)", fontsize=9)
+    ax.legend(fontsize=7, loc="center right")
+    return fig
 
 
 def split_rows(table: pd.DataFrame, *, homogeneous_only=True):
@@ -116,7 +158,7 @@ def _stage(progress, stage):
 
 def verify(table: pd.DataFrame, out, *, source="table", laws=None, folds=None, seed=0, length=None,
            homogeneous_only=True, steady_only=True, progress=True, bootstrap=DEFAULT_BOOTSTRAP, error_model=None,
-           floors=FLOORS) -> VerifyReport:
+           floors=FLOORS, formats: Sequence[str] = ("png",)) -> VerifyReport:
     """Run the whole verification on `table` and write its outputs and report.md into `out`.
 
     The laws (default: every law the table has inputs for; Macaulay's law is always fitted, for I_1) are
@@ -126,7 +168,7 @@ def verify(table: pd.DataFrame, out, *, source="table", laws=None, folds=None, s
     `bootstrap` resamples of the runs (seeded by `seed`) for intervals, win shares and the claims, and
     again under the robustness variants (fixed relative `floors`, and leave-one-series-out).  The banding
     comparison takes every steady row.  `progress`: a callable(stage, done, total), or a bool for the
-    banding stage's own bar."""
+    banding stage's own bar.  `formats`: the figure formats written (png, pdf, svg)."""
     clock = {"start": time.perf_counter()}
     table = validate_table(table, source=source)
     model = DEFAULT_ERROR_MODEL if error_model is None else error_model
@@ -170,20 +212,26 @@ def verify(table: pd.DataFrame, out, *, source="table", laws=None, folds=None, s
                                           "error_model": model.label(), "bootstrap": runs.describe(),
                                           "fits": {k: v.to_dict() for k, v in fits.items()}})
     atomic_write_text(out / "fit_reports.txt", "\n\n".join(fit.report() for fit in fits.values()) + "\n")
-    plot_flow_curves(fitted, fits, out / "flow_curves.png")
-    plot_residuals(fitted, fits, out / "residuals.png")
+    save_figure(plot_flow_curves(fitted, fits, left_out=dropped.drop(columns="reason")), out / "flow_curves.png",
+                formats)
+    save_figure(plot_residuals(fitted, fits), out / "residuals.png", formats)
     slope_error = data.errors.get("figure 1", "")
     if slope_fit is not None:
-        plot_enhancement(fitted, slope_fit, out / "enhancement.png")
+        save_figure(plot_enhancement(fitted, slope_fit), out / "enhancement.png", formats)
     banding = confusion = share = calibration = None
-    if "delta_v" in fitted.columns:
+    banding_note = ""
+    if "delta_v" in fitted.columns and not ("H" in steady_rows and np.isfinite(steady_rows["H"].to_numpy(float)).all()):
+        banding_note = ("The table has no cell height `H` for every row (the continuum's period), so the banding "
+                        "comparison is not done; re-analyse the campaign (`cohesive reanalyse`) to add it.")
+        logger.warning("verify: %s", banding_note.replace("`", ""))
+    elif "delta_v" in fitted.columns:
         law_for_banding = fits[best or comparison["law"].iloc[0]]
         calibration = (calibrate_length(steady_rows, law_for_banding) if length is None else
                        LengthCalibration(float(length), f"set: l = {length:g} d", pd.DataFrame()))
         banding = predict_banding(steady_rows, law_for_banding, l=calibration.l,
                                   progress=_stage(progress, "continuum"))
         atomic_write_csv(out / "banding.csv", banding)
-        plot_banding(banding, out / "banding.png")
+        save_figure(plot_banding(banding), out / "banding.png", formats)
         confusion = confusion_table(banding)
         decided = int(confusion.loc[["DEM homogeneous", "DEM banded"]].to_numpy().sum())
         share = agreement(banding) if decided else None
@@ -192,7 +240,7 @@ def verify(table: pd.DataFrame, out, *, source="table", laws=None, folds=None, s
                "figures and banding": clock["end"] - clock["verdicts"], "total": clock["end"] - clock["start"]}
     report = VerifyReport(comparison, fits, slope_fit, slope_error, verdicts, banding, confusion, share, out,
                           left_out, banded, data, runs, robust, reconciliation, shares, best, head, model, seconds,
-                          calibration)
+                          calibration, banding_note)
     atomic_write_text(out / "report.md", render_report(report, source=source))
     return report
 
@@ -205,8 +253,8 @@ def render_banding(r: VerifyReport, best: str) -> str:
     """The banding section of the report: the continuum (best law) against the DEM's classes over time."""
     parts = ["## Banding: continuum prediction against the DEM\n"]
     if r.banding is None:
-        parts.append("The table has no `delta_v` column (the DEM's homogeneity metric), so there is nothing to "
-                     "compare the continuum predictions with.\n")
+        parts.append((r.banding_note or "The table has no `delta_v` column (the DEM's homogeneity metric), so "
+                      "there is nothing to compare the continuum predictions with.") + "\n")
         return "\n".join(parts)
     n = summary_numbers(r.banding)
     parts.append(f"{'Best law' if r.best else 'Lowest-AICc law (the ranking is undecided)'} ({best}) in the "
@@ -230,6 +278,9 @@ def render_banding(r: VerifyReport, best: str) -> str:
     if n["failed"]:
         parts.append(f"\n{n['failed']} continuum solve(s) did not converge (see banding.csv).")
     parts.append("\n![banding](banding.png)\n")
+    parts.append("*Continuum Delta v (steady state of the best law in a cell of the DEM's height) against the DEM's "
+                 "typical short-block Delta v, one point per steady run, marked by the DEM's class over time; the "
+                 "dashed lines are the threshold 0.15 and each quadrant gives its count.*\n")
     return "\n".join(parts)
 
 
@@ -247,7 +298,13 @@ def render_report(r: VerifyReport, *, source) -> str:
                 if len(r.left_out) else "") + ".\n",
              ranking_section(r),
              f"Regimes split at I_1 = {r.comparison.attrs['I_1']:.4g} (Macaulay fit).\n",
-             "![flow curves](flow_curves.png)\n\n![residuals](residuals.png)\n",
+             "![flow curves](flow_curves.png)\n",
+             "*Each law fitted to the steady homogeneous rows (filled symbols, one colour per C), drawn at every C "
+             "over the whole range of I; the banded and unsteady rows left out of the fits are the open faint "
+             "symbols.*\n",
+             "![residuals](residuals.png)\n",
+             "*Weighted residuals (mu_law - mu)/sigma with the fit's own sigma (the DEM error bar and the fitted "
+             "floor), coloured by C; the grey band is |z| < 2.*\n",
              warnings_section(r), figure1_section(r), claims_section(r)]
     parts.append(render_banding(r, best))
     return "\n".join(parts) + "\n"

@@ -14,6 +14,8 @@ from typing import Callable, Mapping
 import numpy as np
 import pandas as pd
 
+from .numbers import reduced_viscosity
+
 #: The fewest distinct inertial numbers among the rows with C = 0 for a law's guess to use them.
 MIN_GUESS_POINTS = 3
 
@@ -140,5 +142,6 @@ class Law:
         return self.derivative(I, C, K, **self.resolve(values))
 
     def viscosity(self, I, C, K, **values):
-        """Reduced effective viscosity eta/(d sqrt(rho P)) = mu/I, since eta = tau/gdot."""
-        return self.mu(I, C, K, **values) / np.asarray(I, dtype=float)
+        """Reduced effective viscosity eta/(d sqrt(rho P)) = mu/I, since eta = tau/gdot
+        (:func:`rheology.numbers.reduced_viscosity`)."""
+        return reduced_viscosity(self.mu(I, C, K, **values), I)

@@ -12,6 +12,10 @@ cohesion number C           f0 / (P d^2)                (t_i / t_c)^2
 softness K                  P d / k                     (t_k / t_i)^2
 cohesion-energy number W    C K^(1/2) / I               t_k t_gdot / t_c^2
 ==========================  ==========================  ===========================
+
+The effective viscosity of a steady flow is eta = tau/gdot = mu P/gdot (:func:`viscosity`); made
+dimensionless with d (rho P)^(1/2) it is mu/I (:func:`reduced_viscosity`), the form the laws give
+(:meth:`rheology.law_registry.Law.viscosity`) and the DEM rows carry (``eta``, ``eta_reduced``).
 """
 from __future__ import annotations
 
@@ -47,6 +51,57 @@ def cohesion_energy_number(I, C, K):
     W does not depend on P: W = f0/(gdot d^(5/2) sqrt(rho k)).
     """
     return np.asarray(C) * np.sqrt(K) / np.asarray(I)
+
+
+def viscosity(mu, P, shear_rate):
+    """eta = tau/gdot = mu P/gdot: the effective (shear) viscosity of a steady flow.
+
+    Parameters
+    ----------
+    mu : float or array_like
+        Friction coefficient tau/P.
+    P : float or array_like
+        Pressure (P0 = 1 in reduced units).
+    shear_rate : float or array_like
+        Shear rate gdot (> 0).
+
+    Returns
+    -------
+    numpy.ndarray or float
+        eta, in units of P t_i (rho^(1/2) P^(1/2) d in reduced units).
+
+    Examples
+    --------
+    >>> float(viscosity(0.5, 1.0, 0.1))
+    5.0
+    """
+    check_positive("shear_rate", shear_rate)
+    return np.asarray(mu) * np.asarray(P) / np.asarray(shear_rate)
+
+
+def reduced_viscosity(mu, I):
+    """eta/(d (rho P)^(1/2)) = mu/I: the viscosity made dimensionless with the pressure, since
+    eta = mu P/gdot and I = gdot d (rho/P)^(1/2).
+
+    Parameters
+    ----------
+    mu : float or array_like
+        Friction coefficient tau/P.
+    I : float or array_like
+        Inertial number (> 0).
+
+    Returns
+    -------
+    numpy.ndarray or float
+        The reduced viscosity mu/I.
+
+    Examples
+    --------
+    >>> float(reduced_viscosity(0.5, 0.1))
+    5.0
+    """
+    check_positive("I", I)
+    return np.asarray(mu, dtype=float) / np.asarray(I, dtype=float)
 
 
 def inertial_time(P=1.0, d=1.0, rho=1.0):

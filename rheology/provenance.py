@@ -136,18 +136,47 @@ def _json_safe(value, where):
     raise ValueError(f"{where} of type {type(value).__name__} cannot be written to JSON")
 
 
-def atomic_write_figure(path, fig, *, dpi=120, tight=False) -> Path:
-    """Render a matplotlib figure in the format of `path`'s suffix, write it atomically, close the figure."""
+FIGURE_DPI = 200  # PNG resolution: sharp at a journal's column width
+
+
+def atomic_write_figure(path, fig, *, dpi: int = FIGURE_DPI, tight: bool = True, close: bool = True) -> Path:
+    """Render a matplotlib figure in the format of `path`'s suffix (png, pdf, svg, ...) and write it
+    atomically; close the figure unless `close` is False (to save it again in another format)."""
     import matplotlib.pyplot as plt
 
     path = Path(path)
     buffer = io.BytesIO()
     try:
         fig.savefig(buffer, format=path.suffix.lstrip(".") or "png", dpi=dpi,
-                    bbox_inches="tight" if tight else None)
+                    bbox_inches="tight" if tight else None, metadata=_figure_metadata(path.suffix))
+    finally:
+        if close:
+            plt.close(fig)
+    return atomic_write_bytes(path, buffer.getvalue())
+
+
+def save_figure(fig, path, formats=("png",)) -> list[Path]:
+    """Write `fig` as `path` in each of `formats` (the suffix replaced: png, pdf, svg), atomically, and close
+    it; returns the paths written.  The library's plot functions return figures; callers save with this."""
+    import matplotlib.pyplot as plt
+
+    path = Path(path)
+    written = []
+    try:
+        for fmt in dict.fromkeys(formats or ("png",)):
+            written.append(atomic_write_figure(path.with_suffix(f".{fmt}"), fig, close=False))
     finally:
         plt.close(fig)
-    return atomic_write_bytes(path, buffer.getvalue())
+    return written
+
+
+def _figure_metadata(suffix: str) -> dict | None:
+    """Reproducible files: no creation date in PDF and SVG (matplotlib writes one by default)."""
+    if suffix == ".pdf":
+        return {"CreationDate": None, "Creator": f"cohesive-rheology {__version__}"}
+    if suffix == ".svg":
+        return {"Date": None, "Creator": f"cohesive-rheology {__version__}"}
+    return None
 
 
 def json_text(obj) -> str:

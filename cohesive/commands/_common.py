@@ -34,25 +34,6 @@ def add_format_argument(parser):
                         help="figure formats to write: png (default), pdf, svg; several may be given")
 
 
-def save_figure(fig, path, formats=("png",)) -> list:
-    """Write `fig` as `path` with each suffix of `formats` (PNG at 200 dpi), atomically; close it; return
-    the paths written."""
-    import matplotlib.pyplot as plt
-
-    from rheology.provenance import atomic_write_figure
-
-    from pathlib import Path
-
-    path = Path(path)
-    written = []
-    try:
-        for fmt in dict.fromkeys(formats or ("png",)):
-            written.append(atomic_write_figure(path.with_suffix(f".{fmt}"), fig, close=False))
-    finally:
-        plt.close(fig)
-    return written
-
-
 def add_model_arguments(parser, *, bootstrap: int):
     """--all-rows, --error-model, --floor, --bootstrap B and --seed."""
     parser.add_argument("--all-rows", action="store_true",

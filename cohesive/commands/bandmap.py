@@ -16,7 +16,9 @@ from cohesive.limits import check_numbers
 from cohesive.preflight import check_output_folder
 from continuum import banding_map
 from continuum.plots import plot_banding_map
-from rheology.provenance import atomic_write_json, provenance
+from rheology.provenance import atomic_write_json, provenance, save_figure
+
+from ._common import add_format_argument
 
 
 def register(subparsers):
@@ -33,6 +35,7 @@ def register(subparsers):
     p.add_argument("--L", type=float, default=100.0, help="cell period L = H in grain diameters (default 100)")
     p.add_argument("--l", type=float, default=0.5, help="regularisation length l = A d (default 0.5)")
     p.add_argument("--out", metavar="DIR", help="write banding_map.json and banding_map.png to DIR")
+    add_format_argument(p)
     p.set_defaults(func=run)
 
 
@@ -74,5 +77,5 @@ def _map(args, law, values, out, I_range, C_range) -> int:
             "threshold": bmap.threshold, "I": bmap.I.tolist(), "C": bmap.C.tolist(),
             "drive": bmap.drive.tolist(), "unstable": unstable.tolist(),
             "provenance": provenance(wall_time_s=time.perf_counter() - started)})
-        plot_banding_map(bmap, out / "banding_map.png")
+        save_figure(plot_banding_map(bmap), out / "banding_map.png", args.format)
     return 0

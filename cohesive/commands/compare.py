@@ -11,7 +11,7 @@ from pathlib import Path
 
 from rheology.laws import LAWS
 
-from ._common import Bars, add_model_arguments, error_model, selected_rows
+from ._common import Bars, add_format_argument, add_model_arguments, error_model, selected_rows
 
 
 def register(subparsers):
@@ -22,6 +22,7 @@ def register(subparsers):
                    help="folds of whole (C, K) series in the cross-validation (default: one series per fold)")
     p.add_argument("--out", metavar="DIR", help="write comparison.csv, fits.json and figures into DIR")
     add_model_arguments(p, bootstrap=0)
+    add_format_argument(p)
     p.set_defaults(func=run)
 
 
@@ -30,12 +31,15 @@ def run(args) -> int:
 
     from rheology.bootstrap import aicc_of, bootstrap_laws, win_shares
     from rheology.compare import compare
+    from rheology.selection import select_rows
     from cohesive.preflight import check_output_folder, output_folder
     from rheology.table import load_table
 
     if args.out:
         check_output_folder(args.out)
-    table = selected_rows(load_table(args.table), args)
+    full = load_table(args.table)
+    table = selected_rows(full, args)
+    args.left_out = None if args.all_rows else select_rows(full)[1].drop(columns="reason")
     model = error_model(args)
     fits = {}
     bars = Bars()
@@ -64,7 +68,7 @@ def run(args) -> int:
 def _write(args, out, table, frame, fits, model):
     from rheology.enhancement import fit_cohesion_slopes
     from rheology.plots import plot_enhancement, plot_flow_curves, plot_residuals
-    from rheology.provenance import atomic_write_csv, atomic_write_json, atomic_write_text, provenance
+    from rheology.provenance import atomic_write_csv, atomic_write_json, atomic_write_text, provenance, save_figure
 
     atomic_write_csv(out / "comparison.csv", frame)
     atomic_write_json(out / "fits.json", {"table": str(args.table), "provenance": provenance(seed=args.seed),
@@ -72,8 +76,9 @@ def _write(args, out, table, frame, fits, model):
                                           "fits": {k: v.to_dict() for k, v in fits.items()}})
     atomic_write_text(out / "fit_reports.txt", "\n\n".join(fit.report() for fit in fits.values()) + "\n")
     written = [out / "comparison.csv", out / "fits.json", out / "fit_reports.txt",
-               plot_flow_curves(table, fits, out / "flow_curves.png"),
-               plot_residuals(table, fits, out / "residuals.png")]
+               *save_figure(plot_flow_curves(table, fits, left_out=getattr(args, "left_out", None)),
+                            out / "flow_curves.png", args.format),
+               *save_figure(plot_residuals(table, fits), out / "residuals.png", args.format)]
     macaulay = fits.get("macaulay")
     floor = macaulay.floor if macaulay is not None and macaulay.error_model == "relative" else 0.0
     try:
@@ -81,7 +86,7 @@ def _write(args, out, table, frame, fits, model):
     except ValueError as exc:  # the table cannot support the figure-1 analysis: say why, keep the rest
         print(f"figure 1 (g against C) not drawn: {exc}")
     else:
-        written.append(plot_enhancement(table, slope_fit, out / "enhancement.png"))
+        written.extend(save_figure(plot_enhancement(table, slope_fit), out / "enhancement.png", args.format))
         print(f"figure 1: b = {slope_fit.b:.4g} +/- {slope_fit.b_err or float('nan'):.2g}, "
               f"I_1 = {slope_fit.I_1:.4g} +/- {slope_fit.I_1_err or float('nan'):.2g} (weighted, floor f = {floor:.3g})")
     print("wrote " + ", ".join(str(p) for p in written))

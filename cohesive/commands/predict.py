@@ -2,31 +2,30 @@
 
 The law is taken at fixed C and K (imposed pressure) and regularised with the dynamic fluidity model of
 the continuum package; the cell period is L = H, the DEM cell height (about 100 d by default).
-Prints the linear stability of homogeneous flow, the equal-area prediction and the solved steady state;
---out DIR writes prediction.json (inputs, provenance, outputs, profile), profile.csv and profile.png.
+Prints the linear stability of homogeneous flow, the equal-area prediction, the solved steady state and its
+viscosity (`continuum.prediction.Prediction.summary`); --out DIR writes prediction.json (inputs,
+provenance, outputs, profile), profile.csv and profile.png (--format adds pdf or svg).
 """
 from __future__ import annotations
 
 import json
 import math
-import time
 from pathlib import Path
 
 import numpy as np
 
 from cohesive.cli import UsageError
-from cohesive.commands._common import parse_assignments
+from cohesive.commands._common import add_format_argument, parse_assignments
 from cohesive.limits import check_law_values, check_mesh, check_numbers
 from cohesive.preflight import check_output_folder
 from cohesive.preflight import output_folder as _output_folder
-from continuum import (ConvergenceError, equal_area_stress, flow_curve_from_law, lever_rule_delta_v,
-                       solve_steady, solve_transient)
+from continuum import ConvergenceError
 from continuum.flow_curve import DEFAULT_I_FLOOR
 from continuum.plots import plot_profile, plot_transient
-from continuum.stability import instability_drive
-from continuum.steady import DEFAULT_LENGTH, MAX_ELEMENTS, STARTS, element_count
+from continuum.prediction import predict
+from continuum.steady import DEFAULT_LENGTH, MAX_ELEMENTS, STARTS
 from rheology.laws import LAWS
-from rheology.provenance import atomic_write_json, atomic_write_text, provenance
+from rheology.provenance import atomic_write_json, atomic_write_text, provenance, save_figure
 
 
 
@@ -96,6 +95,7 @@ def register(subparsers):
     p.add_argument("--out", metavar="DIR",
                    help="write prediction.json, profile.csv and profile.png (and transient.png) to DIR")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    add_format_argument(p)
     p.set_defaults(func=run)
 
 
@@ -114,85 +114,41 @@ def run(args) -> int:
 
 
 def _predict(args, law, values, out) -> int:
-    flow = flow_curve_from_law(law, args.C, args.K, values, I_floor=args.I_floor)
     try:
-        binodal, no_band = equal_area_stress(flow), "the flow curve is monotonic, no band can coexist"
-    except ValueError as exc:  # e.g. the search for the flowing branch left the law's domain
-        binodal, no_band = None, f"not available ({exc})"
-    n = args.elements if args.elements is not None else element_count(flow, args.L, args.l, binodal)
-    started = time.perf_counter()
-    try:
-        state = solve_steady(flow, args.I, args.L, args.l, n_elements=n, start=args.start, t0=args.t0)
-        run = None if args.transient is None else solve_transient(
-            flow, args.I, args.L, args.l, n_elements=n, t_end=args.transient, t0=args.t0, rho_b=args.rho_b)
+        prediction = predict(law, args.I, args.C, args.K, values=values, L=args.L, l=args.l,
+                             elements=args.elements, I_floor=args.I_floor, start=args.start, t0=args.t0,
+                             transient=args.transient, rho_b=args.rho_b)
     except ConvergenceError as exc:
-        raise UsageError(f"{exc} (law {flow.label}, I = {args.I:g}, L = {args.L:g}, l = {args.l:g})") from None
-    wall = time.perf_counter() - started
-    p = state.profile
-    lever = None
-    if binodal is not None and binodal.I_lo < args.I < binodal.I_hi:
-        lever = lever_rule_delta_v(args.I, binodal.I_lo, binodal.I_hi)
-    summary = {
-        "law": law.name, "params": law.resolve(values), "I": args.I, "C": args.C, "K": args.K,
-        "X": args.C * math.sqrt(args.K), "L": args.L, "l": args.l, "elements": n,
-        "mu_loc": float(flow.mu(args.I)), "instability_drive": float(instability_drive(flow, args.I)),
-        "critical_period": state.critical_period, "unstable": state.unstable,
-        "equal_area": None if binodal is None else {"mu": binodal.mu, "I_lo": binodal.I_lo, "I_hi": binodal.I_hi},
-        "lever_rule_delta_v": lever, "no_binodal": None if binodal is not None else no_band,
-        "mu": p.mu, "delta_v2": p.delta_v2, "delta_v": p.delta_v, "banded": p.banded,
-        "band_count": p.band_count, "band_width": p.band_width,
-        "start": state.start, "iterations": state.iterations, "pseudo_steps": state.pseudo_steps,
-        "final_residual": float(state.residuals[-1]) if state.residuals.size else None,
-    }
-    if run is not None:
-        summary["transient"] = {
-            "t_end": float(run.times[-1]), "strain": float(args.I * run.times[-1]), "reached_steady": run.reached_steady,
-            "mu": run.profile.mu, "delta_v": run.profile.delta_v, "band_count": run.profile.band_count,
-            "steps": run.steps, "iterations": run.iterations}
+        raise UsageError(f"{exc} (law {law.name}, I = {args.I:g}, L = {args.L:g}, l = {args.l:g})") from None
+    summary = prediction.to_dict()
     if out is not None:
-        record = dict(summary, profile={"y": p.y.tolist(), "v": p.v.tolist(), "I": p.I.tolist()},
-                      provenance=provenance(wall_time_s=wall))
-        if run is not None:
-            record["transient"] = dict(summary["transient"], times=run.times.tolist(),
-                                       delta_v_history=run.delta_v.tolist(), mu_history=run.mu.tolist(),
-                                       band_count_history=run.band_count.tolist())
-            plot_transient(run, args.I, out / "transient.png", title=f"{flow.label}, I = {args.I:g}, L = {args.L:g}")
-        atomic_write_json(out / "prediction.json", record)
-        rows = "\n".join(f"{y:.10g},{v:.10g},{i:.10g}" for y, v, i in zip(p.y, p.v, p.I))
-        atomic_write_text(out / "profile.csv", "y,v,I\n" + rows + "\n")
-        plot_profile(p, out / "profile.png", title=f"{flow.label}, I = {args.I:g}, L = {args.L:g}")
+        _write(prediction, summary, out, args.format)
     if args.json:
         print(json.dumps(summary, indent=2, default=_plain))
         return 0
-    _print_summary(summary, flow.label)
+    print(prediction.summary())
     return 0
+
+
+def _write(prediction, summary, out, formats):
+    """prediction.json (inputs, provenance, outputs, profile), profile.csv and the figures."""
+    p, run = prediction.profile, prediction.transient
+    title = (f"{prediction.law.name}: " + r"$C$" + f" = {prediction.C:g}, " + r"$K$" + f" = {prediction.K:g}, "
+             + r"$I$" + f" = {prediction.I:g}")
+    record = dict(summary, profile={"y": p.y.tolist(), "v": p.v.tolist(), "I": p.I.tolist()},
+                  provenance=provenance(wall_time_s=prediction.wall_time_s))
+    if run is not None:
+        record["transient"] = dict(summary["transient"], times=run.times.tolist(),
+                                   delta_v_history=run.delta_v.tolist(), mu_history=run.mu.tolist(),
+                                   band_count_history=run.band_count.tolist())
+        save_figure(plot_transient(run, prediction.I, title=title), out / "transient.png", formats)
+    atomic_write_json(out / "prediction.json", record)
+    rows = "\n".join(f"{y:.10g},{v:.10g},{i:.10g}" for y, v, i in zip(p.y, p.v, p.I))
+    atomic_write_text(out / "profile.csv", "y,v,I\n" + rows + "\n")
+    save_figure(plot_profile(p, title=title), out / "profile.png", formats)
 
 
 def _plain(value):
     if isinstance(value, (np.floating, np.integer)):
         return value.item()
     raise TypeError(f"{type(value).__name__} is not JSON serialisable")
-
-
-def _print_summary(s, label):
-    L_c = s["critical_period"]
-    print(f"{label}: X = C K^1/2 = {s['X']:.4g}, cell period L = H = {s['L']:g} d, l = {s['l']:g} d, "
-          f"{s['elements']} elements")
-    print(f"homogeneous flow at I = {s['I']:g}: mu_loc = {s['mu_loc']:.6g}, -I mu' = {s['instability_drive']:.4g}, "
-          f"L_c = {'inf' if math.isinf(L_c) else format(L_c, '.4g')} -> "
-          f"{'unstable' if s['unstable'] else 'linearly stable'}")
-    ea = s["equal_area"]
-    if ea is None:
-        print(f"equal-area rule: {s['no_binodal']}")
-    else:
-        lever = "" if s["lever_rule_delta_v"] is None else f", lever-rule Delta v = {s['lever_rule_delta_v']:.4g}"
-        print(f"equal-area rule: mu* = {ea['mu']:.6g}, plateaus I_lo = {ea['I_lo']:.4g}, I_hi = {ea['I_hi']:.4g}{lever}")
-    state = (f"BANDED: {s['band_count']} band(s) of width {s['band_width']:.3g} d" if s["banded"]
-             else "homogeneous")
-    print(f"steady state ({s['start']} start, {s['iterations']} Newton iterations): mu = {s['mu']:.6g}, "
-          f"Delta v = {s['delta_v']:.4g} -> {state}")
-    if "transient" in s:
-        tr = s["transient"]
-        print(f"transient from noise to t = {tr['t_end']:.4g} t_i (strain {tr['strain']:.3g}, "
-              f"{'steady' if tr['reached_steady'] else 'not yet steady'}): mu = {tr['mu']:.6g}, "
-              f"Delta v = {tr['delta_v']:.4g}, {tr['band_count']} band(s)")
