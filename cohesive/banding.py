@@ -11,7 +11,8 @@ the continuum band's width at half maximum grows in proportion to l, so l is cho
 band of each banded DEM run is as wide as the DEM's own band (the banded blocks' mean local shear rate at
 half maximum, dem.shear_bands.band_width), the median over the banded runs, then held fixed for every row.
 
-Beside the class, each row carries: the DEM's mu against the continuum's selected stress mu* (the
+Beside the class, each row carries: the reduced viscosity mu/I of both (eta_reduced_dem, eta_reduced_continuum:
+the continuum's from its selected stress at the imposed mean I); the DEM's mu against the continuum's selected stress mu* (the
 equal-area rule) for banded runs; the DEM's typical block Delta v (its time-resolved value) against the
 continuum's Delta v; whether the law is shear-weakening at the row (dmu/dI < 0); and, for a band the
 continuum predicts, whether the law's weakening branch there is constrained by any homogeneous row of the
@@ -31,6 +32,7 @@ from continuum.selection import spinodal
 from continuum.steady import DEFAULT_LENGTH, element_count
 from rheology.fit import FitResult, get_law
 from rheology.homogeneity import HOMOGENEOUS_DELTA_V
+from rheology.numbers import reduced_viscosity
 
 logger = logging.getLogger(__name__)
 
@@ -150,6 +152,8 @@ def predict_banding(table: pd.DataFrame, fit: FitResult, *, l=DEFAULT_LENGTH, pr
         if progress is not None and callable(progress):
             progress(n + 1, len(table))
     frame = pd.DataFrame(out_rows)
+    frame["eta_reduced_dem"] = reduced_viscosity(frame["mu_dem"].to_numpy(float), frame["I"].to_numpy(float))
+    frame["eta_reduced_continuum"] = reduced_viscosity(frame["mu_continuum"].to_numpy(float), frame["I"].to_numpy(float))
     frame["banded_dem"] = frame["class_dem"] == "banded"
     frame["banded_continuum"] = frame["delta_v_continuum"] > HOMOGENEOUS_DELTA_V
     return frame

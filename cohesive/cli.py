@@ -13,7 +13,7 @@ DESCRIPTION = ("cohesive-rheology: simulate plane shear of cohesive grains (DEM)
                "friction laws, and predict velocity profiles and shear banding (continuum).")
 
 # Sub-command modules, in the order `cohesive --help` lists them.
-COMMANDS = ("laws", "fit", "compare", "shear", "sweep", "reanalyse", "dataset", "predict", "bandmap", "verify")
+COMMANDS = ("laws", "fit", "compare", "export", "shear", "sweep", "reanalyse", "dataset", "predict", "bandmap", "verify")
 
 
 class UsageError(Exception):

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Mapping
+from typing import TYPE_CHECKING, Mapping
 
 from rheology.law_registry import Law
 from rheology.numbers import reduced_viscosity
@@ -28,6 +28,9 @@ from .selection import Binodal, equal_area_stress, lever_rule_delta_v
 from .stability import instability_drive
 from .steady import DEFAULT_LENGTH, SteadyState, element_count, solve_steady
 from .transient import TransientRun, solve_transient
+
+if TYPE_CHECKING:  # pragma: no cover
+    from rheology.fit import FitResult
 
 __all__ = ["Prediction", "predict"]
 
@@ -167,15 +170,16 @@ class Prediction:
         printer.text("Prediction(...)" if cycle else self.summary())
 
 
-def predict(law: Law, I: float, C: float, K: float, *, values: Mapping[str, float] | None = None, L: float = 100.0,
+def predict(law: "Law | FitResult", I: float, C: float, K: float, *, values: Mapping[str, float] | None = None, L: float = 100.0,
             l: float = DEFAULT_LENGTH, elements: int | None = None, I_floor: float = DEFAULT_I_FLOOR,
             start: str = "auto", t0: float = 1.0, transient: float | None = None, rho_b: float = 0.8) -> Prediction:
     """The steady plane-shear prediction of `law` at imposed I, C and K in a cell of period L.
 
     Parameters
     ----------
-    law : Law
-        A law of :data:`rheology.laws.LAWS` (or any :class:`~rheology.law_registry.Law`).
+    law : Law or FitResult
+        A law of :data:`rheology.laws.LAWS` (or any :class:`~rheology.law_registry.Law`), or a fit, whose
+        law and fitted parameters are taken (`values` then overrides them).
     I, C, K : float
         Imposed mean inertial number (> 0), cohesion number (>= 0) and softness (> 0).
     values : mapping, optional
@@ -212,6 +216,10 @@ def predict(law: Law, I: float, C: float, K: float, *, values: Mapping[str, floa
     """
     import time
 
+    from rheology.fit import FitResult
+
+    if isinstance(law, FitResult):
+        law, values = law._law(), {**law.params, **dict(values or {})}
     values = law.resolve(dict(values or {}))
     flow = flow_curve_from_law(law, C, K, values, I_floor=I_floor)
     try:

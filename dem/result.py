@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from rheology.numbers import cohesion_energy_number, dimensionless_numbers
+from rheology.numbers import cohesion_energy_number, dimensionless_numbers, reduced_viscosity, viscosity
 from rheology.provenance import csv_text, json_text, parquet_bytes, provenance
 
 from .profile import Homogeneity, window_profile
@@ -110,6 +110,16 @@ class ShearResult:
     @property
     def I_err(self):
         return self.numbers["I_err"]
+
+    @property
+    def eta(self) -> float:
+        """The effective viscosity eta = mu <P>/gdot (rheology.numbers.viscosity), in P0 t_i."""
+        return float(viscosity(self.averages["mu"].mean, self.averages["P"].mean, self.physical["shear_rate"]))
+
+    @property
+    def eta_reduced(self) -> float:
+        """eta/(d (rho <P>)^(1/2)) = mu/I with I at the measured pressure (rheology.numbers.reduced_viscosity)."""
+        return float(reduced_viscosity(self.averages["mu"].mean, self.I))
 
     @property
     def classification(self) -> str:
@@ -198,6 +208,7 @@ class ShearResult:
         row = {"I": n["I"], "I_err": n["I_err"], "C": n["C"], "K": n["K"],
                "I_imposed": i.I, "C_imposed": i.C, "K_imposed": i.K,
                "mu": a["mu"].mean, "mu_err": a["mu"].error, "mu_err_converged": a["mu"].converged,
+               "eta": self.eta, "eta_reduced": self.eta_reduced,
                "P": a["P"].mean, "P_err": a["P"].error, "H": a["H"].mean, "H_err": a["H"].error,
                "phi": a["phi"].mean, "phi_err": a["phi"].error, "Z": a["Z"].mean, "Z_err": a["Z"].error,
                "e": i.e, "alpha": self.physical["alpha"], "mu_p": i.mu_p, "W": self.W,
@@ -225,6 +236,7 @@ class ShearResult:
                  f"K = {self.numbers['K']:.3g}, W = {self.W:.3g}",
                  f"mu = {a['mu'].mean:.4f} +- {a['mu'].error:.4f}" + ("" if a["mu"].converged else " (error not converged)")
                  + f", phi = {a['phi'].mean:.4f}, Z = {a['Z'].mean:.3f}, <P> = {a['P'].mean:.4f} +- {a['P'].error:.2g}",
+                 f"viscosity eta = mu <P>/gdot = {self.eta:.4g} P0 t_i, eta/(d (rho <P>)^1/2) = mu/I = {self.eta_reduced:.4g}",
                  ("steady" if w.steady else "NOT steady") + f": {w.reason}",
                  f"flow: {self.classification} ({self.classification_reason})"
                  + f"; window Delta v = {self.homogeneity.delta_v:.3f}"]

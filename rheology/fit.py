@@ -85,6 +85,7 @@ class FitResult:
     sigma: np.ndarray = field(default=None, repr=False)  # sigma_i of each row
     minimizer: object = field(default=None, repr=False, compare=False)  # lmfit's MinimizerResult
     law_object: Law | None = field(default=None, repr=False, compare=False)  # when not in LAWS
+    data_range: dict = field(default_factory=dict)  # I, C, K -> (min, max) over the fitted rows
 
     @property
     def n_law_varys(self) -> int:
@@ -120,11 +121,48 @@ class FitResult:
         err = table["mu_err"].to_numpy(float) if "mu_err" in table.columns else None
         return self.model.variance(err, mu_model, self.floor)
 
-    def report(self, *, min_correl=0.1) -> str:
-        """A text report in the manner of lmfit's fit_report (see :func:`rheology.fit_report.fit_report`)."""
+    def report(self, *, min_correl: float = 0.1) -> str:
+        """A text report in the manner of lmfit's fit_report (see :func:`rheology.fit_report.fit_report`).
+
+        Parameters
+        ----------
+        min_correl : float
+            Correlations of smaller magnitude are not listed.
+
+        Returns
+        -------
+        str
+            Statistics, error floor, parameters with standard errors, bootstrap intervals, starts and
+            bounds, correlations and warnings.
+        """
         from .fit_report import fit_report
 
         return fit_report(self, min_correl=min_correl)
+
+    def __str__(self) -> str:
+        return self.report()
+
+    def _repr_pretty_(self, printer, cycle):  # IPython and Jupyter show the report
+        printer.text(f"FitResult({self.law!r})" if cycle else self.report())
+
+    def plot(self, table: pd.DataFrame, *, left_out: pd.DataFrame | None = None, K: float | None = None, ax=None):
+        """The data of `table` and this law's curve at each C (:func:`rheology.plots.plot_flow_curves`,
+        one panel); returns the matplotlib Figure."""
+        from .plots import plot_flow_curves
+
+        return plot_flow_curves(table, {self.law: self}, left_out=left_out, K=K, ax=ax)
+
+    def tabulate(self, C: float, K: float, I=None, **options) -> pd.DataFrame:
+        """mu(I), dmu/dI and mu/I of the fitted law at fixed C and K (:func:`rheology.export.tabulate`)."""
+        from .export import tabulate
+
+        return tabulate(self, C, K, I, **options)
+
+    def law_record(self) -> dict:
+        """The versioned JSON record of the fitted law for another solver (:func:`rheology.export.law_record`)."""
+        from .export import law_record
+
+        return law_record(self)
 
     def to_dict(self) -> dict:
         """A JSON-safe summary (no arrays, no NaN): what `cohesive fit --json` prints."""
@@ -146,6 +184,7 @@ class FitResult:
             "intervals": {k: [float(lo), float(hi)] for k, (lo, hi) in self.intervals.items()},
             "interval_level": float(self.interval_level), "bootstrap": dict(self.bootstrap),
             "warnings": list(self.warnings), "insensitive": list(self.insensitive),
+            "data_range": {k: [float(lo), float(hi)] for k, (lo, hi) in self.data_range.items()},
         }
 
     @classmethod
@@ -172,6 +211,7 @@ class FitResult:
             intervals={k: (float(v[0]), float(v[1])) for k, v in d.get("intervals", {}).items()},
             interval_level=num("interval_level", 0.95), bootstrap=dict(d.get("bootstrap", {})),
             warnings=list(d.get("warnings", [])), insensitive=tuple(d.get("insensitive", ())), sigma=np.array([]),
+            data_range={k: (float(v[0]), float(v[1])) for k, v in d.get("data_range", {}).items()},
         )
 
 
@@ -283,6 +323,7 @@ def fit_law(table: pd.DataFrame, name, *, fixed=None, initial=None, error_model:
         bounds={p: (float(params[p].min), float(params[p].max)) for p in params},
         correl=correl, sigma=np.sqrt(var), minimizer=out,
         law_object=None if law.name in LAWS and LAWS[law.name] is law else law,
+        data_range={c: (float(v.min()), float(v.max())) for c, v in (("I", I), ("C", C), ("K", K))},
     )
     result.insensitive = _insensitive(pieces, values, params, mu, law.parameters)
     result.warnings = fit_warnings(result)

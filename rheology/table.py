@@ -35,6 +35,8 @@ delta_v, delta_v2      the seed's Delta v (ESI eq. 1) of the window's mean profi
 delta_v_corrected      the same less its noise floor from the scatter between blocks
 banded_fraction        share of short blocks whose noise-corrected Delta v exceeds 0.15
 mu_err_converged       whether mu's block error converged (otherwise a lower bound)
+eta, eta_reduced       viscosity mu <P>/gdot (P0 t_i) and eta/(d (rho <P>)^(1/2)) = mu/I
+                       (rheology.numbers.viscosity, reduced_viscosity)
 P, Z, W, N, seed, ...  mean pressure, coordination number, C K^(1/2)/I, grains, placement seed
 =====================  ============================================================================
 """
