@@ -8,7 +8,7 @@ with W = C K^(1/2)/I in the energy regime, and the softness enters through C K^(
 
 Each :class:`Claim` is a rule fixed in advance that gives True or False (or None: not evaluable; or a
 probability of being true, see shear weakening) on an :class:`~cohesive.analysis.Analysis`.  The rule is applied to every bootstrap resample of the runs; its
-share p among the resamples where it could be evaluated decides (statistics.md section 3):
+share p among the resamples where it could be evaluated decides (docs/equations.rst, S3):
 holds if p >= 0.95, fails if p <= 0.05, undecided otherwise, and undecided when fewer than half of the
 resamples could evaluate it.  A p within 2 Monte Carlo standard errors sqrt(p (1 - p)/n) of its threshold
 is undecided too: another seed of the bootstrap could move it across (the knife edge of issue 9).  The thresholds of the rules:

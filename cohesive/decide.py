@@ -2,7 +2,7 @@
 variants, decide every claim and the ranking.  `cohesive verify` calls it; so can a notebook or a test.
 
 One set of resampled analyses serves the parameter intervals, the win shares, the figure-1 intervals and
-every claim (statistics.md section 3: reuse the resamples; count the failures).
+every claim (docs/equations.rst, S3: reuse the resamples; count the failures).
 """
 from __future__ import annotations
 

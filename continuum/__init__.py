@@ -1,7 +1,7 @@
 """Continuum predictions of cohesive plane shear: velocity profiles and shear banding from a fitted law.
 
 A 1D through-height model of the Lees-Edwards cell (period L = H, the DEM cell height) on scikit-fem,
-with the generalised dynamic fluidity regularisation of ../shared/reference/continuum.md:
+with the generalised dynamic fluidity regularisation of docs/equations.rst (C1-C5):
 `flow_curve` (a law at fixed C, K), `cell` (periodic mesh, v = I y + w), `forms` (weak forms),
 `steady` (model B), `transient` (model A), `selection` (equal-area rule, lever rule), `stability`
 (threshold and banding map), `profile` (Delta v, bands), `plots`.

@@ -3,13 +3,13 @@
 One period of the DEM cell is its height H: the continuum period is L = H (the DEM's default cell is
 about 100 d tall), with y in [-L/2, L/2) measured from the cell centre.  Lees-Edwards boundaries make every
 field periodic in y except the velocity, which jumps by gdot L across one period (seed ESI section 1,
-v_b = +-gdot H/2).  Following continuum.md section 1.6 the velocity is written
+v_b = +-gdot H/2).  Following docs/equations.rst, C5, the velocity is written
 
     v(y) = I_mean y + w(y),     w periodic,                          (reduced units: gdot = I_mean)
 
 so that v(L/2) - v(-L/2) = I_mean L holds exactly and the local shear rate is I(y) = I_mean + w'(y).
 The mesh is a periodic `MeshLine1DG.init_tensor(..., periodic=[0])`; `skfem.mpc` is *not* used, since it
-gives wrong periodic and jump solutions in scikit-fem 12 (continuum.md section 3).
+gives wrong periodic and jump solutions in scikit-fem 12 (as found when this module was written).
 """
 from __future__ import annotations
 

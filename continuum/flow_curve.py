@@ -6,7 +6,7 @@ local shear rate).  For Macaulay's law (seed eqs 4-5) with X = C K^(1/2),
 
     mu_loc(I) = mu_d(I) (1 + b X / (I + I_1)),
 
-and its *total* derivative at fixed P is the slope that decides stability (continuum.md section 2).
+and its *total* derivative at fixed P is the slope that decides stability (docs/equations.rst, C3).
 
 The laws of `rheology.laws` raise for I <= 0, but a jammed band has I -> 0.  All six laws have finite
 limits at I -> 0+, so the flow curve is evaluated at max(I, I_floor) and its slope is 0 below the floor,
@@ -82,7 +82,7 @@ def flow_curve_from_law(law, C, K, values: Mapping[str, float] | None = None,
 
 
 def example_flow_curve(mu_s=0.26, b=1.0, X=0.02, I_1=0.01, I_floor=DEFAULT_I_FLOOR) -> FlowCurve:
-    """The shear-weakening example of continuum.md section 1.4: mu_loc(I) = (mu_s + I)(1 + b X/(I + I_1)).
+    """The shear-weakening example of docs/equations.rst, C2: mu_loc(I) = (mu_s + I)(1 + b X/(I + I_1)).
 
     A Macaulay-type curve with mu_d(I) = mu_s + I.  With the defaults mu_loc(0) = 0.78, the minimum sits at
     I_min = 0.0607 and the weighted equal-area stress is mu* = 0.42254 (I_hi = 0.09486).

@@ -1,4 +1,4 @@
-"""Weak forms of the generalised dynamic fluidity model on a periodic cell (continuum.md sections 1.3, 5).
+"""Weak forms of the generalised dynamic fluidity model on a periodic cell (docs/equations.rst, C1 and C4).
 
 Periodic test functions: every integration by parts drops its boundary terms.  Coefficients arrive
 through `w`, evaluated at the quadrature points by the solvers: `mu_loc` and `dmu_loc` (the flow curve

@@ -21,7 +21,7 @@ class ShearProfile:
     y : node positions over one period [-L/2, L/2) shifted to ascending order (L = H, the cell height)
     v : streamwise velocity, v = I_mean y + w, zero mean momentum
     I : local inertial number (= local shear rate)
-    fluidity : g = I / mu (continuum.md section 1.3), >= 0
+    fluidity : g = I / mu (docs/equations.rst, C1), >= 0
     mu : the stress ratio tau/P selected by the solver (uniform at steady state; its mean in a transient)
     I_mean : imposed mean shear rate;  period : L;  l : regularisation length
     delta_v2, delta_v : the homogeneity metric;  banded : Delta v > 0.15

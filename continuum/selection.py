@@ -1,4 +1,4 @@
-"""Stress selection and band fraction of a steady banded state (continuum.md section 1.3).
+"""Stress selection and band fraction of a steady banded state (docs/equations.rst, C2).
 
 With a uniform stress mu the steady fluidity model reduces to l^2 I'' = (mu_loc(I) - mu) I, a particle in
 the potential V(I) = int_0^I (mu_loc(s) - mu) s ds.  A band is a heteroclinic orbit between two plateaus

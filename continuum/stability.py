@@ -1,4 +1,4 @@
-"""Linear stability of homogeneous plane shear in a periodic Lees-Edwards cell (continuum.md section 2).
+"""Linear stability of homogeneous plane shear in a periodic Lees-Edwards cell (docs/equations.rst, C3).
 
 Perturbing the inertia-free fluidity model about the homogeneous state I = I_mean gives the growth rate
 

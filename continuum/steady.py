@@ -1,4 +1,4 @@
-"""Steady states of the inertia-free fluidity model in a Lees-Edwards cell (continuum.md section 5, model B).
+"""Steady states of the inertia-free fluidity model in a Lees-Edwards cell (docs/equations.rst, C4, model B).
 
 At steady state, inertia-free, the stress mu is one scalar and g = I/mu, so the fluidity equation
 t0 dg/dt = l^2 g'' + (mu - mu_loc(I)) g becomes, for the periodic shear rate I(y) with imposed mean,
@@ -41,7 +41,7 @@ from .stability import critical_period, growth_rate
 logger = logging.getLogger(__name__)
 
 STARTS = ("auto", "band", "noise")
-DEFAULT_LENGTH = 0.5  # l = A d with A = 0.5 (continuum.md 1.3: A = 0.48 for glass beads, 0.5 in the NGF sandbox)
+DEFAULT_LENGTH = 0.5  # l = A d with A = 0.5 (docs/equations.rst, C1: A = 0.48 for glass beads, 0.5 in the NGF sandbox)
 MIN_ELEMENTS, MAX_ELEMENTS = 400, 20000
 
 
@@ -124,7 +124,7 @@ def _newton(problem, I, mu, I_old, dt, tol, max_newton, residuals):
 
 
 def mesh_spacing_bound(flow: FlowCurve, binodal: Binodal | None, l):
-    """h_max = min(l, l/sqrt(mu_loc(0) - mu*), l/sqrt(I_hi mu_loc'(I_hi)))/5 (continuum.md section 5).
+    """h_max = min(l, l/sqrt(mu_loc(0) - mu*), l/sqrt(I_hi mu_loc'(I_hi)))/5 (docs/equations.rst, C4).
 
     Five elements across the narrowest of the regularisation length, the solid creep length and the
     flowing-side interface width; just l/5 for a monotonic flow curve.

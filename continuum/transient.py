@@ -1,4 +1,4 @@
-"""Start-up transients of the dynamic fluidity model with inertia (continuum.md section 5, model A).
+"""Start-up transients of the dynamic fluidity model with inertia (docs/equations.rst, C4, model A).
 
 Unknowns on the periodic cell (period L = H, the DEM cell height): the velocity excess w (P1), with
 v = I_mean y + w, the stress ratio tau = shear stress / P (P0) and the fluidity g >= 0 (P1):
@@ -11,7 +11,7 @@ Implicit Euler in time and a monolithic Newton on (w, tau, g) per step, with the
 below; g is clipped at 0 after each update so a jammed band is an exact rigid state (no singular
 viscosity, no NaN).  int w dy is conserved exactly (test the momentum equation with psi = 1).  The step
 is controlled by the local error of implicit Euler (see solve_transient).  The run stops at t_end, or
-earlier once both rates t0 |dg/dt| and rho_b |dw/dt| fall below steady_tol.
+earlier once both rates t0 abs(dg/dt) and rho_b abs(dw/dt) fall below steady_tol.
 """
 from __future__ import annotations
 
@@ -39,10 +39,19 @@ from .steady import noise_seed
 class TransientRun:
     """The history and final state of a transient.
 
-    times, delta_v, mu, momentum, band_count : after each accepted step (mu = mean tau,
-        momentum = int w dy, band_count as in `profile.bands_at_half_maximum`, 0 while homogeneous)
-    profile : ShearProfile at the final time;  steps : accepted steps;  iterations : Newton iterations
-    residuals : Newton residual max|R_i|/int phi_i after each iteration;  reached_steady : stopped on steady_tol
+    Attributes
+    ----------
+    times, delta_v, mu, momentum, band_count : numpy.ndarray
+        After each accepted step (mu = mean tau, momentum = int w dy, band_count as in
+        `profile.bands_at_half_maximum`, 0 while homogeneous).
+    profile : ShearProfile
+        The profile at the final time.
+    steps, iterations : int
+        Accepted steps and Newton iterations.
+    residuals : numpy.ndarray
+        Newton residual max abs(R_i)/int phi_i after each iteration.
+    reached_steady : bool
+        Whether the run stopped on steady_tol.
     """
 
     times: np.ndarray
@@ -126,7 +135,7 @@ def solve_transient(flow: FlowCurve, I_mean, period, l, *, n_elements=400, t_end
     flow : mu_loc(I) at the run's C, K;  I_mean : imposed mean shear rate;  l : regularisation length
     t0 : fluidity relaxation time;  rho_b : bulk density phi rho (about 0.8);  times in t_i.
     The initial state is w = 0, tau = mu_loc(I_mean), g = I_mean/tau (1 + perturbation xi) (`noise_seed`).
-    Step control: the local error of implicit Euler, dt/2 |dx/dt(n+1) - dx/dt(n)|, measured on g (scale
+    Step control: the local error of implicit Euler, dt/2 abs(dx/dt(n+1) - dx/dt(n)), measured on g (scale
     I_mean/tau0) and w (scale I_mean L), is kept below time_tol; the step changes by at most `growth`
     per step, stays below dt_max, and is quartered when Newton fails.  While the flow is homogeneous
     (Delta v <= 0.15) the step also keeps s_max dt <= growth_resolution, s_max the fastest linear growth

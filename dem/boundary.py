@@ -1,7 +1,7 @@
 """Lees-Edwards geometry of the cell: periodic in x (width L), sheared-periodic in y (height H, offset delta).
 
 The image of grain j across the top is at (x_j + delta, y_j + H) and moves faster by U = gdot H in x
-(dem.md section 1.5, items 2-4; Allen & Tildesley, md_lj_llle_module.py).  The box is data passed on every
+(docs/equations.rst, D1; Allen & Tildesley, md_lj_llle_module.py).  The box is data passed on every
 call; no kernel branches on the kind of box (shear_rate = 0 is the plain periodic box).
 """
 from __future__ import annotations

@@ -51,7 +51,7 @@ def momentum(state, params):
 
 
 def kinetic_energy(state, params, *, about_mean_shear=True):
-    """1/2 sum_i m_i |v_i - gdot (y_i - H/2) e_x|^2 + 1/2 sum_i I_i omega_i^2 (the mean shear removed
+    """1/2 sum_i m_i abs(v_i - gdot (y_i - H/2) e_x)^2 + 1/2 sum_i I_i omega_i^2 (the mean shear removed
     unless about_mean_shear is False)."""
     v = velocities(state, params).copy()
     if about_mean_shear:

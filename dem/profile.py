@@ -1,6 +1,6 @@
 """Velocity profile v_x(y) of a sheared cell, in bins of the reduced height s = y/H, and its homogeneity.
 
-Sampling (dem.md section 4): at each sample every grain adds its mass m_i and x momentum m_i v_x,i to the
+Sampling (docs/equations.rst, D4): at each sample every grain adds its mass m_i and x momentum m_i v_x,i to the
 bin of s_i = y_i/H, with y in the Lees-Edwards frame [0, H).  Binning in s keeps the bins attached to the
 cell while H fluctuates.  Over a window of samples the profile is the mass-weighted mean
 

@@ -3,7 +3,7 @@ files of a run folder (re-analysis without new steps).
 
 1. the samples before the end of the compaction and settling stages are left out;
 2. the steady window (dem.steady.steady_window) is searched in the shear stress tau and the height H and
-   tested: converged block errors on both halves, no trend, the barostat identity |<P> - P0| <= 2 sigma_P,
+   tested: converged block errors on both halves, no trend, the barostat identity abs(<P> - P0) <= 2 sigma_P,
    a span of at least `RunInputs.min_window` strain (drifts below DRIFT_TOLERANCES are negligible);
 3. over the window: mu = <tau>/<P> with its delta-method block error (dem.steady.ratio_mean), block means
    of P, tau, phi, Z, H and the kinetic energy; the numbers I, C, K at the measured <P> (what the flow

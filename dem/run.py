@@ -20,7 +20,7 @@ holds another run, records its sessions (dem.session: commit, dirty tree and dif
 writes its result files as one set, result.json last.
 
 Preparation: grains are placed without contact at solid fraction ~0.6 (dem.prepare).  The seed's barostat,
-eta_b = 20 P0 t_i/d, caps the compaction speed at |dH/dt| <= P0/eta_b = 0.05 d/t_i, which takes ~300 t_i
+eta_b = 20 P0 t_i/d, caps the compaction speed at abs(dH/dt) <= P0/eta_b = 0.05 d/t_i, which takes ~300 t_i
 for a cell 50 d tall.  The run therefore starts in a *compaction stage* with eta_b = `compaction_eta_b`
 (1 P0 t_i/d by default), shear applied, until the measured pressure averaged over the last
 COMPACTION_WINDOW samples reaches P0, and then on (settling) until H is stationary: the mean H of the

@@ -37,11 +37,11 @@ the barostat holds <P> at P0):
    - ``converged``: the block errors of both halves of every monitored series converged (Jonsson's test
      passed and n/g >= MIN_EFFECTIVE_SAMPLES): an unconverged error is a lower bound, and every test
      below would then pass too easily;
-   - ``halves:<series>``: the half-means agree, |m1 - m2| <= z (e1^2 + e2^2)^(1/2);
+   - ``halves:<series>``: the half-means agree, abs(m1 - m2) <= z (e1^2 + e2^2)^(1/2);
    - ``trend:<series>``: the drift of a straight line through block means (:func:`linear_drift`, an
      autocorrelation-aware trend test) is within z standard errors of zero, over at least
      MIN_TREND_BLOCKS independent blocks;
-   - ``pressure`` (given the pressure series): the barostat identity |<P> - P0| <= z_pressure sigma_P.
+   - ``pressure`` (given the pressure series): the barostat identity abs(<P> - P0) <= z_pressure sigma_P.
 
    A drift (halves or trend) smaller than a stated fraction of the mean (`tolerances`) is negligible and
    passes however many sigma it is; a series whose drifts are both negligible needs no converged errors.
@@ -249,7 +249,7 @@ def steady_window(series, *, names=STEADY_SERIES, z=3.0, min_samples=32, max_sta
     strain, min_strain : key of the strain series in `series` and the smallest strain the window must span
         (test "length"); without `strain` only `min_samples` applies.
     pressure, target_pressure, z_pressure : key of the pressure series, the imposed pressure P0 and the
-        tolerance of the barostat test |<P> - P0| <= z_pressure sigma_P (test "pressure").  Under the
+        tolerance of the barostat test abs(<P> - P0) <= z_pressure sigma_P (test "pressure").  Under the
         viscous barostat dH/dt = (P - P0)/eta_b exactly, so <P> - P0 = eta_b (H_stop - H_start)/T: a
         window whose mean pressure misses P0 is one in which H still moves.
     require_converged : the block errors of both halves of every monitored series must be converged

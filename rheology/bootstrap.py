@@ -2,7 +2,7 @@
 
 Each row of a DEM table is one run (its own simulation), so the resampling unit is the run (case
 resampling); `unit="series"` draws whole (C, K) series instead, for data whose rows within a series are
-correlated (statistics.md section 3: with few series the intervals come out too narrow).  The generator
+correlated (docs/equations.rst, S3: with few series the intervals come out too narrow).  The generator
 is seeded, so a bootstrap is reproducible.  A statistic that raises ValueError on a resample (a refit
 that cannot be done on it) is counted as failed, never dropped in silence.
 

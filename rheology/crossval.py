@@ -1,7 +1,7 @@
 """Cross-validation that holds out whole (C, K) series, the same folds for every law.
 
 Rows of one series share a flow curve; a random split puts part of a series on each side and rewards a
-flexible law for interpolating along it (statistics.md section 2).  Here each fold is a set of whole
+flexible law for interpolating along it (docs/equations.rst, S2).  Here each fold is a set of whole
 series (:func:`rheology.selection.series_keys`): by default every series is held out once
 (leave-one-series-out, like scikit-learn's LeaveOneGroupOut); with `folds` = k the series are dealt,
 in a seeded order, into k folds of about equal size (like GroupKFold).  A law is refitted on the other

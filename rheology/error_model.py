@@ -9,7 +9,7 @@ information criteria computed from the likelihood they define.
 
 The floor is either fixed by the user (``ErrorModel("relative", 0.02)``) or fitted by maximum likelihood
 jointly with the law's parameters (``floor=None``).  Without the log term the floor would run to infinity;
-with it the fit is the ML one, biased low by about p/N like any ML variance (statistics.md section 1).
+with it the fit is the ML one, biased low by about p/N like any ML variance (docs/equations.rst, S1).
 A table without mu_err has sigma_i = s (ordinary least squares with the ML variance) or f mu_model,i.
 
 An error bar that the DEM flags as not converged is a lower bound, not a weight: the additive floor
@@ -136,7 +136,7 @@ def akaike_weights(criterion) -> np.ndarray:
 
 
 def regime_floor(residual, mu_err, mu_model, *, upper=FLOOR_MAX["relative"]) -> float:
-    """The ML relative scatter f_R of some rows beyond their stat errors (statistics.md section 6):
+    """The ML relative scatter f_R of some rows beyond their stat errors (docs/equations.rst, S4):
 
         f_R = argmin_{f >= 0} sum_R [ r^2/(e^2 + f^2 mu^2) + ln(e^2 + f^2 mu^2) ],
 

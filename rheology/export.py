@@ -1,4 +1,4 @@
-"""A fitted law for another solver: a table mu(I) at fixed C and K, and a versioned JSON of the law.
+"""A fitted law for another solver: a table mu(I) at fixed C and K, and a versioned JSON of the law::
 
     from rheology.export import law_record, load_law_record, tabulate
 

@@ -1,7 +1,7 @@
 """The text report of a fit, in the manner of lmfit's `fit_report`, and the warnings it carries.
 
 A warning is one line starting "WARNING:" for: a parameter at or within 0.1 % of a bound (relative to
-the parameter's size, max(|value|, |start|, |bound|): a small I_1 far from its lower bound 1e-5 is not
+the parameter's size, max(abs(value), abs(start), abs(bound)): a small I_1 far from its lower bound 1e-5 is not
 flagged, Gu's mu_s = 4e-5 on its bound 0 is), a parameter unchanged from its starting value (the data do not constrain it, e.g. the cohesive
 parameters on a table with C = 0 only; or one the model does not depend on at all, which the solver may
 nudge), a free parameter without a standard error or with one larger
@@ -17,7 +17,7 @@ START_TOLERANCE = 1e-6  # relative change below which a parameter "kept its star
 
 
 def _on_bound(value, start, low, high) -> str | None:
-    """'lower' or 'upper' when value is within BOUND_TOLERANCE x max(|value|, |start|, |bound|) of that
+    """'lower' or 'upper' when value is within BOUND_TOLERANCE x max(abs(value), abs(start), abs(bound)) of that
     bound, else None (so a = 0.06 far from its bound 0 when it started at 1.47 is not flagged, and
     mu_s = 4e-5 with bound 0 and start 0.27 is)."""
     start = abs(start or 0.0)
@@ -77,7 +77,7 @@ def _plus_minus(value, err) -> str:
 
 def fit_report(result, *, min_correl=0.1) -> str:
     """lmfit-like text: statistics, error floor, parameters (stderr, bootstrap interval, start, bounds),
-    correlations with |r| > min_correl, warnings."""
+    correlations with abs(r) > min_correl, warnings."""
     law = result._law()
     n_law = result.n_law_varys
     lines = ["[[Fit Statistics]]",

@@ -204,7 +204,7 @@ def plot_residuals(table: pd.DataFrame, fits: Mapping[str, "FitResult"], *,
     (the colours of :func:`plot_flow_curves`).
 
     sigma is the fit's own (the table's mu_err with the fitted floor, :meth:`FitResult.variance`), so a
-    good fit scatters within the shaded band |z| < 2; a trend with I or C is what a law misses.
+    good fit scatters within the shaded band abs(z) < 2; a trend with I or C is what a law misses.
 
     Parameters
     ----------

@@ -24,7 +24,7 @@ def synthetic_solid_fraction(I, C):
 
 def synthetic_table(name, params=None, *, I, C, K, noise=0.01, floor=0.0, e=0.5, seed=0) -> pd.DataFrame:
     """A table on the grid I x C x K with mu = law(I, C, K) (1 + (noise^2 + floor^2)^(1/2) N(0, 1)) and
-    mu_err = noise |mu|: `floor` is a relative scatter the error bars do not report (a systematic floor).
+    mu_err = noise abs(mu): `floor` is a relative scatter the error bars do not report (a systematic floor).
 
     `params` overrides the law's defaults; `noise` is relative.  The table carries phi (from
     :func:`synthetic_solid_fraction`), e, and a column source = 'synthetic:<law>'.

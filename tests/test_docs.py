@@ -1,0 +1,37 @@
+"""The API reference builds from the docstrings with every warning an error (the README's docs command)."""
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_the_api_reference_builds_without_warnings(tmp_path):
+    pytest.importorskip("sphinx")
+    pytest.importorskip("numpydoc")
+    out = subprocess.run([sys.executable, "-m", "sphinx", "-W", "--keep-going", "-q", "-b", "html", str(ROOT / "docs"),
+                          str(tmp_path / "html")], capture_output=True, text=True, cwd=ROOT, timeout=600)
+    assert out.returncode == 0, out.stderr[-4000:]
+    page = (tmp_path / "html" / "api" / "rheology.html").read_text()
+    for name in ("rheology.fit.fit_law", "rheology.export.tabulate", "rheology.plots.plot_flow_curves"):
+        assert f'id="{name}"' in page, name
+    assert "Parameters" in page and "Returns" in page
+    equations = (tmp_path / "html" / "equations.html").read_text()
+    assert "C3. Linear stability" in equations
+
+
+def test_no_docstring_cites_files_a_user_of_the_package_lacks():
+    """The equations the code cites are in docs/equations.rst, not in ../shared/reference (the kernel files
+    being rewritten elsewhere are left out here)."""
+    skip = {"dem/timestep.py", "dem/plane_shear.py", "dem/neighbours.py", "dem/gear.py", "dem/contact.py"}
+    offenders = []
+    for package in ("rheology", "continuum", "dem", "cohesive"):
+        for path in (ROOT / package).rglob("*.py"):
+            rel = path.relative_to(ROOT).as_posix()
+            text = path.read_text()
+            if rel not in skip and any(s in text for s in ("shared/reference", "continuum.md", "statistics.md",
+                                                          "dem.md", "literature.md")):
+                offenders.append(rel)
+    assert offenders == []
