@@ -57,8 +57,22 @@ def flow_curve_from_law(law, C, K, values: Mapping[str, float] | None = None,
                         I_floor: float = DEFAULT_I_FLOOR) -> FlowCurve:
     """The flow curve of a `rheology.laws` law at fixed cohesion number C and softness K.
 
-    values : parameter overrides and extra inputs (phi for gu, alpha for mandal); missing ones take the
-        law's defaults.  A name that is neither a parameter nor an extra input raises ValueError.
+    Parameters
+    ----------
+    law : Law
+        The friction law.
+    C, K : float
+        Cohesion number (>= 0) and softness (> 0).
+    values : mapping, optional
+        Parameter overrides and extra inputs (phi for gu, alpha for mandal); missing ones take the law's
+        defaults.  A name that is neither a parameter nor an extra input raises ValueError.
+    I_floor : float
+        The law is evaluated at max(I, I_floor) in jammed regions.
+
+    Returns
+    -------
+    FlowCurve
+        mu_loc(I) and its total slope at fixed C and K.
     """
     check_nonnegative("C", C)
     check_positive("K", K)

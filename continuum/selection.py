@@ -63,8 +63,33 @@ def spinodal(flow: FlowCurve, I_top=10.0, samples=4000) -> Spinodal | None:
     return Spinodal(float(I_a), float(I_b))
 
 
-def equal_area_stress(flow: FlowCurve, I_top=10.0) -> Binodal | None:
-    """Solve the weighted equal-area rule (1.3) for mu*, I_lo, I_hi; None for a monotonic flow curve."""
+def equal_area_stress(flow: FlowCurve, I_top: float = 10.0) -> Binodal | None:
+    """Solve the weighted equal-area rule (docs/equations.rst, C2) for mu*, I_lo and I_hi.
+
+    Parameters
+    ----------
+    flow : FlowCurve
+        mu_loc(I) at fixed C and K.
+    I_top : float
+        The largest inertial number searched for the flowing branch.
+
+    Returns
+    -------
+    Binodal or None
+        The selected stress and the two plateaus; None for a monotonic flow curve.
+
+    Raises
+    ------
+    ValueError
+        When the curve weakens but does not rise again below `I_top`.
+
+    Examples
+    --------
+    >>> from continuum import example_flow_curve
+    >>> b = equal_area_stress(example_flow_curve())
+    >>> round(b.mu, 5), b.I_lo, round(b.I_hi, 5)
+    (0.42254, 0.0, 0.09486)
+    """
     spin = spinodal(flow, I_top)
     if spin is None:
         return None
@@ -95,13 +120,33 @@ def equal_area_stress(flow: FlowCurve, I_top=10.0) -> Binodal | None:
     return Binodal(float(mu_star), float(low), float(high))
 
 
-def lever_fraction(I_mean, I_lo, I_hi):
+def lever_fraction(I_mean: float, I_lo: float, I_hi: float) -> float:
     """f = (I_mean - I_lo)/(I_hi - I_lo), the flowing fraction of the cell (0 <= f <= 1 inside the binodal)."""
     return (I_mean - I_lo) / (I_hi - I_lo)
 
 
-def lever_rule_delta_v(I_mean, I_lo, I_hi, n_bands=1):
-    """Delta v = f (1 - f)(I_hi - I_lo)/I_mean/n_bands for sharp plateaus; 1 - I_mean/I_hi when I_lo = 0."""
+def lever_rule_delta_v(I_mean: float, I_lo: float, I_hi: float, n_bands: int = 1) -> float:
+    """Delta v = f (1 - f)(I_hi - I_lo)/I_mean/n_bands for sharp plateaus; 1 - I_mean/I_hi when I_lo = 0.
+
+    Parameters
+    ----------
+    I_mean : float
+        Imposed mean inertial number, between the plateaus.
+    I_lo, I_hi : float
+        The plateaus of the binodal.
+    n_bands : int
+        Number of bands.
+
+    Returns
+    -------
+    float
+        Delta v of sharp bands.
+
+    Examples
+    --------
+    >>> round(lever_rule_delta_v(0.04, 0.0, 0.09486), 4)
+    0.5783
+    """
     check_positive("I_mean", I_mean)
     f = lever_fraction(I_mean, I_lo, I_hi)
     if not 0.0 <= f <= 1.0:

@@ -59,16 +59,54 @@ def inertial_growth_rate(flow: FlowCurve, I_mean, l, wavenumber, t0=1.0, rho_b=0
     return float((-B + math.sqrt(B * B - 4.0 * A * C)) / (2.0 * A))
 
 
-def critical_period(flow: FlowCurve, I_mean, l):
-    """L_c = 2 pi l / sqrt(-I mu_loc'(I)); inf where the flow curve rises (no cell is unstable)."""
+def critical_period(flow: FlowCurve, I_mean: float, l: float) -> float:
+    """L_c = 2 pi l / sqrt(-I mu_loc'(I)); inf where the flow curve rises (no cell is unstable).
+
+    Parameters
+    ----------
+    flow : FlowCurve
+        mu_loc(I) at fixed C and K.
+    I_mean : float
+        The homogeneous flow's inertial number.
+    l : float
+        Regularisation length.
+
+    Returns
+    -------
+    float
+        The shortest unstable cell period.
+
+    Examples
+    --------
+    >>> from continuum import example_flow_curve
+    >>> round(critical_period(example_flow_curve(), 0.04, 1.0), 2)
+    31.42
+    """
     check_positive("I_mean", I_mean)
     check_positive("l", l)
     drive = float(instability_drive(flow, I_mean))
     return 2.0 * math.pi * l / math.sqrt(drive) if drive > 0 else math.inf
 
 
-def is_unstable(flow: FlowCurve, I_mean, l, period):
-    """-I mu_loc'(I) > l^2 (2 pi/L)^2, with L the Lees-Edwards period (= the cell height H)."""
+def is_unstable(flow: FlowCurve, I_mean: float, l: float, period: float) -> bool:
+    """-I mu_loc'(I) > l^2 (2 pi/L)^2, with L the Lees-Edwards period (= the cell height H).
+
+    Parameters
+    ----------
+    flow : FlowCurve
+        mu_loc(I) at fixed C and K.
+    I_mean : float
+        The homogeneous flow's inertial number.
+    l : float
+        Regularisation length.
+    period : float
+        The cell period L.
+
+    Returns
+    -------
+    bool
+        Whether homogeneous flow is linearly unstable.
+    """
     check_positive("period", period)
     check_positive("l", l)
     return bool(float(instability_drive(flow, I_mean)) > (2.0 * math.pi * l / period) ** 2)
@@ -96,9 +134,32 @@ class BandingMap:
         return self.drive > self.threshold
 
 
-def banding_map(law, I_values, C_values, K, l, period, values: Mapping[str, float] | None = None,
-                I_floor=DEFAULT_I_FLOOR) -> BandingMap:
-    """Map the linearly unstable region of a `rheology.laws` law over (I, C) at fixed softness K."""
+def banding_map(law, I_values, C_values, K: float, l: float, period: float,
+                values: Mapping[str, float] | None = None, I_floor: float = DEFAULT_I_FLOOR) -> BandingMap:
+    """Map the linearly unstable region of a `rheology.laws` law over (I, C) at fixed softness K.
+
+    Parameters
+    ----------
+    law : Law
+        The friction law.
+    I_values, C_values : array_like
+        The grid axes (I > 0, C >= 0).
+    K : float
+        Softness.
+    l : float
+        Regularisation length.
+    period : float
+        Cell period L (= H).
+    values : mapping, optional
+        Parameter values and extra inputs overriding the law's defaults.
+    I_floor : float
+        The law is evaluated at max(I, I_floor).
+
+    Returns
+    -------
+    BandingMap
+        The drive -I mu'(I) on the grid and the threshold; ``unstable`` is where the drive exceeds it.
+    """
     I_values = check_positive("I", I_values).ravel()
     C_values = check_nonnegative("C", C_values).ravel()
     check_positive("K", K)

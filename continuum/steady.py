@@ -172,17 +172,53 @@ def noise_seed(cell, I_mean, perturbation, seed):
     return I_mean * (1.0 + perturbation * xi)
 
 
-def solve_steady(flow: FlowCurve, I_mean, period, l, *, n_elements=800, start="auto", t0=1.0, tol=1e-10,
-                 max_steps=2000, max_newton=12, perturbation=1e-3, seed=0,
-                 band_centre=0.0) -> SteadyState:
+def solve_steady(flow: FlowCurve, I_mean: float, period: float, l: float, *, n_elements: int = 800,
+                 start: str = "auto", t0: float = 1.0, tol: float = 1e-10, max_steps: int = 2000,
+                 max_newton: int = 12, perturbation: float = 1e-3, seed: int = 0,
+                 band_centre: float = 0.0) -> SteadyState:
     """Steady shear profile of the Lees-Edwards cell of period L = `period` (= the cell height H).
 
-    flow : the local flow curve mu_loc(I) at the run's C and K;  I_mean : imposed mean inertial number
-    l : regularisation length (= A d);  n_elements : P1 elements over one period
-    start : "auto", "band" or "noise" (module docstring);  t0 : fluidity relaxation time (pseudo-time unit)
-    tol : on the pointwise steady residual;  perturbation, seed : the seeded noise of the "noise" start
-    band_centre : where the "band" start puts its band (the band position is a neutral mode)
-    Raises ConvergenceError if max_steps pseudo-time steps do not reach tol, or dt collapses.
+    Parameters
+    ----------
+    flow : FlowCurve
+        The local flow curve mu_loc(I) at the run's C and K.
+    I_mean : float
+        Imposed mean inertial number.
+    period : float
+        The cell period L (= the DEM cell height H), in d.
+    l : float
+        Regularisation length (= A d).
+    n_elements : int
+        P1 elements over one period.
+    start : {"auto", "band", "noise"}
+        The starting point (module docstring).
+    t0 : float
+        Fluidity relaxation time (the pseudo-time unit).
+    tol : float
+        Tolerance on the pointwise steady residual.
+    max_steps, max_newton : int
+        Pseudo-time steps, and Newton iterations per step, at most.
+    perturbation, seed : float, int
+        The seeded noise of the "noise" start.
+    band_centre : float
+        Where the "band" start puts its band (the band position is a neutral mode).
+
+    Returns
+    -------
+    SteadyState
+        The profile and how the solve got there.
+
+    Raises
+    ------
+    ConvergenceError
+        If max_steps pseudo-time steps do not reach tol, or dt collapses.
+
+    Examples
+    --------
+    >>> from continuum import example_flow_curve
+    >>> state = solve_steady(example_flow_curve(), 0.04, 80.0, 1.0, n_elements=800)
+    >>> state.profile.banded, round(state.profile.mu, 3)
+    (True, 0.423)
     """
     check_positive("I_mean", I_mean)
     check_positive("period", period)

@@ -407,7 +407,13 @@ def run_shear(I, C, K, *, N=DEFAULT_N, strain=10.0, e=DEFAULT_RESTITUTION, mu_p=
               polydispersity=DEFAULT_POLYDISPERSITY,
               sample_strain=0.01, n_bins=0, compaction_eta_b=1.0, target_error=0.0, min_window=5.0,
               checkpoint_every_s=180.0, on_sample=None, exclude=()):
-    """Shear N grains at (I, C, K) to `strain`; return the :class:`ShearResult`.
+    """Shear N grains at (I, C, K) to `strain`; return the :class:`~dem.result.ShearResult`.
+
+    The inputs are those of :class:`~dem.inputs.RunInputs` (N grains, total `strain`, restitution `e`,
+    grain friction `mu_p`, placement `seed`, `polydispersity`, `sample_strain` between samples, `n_bins`
+    of the velocity profile, `compaction_eta_b`, `target_error`, `min_window`), checked before any work;
+    their defaults are the seed's (:mod:`dem.params`).  The result's ``summary()`` says what was
+    measured and ``table_row()`` gives the run's row of the fitting table.
 
     With `target_error` > 0 the run stops as soon as it is measured (:meth:`ShearRun.measured`: a steady
     window of at least `min_window` strain, mu's relative error at most `target_error`, a resolved banding

@@ -179,9 +179,37 @@ def aicc_of(runs: BootstrapRuns) -> list:
     return [None if v is None else {law: (None if f is None else f.aicc) for law, f in v.items()} for v in runs.values]
 
 
-def bootstrap_fit(table: pd.DataFrame, name, *, error_model=None, fixed=None, B=200, seed=0, unit="run",
-                  level=0.95, progress=None):
-    """fit_law on the table and on B resamples of it: the full fit with `intervals` and `bootstrap` filled."""
+def bootstrap_fit(table: pd.DataFrame, name, *, error_model=None, fixed=None, B: int = 200, seed: int = 0,
+                  unit: str = "run", level: float = 0.95, progress=None):
+    """fit_law on the table and on B resamples of it: the full fit with `intervals` and `bootstrap` filled.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        Rows in the schema of :mod:`rheology.table`.
+    name : str or Law
+        The law.
+    error_model : ErrorModel, optional
+        How rows are weighted (default: mu_err plus a fitted relative floor).
+    fixed : dict or sequence of str, optional
+        Parameters held fixed (as in :func:`rheology.fit.fit_law`).
+    B : int
+        Number of resamples.
+    seed : int
+        Seed of the resampling.
+    unit : {"run", "series"}
+        What is drawn with replacement: rows, or whole (C, K) series.
+    level : float
+        Coverage of the bias-corrected percentile intervals.
+    progress : callable, optional
+        ``progress(done, B)`` after each resample.
+
+    Returns
+    -------
+    FitResult
+        The fit to the whole table, its `intervals` (name -> (low, high), the floor included) and
+        `bootstrap` (B, failed refits, unit) filled; its report shows them.
+    """
     table = validate_table(table)
     full = fit_law(table, name, error_model=error_model, fixed=fixed, check=False)
     bootstrap_laws(table, {full.law: full}, error_model=error_model, B=B, seed=seed, unit=unit, level=level,

@@ -33,16 +33,37 @@ def _rmse(residual) -> float:
     return float(np.sqrt(np.mean(residual**2))) if residual.size else float("nan")
 
 
-def compare(table: pd.DataFrame, names=None, *, folds=None, seed=0, fits=None, error_model=None, details=None,
-            progress=None) -> pd.DataFrame:
-    """One row per law, sorted by AICc (see COLUMNS): estimated quantities (the floor included when
-    fitted), the fitted floor and its stderr, reduced chi-square, ln L, AIC, AICc, BIC, Akaike weight
-    (AICc), rmse on mu, grouped cross-validated rmse and held-out -2 ln L, the regime floors and rmse,
-    rows per regime, and the number of fit warnings.
+def compare(table: pd.DataFrame, names=None, *, folds: int | None = None, seed: int = 0, fits: dict | None = None,
+            error_model=None, details: dict | None = None, progress=None) -> pd.DataFrame:
+    """Fit every law to the same rows under one error model and rank them by AICc.
 
-    `folds`: folds of whole series (None: leave one series out).  `fits`, if given, receives each law's
-    FitResult; `details`, if given, receives 'fits' and 'cross_validation'.  `progress(done, total)` is
-    called after each cross-validation fold.  The frame's attrs carry I_1, the error model and the folds.
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        Rows in the schema of :mod:`rheology.table`.
+    names : sequence of str, optional
+        The laws (default: all of :data:`rheology.laws.LAWS`).
+    folds : int, optional
+        Folds of whole (C, K) series in the cross-validation (None: leave one series out).
+    seed : int
+        Seed of the fold assignment.
+    fits : dict, optional
+        Receives each law's FitResult.
+    error_model : ErrorModel, optional
+        How rows are weighted (default: mu_err plus a relative floor fitted per law).
+    details : dict, optional
+        Receives ``fits`` and ``cross_validation``.
+    progress : callable, optional
+        ``progress(done, total)`` after each cross-validation fold.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per law, sorted by AICc (columns :data:`COLUMNS`): estimated quantities (the floor
+        included when fitted), the fitted floor and its stderr, reduced chi-square, ln L, AIC, AICc, BIC,
+        Akaike weight, rmse on mu, grouped cross-validated rmse and held-out -2 ln L, the regime floors
+        and rmse, rows per regime, and the number of fit warnings.  Its attrs carry I_1, the error model
+        and the folds.
     """
     table = validate_table(table)
     model = DEFAULT_ERROR_MODEL if error_model is None else error_model

@@ -34,7 +34,7 @@ logger = logging.getLogger(__name__)
 FLOOR = "floor"  # the name of the error floor among the fitted quantities
 
 
-def get_law(name):
+def get_law(name: str | Law) -> Law:
     """The law called `name` (a Law passes through); an unknown name raises ValueError listing the known ones."""
     if isinstance(name, Law):
         return name
@@ -106,9 +106,21 @@ class FitResult:
     def _law(self) -> Law:
         return self.law_object if self.law_object is not None else get_law(self.law)
 
-    def predict(self, table: pd.DataFrame, *, check=True) -> np.ndarray:
-        """mu of the fitted law at the rows of `table` (columns I, C, K and the law's extra inputs); a
-        table with a mu column is validated first unless `check` is False."""
+    def predict(self, table: pd.DataFrame, *, check: bool = True) -> np.ndarray:
+        """mu of the fitted law at the rows of `table`.
+
+        Parameters
+        ----------
+        table : pandas.DataFrame
+            Columns I, C, K and the law's extra inputs (phi, alpha).
+        check : bool
+            Validate a table that has a mu column first.
+
+        Returns
+        -------
+        numpy.ndarray
+            mu_law at each row.
+        """
         law = self._law()
         table = validate_table(table, source="prediction table") if check and "mu" in table else table
         extra = law_inputs(table, law.extra_inputs)
@@ -221,18 +233,46 @@ def guess(table: pd.DataFrame, name: str | Law) -> dict[str, float]:
     return get_law(name).guess(table)
 
 
-def fit_law(table: pd.DataFrame, name, *, fixed=None, initial=None, error_model: ErrorModel | None = None,
-            check=True, tol=None) -> FitResult:
+def fit_law(table: pd.DataFrame, name: str | Law, *, fixed=None, initial: dict | None = None,
+            error_model: ErrorModel | None = None, check: bool = True, tol: float | None = None) -> FitResult:
     """Fit law `name` (a name of LAWS, or a Law) to `table` (see :mod:`rheology.table` for the schema).
 
     Parameters
     ----------
-    fixed : dict name -> value, or a sequence of names (held at their starting value); optional.
-    initial : dict name -> starting value (``floor`` included); optional.  Unknown names raise ValueError.
-    error_model : how rows are weighted (default: mu_err plus a fitted relative floor).
-    check : validate the table first (pass False for a table already validated, e.g. in a bootstrap).
-    tol : the solver's relative tolerances ftol = xtol = gtol (default scipy's 1e-8); refits from a warm
+    table : pandas.DataFrame
+        Rows with at least I, C, K, mu (and mu_err, phi, alpha where used).
+    name : str or Law
+        The law.
+    fixed : dict or sequence of str, optional
+        name -> value, or names held at their starting value.
+    initial : dict, optional
+        name -> starting value (``floor`` included).  Unknown names raise ValueError.
+    error_model : ErrorModel, optional
+        How rows are weighted (default: mu_err plus a fitted relative floor).
+    check : bool
+        Validate the table first (pass False for a table already validated, e.g. in a bootstrap).
+    tol : float, optional
+        The solver's relative tolerances ftol = xtol = gtol (default scipy's 1e-8); refits from a warm
         start in a bootstrap use 1e-6, which moves AICc by < 1e-3 and halves the time.
+
+    Returns
+    -------
+    FitResult
+        Parameters, standard errors, the floor, the statistics; ``report()`` prints them.
+
+    Raises
+    ------
+    ValueError
+        A table that fails the schema, unknown parameter names, or too few rows for the free parameters.
+
+    Examples
+    --------
+    >>> from rheology.synthetic import synthetic_table
+    >>> table = synthetic_table("macaulay", {"b": 0.05, "I_1": 0.03}, I=[0.005, 0.02, 0.08, 0.3],
+    ...                         C=[0.0, 5.0, 20.0], K=[1e-3], noise=0.01, seed=1)
+    >>> fit = fit_law(table, "macaulay")
+    >>> fit.success, round(fit.params["b"], 2)
+    (True, 0.05)
     """
     from .fit_report import fit_warnings
 

@@ -13,6 +13,7 @@ from typing import Callable, Mapping
 
 import numpy as np
 import pandas as pd
+from numpy.typing import ArrayLike
 
 from .numbers import reduced_viscosity
 
@@ -133,15 +134,35 @@ class Law:
                 )
         return merged
 
-    def mu(self, I, C, K, **values):
-        """Friction coefficient mu = tau/P."""
+    def mu(self, I: ArrayLike, C: ArrayLike, K: ArrayLike, **values: float) -> np.ndarray:
+        """Friction coefficient mu = tau/P.
+
+        Parameters
+        ----------
+        I, C, K : array_like
+            Inertial number, cohesion number, softness.
+        **values : float
+            Parameter values and extra inputs overriding the defaults; unknown names raise ValueError.
+
+        Returns
+        -------
+        numpy.ndarray
+            mu(I, C, K).
+
+        Examples
+        --------
+        >>> from rheology.laws import LAWS
+        >>> law = LAWS["rognon"]
+        >>> round(float(law.mu(0.1, 10.0, 1e-3, mu_min0=0.26, mu_minC=0.02, b0=1.0, bC=0.0)), 6)
+        0.56
+        """
         return self.function(I, C, K, **self.resolve(values))
 
-    def dmu_dI(self, I, C, K, **values):
+    def dmu_dI(self, I: ArrayLike, C: ArrayLike, K: ArrayLike, **values: float) -> np.ndarray:
         """dmu/dI at fixed C and K (and fixed phi for Gu's law): the slope that decides shear banding."""
         return self.derivative(I, C, K, **self.resolve(values))
 
-    def viscosity(self, I, C, K, **values):
+    def viscosity(self, I: ArrayLike, C: ArrayLike, K: ArrayLike, **values: float) -> np.ndarray:
         """Reduced effective viscosity eta/(d sqrt(rho P)) = mu/I, since eta = tau/gdot
         (:func:`rheology.numbers.reduced_viscosity`)."""
         return reduced_viscosity(self.mu(I, C, K, **values), I)

@@ -18,6 +18,7 @@ import json
 from importlib import resources
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.optimize import least_squares
 
 from .domain import check_in_interval, check_nonnegative, check_positive
@@ -31,16 +32,35 @@ def _inputs(I, C, K):
 # --------------------------------------------------------------------------------------------------
 # mu_d(I): the non-cohesive base law
 # --------------------------------------------------------------------------------------------------
-def mu_d(I, *, mu_s, mu_2, I_0):
+def mu_d(I: ArrayLike, *, mu_s: float, mu_2: float, I_0: float) -> np.ndarray:
     """mu_d(I) = mu_s + (mu_2 - mu_s)/(1 + I_0/I)   (Jop, Forterre & Pouliquen 2006 form).
 
     Written as mu_s + (mu_2 - mu_s) I/(I + I_0), which is regular as I -> 0 (mu_d -> mu_s).
+
+    Parameters
+    ----------
+    I : array_like
+        Inertial number, > 0.
+    mu_s, mu_2 : float
+        Friction at I -> 0 and I -> infinity.
+    I_0 : float
+        The inertial number half-way between them.
+
+    Returns
+    -------
+    numpy.ndarray
+        The non-cohesive friction coefficient.
+
+    Examples
+    --------
+    >>> round(float(mu_d(0.1, mu_s=0.26, mu_2=0.9, I_0=0.5)), 6)
+    0.366667
     """
     I = check_positive("I", I)
     return mu_s + (mu_2 - mu_s) * I / (I + I_0)
 
 
-def dmu_d_dI(I, *, mu_s, mu_2, I_0):
+def dmu_d_dI(I: ArrayLike, *, mu_s: float, mu_2: float, I_0: float) -> np.ndarray:
     """d mu_d/dI = (mu_2 - mu_s) I_0/(I + I_0)^2."""
     I = check_positive("I", I)
     return (mu_2 - mu_s) * I_0 / (I + I_0) ** 2
@@ -49,11 +69,37 @@ def dmu_d_dI(I, *, mu_s, mu_2, I_0):
 # --------------------------------------------------------------------------------------------------
 # Macaulay & Rognon (2021), ESI eqs 4-5
 # --------------------------------------------------------------------------------------------------
-def macaulay(I, C, K, *, mu_s, mu_2, I_0, b, I_1):
+def macaulay(I: ArrayLike, C: ArrayLike, K: ArrayLike, *, mu_s: float, mu_2: float, I_0: float, b: float,
+             I_1: float) -> np.ndarray:
     """mu = mu_d(I) g(W, I),  g = 1 + b W/(1 + I_1/I),  W = C K^(1/2)/I   (ESI eqs 4-5).
 
     Written as g = 1 + b C K^(1/2)/(I + I_1): for I << I_1 it tends to 1 + b C K^(1/2)/I_1 (cohesive-
     strength regime, eq. 6) and for I >> I_1 to 1 + b W (cohesive-energy regime, eq. 7).
+
+    Parameters
+    ----------
+    I : array_like
+        Inertial number, > 0.
+    C : array_like
+        Cohesion number, >= 0.
+    K : array_like
+        Softness, > 0.
+    mu_s, mu_2, I_0 : float
+        The base law :func:`mu_d`.
+    b : float
+        Strength of the cohesive enhancement.
+    I_1 : float
+        The inertial number of the crossover between the two regimes.
+
+    Returns
+    -------
+    numpy.ndarray
+        The friction coefficient mu = tau/P, broadcast over I, C and K.
+
+    Examples
+    --------
+    >>> round(float(macaulay(0.1, 10.0, 1e-3, mu_s=0.26, mu_2=0.9, I_0=0.5, b=0.2, I_1=0.02)), 6)
+    0.559917
     """
     I, C, K = _inputs(I, C, K)
     g = 1.0 + b * C * np.sqrt(K) / (I + I_1)
@@ -71,10 +117,34 @@ def _dmacaulay_dI(I, C, K, *, mu_s, mu_2, I_0, b, I_1):
 # --------------------------------------------------------------------------------------------------
 # Rognon et al. (2008), ESI eq. 8
 # --------------------------------------------------------------------------------------------------
-def rognon(I, C, K, *, mu_min0, mu_minC, b0, bC):
+def rognon(I: ArrayLike, C: ArrayLike, K: ArrayLike, *, mu_min0: float, mu_minC: float, b0: float,
+           bC: float) -> np.ndarray:
     """mu = mu_min(C) + b(C) I with mu_min = mu_min0 + mu_minC C and b = b0 + bC C   (ESI eq. 8).
 
     K is accepted for a uniform signature and does not enter.
+
+    Parameters
+    ----------
+    I : array_like
+        Inertial number, > 0.
+    C : array_like
+        Cohesion number, >= 0.
+    K : array_like
+        Softness, > 0.
+    mu_min0, mu_minC : float
+        mu_min(C) = mu_min0 + mu_minC C.
+    b0, bC : float
+        b(C) = b0 + bC C.
+
+    Returns
+    -------
+    numpy.ndarray
+        The friction coefficient mu = tau/P, broadcast over I, C and K.
+
+    Examples
+    --------
+    >>> round(float(rognon(0.1, 10.0, 1e-3, mu_min0=0.26, mu_minC=0.02, b0=1.0, bC=0.0)), 6)
+    0.56
     """
     I, C, K = _inputs(I, C, K)
     return (mu_min0 + mu_minC * C) + (b0 + bC * C) * I
@@ -88,8 +158,35 @@ def _drognon_dI(I, C, K, *, mu_min0, mu_minC, b0, bC):
 # --------------------------------------------------------------------------------------------------
 # Roy, Luding & Weinhart (2017), ESI eq. 9
 # --------------------------------------------------------------------------------------------------
-def roy(I, C, K, *, mu_s, mu_2, I_0, a, K_0):
-    """mu = mu_d(I) (1 - (K/K_0)^(1/2)) (1 + a C)   (ESI eq. 9; a = 1.47 published)."""
+def roy(I: ArrayLike, C: ArrayLike, K: ArrayLike, *, mu_s: float, mu_2: float, I_0: float, a: float,
+        K_0: float) -> np.ndarray:
+    """mu = mu_d(I) (1 - (K/K_0)^(1/2)) (1 + a C)   (ESI eq. 9; a = 1.47 published).
+
+    Parameters
+    ----------
+    I : array_like
+        Inertial number, > 0.
+    C : array_like
+        Cohesion number, >= 0.
+    K : array_like
+        Softness, > 0.
+    mu_s, mu_2, I_0 : float
+        The base law :func:`mu_d`.
+    a : float
+        Linear enhancement per unit C.
+    K_0 : float
+        The softness at which the friction would vanish.
+
+    Returns
+    -------
+    numpy.ndarray
+        The friction coefficient mu = tau/P, broadcast over I, C and K.
+
+    Examples
+    --------
+    >>> round(float(roy(0.1, 10.0, 1e-3, mu_s=0.26, mu_2=0.9, I_0=0.5, a=1.47, K_0=0.9)), 6)
+    5.564778
+    """
     I, C, K = _inputs(I, C, K)
     return mu_d(I, mu_s=mu_s, mu_2=mu_2, I_0=I_0) * (1.0 - np.sqrt(K / K_0)) * (1.0 + a * C)
 
@@ -120,10 +217,34 @@ def _dberger_form_dI(I, C, *, mu_s, mu_2, I_0, a0, a1, a2):
     return dmu_d_dI(I, mu_s=mu_s, mu_2=mu_2, I_0=I_0) - a0 * C * a1 / (D**2 * (1.0 - I_c) * s)
 
 
-def berger(I, C, K, *, mu_s, mu_2, I_0, a0, a1, a2):
+def berger(I: ArrayLike, C: ArrayLike, K: ArrayLike, *, mu_s: float, mu_2: float, I_0: float, a0: float,
+           a1: float, a2: float) -> np.ndarray:
     """mu = mu_d(I) + a0 C/(1 - a1 ln(1 - I_c)),  I_c = I/(1 + a2 C)^(1/2)   (ESI eq. 11).
 
-    K is accepted for a uniform signature and does not enter.
+    K is accepted for a uniform signature and does not enter.  I_c must be < 1.
+
+    Parameters
+    ----------
+    I : array_like
+        Inertial number, > 0.
+    C : array_like
+        Cohesion number, >= 0.
+    K : array_like
+        Softness, > 0.
+    mu_s, mu_2, I_0 : float
+        The base law :func:`mu_d`.
+    a0, a1, a2 : float
+        The cohesive term's amplitude, its rate dependence and the cohesive inertial number's scale.
+
+    Returns
+    -------
+    numpy.ndarray
+        The friction coefficient mu = tau/P, broadcast over I, C and K.
+
+    Examples
+    --------
+    >>> round(float(berger(0.1, 10.0, 1e-3, mu_s=0.26, mu_2=0.9, I_0=0.5, a0=0.05, a1=1.0, a2=1.0)), 6)
+    0.851814
     """
     I, C, K = _inputs(I, C, K)
     return _berger_form(I, C, mu_s=mu_s, mu_2=mu_2, I_0=I_0, a0=a0, a1=a1, a2=a2)
@@ -134,10 +255,15 @@ def _dberger_dI(I, C, K, *, mu_s, mu_2, I_0, a0, a1, a2):
     return _dberger_form_dI(I, C, mu_s=mu_s, mu_2=mu_2, I_0=I_0, a0=a0, a1=a1, a2=a2)
 
 
-def effective_cohesion_number(C, K, alpha):
+def effective_cohesion_number(C: ArrayLike, K: ArrayLike, alpha: ArrayLike) -> np.ndarray:
     """C_eff = C^(3/2) K^(1/2)/alpha^(1/4)   (Mandal et al. 2020, as quoted in ESI section 3.4).
 
     alpha is the dissipation coefficient of :func:`rheology.numbers.dissipation_coefficient`, in (0, 1].
+
+    Examples
+    --------
+    >>> round(float(effective_cohesion_number(10.0, 1e-3, 0.2)), 6)
+    1.495349
     """
     C = check_nonnegative("C", C)
     K = check_positive("K", K)
@@ -145,8 +271,35 @@ def effective_cohesion_number(C, K, alpha):
     return C**1.5 * np.sqrt(K) / alpha**0.25
 
 
-def mandal(I, C, K, *, alpha, mu_s, mu_2, I_0, a0, a1, a2):
-    """Berger's form (ESI eq. 11) with C replaced everywhere by C_eff = C^(3/2) K^(1/2)/alpha^(1/4)."""
+def mandal(I: ArrayLike, C: ArrayLike, K: ArrayLike, *, alpha: ArrayLike, mu_s: float, mu_2: float, I_0: float,
+           a0: float, a1: float, a2: float) -> np.ndarray:
+    """Berger's form (ESI eq. 11) with C replaced everywhere by C_eff = C^(3/2) K^(1/2)/alpha^(1/4).
+
+    Parameters
+    ----------
+    I : array_like
+        Inertial number, > 0.
+    C : array_like
+        Cohesion number, >= 0.
+    K : array_like
+        Softness, > 0.
+    alpha : array_like
+        Dissipation coefficient alpha(e), in (0, 1] (an input, not fitted).
+    mu_s, mu_2, I_0 : float
+        The base law :func:`mu_d`.
+    a0, a1, a2 : float
+        As in :func:`berger`, with C_eff for C.
+
+    Returns
+    -------
+    numpy.ndarray
+        The friction coefficient mu = tau/P, broadcast over I, C and K.
+
+    Examples
+    --------
+    >>> round(float(mandal(0.1, 10.0, 1e-3, alpha=0.2, mu_s=0.26, mu_2=0.9, I_0=0.5, a0=0.5, a1=1.0, a2=1.0)), 6)
+    1.068447
+    """
     I, C, K = _inputs(I, C, K)
     C_eff = effective_cohesion_number(C, K, alpha)
     return _berger_form(I, C_eff, mu_s=mu_s, mu_2=mu_2, I_0=I_0, a0=a0, a1=a1, a2=a2)
@@ -167,11 +320,40 @@ def _solid_fraction(phi):
     return check_in_interval("phi", phi, 0.0, 1.0, low_open=True, high_open=True)
 
 
-def gu(I, C, K, *, phi, mu_s, mu_2, I_0, a0, a1, a2, a3, a4):
+def gu(I: ArrayLike, C: ArrayLike, K: ArrayLike, *, phi: ArrayLike, mu_s: float, mu_2: float, I_0: float,
+       a0: float, a1: float, a2: float, a3: float, a4: float) -> np.ndarray:
     """mu = mu_d(I) + a0/(I K^(1/2)/a1 + 1)^(3/2) + a2 phi (phi - a3) C/(I/(a4 C^(1/2)) + 1)   (ESI eq. 12).
 
     The last term is evaluated as a2 phi (phi - a3) C a4 C^(1/2)/(I + a4 C^(1/2)), equal for C > 0 and
     regular at C = 0, where it vanishes.  phi is the measured solid fraction, an input, not a parameter.
+
+    Parameters
+    ----------
+    I : array_like
+        Inertial number, > 0.
+    C : array_like
+        Cohesion number, >= 0.
+    K : array_like
+        Softness, > 0.
+    phi : array_like
+        Solid fraction, in (0, 1) (an input, not fitted).
+    mu_s, mu_2, I_0 : float
+        The base law :func:`mu_d`.
+    a0, a1 : float
+        The softness term's amplitude and scale.
+    a2, a3, a4 : float
+        The cohesion term's amplitude, its solid-fraction offset and its rate scale.
+
+    Returns
+    -------
+    numpy.ndarray
+        The friction coefficient mu = tau/P, broadcast over I, C and K.
+
+    Examples
+    --------
+    >>> round(float(gu(0.1, 10.0, 1e-3, phi=0.8, mu_s=0.26, mu_2=0.9, I_0=0.5, a0=0.05, a1=0.01, a2=0.5,
+    ...                a3=0.5, a4=1.0)), 6)
+    1.562994
     """
     I, C, K = _inputs(I, C, K)
     phi = _solid_fraction(phi)

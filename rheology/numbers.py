@@ -23,37 +23,95 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .domain import check_positive, check_nonnegative, check_in_interval
 
 
-def inertial_number(shear_rate, P=1.0, d=1.0, rho=1.0):
-    """I = gdot d sqrt(rho/P): shear time against inertial rearrangement time."""
+def inertial_number(shear_rate: ArrayLike, P: float = 1.0, d: float = 1.0, rho: float = 1.0) -> np.ndarray:
+    """I = gdot d sqrt(rho/P): shear time against inertial rearrangement time.
+
+    Parameters
+    ----------
+    shear_rate : array_like
+        Shear rate gdot.
+    P : float
+        Pressure (> 0).
+    d : float
+        Grain diameter.
+    rho : float
+        Grain density.
+
+    Returns
+    -------
+    numpy.ndarray
+        The inertial number.
+
+    Examples
+    --------
+    >>> float(inertial_number(0.1))
+    0.1
+    """
     check_positive("P", P)
     return np.asarray(shear_rate) * d * np.sqrt(rho / P)
 
 
-def cohesion_number(f0, P=1.0, d=1.0):
-    """C = f0/(P d^2): adhesion force against the confining force on a grain."""
+def cohesion_number(f0: ArrayLike, P: float = 1.0, d: float = 1.0) -> np.ndarray:
+    """C = f0/(P d^2): adhesion force against the confining force on a grain.
+
+    Parameters
+    ----------
+    f0 : array_like
+        Adhesion force (constant while in contact).
+    P : float
+        Pressure (> 0).
+    d : float
+        Grain diameter.
+
+    Returns
+    -------
+    numpy.ndarray
+        The cohesion number.
+    """
     check_positive("P", P)
     return np.asarray(f0) / (P * d**2)
 
 
-def softness(k, P=1.0, d=1.0):
-    """K = P d/k: the grain deflection under the confining force, in diameters."""
+def softness(k: ArrayLike, P: float = 1.0, d: float = 1.0) -> np.ndarray:
+    """K = P d/k: the grain deflection under the confining force, in diameters.
+
+    Parameters
+    ----------
+    k : array_like
+        Normal contact stiffness (> 0).
+    P : float
+        Pressure.
+    d : float
+        Grain diameter.
+
+    Returns
+    -------
+    numpy.ndarray
+        The softness.
+    """
     check_positive("k", k)
     return P * d / np.asarray(k)
 
 
-def cohesion_energy_number(I, C, K):
+def cohesion_energy_number(I: ArrayLike, C: ArrayLike, K: ArrayLike) -> np.ndarray:
     """W = C K^(1/2)/I (seed eqs 4-5): bond energy against the kinetic energy of the flow.
 
     W does not depend on P: W = f0/(gdot d^(5/2) sqrt(rho k)).
+
+    Examples
+    --------
+    >>> round(float(cohesion_energy_number(0.1, 10.0, 1e-2)), 12)
+    10.0
     """
     return np.asarray(C) * np.sqrt(K) / np.asarray(I)
 
 
-def viscosity(mu, P, shear_rate):
+def viscosity(mu: ArrayLike, P: ArrayLike, shear_rate: ArrayLike) -> np.ndarray:
     """eta = tau/gdot = mu P/gdot: the effective (shear) viscosity of a steady flow.
 
     Parameters
@@ -79,7 +137,7 @@ def viscosity(mu, P, shear_rate):
     return np.asarray(mu) * np.asarray(P) / np.asarray(shear_rate)
 
 
-def reduced_viscosity(mu, I):
+def reduced_viscosity(mu: ArrayLike, I: ArrayLike) -> np.ndarray:
     """eta/(d (rho P)^(1/2)) = mu/I: the viscosity made dimensionless with the pressure, since
     eta = mu P/gdot and I = gdot d (rho/P)^(1/2).
 
@@ -104,31 +162,31 @@ def reduced_viscosity(mu, I):
     return np.asarray(mu, dtype=float) / np.asarray(I, dtype=float)
 
 
-def inertial_time(P=1.0, d=1.0, rho=1.0):
+def inertial_time(P: float = 1.0, d: float = 1.0, rho: float = 1.0) -> float:
     """t_i = d sqrt(rho/P): time for a grain to move one diameter under the pressure force."""
     check_positive("P", P)
     return d * math.sqrt(rho / P)
 
 
-def stiffness_time(k, d=1.0, rho=1.0):
+def stiffness_time(k: float, d: float = 1.0, rho: float = 1.0) -> float:
     """t_k = (rho d^3/k)^(1/2): duration of an undamped collision (section 2, cylinders of height d)."""
     check_positive("k", k)
     return math.sqrt(rho * d**3 / k)
 
 
-def shear_time(shear_rate):
+def shear_time(shear_rate: float) -> float:
     """t_gdot = 1/gdot: duration of one unit of shear strain."""
     check_positive("shear_rate", shear_rate)
     return 1.0 / shear_rate
 
 
-def cohesion_time(f0, d=1.0, rho=1.0):
+def cohesion_time(f0: float, d: float = 1.0, rho: float = 1.0) -> float:
     """t_c = d^2 (rho/f0)^(1/2): time for a grain to move one diameter under the adhesion force."""
     check_positive("f0", f0)
     return d**2 * math.sqrt(rho / f0)
 
 
-def collision_time(mass, k):
+def collision_time(mass: float, k: float) -> float:
     """(m/k)^(1/2): the DEM's contact time scale for a grain of mass m (ESI "Method details").
 
     The integration step is dt = collision_time(mean grain mass, k)/20.
@@ -138,18 +196,33 @@ def collision_time(mass, k):
     return math.sqrt(mass / k)
 
 
-def dissipation_coefficient(e):
+def dissipation_coefficient(e: float) -> float:
     """alpha(e) = -ln e / (pi^2 + ln^2 e)^(1/2) (ESI "Grain interactions").
 
     The damping ratio of a linear spring-dashpot contact whose normal restitution coefficient is e;
     the dashpot is xi = 2 (m_ij k)^(1/2) alpha with m_ij the reduced mass.  alpha(1) = 0.
+
+    Parameters
+    ----------
+    e : float
+        Normal restitution coefficient, in (0, 1].
+
+    Returns
+    -------
+    float
+        alpha(e), in [0, 1).
+
+    Examples
+    --------
+    >>> round(dissipation_coefficient(0.5), 6)
+    0.215454
     """
     check_in_interval("e", e, 0.0, 1.0, low_open=True)
     le = math.log(e)
     return -le / math.sqrt(math.pi**2 + le**2)
 
 
-def grain_mass(diameter, rho=1.0, d=1.0):
+def grain_mass(diameter: ArrayLike, rho: float = 1.0, d: float = 1.0) -> np.ndarray:
     """Mass of a cylinder of diameter `diameter` and height d: rho (pi diameter^2/4) d."""
     return rho * np.pi * np.asarray(diameter) ** 2 / 4.0 * d
 
@@ -163,8 +236,27 @@ class ContactParameters:
     k: float
 
 
-def physical_parameters(I, C, K, P=1.0, d=1.0, rho=1.0) -> ContactParameters:
-    """(I, C, K) -> (gdot, f0, k): gdot = I/t_i, f0 = C P d^2, k = P d/K."""
+def physical_parameters(I: float, C: float, K: float, P: float = 1.0, d: float = 1.0,
+                        rho: float = 1.0) -> ContactParameters:
+    """(I, C, K) -> (gdot, f0, k): gdot = I/t_i, f0 = C P d^2, k = P d/K.
+
+    Parameters
+    ----------
+    I, C, K : float
+        Inertial number (> 0), cohesion number (>= 0), softness (> 0).
+    P, d, rho : float
+        Pressure, grain diameter and density (reduced units: 1).
+
+    Returns
+    -------
+    ContactParameters
+        shear_rate, f0 and k.
+
+    Examples
+    --------
+    >>> physical_parameters(0.1, 10.0, 1e-3)
+    ContactParameters(shear_rate=0.1, f0=10.0, k=1000.0)
+    """
     check_positive("I", I)
     check_nonnegative("C", C)
     check_positive("K", K)
@@ -176,7 +268,8 @@ def physical_parameters(I, C, K, P=1.0, d=1.0, rho=1.0) -> ContactParameters:
     )
 
 
-def dimensionless_numbers(shear_rate, f0, k, P=1.0, d=1.0, rho=1.0):
+def dimensionless_numbers(shear_rate: float, f0: float, k: float, P: float = 1.0, d: float = 1.0,
+                          rho: float = 1.0) -> tuple[float, float, float]:
     """(gdot, f0, k) -> (I, C, K), the inverse of :func:`physical_parameters`."""
     return (
         float(inertial_number(shear_rate, P, d, rho)),

@@ -30,11 +30,28 @@ def _flags(column: pd.Series) -> np.ndarray:
     return column.astype(str).str.strip().str.lower().isin(("true", "1", "1.0")).to_numpy()
 
 
-def select_rows(table: pd.DataFrame, *, steady=True, homogeneous=True) -> tuple[pd.DataFrame, pd.DataFrame]:
+def select_rows(table: pd.DataFrame, *, steady: bool = True,
+                homogeneous: bool = True) -> tuple[pd.DataFrame, pd.DataFrame]:
     """(kept, dropped): the rows that are steady (when `steady`) and homogeneous (when `homogeneous`), and
     the others with a column `reason` (the first that applies: unsteady before banded).
 
     A table without the columns keeps every row: it makes no claim that any row is unsteady or banded.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        Rows with optional columns ``steady``, ``homogeneous`` or ``delta_v``.
+    steady : bool
+        Drop the rows with steady = False.
+    homogeneous : bool
+        Drop the banded rows (homogeneous = False, else delta_v > 0.15).
+
+    Returns
+    -------
+    kept : pandas.DataFrame
+        The rows to fit, re-indexed.
+    dropped : pandas.DataFrame
+        The others, with a column ``reason``.
     """
     reason = np.full(len(table), "", dtype=object)
     if steady and "steady" in table.columns:

@@ -73,8 +73,23 @@ _DOMAINS = {
 def validate_table(table: pd.DataFrame, source: str = "table") -> pd.DataFrame:
     """Check a table against the schema and return a copy with float columns and `alpha` filled from `e`.
 
-    Raises ValueError naming the source, the column, the first bad row and the allowed range for: an empty
-    table, a missing required column, a non-numeric value, NaN in a schema column, or a value out of range.
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        The rows (see the module docstring for the columns).
+    source : str
+        How error messages name the table (e.g. its file).
+
+    Returns
+    -------
+    pandas.DataFrame
+        A validated copy.
+
+    Raises
+    ------
+    ValueError
+        Naming the source, the column, the first bad row and the allowed range, for: an empty table, a
+        missing required column, a non-numeric value, NaN in a schema column, or a value out of range.
     """
     if not isinstance(table, pd.DataFrame):
         raise ValueError(f"{source}: expected a pandas DataFrame, got {type(table).__name__}")
@@ -112,7 +127,25 @@ def validate_table(table: pd.DataFrame, source: str = "table") -> pd.DataFrame:
 
 
 def load_table(path) -> pd.DataFrame:
-    """Read a CSV or Parquet table and validate it (see :func:`validate_table`)."""
+    """Read a CSV or Parquet table and validate it (see :func:`validate_table`).
+
+    Parameters
+    ----------
+    path : str or path-like
+        A ``.csv`` or ``.parquet`` file in the schema of this module.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The validated table.
+
+    Raises
+    ------
+    FileNotFoundError
+        When the file does not exist.
+    ValueError
+        For an unknown suffix, an unreadable file, or a table that fails :func:`validate_table`.
+    """
     path = Path(path)
     if not path.exists():
         raise FileNotFoundError(f"table file not found: {path}")

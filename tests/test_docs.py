@@ -35,3 +35,15 @@ def test_no_docstring_cites_files_a_user_of_the_package_lacks():
                                                           "dem.md", "literature.md")):
                 offenders.append(rel)
     assert offenders == []
+
+
+@pytest.mark.parametrize("module", ["rheology.laws", "rheology.numbers", "rheology.export", "rheology.fit",
+                                    "rheology.law_registry", "continuum.selection", "continuum.steady",
+                                    "continuum.stability"])
+def test_docstring_examples_run(module):
+    """One doctest per law and per number: the examples in the docstrings are what the code returns."""
+    import doctest
+    import importlib
+
+    failures, tests = doctest.testmod(importlib.import_module(module), optionflags=doctest.ELLIPSIS)
+    assert tests > 0 and failures == 0
