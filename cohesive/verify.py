@@ -167,8 +167,9 @@ def verify(table: pd.DataFrame, out, *, source="table", laws=None, folds=None, s
     with grouped cross-validation (`folds` of whole series; None: leave one series out), refitted on
     `bootstrap` resamples of the runs (seeded by `seed`) for intervals, win shares and the claims, and
     again under the robustness variants (fixed relative `floors`, and leave-one-series-out).  The banding
-    comparison takes every steady row.  `progress`: a callable(stage, done, total), or a bool for the
-    banding stage's own bar.  `formats`: the figure formats written (png, pdf, svg)."""
+    comparison takes every steady row.  `progress`: a callable(stage, done, total) for the stages
+    cross-validation, bootstrap, robustness and continuum (anything else reports nothing; the command
+    line draws bars from it).  `formats`: the figure formats written (png, pdf, svg)."""
     clock = {"start": time.perf_counter()}
     table = validate_table(table, source=source)
     model = DEFAULT_ERROR_MODEL if error_model is None else error_model

@@ -127,13 +127,13 @@ class _TransientProblem:
         return g * nodal_tau
 
 
-def solve_transient(flow: FlowCurve, I_mean, period, l, *, n_elements=400, t_end=2000.0, t0=1.0,
-                    rho_b=0.8, dt_initial=0.2, dt_max=50.0, growth=1.5, time_tol=1e-3, growth_resolution=0.05,
-                    perturbation=1e-3, seed=0, tol=1e-9, steady_tol=1e-9, max_newton=10, max_steps=20000) -> TransientRun:
+def solve_transient(flow: FlowCurve, I_mean: float, period: float, l: float, *, n_elements: int = 400,
+                    t_end: float = 2000.0, t0: float = 1.0, rho_b: float = 0.8, dt_initial: float = 0.2,
+                    dt_max: float = 50.0, growth: float = 1.5, time_tol: float = 1e-3,
+                    growth_resolution: float = 0.05, perturbation: float = 1e-3, seed: int = 0, tol: float = 1e-9,
+                    steady_tol: float = 1e-9, max_newton: int = 10, max_steps: int = 20000) -> TransientRun:
     """Integrate a start-up from homogeneous shear plus seeded noise in a cell of period L = H.
 
-    flow : mu_loc(I) at the run's C, K;  I_mean : imposed mean shear rate;  l : regularisation length
-    t0 : fluidity relaxation time;  rho_b : bulk density phi rho (about 0.8);  times in t_i.
     The initial state is w = 0, tau = mu_loc(I_mean), g = I_mean/tau (1 + perturbation xi) (`noise_seed`).
     Step control: the local error of implicit Euler, dt/2 abs(dx/dt(n+1) - dx/dt(n)), measured on g (scale
     I_mean/tau0) and w (scale I_mean L), is kept below time_tol; the step changes by at most `growth`
@@ -141,7 +141,43 @@ def solve_transient(flow: FlowCurve, I_mean, period, l, *, n_elements=400, t_end
     (Delta v <= 0.15) the step also keeps s_max dt <= growth_resolution, s_max the fastest linear growth
     rate (`stability.inertial_growth_rate`), so that the growth of the tiny perturbation, which the error
     measure above cannot see, is resolved to about growth_resolution/2.
-    Raises ConvergenceError when the step would have to drop below 1e-6 dt_initial.
+
+    Parameters
+    ----------
+    flow : FlowCurve
+        mu_loc(I) at the run's C and K.
+    I_mean : float
+        Imposed mean shear rate (= inertial number).
+    period : float
+        Cell period L (= H).
+    l : float
+        Regularisation length.
+    n_elements : int
+        P1 elements over the period.
+    t_end : float
+        End time, in t_i.
+    t0 : float
+        Fluidity relaxation time.
+    rho_b : float
+        Bulk density phi rho (about 0.8).
+    dt_initial, dt_max, growth, time_tol, growth_resolution : float
+        The step control above.
+    perturbation, seed : float, int
+        The seeded noise of the initial state.
+    tol, steady_tol : float
+        Newton tolerance, and the rates below which the run counts as steady and stops.
+    max_newton, max_steps : int
+        Newton iterations per step and accepted steps, at most.
+
+    Returns
+    -------
+    TransientRun
+        The history (times, Delta v, mu, momentum, band count) and the final profile.
+
+    Raises
+    ------
+    ConvergenceError
+        When the step would have to drop below 1e-6 dt_initial.
     """
     for name, value in (("I_mean", I_mean), ("period", period), ("l", l), ("t_end", t_end), ("t0", t0),
                         ("rho_b", rho_b), ("dt_initial", dt_initial), ("dt_max", dt_max), ("tol", tol),

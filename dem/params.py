@@ -95,6 +95,36 @@ class ShearParams:
 
         gdot, f0, k from rheology.numbers.physical_parameters; eta_b = 20 P0 t_i/d; dt = t_k/20 with
         t_k = (<m>/k)^(1/2); width sqrt(N) d unless given (100 d for N = 10^4).
+
+        Parameters
+        ----------
+        I, C, K : float
+            Inertial number (> 0), cohesion number (>= 0), softness (> 0).
+        N : int
+            Number of grains.
+        e : float
+            Normal restitution coefficient, in (0, 1].
+        mu_p : float
+            Grain friction coefficient.
+        seed : int
+            Seed of the placement.
+        polydispersity : float
+            Diameters uniform in [1 - p, 1 + p] d.
+        skin : float
+            Verlet skin, in d.
+        width : float, optional
+            Cell width in d (default sqrt(N) d).
+
+        Returns
+        -------
+        ShearParams
+            The engine's parameters.
+
+        Examples
+        --------
+        >>> p = ShearParams.from_numbers(0.1, 10.0, 1e-3, N=400)
+        >>> p.shear_rate, p.f0, p.k, p.width
+        (0.1, 10.0, 1000.0, 20.0)
         """
         phys = physical_parameters(I, C, K)
         check_positive("N", N)

@@ -201,8 +201,15 @@ class ShearResult:
             "run": self.run, "provenance": self.provenance,
         }
 
-    def table_row(self):
-        """One row in the schema of rheology.table: I, C, K at the measured <P>; the imposed ones beside."""
+    def table_row(self) -> pd.DataFrame:
+        """One row in the schema of rheology.table: I, C, K at the measured <P>; the imposed ones beside.
+
+        Returns
+        -------
+        pandas.DataFrame
+            One row: the schema's columns (I, C, K, mu, mu_err, phi, ...), the viscosity eta and
+            eta_reduced, the banding measures, the steady flags and the run's strain and seed.
+        """
         a, h, i, n = self.averages, self.homogeneity, self.inputs, self.numbers
         b = self.banding
         row = {"I": n["I"], "I_err": n["I_err"], "C": n["C"], "K": n["K"],
@@ -230,7 +237,8 @@ class ShearResult:
         return pd.DataFrame([row])
 
     def summary(self) -> str:
-        """A few lines for a person: the state measured, whether it is steady, and the flow's class."""
+        """A few lines for a person: the state measured, its viscosity, whether it is steady, and the
+        flow's class (what `cohesive shear` prints)."""
         a, w = self.averages, self.window
         lines = [f"I = {self.I:.4g} +- {self.I_err:.2g} (imposed {self.inputs.I:g}), C = {self.numbers['C']:.4g}, "
                  f"K = {self.numbers['K']:.3g}, W = {self.W:.3g}",
@@ -243,6 +251,12 @@ class ShearResult:
         if self.run.get("stop_reason"):
             lines.append(f"stopped: {self.run['stop_reason']}")
         return "\n".join(lines)
+
+    def __str__(self) -> str:
+        return self.summary()
+
+    def _repr_pretty_(self, printer, cycle):  # IPython and Jupyter show the summary, not the arrays
+        printer.text("ShearResult(...)" if cycle else self.summary())
 
     def write(self, out):
         """The run's result files in folder `out`, replaced as one set with result.json last

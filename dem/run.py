@@ -442,7 +442,33 @@ def run_shear(I, C, K, *, N=DEFAULT_N, strain=10.0, e=DEFAULT_RESTITUTION, mu_p=
 def resume_shear(out, *, strain=None, target_error=None, min_window=None, checkpoint_every_s=180.0,
                  on_sample=None, expect=None, exclude=()):
     """Continue the run checkpointed in folder `out` (to the targets given, else to its own), holding the
-    folder's lock; `expect` (RunInputs) must define the same trajectory.  As :func:`run_shear` otherwise."""
+    folder's lock; `expect` (RunInputs) must define the same trajectory.  As :func:`run_shear` otherwise.
+
+    Parameters
+    ----------
+    out : path-like
+        The run folder holding ``checkpoint.npz``.
+    strain, target_error, min_window : float, optional
+        New targets (default: the run's own).
+    checkpoint_every_s : float
+        Wall time between checkpoints.
+    on_sample : callable, optional
+        ``on_sample(run, row)`` after every sample (a progress bar).
+    expect : RunInputs, optional
+        Inputs the checkpoint must match.
+    exclude : sequence of path-like
+        Folders whose changes do not make the source tree dirty.
+
+    Returns
+    -------
+    ShearResult
+        The measured steady state of the whole run.
+
+    Raises
+    ------
+    CheckpointError
+        When the folder holds no readable checkpoint, or one of other inputs.
+    """
     if strain is not None:
         check_positive("strain", strain)
     check_nonnegative("checkpoint_every_s", checkpoint_every_s)

@@ -52,6 +52,19 @@ def _axes_grid(n: int, ax, *, ncol: int = 3, sharey: bool = True):
     return fig, flat[:n]
 
 
+def _label_axes(axes, xlabel: str, ylabel: str, *, given: bool, ncol: int = 3) -> None:
+    """Axis labels: on every given axes; on a new grid, x on each panel with no panel below it (its tick
+    labels shown again, as sharex hides them) and y on the first column."""
+    n = len(axes)
+    ncol = min(ncol, n)
+    for i, panel in enumerate(axes):
+        if given or i + ncol >= n:
+            panel.set_xlabel(xlabel, fontsize=9)
+            panel.xaxis.set_tick_params(labelbottom=True)
+        if given or i % ncol == 0:
+            panel.set_ylabel(ylabel, fontsize=9)
+
+
 def _c_colours(values) -> dict:
     """One colour per cohesion number (viridis, 0 dark to the largest C light)."""
     import matplotlib.pyplot as plt
@@ -164,14 +177,10 @@ def plot_flow_curves(table: pd.DataFrame, fits: Mapping[str, "FitResult"], *, le
         panel.tick_params(labelsize=8)
     low, high = float(every["mu"].min()), float(every["mu"].max())
     axes[0].set_ylim(low - 0.08 * (high - low) - 1e-3, high + 0.12 * (high - low) + 1e-3)  # the data, not stray curves
-    for panel in axes:
-        if panel.get_subplotspec() is None or panel.get_subplotspec().is_last_row() or ax is not None:
-            panel.set_xlabel(r"inertial number $I$", fontsize=9)
-        if panel.get_subplotspec() is None or panel.get_subplotspec().is_first_col() or ax is not None:
-            panel.set_ylabel(r"$\mu = \tau/P$", fontsize=9)
+    _label_axes(axes, r"inertial number $I$", r"$\mu = \tau/P$", given=ax is not None)
     _flow_curve_legend(fig, axes, colours, has_left_out=len(out) > 0, inside=ax is not None)
     if ax is None:
-        fig.suptitle(f"Flow curves at K = {K:g}: DEM (symbols) and fitted laws (lines)", fontsize=10)
+        fig.suptitle(f"Flow curves at K = {K:g}: data (symbols) and fitted laws (lines)", fontsize=10)
     return fig
 
 
@@ -238,19 +247,14 @@ def plot_residuals(table: pd.DataFrame, fits: Mapping[str, "FitResult"], *,
         rms = float(np.sqrt(np.mean(z**2)))
         panel.set_title(f"{name}: rms = {rms:.2f}", fontsize=9)
         panel.tick_params(labelsize=8)
-    for panel in axes:
-        spec = panel.get_subplotspec()
-        if ax is not None or spec is None or spec.is_last_row():
-            panel.set_xlabel(r"inertial number $I$", fontsize=9)
-        if ax is not None or spec is None or spec.is_first_col():
-            panel.set_ylabel(r"$(\mu_\mathrm{law} - \mu)/\sigma$", fontsize=9)
+    _label_axes(axes, r"inertial number $I$", r"$(\mu_\mathrm{law} - \mu)/\sigma$", given=ax is not None)
     handles = [Line2D([], [], color=c, marker="o", ms=3.5, lw=0, label=f"C = {v:g}") for v, c in colours.items()]
     if ax is None:
         fig.legend(handles=handles, loc="outside lower center", ncol=min(len(handles), 8), fontsize=8, frameon=False)
     else:
         axes[0].legend(handles=handles, fontsize=7, ncol=2)
     if ax is None:
-        fig.suptitle(r"Weighted residuals ($\sigma^2 = \sigma_\mathrm{DEM}^2 + (f\mu_\mathrm{law})^2$, "
+        fig.suptitle(r"Weighted residuals ($\sigma^2 = \sigma_\mathrm{err}^2 + (f\mu_\mathrm{law})^2$, "
                      r"band: $|z| < 2$)", fontsize=10)
     return fig
 
