@@ -53,3 +53,14 @@ def test_verify_writes_the_report(macaulay_table, tmp_path):
     assert len(variants) == 4 + table[table["steady"]]["C"].nunique()  # one per series left out (one K)
     if report.best is not None:
         assert set(report.robustness.ranking["best"]) == {report.best}
+
+
+def test_verify_without_cell_heights_says_why_there_is_no_banding_comparison(macaulay_table, tmp_path):
+    """The shipped table predates the H column: verify still reports, and says what to do (and can write
+    vector figures)."""
+    table = macaulay_table.assign(delta_v=0.05, steady=True)
+    report = verify(table, tmp_path, progress=False, bootstrap=4, laws=["macaulay", "rognon"], floors=(),
+                    formats=("png", "pdf"))
+    assert report.banding is None and "no cell height `H`" in report.banding_note
+    assert "cohesive reanalyse" in (tmp_path / "report.md").read_text()
+    assert (tmp_path / "flow_curves.pdf").read_bytes().startswith(b"%PDF")
