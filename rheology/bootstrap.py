@@ -37,8 +37,25 @@ UNITS = ("run", "series")
 REFIT_TOL = 1e-6  # solver tolerance of the refits from a warm start (see rheology.fit.fit_law)
 
 
-def resample_indices(table: pd.DataFrame, B: int, seed=0, unit="run") -> list[np.ndarray]:
-    """B arrays of row indices, each a resample with replacement of the table's runs (or whole series)."""
+def resample_indices(table: pd.DataFrame, B: int, seed: int = 0, unit: str = "run") -> list[np.ndarray]:
+    """B arrays of row indices, each a resample with replacement of the table's runs (or whole series).
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        The rows.
+    B : int
+        Number of resamples.
+    seed : int
+        Seed of numpy's default_rng.
+    unit : {"run", "series"}
+        Draw runs (rows), or whole (C, K) series.
+
+    Returns
+    -------
+    list of numpy.ndarray
+        Row indices of each resample.
+    """
     if unit not in UNITS:
         raise ValueError(f"bootstrap unit '{unit}' is unknown; allowed: {list(UNITS)}")
     if int(B) != B or B < 1:
@@ -75,8 +92,28 @@ class BootstrapRuns:
         return f"{self.B} resamples of {self.unit}s (seed {self.seed}), {self.failed} failed"
 
 
-def bootstrap(table: pd.DataFrame, statistic, *, B=200, seed=0, unit="run", progress=None) -> BootstrapRuns:
-    """statistic(resampled table) on B seeded resamples; `progress(done, B)` after each."""
+def bootstrap(table: pd.DataFrame, statistic, *, B: int = 200, seed: int = 0, unit: str = "run",
+              progress=None) -> BootstrapRuns:
+    """statistic(resampled table) on B seeded resamples.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        The rows.
+    statistic : callable
+        ``statistic(resampled_table)``; a ValueError marks the resample failed (kept, never dropped).
+    B, seed : int
+        Number of resamples and their seed.
+    unit : {"run", "series"}
+        What is drawn with replacement.
+    progress : callable, optional
+        ``progress(done, B)`` after each resample.
+
+    Returns
+    -------
+    BootstrapRuns
+        The values (None where failed) and the failures' messages.
+    """
     values, errors = [], []
     for i, idx in enumerate(resample_indices(table, B, seed, unit)):
         try:
@@ -90,7 +127,7 @@ def bootstrap(table: pd.DataFrame, statistic, *, B=200, seed=0, unit="run", prog
     return BootstrapRuns(int(B), int(seed), unit, values, errors)
 
 
-def percentile_interval(values, level=0.95, estimate=None) -> tuple[float, float]:
+def percentile_interval(values, level: float = 0.95, estimate: float | None = None) -> tuple[float, float]:
     """The central `level` percentile interval of the finite values (NaN, NaN if there are none).
 
     With `estimate` (the value on the full data) it is Efron's bias-corrected percentile interval: the
@@ -111,7 +148,7 @@ def percentile_interval(values, level=0.95, estimate=None) -> tuple[float, float
     return float(low), float(high)
 
 
-def parameter_intervals(fits, level=0.95, reference=None) -> dict:
+def parameter_intervals(fits, level: float = 0.95, reference=None) -> dict:
     """name -> interval over the successful fits in `fits` (FitResults or None), bias-corrected about the
     `reference` fit's values when given (:func:`percentile_interval`); the floor is included when fitted."""
     good = [f for f in fits if f is not None and f.success]
@@ -126,7 +163,7 @@ def parameter_intervals(fits, level=0.95, reference=None) -> dict:
     return out
 
 
-def win_shares(criteria) -> dict:
+def win_shares(criteria) -> dict[str, float]:
     """law -> share of resamples in which it has the lowest criterion (AICc), from a list of dicts
     law -> criterion; a resample where any law is missing (failed) is left out."""
     complete = [c for c in criteria if c is not None and all(v is not None and np.isfinite(v) for v in c.values())]
@@ -139,7 +176,7 @@ def win_shares(criteria) -> dict:
     return {law: wins[law] / len(complete) for law in laws}
 
 
-def mean_weights(criteria) -> dict:
+def mean_weights(criteria) -> dict[str, float]:
     """law -> mean Akaike weight over the complete resamples."""
     complete = [c for c in criteria if c is not None and all(v is not None and np.isfinite(v) for v in c.values())]
     if not complete:
@@ -149,8 +186,8 @@ def mean_weights(criteria) -> dict:
     return dict(zip(laws, w.mean(axis=0)))
 
 
-def bootstrap_laws(table: pd.DataFrame, fits: dict, *, error_model=None, B=200, seed=0, unit="run", level=0.95,
-                   progress=None) -> BootstrapRuns:
+def bootstrap_laws(table: pd.DataFrame, fits: dict, *, error_model=None, B: int = 200, seed: int = 0,
+                   unit: str = "run", level: float = 0.95, progress=None) -> BootstrapRuns:
     """Refit the laws of `fits` (law -> FitResult on the validated `table`) on B resamples, from warm
     starts; fills each fit's `intervals` (percentile, at `level`) and `bootstrap` (B, failed refits,
     unit) and returns the runs, whose values are dicts law -> FitResult or None (failed refit)."""

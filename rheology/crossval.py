@@ -22,7 +22,7 @@ from .fit import fit_law
 from .selection import series_keys
 
 
-def group_folds(groups, folds=None, seed=0) -> list[tuple[str, np.ndarray]]:
+def group_folds(groups, folds: int | None = None, seed: int = 0) -> list[tuple[str, np.ndarray]]:
     """[(label, held-out row indices), ...]: each group in exactly one fold.
 
     `folds` None (or >= the number of groups) holds out one group per fold, labelled by the group;
@@ -60,10 +60,32 @@ class CrossValidation:
         return f"{len(self.folds)} folds of whole (C, K) series"
 
 
-def cross_validate(table: pd.DataFrame, names, *, error_model=None, folds=None, seed=0, initial=None,
-                   progress=None) -> CrossValidation:
-    """Grouped cross-validation of the laws `names` on `table` (validated); `initial` (law -> start
-    values, e.g. the full-data fits) speeds the refits up; `progress(done, total)` after each fold."""
+def cross_validate(table: pd.DataFrame, names, *, error_model=None, folds: int | None = None, seed: int = 0,
+                   initial: dict | None = None, progress=None) -> CrossValidation:
+    """Grouped cross-validation of the laws `names` on `table` (validated).
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        Validated rows with at least two (C, K) series.
+    names : sequence of str
+        The laws.
+    error_model : ErrorModel, optional
+        How rows are weighted (the floor is refitted on each training fold).
+    folds : int, optional
+        Folds of whole series (None: leave one series out).
+    seed : int
+        Seed of the fold assignment.
+    initial : dict, optional
+        law -> starting values (e.g. the full-data fits), which speeds the refits up.
+    progress : callable, optional
+        ``progress(done, total)`` after each fold.
+
+    Returns
+    -------
+    CrossValidation
+        Per law the held-out rmse and -2 ln L (``scores``), the folds and the refits.
+    """
     plan = group_folds(series_keys(table), folds, seed)
     mu = table["mu"].to_numpy(float)
     errors_by_law = {name: np.full(len(table), np.nan) for name in names}

@@ -19,14 +19,15 @@ def _first_bad(arr, bad):
     return arr[bad].flat[0] if arr.ndim else float(arr)
 
 
-def check_finite(name, value):
+def check_finite(name: str, value) -> np.ndarray:
+    """The value as a float array; raise ValueError naming `name` unless every value is finite."""
     arr = _as_array(name, value)
     if not np.isfinite(arr).all():
         raise ValueError(f"{name} = {_first_bad(arr, ~np.isfinite(arr))} is not finite")
     return arr
 
 
-def check_positive(name, value):
+def check_positive(name: str, value) -> np.ndarray:
     """Raise unless every value is finite and > 0."""
     arr = check_finite(name, value)
     bad = arr <= 0
@@ -35,7 +36,7 @@ def check_positive(name, value):
     return arr
 
 
-def check_nonnegative(name, value):
+def check_nonnegative(name: str, value) -> np.ndarray:
     """Raise unless every value is finite and >= 0."""
     arr = check_finite(name, value)
     bad = arr < 0
@@ -44,7 +45,8 @@ def check_nonnegative(name, value):
     return arr
 
 
-def check_in_interval(name, value, low, high, *, low_open=False, high_open=False):
+def check_in_interval(name: str, value, low: float, high: float, *, low_open: bool = False,
+                      high_open: bool = False) -> np.ndarray:
     """Raise unless every value lies in the interval (low, high) with the given open/closed ends."""
     arr = check_finite(name, value)
     below = arr <= low if low_open else arr < low

@@ -24,6 +24,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.optimize import minimize_scalar
 
 KINDS = ("relative", "absolute", "none")
@@ -56,8 +57,23 @@ class ErrorModel:
         """True when the floor is a parameter of the fit."""
         return self.kind != "none" and self.floor is None
 
-    def variance(self, mu_err, mu_model, floor) -> np.ndarray:
-        """sigma_i^2 for stat errors `mu_err` (None: no bars), model values and a floor value."""
+    def variance(self, mu_err, mu_model, floor: float) -> np.ndarray:
+        """sigma_i^2 for stat errors `mu_err` (None: no bars), model values and a floor value.
+
+        Parameters
+        ----------
+        mu_err : array_like or None
+            The table's error bars.
+        mu_model : array_like
+            The law's values (the relative floor scales them).
+        floor : float
+            f (relative) or s (absolute).
+
+        Returns
+        -------
+        numpy.ndarray
+            sigma_i^2 = mu_err_i^2 + (f mu_model,i)^2, or + s^2, or mu_err_i^2 alone.
+        """
         stat = 0.0 if mu_err is None else np.square(mu_err)
         if self.kind == "none":
             if mu_err is None:
@@ -110,20 +126,59 @@ def variance_floor(mu_err, mu) -> float:
 
 
 def neg2_log_likelihood(residual, variance) -> float:
-    """-2 ln L = sum[r^2/sigma^2 + ln(2 pi sigma^2)] for Gaussian residuals."""
+    """-2 ln L = sum[r^2/sigma^2 + ln(2 pi sigma^2)] for Gaussian residuals.
+
+    Parameters
+    ----------
+    residual : array_like
+        r_i = mu_model,i - mu_i.
+    variance : array_like
+        sigma_i^2 (> 0).
+
+    Returns
+    -------
+    float
+        -2 ln L.
+
+    Examples
+    --------
+    >>> import math
+    >>> round(neg2_log_likelihood([0.0], [1.0 / (2 * math.pi)]), 12)
+    0.0
+    """
     residual = np.asarray(residual, dtype=float)
     variance = np.asarray(variance, dtype=float)
     return float(np.sum(residual**2 / variance + np.log(2.0 * np.pi * variance)))
 
 
-def information_criteria(neg2lnl: float, k: int, n: int) -> dict:
-    """aic, aicc and bic from -2 ln L, k estimated quantities and n rows; aicc is inf when n <= k + 1."""
+def information_criteria(neg2lnl: float, k: int, n: int) -> dict[str, float]:
+    """aic, aicc and bic from -2 ln L, k estimated quantities and n rows; aicc is inf when n <= k + 1.
+
+    Parameters
+    ----------
+    neg2lnl : float
+        -2 ln L at the optimum.
+    k : int
+        Estimated quantities (the floor included when fitted).
+    n : int
+        Rows.
+
+    Returns
+    -------
+    dict
+        ``aic`` = -2 ln L + 2k, ``aicc`` = aic + 2k(k+1)/(n-k-1), ``bic`` = -2 ln L + k ln n.
+
+    Examples
+    --------
+    >>> information_criteria(10.0, 2, 10)["aicc"]
+    15.714285714285714
+    """
     aic = neg2lnl + 2.0 * k
     aicc = aic + 2.0 * k * (k + 1) / (n - k - 1) if n - k - 1 > 0 else float("inf")
     return {"aic": float(aic), "aicc": float(aicc), "bic": float(neg2lnl + k * np.log(n))}
 
 
-def akaike_weights(criterion) -> np.ndarray:
+def akaike_weights(criterion: ArrayLike) -> np.ndarray:
     """w_i = exp(-Delta_i/2) / sum_j exp(-Delta_j/2), Delta_i = AICc_i - min AICc (Burnham & Anderson 2002).
 
     A law with an infinite criterion gets weight 0; all infinite gives NaN."""

@@ -11,13 +11,14 @@ when Delta v <= 0.15 (ESI section 1).  The DEM and the continuum solver both cal
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .domain import check_positive
 
 HOMOGENEOUS_DELTA_V = 0.15
 
 
-def delta_v2(y, v, shear_rate, height):
+def delta_v2(y: ArrayLike, v: ArrayLike, shear_rate: float, height: float) -> float:
     """Delta v^2 of a velocity profile sampled on a uniform grid covering one period of the cell.
 
     Parameters
@@ -60,17 +61,17 @@ def delta_v2(y, v, shear_rate, height):
     return 3.0 * integral / (2.0 * shear_rate**2 * h**3)
 
 
-def delta_v(y, v, shear_rate, height):
+def delta_v(y: ArrayLike, v: ArrayLike, shear_rate: float, height: float) -> float:
     """Delta v = sqrt(Delta v^2); see :func:`delta_v2`."""
     return float(np.sqrt(delta_v2(y, v, shear_rate, height)))
 
 
-def is_homogeneous(delta_v_value, threshold=HOMOGENEOUS_DELTA_V):
+def is_homogeneous(delta_v_value: float, threshold: float = HOMOGENEOUS_DELTA_V) -> bool:
     """The seed's criterion: homogeneous when Delta v <= 0.15."""
     return bool(delta_v_value <= threshold)
 
 
-def delta_v2_noise(variance, shear_rate, height):
+def delta_v2_noise(variance: ArrayLike, shear_rate: float, height: float) -> float:
     """The bias that noise of variance var_j in each of n equal bins adds to :func:`delta_v2`:
 
         E[Delta v^2] - Delta v^2_true = 3/(2 gdot^2 h^3) sum_j var_j (height/n),   h = height/2,

@@ -14,7 +14,7 @@ from .domain import check_nonnegative
 from .numbers import dissipation_coefficient
 
 
-def synthetic_solid_fraction(I, C):
+def synthetic_solid_fraction(I, C) -> np.ndarray:
     """A made-up, smooth solid fraction phi = 0.81 - 0.3 I - 0.002 C, clipped to [0.5, 0.85].
 
     Shaped like 2D DEM dilatancy (da Cruz et al. 2005, recalled), only so that Gu's law has a phi input.
@@ -22,7 +22,8 @@ def synthetic_solid_fraction(I, C):
     return np.clip(0.81 - 0.3 * np.asarray(I) - 0.002 * np.asarray(C), 0.5, 0.85)
 
 
-def synthetic_table(name, params=None, *, I, C, K, noise=0.01, floor=0.0, e=0.5, seed=0) -> pd.DataFrame:
+def synthetic_table(name: str, params: dict | None = None, *, I, C, K, noise: float = 0.01, floor: float = 0.0,
+                    e: float = 0.5, seed: int = 0) -> pd.DataFrame:
     """A table on the grid I x C x K with mu = law(I, C, K) (1 + (noise^2 + floor^2)^(1/2) N(0, 1)) and
     mu_err = noise abs(mu): `floor` is a relative scatter the error bars do not report (a systematic floor).
 
