@@ -71,7 +71,7 @@ def _series(name, x, minimum=4):
     return x
 
 
-def autocorrelation(x):
+def autocorrelation(x) -> np.ndarray:
     """Normalised autocovariance C(t)/C(0), t = 0 .. n-1 (biased estimator, by FFT).  A constant series
     has no fluctuations: its C(t)/C(0) is returned as 1 at t = 0 and 0 elsewhere."""
     x = _series("x", x, minimum=2)
@@ -86,7 +86,7 @@ def autocorrelation(x):
     return acov / acov[0]
 
 
-def statistical_inefficiency(x):
+def statistical_inefficiency(x) -> float:
     """g = 1 + 2 sum_t (1 - t/n) C(t)/C(0), summed while C(t) > 0 (Chodera 2016, eq. 4); g >= 1."""
     x = _series("x", x, minimum=2)
     n = x.size
@@ -109,7 +109,7 @@ class BlockMean:
     converged: bool  # False: series too short for its correlation time; the error is then a lower bound
 
 
-def ratio_mean(numerator, denominator):
+def ratio_mean(numerator, denominator) -> "BlockMean":
     """<a>/<b> of two correlated series and its block-averaging error, by the delta method:
     the error of <a>/<b> is that of the mean of (a - r b)/<b>, r = <a>/<b>.
 
@@ -128,7 +128,7 @@ def ratio_mean(numerator, denominator):
     return BlockMean(r, linear.error, linear.block_length, linear.n_blocks, linear.converged)
 
 
-def block_mean(x):
+def block_mean(x) -> "BlockMean":
     """Mean and its block-averaging standard error (Flyvbjerg & Petersen 1989; level chosen by
     Jonsson 2018: the first level k with M_k below the 99% chi-square quantile)."""
     x = _series("x", x, minimum=4)
@@ -235,25 +235,46 @@ def _test(tests, name, passed, detail):
     tests[name] = {"passed": bool(passed), "detail": detail}
 
 
-def steady_window(series, *, names=STEADY_SERIES, z=3.0, min_samples=32, max_start_fraction=0.75,
-                  tolerances=None, strain=None, min_strain=0.0, pressure=None, target_pressure=None,
-                  z_pressure=2.0, require_converged=True):
+def steady_window(series, *, names=STEADY_SERIES, z: float = 3.0, min_samples: int = 32,
+                  max_start_fraction: float = 0.75, tolerances=None, strain: str | None = None,
+                  min_strain: float = 0.0, pressure: str | None = None, target_pressure: float | None = None,
+                  z_pressure: float = 2.0, require_converged: bool = True) -> "SteadyWindow":
     """Find the steady window of the time series `series` (a mapping name -> 1-D array of equal length,
     such as a DataFrame) by the tests of this module's docstring, applied to the series `names`.
 
     Parameters
     ----------
+    series : mapping of str to array_like
+        The time series (e.g. a run's timeseries DataFrame).
+    names : sequence of str
+        The monitored series (a run's analysis monitors tau and H, dem.result.MONITORED).
+    z : float
+        Standard errors a half-means or trend difference may reach.
+    min_samples : int
+        The fewest samples a window may hold.
+    max_start_fraction : float
+        Starts are searched over this first share of the series.
     tolerances : mapping name -> relative tolerance, optional
         A drift (trend or half-means) smaller than this fraction of the mean is too small to matter and
         does not fail the window, however many sigma it is.
-    strain, min_strain : key of the strain series in `series` and the smallest strain the window must span
-        (test "length"); without `strain` only `min_samples` applies.
-    pressure, target_pressure, z_pressure : key of the pressure series, the imposed pressure P0 and the
-        tolerance of the barostat test abs(<P> - P0) <= z_pressure sigma_P (test "pressure").  Under the
-        viscous barostat dH/dt = (P - P0)/eta_b exactly, so <P> - P0 = eta_b (H_stop - H_start)/T: a
-        window whose mean pressure misses P0 is one in which H still moves.
-    require_converged : the block errors of both halves of every monitored series must be converged
-        (test "converged"): otherwise the errors that every other test relies on are lower bounds.
+    strain : str, optional
+        Key of the strain series in `series`; without it only `min_samples` applies.
+    min_strain : float
+        The smallest strain the window must span (test "length").
+    pressure : str, optional
+        Key of the pressure series (test "pressure").
+    target_pressure, z_pressure : float
+        The imposed pressure P0 and the tolerance of the barostat test abs(<P> - P0) <= z_pressure
+        sigma_P.  Under the viscous barostat dH/dt = (P - P0)/eta_b exactly, so <P> - P0 = eta_b
+        (H_stop - H_start)/T: a window whose mean pressure misses P0 is one in which H still moves.
+    require_converged : bool
+        The block errors of both halves of every monitored series must be converged (test
+        "converged"): otherwise the errors that every other test relies on are lower bounds.
+
+    Returns
+    -------
+    SteadyWindow
+        The start, whether steady, each test with its numbers, and which tests decided.
     """
     check_positive("z", z)
     check_positive("min_samples", min_samples)

@@ -36,7 +36,7 @@ def _sigma(table: pd.DataFrame, floor: float) -> np.ndarray:
     return sigma if np.all(sigma > 0) else np.ones_like(mu)
 
 
-def fit_base_law(table: pd.DataFrame, *, floor=0.0) -> dict:
+def fit_base_law(table: pd.DataFrame, *, floor: float = 0.0) -> dict[str, float]:
     """mu_d(I) = mu_s + (mu_2 - mu_s)/(1 + I_0/I) fitted (weighted) to the non-cohesive rows of `table`."""
     return _base_fit(table, floor)[0]
 
@@ -95,7 +95,7 @@ class SlopeFit:
         return self.b * np.sqrt(self.K) / (np.asarray(I, dtype=float) + self.I_1)
 
 
-def cohesion_slopes(table: pd.DataFrame, base: dict, *, floor=0.0, base_covar=None) -> pd.DataFrame:
+def cohesion_slopes(table: pd.DataFrame, base: dict, *, floor: float = 0.0, base_covar=None) -> pd.DataFrame:
     """For each inertial number, a = dg/dC from the weighted line g = 1 + a C (ESI figure 1), over >= 2
     distinct cohesive C; rows with C = 0 constrain nothing.  Returns I (the group's mean measured I),
     I_group, a, a_err and n (cohesive rows used).
@@ -121,11 +121,31 @@ def cohesion_slopes(table: pd.DataFrame, base: dict, *, floor=0.0, base_covar=No
     return pd.DataFrame(rows, columns=["I", "I_group", "a", "a_err", "n"])
 
 
-def fit_cohesion_slopes(table: pd.DataFrame, *, K=None, floor=0.0, check=True) -> SlopeFit:
+def fit_cohesion_slopes(table: pd.DataFrame, *, K: float | None = None, floor: float = 0.0,
+                        check: bool = True) -> SlopeFit:
     """The whole figure-1 analysis at one softness: mu_d from C = 0, a(I) per I, then b and I_1.
 
-    `K` selects the rows (default: the main softness, :func:`rheology.selection.main_softness`); `floor`
-    is the relative error floor added to mu_err in the weights.
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        Rows with C = 0 at >= 3 inertial numbers and >= 2 cohesive C at >= 3 inertial numbers.
+    K : float, optional
+        The softness whose rows are used (default: the main softness,
+        :func:`rheology.selection.main_softness`).
+    floor : float
+        The relative error floor added to mu_err in the weights.
+    check : bool
+        Validate the table first.
+
+    Returns
+    -------
+    SlopeFit
+        b, I_1 with their errors, R^2, the slopes a(I) and the mu_d used.
+
+    Raises
+    ------
+    ValueError
+        When the rows cannot support the analysis (the message says what is missing).
     """
     table = validate_table(table) if check else table
     K = main_softness(table) if K is None else K
@@ -153,7 +173,7 @@ def fit_cohesion_slopes(table: pd.DataFrame, *, K=None, floor=0.0, check=True) -
                     redchi=float(out.chisqr / max(len(a) - 2, 1)))
 
 
-def energy_exponent(slope_fit: SlopeFit, *, min_groups=4) -> tuple[float, float] | None:
+def energy_exponent(slope_fit: SlopeFit, *, min_groups: int = 4) -> tuple[float, float] | None:
     """(n, n_err) of a(I) = A (I + I_1)^(-n) fitted (weighted by a_err) to all the slopes of figure 1, with
     A, I_1 and n free: n = 1 is the seed's g - 1 = b W in the cohesive-energy regime (ESI eq. 7), n = 0
     an enhancement that does not fall with I.  Fitting I_1 with n (rather than fixing figure 1's I_1)
