@@ -49,11 +49,11 @@ class LeesEdwardsCell:
             raise RuntimeError("periodic P1 dofs are expected in ascending order of y")
         self.weights = unit_load.assemble(self.basis)
 
-    def mean(self, nodal):
+    def mean(self, nodal: np.ndarray) -> float:
         """(1/L) int u dy of a P1 field given by its nodal values."""
         return float(self.weights @ nodal) / self.period
 
-    def velocity(self, shear_rate_nodal, mean_shear_rate):
+    def velocity(self, shear_rate_nodal: np.ndarray, mean_shear_rate: float) -> np.ndarray:
         """v = I_mean y + w at the nodes, from a P1 shear-rate field I(y) with w' = I - I_mean.
 
         w is the exact integral of the piecewise-linear I (the trapezoid rule between nodes), with its

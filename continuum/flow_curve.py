@@ -18,6 +18,7 @@ from dataclasses import dataclass
 from typing import Callable, Mapping
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from rheology.domain import check_nonnegative, check_positive
 
@@ -42,11 +43,11 @@ class FlowCurve:
     def __post_init__(self):
         check_positive("I_floor", self.I_floor)
 
-    def mu(self, I):
+    def mu(self, I: ArrayLike) -> np.ndarray:
         """mu_loc(max(I, I_floor))."""
         return np.asarray(self.friction(np.maximum(np.asarray(I, dtype=float), self.I_floor)), dtype=float)
 
-    def dmu_dI(self, I):
+    def dmu_dI(self, I: ArrayLike) -> np.ndarray:
         """dmu_loc/dI at I, and 0 where I <= I_floor (the floored curve is flat there)."""
         I = np.asarray(I, dtype=float)
         slope = np.asarray(self.slope(np.maximum(I, self.I_floor)), dtype=float)

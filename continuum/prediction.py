@@ -23,6 +23,7 @@ from typing import TYPE_CHECKING, Mapping
 from rheology.law_registry import Law
 from rheology.numbers import reduced_viscosity
 
+from .profile import ShearProfile
 from .flow_curve import DEFAULT_I_FLOOR, FlowCurve, flow_curve_from_law
 from .selection import Binodal, equal_area_stress, lever_rule_delta_v
 from .stability import instability_drive
@@ -82,7 +83,7 @@ class Prediction:
     options: dict = field(default_factory=dict)
 
     @property
-    def profile(self):
+    def profile(self) -> ShearProfile:
         """The steady :class:`~continuum.profile.ShearProfile`."""
         return self.state.profile
 

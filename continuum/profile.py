@@ -42,12 +42,12 @@ class ShearProfile:
     band_count: int
     band_width: float
 
-    def to_dict(self):
+    def to_dict(self) -> dict:
         """Plain data (lists and floats) for JSON output."""
         return {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in self.__dict__.items()}
 
 
-def bands_at_half_maximum(y, I, period):
+def bands_at_half_maximum(y: np.ndarray, I: np.ndarray, period: float) -> tuple[int, float]:
     """(count, mean width) of the periodic intervals where I > (min I + max I)/2."""
     level = 0.5 * (I.min() + I.max())
     above = I > level
@@ -65,7 +65,8 @@ def bands_at_half_maximum(y, I, period):
     return int(up.size), float(width.mean())
 
 
-def shear_profile(y, v, I, mu, I_mean, period, l):
+def shear_profile(y: np.ndarray, v: np.ndarray, I: np.ndarray, mu: float, I_mean: float, period: float,
+                  l: float) -> ShearProfile:
     """Build a ShearProfile; Delta v^2 from `rheology.homogeneity.delta_v2`."""
     I = np.asarray(I, dtype=float)
     if not (np.isfinite(I).all() and np.isfinite(v).all()):

@@ -17,18 +17,19 @@ from dataclasses import dataclass
 from typing import Mapping
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from rheology.domain import check_nonnegative, check_positive
 
 from .flow_curve import DEFAULT_I_FLOOR, FlowCurve, flow_curve_from_law
 
 
-def instability_drive(flow: FlowCurve, I_mean):
+def instability_drive(flow: FlowCurve, I_mean: ArrayLike) -> np.ndarray:
     """-I mu_loc'(I): positive where the flow curve is shear-weakening."""
     return -np.asarray(I_mean, dtype=float) * flow.dmu_dI(I_mean)
 
 
-def growth_rate(flow: FlowCurve, I_mean, l, wavenumber, t0=1.0):
+def growth_rate(flow: FlowCurve, I_mean: float, l: float, wavenumber: ArrayLike, t0: float = 1.0) -> np.ndarray:
     """s = (-l^2 k^2 - I_mean mu_loc'(I_mean))/t0 of a small perturbation of wavenumber k."""
     check_positive("I_mean", I_mean)
     check_nonnegative("l", l)
@@ -36,7 +37,8 @@ def growth_rate(flow: FlowCurve, I_mean, l, wavenumber, t0=1.0):
     return (-(l * wavenumber) ** 2 + instability_drive(flow, I_mean)) / t0
 
 
-def inertial_growth_rate(flow: FlowCurve, I_mean, l, wavenumber, t0=1.0, rho_b=0.8):
+def inertial_growth_rate(flow: FlowCurve, I_mean: float, l: float, wavenumber: float, t0: float = 1.0,
+                         rho_b: float = 0.8) -> float:
     """Growth rate of mode k in the transient model with inertia (continuum.transient, model A).
 
     Linearising rho_b dw/dt = tau', I + w' = g tau, t0 dg/dt = l^2 g'' + (tau - mu_loc(g tau)) g about
@@ -130,7 +132,7 @@ class BandingMap:
     threshold: float
 
     @property
-    def unstable(self):
+    def unstable(self) -> np.ndarray:
         return self.drive > self.threshold
 
 

@@ -123,7 +123,7 @@ def _newton(problem, I, mu, I_old, dt, tol, max_newton, residuals):
     return I, mu, max_newton, False
 
 
-def mesh_spacing_bound(flow: FlowCurve, binodal: Binodal | None, l):
+def mesh_spacing_bound(flow: FlowCurve, binodal: Binodal | None, l: float) -> float:
     """h_max = min(l, l/sqrt(mu_loc(0) - mu*), l/sqrt(I_hi mu_loc'(I_hi)))/5 (docs/equations.rst, C4).
 
     Five elements across the narrowest of the regularisation length, the solid creep length and the
@@ -137,7 +137,7 @@ def mesh_spacing_bound(flow: FlowCurve, binodal: Binodal | None, l):
     return min(lengths) / 5.0
 
 
-def element_count(flow: FlowCurve, period, l, binodal: Binodal | None = None):
+def element_count(flow: FlowCurve, period: float, l: float, binodal: Binodal | None = None) -> int:
     """P1 elements over one period so that h <= mesh_spacing_bound, within [MIN_ELEMENTS, MAX_ELEMENTS].
 
     `binodal` defaults to the equal-area prediction of `flow` (None where the rule is not available).
@@ -151,7 +151,8 @@ def element_count(flow: FlowCurve, period, l, binodal: Binodal | None = None):
     return min(max(MIN_ELEMENTS, math.ceil(period / mesh_spacing_bound(flow, binodal, l))), MAX_ELEMENTS)
 
 
-def band_seed(cell, flow, binodal, I_mean, l, centre=0.0):
+def band_seed(cell: LeesEdwardsCell, flow: FlowCurve, binodal: Binodal, I_mean: float, l: float,
+              centre: float = 0.0) -> np.ndarray:
     """One tanh band of width f L at I_hi, centred at y = centre, on I_lo elsewhere (lever rule, rule 1.3)."""
     f = lever_fraction(I_mean, binodal.I_lo, binodal.I_hi)
     if not 0.0 < f < 1.0:
@@ -165,7 +166,7 @@ def band_seed(cell, flow, binodal, I_mean, l, centre=0.0):
     return binodal.I_lo + (binodal.I_hi - binodal.I_lo) * shape
 
 
-def noise_seed(cell, I_mean, perturbation, seed):
+def noise_seed(cell: LeesEdwardsCell, I_mean: float, perturbation: float, seed: int) -> np.ndarray:
     """I_mean (1 + perturbation xi), xi uniform in [-1, 1) from numpy's default_rng(seed), mean kept."""
     xi = np.random.default_rng(seed).uniform(-1.0, 1.0, cell.y.size)
     xi -= xi.mean()

@@ -237,7 +237,7 @@ def solve_transient(flow: FlowCurve, I_mean: float, period: float, l: float, *, 
                         profile, steps, iterations, np.array(residuals), reached_steady)
 
 
-def fastest_growth_rate(flow, I_mean, period, l, t0, rho_b):
+def fastest_growth_rate(flow: FlowCurve, I_mean: float, period: float, l: float, t0: float, rho_b: float) -> float:
     """max over the cell's modes k = 2 pi m/L of `inertial_growth_rate` (<= 0 if none grows)."""
     drive = float(instability_drive(flow, I_mean))
     unstable_modes = int(period * math.sqrt(max(drive, 0.0)) / (2.0 * math.pi * l)) + 1

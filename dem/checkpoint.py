@@ -81,7 +81,7 @@ def save_checkpoint(path, state, *, params, accumulators, progress):
     return atomic_write_bytes(path, buffer.getvalue())
 
 
-def load_checkpoint(path):
+def load_checkpoint(path) -> "Checkpoint":
     """Read a checkpoint written by :func:`save_checkpoint`; every failure is a CheckpointError."""
     path = Path(path)
     if not path.is_file():

@@ -75,7 +75,7 @@ class RunInputs:
         object.__setattr__(self, "seed", int(self.seed))
         object.__setattr__(self, "n_bins", int(self.n_bins) or default_bins(self.N))
 
-    def identity(self):
+    def identity(self) -> dict:
         """The inputs that define the trajectory (all but the targets of when to stop): a resume must match
         them."""
         return {k: v for k, v in dataclasses.asdict(self).items() if k not in STOP_TARGETS}
@@ -91,7 +91,7 @@ def _whole(value):
         return False
 
 
-def check_sampling(inputs, params):
+def check_sampling(inputs: RunInputs, params) -> None:
     """A sample must span at least one time step: sample_strain >= gdot dt."""
     per_step = params.shear_rate * params.dt
     if inputs.sample_strain < per_step:

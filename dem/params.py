@@ -31,7 +31,7 @@ DEFAULT_MU_P = 0.5  # grain friction coefficient
 DEFAULT_POLYDISPERSITY = 0.2  # diameters uniform in [1 - p, 1 + p] d
 
 
-def mean_grain_mass(polydispersity, rho=1.0, d=1.0):
+def mean_grain_mass(polydispersity: float, rho: float = 1.0, d: float = 1.0) -> float:
     """Mean mass of cylinders (height d) whose diameters are uniform in [d(1-p), d(1+p)].
 
     <m> = rho pi/4 <d_i^2> d with <d_i^2> = d^2 (1 + p^2/3) for the uniform distribution.

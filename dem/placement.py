@@ -17,12 +17,12 @@ LATTICE_GAP = 1.02   # lattice spacing / largest diameter
 JITTER = 0.45        # displacement bound / (a - d_i)
 
 
-def random_diameters(rng, n, polydispersity):
+def random_diameters(rng: np.random.Generator, n: int, polydispersity: float) -> np.ndarray:
     """Diameters uniform in [1 - p, 1 + p] (mean d = 1)."""
     return rng.uniform(1.0 - polydispersity, 1.0 + polydispersity, size=n)
 
 
-def lattice_placement(rng, diameter, width):
+def lattice_placement(rng: np.random.Generator, diameter: np.ndarray, width: float) -> tuple[np.ndarray, float]:
     """Positions (N, 2) and cell height H of a random non-overlapping placement in a cell of the given width."""
     n = diameter.size
     a_min = LATTICE_GAP * diameter.max()

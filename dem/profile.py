@@ -34,7 +34,7 @@ from .steady import block_mean
 BIN_WIDTH = 2.0  # default bin thickness (d), see default_bins
 
 
-def default_bins(n_grains):
+def default_bins(n_grains: int) -> int:
     """Number of bins of y/H giving bins about BIN_WIDTH = 2 d thick in a cell about N^(1/2) d tall
     (the seed's cell is as tall as wide); never fewer than 8."""
     check_positive("n_grains", n_grains)
@@ -67,7 +67,8 @@ class Homogeneity:
     homogeneous: bool  # delta_v <= 0.15 (rheology.homogeneity.HOMOGENEOUS_DELTA_V)
 
 
-def window_profile(bin_mass, bin_momentum_x, heights, shear_rate):
+def window_profile(bin_mass: np.ndarray, bin_momentum_x: np.ndarray, heights: np.ndarray,
+                   shear_rate: float) -> tuple[pd.DataFrame, "Homogeneity"]:
     """Velocity profile over a window of samples, with errors, and its homogeneity.
 
     Parameters

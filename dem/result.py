@@ -44,7 +44,7 @@ BIN_GROUP_STRAIN = 0.05  # the bin sums are stored summed over groups of samples
 BINS = "bins.npz"
 
 
-def sample_group(sample_strain):
+def sample_group(sample_strain: float) -> int:
     """Samples per stored group of bin sums (BIN_GROUP_STRAIN of strain, at least 1)."""
     return max(1, int(round(BIN_GROUP_STRAIN / sample_strain)))
 
@@ -100,15 +100,15 @@ class ShearResult:
     provenance: dict  # rheology.provenance.provenance
 
     @property
-    def steady(self):
+    def steady(self) -> bool:
         return self.window.steady
 
     @property
-    def I(self):  # noqa: E743 - the physics' name
+    def I(self) -> float:  # noqa: E743 - the physics' name
         return self.numbers["I"]
 
     @property
-    def I_err(self):
+    def I_err(self) -> float:
         return self.numbers["I_err"]
 
     @property
@@ -131,7 +131,7 @@ class ShearResult:
             "unresolved: the run stored no per-sample bin sums (bins.npz), so banding over time is unknown"
 
     @classmethod
-    def from_run(cls, run):
+    def from_run(cls, run) -> "ShearResult":
         acc = run.accumulators()
         bins = GroupedBins.from_samples(acc["profile_mass"], acc["profile_momentum"], acc["H"],
                                         sample_group(run.inputs.sample_strain))
@@ -149,7 +149,7 @@ class ShearResult:
                        provenance(seed=run.inputs.seed, threads=run.threads(), wall_time_s=wall))
 
     @classmethod
-    def from_folder(cls, folder):
+    def from_folder(cls, folder) -> "ShearResult":
         """Re-analyse the run saved in `folder` from its files (result.json, timeseries.parquet, and
         bins.npz, or the per-sample sums of its checkpoint): no step is taken.  The provenance of the run
         is kept; the analysis's own is added under provenance["reanalysis"]."""
@@ -182,7 +182,7 @@ class ShearResult:
         prov["reanalysis"] = provenance(seed=inputs.seed)
         return analyse(inputs, physical, timeseries, bins, record["run"], prov, stored_profile=stored)
 
-    def to_dict(self):
+    def to_dict(self) -> dict:
         """The content of result.json."""
         ts, w = self.timeseries, self.window
         return {
@@ -258,7 +258,7 @@ class ShearResult:
     def _repr_pretty_(self, printer, cycle):  # IPython and Jupyter show the summary, not the arrays
         printer.text("ShearResult(...)" if cycle else self.summary())
 
-    def write(self, out):
+    def write(self, out) -> None:
         """The run's result files in folder `out`, replaced as one set with result.json last
         (dem.run_folder.write_output_set): a reader never sees a mix."""
         files = {"timeseries.parquet": parquet_bytes(self.timeseries), "profile.parquet": parquet_bytes(self.profile)}
