@@ -4,29 +4,35 @@ Stresses are per unit area of the cell (grains are cylinders of height d), compr
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 from numba import njit
 
 from .boundary import minimum_image
 from .contact import pair_contact
 
+if TYPE_CHECKING:  # pragma: no cover
+    from .params import ShearParams
+    from .state import State
 
-def positions(state):
+
+def positions(state: "State") -> np.ndarray:
     """(N, 2) grain centres, x in [0, L_x), y in [0, H)."""
     return state.gear_pos[:, 0, :].copy()
 
 
-def velocities(state, params):
+def velocities(state: "State", params: "ShearParams") -> np.ndarray:
     """(N, 2) grain velocities (including the mean shear flow)."""
     return state.gear_pos[:, 1, :] / params.dt
 
 
-def angular_velocities(state, params):
+def angular_velocities(state: "State", params: "ShearParams") -> np.ndarray:
     """(N,) grain angular velocities omega."""
     return state.gear_rot[:, 1] / params.dt
 
 
-def stress(state):
+def stress(state: "State") -> np.ndarray:
     """(2, 2) Love-Weber stress of the last step: (1/A)[sum_c f (x) l + sum_i m_i dv_i (x) dv_i].
 
     f is the contact force on i from j and l = r_i - r_j (Lees-Edwards branch vector); dv_i the velocity
@@ -35,22 +41,22 @@ def stress(state):
     return state.stress.copy()
 
 
-def solid_fraction(state):
+def solid_fraction(state: "State") -> float:
     """phi = sum_i pi d_i^2/4 / (L_x H)."""
     return float(np.sum(np.pi * state.diameter**2 / 4.0) / (state.width * state.height))
 
 
-def coordination_number(state):
+def coordination_number(state: "State") -> float:
     """Z = 2 (contacts)/N, contacts = pairs that overlapped in the last force pass."""
     return 2.0 * float(np.count_nonzero(state.pair_touching)) / state.n_grains
 
 
-def momentum(state, params):
+def momentum(state: "State", params: "ShearParams") -> np.ndarray:
     """Total momentum sum_i m_i v_i (x, y)."""
     return (state.mass[:, None] * velocities(state, params)).sum(axis=0)
 
 
-def kinetic_energy(state, params, *, about_mean_shear=True):
+def kinetic_energy(state: "State", params: "ShearParams", *, about_mean_shear: bool = True) -> float:
     """1/2 sum_i m_i abs(v_i - gdot (y_i - H/2) e_x)^2 + 1/2 sum_i I_i omega_i^2 (the mean shear removed
     unless about_mean_shear is False)."""
     v = velocities(state, params).copy()
@@ -88,14 +94,14 @@ def _pair_forces(gp, gr, radius, mass, pair_i, pair_j, hist, box, consts):
     return force, elastic
 
 
-def contact_forces(state, params):
+def contact_forces(state: "State", params: "ShearParams") -> np.ndarray:
     """(N, 3) force (x, y) and torque on every grain from the pair list at the current positions and
     velocities, with the stored tangential springs (not advanced).  A diagnostic twin of the force pass."""
     force, _ = _pair_forces(*_pair_arguments(state, params))
     return force
 
 
-def elastic_energy(state, params):
+def elastic_energy(state: "State", params: "ShearParams") -> float:
     """sum over contacts of k delta^2/2 + k_t s^2/2 (springs capped as the force pass would)."""
     _, energy = _pair_forces(*_pair_arguments(state, params))
     return float(energy)

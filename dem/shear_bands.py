@@ -59,7 +59,7 @@ CLASSES = ("homogeneous", "banded", "intermittent", "unresolved")
 THRESHOLD = HOMOGENEOUS_DELTA_V**2
 
 
-def group_sums(values, group):
+def group_sums(values: np.ndarray, group: int) -> np.ndarray:
     """Sums over consecutive groups of `group` rows of a (n_samples, ...) array; the incomplete tail is
     dropped."""
     values = np.asarray(values, dtype=float)
@@ -78,7 +78,8 @@ class BlockProfiles:
     delta_v2: np.ndarray  # (n_blocks,) Delta v^2 of each block (raw)
 
 
-def block_profiles(mass, momentum, height, shear_rate, per_block, group_strain):
+def block_profiles(mass: np.ndarray, momentum: np.ndarray, height: np.ndarray, shear_rate: float, per_block: int,
+                   group_strain: float) -> "BlockProfiles":
     """Profiles of blocks of `per_block` groups from grouped bin sums (mass, momentum: (n_groups, n_bins);
     height: (n_groups,) mean H of each group)."""
     check_positive("shear_rate", shear_rate)
@@ -98,7 +99,7 @@ def block_profiles(mass, momentum, height, shear_rate, per_block, group_strain):
     return BlockProfiles(strain, H, u, d2)
 
 
-def band_centre(u, shear_rate, height, smooth=2):
+def band_centre(u: np.ndarray, shear_rate: float, height: float, smooth: int = 2) -> float:
     """y/H of the largest local shear rate of one profile u (periodic central differences, smoothed by a
     periodic running mean over 2 `smooth` + 1 bins)."""
     n = u.size
@@ -109,7 +110,7 @@ def band_centre(u, shear_rate, height, smooth=2):
     return (int(np.argmax(smoothed)) + 0.5) / n
 
 
-def band_width(profiles: BlockProfiles, banded, shear_rate):
+def band_width(profiles: BlockProfiles, banded: np.ndarray, shear_rate: float) -> float:
     """Full width at half maximum (in d) of the local shear rate of the banded blocks, each rolled so that
     its band centre sits in the middle, then averaged; NaN without banded blocks."""
     rows = np.flatnonzero(banded)
@@ -194,8 +195,8 @@ def _window_floor(profiles, shear_rate, height):
     return float(delta_v2_noise(variance, shear_rate, height))
 
 
-def banding(mass, momentum, height, shear_rate, *, group_strain, block_strains=BLOCK_STRAINS,
-            min_blocks=MIN_BLOCKS) -> Banding:
+def banding(mass: np.ndarray, momentum: np.ndarray, height: np.ndarray, shear_rate: float, *, group_strain: float,
+            block_strains=BLOCK_STRAINS, min_blocks: int = MIN_BLOCKS) -> Banding:
     """Classify the flow of a window from its grouped bin sums (see the module docstring).
 
     Parameters
