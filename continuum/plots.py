@@ -114,7 +114,8 @@ def plot_banding_map(bmap: BandingMap, *, ax: "Axes | None" = None) -> "Figure":
 
 
 def plot_transient(run: "TransientRun", I_mean: float, *, title: str = "", ax: "Axes | None" = None) -> "Figure":
-    """Delta v against the shear strain I_mean t during a start-up, with the seed's threshold 0.15.
+    """Delta v against the shear strain I_mean t during a start-up, with the seed's threshold 0.15 (on a
+    log scale when Delta v spans more than two decades, as the growth of the seeded noise does).
 
     Parameters
     ----------
@@ -139,6 +140,9 @@ def plot_transient(run: "TransientRun", I_mean: float, *, title: str = "", ax: "
     fig = ax.figure
     ax.plot(I_mean * run.times, run.delta_v, color="C0", lw=1.4, label="continuum")
     ax.axhline(HOMOGENEOUS_DELTA_V, color="0.5", ls="--", lw=1, label=rf"$\Delta v$ = {HOMOGENEOUS_DELTA_V:g} (banded above)")
+    values = np.asarray(run.delta_v, dtype=float)
+    if values.size and np.all(values > 0) and values.max() / values.min() > 100:
+        ax.set_yscale("log")  # the growth of the seeded perturbation spans decades before a band forms
     ax.set_xlabel(r"shear strain $\dot\gamma t$")
     ax.set_ylabel(r"$\Delta v$")
     ax.legend(fontsize=7)
