@@ -11,7 +11,8 @@ the continuum band's width at half maximum grows in proportion to l, so l is cho
 band of each banded DEM run is as wide as the DEM's own band (the banded blocks' mean local shear rate at
 half maximum, dem.shear_bands.band_width), the median over the banded runs, then held fixed for every row.
 
-Beside the class, each row carries: the DEM's mu against the continuum's selected stress mu* (the
+Beside the class, each row carries: the reduced viscosity mu/I of both (eta_reduced_dem, eta_reduced_continuum:
+the continuum's from its selected stress at the imposed mean I); the DEM's mu against the continuum's selected stress mu* (the
 equal-area rule) for banded runs; the DEM's typical block Delta v (its time-resolved value) against the
 continuum's Delta v; whether the law is shear-weakening at the row (dmu/dI < 0); and, for a band the
 continuum predicts, whether the law's weakening branch there is constrained by any homogeneous row of the
@@ -19,6 +20,7 @@ same (C, K) series, or only *extrapolated* from rows elsewhere.
 """
 from __future__ import annotations
 
+import logging
 import math
 from dataclasses import dataclass
 
@@ -30,6 +32,9 @@ from continuum.selection import spinodal
 from continuum.steady import DEFAULT_LENGTH, element_count
 from rheology.fit import FitResult, get_law
 from rheology.homogeneity import HOMOGENEOUS_DELTA_V
+from rheology.numbers import reduced_viscosity
+
+logger = logging.getLogger(__name__)
 
 DECIDED = ("homogeneous", "banded")  # DEM classes in the confusion table; intermittent is shown apart too
 APART = ("intermittent", "unresolved")
@@ -127,6 +132,7 @@ def predict_banding(table: pd.DataFrame, fit: FitResult, *, l=DEFAULT_LENGTH, pr
         try:
             flow, state = _solve(fit, row, l)
         except (ValueError, ConvergenceError) as exc:
+            logger.info("continuum solve at I = %g, C = %g, K = %g failed: %s", row["I"], row["C"], row["K"], exc)
             out.update(delta_v_continuum=np.nan, mu_continuum=np.nan, mu_star=np.nan, unstable=None,
                        band_count=None, band_width_continuum=np.nan, extrapolated=None, continuum_error=str(exc))
         else:
@@ -146,6 +152,8 @@ def predict_banding(table: pd.DataFrame, fit: FitResult, *, l=DEFAULT_LENGTH, pr
         if progress is not None and callable(progress):
             progress(n + 1, len(table))
     frame = pd.DataFrame(out_rows)
+    frame["eta_reduced_dem"] = reduced_viscosity(frame["mu_dem"].to_numpy(float), frame["I"].to_numpy(float))
+    frame["eta_reduced_continuum"] = reduced_viscosity(frame["mu_continuum"].to_numpy(float), frame["I"].to_numpy(float))
     frame["banded_dem"] = frame["class_dem"] == "banded"
     frame["banded_continuum"] = frame["delta_v_continuum"] > HOMOGENEOUS_DELTA_V
     return frame

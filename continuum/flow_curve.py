@@ -6,7 +6,7 @@ local shear rate).  For Macaulay's law (seed eqs 4-5) with X = C K^(1/2),
 
     mu_loc(I) = mu_d(I) (1 + b X / (I + I_1)),
 
-and its *total* derivative at fixed P is the slope that decides stability (continuum.md section 2).
+and its *total* derivative at fixed P is the slope that decides stability (docs/equations.rst, C3).
 
 The laws of `rheology.laws` raise for I <= 0, but a jammed band has I -> 0.  All six laws have finite
 limits at I -> 0+, so the flow curve is evaluated at max(I, I_floor) and its slope is 0 below the floor,
@@ -18,6 +18,7 @@ from dataclasses import dataclass
 from typing import Callable, Mapping
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from rheology.domain import check_nonnegative, check_positive
 
@@ -42,11 +43,11 @@ class FlowCurve:
     def __post_init__(self):
         check_positive("I_floor", self.I_floor)
 
-    def mu(self, I):
+    def mu(self, I: ArrayLike) -> np.ndarray:
         """mu_loc(max(I, I_floor))."""
         return np.asarray(self.friction(np.maximum(np.asarray(I, dtype=float), self.I_floor)), dtype=float)
 
-    def dmu_dI(self, I):
+    def dmu_dI(self, I: ArrayLike) -> np.ndarray:
         """dmu_loc/dI at I, and 0 where I <= I_floor (the floored curve is flat there)."""
         I = np.asarray(I, dtype=float)
         slope = np.asarray(self.slope(np.maximum(I, self.I_floor)), dtype=float)
@@ -57,8 +58,22 @@ def flow_curve_from_law(law, C, K, values: Mapping[str, float] | None = None,
                         I_floor: float = DEFAULT_I_FLOOR) -> FlowCurve:
     """The flow curve of a `rheology.laws` law at fixed cohesion number C and softness K.
 
-    values : parameter overrides and extra inputs (phi for gu, alpha for mandal); missing ones take the
-        law's defaults.  A name that is neither a parameter nor an extra input raises ValueError.
+    Parameters
+    ----------
+    law : Law
+        The friction law.
+    C, K : float
+        Cohesion number (>= 0) and softness (> 0).
+    values : mapping, optional
+        Parameter overrides and extra inputs (phi for gu, alpha for mandal); missing ones take the law's
+        defaults.  A name that is neither a parameter nor an extra input raises ValueError.
+    I_floor : float
+        The law is evaluated at max(I, I_floor) in jammed regions.
+
+    Returns
+    -------
+    FlowCurve
+        mu_loc(I) and its total slope at fixed C and K.
     """
     check_nonnegative("C", C)
     check_positive("K", K)
@@ -82,7 +97,7 @@ def flow_curve_from_law(law, C, K, values: Mapping[str, float] | None = None,
 
 
 def example_flow_curve(mu_s=0.26, b=1.0, X=0.02, I_1=0.01, I_floor=DEFAULT_I_FLOOR) -> FlowCurve:
-    """The shear-weakening example of continuum.md section 1.4: mu_loc(I) = (mu_s + I)(1 + b X/(I + I_1)).
+    """The shear-weakening example of docs/equations.rst, C2: mu_loc(I) = (mu_s + I)(1 + b X/(I + I_1)).
 
     A Macaulay-type curve with mu_d(I) = mu_s + I.  With the defaults mu_loc(0) = 0.78, the minimum sits at
     I_min = 0.0607 and the weighted equal-area stress is mu* = 0.42254 (I_hi = 0.09486).

@@ -1,4 +1,4 @@
-"""Linear stability of homogeneous plane shear in a periodic Lees-Edwards cell (continuum.md section 2).
+"""Linear stability of homogeneous plane shear in a periodic Lees-Edwards cell (docs/equations.rst, C3).
 
 Perturbing the inertia-free fluidity model about the homogeneous state I = I_mean gives the growth rate
 
@@ -17,18 +17,19 @@ from dataclasses import dataclass
 from typing import Mapping
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from rheology.domain import check_nonnegative, check_positive
 
 from .flow_curve import DEFAULT_I_FLOOR, FlowCurve, flow_curve_from_law
 
 
-def instability_drive(flow: FlowCurve, I_mean):
+def instability_drive(flow: FlowCurve, I_mean: ArrayLike) -> np.ndarray:
     """-I mu_loc'(I): positive where the flow curve is shear-weakening."""
     return -np.asarray(I_mean, dtype=float) * flow.dmu_dI(I_mean)
 
 
-def growth_rate(flow: FlowCurve, I_mean, l, wavenumber, t0=1.0):
+def growth_rate(flow: FlowCurve, I_mean: float, l: float, wavenumber: ArrayLike, t0: float = 1.0) -> np.ndarray:
     """s = (-l^2 k^2 - I_mean mu_loc'(I_mean))/t0 of a small perturbation of wavenumber k."""
     check_positive("I_mean", I_mean)
     check_nonnegative("l", l)
@@ -36,7 +37,8 @@ def growth_rate(flow: FlowCurve, I_mean, l, wavenumber, t0=1.0):
     return (-(l * wavenumber) ** 2 + instability_drive(flow, I_mean)) / t0
 
 
-def inertial_growth_rate(flow: FlowCurve, I_mean, l, wavenumber, t0=1.0, rho_b=0.8):
+def inertial_growth_rate(flow: FlowCurve, I_mean: float, l: float, wavenumber: float, t0: float = 1.0,
+                         rho_b: float = 0.8) -> float:
     """Growth rate of mode k in the transient model with inertia (continuum.transient, model A).
 
     Linearising rho_b dw/dt = tau', I + w' = g tau, t0 dg/dt = l^2 g'' + (tau - mu_loc(g tau)) g about
@@ -59,16 +61,54 @@ def inertial_growth_rate(flow: FlowCurve, I_mean, l, wavenumber, t0=1.0, rho_b=0
     return float((-B + math.sqrt(B * B - 4.0 * A * C)) / (2.0 * A))
 
 
-def critical_period(flow: FlowCurve, I_mean, l):
-    """L_c = 2 pi l / sqrt(-I mu_loc'(I)); inf where the flow curve rises (no cell is unstable)."""
+def critical_period(flow: FlowCurve, I_mean: float, l: float) -> float:
+    """L_c = 2 pi l / sqrt(-I mu_loc'(I)); inf where the flow curve rises (no cell is unstable).
+
+    Parameters
+    ----------
+    flow : FlowCurve
+        mu_loc(I) at fixed C and K.
+    I_mean : float
+        The homogeneous flow's inertial number.
+    l : float
+        Regularisation length.
+
+    Returns
+    -------
+    float
+        The shortest unstable cell period.
+
+    Examples
+    --------
+    >>> from continuum import example_flow_curve
+    >>> round(critical_period(example_flow_curve(), 0.04, 1.0), 2)
+    31.42
+    """
     check_positive("I_mean", I_mean)
     check_positive("l", l)
     drive = float(instability_drive(flow, I_mean))
     return 2.0 * math.pi * l / math.sqrt(drive) if drive > 0 else math.inf
 
 
-def is_unstable(flow: FlowCurve, I_mean, l, period):
-    """-I mu_loc'(I) > l^2 (2 pi/L)^2, with L the Lees-Edwards period (= the cell height H)."""
+def is_unstable(flow: FlowCurve, I_mean: float, l: float, period: float) -> bool:
+    """-I mu_loc'(I) > l^2 (2 pi/L)^2, with L the Lees-Edwards period (= the cell height H).
+
+    Parameters
+    ----------
+    flow : FlowCurve
+        mu_loc(I) at fixed C and K.
+    I_mean : float
+        The homogeneous flow's inertial number.
+    l : float
+        Regularisation length.
+    period : float
+        The cell period L.
+
+    Returns
+    -------
+    bool
+        Whether homogeneous flow is linearly unstable.
+    """
     check_positive("period", period)
     check_positive("l", l)
     return bool(float(instability_drive(flow, I_mean)) > (2.0 * math.pi * l / period) ** 2)
@@ -92,13 +132,36 @@ class BandingMap:
     threshold: float
 
     @property
-    def unstable(self):
+    def unstable(self) -> np.ndarray:
         return self.drive > self.threshold
 
 
-def banding_map(law, I_values, C_values, K, l, period, values: Mapping[str, float] | None = None,
-                I_floor=DEFAULT_I_FLOOR) -> BandingMap:
-    """Map the linearly unstable region of a `rheology.laws` law over (I, C) at fixed softness K."""
+def banding_map(law, I_values, C_values, K: float, l: float, period: float,
+                values: Mapping[str, float] | None = None, I_floor: float = DEFAULT_I_FLOOR) -> BandingMap:
+    """Map the linearly unstable region of a `rheology.laws` law over (I, C) at fixed softness K.
+
+    Parameters
+    ----------
+    law : Law
+        The friction law.
+    I_values, C_values : array_like
+        The grid axes (I > 0, C >= 0).
+    K : float
+        Softness.
+    l : float
+        Regularisation length.
+    period : float
+        Cell period L (= H).
+    values : mapping, optional
+        Parameter values and extra inputs overriding the law's defaults.
+    I_floor : float
+        The law is evaluated at max(I, I_floor).
+
+    Returns
+    -------
+    BandingMap
+        The drive -I mu'(I) on the grid and the threshold; ``unstable`` is where the drive exceeds it.
+    """
     I_values = check_positive("I", I_values).ravel()
     C_values = check_nonnegative("C", C_values).ravel()
     check_positive("K", K)

@@ -1,4 +1,4 @@
-"""Steady states of the inertia-free fluidity model in a Lees-Edwards cell (continuum.md section 5, model B).
+"""Steady states of the inertia-free fluidity model in a Lees-Edwards cell (docs/equations.rst, C4, model B).
 
 At steady state, inertia-free, the stress mu is one scalar and g = I/mu, so the fluidity equation
 t0 dg/dt = l^2 g'' + (mu - mu_loc(I)) g becomes, for the periodic shear rate I(y) with imposed mean,
@@ -20,6 +20,7 @@ and `SteadyState.start` says so).
 """
 from __future__ import annotations
 
+import logging
 import math
 from dataclasses import dataclass
 
@@ -37,8 +38,10 @@ from .profile import ShearProfile, shear_profile
 from .selection import Binodal, equal_area_stress, lever_fraction
 from .stability import critical_period, growth_rate
 
+logger = logging.getLogger(__name__)
+
 STARTS = ("auto", "band", "noise")
-DEFAULT_LENGTH = 0.5  # l = A d with A = 0.5 (continuum.md 1.3: A = 0.48 for glass beads, 0.5 in the NGF sandbox)
+DEFAULT_LENGTH = 0.5  # l = A d with A = 0.5 (docs/equations.rst, C1: A = 0.48 for glass beads, 0.5 in the NGF sandbox)
 MIN_ELEMENTS, MAX_ELEMENTS = 400, 20000
 
 
@@ -120,8 +123,8 @@ def _newton(problem, I, mu, I_old, dt, tol, max_newton, residuals):
     return I, mu, max_newton, False
 
 
-def mesh_spacing_bound(flow: FlowCurve, binodal: Binodal | None, l):
-    """h_max = min(l, l/sqrt(mu_loc(0) - mu*), l/sqrt(I_hi mu_loc'(I_hi)))/5 (continuum.md section 5).
+def mesh_spacing_bound(flow: FlowCurve, binodal: Binodal | None, l: float) -> float:
+    """h_max = min(l, l/sqrt(mu_loc(0) - mu*), l/sqrt(I_hi mu_loc'(I_hi)))/5 (docs/equations.rst, C4).
 
     Five elements across the narrowest of the regularisation length, the solid creep length and the
     flowing-side interface width; just l/5 for a monotonic flow curve.
@@ -134,7 +137,7 @@ def mesh_spacing_bound(flow: FlowCurve, binodal: Binodal | None, l):
     return min(lengths) / 5.0
 
 
-def element_count(flow: FlowCurve, period, l, binodal: Binodal | None = None):
+def element_count(flow: FlowCurve, period: float, l: float, binodal: Binodal | None = None) -> int:
     """P1 elements over one period so that h <= mesh_spacing_bound, within [MIN_ELEMENTS, MAX_ELEMENTS].
 
     `binodal` defaults to the equal-area prediction of `flow` (None where the rule is not available).
@@ -148,7 +151,8 @@ def element_count(flow: FlowCurve, period, l, binodal: Binodal | None = None):
     return min(max(MIN_ELEMENTS, math.ceil(period / mesh_spacing_bound(flow, binodal, l))), MAX_ELEMENTS)
 
 
-def band_seed(cell, flow, binodal, I_mean, l, centre=0.0):
+def band_seed(cell: LeesEdwardsCell, flow: FlowCurve, binodal: Binodal, I_mean: float, l: float,
+              centre: float = 0.0) -> np.ndarray:
     """One tanh band of width f L at I_hi, centred at y = centre, on I_lo elsewhere (lever rule, rule 1.3)."""
     f = lever_fraction(I_mean, binodal.I_lo, binodal.I_hi)
     if not 0.0 < f < 1.0:
@@ -162,24 +166,60 @@ def band_seed(cell, flow, binodal, I_mean, l, centre=0.0):
     return binodal.I_lo + (binodal.I_hi - binodal.I_lo) * shape
 
 
-def noise_seed(cell, I_mean, perturbation, seed):
+def noise_seed(cell: LeesEdwardsCell, I_mean: float, perturbation: float, seed: int) -> np.ndarray:
     """I_mean (1 + perturbation xi), xi uniform in [-1, 1) from numpy's default_rng(seed), mean kept."""
     xi = np.random.default_rng(seed).uniform(-1.0, 1.0, cell.y.size)
     xi -= xi.mean()
     return I_mean * (1.0 + perturbation * xi)
 
 
-def solve_steady(flow: FlowCurve, I_mean, period, l, *, n_elements=800, start="auto", t0=1.0, tol=1e-10,
-                 max_steps=2000, max_newton=12, perturbation=1e-3, seed=0,
-                 band_centre=0.0) -> SteadyState:
+def solve_steady(flow: FlowCurve, I_mean: float, period: float, l: float, *, n_elements: int = 800,
+                 start: str = "auto", t0: float = 1.0, tol: float = 1e-10, max_steps: int = 2000,
+                 max_newton: int = 12, perturbation: float = 1e-3, seed: int = 0,
+                 band_centre: float = 0.0) -> SteadyState:
     """Steady shear profile of the Lees-Edwards cell of period L = `period` (= the cell height H).
 
-    flow : the local flow curve mu_loc(I) at the run's C and K;  I_mean : imposed mean inertial number
-    l : regularisation length (= A d);  n_elements : P1 elements over one period
-    start : "auto", "band" or "noise" (module docstring);  t0 : fluidity relaxation time (pseudo-time unit)
-    tol : on the pointwise steady residual;  perturbation, seed : the seeded noise of the "noise" start
-    band_centre : where the "band" start puts its band (the band position is a neutral mode)
-    Raises ConvergenceError if max_steps pseudo-time steps do not reach tol, or dt collapses.
+    Parameters
+    ----------
+    flow : FlowCurve
+        The local flow curve mu_loc(I) at the run's C and K.
+    I_mean : float
+        Imposed mean inertial number.
+    period : float
+        The cell period L (= the DEM cell height H), in d.
+    l : float
+        Regularisation length (= A d).
+    n_elements : int
+        P1 elements over one period.
+    start : {"auto", "band", "noise"}
+        The starting point (module docstring).
+    t0 : float
+        Fluidity relaxation time (the pseudo-time unit).
+    tol : float
+        Tolerance on the pointwise steady residual.
+    max_steps, max_newton : int
+        Pseudo-time steps, and Newton iterations per step, at most.
+    perturbation, seed : float, int
+        The seeded noise of the "noise" start.
+    band_centre : float
+        Where the "band" start puts its band (the band position is a neutral mode).
+
+    Returns
+    -------
+    SteadyState
+        The profile and how the solve got there.
+
+    Raises
+    ------
+    ConvergenceError
+        If max_steps pseudo-time steps do not reach tol, or dt collapses.
+
+    Examples
+    --------
+    >>> from continuum import example_flow_curve
+    >>> state = solve_steady(example_flow_curve(), 0.04, 80.0, 1.0, n_elements=800)
+    >>> state.profile.banded, round(state.profile.mu, 3)
+    (True, 0.423)
     """
     check_positive("I_mean", I_mean)
     check_positive("period", period)
@@ -214,9 +254,13 @@ def solve_steady(flow: FlowCurve, I_mean, period, l, *, n_elements=800, start="a
         except ConvergenceError:
             if requested != "auto":
                 raise
+            logger.info("steady solve of %s at I = %g: the band start did not converge; starting from noise",
+                        flow.label, I_mean)
             start = "noise"  # auto: follow the instability from noise instead
         else:
             if unstable and (I.max() - I.min()) / I_mean < 1e-6:  # fell on the unstable homogeneous root
+                logger.info("steady solve of %s at I = %g: the band start fell on the unstable homogeneous "
+                            "root; starting from noise", flow.label, I_mean)
                 start = "noise"
     if start == "noise":
         fastest = float(growth_rate(flow, I_mean, l, 2.0 * math.pi / period, t0))

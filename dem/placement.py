@@ -3,7 +3,9 @@
 Lattice spacing a >= 1.02 d_max; rows a sqrt(3)/2 apart (an even number of rows, so the lattice is
 periodic across the seam at delta = 0).  Each grain takes a random site and a random displacement of
 length <= 0.45 (a - d_i), so two neighbours at distance a stay apart by at least (d_i + d_j)/2:
-a - 0.45 (a - d_i) - 0.45 (a - d_j) > (d_i + d_j)/2.  The solid fraction is about 0.5.
+a - 0.45 (a - d_i) - 0.45 (a - d_j) > (d_i + d_j)/2.  The solid fraction is about 0.6 for the default
+polydispersity p = 0.2 (0.59 at N = 2000, 0.60 at N = 10^4: the mean grain area over the area of a
+site, a^2 sqrt(3)/2) and about 0.8 for equal disks (p = 0).
 """
 from __future__ import annotations
 
@@ -15,12 +17,12 @@ LATTICE_GAP = 1.02   # lattice spacing / largest diameter
 JITTER = 0.45        # displacement bound / (a - d_i)
 
 
-def random_diameters(rng, n, polydispersity):
+def random_diameters(rng: np.random.Generator, n: int, polydispersity: float) -> np.ndarray:
     """Diameters uniform in [1 - p, 1 + p] (mean d = 1)."""
     return rng.uniform(1.0 - polydispersity, 1.0 + polydispersity, size=n)
 
 
-def lattice_placement(rng, diameter, width):
+def lattice_placement(rng: np.random.Generator, diameter: np.ndarray, width: float) -> tuple[np.ndarray, float]:
     """Positions (N, 2) and cell height H of a random non-overlapping placement in a cell of the given width."""
     n = diameter.size
     a_min = LATTICE_GAP * diameter.max()

@@ -3,7 +3,7 @@ files of a run folder (re-analysis without new steps).
 
 1. the samples before the end of the compaction and settling stages are left out;
 2. the steady window (dem.steady.steady_window) is searched in the shear stress tau and the height H and
-   tested: converged block errors on both halves, no trend, the barostat identity |<P> - P0| <= 2 sigma_P,
+   tested: converged block errors on both halves, no trend, the barostat identity abs(<P> - P0) <= 2 sigma_P,
    a span of at least `RunInputs.min_window` strain (drifts below DRIFT_TOLERANCES are negligible);
 3. over the window: mu = <tau>/<P> with its delta-method block error (dem.steady.ratio_mean), block means
    of P, tau, phi, Z, H and the kinetic energy; the numbers I, C, K at the measured <P> (what the flow
@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from rheology.numbers import cohesion_energy_number, dimensionless_numbers
+from rheology.numbers import cohesion_energy_number, dimensionless_numbers, reduced_viscosity, viscosity
 from rheology.provenance import csv_text, json_text, parquet_bytes, provenance
 
 from .profile import Homogeneity, window_profile
@@ -44,7 +44,7 @@ BIN_GROUP_STRAIN = 0.05  # the bin sums are stored summed over groups of samples
 BINS = "bins.npz"
 
 
-def sample_group(sample_strain):
+def sample_group(sample_strain: float) -> int:
     """Samples per stored group of bin sums (BIN_GROUP_STRAIN of strain, at least 1)."""
     return max(1, int(round(BIN_GROUP_STRAIN / sample_strain)))
 
@@ -100,16 +100,26 @@ class ShearResult:
     provenance: dict  # rheology.provenance.provenance
 
     @property
-    def steady(self):
+    def steady(self) -> bool:
         return self.window.steady
 
     @property
-    def I(self):  # noqa: E743 - the physics' name
+    def I(self) -> float:  # noqa: E743 - the physics' name
         return self.numbers["I"]
 
     @property
-    def I_err(self):
+    def I_err(self) -> float:
         return self.numbers["I_err"]
+
+    @property
+    def eta(self) -> float:
+        """The effective viscosity eta = mu <P>/gdot (rheology.numbers.viscosity), in P0 t_i."""
+        return float(viscosity(self.averages["mu"].mean, self.averages["P"].mean, self.physical["shear_rate"]))
+
+    @property
+    def eta_reduced(self) -> float:
+        """eta/(d (rho <P>)^(1/2)) = mu/I with I at the measured pressure (rheology.numbers.reduced_viscosity)."""
+        return float(reduced_viscosity(self.averages["mu"].mean, self.I))
 
     @property
     def classification(self) -> str:
@@ -121,7 +131,7 @@ class ShearResult:
             "unresolved: the run stored no per-sample bin sums (bins.npz), so banding over time is unknown"
 
     @classmethod
-    def from_run(cls, run):
+    def from_run(cls, run) -> "ShearResult":
         acc = run.accumulators()
         bins = GroupedBins.from_samples(acc["profile_mass"], acc["profile_momentum"], acc["H"],
                                         sample_group(run.inputs.sample_strain))
@@ -139,7 +149,7 @@ class ShearResult:
                        provenance(seed=run.inputs.seed, threads=run.threads(), wall_time_s=wall))
 
     @classmethod
-    def from_folder(cls, folder):
+    def from_folder(cls, folder) -> "ShearResult":
         """Re-analyse the run saved in `folder` from its files (result.json, timeseries.parquet, and
         bins.npz, or the per-sample sums of its checkpoint): no step is taken.  The provenance of the run
         is kept; the analysis's own is added under provenance["reanalysis"]."""
@@ -172,7 +182,7 @@ class ShearResult:
         prov["reanalysis"] = provenance(seed=inputs.seed)
         return analyse(inputs, physical, timeseries, bins, record["run"], prov, stored_profile=stored)
 
-    def to_dict(self):
+    def to_dict(self) -> dict:
         """The content of result.json."""
         ts, w = self.timeseries, self.window
         return {
@@ -191,13 +201,21 @@ class ShearResult:
             "run": self.run, "provenance": self.provenance,
         }
 
-    def table_row(self):
-        """One row in the schema of rheology.table: I, C, K at the measured <P>; the imposed ones beside."""
+    def table_row(self) -> pd.DataFrame:
+        """One row in the schema of rheology.table: I, C, K at the measured <P>; the imposed ones beside.
+
+        Returns
+        -------
+        pandas.DataFrame
+            One row: the schema's columns (I, C, K, mu, mu_err, phi, ...), the viscosity eta and
+            eta_reduced, the banding measures, the steady flags and the run's strain and seed.
+        """
         a, h, i, n = self.averages, self.homogeneity, self.inputs, self.numbers
         b = self.banding
         row = {"I": n["I"], "I_err": n["I_err"], "C": n["C"], "K": n["K"],
                "I_imposed": i.I, "C_imposed": i.C, "K_imposed": i.K,
                "mu": a["mu"].mean, "mu_err": a["mu"].error, "mu_err_converged": a["mu"].converged,
+               "eta": self.eta, "eta_reduced": self.eta_reduced,
                "P": a["P"].mean, "P_err": a["P"].error, "H": a["H"].mean, "H_err": a["H"].error,
                "phi": a["phi"].mean, "phi_err": a["phi"].error, "Z": a["Z"].mean, "Z_err": a["Z"].error,
                "e": i.e, "alpha": self.physical["alpha"], "mu_p": i.mu_p, "W": self.W,
@@ -219,12 +237,14 @@ class ShearResult:
         return pd.DataFrame([row])
 
     def summary(self) -> str:
-        """A few lines for a person: the state measured, whether it is steady, and the flow's class."""
+        """A few lines for a person: the state measured, its viscosity, whether it is steady, and the
+        flow's class (what `cohesive shear` prints)."""
         a, w = self.averages, self.window
         lines = [f"I = {self.I:.4g} +- {self.I_err:.2g} (imposed {self.inputs.I:g}), C = {self.numbers['C']:.4g}, "
                  f"K = {self.numbers['K']:.3g}, W = {self.W:.3g}",
                  f"mu = {a['mu'].mean:.4f} +- {a['mu'].error:.4f}" + ("" if a["mu"].converged else " (error not converged)")
                  + f", phi = {a['phi'].mean:.4f}, Z = {a['Z'].mean:.3f}, <P> = {a['P'].mean:.4f} +- {a['P'].error:.2g}",
+                 f"viscosity eta = mu <P>/gdot = {self.eta:.4g} P0 t_i, eta/(d (rho <P>)^1/2) = mu/I = {self.eta_reduced:.4g}",
                  ("steady" if w.steady else "NOT steady") + f": {w.reason}",
                  f"flow: {self.classification} ({self.classification_reason})"
                  + f"; window Delta v = {self.homogeneity.delta_v:.3f}"]
@@ -232,7 +252,13 @@ class ShearResult:
             lines.append(f"stopped: {self.run['stop_reason']}")
         return "\n".join(lines)
 
-    def write(self, out):
+    def __str__(self) -> str:
+        return self.summary()
+
+    def _repr_pretty_(self, printer, cycle):  # IPython and Jupyter show the summary, not the arrays
+        printer.text("ShearResult(...)" if cycle else self.summary())
+
+    def write(self, out) -> None:
         """The run's result files in folder `out`, replaced as one set with result.json last
         (dem.run_folder.write_output_set): a reader never sees a mix."""
         files = {"timeseries.parquet": parquet_bytes(self.timeseries), "profile.parquet": parquet_bytes(self.profile)}

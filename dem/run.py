@@ -20,7 +20,7 @@ holds another run, records its sessions (dem.session: commit, dirty tree and dif
 writes its result files as one set, result.json last.
 
 Preparation: grains are placed without contact at solid fraction ~0.6 (dem.prepare).  The seed's barostat,
-eta_b = 20 P0 t_i/d, caps the compaction speed at |dH/dt| <= P0/eta_b = 0.05 d/t_i, which takes ~300 t_i
+eta_b = 20 P0 t_i/d, caps the compaction speed at abs(dH/dt) <= P0/eta_b = 0.05 d/t_i, which takes ~300 t_i
 for a cell 50 d tall.  The run therefore starts in a *compaction stage* with eta_b = `compaction_eta_b`
 (1 P0 t_i/d by default), shear applied, until the measured pressure averaged over the last
 COMPACTION_WINDOW samples reaches P0, and then on (settling) until H is stationary: the mean H of the
@@ -50,7 +50,7 @@ from .boundary import minimum_image
 from .checkpoint import CheckpointError, check_compatible, load_checkpoint, save_checkpoint
 from .inputs import (I_MAX, K_MAX, N_MAX, STOP_TARGETS, RunInputs, check_sampling,  # noqa: F401 (re-exported)
                      minimum_grains)
-from .params import ShearParams
+from .params import DEFAULT_MU_P, DEFAULT_N, DEFAULT_POLYDISPERSITY, DEFAULT_RESTITUTION, ShearParams
 from .plane_shear import SERIAL_BELOW, advance, prepare
 from .profile import bin_momentum
 from .result import ShearResult
@@ -403,10 +403,17 @@ def _finish(run, checkpoint_every_s, on_sample, stop=None):
     return result
 
 
-def run_shear(I, C, K, *, N=10000, strain=10.0, e=0.5, mu_p=0.5, seed=0, out=None, polydispersity=0.2,
+def run_shear(I, C, K, *, N=DEFAULT_N, strain=10.0, e=DEFAULT_RESTITUTION, mu_p=DEFAULT_MU_P, seed=0, out=None,
+              polydispersity=DEFAULT_POLYDISPERSITY,
               sample_strain=0.01, n_bins=0, compaction_eta_b=1.0, target_error=0.0, min_window=5.0,
               checkpoint_every_s=180.0, on_sample=None, exclude=()):
-    """Shear N grains at (I, C, K) to `strain`; return the :class:`ShearResult`.
+    """Shear N grains at (I, C, K) to `strain`; return the :class:`~dem.result.ShearResult`.
+
+    The inputs are those of :class:`~dem.inputs.RunInputs` (N grains, total `strain`, restitution `e`,
+    grain friction `mu_p`, placement `seed`, `polydispersity`, `sample_strain` between samples, `n_bins`
+    of the velocity profile, `compaction_eta_b`, `target_error`, `min_window`), checked before any work;
+    their defaults are the seed's (:mod:`dem.params`).  The result's ``summary()`` says what was
+    measured and ``table_row()`` gives the run's row of the fitting table.
 
     With `target_error` > 0 the run stops as soon as it is measured (:meth:`ShearRun.measured`: a steady
     window of at least `min_window` strain, mu's relative error at most `target_error`, a resolved banding
@@ -435,7 +442,33 @@ def run_shear(I, C, K, *, N=10000, strain=10.0, e=0.5, mu_p=0.5, seed=0, out=Non
 def resume_shear(out, *, strain=None, target_error=None, min_window=None, checkpoint_every_s=180.0,
                  on_sample=None, expect=None, exclude=()):
     """Continue the run checkpointed in folder `out` (to the targets given, else to its own), holding the
-    folder's lock; `expect` (RunInputs) must define the same trajectory.  As :func:`run_shear` otherwise."""
+    folder's lock; `expect` (RunInputs) must define the same trajectory.  As :func:`run_shear` otherwise.
+
+    Parameters
+    ----------
+    out : path-like
+        The run folder holding ``checkpoint.npz``.
+    strain, target_error, min_window : float, optional
+        New targets (default: the run's own).
+    checkpoint_every_s : float
+        Wall time between checkpoints.
+    on_sample : callable, optional
+        ``on_sample(run, row)`` after every sample (a progress bar).
+    expect : RunInputs, optional
+        Inputs the checkpoint must match.
+    exclude : sequence of path-like
+        Folders whose changes do not make the source tree dirty.
+
+    Returns
+    -------
+    ShearResult
+        The measured steady state of the whole run.
+
+    Raises
+    ------
+    CheckpointError
+        When the folder holds no readable checkpoint, or one of other inputs.
+    """
     if strain is not None:
         check_positive("strain", strain)
     check_nonnegative("checkpoint_every_s", checkpoint_every_s)

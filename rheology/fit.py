@@ -15,6 +15,7 @@ The statistics (chisqr = sum r^2/sigma^2, ln L, AIC, AICc, BIC) come from one co
 """
 from __future__ import annotations
 
+import logging
 import math
 from dataclasses import dataclass, field
 
@@ -25,14 +26,15 @@ import pandas as pd
 from .error_model import DEFAULT_ERROR_MODEL, FLOOR_MAX, FLOOR_START, ErrorModel, information_criteria, \
     neg2_log_likelihood, variance_floor
 from .law_registry import Law
-from .laws import LAWS, mu_d
+from .laws import LAWS
 from .table import law_inputs, validate_table
 
-_BASE_PARAMETERS = ("mu_s", "mu_2", "I_0")
+logger = logging.getLogger(__name__)
+
 FLOOR = "floor"  # the name of the error floor among the fitted quantities
 
 
-def get_law(name):
+def get_law(name: str | Law) -> Law:
     """The law called `name` (a Law passes through); an unknown name raises ValueError listing the known ones."""
     if isinstance(name, Law):
         return name
@@ -83,6 +85,7 @@ class FitResult:
     sigma: np.ndarray = field(default=None, repr=False)  # sigma_i of each row
     minimizer: object = field(default=None, repr=False, compare=False)  # lmfit's MinimizerResult
     law_object: Law | None = field(default=None, repr=False, compare=False)  # when not in LAWS
+    data_range: dict = field(default_factory=dict)  # I, C, K -> (min, max) over the fitted rows
 
     @property
     def n_law_varys(self) -> int:
@@ -103,9 +106,21 @@ class FitResult:
     def _law(self) -> Law:
         return self.law_object if self.law_object is not None else get_law(self.law)
 
-    def predict(self, table: pd.DataFrame, *, check=True) -> np.ndarray:
-        """mu of the fitted law at the rows of `table` (columns I, C, K and the law's extra inputs); a
-        table with a mu column is validated first unless `check` is False."""
+    def predict(self, table: pd.DataFrame, *, check: bool = True) -> np.ndarray:
+        """mu of the fitted law at the rows of `table`.
+
+        Parameters
+        ----------
+        table : pandas.DataFrame
+            Columns I, C, K and the law's extra inputs (phi, alpha).
+        check : bool
+            Validate a table that has a mu column first.
+
+        Returns
+        -------
+        numpy.ndarray
+            mu_law at each row.
+        """
         law = self._law()
         table = validate_table(table, source="prediction table") if check and "mu" in table else table
         extra = law_inputs(table, law.extra_inputs)
@@ -118,11 +133,48 @@ class FitResult:
         err = table["mu_err"].to_numpy(float) if "mu_err" in table.columns else None
         return self.model.variance(err, mu_model, self.floor)
 
-    def report(self, *, min_correl=0.1) -> str:
-        """A text report in the manner of lmfit's fit_report (see :func:`rheology.fit_report.fit_report`)."""
+    def report(self, *, min_correl: float = 0.1) -> str:
+        """A text report in the manner of lmfit's fit_report (see :func:`rheology.fit_report.fit_report`).
+
+        Parameters
+        ----------
+        min_correl : float
+            Correlations of smaller magnitude are not listed.
+
+        Returns
+        -------
+        str
+            Statistics, error floor, parameters with standard errors, bootstrap intervals, starts and
+            bounds, correlations and warnings.
+        """
         from .fit_report import fit_report
 
         return fit_report(self, min_correl=min_correl)
+
+    def __str__(self) -> str:
+        return self.report()
+
+    def _repr_pretty_(self, printer, cycle):  # IPython and Jupyter show the report
+        printer.text(f"FitResult({self.law!r})" if cycle else self.report())
+
+    def plot(self, table: pd.DataFrame, *, left_out: pd.DataFrame | None = None, K: float | None = None, ax=None):
+        """The data of `table` and this law's curve at each C (:func:`rheology.plots.plot_flow_curves`,
+        one panel); returns the matplotlib Figure."""
+        from .plots import plot_flow_curves
+
+        return plot_flow_curves(table, {self.law: self}, left_out=left_out, K=K, ax=ax)
+
+    def tabulate(self, C: float, K: float, I=None, **options) -> pd.DataFrame:
+        """mu(I), dmu/dI and mu/I of the fitted law at fixed C and K (:func:`rheology.export.tabulate`)."""
+        from .export import tabulate
+
+        return tabulate(self, C, K, I, **options)
+
+    def law_record(self) -> dict:
+        """The versioned JSON record of the fitted law for another solver (:func:`rheology.export.law_record`)."""
+        from .export import law_record
+
+        return law_record(self)
 
     def to_dict(self) -> dict:
         """A JSON-safe summary (no arrays, no NaN): what `cohesive fit --json` prints."""
@@ -144,6 +196,7 @@ class FitResult:
             "intervals": {k: [float(lo), float(hi)] for k, (lo, hi) in self.intervals.items()},
             "interval_level": float(self.interval_level), "bootstrap": dict(self.bootstrap),
             "warnings": list(self.warnings), "insensitive": list(self.insensitive),
+            "data_range": {k: [float(lo), float(hi)] for k, (lo, hi) in self.data_range.items()},
         }
 
     @classmethod
@@ -170,46 +223,56 @@ class FitResult:
             intervals={k: (float(v[0]), float(v[1])) for k, v in d.get("intervals", {}).items()},
             interval_level=num("interval_level", 0.95), bootstrap=dict(d.get("bootstrap", {})),
             warnings=list(d.get("warnings", [])), insensitive=tuple(d.get("insensitive", ())), sigma=np.array([]),
+            data_range={k: (float(v[0]), float(v[1])) for k, v in d.get("data_range", {}).items()},
         )
 
 
-def guess(table: pd.DataFrame, name) -> dict:
-    """Starting values for law `name` (or a Law) on `table`: the law's defaults, with the non-cohesive part
-    first fitted to the rows with C = 0 when there are at least three distinct I among them (lmfit's
-    `guess()` habit)."""
-    law = get_law(name)
-    start = law.defaults
-    dry = table[table["C"] == 0]
-    if dry["I"].nunique() < 3:
-        return start
-    I, mu = dry["I"].to_numpy(float), dry["mu"].to_numpy(float)
-    if law.name == "rognon":
-        slope, intercept = np.polyfit(I, mu, 1)
-        start.update(mu_min0=float(intercept), b0=float(slope))
-        return start
-    if set(_BASE_PARAMETERS) <= set(law.parameters):
-        params = lmfit.Parameters()
-        for p in law.parameter_specs:
-            if p.name in _BASE_PARAMETERS:
-                params.add(p.name, value=p.default, min=p.bounds[0], max=p.bounds[1])
-        base = lmfit.minimize(lambda q: mu_d(I, **q.valuesdict()) - mu, params, nan_policy="raise")
-        if base.success:
-            start.update({k: float(v) for k, v in base.params.valuesdict().items()})
-    return start
+def guess(table: pd.DataFrame, name: str | Law) -> dict[str, float]:
+    """Starting values for law `name` (or a Law) on `table`: :meth:`Law.guess <rheology.law_registry.Law.guess>`,
+    the law's defaults refined from its non-cohesive rows (lmfit's ``guess()`` habit)."""
+    return get_law(name).guess(table)
 
 
-def fit_law(table: pd.DataFrame, name, *, fixed=None, initial=None, error_model: ErrorModel | None = None,
-            check=True, tol=None) -> FitResult:
+def fit_law(table: pd.DataFrame, name: str | Law, *, fixed=None, initial: dict | None = None,
+            error_model: ErrorModel | None = None, check: bool = True, tol: float | None = None) -> FitResult:
     """Fit law `name` (a name of LAWS, or a Law) to `table` (see :mod:`rheology.table` for the schema).
 
     Parameters
     ----------
-    fixed : dict name -> value, or a sequence of names (held at their starting value); optional.
-    initial : dict name -> starting value (``floor`` included); optional.  Unknown names raise ValueError.
-    error_model : how rows are weighted (default: mu_err plus a fitted relative floor).
-    check : validate the table first (pass False for a table already validated, e.g. in a bootstrap).
-    tol : the solver's relative tolerances ftol = xtol = gtol (default scipy's 1e-8); refits from a warm
+    table : pandas.DataFrame
+        Rows with at least I, C, K, mu (and mu_err, phi, alpha where used).
+    name : str or Law
+        The law.
+    fixed : dict or sequence of str, optional
+        name -> value, or names held at their starting value.
+    initial : dict, optional
+        name -> starting value (``floor`` included).  Unknown names raise ValueError.
+    error_model : ErrorModel, optional
+        How rows are weighted (default: mu_err plus a fitted relative floor).
+    check : bool
+        Validate the table first (pass False for a table already validated, e.g. in a bootstrap).
+    tol : float, optional
+        The solver's relative tolerances ftol = xtol = gtol (default scipy's 1e-8); refits from a warm
         start in a bootstrap use 1e-6, which moves AICc by < 1e-3 and halves the time.
+
+    Returns
+    -------
+    FitResult
+        Parameters, standard errors, the floor, the statistics; ``report()`` prints them.
+
+    Raises
+    ------
+    ValueError
+        A table that fails the schema, unknown parameter names, or too few rows for the free parameters.
+
+    Examples
+    --------
+    >>> from rheology.synthetic import synthetic_table
+    >>> table = synthetic_table("macaulay", {"b": 0.05, "I_1": 0.03}, I=[0.005, 0.02, 0.08, 0.3],
+    ...                         C=[0.0, 5.0, 20.0], K=[1e-3], noise=0.01, seed=1)
+    >>> fit = fit_law(table, "macaulay")
+    >>> fit.success, round(fit.params["b"], 2)
+    (True, 0.05)
     """
     from .fit_report import fit_warnings
 
@@ -240,6 +303,9 @@ def fit_law(table: pd.DataFrame, name, *, fixed=None, initial=None, error_model:
         lo, hi = p.bounds
         margin = 0.0 if p.name in fixed else 1e-3 * (hi - lo)  # a start on a bound stalls the minimiser
         value = float(np.clip(start[p.name], lo + margin, hi - margin))
+        if value != start[p.name]:
+            logger.debug("fit of %s: start %s = %g clipped into its bounds to %g", law.name, p.name,
+                         start[p.name], value)
         params.add(p.name, value=value, min=lo, max=hi, vary=p.name not in fixed)
     var_min = variance_floor(err, mu)
     if model.fitted:
@@ -297,9 +363,12 @@ def fit_law(table: pd.DataFrame, name, *, fixed=None, initial=None, error_model:
         bounds={p: (float(params[p].min), float(params[p].max)) for p in params},
         correl=correl, sigma=np.sqrt(var), minimizer=out,
         law_object=None if law.name in LAWS and LAWS[law.name] is law else law,
+        data_range={c: (float(v.min()), float(v.max())) for c, v in (("I", I), ("C", C), ("K", K))},
     )
     result.insensitive = _insensitive(pieces, values, params, mu, law.parameters)
     result.warnings = fit_warnings(result)
+    if not result.success:
+        logger.warning("fit of %s did not converge: %s", law.name, result.message)
     return result
 
 
