@@ -6,11 +6,11 @@ For each file (cohesive.readers) the map (cohesive.reduce_spec) selects the samp
 query), takes the run's conditions (its own values where the map says "${name}") and maps its columns to the roles strain (or time), P, tau and optionally phi, H, Z.  Then, as in
 dem.result.analyse:
 
-1. the steady window (dem.steady.steady_window) is searched in tau and, if mapped, H, with the DEM's
+1. the steady window (dem.stationarity.steady_window) is searched in tau and, if mapped, H, with the DEM's
    tests and thresholds: converged block errors on both halves, no trend, drifts below
    dem.result.DRIFT_TOLERANCES negligible, a span of at least `min_window` strain, and, given the imposed
    pressure, the barostat identity |<P> - P0| <= dem.result.Z_PRESSURE sigma_P;
-2. over the window: mu = <tau>/<P> with its delta-method block error (dem.steady.ratio_mean), block means
+2. over the window: mu = <tau>/<P> with its delta-method block error (dem.stationarity.ratio_mean), block means
    of P, tau, phi, H, Z;
 3. I, C, K at the measured <P> (rheology.numbers.dimensional_numbers, with the contact law named) and at
    the imposed pressure beside them; the conversion is written into the row (`conversion`);
@@ -32,7 +32,7 @@ import numpy as np
 import pandas as pd
 
 from dem.result import DRIFT_TOLERANCES, MONITORED, Z_PRESSURE
-from dem.steady import block_mean, ratio_mean, steady_window
+from dem.stationarity import block_mean, ratio_mean, steady_window
 from rheology.numbers import cohesion_energy_number, dimensional_numbers, dissipation_coefficient
 from rheology.provenance import atomic_write_csv, atomic_write_json, atomic_write_parquet, provenance
 from rheology.table import validate_table
@@ -40,7 +40,7 @@ from rheology.table import validate_table
 from .readers import Series, read_series
 from .reduce_spec import ReduceSpec, RunConditions, to_system
 
-MIN_SAMPLES = 32  # dem.steady.steady_window's default min_samples
+MIN_SAMPLES = 32  # dem.stationarity.steady_window's default min_samples
 PRESSURE_MISMATCH = 2.0  # <P>/P0 beyond this factor (either way): the stress columns are in other units
 OPTIONAL_ROLES = ("phi", "H", "Z")
 
@@ -51,8 +51,8 @@ class Reduction:
 
     source: str
     samples: pd.DataFrame  # strain, P, tau and the optional roles, one row per selected sample
-    window: object  # dem.steady.SteadyWindow
-    averages: dict  # role -> dem.steady.BlockMean over the window; "mu" = <tau>/<P>
+    window: object  # dem.stationarity.SteadyWindow
+    averages: dict  # role -> dem.stationarity.BlockMean over the window; "mu" = <tau>/<P>
     conditions: RunConditions
     row: dict
 

@@ -46,7 +46,7 @@ class RunInputs:
     n_bins: int = 0  # bins of the velocity profile (0: dem.profile.default_bins(N))
     compaction_eta_b: float = 1.0  # barostat viscosity of the compaction stage (P0 t_i/d)
     target_error: float = 0.0  # > 0: stop once measured (dem.run.ShearRun.measured); `strain` is then the largest
-    min_window: float = 5.0  # strain the steady window must span (dem.result, the "length" test of dem.steady)
+    min_window: float = 5.0  # strain the steady window must span (dem.result, the "length" test of dem.stationarity)
 
     def __post_init__(self):
         check_in_interval("I", self.I, 0.0, I_MAX, low_open=True)

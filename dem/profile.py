@@ -8,7 +8,7 @@ cell while H fluctuates.  Over a window of samples the profile is the mass-weigh
 
 plotted against y_b = s_b <H>.  Its standard error is that of a ratio estimator: with the residual series
 r_t = p_t,b - v_x(s_b) m_t,b (p, m the momentum and mass of bin b in sample t), var v_x = var(mean r)/<m>^2,
-and var(mean r) from block averaging (dem.steady.block_mean), which accounts for the correlation between
+and var(mean r) from block averaging (dem.stationarity.block_mean), which accounts for the correlation between
 successive samples and stays defined when a bin is momentarily empty.
 
 The homogeneity metric is the seed's eq. (1) computed by :func:`rheology.homogeneity.delta_v2`, the very
@@ -29,7 +29,7 @@ import pandas as pd
 from rheology.domain import check_positive
 from rheology.homogeneity import delta_v2, is_homogeneous
 
-from .steady import block_mean
+from .stationarity import block_mean
 
 BIN_WIDTH = 2.0  # default bin thickness (d), see default_bins
 

@@ -2,10 +2,10 @@
 files of a run folder (re-analysis without new steps).
 
 1. the samples before the end of the compaction and settling stages are left out;
-2. the steady window (dem.steady.steady_window) is searched in the shear stress tau and the height H and
+2. the steady window (dem.stationarity.steady_window) is searched in the shear stress tau and the height H and
    tested: converged block errors on both halves, no trend, the barostat identity abs(<P> - P0) <= 2 sigma_P,
    a span of at least `RunInputs.min_window` strain (drifts below DRIFT_TOLERANCES are negligible);
-3. over the window: mu = <tau>/<P> with its delta-method block error (dem.steady.ratio_mean), block means
+3. over the window: mu = <tau>/<P> with its delta-method block error (dem.stationarity.ratio_mean), block means
    of P, tau, phi, Z, H and the kinetic energy; the numbers I, C, K at the measured <P> (what the flow
    felt) beside the imposed ones; W;
 4. the velocity profile in bins of y/H (dem.profile) from the bin sums grouped over BIN_GROUP_STRAIN of
@@ -33,7 +33,7 @@ from rheology.provenance import csv_text, json_text, parquet_bytes, provenance
 from .profile import Homogeneity, window_profile
 from .run_folder import write_output_set
 from .shear_bands import Banding, banding, group_sums
-from .steady import block_mean, ratio_mean, steady_window
+from .stationarity import block_mean, ratio_mean, steady_window
 
 MONITORED = ("tau", "H")  # steady-window series: tau rather than mu, which is undefined where a sample's P = 0
 # drifts of the half-means below these fractions are negligible: 0.2 % of H is ~0.1 d in a 50 d cell
@@ -88,8 +88,8 @@ class ShearResult:
     inputs: object  # dem.run.RunInputs: what was asked for
     physical: dict  # derived parameters: shear_rate, f0, k, dt, eta_b, alpha, width, collision_time
     timeseries: pd.DataFrame  # one row per sample (dem.run.COLUMNS)
-    window: object  # dem.steady.SteadyWindow, indices into `timeseries`
-    averages: dict  # name -> dem.steady.BlockMean over the window (AVERAGED and mu)
+    window: object  # dem.stationarity.SteadyWindow, indices into `timeseries`
+    averages: dict  # name -> dem.stationarity.BlockMean over the window (AVERAGED and mu)
     numbers: dict  # I, C, K at the measured <P> (with I's error) and the imposed ones
     W: float  # cohesion-energy number C K^(1/2)/I (independent of P, so the imposed numbers give it exactly)
     profile: pd.DataFrame  # dem.profile.window_profile over the window

@@ -28,7 +28,7 @@ last SETTLE_WINDOW t_i within SETTLE_TOLERANCE of the window before (at most SET
 dilates cohesive packings a lot (phi falls from ~0.78 to ~0.6 at C = 35), and under the seed's barostat
 H then creeps for hundreds of t_i; the fast barostat brings it to its steady height first.  From then on
 the seed's eta_b acts; the seed reports that eta_b does not significantly affect the flow.  The steady
-window is searched only in this second stage (dem.steady.steady_window).
+window is searched only in this second stage (dem.stationarity.steady_window).
 """
 from __future__ import annotations
 
@@ -192,7 +192,7 @@ class ShearRun:
 
     def measured(self):
         """(measured, why): with a target error, the run is measured when its steady window passes every test
-        of dem.steady (a span of min_window strain included), the relative block error of mu is converged and
+        of dem.stationarity (a span of min_window strain included), the relative block error of mu is converged and
         at most target_error, and the flow's banding class is resolved (dem.shear_bands)."""
         try:
             result = self.result()

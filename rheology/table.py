@@ -27,7 +27,7 @@ flow felt: I = gdot d (rho/<P>)^(1/2), C = f0/(<P> d^2), K = <P> d/k) and the im
 and also carry (kept untouched, not checked here):
 
 =====================  ============================================================================
-steady                 the steady window passed every test of dem.steady (steady_decided_by: which
+steady                 the steady window passed every test of dem.stationarity (steady_decided_by: which
                        failed)
 banding_class          homogeneous, banded, intermittent or unresolved (dem.shear_bands)
 homogeneous            steady and banding_class == "homogeneous": the rows a local law is fitted to

@@ -1,4 +1,4 @@
-"""Steady state of a sheared run: where it starts, and means with honest error bars.
+"""Stationarity of a sheared run's time series: where the steady state starts, and means with honest error bars.
 
 Statistical inefficiency (Chodera, J. Chem. Theory Comput. 12, 1799 (2016), eq. 4):
 

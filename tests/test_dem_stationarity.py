@@ -1,4 +1,4 @@
-"""Steady-state detection and error bars (dem.steady) on synthetic series with known statistics.
+"""Steady-state detection and error bars (dem.stationarity) on synthetic series with known statistics.
 
 An AR(1) series x_t = a x_{t-1} + noise has the exact statistical inefficiency g = (1 + a)/(1 - a), so the
 standard error of the mean of n samples of unit variance is sqrt(g/n).
@@ -6,7 +6,7 @@ standard error of the mean of n samples of unit variance is sqrt(g/n).
 import numpy as np
 import pytest
 
-from dem import steady
+from dem import stationarity as steady
 
 
 def ar1(n, a, rng, sigma=1.0):
@@ -103,7 +103,7 @@ def test_bad_input_is_named():
 
 
 def test_ratio_of_means_and_its_delta_method_error():
-    from dem.steady import ratio_mean
+    from dem.stationarity import ratio_mean
 
     rng = np.random.default_rng(7)
     n, reps = 4000, 300
