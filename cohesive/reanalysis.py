@@ -36,7 +36,7 @@ def reanalyse(campaign: Campaign, out, *, on_run=None) -> pd.DataFrame:
                 on_run(point.folder, "no result.json: not run yet")
             continue
         try:
-            result = ShearResult.from_folder(folder)
+            result = ShearResult.from_folder(folder, exclude=(out,))
         except ValueError as exc:
             if on_run is not None:
                 on_run(point.folder, str(exc))

@@ -152,7 +152,8 @@ class ShearResult:
     def from_folder(cls, folder) -> "ShearResult":
         """Re-analyse the run saved in `folder` from its files (result.json, timeseries.parquet, and
         bins.npz, or the per-sample sums of its checkpoint): no step is taken.  The provenance of the run
-        is kept; the analysis's own is added under provenance["reanalysis"]."""
+        is kept; the analysis's own is added under provenance["reanalysis"] (changes under the folders of
+        `exclude`, the campaign being re-analysed, do not make its source tree dirty)."""
         from .checkpoint import load_checkpoint
         from .run import CHECKPOINT, RunInputs
 
@@ -179,7 +180,7 @@ class ShearResult:
         physical = dict(record["physical"])
         physical.setdefault("P0", 1.0)
         prov = dict(record["provenance"])
-        prov["reanalysis"] = provenance(seed=inputs.seed)
+        prov["reanalysis"] = provenance(seed=inputs.seed, exclude=exclude)
         return analyse(inputs, physical, timeseries, bins, record["run"], prov, stored_profile=stored)
 
     def to_dict(self) -> dict:

@@ -288,10 +288,11 @@ def source_tree(folder=None, *, exclude=(), with_diff=True) -> SourceTree:
     return SourceTree(head.stdout.strip(), bool(changes), changes, diff, untracked)
 
 
-def git_commit(folder=None):
+def git_commit(folder=None, *, exclude=()):
     """(commit hash, dirty flag) of the git work tree holding `folder` (default: this package), or
-    (None, None) when there is none or git is not installed (:func:`source_tree`)."""
-    tree = source_tree(folder, with_diff=False)
+    (None, None) when there is none or git is not installed (:func:`source_tree`; changes under the
+    folders of `exclude` do not count)."""
+    tree = source_tree(folder, exclude=exclude, with_diff=False)
     return tree.commit, tree.dirty
 
 
@@ -302,16 +303,17 @@ def _installed_version(name):
         return None
 
 
-def provenance(*, seed=None, threads=None, wall_time_s=None) -> dict:
+def provenance(*, seed=None, threads=None, wall_time_s=None, exclude=()) -> dict:
     """The provenance record of a result: what produced it, where and when.
 
     Keys: package, version (``rheology.__version__``), git_commit, git_dirty, python, then the version of
     every package that shapes a result (:data:`PACKAGES`: numpy, numba, scipy, lmfit, scikit-fem,
     pandas, pyarrow, matplotlib; None where one is not installed), host, platform, threads, seed,
     wall_time_s, time_utc (ISO 8601).  `threads` is the number of threads the computation used, given by
-    the caller (this package does not import Numba).
+    the caller (this package does not import Numba).  Changes under the folders of `exclude` (the
+    output folder of the result itself, a campaign being re-analysed) do not make the tree dirty.
     """
-    commit, dirty = git_commit()
+    commit, dirty = git_commit(exclude=exclude)
     return {
         "package": "cohesive-rheology",
         "version": __version__,
