@@ -149,7 +149,7 @@ class ShearResult:
                        provenance(seed=run.inputs.seed, threads=run.threads(), wall_time_s=wall))
 
     @classmethod
-    def from_folder(cls, folder) -> "ShearResult":
+    def from_folder(cls, folder, *, exclude=()) -> "ShearResult":
         """Re-analyse the run saved in `folder` from its files (result.json, timeseries.parquet, and
         bins.npz, or the per-sample sums of its checkpoint): no step is taken.  The provenance of the run
         is kept; the analysis's own is added under provenance["reanalysis"] (changes under the folders of
