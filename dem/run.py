@@ -28,7 +28,10 @@ last SETTLE_WINDOW t_i within SETTLE_TOLERANCE of the window before (at most SET
 dilates cohesive packings a lot (phi falls from ~0.78 to ~0.6 at C = 35), and under the seed's barostat
 H then creeps for hundreds of t_i; the fast barostat brings it to its steady height first.  From then on
 the seed's eta_b acts; the seed reports that eta_b does not significantly affect the flow.  The steady
-window is searched only in this second stage (dem.stationarity.steady_window).
+window is searched only in this second stage (dem.stationarity.steady_window).  The settling and shear
+stages each start from the affine streaming profile (dem.streaming): the compaction shrinks the cell by up
+to a quarter of its height, which leaves the grains with the profile of the taller cell, a departure that
+only momentum diffusion across the cell would remove, over tens of strain in a 100 d cell at I = 0.3.
 """
 from __future__ import annotations
 
@@ -58,6 +61,7 @@ from .run_folder import (CHECKPOINT, check_new_run_folder, check_not_in_use, che
                          write_output_set)
 from .session import open_session, past_sessions
 from .stop import RunInterrupted, StopOnSignal
+from .streaming import restore_affine_profile
 
 MAX_OVERLAP = 0.5  # d: a larger overlap means the contact integration has failed
 PHI_RANGE = (0.25, 0.95)  # solid fractions outside: the cell exploded or collapsed
@@ -246,9 +250,16 @@ class ShearRun:
         if stage == "compaction" and np.mean(self.rows["P"][-COMPACTION_WINDOW:]) >= self.params.P0:
             self.progress["stage"] = "settling"
             self.progress["settling_from"] = state.time
+            self._restore_profile("settling")
         elif stage == "settling" and self._settled(state.time):
             self.progress["stage"] = "shear"
+            self._restore_profile("shear")
         return row
+
+    def _restore_profile(self, stage):
+        """A stage starts from the affine streaming profile (dem.streaming); the departure removed is kept."""
+        removed = restore_affine_profile(self.state, self.params.shear_rate, self.params.dt, self.inputs.n_bins)
+        self.progress.setdefault("profile_restored", {})[stage] = removed
 
     def _settled(self, now):
         """H has settled under the fast barostat: the mean H of the last SETTLE_WINDOW t_i is within
