@@ -26,8 +26,28 @@ def minimum_image(dx, dy, width, height, shift):
 
 
 @njit(cache=True, inline="always")
+def nearest_image(dx, dy, width, height, shift):
+    """minimum_image without its two divisions where no wrap is needed, i.e. for all pairs but the seam's.
+
+    A wrap in y (x) is looked for only when |dy| > H/2 (|dx| > L/2), and then with minimum_image's own
+    arithmetic, so the result is minimum_image's bit for bit except at |dy| = H/2 or |dx| = L/2, where the
+    two images are equally near (and, the cell being >= 3 r_list wide, out of contact either way).
+    """
+    n = 0
+    if abs(dy) > 0.5 * height:
+        n = math.floor(dy / height + 0.5)
+        dy -= n * height
+        dx -= n * shift
+    if abs(dx) > 0.5 * width:
+        dx -= math.floor(dx / width + 0.5) * width
+    return dx, dy, n
+
+
+@njit(cache=True, inline="always")
 def wrap_into(value, period):
     """(value - m period, m) with the result in [0, period), robust to the rounding of value + period."""
+    if 0.0 <= value < period:   # the grain did not leave: the arithmetic below would return (value, 0)
+        return value, 0
     m = math.floor(value / period)
     value -= m * period
     if value >= period:

@@ -34,6 +34,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from .chunks import chunk_bounds
 from .neighbours import build_pair_list
 from .params import ShearParams
 from .placement import lattice_placement, random_diameters
@@ -114,9 +115,11 @@ def advance(state: State, params: ShearParams, nsteps: int, *, threads=None) -> 
         numba.set_num_threads(caller_threads)
 
 
-def _advance(state, params, nsteps):
+def _advance(state, params, nsteps, timers=None):
     consts = kernel_constants(params, state)
     sums = np.zeros(7)
+    timers = np.zeros(4, dtype=np.int64) if timers is None else timers
+    bounds = chunk_bounds(state.n_grains)
     rebuilds0, lost0 = state.rebuilds, state.lost_contacts
     remaining = int(nsteps)
     radius = 0.5 * state.diameter
@@ -128,10 +131,9 @@ def _advance(state, params, nsteps):
                         state.build_height, state.build_shift, state.strain, state.seam_momentum,
                         float(state.crossings), 0.0, predicted])
         grains = (state.gear_pos, state.gear_rot, radius, state.mass, state.inertia, state.build_position)
-        out = np.zeros((state.n_pairs, 4))
-        pairs = (state.pair_i, state.pair_j, state.pair_first, state.partner_first, state.partner_pairs,
-                 state.pair_history, state.pair_touching, out)
-        done = run_steps(remaining, grains, pairs, box, consts, state.stress, sums)
+        pairs = (state.pair_j, state.pair_first, state.partner_first, state.partner_pairs, state.pair_history,
+                 state.pair_touching)
+        done = run_steps(remaining, grains, pairs, (bounds, numba.get_num_threads()), box, consts, (state.stress, sums, timers))
         state.height, state.height_rate, state.shift, state.pressure = (float(v) for v in box[1:5])
         state.build_shift, state.strain, state.seam_momentum = (float(v) for v in box[6:9])
         state.crossings = int(box[9])

@@ -1,0 +1,75 @@
+"""Fixed chunks of grains taken dynamically by the threads, and a cycle counter for the time split.
+
+The grains are cut into ``chunk_count(N)`` contiguous chunks whose bounds depend on N only, never on
+the number of threads.  Inside a parallel region every thread takes the next untaken chunk from a shared
+counter (an atomic fetch-and-add) until none is left, so a thread that the operating system stops for a
+while leaves its share to the others instead of stalling the step.  Each chunk writes its own rows of the
+partial-sum arrays; they are added in chunk order after the region, so the arithmetic, and every bit of
+the result, is the same on any number of threads (dem.md section 2.2).
+
+    queue[0] = 0
+    for _worker in prange(numba.get_num_threads()):
+        c = take_chunk(queue)
+        while c < nchunk:
+            ... work on grains bounds[c]:bounds[c + 1], write row c ...
+            c = take_chunk(queue)
+
+OpenMP's own schedule (and Numba's parallel chunk size on the OpenMP layer) is static: it hands each
+thread a fixed share up front, which is what stalled a step when one core was busy with another process.
+"""
+from __future__ import annotations
+
+import llvmlite.ir as llvm_ir
+import numpy as np
+from numba import types
+from numba.core import cgutils
+from numba.extending import intrinsic
+
+# grains per chunk: enough chunks to balance two threads when one is slowed down, few enough that the
+# per-chunk cost (one atomic, one row of partial sums) stays far below 1 % of the chunk's work
+GRAINS_PER_CHUNK = 256
+MAX_CHUNKS = 256
+
+
+def chunk_count(n_grains):
+    """Number of chunks for N grains: about N / GRAINS_PER_CHUNK, at least 1, at most MAX_CHUNKS."""
+    return int(min(MAX_CHUNKS, max(1, n_grains // GRAINS_PER_CHUNK)))
+
+
+def chunk_bounds(n_grains, nchunk=None):
+    """(nchunk + 1,) int64 grain bounds of the chunks: chunk c holds grains bounds[c]:bounds[c + 1]."""
+    nchunk = chunk_count(n_grains) if nchunk is None else int(nchunk)
+    return (np.arange(nchunk + 1, dtype=np.int64) * n_grains) // nchunk
+
+
+@intrinsic
+def take_chunk(typingctx, queue):
+    """queue[0] += 1 atomically; returns the value before the increment (the chunk taken)."""
+    if not (isinstance(queue, types.Array) and queue.dtype == types.int64):
+        return None
+
+    def codegen(context, builder, signature, args):
+        [queue_type] = signature.args
+        array = context.make_array(queue_type)(context, builder, args[0])
+        first = cgutils.get_item_pointer(context, builder, queue_type, array, [context.get_constant(types.intp, 0)])
+        return builder.atomic_rmw("add", first, llvm_ir.Constant(llvm_ir.IntType(64), 1), "monotonic")
+
+    return types.int64(queue), codegen
+
+
+@intrinsic
+def cycle_count(typingctx, queue):
+    """The processor's time-stamp counter (llvm.readcyclecounter): ticks at a constant rate.
+
+    The argument, the queue the parallel regions use, only orders the call: Numba's parfor pass moves
+    statements that share no array with a region across it.
+    """
+    if not isinstance(queue, types.Array):
+        return None
+
+    def codegen(context, builder, signature, args):
+        counter = cgutils.get_or_insert_function(builder.module, llvm_ir.FunctionType(llvm_ir.IntType(64), []),
+                                                 "llvm.readcyclecounter")
+        return builder.call(counter, [])
+
+    return types.int64(queue), codegen
