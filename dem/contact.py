@@ -48,9 +48,17 @@ def pair_contact(dx, dy, dvx, dvy, w_i, w_j, r_i, r_j, m_i, m_j, spring, dt, k, 
     """Force on i (fx, fy), tangential force F_T, lever arms and the updated spring of one pair.
 
     (dx, dy) = r_i - r_j and (dvx, dvy) = v_i - v_j at the Lees-Edwards minimum image; w = angular
-    velocities; r = radii.  Returns (touching, fx, fy, ft, l_i, l_j, spring); a pair not in contact
-    returns zeros and drops its history (spring = 0).
+    velocities; r = radii; m = masses.  Returns (touching, fx, fy, ft, l_i, l_j, spring); a pair not in
+    contact returns zeros and drops its history (spring = 0).
     """
+    return damped_contact(dx, dy, dvx, dvy, w_i, w_j, r_i, r_j, normal_damping(m_i, m_j, k, alpha), spring, dt, k,
+                          kt, f0, mu_p)
+
+
+@njit(cache=True, inline="always")
+def damped_contact(dx, dy, dvx, dvy, w_i, w_j, r_i, r_j, damping, spring, dt, k, kt, f0, mu_p):
+    """pair_contact with the pair's damping coefficient xi = normal_damping(m_i, m_j, k, alpha) given,
+    so that a caller that meets the same pair many times computes its square root once."""
     rr = dx * dx + dy * dy
     reach = r_i + r_j
     if rr >= reach * reach:
@@ -63,6 +71,6 @@ def pair_contact(dx, dy, dvx, dvy, w_i, w_j, r_i, r_j, m_i, m_j, spring, dt, k, 
     l_i = r_i - 0.5 * overlap
     l_j = r_j - 0.5 * overlap
     slip_rate = -dvx * ny + dvy * nx - (l_i * w_i + l_j * w_j)
-    fn = normal_force(overlap, overlap_rate, k, normal_damping(m_i, m_j, k, alpha), f0)
+    fn = normal_force(overlap, overlap_rate, k, damping, f0)
     spring, ft = capped_spring(spring, slip_rate * dt, overlap, k, kt, mu_p)
     return True, fn * nx - ft * ny, fn * ny + ft * nx, ft, l_i, l_j, spring

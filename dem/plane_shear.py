@@ -131,7 +131,7 @@ def _advance(state, params, nsteps, timers=None):
                         state.build_height, state.build_shift, state.strain, state.seam_momentum,
                         float(state.crossings), 0.0, predicted])
         grains = (state.gear_pos, state.gear_rot, radius, state.mass, state.inertia, state.build_position)
-        pairs = (state.pair_j, state.pair_first, state.partner_first, state.partner_pairs, state.pair_history,
+        pairs = (state.pair_i, state.pair_j, state.pair_first, state.partner_first, state.partner_pairs, state.pair_history,
                  state.pair_touching)
         done = run_steps(remaining, grains, pairs, (bounds, numba.get_num_threads()), box, consts, (state.stress, sums, timers))
         state.height, state.height_rate, state.shift, state.pressure = (float(v) for v in box[1:5])

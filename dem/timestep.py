@@ -35,12 +35,15 @@ from numba import njit, prange
 
 from .boundary import nearest_image, wrap_into
 from .chunks import cycle_count, take_chunk
-from .contact import pair_contact
+from .contact import damped_contact, normal_damping
 from .gear import correct, correct_angle, predict, predict_angle
 
 # fastmath without nnan/ninf (the kernel compares with inf): same code on any thread count, so still
 # bit-identical between 1 and 2 threads
 FAST_MATH = {"nsz", "arcp", "contract"}
+# numpy's error model: a division by zero gives inf or nan (caught by the run's blow-up checks) instead of
+# a test and a branch before every division
+KERNEL = {"cache": True, "fastmath": FAST_MATH, "error_model": "numpy"}
 BOX_FIELDS = ("width", "height", "height_rate", "shift", "pressure", "build_height", "build_shift", "strain",
               "seam_momentum", "crossings", "needs_rebuild", "predicted")
 # accumulated over the steps of a call: stress xx, xy, yx, yy (compression positive), height, contacts, steps
@@ -48,15 +51,19 @@ SUM_FIELDS = ("sxx", "sxy", "syx", "syy", "height", "contacts", "steps")
 # time-stamp-counter ticks accumulated per sub-step (the serial step bookkeeping is in "reduction")
 TIMER_FIELDS = ("set-up", "pair pass", "grain pass", "reduction")
 # columns of a row of the kernel's packed copy of the predicted state
-KIN_X, KIN_Y, KIN_VX, KIN_VY, KIN_SPIN, KIN_RADIUS, KIN_MASS = range(7)
+KIN_X, KIN_Y, KIN_VX, KIN_VY, KIN_SPIN, KIN_RADIUS = range(6)
 KIN_WIDTH = 8   # one 64-byte row per grain
+# columns of the per-grain scales: dt^2/(2 m), dt^2/(2 I), y/H at the build
+SCALE_FORCE, SCALE_TORQUE, SCALE_BUILD = range(3)
 
 
-@njit(cache=True, fastmath=FAST_MATH)
-def _set_up_chunk(lo, hi, grains, pairs, kinematics, slot, build_fraction, build_height, predict_first):
-    """Predictor (if asked), the packed rows, the build fractions and the CSR slots of chunk lo:hi."""
-    gp, gr, radius, mass, _inertia, build_pos = grains
-    _pair_j, _pair_first, partner_first, partner_pairs, _hist, _touch = pairs
+@njit(**KERNEL)
+def _set_up_chunk(lo, hi, grains, pairs, kinematics, slot, damping, force_second, scales, build_height, half_dt2,
+                  k, alpha, predict_first):
+    """Predictor (if asked), the packed rows, the per-grain scales, the pairs' damping coefficients and the
+    CSR slots of chunk lo:hi."""
+    gp, gr, radius, mass, inertia, build_pos = grains
+    _pair_i, pair_j, pair_first, partner_first, partner_pairs, _hist, _touch = pairs
     for i in range(lo, hi):
         if predict_first:
             predict(gp, i, 0)
@@ -68,61 +75,73 @@ def _set_up_chunk(lo, hi, grains, pairs, kinematics, slot, build_fraction, build
         kinematics[i, KIN_VY] = gp[i, 1, 1]
         kinematics[i, KIN_SPIN] = gr[i, 1]
         kinematics[i, KIN_RADIUS] = radius[i]
-        kinematics[i, KIN_MASS] = mass[i]
-        build_fraction[i] = build_pos[i, 1] / build_height
+        scales[i, SCALE_FORCE] = half_dt2 / mass[i]
+        scales[i, SCALE_TORQUE] = half_dt2 / inertia[i]
+        scales[i, SCALE_BUILD] = build_pos[i, 1] / build_height
+        for p in range(pair_first[i], pair_first[i + 1]):
+            damping[p] = normal_damping(mass[i], mass[pair_j[p]], k, alpha)
         for q in range(partner_first[i], partner_first[i + 1]):
             slot[partner_pairs[q]] = q
+            force_second[q, 0] = 0.0
+            force_second[q, 1] = 0.0
+            force_second[q, 2] = 0.0
 
 
-@njit(cache=True, fastmath=FAST_MATH)
-def _pair_chunk(lo, hi, pairs, kinematics, slot, force_first, force_second, cell, law, partial):
+@njit(**KERNEL)
+def _pair_chunk(lo, hi, pairs, kinematics, slot, damping, candidate, force_first, force_second, cell, law, partial):
     """Contact forces of the pairs whose first grain is in lo:hi, at the predicted state, y dilated on the
-    fly; springs advanced once.  partial receives the contact stress sums and the number of contacts."""
-    pair_j, pair_first, _partner_first, _partner_pairs, hist, touch = pairs
+    fly; springs advanced once.  partial receives the contact stress sums and the number of contacts.
+
+    Two sweeps over the chunk's pairs: the first only measures distances and lists, without a branch, the
+    pairs that touch now or did in the last step (``candidate``, in list order); the second applies the
+    contact law to those.  A pair that stays apart is never looked at again: its force_second slot and its
+    history hold zeros already.
+    """
+    pair_i, pair_j, pair_first, _partner_first, _partner_pairs, hist, touch = pairs
     width, height, shift, dilation, velocity_jump, inv_dt = cell
-    dt, k, kt, alpha, f0, mu_p = law
+    dt, k, kt, f0, mu_p = law
+    first = pair_first[lo]
+    last = first
+    for p in range(first, pair_first[hi]):
+        i = pair_i[p]
+        j = pair_j[p]
+        dx, dy, _img = nearest_image(kinematics[i, KIN_X] - kinematics[j, KIN_X],
+                                     (kinematics[i, KIN_Y] - kinematics[j, KIN_Y]) * dilation, width, height, shift)
+        reach = kinematics[i, KIN_RADIUS] + kinematics[j, KIN_RADIUS]
+        candidate[last] = p
+        last += (dx * dx + dy * dy < reach * reach) | (touch[p] != 0)
+    for i in range(lo, hi):
+        force_first[i, 0] = 0.0
+        force_first[i, 1] = 0.0
+        force_first[i, 2] = 0.0
     sxx = sxy = syx = syy = 0.0
     contacts = 0.0
-    for i in range(lo, hi):
-        xi = kinematics[i, KIN_X]
-        yi = kinematics[i, KIN_Y]
-        vxi = kinematics[i, KIN_VX]
-        vyi = kinematics[i, KIN_VY]
-        wi = kinematics[i, KIN_SPIN] * inv_dt
-        ri = kinematics[i, KIN_RADIUS]
-        mi = kinematics[i, KIN_MASS]
-        fxi = fyi = tqi = 0.0
-        for p in range(pair_first[i], pair_first[i + 1]):
-            j = pair_j[p]
-            dx, dy, img = nearest_image(xi - kinematics[j, KIN_X], (yi - kinematics[j, KIN_Y]) * dilation,
-                                        width, height, shift)
-            rj = kinematics[j, KIN_RADIUS]
-            reach = ri + rj
-            if dx * dx + dy * dy >= reach * reach and touch[p] == 0:
-                continue    # still apart: its force_second slot and hist[p] already hold zeros
-            dvx = (vxi - kinematics[j, KIN_VX]) * inv_dt - img * velocity_jump
-            dvy = (vyi - kinematics[j, KIN_VY]) * inv_dt
-            on, fx, fy, ft, li, lj, spring = pair_contact(
-                dx, dy, dvx, dvy, wi, kinematics[j, KIN_SPIN] * inv_dt, ri, rj, mi, kinematics[j, KIN_MASS],
-                hist[p], dt, k, kt, alpha, f0, mu_p)
-            hist[p] = spring
-            touch[p] = 1 if on else 0
-            q = slot[p]
-            force_second[q, 0] = fx
-            force_second[q, 1] = fy
-            force_second[q, 2] = -lj * ft
-            fxi += fx
-            fyi += fy
-            tqi += -li * ft
-            if on:
-                sxx += fx * dx
-                sxy += fx * dy
-                syx += fy * dx
-                syy += fy * dy
-                contacts += 1.0
-        force_first[i, 0] = fxi
-        force_first[i, 1] = fyi
-        force_first[i, 2] = tqi
+    for c in range(first, last):
+        p = candidate[c]
+        i = pair_i[p]
+        j = pair_j[p]
+        dx, dy, img = nearest_image(kinematics[i, KIN_X] - kinematics[j, KIN_X],
+                                    (kinematics[i, KIN_Y] - kinematics[j, KIN_Y]) * dilation, width, height, shift)
+        dvx = (kinematics[i, KIN_VX] - kinematics[j, KIN_VX]) * inv_dt - img * velocity_jump
+        dvy = (kinematics[i, KIN_VY] - kinematics[j, KIN_VY]) * inv_dt
+        on, fx, fy, ft, li, lj, spring = damped_contact(
+            dx, dy, dvx, dvy, kinematics[i, KIN_SPIN] * inv_dt, kinematics[j, KIN_SPIN] * inv_dt,
+            kinematics[i, KIN_RADIUS], kinematics[j, KIN_RADIUS], damping[p], hist[p], dt, k, kt, f0, mu_p)
+        hist[p] = spring
+        touch[p] = 1 if on else 0
+        q = slot[p]
+        force_second[q, 0] = fx
+        force_second[q, 1] = fy
+        force_second[q, 2] = -lj * ft
+        force_first[i, 0] += fx
+        force_first[i, 1] += fy
+        force_first[i, 2] += -li * ft
+        if on:
+            sxx += fx * dx
+            sxy += fx * dy
+            syx += fy * dx
+            syy += fy * dy
+            contacts += 1.0
     partial[0] = sxx
     partial[1] = sxy
     partial[2] = syx
@@ -130,16 +149,15 @@ def _pair_chunk(lo, hi, pairs, kinematics, slot, force_first, force_second, cell
     partial[4] = contacts
 
 
-@njit(cache=True, fastmath=FAST_MATH)
-def _grain_chunk(lo, hi, grains, pairs, kinematics, build_fraction, force_first, force_second, cell, predict_next,
-                 partial):
+@njit(**KERNEL)
+def _grain_chunk(lo, hi, grains, pairs, kinematics, scales, force_first, force_second, cell, predict_next, partial):
     """Dilation, force gather, corrector, seam remap, x wrap, non-affine displacement, kinetic stress and the
     next step's predictor of grains lo:hi.  partial receives the kinetic stress sums xx, xy, yy, the seam
     momentum, the crossings and the bounding box of the non-affine displacements."""
     gp, gr, _radius, mass, inertia, build_pos = grains
-    _pair_j, _pair_first, partner_first, _partner_pairs, _hist, _touch = pairs
+    _pair_i, _pair_j, _pair_first, partner_first, _partner_pairs, _hist, _touch = pairs
     width, height, shift, dilation, velocity_jump, dt, gdot, build_shift = cell
-    half_dt2 = 0.5 * dt * dt
+    inv_dt = 1.0 / dt
     kxx = kxy = kyy = 0.0
     ux_lo = uy_lo = np.inf
     ux_hi = uy_hi = -np.inf
@@ -154,9 +172,9 @@ def _grain_chunk(lo, hi, grains, pairs, kinematics, build_fraction, force_first,
             fx -= force_second[q, 0]
             fy -= force_second[q, 1]
             tq += force_second[q, 2]
-        correct(gp, i, 0, half_dt2 * fx / mass[i])
-        correct(gp, i, 1, half_dt2 * fy / mass[i])
-        correct_angle(gr, i, half_dt2 * tq / inertia[i])
+        correct(gp, i, 0, fx * scales[i, SCALE_FORCE])
+        correct(gp, i, 1, fy * scales[i, SCALE_FORCE])
+        correct_angle(gr, i, tq * scales[i, SCALE_TORQUE])
         y, m = wrap_into(gp[i, 0, 1], height)
         if m != 0:
             gp[i, 0, 1] = y
@@ -166,14 +184,14 @@ def _grain_chunk(lo, hi, grains, pairs, kinematics, build_fraction, force_first,
             crossed += abs(m)
         x, _mx = wrap_into(gp[i, 0, 0], width)
         gp[i, 0, 0] = x
-        ux, uy, _mu = nearest_image(x - build_pos[i, 0] - build_shift * (build_fraction[i] - 0.5),
-                                    y - build_fraction[i] * height, width, height, shift)
+        ux, uy, _mu = nearest_image(x - build_pos[i, 0] - build_shift * (scales[i, SCALE_BUILD] - 0.5),
+                                    y - scales[i, SCALE_BUILD] * height, width, height, shift)
         ux_lo = min(ux_lo, ux)
         ux_hi = max(ux_hi, ux)
         uy_lo = min(uy_lo, uy)
         uy_hi = max(uy_hi, uy)
-        vx = gp[i, 1, 0] / dt - gdot * (y - 0.5 * height)
-        vy = gp[i, 1, 1] / dt
+        vx = gp[i, 1, 0] * inv_dt - gdot * (y - 0.5 * height)
+        vy = gp[i, 1, 1] * inv_dt
         kxx += mass[i] * vx * vx
         kxy += mass[i] * vx * vy
         kyy += mass[i] * vy * vy
@@ -197,7 +215,7 @@ def _grain_chunk(lo, hi, grains, pairs, kinematics, build_fraction, force_first,
     partial[8] = uy_hi
 
 
-@njit(cache=True, parallel=True, fastmath=FAST_MATH)
+@njit(parallel=True, **KERNEL)
 def run_steps(nsteps, grains, pairs, schedule, box, consts, results):
     """Advance up to nsteps steps in place; stop after a step whose end fires the rebuild criterion.
 
@@ -205,30 +223,34 @@ def run_steps(nsteps, grains, pairs, schedule, box, consts, results):
     return it says whether they hold the next step's (a rebuild stopped the call before its last step).
 
     grains = (gear_pos (N,5,2), gear_rot (N,5), radius, mass, inertia, build_position (N,2));
-    pairs = (pair_j, pair_first, partner_first, partner_pairs, history, touching) of dem.state.State;
+    pairs = (pair_i, pair_j, pair_first, partner_first, partner_pairs, history, touching) of dem.state.State;
     schedule = (bounds, workers): the chunks' grain bounds (dem.chunks.chunk_bounds) and the number of
     threads that take them (numba.get_num_threads() of the caller: a count, not a result); results = (stress (2,2), which receives
     the last step's tensor, sums (SUM_FIELDS), timers (TIMER_FIELDS)).  Returns the number of steps taken.
     """
     gp, gr, radius, mass, inertia, build_pos = grains
-    pair_j = pairs[0]
+    pair_j = pairs[1]
     stress, sums, timers = results
     dt, k, kt, alpha, f0, mu_p, gdot, inv_eta, p0, skin, r_list = consts
-    law = (dt, k, kt, alpha, f0, mu_p)
+    law = (dt, k, kt, f0, mu_p)
     n = radius.size
     bounds, threads = schedule
     nchunk = bounds.size - 1
     workers = max(1, min(threads, nchunk))
     inv_dt = 1.0 / dt
-    queue = np.zeros(1, dtype=np.int64)
+    # np.empty, not np.zeros: in a parallel kernel every np.zeros is a parallel region of its own
+    queue = np.empty(1, dtype=np.int64)
+    queue[0] = 0
     t_start = cycle_count(queue)
-    chunk_contact = np.zeros((nchunk, 5))   # sxx, sxy, syx, syy, contacts
-    chunk_grain = np.zeros((nchunk, 9))     # kinetic sxx, sxy, syy; seam momentum; crossings; u bounding box
-    kinematics = np.empty((n, 8))
-    build_fraction = np.empty(n)
+    chunk_contact = np.empty((nchunk, 5))   # sxx, sxy, syx, syy, contacts
+    chunk_grain = np.empty((nchunk, 9))     # kinetic sxx, sxy, syy; seam momentum; crossings; u bounding box
+    kinematics = np.empty((n, KIN_WIDTH))
+    scales = np.empty((n, 3))
     slot = np.empty(pair_j.size, dtype=np.int64)
+    damping = np.empty(pair_j.size)
+    candidate = np.empty(pair_j.size, dtype=np.int64)
     force_first = np.empty((n, 3))
-    force_second = np.zeros((pair_j.size, 3))
+    force_second = np.empty((pair_j.size, 3))
     width = box[0]
     height = box[1]
     shift = box[3]
@@ -241,8 +263,8 @@ def run_steps(nsteps, grains, pairs, schedule, box, consts, results):
     for _worker in prange(workers):
         c = take_chunk(queue)
         while c < nchunk:
-            _set_up_chunk(bounds[c], bounds[c + 1], grains, pairs, kinematics, slot, build_fraction, build_height,
-                          predict_first)
+            _set_up_chunk(bounds[c], bounds[c + 1], grains, pairs, kinematics, slot, damping, force_second, scales,
+                          build_height, 0.5 * dt * dt, k, alpha, predict_first)
             c = take_chunk(queue)
     t_pair = cycle_count(queue)
     timers[0] += t_pair - t_start
@@ -263,8 +285,8 @@ def run_steps(nsteps, grains, pairs, schedule, box, consts, results):
         for _worker in prange(workers):
             c = take_chunk(queue)
             while c < nchunk:
-                _pair_chunk(bounds[c], bounds[c + 1], pairs, kinematics, slot, force_first, force_second, pair_cell,
-                            law, chunk_contact[c])
+                _pair_chunk(bounds[c], bounds[c + 1], pairs, kinematics, slot, damping, candidate, force_first,
+                            force_second, pair_cell, law, chunk_contact[c])
                 c = take_chunk(queue)
         t_grain = cycle_count(queue)
         # 4. dilation, gather, correct, seam remap, x wrap, non-affine displacement, kinetic stress,
@@ -274,42 +296,50 @@ def run_steps(nsteps, grains, pairs, schedule, box, consts, results):
         for _worker in prange(workers):
             c = take_chunk(queue)
             while c < nchunk:
-                _grain_chunk(bounds[c], bounds[c + 1], grains, pairs, kinematics, build_fraction, force_first,
-                             force_second, grain_cell, predict_next, chunk_grain[c])
+                _grain_chunk(bounds[c], bounds[c + 1], grains, pairs, kinematics, scales, force_first, force_second,
+                             grain_cell, predict_next, chunk_grain[c])
                 c = take_chunk(queue)
         t_sum = cycle_count(queue)
         # 5. stress of the step (chunk order fixed), pressure for the next step, rebuild criterion
         area = width * height
-        s = np.zeros(5)
-        g = np.zeros(5)
-        u_box = np.array([np.inf, -np.inf, np.inf, -np.inf])
+        s_xx = s_xy = s_yx = s_yy = contacts = 0.0
+        k_xx = k_xy = k_yy = momentum = crossed = 0.0
+        ux_lo = uy_lo = np.inf
+        ux_hi = uy_hi = -np.inf
         for c in range(nchunk):
-            for q in range(5):
-                s[q] += chunk_contact[c, q]
-                g[q] += chunk_grain[c, q]
-            u_box[0] = min(u_box[0], chunk_grain[c, 5])
-            u_box[1] = max(u_box[1], chunk_grain[c, 6])
-            u_box[2] = min(u_box[2], chunk_grain[c, 7])
-            u_box[3] = max(u_box[3], chunk_grain[c, 8])
-        stress[0, 0] = (s[0] + g[0]) / area
-        stress[0, 1] = (s[1] + g[1]) / area
-        stress[1, 0] = (s[2] + g[1]) / area
-        stress[1, 1] = (s[3] + g[2]) / area
+            s_xx += chunk_contact[c, 0]
+            s_xy += chunk_contact[c, 1]
+            s_yx += chunk_contact[c, 2]
+            s_yy += chunk_contact[c, 3]
+            contacts += chunk_contact[c, 4]
+            k_xx += chunk_grain[c, 0]
+            k_xy += chunk_grain[c, 1]
+            k_yy += chunk_grain[c, 2]
+            momentum += chunk_grain[c, 3]
+            crossed += chunk_grain[c, 4]
+            ux_lo = min(ux_lo, chunk_grain[c, 5])
+            ux_hi = max(ux_hi, chunk_grain[c, 6])
+            uy_lo = min(uy_lo, chunk_grain[c, 7])
+            uy_hi = max(uy_hi, chunk_grain[c, 8])
+        stress[0, 0] = (s_xx + k_xx) / area
+        stress[0, 1] = (s_xy + k_xy) / area
+        stress[1, 0] = (s_yx + k_xy) / area
+        stress[1, 1] = (s_yy + k_yy) / area
         pressure = stress[1, 1]
         sums[0] += stress[0, 0]
         sums[1] += stress[0, 1]
         sums[2] += stress[1, 0]
         sums[3] += stress[1, 1]
         sums[4] += height
-        sums[5] += s[4]
+        sums[5] += contacts
         sums[6] += 1.0
         box[7] += gdot * dt
-        box[8] += g[3]
-        box[9] += g[4]
+        box[8] += momentum
+        box[9] += crossed
         box[2] = height_rate
         done += 1
         strain_since_build = abs(build_shift) / build_height + abs(height / build_height - 1.0)
-        spread = math.sqrt((u_box[1] - u_box[0]) ** 2 + (u_box[3] - u_box[2]) ** 2)
+        spread = math.sqrt((ux_hi - ux_lo) ** 2 + (uy_hi - uy_lo) ** 2)
         t_end = cycle_count(queue)
         timers[1] += t_grain - t_pair
         timers[2] += t_sum - t_grain
