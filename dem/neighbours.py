@@ -23,7 +23,11 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .boundary import minimum_image
+from .boundary import nearest_image
+
+# partners j > i a grain can have before the list is made again with room for all: the disks of the
+# default polydispersity have at most 8 within the skin
+PARTNER_CAPACITY = 12
 
 
 @njit(cache=True)
@@ -47,18 +51,43 @@ def _cell_order(pos, width, height, ncx, ncy):
     return count, order
 
 
-@njit(cache=True, parallel=True)
-def _list_pairs(pos, radius, box, skin, ncx, ncy, cell_start, order, offset, out_j, fill):
-    """Count (fill = False) or write (fill = True) the partners j > i of every grain i."""
-    n = pos.shape[0]
+@njit(cache=True, inline="always", error_model="numpy")
+def _scan(first, last, i, xi, yi, ri, xs, ys, rs, ids, box, skin, partners, found):
+    """Add the grains first:last (cell order) within the skin of grain i and numbered above it to i's row
+    of partners (kept sorted by j; only the first partners.shape[1] are stored); returns the new count."""
+    width, height, shift = box
+    for q in range(first, last):
+        j = ids[q]
+        dx, dy, _m = nearest_image(xi - xs[q], yi - ys[q], width, height, shift)
+        reach = ri + rs[q] + skin
+        if (dx * dx + dy * dy < reach * reach) & (j > i):    # one branch, seldom taken
+            if found < partners.shape[1]:
+                at = found
+                while at > 0 and partners[i, at - 1] > j:
+                    partners[i, at] = partners[i, at - 1]
+                    at -= 1
+                partners[i, at] = j
+            found += 1
+    return found
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def _list_pairs(xs, ys, rs, ids, box, skin, r_list, ncx, ncy, cell_start, partners, count):
+    """The partners j > i of every grain i, at most partners.shape[1] of them, sorted, in partners[i];
+    count[i] receives their number (all of them, also those that did not fit).
+
+    xs, ys, rs, ids: positions, radii and grain numbers in cell order (the counting sort's), so that the
+    grains of a cell, and of the cells next to it in its row, lie together in memory: the <= 3 cells a
+    grain searches in a row are one or two contiguous runs.
+    """
+    n = xs.size
     width, height, shift = box
     wx = width / ncx
-    r_list = 2.0 * radius.max() + skin
-    for i in prange(n):
-        xi, yi = pos[i, 0], pos[i, 1]
+    for k in prange(n):
+        i = ids[k]
+        xi, yi, ri = xs[k], ys[k], rs[k]
         cy = min(int(yi / height * ncy), ncy - 1)
         found = 0
-        at = offset[i]
         for drow in range(-1, 2):
             row = cy + drow
             image = 0
@@ -70,27 +99,30 @@ def _list_pairs(pos, radius, box, skin, ncx, ncy, cell_start, order, offset, out
                 image = 1
             xc = xi - image * shift
             lo = int(math.floor((xc - r_list) / wx))
-            hi = int(math.floor((xc + r_list) / wx))
-            for c in range(lo, hi + 1):
-                cc = c % ncx
-                cid = row * ncx + cc
-                for q in range(cell_start[cid], cell_start[cid + 1]):
-                    j = order[q]
-                    if j <= i:
-                        continue
-                    dx, dy, m = minimum_image(xi - pos[j, 0], yi - pos[j, 1], width, height, shift)
-                    reach = radius[i] + radius[j] + skin
-                    if dx * dx + dy * dy < reach * reach:
-                        if fill:
-                            # insertion keeps i's segment sorted by j
-                            k = at + found
-                            while k > at and out_j[k - 1] > j:
-                                out_j[k] = out_j[k - 1]
-                                k -= 1
-                            out_j[k] = j
-                        found += 1
-        if not fill:
-            offset[i + 1] = found
+            hi = int(math.floor((xc + r_list) / wx))    # hi - lo <= 2 < ncx: no cell twice
+            turns = lo // ncx                           # cells lo.. hi of the periodic row, lo in [0, ncx)
+            lo -= turns * ncx
+            hi -= turns * ncx
+            base = row * ncx
+            found = _scan(cell_start[base + lo], cell_start[base + min(hi, ncx - 1) + 1], i, xi, yi, ri, xs, ys, rs,
+                          ids, box, skin, partners, found)
+            if hi >= ncx:   # the run wraps around the periodic x boundary
+                found = _scan(cell_start[base], cell_start[base + hi - ncx + 1], i, xi, yi, ri, xs, ys, rs, ids,
+                              box, skin, partners, found)
+        count[i] = found
+
+
+@njit(cache=True)
+def _compact(partners, count, first):
+    """The rows of partners as one list: (pair_i, pair_j) sorted by i, then j; first = CSR offsets."""
+    n = count.size
+    pair_i = np.empty(first[n], dtype=np.int32)
+    pair_j = np.empty(first[n], dtype=np.int32)
+    for i in range(n):
+        for m in range(count[i]):
+            pair_i[first[i] + m] = i
+            pair_j[first[i] + m] = partners[i, m]
+    return pair_i, pair_j
 
 
 @njit(cache=True)
@@ -165,13 +197,16 @@ def build_pair_list(state, params):
     box = (state.width, state.height, state.shift)
     pos = binning_positions(state)
     cell_start, order = _cell_order(pos, state.width, state.height, ncx, ncy)
+    xs, ys, rs = pos[order, 0], pos[order, 1], radius[order]
+    count = np.empty(n, dtype=np.int64)
+    partners = np.empty((n, PARTNER_CAPACITY), dtype=np.int32)
+    _list_pairs(xs, ys, rs, order, box, params.skin, r_list, ncx, ncy, cell_start, partners, count)
+    if n and count.max() > PARTNER_CAPACITY:     # a crowded grain (tiny grains among large ones): again
+        partners = np.empty((n, int(count.max())), dtype=np.int32)
+        _list_pairs(xs, ys, rs, order, box, params.skin, r_list, ncx, ncy, cell_start, partners, count)
     offset = np.zeros(n + 1, dtype=np.int64)
-    dummy = np.zeros(0, dtype=np.int32)
-    _list_pairs(pos, radius, box, params.skin, ncx, ncy, cell_start, order, offset, dummy, False)
-    offset = np.cumsum(offset)
-    new_j = np.empty(offset[-1], dtype=np.int32)
-    _list_pairs(pos, radius, box, params.skin, ncx, ncy, cell_start, order, offset, new_j, True)
-    new_i = np.repeat(np.arange(n, dtype=np.int32), np.diff(offset))
+    np.cumsum(count, out=offset[1:])
+    new_i, new_j = _compact(partners, count, offset)
     hist, touch, lost = _carry_history(state.pair_i, state.pair_j, state.pair_history, state.pair_touching,
                                        new_i, new_j, n)
     state.pair_i, state.pair_j = new_i, new_j

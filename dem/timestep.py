@@ -35,24 +35,16 @@ from numba import njit, prange
 
 from .boundary import nearest_image, wrap_into
 from .chunks import cycle_count, take_chunk
-from .contact import damped_contact, normal_damping
+from .contact import normal_damping
 from .gear import correct, correct_angle, predict, predict_angle
-
-# fastmath without nnan/ninf (the kernel compares with inf): same code on any thread count, so still
-# bit-identical between 1 and 2 threads
-FAST_MATH = {"nsz", "arcp", "contract"}
-# numpy's error model: a division by zero gives inf or nan (caught by the run's blow-up checks) instead of
-# a test and a branch before every division
-KERNEL = {"cache": True, "fastmath": FAST_MATH, "error_model": "numpy"}
+from .pair_pass import (KERNEL, KIN_RADIUS, KIN_SPIN, KIN_VX, KIN_VY, KIN_WIDTH, KIN_X, KIN_Y, LANE_ROWS, LANES,
+                        pair_chunk)
 BOX_FIELDS = ("width", "height", "height_rate", "shift", "pressure", "build_height", "build_shift", "strain",
               "seam_momentum", "crossings", "needs_rebuild", "predicted")
 # accumulated over the steps of a call: stress xx, xy, yx, yy (compression positive), height, contacts, steps
 SUM_FIELDS = ("sxx", "sxy", "syx", "syy", "height", "contacts", "steps")
 # time-stamp-counter ticks accumulated per sub-step (the serial step bookkeeping is in "reduction")
 TIMER_FIELDS = ("set-up", "pair pass", "grain pass", "reduction")
-# columns of a row of the kernel's packed copy of the predicted state
-KIN_X, KIN_Y, KIN_VX, KIN_VY, KIN_SPIN, KIN_RADIUS = range(6)
-KIN_WIDTH = 8   # one 64-byte row per grain
 # columns of the per-grain scales: dt^2/(2 m), dt^2/(2 I), y/H at the build
 SCALE_FORCE, SCALE_TORQUE, SCALE_BUILD = range(3)
 
@@ -85,68 +77,6 @@ def _set_up_chunk(lo, hi, grains, pairs, kinematics, slot, damping, force_second
             force_second[q, 0] = 0.0
             force_second[q, 1] = 0.0
             force_second[q, 2] = 0.0
-
-
-@njit(**KERNEL)
-def _pair_chunk(lo, hi, pairs, kinematics, slot, damping, candidate, force_first, force_second, cell, law, partial):
-    """Contact forces of the pairs whose first grain is in lo:hi, at the predicted state, y dilated on the
-    fly; springs advanced once.  partial receives the contact stress sums and the number of contacts.
-
-    Two sweeps over the chunk's pairs: the first only measures distances and lists, without a branch, the
-    pairs that touch now or did in the last step (``candidate``, in list order); the second applies the
-    contact law to those.  A pair that stays apart is never looked at again: its force_second slot and its
-    history hold zeros already.
-    """
-    pair_i, pair_j, pair_first, _partner_first, _partner_pairs, hist, touch = pairs
-    width, height, shift, dilation, velocity_jump, inv_dt = cell
-    dt, k, kt, f0, mu_p = law
-    first = pair_first[lo]
-    last = first
-    for p in range(first, pair_first[hi]):
-        i = pair_i[p]
-        j = pair_j[p]
-        dx, dy, _img = nearest_image(kinematics[i, KIN_X] - kinematics[j, KIN_X],
-                                     (kinematics[i, KIN_Y] - kinematics[j, KIN_Y]) * dilation, width, height, shift)
-        reach = kinematics[i, KIN_RADIUS] + kinematics[j, KIN_RADIUS]
-        candidate[last] = p
-        last += (dx * dx + dy * dy < reach * reach) | (touch[p] != 0)
-    for i in range(lo, hi):
-        force_first[i, 0] = 0.0
-        force_first[i, 1] = 0.0
-        force_first[i, 2] = 0.0
-    sxx = sxy = syx = syy = 0.0
-    contacts = 0.0
-    for c in range(first, last):
-        p = candidate[c]
-        i = pair_i[p]
-        j = pair_j[p]
-        dx, dy, img = nearest_image(kinematics[i, KIN_X] - kinematics[j, KIN_X],
-                                    (kinematics[i, KIN_Y] - kinematics[j, KIN_Y]) * dilation, width, height, shift)
-        dvx = (kinematics[i, KIN_VX] - kinematics[j, KIN_VX]) * inv_dt - img * velocity_jump
-        dvy = (kinematics[i, KIN_VY] - kinematics[j, KIN_VY]) * inv_dt
-        on, fx, fy, ft, li, lj, spring = damped_contact(
-            dx, dy, dvx, dvy, kinematics[i, KIN_SPIN] * inv_dt, kinematics[j, KIN_SPIN] * inv_dt,
-            kinematics[i, KIN_RADIUS], kinematics[j, KIN_RADIUS], damping[p], hist[p], dt, k, kt, f0, mu_p)
-        hist[p] = spring
-        touch[p] = 1 if on else 0
-        q = slot[p]
-        force_second[q, 0] = fx
-        force_second[q, 1] = fy
-        force_second[q, 2] = -lj * ft
-        force_first[i, 0] += fx
-        force_first[i, 1] += fy
-        force_first[i, 2] += -li * ft
-        if on:
-            sxx += fx * dx
-            sxy += fx * dy
-            syx += fy * dx
-            syy += fy * dy
-            contacts += 1.0
-    partial[0] = sxx
-    partial[1] = sxy
-    partial[2] = syx
-    partial[3] = syy
-    partial[4] = contacts
 
 
 @njit(**KERNEL)
@@ -248,7 +178,8 @@ def run_steps(nsteps, grains, pairs, schedule, box, consts, results):
     scales = np.empty((n, 3))
     slot = np.empty(pair_j.size, dtype=np.int64)
     damping = np.empty(pair_j.size)
-    candidate = np.empty(pair_j.size, dtype=np.int64)
+    lanes = np.empty((workers, LANE_ROWS, LANES))
+    lane_pair = np.empty((workers, LANES), dtype=np.int64)
     force_first = np.empty((n, 3))
     force_second = np.empty((pair_j.size, 3))
     width = box[0]
@@ -282,11 +213,11 @@ def run_steps(nsteps, grains, pairs, schedule, box, consts, results):
         # 3. contact forces at the predicted state, y dilated affinely on the fly; history advanced once
         pair_cell = (width, height, shift, dilation, velocity_jump, inv_dt)
         queue[0] = 0
-        for _worker in prange(workers):
+        for worker in prange(workers):
             c = take_chunk(queue)
             while c < nchunk:
-                _pair_chunk(bounds[c], bounds[c + 1], pairs, kinematics, slot, damping, candidate, force_first,
-                            force_second, pair_cell, law, chunk_contact[c])
+                pair_chunk(bounds[c], bounds[c + 1], pairs, kinematics, slot, damping, lanes[worker],
+                           lane_pair[worker], force_first, force_second, pair_cell, law, chunk_contact[c])
                 c = take_chunk(queue)
         t_grain = cycle_count(queue)
         # 4. dilation, gather, correct, seam remap, x wrap, non-affine displacement, kinetic stress,

@@ -1,0 +1,136 @@
+"""The pair pass of a time step: contact forces of one chunk of the pair list, in lanes the processor
+computes four at a time.
+
+For the pairs whose first grain is in the chunk, in list order:
+
+ 1. gather (scalar): the Lees-Edwards nearest image of the pair at the predicted, affinely dilated state
+    and its relative velocity, written to the next free lane of a small block (``lanes``, one row per
+    input, structure of arrays).  The lane is kept only if the pair touches now or touched in the last
+    step; a pair that stays apart is dropped without a branch (its lane is overwritten), and it adds
+    nothing anywhere: its force_second slot and its history hold zeros already;
+ 2. contact law (vector): dem.contact.damped_contact on every kept lane of the block, a loop with no
+    memory access but the block's rows, which LLVM's loop vectorizer turns into 4-wide SIMD code;
+ 3. scatter (scalar, in list order): springs and touching flags back to the pairs, the force on the
+    second grain to its slot of the partner CSR (``force_second``), the force and torque on the first grain
+    added to ``force_first``, and the contact stress summed.
+
+A block is processed when it is full or the chunk ends.  The kept lanes are the touching pairs and those
+that touched before, in list order, whatever else the list holds, so neither the blocks nor any sum
+depend on when the list was rebuilt; the law is the same scalar function in every lane, so the bits do
+not depend on where a pair falls in a block either.
+"""
+from __future__ import annotations
+
+from numba import njit
+
+from .boundary import nearest_image
+from .contact import damped_contact
+
+# fastmath without nnan/ninf (the kernels compare with inf); numpy's error model: a division by zero gives
+# inf or nan (caught by the run's blow-up checks) instead of a test and a branch before every division
+FAST_MATH = {"nsz", "arcp", "contract"}
+KERNEL = {"cache": True, "fastmath": FAST_MATH, "error_model": "numpy"}
+
+# columns of a row of the kernel's packed copy of the predicted state (one 64-byte row per grain)
+KIN_X, KIN_Y, KIN_VX, KIN_VY, KIN_SPIN, KIN_RADIUS = range(6)
+KIN_WIDTH = 8
+# rows of a block of lanes: inputs of the contact law, then its outputs
+(LANE_DX, LANE_DY, LANE_DVX, LANE_DVY, LANE_WI, LANE_WJ, LANE_RI, LANE_RJ, LANE_DAMPING, LANE_SPRING,
+ LANE_FX, LANE_FY, LANE_TI, LANE_TJ, LANE_ON) = range(15)
+LANE_ROWS = 16
+LANES = 128     # lanes per block: the block's rows stay in the level-1 cache
+
+
+@njit(**KERNEL)
+def _contact_lanes(count, lanes, law):
+    """The contact law on lanes 0:count (vectorized by LLVM: no branch survives if-conversion)."""
+    dt, k, kt, f0, mu_p = law
+    for c in range(count):
+        on, fx, fy, ft, li, lj, spring = damped_contact(
+            lanes[LANE_DX, c], lanes[LANE_DY, c], lanes[LANE_DVX, c], lanes[LANE_DVY, c], lanes[LANE_WI, c],
+            lanes[LANE_WJ, c], lanes[LANE_RI, c], lanes[LANE_RJ, c], lanes[LANE_DAMPING, c], lanes[LANE_SPRING, c],
+            dt, k, kt, f0, mu_p)
+        lanes[LANE_FX, c] = fx
+        lanes[LANE_FY, c] = fy
+        lanes[LANE_TI, c] = -li * ft
+        lanes[LANE_TJ, c] = -lj * ft
+        lanes[LANE_SPRING, c] = spring
+        lanes[LANE_ON, c] = 1.0 if on else 0.0
+
+
+@njit(**KERNEL)
+def _scatter_lanes(count, lanes, lane_pair, pairs, slot, force_first, force_second, sums):
+    """Lanes 0:count back to their pairs and grains, in list order; returns the updated contact sums."""
+    pair_i, _pair_j, _pair_first, _partner_first, _partner_pairs, hist, touch = pairs
+    sxx, sxy, syx, syy, contacts = sums
+    for c in range(count):
+        p = lane_pair[c]
+        i = pair_i[p]
+        fx = lanes[LANE_FX, c]
+        fy = lanes[LANE_FY, c]
+        hist[p] = lanes[LANE_SPRING, c]
+        q = slot[p]
+        force_second[q, 0] = fx
+        force_second[q, 1] = fy
+        force_second[q, 2] = lanes[LANE_TJ, c]
+        force_first[i, 0] += fx
+        force_first[i, 1] += fy
+        force_first[i, 2] += lanes[LANE_TI, c]
+        if lanes[LANE_ON, c] != 0.0:
+            touch[p] = 1
+            dx = lanes[LANE_DX, c]
+            dy = lanes[LANE_DY, c]
+            sxx += fx * dx
+            sxy += fx * dy
+            syx += fy * dx
+            syy += fy * dy
+            contacts += 1.0
+        else:
+            touch[p] = 0
+    return sxx, sxy, syx, syy, contacts
+
+
+@njit(**KERNEL)
+def pair_chunk(lo, hi, pairs, kinematics, slot, damping, lanes, lane_pair, force_first, force_second, cell, law,
+               partial):
+    """Contact forces of the pairs whose first grain is in lo:hi; springs advanced once.
+
+    cell = (L_x, H, delta, dilation H'/H, U = gdot H, 1/dt); law = (dt, k, kt, f0, mu_p).  force_first
+    rows lo:hi are overwritten; partial receives the contact stress sums xx, xy, yx, yy and the contacts.
+    """
+    pair_i, pair_j, pair_first, _partner_first, _partner_pairs, hist, touch = pairs
+    width, height, shift, dilation, velocity_jump, inv_dt = cell
+    for i in range(lo, hi):
+        force_first[i, 0] = 0.0
+        force_first[i, 1] = 0.0
+        force_first[i, 2] = 0.0
+    sums = (0.0, 0.0, 0.0, 0.0, 0.0)
+    kept = 0
+    for p in range(pair_first[lo], pair_first[hi]):
+        i = pair_i[p]
+        j = pair_j[p]
+        dx, dy, img = nearest_image(kinematics[i, KIN_X] - kinematics[j, KIN_X],
+                                    (kinematics[i, KIN_Y] - kinematics[j, KIN_Y]) * dilation, width, height, shift)
+        ri = kinematics[i, KIN_RADIUS]
+        rj = kinematics[j, KIN_RADIUS]
+        reach = ri + rj
+        lanes[LANE_DX, kept] = dx
+        lanes[LANE_DY, kept] = dy
+        lanes[LANE_DVX, kept] = (kinematics[i, KIN_VX] - kinematics[j, KIN_VX]) * inv_dt - img * velocity_jump
+        lanes[LANE_DVY, kept] = (kinematics[i, KIN_VY] - kinematics[j, KIN_VY]) * inv_dt
+        lanes[LANE_WI, kept] = kinematics[i, KIN_SPIN] * inv_dt
+        lanes[LANE_WJ, kept] = kinematics[j, KIN_SPIN] * inv_dt
+        lanes[LANE_RI, kept] = ri
+        lanes[LANE_RJ, kept] = rj
+        lanes[LANE_DAMPING, kept] = damping[p]
+        lanes[LANE_SPRING, kept] = hist[p]
+        lane_pair[kept] = p
+        kept += (dx * dx + dy * dy < reach * reach) | (touch[p] != 0)
+        if kept == LANES:
+            _contact_lanes(kept, lanes, law)
+            sums = _scatter_lanes(kept, lanes, lane_pair, pairs, slot, force_first, force_second, sums)
+            kept = 0
+    _contact_lanes(kept, lanes, law)
+    sums = _scatter_lanes(kept, lanes, lane_pair, pairs, slot, force_first, force_second, sums)
+    for q in range(5):
+        partial[q] = sums[q]
