@@ -19,9 +19,11 @@ thread a fixed share up front, which is what stalled a step when one core was bu
 """
 from __future__ import annotations
 
+import time
+
 import llvmlite.ir as llvm_ir
 import numpy as np
-from numba import types
+from numba import njit, types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
@@ -73,3 +75,23 @@ def cycle_count(typingctx, queue):
         return builder.call(counter, [])
 
     return types.int64(queue), codegen
+
+
+@njit(cache=True)
+def _ticks(queue):
+    return cycle_count(queue)
+
+
+_SECONDS_PER_TICK = []
+
+
+def seconds_per_tick():
+    """Seconds per tick of cycle_count, measured once against time.perf_counter over 20 ms."""
+    if not _SECONDS_PER_TICK:
+        queue = np.zeros(1, dtype=np.int64)
+        _ticks(queue)
+        start, ticks = time.perf_counter(), _ticks(queue)
+        while time.perf_counter() - start < 0.02:
+            pass
+        _SECONDS_PER_TICK.append((time.perf_counter() - start) / (_ticks(queue) - ticks))
+    return _SECONDS_PER_TICK[0]

@@ -73,9 +73,9 @@ def _scatter_lanes(count, lanes, lane_pair, pairs, slot, force_first, force_seco
         force_second[q, 0] = fx
         force_second[q, 1] = fy
         force_second[q, 2] = lanes[LANE_TJ, c]
-        force_first[i, 0] += fx
-        force_first[i, 1] += fy
-        force_first[i, 2] += lanes[LANE_TI, c]
+        force_first[0, i] += fx
+        force_first[1, i] += fy
+        force_first[2, i] += lanes[LANE_TI, c]
         if lanes[LANE_ON, c] != 0.0:
             touch[p] = 1
             dx = lanes[LANE_DX, c]
@@ -96,14 +96,14 @@ def pair_chunk(lo, hi, pairs, kinematics, slot, damping, lanes, lane_pair, force
     """Contact forces of the pairs whose first grain is in lo:hi; springs advanced once.
 
     cell = (L_x, H, delta, dilation H'/H, U = gdot H, 1/dt); law = (dt, k, kt, f0, mu_p).  force_first
-    rows lo:hi are overwritten; partial receives the contact stress sums xx, xy, yx, yy and the contacts.
+    (3 x N: f_x, f_y, torque) columns lo:hi are overwritten; partial receives the contact stress sums xx, xy, yx, yy and the contacts.
     """
     pair_i, pair_j, pair_first, _partner_first, _partner_pairs, hist, touch = pairs
     width, height, shift, dilation, velocity_jump, inv_dt = cell
     for i in range(lo, hi):
-        force_first[i, 0] = 0.0
-        force_first[i, 1] = 0.0
-        force_first[i, 2] = 0.0
+        force_first[0, i] = 0.0
+        force_first[1, i] = 0.0
+        force_first[2, i] = 0.0
     sums = (0.0, 0.0, 0.0, 0.0, 0.0)
     kept = 0
     for p in range(pair_first[lo], pair_first[hi]):

@@ -29,20 +29,24 @@ the chunk it ran (:class:`ChunkAverages`); P and tau are summed inside the force
 """
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numba
 import numpy as np
 
-from .chunks import chunk_bounds
+from .chunks import chunk_bounds, seconds_per_tick
 from .neighbours import build_pair_list
 from .params import ShearParams
 from .placement import lattice_placement, random_diameters
 from .state import State, new_state
-from .timestep import run_steps
+from .threads import ThreadChoice, thread_choice
+from .timestep import SUM_FIELDS, TIMER_FIELDS as KERNEL_TIMERS, run_steps
 
 # Below this many grains one thread is faster than two (a parallel region per sub-step costs ~10 us).
 SERIAL_BELOW = 2000
+# what advance(timers=...) accumulates, in seconds
+TIMER_FIELDS = KERNEL_TIMERS + ("pair-list rebuilds",)
 
 
 def prepare(params: ShearParams) -> State:
@@ -88,13 +92,15 @@ def kernel_constants(params: ShearParams, state: State):
             float(params.skin), r_list)
 
 
-def advance(state: State, params: ShearParams, nsteps: int, *, threads=None) -> ChunkAverages:
+def advance(state: State, params: ShearParams, nsteps: int, *, threads=None, timers=None) -> ChunkAverages:
     """Integrate ``nsteps`` time steps in place (order of sub-steps: module docstring).
 
     The pair list is rebuilt, when the criterion asks for it, between steps; a rebuild does not change
     the trajectory (the list holds every pair within the skin), only the work.  ``threads``: Numba threads
-    for this call (default: numba.get_num_threads(), or 1 below SERIAL_BELOW grains, where thread
-    start-up costs more than it saves).  The result is bit-identical for any number of threads.
+    for this call; by default the engine chooses, segment by segment, between 1 and numba.get_num_threads()
+    the count it measures faster (dem.threads), and uses 1 below SERIAL_BELOW grains, where thread start-up
+    costs more than it saves.  The result is bit-identical for any number of threads.  ``timers``: an
+    optional float64 array of len(TIMER_FIELDS) to which the seconds of each part of the work are added.
     """
     if isinstance(nsteps, bool) or int(nsteps) != nsteps or nsteps < 1:
         raise ValueError(f"nsteps = {nsteps!r} is out of range; allowed: an integer >= 1")
@@ -104,36 +110,52 @@ def advance(state: State, params: ShearParams, nsteps: int, *, threads=None) -> 
         raise ValueError(f"state was integrated with dt = {state.dt!r} but params.dt = {params.dt!r}; "
                          "a state continues only with the time step of its Gear arrays")
     if threads is None:
-        threads = 1 if state.n_grains < SERIAL_BELOW else numba.get_num_threads()
-    if int(threads) != threads or not 1 <= threads <= numba.config.NUMBA_NUM_THREADS:
+        choice = thread_choice(state.n_grains, 1 if state.n_grains < SERIAL_BELOW else numba.get_num_threads())
+    elif int(threads) != threads or not 1 <= threads <= numba.config.NUMBA_NUM_THREADS:
         raise ValueError(f"threads = {threads!r} is out of range; allowed: 1 to {numba.config.NUMBA_NUM_THREADS}")
+    else:
+        choice = None
+    if timers is not None and (not isinstance(timers, np.ndarray) or timers.shape != (len(TIMER_FIELDS),)):
+        raise ValueError(f"timers must be a float64 array of shape ({len(TIMER_FIELDS)},): {', '.join(TIMER_FIELDS)}")
     caller_threads = numba.get_num_threads()
-    numba.set_num_threads(int(threads))
     try:
-        return _advance(state, params, int(nsteps))
+        return _advance(state, params, int(nsteps), choice or int(threads), timers)
     finally:
         numba.set_num_threads(caller_threads)
 
 
-def _advance(state, params, nsteps, timers=None):
+def _advance(state, params, nsteps, threads, timers):
+    """The steps in segments: between two pair-list rebuilds, and of about dem.threads.SEGMENT_SECONDS when
+    the engine chooses the thread count (``threads`` a ThreadChoice, else a count)."""
     consts = kernel_constants(params, state)
-    sums = np.zeros(7)
-    timers = np.zeros(4, dtype=np.int64) if timers is None else timers
+    sums = np.zeros(len(SUM_FIELDS))
+    ticks = np.zeros(len(KERNEL_TIMERS), dtype=np.int64)
     bounds = chunk_bounds(state.n_grains)
     rebuilds0, lost0 = state.rebuilds, state.lost_contacts
     remaining = int(nsteps)
     radius = 0.5 * state.diameter
+    rebuild_seconds = 0.0
     predicted = 0.0   # 1 while the Gear arrays hold the next step's prediction (between segments only)
     while remaining > 0:
         if state.needs_rebuild:
+            start = time.perf_counter()
             build_pair_list(state, params)
+            rebuild_seconds += time.perf_counter() - start
+        if isinstance(threads, ThreadChoice):
+            count, segment = threads.pick(), threads.steps(state.n_grains, remaining)
+        else:
+            count, segment = threads, remaining
         box = np.array([state.width, state.height, state.height_rate, state.shift, state.pressure,
                         state.build_height, state.build_shift, state.strain, state.seam_momentum,
                         float(state.crossings), 0.0, predicted])
         grains = (state.gear_pos, state.gear_rot, radius, state.mass, state.inertia, state.build_position)
-        pairs = (state.pair_i, state.pair_j, state.pair_first, state.partner_first, state.partner_pairs, state.pair_history,
-                 state.pair_touching)
-        done = run_steps(remaining, grains, pairs, (bounds, numba.get_num_threads()), box, consts, (state.stress, sums, timers))
+        pairs = (state.pair_i, state.pair_j, state.pair_first, state.partner_first, state.partner_pairs,
+                 state.pair_history, state.pair_touching)
+        numba.set_num_threads(count)
+        start = time.perf_counter()
+        done = run_steps(segment, grains, pairs, (bounds, count), box, consts, (state.stress, sums, ticks))
+        if isinstance(threads, ThreadChoice):
+            threads.record(count, time.perf_counter() - start, done * state.n_grains)
         state.height, state.height_rate, state.shift, state.pressure = (float(v) for v in box[1:5])
         state.build_shift, state.strain, state.seam_momentum = (float(v) for v in box[6:9])
         state.crossings = int(box[9])
@@ -142,6 +164,9 @@ def _advance(state, params, nsteps, timers=None):
         state.step += done
         state.time = state.step * params.dt
         remaining -= done
+    if timers is not None:
+        timers[:len(KERNEL_TIMERS)] += ticks * seconds_per_tick()
+        timers[len(KERNEL_TIMERS)] += rebuild_seconds
     steps = int(sums[6])
     mean = sums / max(steps, 1)
     stress = np.array([[mean[0], mean[1]], [mean[2], mean[3]]])

@@ -33,116 +33,16 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .boundary import nearest_image, wrap_into
+from .boundary import wrap_into
 from .chunks import cycle_count, take_chunk
-from .contact import normal_damping
-from .gear import correct, correct_angle, predict, predict_angle
-from .pair_pass import (KERNEL, KIN_RADIUS, KIN_SPIN, KIN_VX, KIN_VY, KIN_WIDTH, KIN_X, KIN_Y, LANE_ROWS, LANES,
-                        pair_chunk)
+from .grain_pass import GEAR_ROWS, grain_chunk, set_up_chunk, store_chunk
+from .pair_pass import KERNEL, KIN_WIDTH, LANE_ROWS, LANES, pair_chunk
 BOX_FIELDS = ("width", "height", "height_rate", "shift", "pressure", "build_height", "build_shift", "strain",
               "seam_momentum", "crossings", "needs_rebuild", "predicted")
 # accumulated over the steps of a call: stress xx, xy, yx, yy (compression positive), height, contacts, steps
 SUM_FIELDS = ("sxx", "sxy", "syx", "syy", "height", "contacts", "steps")
 # time-stamp-counter ticks accumulated per sub-step (the serial step bookkeeping is in "reduction")
-TIMER_FIELDS = ("set-up", "pair pass", "grain pass", "reduction")
-# columns of the per-grain scales: dt^2/(2 m), dt^2/(2 I), y/H at the build
-SCALE_FORCE, SCALE_TORQUE, SCALE_BUILD = range(3)
-
-
-@njit(**KERNEL)
-def _set_up_chunk(lo, hi, grains, pairs, kinematics, slot, damping, force_second, scales, build_height, half_dt2,
-                  k, alpha, predict_first):
-    """Predictor (if asked), the packed rows, the per-grain scales, the pairs' damping coefficients and the
-    CSR slots of chunk lo:hi."""
-    gp, gr, radius, mass, inertia, build_pos = grains
-    _pair_i, pair_j, pair_first, partner_first, partner_pairs, _hist, _touch = pairs
-    for i in range(lo, hi):
-        if predict_first:
-            predict(gp, i, 0)
-            predict(gp, i, 1)
-            predict_angle(gr, i)
-        kinematics[i, KIN_X] = gp[i, 0, 0]
-        kinematics[i, KIN_Y] = gp[i, 0, 1]
-        kinematics[i, KIN_VX] = gp[i, 1, 0]
-        kinematics[i, KIN_VY] = gp[i, 1, 1]
-        kinematics[i, KIN_SPIN] = gr[i, 1]
-        kinematics[i, KIN_RADIUS] = radius[i]
-        scales[i, SCALE_FORCE] = half_dt2 / mass[i]
-        scales[i, SCALE_TORQUE] = half_dt2 / inertia[i]
-        scales[i, SCALE_BUILD] = build_pos[i, 1] / build_height
-        for p in range(pair_first[i], pair_first[i + 1]):
-            damping[p] = normal_damping(mass[i], mass[pair_j[p]], k, alpha)
-        for q in range(partner_first[i], partner_first[i + 1]):
-            slot[partner_pairs[q]] = q
-            force_second[q, 0] = 0.0
-            force_second[q, 1] = 0.0
-            force_second[q, 2] = 0.0
-
-
-@njit(**KERNEL)
-def _grain_chunk(lo, hi, grains, pairs, kinematics, scales, force_first, force_second, cell, predict_next, partial):
-    """Dilation, force gather, corrector, seam remap, x wrap, non-affine displacement, kinetic stress and the
-    next step's predictor of grains lo:hi.  partial receives the kinetic stress sums xx, xy, yy, the seam
-    momentum, the crossings and the bounding box of the non-affine displacements."""
-    gp, gr, _radius, mass, inertia, build_pos = grains
-    _pair_i, _pair_j, _pair_first, partner_first, _partner_pairs, _hist, _touch = pairs
-    width, height, shift, dilation, velocity_jump, dt, gdot, build_shift = cell
-    inv_dt = 1.0 / dt
-    kxx = kxy = kyy = 0.0
-    ux_lo = uy_lo = np.inf
-    ux_hi = uy_hi = -np.inf
-    momentum = 0.0
-    crossed = 0.0
-    for i in range(lo, hi):
-        gp[i, 0, 1] *= dilation
-        fx = force_first[i, 0]
-        fy = force_first[i, 1]
-        tq = force_first[i, 2]
-        for q in range(partner_first[i], partner_first[i + 1]):
-            fx -= force_second[q, 0]
-            fy -= force_second[q, 1]
-            tq += force_second[q, 2]
-        correct(gp, i, 0, fx * scales[i, SCALE_FORCE])
-        correct(gp, i, 1, fy * scales[i, SCALE_FORCE])
-        correct_angle(gr, i, tq * scales[i, SCALE_TORQUE])
-        y, m = wrap_into(gp[i, 0, 1], height)
-        if m != 0:
-            gp[i, 0, 1] = y
-            gp[i, 0, 0] -= m * shift
-            gp[i, 1, 0] -= m * velocity_jump * dt
-            momentum -= m * mass[i] * velocity_jump
-            crossed += abs(m)
-        x, _mx = wrap_into(gp[i, 0, 0], width)
-        gp[i, 0, 0] = x
-        ux, uy, _mu = nearest_image(x - build_pos[i, 0] - build_shift * (scales[i, SCALE_BUILD] - 0.5),
-                                    y - scales[i, SCALE_BUILD] * height, width, height, shift)
-        ux_lo = min(ux_lo, ux)
-        ux_hi = max(ux_hi, ux)
-        uy_lo = min(uy_lo, uy)
-        uy_hi = max(uy_hi, uy)
-        vx = gp[i, 1, 0] * inv_dt - gdot * (y - 0.5 * height)
-        vy = gp[i, 1, 1] * inv_dt
-        kxx += mass[i] * vx * vx
-        kxy += mass[i] * vx * vy
-        kyy += mass[i] * vy * vy
-        if predict_next:
-            predict(gp, i, 0)
-            predict(gp, i, 1)
-            predict_angle(gr, i)
-            kinematics[i, KIN_X] = gp[i, 0, 0]
-            kinematics[i, KIN_Y] = gp[i, 0, 1]
-            kinematics[i, KIN_VX] = gp[i, 1, 0]
-            kinematics[i, KIN_VY] = gp[i, 1, 1]
-            kinematics[i, KIN_SPIN] = gr[i, 1]
-    partial[0] = kxx
-    partial[1] = kxy
-    partial[2] = kyy
-    partial[3] = momentum
-    partial[4] = crossed
-    partial[5] = ux_lo
-    partial[6] = ux_hi
-    partial[7] = uy_lo
-    partial[8] = uy_hi
+TIMER_FIELDS = ("set-up and hand-back", "pair pass", "grain pass", "step bookkeeping")
 
 
 @njit(parallel=True, **KERNEL)
@@ -158,8 +58,8 @@ def run_steps(nsteps, grains, pairs, schedule, box, consts, results):
     threads that take them (numba.get_num_threads() of the caller: a count, not a result); results = (stress (2,2), which receives
     the last step's tensor, sums (SUM_FIELDS), timers (TIMER_FIELDS)).  Returns the number of steps taken.
     """
-    gp, gr, radius, mass, inertia, build_pos = grains
-    pair_j = pairs[1]
+    radius = grains[2]
+    pair_j, partner_first = pairs[1], pairs[3]
     stress, sums, timers = results
     dt, k, kt, alpha, f0, mu_p, gdot, inv_eta, p0, skin, r_list = consts
     law = (dt, k, kt, f0, mu_p)
@@ -174,14 +74,17 @@ def run_steps(nsteps, grains, pairs, schedule, box, consts, results):
     t_start = cycle_count(queue)
     chunk_contact = np.empty((nchunk, 5))   # sxx, sxy, syx, syy, contacts
     chunk_grain = np.empty((nchunk, 9))     # kinetic sxx, sxy, syy; seam momentum; crossings; u bounding box
+    gear = np.empty((GEAR_ROWS, n))
     kinematics = np.empty((n, KIN_WIDTH))
-    scales = np.empty((n, 3))
+    scales = np.empty((3, n))
+    force_first = np.empty((3, n))
     slot = np.empty(pair_j.size, dtype=np.int64)
+    partner_grain = np.empty(pair_j.size, dtype=np.int64)
     damping = np.empty(pair_j.size)
+    force_second = np.empty((pair_j.size, 3))
+    pair_data = (slot, partner_grain, damping, force_second)
     lanes = np.empty((workers, LANE_ROWS, LANES))
     lane_pair = np.empty((workers, LANES), dtype=np.int64)
-    force_first = np.empty((n, 3))
-    force_second = np.empty((pair_j.size, 3))
     width = box[0]
     height = box[1]
     shift = box[3]
@@ -194,8 +97,8 @@ def run_steps(nsteps, grains, pairs, schedule, box, consts, results):
     for _worker in prange(workers):
         c = take_chunk(queue)
         while c < nchunk:
-            _set_up_chunk(bounds[c], bounds[c + 1], grains, pairs, kinematics, slot, damping, force_second, scales,
-                          build_height, 0.5 * dt * dt, k, alpha, predict_first)
+            set_up_chunk(bounds[c], bounds[c + 1], grains, pairs, gear, kinematics, scales, pair_data, build_height,
+                         (0.5 * dt * dt, k, alpha), predict_first)
             c = take_chunk(queue)
     t_pair = cycle_count(queue)
     timers[0] += t_pair - t_start
@@ -227,8 +130,8 @@ def run_steps(nsteps, grains, pairs, schedule, box, consts, results):
         for _worker in prange(workers):
             c = take_chunk(queue)
             while c < nchunk:
-                _grain_chunk(bounds[c], bounds[c + 1], grains, pairs, kinematics, scales, force_first, force_second,
-                             grain_cell, predict_next, chunk_grain[c])
+                grain_chunk(bounds[c], bounds[c + 1], grains, gear, kinematics, scales, force_first, partner_first,
+                            partner_grain, force_second, grain_cell, predict_next, chunk_grain[c])
                 c = take_chunk(queue)
         t_sum = cycle_count(queue)
         # 5. stress of the step (chunk order fixed), pressure for the next step, rebuild criterion
@@ -279,6 +182,14 @@ def run_steps(nsteps, grains, pairs, schedule, box, consts, results):
         if spread + strain_since_build * r_list >= skin:
             box[10] = 1.0
             break
+    # the state's Gear arrays from the kernel's
+    queue[0] = 0
+    for _worker in prange(workers):
+        c = take_chunk(queue)
+        while c < nchunk:
+            store_chunk(bounds[c], bounds[c + 1], gear, grains)
+            c = take_chunk(queue)
+    timers[0] += cycle_count(queue) - t_pair
     box[11] = 1.0 if done < nsteps else 0.0
     box[1] = height
     box[3] = shift

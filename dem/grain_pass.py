@@ -1,0 +1,155 @@
+"""The grain pass of a time step, and the set-up and hand-back of a call, for one chunk of grains.
+
+During a call the kernel keeps the Gear values in its own structure of arrays, ``gear`` (GEAR_ROWS x N:
+r0..r4 of x, of y and of the rotation), so that the corrector and predictor loops run in SIMD lanes; the
+state's (N, 5, 2) and (N, 5) arrays are read at the set-up and written back at the end of the call.
+
+Grain pass of grains lo:hi (sub-steps 4-5 and the next step's 2, dem.plane_shear):
+
+ 1. the forces of the pairs where a grain is second (force_second, in partner-CSR order) are subtracted
+    from the sums of those where it is first (force_first): the same order as a gather through the CSR;
+ 2. (vector) affine dilation of y; corrector of x, y and the rotation;
+ 3. (scalar) seam remap (y -= n H, x -= n delta, r1_x -= n U dt), x wrap, non-affine displacement since the
+    build (its bounding box is the rebuild criterion) and kinetic stress about the mean shear, summed in
+    grain order;
+ 4. (vector) the next step's predictor, and the packed kinematics rows the pair pass reads.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .boundary import nearest_image, wrap_into
+from .contact import normal_damping
+from .gear import correct, predict
+from .pair_pass import KERNEL, KIN_RADIUS, KIN_SPIN, KIN_VX, KIN_VY, KIN_X, KIN_Y
+
+# rows of the kernel's Gear arrays: r0..r4 of x, then of y, then of the rotation
+GEAR_X, GEAR_Y, GEAR_ANGLE = 0, 5, 10
+GEAR_ROWS = 15
+# rows of the per-grain scales: dt^2/(2 m), dt^2/(2 I), y/H at the build
+SCALE_FORCE, SCALE_TORQUE, SCALE_BUILD = range(3)
+
+
+@njit(**KERNEL)
+def _fill_kinematics(lo, hi, gear, kinematics):
+    for i in range(lo, hi):
+        kinematics[i, KIN_X] = gear[GEAR_X, i]
+        kinematics[i, KIN_Y] = gear[GEAR_Y, i]
+        kinematics[i, KIN_VX] = gear[GEAR_X + 1, i]
+        kinematics[i, KIN_VY] = gear[GEAR_Y + 1, i]
+        kinematics[i, KIN_SPIN] = gear[GEAR_ANGLE + 1, i]
+
+
+@njit(**KERNEL)
+def _predict_chunk(lo, hi, gear):
+    for i in range(lo, hi):
+        predict(gear, GEAR_X, i)
+        predict(gear, GEAR_Y, i)
+        predict(gear, GEAR_ANGLE, i)
+
+
+@njit(**KERNEL)
+def set_up_chunk(lo, hi, grains, pairs, gear, kinematics, scales, pair_data, build_height, consts, predict_first):
+    """The kernel's copies for grains lo:hi and their pairs: Gear rows (predicted if asked), kinematics
+    rows, per-grain scales; the pairs' damping coefficients, partner-CSR slots and second grains, and
+    zeroed force_second slots.  pair_data = (slot, partner_grain, damping, force_second)."""
+    gp, gr, radius, mass, inertia, build_pos = grains
+    _pair_i, pair_j, pair_first, partner_first, partner_pairs, _hist, _touch = pairs
+    slot, partner_grain, damping, force_second = pair_data
+    half_dt2, k, alpha = consts
+    for i in range(lo, hi):
+        for order in range(5):
+            gear[GEAR_X + order, i] = gp[i, order, 0]
+            gear[GEAR_Y + order, i] = gp[i, order, 1]
+            gear[GEAR_ANGLE + order, i] = gr[i, order]
+        kinematics[i, KIN_RADIUS] = radius[i]
+        scales[SCALE_FORCE, i] = half_dt2 / mass[i]
+        scales[SCALE_TORQUE, i] = half_dt2 / inertia[i]
+        scales[SCALE_BUILD, i] = build_pos[i, 1] / build_height
+        for p in range(pair_first[i], pair_first[i + 1]):
+            damping[p] = normal_damping(mass[i], mass[pair_j[p]], k, alpha)
+        for q in range(partner_first[i], partner_first[i + 1]):
+            slot[partner_pairs[q]] = q
+            partner_grain[q] = i
+            force_second[q, 0] = 0.0
+            force_second[q, 1] = 0.0
+            force_second[q, 2] = 0.0
+    if predict_first:
+        _predict_chunk(lo, hi, gear)
+    _fill_kinematics(lo, hi, gear, kinematics)
+
+
+@njit(**KERNEL)
+def store_chunk(lo, hi, gear, grains):
+    """The kernel's Gear rows of grains lo:hi back into the state's arrays."""
+    gp, gr = grains[0], grains[1]
+    for i in range(lo, hi):
+        for order in range(5):
+            gp[i, order, 0] = gear[GEAR_X + order, i]
+            gp[i, order, 1] = gear[GEAR_Y + order, i]
+            gr[i, order] = gear[GEAR_ANGLE + order, i]
+
+
+@njit(**KERNEL)
+def _correct_chunk(lo, hi, gear, scales, force, dilation):
+    for i in range(lo, hi):
+        gear[GEAR_Y, i] *= dilation
+        correct(gear, GEAR_X, i, force[0, i] * scales[SCALE_FORCE, i])
+        correct(gear, GEAR_Y, i, force[1, i] * scales[SCALE_FORCE, i])
+        correct(gear, GEAR_ANGLE, i, force[2, i] * scales[SCALE_TORQUE, i])
+
+
+@njit(**KERNEL)
+def grain_chunk(lo, hi, grains, gear, kinematics, scales, force, partner_first, partner_grain, force_second, cell,
+                predict_next, partial):
+    """Sub-steps 1-4 of the module docstring for grains lo:hi.  cell = (L_x, H, delta, dilation, U, dt, gdot,
+    shear offset since the build).  partial receives the kinetic stress sums xx, xy, yy, the seam momentum,
+    the crossings and the bounding box (x lo, x hi, y lo, y hi) of the non-affine displacements."""
+    _gp, _gr, _radius, mass, _inertia, build_pos = grains
+    width, height, shift, dilation, velocity_jump, dt, gdot, build_shift = cell
+    inv_dt = 1.0 / dt
+    for q in range(partner_first[lo], partner_first[hi]):
+        j = partner_grain[q]
+        force[0, j] -= force_second[q, 0]
+        force[1, j] -= force_second[q, 1]
+        force[2, j] += force_second[q, 2]
+    _correct_chunk(lo, hi, gear, scales, force, dilation)
+    kxx = kxy = kyy = 0.0
+    ux_lo = uy_lo = np.inf
+    ux_hi = uy_hi = -np.inf
+    momentum = 0.0
+    crossed = 0.0
+    for i in range(lo, hi):
+        y, m = wrap_into(gear[GEAR_Y, i], height)
+        if m != 0:
+            gear[GEAR_Y, i] = y
+            gear[GEAR_X, i] -= m * shift
+            gear[GEAR_X + 1, i] -= m * velocity_jump * dt
+            momentum -= m * mass[i] * velocity_jump
+            crossed += abs(m)
+        x, _mx = wrap_into(gear[GEAR_X, i], width)
+        gear[GEAR_X, i] = x
+        ux, uy, _mu = nearest_image(x - build_pos[i, 0] - build_shift * (scales[SCALE_BUILD, i] - 0.5),
+                                    y - scales[SCALE_BUILD, i] * height, width, height, shift)
+        ux_lo = min(ux_lo, ux)
+        ux_hi = max(ux_hi, ux)
+        uy_lo = min(uy_lo, uy)
+        uy_hi = max(uy_hi, uy)
+        vx = gear[GEAR_X + 1, i] * inv_dt - gdot * (y - 0.5 * height)
+        vy = gear[GEAR_Y + 1, i] * inv_dt
+        kxx += mass[i] * vx * vx
+        kxy += mass[i] * vx * vy
+        kyy += mass[i] * vy * vy
+    if predict_next:
+        _predict_chunk(lo, hi, gear)
+        _fill_kinematics(lo, hi, gear, kinematics)
+    partial[0] = kxx
+    partial[1] = kxy
+    partial[2] = kyy
+    partial[3] = momentum
+    partial[4] = crossed
+    partial[5] = ux_lo
+    partial[6] = ux_hi
+    partial[7] = uy_lo
+    partial[8] = uy_hi

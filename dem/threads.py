@@ -1,0 +1,88 @@
+"""How many threads the time step uses when the caller leaves it to the engine: a measured choice.
+
+Two threads are worth having only while two cores are free.  When another process keeps a core busy,
+the operating system stops one of the two threads now and then, and since every step ends in a barrier
+the other thread waits; two threads can then be much slower than one.  The chunk queue (dem.chunks) lets
+the running thread take the stopped one's work, but not the chunk it holds.  So the engine measures:
+``advance(threads=None)`` runs its steps in segments of about SEGMENT_SECONDS, on 1 or on the most
+threads allowed, and uses the count whose measured cost per particle-step is lower.  Now and then it runs
+a segment on the other count to see whether the machine has changed; each probe that confirms the choice
+doubles the interval to the next one (up to MAX_INTERVAL segments), and a probe that overturns it, or a
+segment markedly slower than its count's record, starts probing often again.  The results are bit for
+bit the same on any number of threads, so the choice changes only the speed.
+"""
+from __future__ import annotations
+
+SEGMENT_SECONDS = 0.03     # wall time of a segment: long enough to time, short enough to react
+FIRST_INTERVAL = 4         # segments between probes after a change
+MAX_INTERVAL = 256         # at most this many segments between probes (a probe costs < 1 % then)
+SLOWER = 1.3               # a segment this much slower than its record starts probing again
+SMOOTHING = 0.3            # weight of a new measurement in a count's cost
+
+
+class ThreadChoice:
+    """The measured choice between 1 and `most` threads for one size of system."""
+
+    def __init__(self, most):
+        self.most = int(most)
+        self.cost = {}               # threads -> seconds per particle-step of the kernel (smoothed)
+        self.interval = FIRST_INTERVAL
+        self.until_probe = FIRST_INTERVAL
+        self.warm = False            # the first segment (caches, maybe compilation) is not timed
+
+    def _best(self):
+        return min(self.cost, key=self.cost.get)
+
+    def pick(self):
+        """The thread count for the next segment."""
+        if self.most == 1:
+            return 1
+        for threads in (self.most, 1):   # each count is measured once first
+            if threads not in self.cost:
+                return threads
+        best = self._best()
+        if self.until_probe <= 0:
+            return 1 if best == self.most else self.most
+        return best
+
+    def steps(self, n_grains, remaining):
+        """Steps of the next segment: about SEGMENT_SECONDS at the best known cost."""
+        if not self.cost:
+            return min(remaining, 20)
+        per_step = min(self.cost.values()) * n_grains
+        return int(max(1, min(remaining, SEGMENT_SECONDS / max(per_step, 1e-12))))
+
+    def record(self, threads, seconds, particle_steps):
+        """Account for a segment of `particle_steps` that took `seconds` of wall time on `threads` threads."""
+        if self.most == 1 or particle_steps <= 0:
+            return
+        if not self.warm:
+            self.warm = True
+            return
+        cost = seconds / particle_steps
+        best_before = self._best() if len(self.cost) == 2 else None
+        if best_before is not None and threads != best_before:      # a probe: its result replaces the old
+            self.cost[threads] = cost
+            if self._best() == best_before:
+                self.interval = min(2 * self.interval, MAX_INTERVAL)
+            else:
+                self.interval = FIRST_INTERVAL
+            self.until_probe = self.interval
+            return
+        previous = self.cost.get(threads)
+        self.cost[threads] = cost if previous is None else (1 - SMOOTHING) * previous + SMOOTHING * cost
+        self.until_probe -= 1
+        if previous is not None and cost > SLOWER * previous and self.interval > FIRST_INTERVAL:
+            self.interval = FIRST_INTERVAL       # the machine changed: look again soon
+            self.until_probe = min(self.until_probe, 1)
+
+
+_CHOICES = {}
+
+
+def thread_choice(n_grains, most):
+    """The process's ThreadChoice for systems of n_grains grains and up to `most` threads."""
+    key = (int(n_grains), int(most))
+    if key not in _CHOICES:
+        _CHOICES[key] = ThreadChoice(most)
+    return _CHOICES[key]
