@@ -22,7 +22,7 @@ from numba import njit
 from .boundary import nearest_image, wrap_into
 from .contact import normal_damping
 from .gear import correct, predict
-from .pair_pass import KERNEL, KIN_RADIUS, KIN_SPIN, KIN_VX, KIN_VY, KIN_X, KIN_Y
+from .pair_pass import KERNEL, KIN_RADIUS, KIN_SPIN, KIN_VX, KIN_VY, KIN_X, KIN_Y, grains_of
 
 # rows of the kernel's Gear arrays: r0..r4 of x, then of y, then of the rotation
 GEAR_X, GEAR_Y, GEAR_ANGLE = 0, 5, 10
@@ -33,7 +33,7 @@ SCALE_FORCE, SCALE_TORQUE, SCALE_BUILD = range(3)
 
 @njit(**KERNEL)
 def _fill_kinematics(lo, hi, gear, kinematics):
-    for i in range(lo, hi):
+    for i in grains_of(lo, hi):
         kinematics[i, KIN_X] = gear[GEAR_X, i]
         kinematics[i, KIN_Y] = gear[GEAR_Y, i]
         kinematics[i, KIN_VX] = gear[GEAR_X + 1, i]
@@ -43,7 +43,7 @@ def _fill_kinematics(lo, hi, gear, kinematics):
 
 @njit(**KERNEL)
 def _predict_chunk(lo, hi, gear):
-    for i in range(lo, hi):
+    for i in grains_of(lo, hi):
         predict(gear, GEAR_X, i)
         predict(gear, GEAR_Y, i)
         predict(gear, GEAR_ANGLE, i)
@@ -93,34 +93,38 @@ def store_chunk(lo, hi, gear, grains):
 
 @njit(**KERNEL)
 def _correct_chunk(lo, hi, gear, scales, force, dilation):
-    for i in range(lo, hi):
-        gear[GEAR_Y, i] *= dilation
+    # one loop per coordinate: with all three in one loop LLVM gives up proving the rows apart
+    for i in grains_of(lo, hi):
         correct(gear, GEAR_X, i, force[0, i] * scales[SCALE_FORCE, i])
+    for i in grains_of(lo, hi):
+        gear[GEAR_Y, i] *= dilation
         correct(gear, GEAR_Y, i, force[1, i] * scales[SCALE_FORCE, i])
+    for i in grains_of(lo, hi):
         correct(gear, GEAR_ANGLE, i, force[2, i] * scales[SCALE_TORQUE, i])
 
 
 @njit(**KERNEL)
-def grain_chunk(lo, hi, grains, gear, kinematics, scales, force, partner_first, partner_grain, force_second, cell,
-                predict_next, partial):
-    """Sub-steps 1-4 of the module docstring for grains lo:hi.  cell = (L_x, H, delta, dilation, U, dt, gdot,
-    shear offset since the build).  partial receives the kinetic stress sums xx, xy, yy, the seam momentum,
-    the crossings and the bounding box (x lo, x hi, y lo, y hi) of the non-affine displacements."""
-    _gp, _gr, _radius, mass, _inertia, build_pos = grains
-    width, height, shift, dilation, velocity_jump, dt, gdot, build_shift = cell
-    inv_dt = 1.0 / dt
-    for q in range(partner_first[lo], partner_first[hi]):
-        j = partner_grain[q]
+def _add_second(lo, hi, force, partner_first, partner_grain, force_second):
+    """force (3 x N) of grains lo:hi: the pairs where a grain is second subtracted, in CSR order."""
+    for q in grains_of(partner_first[lo], partner_first[hi]):
+        j = np.uint64(partner_grain[q])
         force[0, j] -= force_second[q, 0]
         force[1, j] -= force_second[q, 1]
         force[2, j] += force_second[q, 2]
-    _correct_chunk(lo, hi, gear, scales, force, dilation)
+
+
+@njit(**KERNEL)
+def _remap_chunk(lo, hi, grains, gear, scales, cell, partial):
+    """Seam remap, x wrap, non-affine displacement and kinetic stress of grains lo:hi (sub-step 3)."""
+    _gp, _gr, _radius, mass, _inertia, build_pos = grains
+    width, height, shift, dilation, velocity_jump, dt, gdot, build_shift = cell
+    inv_dt = 1.0 / dt
     kxx = kxy = kyy = 0.0
     ux_lo = uy_lo = np.inf
     ux_hi = uy_hi = -np.inf
     momentum = 0.0
     crossed = 0.0
-    for i in range(lo, hi):
+    for i in grains_of(lo, hi):
         y, m = wrap_into(gear[GEAR_Y, i], height)
         if m != 0:
             gear[GEAR_Y, i] = y
@@ -141,9 +145,6 @@ def grain_chunk(lo, hi, grains, gear, kinematics, scales, force, partner_first, 
         kxx += mass[i] * vx * vx
         kxy += mass[i] * vx * vy
         kyy += mass[i] * vy * vy
-    if predict_next:
-        _predict_chunk(lo, hi, gear)
-        _fill_kinematics(lo, hi, gear, kinematics)
     partial[0] = kxx
     partial[1] = kxy
     partial[2] = kyy
@@ -153,3 +154,17 @@ def grain_chunk(lo, hi, grains, gear, kinematics, scales, force, partner_first, 
     partial[6] = ux_hi
     partial[7] = uy_lo
     partial[8] = uy_hi
+
+
+@njit(**KERNEL)
+def grain_chunk(lo, hi, grains, gear, kinematics, scales, force, partner_first, partner_grain, force_second, cell,
+                predict_next, partial):
+    """Sub-steps 1-4 of the module docstring for grains lo:hi.  cell = (L_x, H, delta, dilation, U, dt, gdot,
+    shear offset since the build).  partial receives the kinetic stress sums xx, xy, yy, the seam momentum,
+    the crossings and the bounding box (x lo, x hi, y lo, y hi) of the non-affine displacements."""
+    _add_second(lo, hi, force, partner_first, partner_grain, force_second)
+    _correct_chunk(lo, hi, gear, scales, force, cell[3])
+    _remap_chunk(lo, hi, grains, gear, scales, cell, partial)
+    if predict_next:
+        _predict_chunk(lo, hi, gear)
+        _fill_kinematics(lo, hi, gear, kinematics)

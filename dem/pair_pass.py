@@ -21,6 +21,7 @@ not depend on where a pair falls in a block either.
 """
 from __future__ import annotations
 
+import numpy as np
 from numba import njit
 
 from .boundary import nearest_image
@@ -41,11 +42,18 @@ LANE_ROWS = 16
 LANES = 128     # lanes per block: the block's rows stay in the level-1 cache
 
 
+@njit(cache=True, inline="always")
+def grains_of(lo, hi):
+    """range(lo, hi) with an unsigned index: Numba then omits the negative-index wrap on every access
+    (a test and a select each), and LLVM's vectorizer sees plain strided loops."""
+    return range(np.uint64(lo), np.uint64(hi))
+
+
 @njit(**KERNEL)
 def _contact_lanes(count, lanes, law):
     """The contact law on lanes 0:count (vectorized by LLVM: no branch survives if-conversion)."""
     dt, k, kt, f0, mu_p = law
-    for c in range(count):
+    for c in grains_of(0, count):
         on, fx, fy, ft, li, lj, spring = damped_contact(
             lanes[LANE_DX, c], lanes[LANE_DY, c], lanes[LANE_DVX, c], lanes[LANE_DVY, c], lanes[LANE_WI, c],
             lanes[LANE_WJ, c], lanes[LANE_RI, c], lanes[LANE_RJ, c], lanes[LANE_DAMPING, c], lanes[LANE_SPRING, c],
@@ -63,9 +71,9 @@ def _scatter_lanes(count, lanes, lane_pair, pairs, slot, force_first, force_seco
     """Lanes 0:count back to their pairs and grains, in list order; returns the updated contact sums."""
     pair_i, _pair_j, _pair_first, _partner_first, _partner_pairs, hist, touch = pairs
     sxx, sxy, syx, syy, contacts = sums
-    for c in range(count):
-        p = lane_pair[c]
-        i = pair_i[p]
+    for c in grains_of(0, count):
+        p = np.uint64(lane_pair[c])
+        i = np.uint64(pair_i[p])
         fx = lanes[LANE_FX, c]
         fy = lanes[LANE_FY, c]
         hist[p] = lanes[LANE_SPRING, c]
@@ -100,31 +108,32 @@ def pair_chunk(lo, hi, pairs, kinematics, slot, damping, lanes, lane_pair, force
     """
     pair_i, pair_j, pair_first, _partner_first, _partner_pairs, hist, touch = pairs
     width, height, shift, dilation, velocity_jump, inv_dt = cell
-    for i in range(lo, hi):
+    for i in grains_of(lo, hi):
         force_first[0, i] = 0.0
         force_first[1, i] = 0.0
         force_first[2, i] = 0.0
     sums = (0.0, 0.0, 0.0, 0.0, 0.0)
     kept = 0
-    for p in range(pair_first[lo], pair_first[hi]):
-        i = pair_i[p]
-        j = pair_j[p]
+    for p in grains_of(pair_first[lo], pair_first[hi]):
+        i = np.uint64(pair_i[p])
+        j = np.uint64(pair_j[p])
         dx, dy, img = nearest_image(kinematics[i, KIN_X] - kinematics[j, KIN_X],
                                     (kinematics[i, KIN_Y] - kinematics[j, KIN_Y]) * dilation, width, height, shift)
         ri = kinematics[i, KIN_RADIUS]
         rj = kinematics[j, KIN_RADIUS]
         reach = ri + rj
-        lanes[LANE_DX, kept] = dx
-        lanes[LANE_DY, kept] = dy
-        lanes[LANE_DVX, kept] = (kinematics[i, KIN_VX] - kinematics[j, KIN_VX]) * inv_dt - img * velocity_jump
-        lanes[LANE_DVY, kept] = (kinematics[i, KIN_VY] - kinematics[j, KIN_VY]) * inv_dt
-        lanes[LANE_WI, kept] = kinematics[i, KIN_SPIN] * inv_dt
-        lanes[LANE_WJ, kept] = kinematics[j, KIN_SPIN] * inv_dt
-        lanes[LANE_RI, kept] = ri
-        lanes[LANE_RJ, kept] = rj
-        lanes[LANE_DAMPING, kept] = damping[p]
-        lanes[LANE_SPRING, kept] = hist[p]
-        lane_pair[kept] = p
+        lane = np.uint64(kept)
+        lanes[LANE_DX, lane] = dx
+        lanes[LANE_DY, lane] = dy
+        lanes[LANE_DVX, lane] = (kinematics[i, KIN_VX] - kinematics[j, KIN_VX]) * inv_dt - img * velocity_jump
+        lanes[LANE_DVY, lane] = (kinematics[i, KIN_VY] - kinematics[j, KIN_VY]) * inv_dt
+        lanes[LANE_WI, lane] = kinematics[i, KIN_SPIN] * inv_dt
+        lanes[LANE_WJ, lane] = kinematics[j, KIN_SPIN] * inv_dt
+        lanes[LANE_RI, lane] = ri
+        lanes[LANE_RJ, lane] = rj
+        lanes[LANE_DAMPING, lane] = damping[p]
+        lanes[LANE_SPRING, lane] = hist[p]
+        lane_pair[lane] = p
         kept += (dx * dx + dy * dy < reach * reach) | (touch[p] != 0)
         if kept == LANES:
             _contact_lanes(kept, lanes, law)
