@@ -16,9 +16,17 @@ the result, is the same on any number of threads (dem.md section 2.2).
 
 OpenMP's own schedule (and Numba's parallel chunk size on the OpenMP layer) is static: it hands each
 thread a fixed share up front, which is what stalled a step when one core was busy with another process.
+
+Waiting threads: GNU OpenMP lets a thread that reaches a barrier spin GOMP_SPINCOUNT times before it
+sleeps, 300,000 by default, i.e. milliseconds.  While another process is busy, that spinning thread keeps
+its core from the thread it waits for, and two threads ran many times slower than one.  This module sets
+GOMP_SPINCOUNT to SPIN_COUNT (tens of microseconds, longer than any wait between two regions of a step on
+a free machine) unless the environment already sets it; it must happen before Numba starts the OpenMP
+layer, i.e. at ``import dem``, and has no effect if another library loaded libgomp before.
 """
 from __future__ import annotations
 
+import os
 import time
 
 import llvmlite.ir as llvm_ir
@@ -26,6 +34,9 @@ import numpy as np
 from numba import njit, types
 from numba.core import cgutils
 from numba.extending import intrinsic
+
+SPIN_COUNT = 1000
+os.environ.setdefault("GOMP_SPINCOUNT", str(SPIN_COUNT))
 
 # grains per chunk: enough chunks to balance two threads when one is slowed down, few enough that the
 # per-chunk cost (one atomic, one row of partial sums) stays far below 1 % of the chunk's work

@@ -142,7 +142,8 @@ def _advance(state, params, nsteps, threads, timers):
             build_pair_list(state, params)
             rebuild_seconds += time.perf_counter() - start
         if isinstance(threads, ThreadChoice):
-            count, segment = threads.pick(), threads.steps(state.n_grains, remaining)
+            count = threads.pick()
+            segment = threads.steps(count, state.n_grains, remaining)
         else:
             count, segment = threads, remaining
         box = np.array([state.width, state.height, state.height_rate, state.shift, state.pressure,

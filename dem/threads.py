@@ -6,17 +6,20 @@ the other thread waits; two threads can then be much slower than one.  The chunk
 the running thread take the stopped one's work, but not the chunk it holds.  So the engine measures:
 ``advance(threads=None)`` runs its steps in segments of about SEGMENT_SECONDS, on 1 or on the most
 threads allowed, and uses the count whose measured cost per particle-step is lower.  Now and then it runs
-a segment on the other count to see whether the machine has changed; each probe that confirms the choice
-doubles the interval to the next one (up to MAX_INTERVAL segments), and a probe that overturns it, or a
-segment markedly slower than its count's record, starts probing often again.  The results are bit for
+a short segment on the other count to see whether the machine has changed; each probe that confirms the
+choice makes the interval to the next one GROWTH times longer (up to MAX_INTERVAL segments), and a probe
+that overturns it, or a segment markedly slower than its count's record, starts probing often again.  The results are bit for
 bit the same on any number of threads, so the choice changes only the speed.
 """
 from __future__ import annotations
 
 SEGMENT_SECONDS = 0.03     # wall time of a segment: long enough to time, short enough to react
+PROBE_STEPS = 10           # steps of a segment on a count not measured yet
+PROBE_FRACTION = 0.25      # a probe lasts this fraction of a segment
 FIRST_INTERVAL = 4         # segments between probes after a change
+GROWTH = 4                 # a probe that confirms the choice multiplies the interval by this
 MAX_INTERVAL = 256         # at most this many segments between probes (a probe costs < 1 % then)
-SLOWER = 1.3               # a segment this much slower than its record starts probing again
+SLOWER = 1.5               # a segment this much slower than its record starts probing again
 SMOOTHING = 0.3            # weight of a new measurement in a count's cost
 
 
@@ -45,12 +48,16 @@ class ThreadChoice:
             return 1 if best == self.most else self.most
         return best
 
-    def steps(self, n_grains, remaining):
-        """Steps of the next segment: about SEGMENT_SECONDS at the best known cost."""
-        if not self.cost:
-            return min(remaining, 20)
-        per_step = min(self.cost.values()) * n_grains
-        return int(max(1, min(remaining, SEGMENT_SECONDS / max(per_step, 1e-12))))
+    def _probing(self, threads):
+        return len(self.cost) == 2 and threads != self._best()
+
+    def steps(self, threads, n_grains, remaining):
+        """Steps of the next segment on `threads` threads: about SEGMENT_SECONDS at that count's last
+        cost (a probe on a count that was slow stays short), PROBE_STEPS while it is not known."""
+        if threads not in self.cost:
+            return min(remaining, PROBE_STEPS)
+        seconds = SEGMENT_SECONDS * (PROBE_FRACTION if self._probing(threads) else 1.0)
+        return int(max(1, min(remaining, seconds / max(self.cost[threads] * n_grains, 1e-12))))
 
     def record(self, threads, seconds, particle_steps):
         """Account for a segment of `particle_steps` that took `seconds` of wall time on `threads` threads."""
@@ -64,7 +71,7 @@ class ThreadChoice:
         if best_before is not None and threads != best_before:      # a probe: its result replaces the old
             self.cost[threads] = cost
             if self._best() == best_before:
-                self.interval = min(2 * self.interval, MAX_INTERVAL)
+                self.interval = min(GROWTH * self.interval, MAX_INTERVAL)
             else:
                 self.interval = FIRST_INTERVAL
             self.until_probe = self.interval
