@@ -54,6 +54,8 @@ class ThreadChoice:
     def steps(self, threads, n_grains, remaining):
         """Steps of the next segment on `threads` threads: about SEGMENT_SECONDS at that count's last
         cost (a probe on a count that was slow stays short), PROBE_STEPS while it is not known."""
+        if self.most == 1:
+            return remaining
         if threads not in self.cost:
             return min(remaining, PROBE_STEPS)
         seconds = SEGMENT_SECONDS * (PROBE_FRACTION if self._probing(threads) else 1.0)

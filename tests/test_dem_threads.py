@@ -1,0 +1,141 @@
+"""Threads and chunks (dem.chunks, dem.threads): many chunks taken dynamically give the same bits on any
+number of threads; the measured thread choice follows the faster count; the vectorized contact lanes
+give the scalar law's bits; the pair list's overflow path gives the same list."""
+import dataclasses
+
+import numba
+import numpy as np
+import pytest
+
+import dem
+from dem import ShearParams, advance, build_pair_list, chunks, neighbours, threads
+from dem.pair_pass import LANE_ROWS, LANES, _contact_lanes
+from dem.plane_shear import TIMER_FIELDS
+
+PARAMS = dataclasses.replace(ShearParams.from_numbers(0.1, 0.5, 1e-3, N=300, seed=5), eta_b=0.5)
+
+
+@pytest.fixture(scope="module")
+def sheared():
+    state = dem.prepare(PARAMS)
+    advance(state, PARAMS, 3000, threads=1)       # compacted and sheared: contacts, rebuilds, crossings
+    return state
+
+
+@pytest.fixture()
+def small_chunks(monkeypatch):
+    """18 chunks of about 16 grains for the 300 grains of these tests."""
+    monkeypatch.setattr(chunks, "GRAINS_PER_CHUNK", 16)
+    assert chunks.chunk_count(PARAMS.n_grains) == 18
+
+
+def assert_identical(a, b):
+    da, db = a.to_dict(), b.to_dict()
+    for name in da:
+        assert np.array_equal(np.asarray(da[name]), np.asarray(db[name])), name
+
+
+@pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs 2 Numba threads")
+def test_many_chunks_give_the_same_bits_on_one_two_and_chosen_threads(sheared, small_chunks):
+    one, two, chosen = sheared.copy(), sheared.copy(), sheared.copy()
+    c1 = advance(one, PARAMS, 1500, threads=1)
+    c2 = advance(two, PARAMS, 1500, threads=2)
+    c3 = advance(chosen, PARAMS, 1500)
+    assert c1.rebuilds >= 1 and one.crossings > sheared.crossings and np.count_nonzero(one.pair_touching) > 100
+    assert_identical(one, two)
+    # the chosen count runs in segments of its own, whose ends move the rebuilds by a predictor step (the
+    # list, not the trajectory, depends on when it was built)
+    for name in ("gear_pos", "gear_rot", "stress", "height", "shift", "pressure", "crossings", "seam_momentum"):
+        assert np.array_equal(getattr(one, name), getattr(chosen, name)), name
+    assert np.array_equal(c1.stress, c2.stress) and np.array_equal(c1.stress, c3.stress)
+
+
+def test_many_chunks_keep_the_trajectory_independent_of_calls_skin_and_rebuilds(small_chunks):
+    wide = dataclasses.replace(PARAMS, skin=0.6)
+    one, split, other_skin = dem.prepare(PARAMS), dem.prepare(PARAMS), dem.prepare(wide)
+    advance(one, PARAMS, 1200)
+    for n in (1, 299, 400, 500):
+        advance(split, PARAMS, n)
+    advance(other_skin, wide, 1200)
+    assert other_skin.rebuilds < one.rebuilds and other_skin.n_pairs > one.n_pairs
+    for state in (split, other_skin):
+        assert np.array_equal(state.gear_pos, one.gear_pos)
+        assert np.array_equal(state.gear_rot, one.gear_rot)
+        assert (state.height, state.shift, state.pressure) == (one.height, one.shift, one.pressure)
+
+
+def test_chunk_bounds_cover_the_grains_once():
+    for n in (1, 255, 256, 300, 10000, 160000):
+        bounds = chunks.chunk_bounds(n)
+        assert bounds[0] == 0 and bounds[-1] == n and np.all(np.diff(bounds) > 0)
+        assert bounds.size - 1 == chunks.chunk_count(n) <= chunks.MAX_CHUNKS
+
+
+def test_the_contact_lanes_give_the_scalar_law_bit_for_bit():
+    """The vectorized loop and its scalar remainder compute the same function: a pair's force does not
+    depend on where it falls in a block of lanes."""
+    rng = np.random.default_rng(3)
+    law = (1e-3, 1000.0, 500.0, 0.5, 0.5)
+    lanes = np.zeros((LANE_ROWS, LANES))
+    count = LANES - 3
+    angle = rng.uniform(0, 2 * np.pi, count)
+    dist = rng.uniform(0.85, 1.02, count)                  # most touch, a few just apart
+    lanes[0, :count] = dist * np.cos(angle)
+    lanes[1, :count] = dist * np.sin(angle)
+    for row in range(2, 6):
+        lanes[row, :count] = rng.normal(size=count)
+    lanes[6, :count] = rng.uniform(0.4, 0.6, count)
+    lanes[7, :count] = rng.uniform(0.4, 0.6, count)
+    lanes[8, :count] = rng.uniform(1.0, 2.0, count)
+    lanes[9, :count] = rng.normal(size=count) * 1e-3
+    inputs = lanes[:10, :count].copy()
+    _contact_lanes(count, lanes, law)
+    for c in range(count):              # each pair alone: the scalar loop
+        alone = np.zeros((LANE_ROWS, LANES))
+        alone[:10, 0] = inputs[:, c]
+        _contact_lanes(1, alone, law)
+        assert np.array_equal(alone[9:15, 0], lanes[9:15, c]), c
+    assert 0 < np.count_nonzero(lanes[14, :count]) < count
+
+
+def test_the_pair_list_is_the_same_when_grains_overflow_its_rows(sheared, monkeypatch):
+    state = sheared.copy()
+    build_pair_list(state, PARAMS)
+    monkeypatch.setattr(neighbours, "PARTNER_CAPACITY", 1)
+    crowded = sheared.copy()
+    build_pair_list(crowded, PARAMS)
+    for name in ("pair_i", "pair_j", "pair_first", "partner_first", "partner_pairs", "pair_history"):
+        assert np.array_equal(getattr(state, name), getattr(crowded, name)), name
+
+
+def test_timers_add_up_the_parts_of_the_work(sheared):
+    state = sheared.copy()
+    timers = np.zeros(len(TIMER_FIELDS))
+    advance(state, PARAMS, 200, threads=1, timers=timers)
+    assert np.all(timers >= 0) and timers[TIMER_FIELDS.index("pair pass")] > 0
+    with pytest.raises(ValueError, match="timers must be"):
+        advance(state, PARAMS, 1, timers=np.zeros(2))
+
+
+def run_choice(cost_of, segments, most=2):
+    """Feed a ThreadChoice segments whose cost per particle-step is cost_of(segment, threads)."""
+    choice = threads.ThreadChoice(most)
+    used = []
+    for s in range(segments):
+        count = choice.pick()
+        steps = choice.steps(count, 1000, 10**6)
+        choice.record(count, cost_of(s, count) * steps * 1000, steps * 1000)
+        used.append(count)
+    return np.array(used)
+
+
+def test_the_thread_choice_follows_the_faster_count_and_probes_rarely():
+    idle = run_choice(lambda s, t: {1: 1.0, 2: 0.52}[t], 600)
+    assert np.mean(idle[50:] == 2) > 0.98
+    busy = run_choice(lambda s, t: {1: 1.0, 2: 3.0}[t], 600)
+    assert np.mean(busy[50:] == 1) > 0.98
+    # a competing process starts at segment 300 and stops at 700: the choice follows both changes
+    changing = run_choice(lambda s, t: ({1: 1.0, 2: 3.0} if 300 <= s < 700 else {1: 1.0, 2: 0.52})[t], 1100)
+    assert np.mean(changing[320:700] == 1) > 0.95
+    assert np.mean(changing[1000:] == 2) > 0.95
+    assert list(run_choice(lambda s, t: 1.0, 5, most=1)) == [1] * 5
