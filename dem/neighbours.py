@@ -8,6 +8,11 @@ per direction no cell is visited twice, so no pair is listed twice.  The list is
 tangential history moves to the new list by a merge on keys, and every touching pair missing from the new
 list is counted as a lost contact (it must stay 0: a lost contact means the skin or the seam is wrong).
 
+The search runs once over copies of the positions and radii in cell order (the counting sort's), so the
+<= 3 cells a grain searches in a row are one or two contiguous runs of memory; each grain's partners go to
+a row of PARTNER_CAPACITY slots, and the search is made again with wider rows in the rare case a grain has
+more.  Distances use dem.boundary.nearest_image, which skips its divisions away from the seam.
+
 Rebuild criterion (dem.md 1.5 item 6, inferred there and re-derived here): a pair absent from the list had
 gap > skin at the build.  Since then each grain moved by the affine map of the cell (x shifted by
 Delta delta (y/H_b - 1/2), y scaled by H/H_b) plus a non-affine part u_i (Lees-Edwards minimum image).

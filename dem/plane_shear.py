@@ -17,8 +17,12 @@ Order of the sub-steps of one time step (dem.timestep.run_steps), after Macaulay
     is rebuilt, carrying the contact history, before the next step.
 
 Steps 5 and 2 of the next step run in one pass over the grains (the predictor is fused into the
-corrector's loop; the dilation is applied on the fly in the pair pass and to the stored y in the grain
-pass), so one step costs two parallel regions.  Between ``advance`` calls the state is always corrected.
+corrector's pass; the dilation is applied on the fly in the pair pass and to the stored y in the grain
+pass), so one step costs two parallel regions, each over fixed chunks of grains that the threads take
+dynamically (dem.chunks, dem.timestep).  Between ``advance`` calls the state is always corrected.
+
+Threads: ``advance(threads=None)`` runs in segments and chooses, by measuring, between one thread and
+numba.get_num_threads() (dem.threads); the bits are the same on any number.
 
 Velocities are not changed by the dilation (the dilation rate is left out of every pair's relative
 velocity, dem.md 1.5 item 3 option b).

@@ -1,9 +1,19 @@
 """The time-step kernel: cell height, forces, correct, seam remap, predict, repeated until a rebuild is due.
 
-One step costs two parallel regions: the pair pass (forces) and the grain pass (dilation, corrector,
-remap, and the *next* step's predictor, fused).  Only the first step of a call runs a separate set-up
-pass (predictor if needed, and the kernel's own copies of the predicted state); the last step of a call
-does not predict, so between calls the state holds corrected values.
+A call (``run_steps``) has three kinds of parallel region:
+
+ - set-up, once: the kernel's own copies of the state for the call (dem.grain_pass.set_up_chunk): the
+   Gear values as a structure of arrays, predicted if they are not yet, a packed 64-byte row of the
+   predicted position, velocity, spin and radius of every grain (``kinematics``, what the pair pass reads
+   of a partner), per-grain scales, and per pair its damping coefficient and its slot in the partner CSR;
+ - per step, two: the pair pass (dem.pair_pass: forces and contact stress) and the grain pass
+   (dem.grain_pass: gather, dilation, corrector, remap, kinetic stress, and the *next* step's predictor,
+   fused);
+ - hand-back, once: the Gear values back into the state's arrays.
+
+The last step of a call does not predict, so between calls the state holds corrected values.  Between the
+regions of a step the serial bookkeeping adds the chunks' partial sums, sets the stress and pressure,
+the next cell height and offset, and tests the rebuild criterion (dem.neighbours).
 
 Threads: the grains are cut into fixed chunks whose bounds depend on N only (dem.chunks); a pair belongs
 to the chunk of its first grain.  In each region the threads take the chunks one by one from a shared
@@ -12,19 +22,15 @@ only its own rows of the partial-sum arrays, which are then added in chunk order
 the same on any number of threads and 1, 2, ... threads agree bit for bit (dem.md section 2.2).
 
 Pairs not touching add nothing to any sum, so the trajectory does not depend on which extra pairs the list
-holds, i.e. not on when it was rebuilt.  The force on a grain is summed in the same order as a gather
-through the pair list's CSR would: first the pairs where it is the first grain (pair_first, in the
-order of the list), then those where it is the second (partner_first/partner_pairs, in the order of the
-list).  The pair pass adds the first kind as it goes (``force_first``, one row per grain) and writes each
-pair's force on its second grain into that grain's slot of the partner CSR (``force_second``), so the
-grain pass reads its second kind contiguously: no scatter, no race.
-
-The pair pass reads every partner's predicted position, velocity, spin, radius and mass from one packed
-row of ``kinematics`` (one cache line) that the grain pass writes after its predictor.
+holds, i.e. not on when it was rebuilt.  The force on a grain is summed in the order of a gather through
+the pair list's CSR: first the pairs where it is the first grain (pair_first, in list order), then those
+where it is the second (partner_first/partner_pairs, in list order).  The pair pass adds the first kind as
+it goes (``force_first``) and writes each pair's force on its second grain into that grain's slot of the
+partner CSR (``force_second``); the grain pass subtracts those slots in order: no scatter, no race.
 
 Arrays of the box (in/out, float64): see BOX_FIELDS.  Scalars reach the kernel as one tuple, ``consts``:
 (dt, k, kt, alpha, f0, mu_p, shear_rate, inverse_eta_b, P0, skin, r_list).  ``timers`` accumulates the
-time-stamp-counter ticks of TIMER_FIELDS.
+time-stamp-counter ticks of TIMER_FIELDS (dem.chunks.seconds_per_tick converts them).
 """
 from __future__ import annotations
 
