@@ -3,21 +3,21 @@ computes four at a time.
 
 For the pairs whose first grain is in the chunk, in list order:
 
- 1. gather (scalar): the Lees-Edwards nearest image of the pair at the predicted, affinely dilated state
-    and its relative velocity, written to the next free lane of a small block (``lanes``, one row per
-    input, structure of arrays).  The lane is kept only if the pair touches now or touched in the last
-    step; a pair that stays apart is dropped without a branch (its lane is overwritten), and it adds
-    nothing anywhere: its force_second slot and its history hold zeros already;
+ 1. sift (scalar): the Lees-Edwards nearest image of the pair at the predicted, affinely dilated state,
+    written to the next free lane of a small block (``lanes``, one row per input, structure of arrays).
+    The lane is kept only if the pair touches now or touched in the last step; a pair that stays apart
+    is dropped without a branch (its lane is overwritten), and it adds nothing anywhere: its
+    force_second slot and its history hold zeros already.  When the block is full, or the chunk ends, the
+    kept lanes receive the rest of the law's inputs (relative velocity, spins, radii, damping, spring);
  2. contact law (vector): dem.contact.damped_contact on every kept lane of the block, a loop with no
     memory access but the block's rows, which LLVM's loop vectorizer turns into 4-wide SIMD code;
  3. scatter (scalar, in list order): springs and touching flags back to the pairs, the force on the
     second grain to its slot of the partner CSR (``force_second``), the force and torque on the first grain
     added to ``force_first``, and the contact stress summed.
 
-A block is processed when it is full or the chunk ends.  The kept lanes are the touching pairs and those
-that touched before, in list order, whatever else the list holds, so neither the blocks nor any sum
-depend on when the list was rebuilt; the law is the same scalar function in every lane, so the bits do
-not depend on where a pair falls in a block either.
+The kept lanes are the touching pairs and those that touched before, in list order, whatever else the
+list holds, so neither the blocks nor any sum depend on when the list was rebuilt; the law is the same
+scalar function in every lane, so the bits do not depend on where a pair falls in a block either.
 """
 from __future__ import annotations
 
@@ -99,12 +99,32 @@ def _scatter_lanes(count, lanes, lane_pair, pairs, slot, force_first, force_seco
 
 
 @njit(**KERNEL)
+def _gather_lanes(count, lanes, lane_pair, pairs, kinematics, damping, velocity_jump, inv_dt):
+    """The rest of the law's inputs for the kept lanes 0:count (their image number waits in LANE_DVX)."""
+    pair_i, pair_j, _pair_first, _partner_first, _partner_pairs, hist, _touch = pairs
+    for c in grains_of(0, count):
+        p = np.uint64(lane_pair[c])
+        i = np.uint64(pair_i[p])
+        j = np.uint64(pair_j[p])
+        image = lanes[LANE_DVX, c]
+        lanes[LANE_DVX, c] = (kinematics[i, KIN_VX] - kinematics[j, KIN_VX]) * inv_dt - image * velocity_jump
+        lanes[LANE_DVY, c] = (kinematics[i, KIN_VY] - kinematics[j, KIN_VY]) * inv_dt
+        lanes[LANE_WI, c] = kinematics[i, KIN_SPIN] * inv_dt
+        lanes[LANE_WJ, c] = kinematics[j, KIN_SPIN] * inv_dt
+        lanes[LANE_RI, c] = kinematics[i, KIN_RADIUS]
+        lanes[LANE_RJ, c] = kinematics[j, KIN_RADIUS]
+        lanes[LANE_DAMPING, c] = damping[p]
+        lanes[LANE_SPRING, c] = hist[p]
+
+
+@njit(**KERNEL)
 def pair_chunk(lo, hi, pairs, kinematics, slot, damping, lanes, lane_pair, force_first, force_second, cell, law,
                partial):
     """Contact forces of the pairs whose first grain is in lo:hi; springs advanced once.
 
     cell = (L_x, H, delta, dilation H'/H, U = gdot H, 1/dt); law = (dt, k, kt, f0, mu_p).  force_first
-    (3 x N: f_x, f_y, torque) columns lo:hi are overwritten; partial receives the contact stress sums xx, xy, yx, yy and the contacts.
+    (3 x N: f_x, f_y, torque) columns lo:hi are overwritten; partial receives the contact stress sums
+    xx, xy, yx, yy and the number of contacts.
     """
     pair_i, pair_j, pair_first, _partner_first, _partner_pairs, hist, touch = pairs
     width, height, shift, dilation, velocity_jump, inv_dt = cell
@@ -119,26 +139,19 @@ def pair_chunk(lo, hi, pairs, kinematics, slot, damping, lanes, lane_pair, force
         j = np.uint64(pair_j[p])
         dx, dy, img = nearest_image(kinematics[i, KIN_X] - kinematics[j, KIN_X],
                                     (kinematics[i, KIN_Y] - kinematics[j, KIN_Y]) * dilation, width, height, shift)
-        ri = kinematics[i, KIN_RADIUS]
-        rj = kinematics[j, KIN_RADIUS]
-        reach = ri + rj
+        reach = kinematics[i, KIN_RADIUS] + kinematics[j, KIN_RADIUS]
         lane = np.uint64(kept)
         lanes[LANE_DX, lane] = dx
         lanes[LANE_DY, lane] = dy
-        lanes[LANE_DVX, lane] = (kinematics[i, KIN_VX] - kinematics[j, KIN_VX]) * inv_dt - img * velocity_jump
-        lanes[LANE_DVY, lane] = (kinematics[i, KIN_VY] - kinematics[j, KIN_VY]) * inv_dt
-        lanes[LANE_WI, lane] = kinematics[i, KIN_SPIN] * inv_dt
-        lanes[LANE_WJ, lane] = kinematics[j, KIN_SPIN] * inv_dt
-        lanes[LANE_RI, lane] = ri
-        lanes[LANE_RJ, lane] = rj
-        lanes[LANE_DAMPING, lane] = damping[p]
-        lanes[LANE_SPRING, lane] = hist[p]
+        lanes[LANE_DVX, lane] = img
         lane_pair[lane] = p
         kept += (dx * dx + dy * dy < reach * reach) | (touch[p] != 0)
         if kept == LANES:
+            _gather_lanes(kept, lanes, lane_pair, pairs, kinematics, damping, velocity_jump, inv_dt)
             _contact_lanes(kept, lanes, law)
             sums = _scatter_lanes(kept, lanes, lane_pair, pairs, slot, force_first, force_second, sums)
             kept = 0
+    _gather_lanes(kept, lanes, lane_pair, pairs, kinematics, damping, velocity_jump, inv_dt)
     _contact_lanes(kept, lanes, law)
     sums = _scatter_lanes(kept, lanes, lane_pair, pairs, slot, force_first, force_second, sums)
     for q in range(5):
