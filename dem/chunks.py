@@ -42,11 +42,14 @@ os.environ.setdefault("GOMP_SPINCOUNT", str(SPIN_COUNT))
 # per-chunk cost (one atomic, one row of partial sums) stays far below 1 % of the chunk's work
 GRAINS_PER_CHUNK = 256
 MAX_CHUNKS = 256
+# at least this many chunks (as many as the engine's fixed chunks before), so that small cells can still
+# be shared between threads
+MIN_CHUNKS = 4
 
 
 def chunk_count(n_grains):
-    """Number of chunks for N grains: about N / GRAINS_PER_CHUNK, at least 1, at most MAX_CHUNKS."""
-    return int(min(MAX_CHUNKS, max(1, n_grains // GRAINS_PER_CHUNK)))
+    """Number of chunks for N grains: about N / GRAINS_PER_CHUNK, within [MIN_CHUNKS, MAX_CHUNKS], at most N."""
+    return int(max(1, min(n_grains, max(MIN_CHUNKS, min(MAX_CHUNKS, n_grains // GRAINS_PER_CHUNK)))))
 
 
 def chunk_bounds(n_grains, nchunk=None):

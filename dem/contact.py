@@ -64,8 +64,9 @@ def damped_contact(dx, dy, dvx, dvy, w_i, w_j, r_i, r_j, damping, spring, dt, k,
     if rr >= reach * reach:
         return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     dist = math.sqrt(rr)
-    nx = dx / dist
-    ny = dy / dist
+    inverse = 1.0 / dist        # one division for both components
+    nx = dx * inverse
+    ny = dy * inverse
     overlap = reach - dist
     overlap_rate = -(dvx * nx + dvy * ny)
     l_i = r_i - 0.5 * overlap

@@ -27,8 +27,8 @@ from .pair_pass import KERNEL, KIN_RADIUS, KIN_SPIN, KIN_VX, KIN_VY, KIN_X, KIN_
 # rows of the kernel's Gear arrays: r0..r4 of x, then of y, then of the rotation
 GEAR_X, GEAR_Y, GEAR_ANGLE = 0, 5, 10
 GEAR_ROWS = 15
-# rows of the per-grain scales: dt^2/(2 m), dt^2/(2 I), y/H at the build
-SCALE_FORCE, SCALE_TORQUE, SCALE_BUILD = range(3)
+# rows of the kernel's per-grain constants: 1/mass, moment of inertia, y/H at the build
+SCALE_INVERSE_MASS, SCALE_INERTIA, SCALE_BUILD = range(3)
 
 
 @njit(**KERNEL)
@@ -64,8 +64,8 @@ def set_up_chunk(lo, hi, grains, pairs, gear, kinematics, scales, pair_data, bui
             gear[GEAR_Y + order, i] = gp[i, order, 1]
             gear[GEAR_ANGLE + order, i] = gr[i, order]
         kinematics[i, KIN_RADIUS] = radius[i]
-        scales[SCALE_FORCE, i] = half_dt2 / mass[i]
-        scales[SCALE_TORQUE, i] = half_dt2 / inertia[i]
+        scales[SCALE_INVERSE_MASS, i] = 1.0 / mass[i]
+        scales[SCALE_INERTIA, i] = inertia[i]
         scales[SCALE_BUILD, i] = build_pos[i, 1] / build_height
         for p in range(pair_first[i], pair_first[i + 1]):
             damping[p] = normal_damping(mass[i], mass[pair_j[p]], k, alpha)
@@ -92,15 +92,15 @@ def store_chunk(lo, hi, gear, grains):
 
 
 @njit(**KERNEL)
-def _correct_chunk(lo, hi, gear, scales, force, dilation):
+def _correct_chunk(lo, hi, gear, scales, force, dilation, half_dt2):
     # one loop per coordinate: with all three in one loop LLVM gives up proving the rows apart
     for i in grains_of(lo, hi):
-        correct(gear, GEAR_X, i, force[0, i] * scales[SCALE_FORCE, i])
+        correct(gear, GEAR_X, i, half_dt2 * force[0, i] * scales[SCALE_INVERSE_MASS, i])
     for i in grains_of(lo, hi):
         gear[GEAR_Y, i] *= dilation
-        correct(gear, GEAR_Y, i, force[1, i] * scales[SCALE_FORCE, i])
+        correct(gear, GEAR_Y, i, half_dt2 * force[1, i] * scales[SCALE_INVERSE_MASS, i])
     for i in grains_of(lo, hi):
-        correct(gear, GEAR_ANGLE, i, force[2, i] * scales[SCALE_TORQUE, i])
+        correct(gear, GEAR_ANGLE, i, half_dt2 * force[2, i] / scales[SCALE_INERTIA, i])
 
 
 @njit(**KERNEL)
@@ -163,7 +163,7 @@ def grain_chunk(lo, hi, grains, gear, kinematics, scales, force, partner_first, 
     shear offset since the build).  partial receives the kinetic stress sums xx, xy, yy, the seam momentum,
     the crossings and the bounding box (x lo, x hi, y lo, y hi) of the non-affine displacements."""
     _add_second(lo, hi, force, partner_first, partner_grain, force_second)
-    _correct_chunk(lo, hi, gear, scales, force, cell[3])
+    _correct_chunk(lo, hi, gear, scales, force, cell[3], 0.5 * cell[5] * cell[5])
     _remap_chunk(lo, hi, grains, gear, scales, cell, partial)
     if predict_next:
         _predict_chunk(lo, hi, gear)
