@@ -20,9 +20,8 @@ import numpy as np
 from numba import njit
 
 from .boundary import nearest_image, wrap_into
-from .contact import normal_damping
 from .gear import correct, predict
-from .pair_pass import KERNEL, KIN_RADIUS, KIN_SPIN, KIN_VX, KIN_VY, KIN_X, KIN_Y, grains_of
+from .pair_pass import KERNEL, KIN_MASS, KIN_RADIUS, KIN_SPIN, KIN_VX, KIN_VY, KIN_X, KIN_Y, grains_of
 
 # rows of the kernel's Gear arrays: r0..r4 of x, then of y, then of the rotation
 GEAR_X, GEAR_Y, GEAR_ANGLE = 0, 5, 10
@@ -50,31 +49,31 @@ def _predict_chunk(lo, hi, gear):
 
 
 @njit(**KERNEL)
-def set_up_chunk(lo, hi, grains, pairs, gear, kinematics, scales, pair_data, build_height, consts, predict_first):
+def set_up_chunk(lo, hi, grains, pairs, gear, kinematics, scales, pair_data, build_height, predict_first):
     """The kernel's copies for grains lo:hi and their pairs: Gear rows (predicted if asked), kinematics
-    rows, per-grain scales; the pairs' damping coefficients, partner-CSR slots and second grains, and
-    zeroed force_second slots.  pair_data = (slot, partner_grain, damping, force_second)."""
+    rows, per-grain constants; the pairs' partner-CSR slots and second grains, and zeroed force_second
+    slots.  pair_data = (slot, partner_grain, force_second)."""
     gp, gr, radius, mass, inertia, build_pos = grains
-    _pair_i, pair_j, pair_first, partner_first, partner_pairs, _hist, _touch = pairs
-    slot, partner_grain, damping, force_second = pair_data
-    half_dt2, k, alpha = consts
-    for i in range(lo, hi):
+    _pair_i, _pair_j, _pair_first, partner_first, partner_pairs, _hist, _touch = pairs
+    slot, partner_grain, force_second = pair_data
+    for i in grains_of(lo, hi):
         for order in range(5):
             gear[GEAR_X + order, i] = gp[i, order, 0]
             gear[GEAR_Y + order, i] = gp[i, order, 1]
             gear[GEAR_ANGLE + order, i] = gr[i, order]
         kinematics[i, KIN_RADIUS] = radius[i]
+        kinematics[i, KIN_MASS] = mass[i]
         scales[SCALE_INVERSE_MASS, i] = 1.0 / mass[i]
         scales[SCALE_INERTIA, i] = inertia[i]
         scales[SCALE_BUILD, i] = build_pos[i, 1] / build_height
-        for p in range(pair_first[i], pair_first[i + 1]):
-            damping[p] = normal_damping(mass[i], mass[pair_j[p]], k, alpha)
-        for q in range(partner_first[i], partner_first[i + 1]):
-            slot[partner_pairs[q]] = q
+    for q in grains_of(partner_first[lo], partner_first[hi]):
+        slot[partner_pairs[q]] = q
+        force_second[q, 0] = 0.0
+        force_second[q, 1] = 0.0
+        force_second[q, 2] = 0.0
+    for i in grains_of(lo, hi):
+        for q in grains_of(partner_first[i], partner_first[i + 1]):
             partner_grain[q] = i
-            force_second[q, 0] = 0.0
-            force_second[q, 1] = 0.0
-            force_second[q, 2] = 0.0
     if predict_first:
         _predict_chunk(lo, hi, gear)
     _fill_kinematics(lo, hi, gear, kinematics)

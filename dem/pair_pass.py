@@ -8,8 +8,8 @@ For the pairs whose first grain is in the chunk, in list order:
     The lane is kept only if the pair touches now or touched in the last step; a pair that stays apart
     is dropped without a branch (its lane is overwritten), and it adds nothing anywhere: its
     force_second slot and its history hold zeros already.  When the block is full, or the chunk ends, the
-    kept lanes receive the rest of the law's inputs (relative velocity, spins, radii, damping, spring);
- 2. contact law (vector): dem.contact.damped_contact on every kept lane of the block, a loop with no
+    kept lanes receive the rest of the law's inputs (relative velocity, spins, radii, masses, spring);
+ 2. contact law (vector): dem.contact.pair_contact on every kept lane of the block, a loop with no
     memory access but the block's rows, which LLVM's loop vectorizer turns into 4-wide SIMD code;
  3. scatter (scalar, in list order): springs and touching flags back to the pairs, the force on the
     second grain to its slot of the partner CSR (``force_second``), the force and torque on the first grain
@@ -25,7 +25,7 @@ import numpy as np
 from numba import njit
 
 from .boundary import nearest_image
-from .contact import damped_contact
+from .contact import pair_contact
 
 # fastmath without nnan/ninf (the kernels compare with inf); numpy's error model: a division by zero gives
 # inf or nan (caught by the run's blow-up checks) instead of a test and a branch before every division
@@ -33,11 +33,11 @@ FAST_MATH = {"nsz", "arcp", "contract"}
 KERNEL = {"cache": True, "fastmath": FAST_MATH, "error_model": "numpy"}
 
 # columns of a row of the kernel's packed copy of the predicted state (one 64-byte row per grain)
-KIN_X, KIN_Y, KIN_VX, KIN_VY, KIN_SPIN, KIN_RADIUS = range(6)
+KIN_X, KIN_Y, KIN_VX, KIN_VY, KIN_SPIN, KIN_RADIUS, KIN_MASS = range(7)
 KIN_WIDTH = 8
 # rows of a block of lanes: inputs of the contact law, then its outputs
-(LANE_DX, LANE_DY, LANE_DVX, LANE_DVY, LANE_WI, LANE_WJ, LANE_RI, LANE_RJ, LANE_DAMPING, LANE_SPRING,
- LANE_FX, LANE_FY, LANE_TI, LANE_TJ, LANE_ON) = range(15)
+(LANE_DX, LANE_DY, LANE_DVX, LANE_DVY, LANE_WI, LANE_WJ, LANE_RI, LANE_RJ, LANE_MI, LANE_MJ, LANE_SPRING,
+ LANE_FX, LANE_FY, LANE_TI, LANE_TJ, LANE_ON) = range(16)
 LANE_ROWS = 16
 LANES = 128     # lanes per block: the block's rows stay in the level-1 cache
 
@@ -52,12 +52,12 @@ def grains_of(lo, hi):
 @njit(**KERNEL)
 def _contact_lanes(count, lanes, law):
     """The contact law on lanes 0:count (vectorized by LLVM: no branch survives if-conversion)."""
-    dt, k, kt, f0, mu_p = law
+    dt, k, kt, alpha, f0, mu_p = law
     for c in grains_of(0, count):
-        on, fx, fy, ft, li, lj, spring = damped_contact(
+        on, fx, fy, ft, li, lj, spring = pair_contact(
             lanes[LANE_DX, c], lanes[LANE_DY, c], lanes[LANE_DVX, c], lanes[LANE_DVY, c], lanes[LANE_WI, c],
-            lanes[LANE_WJ, c], lanes[LANE_RI, c], lanes[LANE_RJ, c], lanes[LANE_DAMPING, c], lanes[LANE_SPRING, c],
-            dt, k, kt, f0, mu_p)
+            lanes[LANE_WJ, c], lanes[LANE_RI, c], lanes[LANE_RJ, c], lanes[LANE_MI, c], lanes[LANE_MJ, c],
+            lanes[LANE_SPRING, c], dt, k, kt, alpha, f0, mu_p)
         lanes[LANE_FX, c] = fx
         lanes[LANE_FY, c] = fy
         lanes[LANE_TI, c] = -li * ft
@@ -99,7 +99,7 @@ def _scatter_lanes(count, lanes, lane_pair, pairs, slot, force_first, force_seco
 
 
 @njit(**KERNEL)
-def _gather_lanes(count, lanes, lane_pair, pairs, kinematics, damping, velocity_jump, inv_dt):
+def _gather_lanes(count, lanes, lane_pair, pairs, kinematics, velocity_jump, inv_dt):
     """The rest of the law's inputs for the kept lanes 0:count (their image number waits in LANE_DVX)."""
     pair_i, pair_j, _pair_first, _partner_first, _partner_pairs, hist, _touch = pairs
     for c in grains_of(0, count):
@@ -113,16 +113,16 @@ def _gather_lanes(count, lanes, lane_pair, pairs, kinematics, damping, velocity_
         lanes[LANE_WJ, c] = kinematics[j, KIN_SPIN] * inv_dt
         lanes[LANE_RI, c] = kinematics[i, KIN_RADIUS]
         lanes[LANE_RJ, c] = kinematics[j, KIN_RADIUS]
-        lanes[LANE_DAMPING, c] = damping[p]
+        lanes[LANE_MI, c] = kinematics[i, KIN_MASS]
+        lanes[LANE_MJ, c] = kinematics[j, KIN_MASS]
         lanes[LANE_SPRING, c] = hist[p]
 
 
 @njit(**KERNEL)
-def pair_chunk(lo, hi, pairs, kinematics, slot, damping, lanes, lane_pair, force_first, force_second, cell, law,
-               partial):
+def pair_chunk(lo, hi, pairs, kinematics, slot, lanes, lane_pair, force_first, force_second, cell, law, partial):
     """Contact forces of the pairs whose first grain is in lo:hi; springs advanced once.
 
-    cell = (L_x, H, delta, dilation H'/H, U = gdot H, 1/dt); law = (dt, k, kt, f0, mu_p).  force_first
+    cell = (L_x, H, delta, dilation H'/H, U = gdot H, 1/dt); law = (dt, k, kt, alpha, f0, mu_p).  force_first
     (3 x N: f_x, f_y, torque) columns lo:hi are overwritten; partial receives the contact stress sums
     xx, xy, yx, yy and the number of contacts.
     """
@@ -147,11 +147,11 @@ def pair_chunk(lo, hi, pairs, kinematics, slot, damping, lanes, lane_pair, force
         lane_pair[lane] = p
         kept += (dx * dx + dy * dy < reach * reach) | (touch[p] != 0)
         if kept == LANES:
-            _gather_lanes(kept, lanes, lane_pair, pairs, kinematics, damping, velocity_jump, inv_dt)
+            _gather_lanes(kept, lanes, lane_pair, pairs, kinematics, velocity_jump, inv_dt)
             _contact_lanes(kept, lanes, law)
             sums = _scatter_lanes(kept, lanes, lane_pair, pairs, slot, force_first, force_second, sums)
             kept = 0
-    _gather_lanes(kept, lanes, lane_pair, pairs, kinematics, damping, velocity_jump, inv_dt)
+    _gather_lanes(kept, lanes, lane_pair, pairs, kinematics, velocity_jump, inv_dt)
     _contact_lanes(kept, lanes, law)
     sums = _scatter_lanes(kept, lanes, lane_pair, pairs, slot, force_first, force_second, sums)
     for q in range(5):

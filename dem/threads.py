@@ -13,12 +13,13 @@ bit the same on any number of threads, so the choice changes only the speed.
 """
 from __future__ import annotations
 
-SEGMENT_SECONDS = 0.03     # wall time of a segment: long enough to time, short enough to react
+SEGMENT_SECONDS = 0.2      # wall time of a segment: long enough to time, short enough to react
+MIN_STEPS = 50             # steps of a segment at least: each costs a set-up of the kernel's copies
 PROBE_STEPS = 10           # steps of a segment on a count not measured yet
 PROBE_FRACTION = 0.25      # a probe lasts this fraction of a segment
 FIRST_INTERVAL = 4         # segments between probes after a change
 GROWTH = 4                 # a probe that confirms the choice multiplies the interval by this
-MAX_INTERVAL = 256         # at most this many segments between probes (a probe costs < 1 % then)
+MAX_INTERVAL = 64          # at most this many segments between probes (a probe costs < 1 % then)
 SLOWER = 1.5               # a segment this much slower than its record starts probing again
 SMOOTHING = 0.3            # weight of a new measurement in a count's cost
 
@@ -58,8 +59,11 @@ class ThreadChoice:
             return remaining
         if threads not in self.cost:
             return min(remaining, PROBE_STEPS)
-        seconds = SEGMENT_SECONDS * (PROBE_FRACTION if self._probing(threads) else 1.0)
-        return int(max(1, min(remaining, seconds / max(self.cost[threads] * n_grains, 1e-12))))
+        if self._probing(threads):
+            steps = PROBE_FRACTION * SEGMENT_SECONDS / max(self.cost[threads] * n_grains, 1e-12)
+        else:
+            steps = max(MIN_STEPS, SEGMENT_SECONDS / max(self.cost[threads] * n_grains, 1e-12))
+        return int(max(1, min(remaining, steps)))
 
     def record(self, threads, seconds, particle_steps):
         """Account for a segment of `particle_steps` that took `seconds` of wall time on `threads` threads."""

@@ -4,8 +4,8 @@ A call (``run_steps``) has three kinds of parallel region:
 
  - set-up, once: the kernel's own copies of the state for the call (dem.grain_pass.set_up_chunk): the
    Gear values as a structure of arrays, predicted if they are not yet, a packed 64-byte row of the
-   predicted position, velocity, spin and radius of every grain (``kinematics``, what the pair pass reads
-   of a partner), per-grain scales, and per pair its damping coefficient and its slot in the partner CSR;
+   predicted position, velocity, spin, radius and mass of every grain (``kinematics``, what the pair pass
+   reads of a partner), per-grain constants, and per pair its slot in the partner CSR;
  - per step, two: the pair pass (dem.pair_pass: forces and contact stress) and the grain pass
    (dem.grain_pass: gather, dilation, corrector, remap, kinetic stress, and the *next* step's predictor,
    fused);
@@ -68,7 +68,7 @@ def run_steps(nsteps, grains, pairs, schedule, box, consts, results):
     pair_j, partner_first = pairs[1], pairs[3]
     stress, sums, timers = results
     dt, k, kt, alpha, f0, mu_p, gdot, inv_eta, p0, skin, r_list = consts
-    law = (dt, k, kt, f0, mu_p)
+    law = (dt, k, kt, alpha, f0, mu_p)
     n = radius.size
     bounds, threads = schedule
     nchunk = bounds.size - 1
@@ -86,9 +86,8 @@ def run_steps(nsteps, grains, pairs, schedule, box, consts, results):
     force_first = np.empty((3, n))
     slot = np.empty(pair_j.size, dtype=np.int64)
     partner_grain = np.empty(pair_j.size, dtype=np.int64)
-    damping = np.empty(pair_j.size)
     force_second = np.empty((pair_j.size, 3))
-    pair_data = (slot, partner_grain, damping, force_second)
+    pair_data = (slot, partner_grain, force_second)
     lanes = np.empty((workers, LANE_ROWS, LANES))
     lane_pair = np.empty((workers, LANES), dtype=np.int64)
     width = box[0]
@@ -104,7 +103,7 @@ def run_steps(nsteps, grains, pairs, schedule, box, consts, results):
         c = take_chunk(queue)
         while c < nchunk:
             set_up_chunk(bounds[c], bounds[c + 1], grains, pairs, gear, kinematics, scales, pair_data, build_height,
-                         (0.5 * dt * dt, k, alpha), predict_first)
+                         predict_first)
             c = take_chunk(queue)
     t_pair = cycle_count(queue)
     timers[0] += t_pair - t_start
@@ -125,8 +124,8 @@ def run_steps(nsteps, grains, pairs, schedule, box, consts, results):
         for worker in prange(workers):
             c = take_chunk(queue)
             while c < nchunk:
-                pair_chunk(bounds[c], bounds[c + 1], pairs, kinematics, slot, damping, lanes[worker],
-                           lane_pair[worker], force_first, force_second, pair_cell, law, chunk_contact[c])
+                pair_chunk(bounds[c], bounds[c + 1], pairs, kinematics, slot, lanes[worker], lane_pair[worker],
+                           force_first, force_second, pair_cell, law, chunk_contact[c])
                 c = take_chunk(queue)
         t_grain = cycle_count(queue)
         # 4. dilation, gather, correct, seam remap, x wrap, non-affine displacement, kinetic stress,

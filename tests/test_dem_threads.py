@@ -9,7 +9,7 @@ import pytest
 
 import dem
 from dem import ShearParams, advance, build_pair_list, chunks, neighbours, threads
-from dem.pair_pass import LANE_ROWS, LANES, _contact_lanes
+from dem.pair_pass import LANE_FX, LANE_ON, LANE_ROWS, LANE_SPRING, LANES, _contact_lanes
 from dem.plane_shear import TIMER_FIELDS
 
 PARAMS = dataclasses.replace(ShearParams.from_numbers(0.1, 0.5, 1e-3, N=300, seed=5), eta_b=0.5)
@@ -75,27 +75,26 @@ def test_the_contact_lanes_give_the_scalar_law_bit_for_bit():
     """The vectorized loop and its scalar remainder compute the same function: a pair's force does not
     depend on where it falls in a block of lanes."""
     rng = np.random.default_rng(3)
-    law = (1e-3, 1000.0, 500.0, 0.5, 0.5)
+    law = (1e-3, 1000.0, 500.0, 0.2, 0.5, 0.5)      # dt, k, kt, alpha, f0, mu_p
     lanes = np.zeros((LANE_ROWS, LANES))
     count = LANES - 3
     angle = rng.uniform(0, 2 * np.pi, count)
     dist = rng.uniform(0.85, 1.02, count)                  # most touch, a few just apart
-    lanes[0, :count] = dist * np.cos(angle)
+    lanes[0, :count] = dist * np.cos(angle)             # dx, dy
     lanes[1, :count] = dist * np.sin(angle)
-    for row in range(2, 6):
+    for row in range(2, 6):                             # dvx, dvy, w_i, w_j
         lanes[row, :count] = rng.normal(size=count)
-    lanes[6, :count] = rng.uniform(0.4, 0.6, count)
-    lanes[7, :count] = rng.uniform(0.4, 0.6, count)
-    lanes[8, :count] = rng.uniform(1.0, 2.0, count)
-    lanes[9, :count] = rng.normal(size=count) * 1e-3
-    inputs = lanes[:10, :count].copy()
+    lanes[6:8, :count] = rng.uniform(0.4, 0.6, (2, count))    # radii
+    lanes[8:10, :count] = rng.uniform(0.5, 1.5, (2, count))   # masses
+    lanes[LANE_SPRING, :count] = rng.normal(size=count) * 1e-3
+    inputs = lanes[:LANE_SPRING + 1, :count].copy()
     _contact_lanes(count, lanes, law)
     for c in range(count):              # each pair alone: the scalar loop
         alone = np.zeros((LANE_ROWS, LANES))
-        alone[:10, 0] = inputs[:, c]
+        alone[:LANE_SPRING + 1, 0] = inputs[:, c]
         _contact_lanes(1, alone, law)
-        assert np.array_equal(alone[9:15, 0], lanes[9:15, c]), c
-    assert 0 < np.count_nonzero(lanes[14, :count]) < count
+        assert np.array_equal(alone[LANE_SPRING:, 0], lanes[LANE_SPRING:, c]), c
+    assert 0 < np.count_nonzero(lanes[LANE_ON, :count]) < count and np.any(lanes[LANE_FX, :count] != 0)
 
 
 def test_the_pair_list_is_the_same_when_grains_overflow_its_rows(sheared, monkeypatch):
