@@ -86,7 +86,7 @@ def main():
     else:
         threads = int(args.threads)
     has_timers = "timers" in inspect.signature(dem.advance).parameters
-    chunk = max(20, int(2e6 / state.n_grains))
+    chunk = max(100, int(2e6 / state.n_grains))    # >= a sample of `cohesive shear` at I = 0.07 (101 steps)
     start = time.perf_counter()
     dem.advance(state, params, chunk, threads=threads)         # compilation or cache, first thread choice
     warm_up = time.perf_counter() - start

@@ -11,8 +11,9 @@ states are kept in out/dem_throughput/ (--fresh makes them again).
 
 Every measurement runs in its own process (benchmarks/dem_bench_driver.py) from the same saved state:
 ``1`` and ``2`` are fixed thread counts, ``auto`` is advance(threads=None), the engine's measured choice
-between 1 and 2 threads (dem.threads), which is what ``cohesive shear`` uses.  The first call (compilation,
-or loading Numba's cache) is not timed.  ``--busy`` measures every case a second time while one competing
+between 1 and 2 threads (dem.threads), which is what ``cohesive shear`` uses.  The steps are advanced in
+calls of max(100, 2e6/N) steps (``cohesive shear`` advances a sample of 101 steps at a time at I = 0.07);
+the first call (compilation, or loading Numba's cache) is not timed.  ``--busy`` measures every case a second time while one competing
 CPU-bound process runs (started before, stopped after each measurement).  ``--baseline REV`` checks out REV
 (git archive, into the temporary folder) and measures it with the same driver right after each case, in
 alternating order, so that drifts of the machine's load fall on both; ratios are this tree / REV.  The
