@@ -27,10 +27,13 @@ from numba import njit
 from .boundary import nearest_image
 from .contact import pair_contact
 
-# fastmath without nnan/ninf (the kernels compare with inf); numpy's error model: a division by zero gives
-# inf or nan (caught by the run's blow-up checks) instead of a test and a branch before every division
-FAST_MATH = {"nsz", "arcp", "contract"}
-KERNEL = {"cache": True, "fastmath": FAST_MATH, "error_model": "numpy"}
+# No fastmath: with contraction into fused multiply-adds (or reciprocals for divisions) allowed, LLVM
+# makes different choices for the same expression in different compilations (a function compiled afresh
+# and the same function loaded from Numba's cache gave different bits), so the kernels keep IEEE
+# arithmetic as written; the reciprocals worth having are written out.  numpy's error model: a division
+# by zero gives inf or nan (caught by the run's blow-up checks) instead of a test and a branch before
+# every division.
+KERNEL = {"cache": True, "error_model": "numpy"}
 
 # columns of a row of the kernel's packed copy of the predicted state (one 64-byte row per grain)
 KIN_X, KIN_Y, KIN_VX, KIN_VY, KIN_SPIN, KIN_RADIUS, KIN_MASS = range(7)
