@@ -39,7 +39,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 import dem  # noqa: E402
-from dem import ShearParams, State, advance, build_pair_list, new_state  # noqa: E402
+from dem import ShearParams, advance, build_pair_list, new_state  # noqa: E402
 
 STATE_DIR = Path("out/dem_throughput")
 DRIVER = Path(__file__).resolve().parent / "dem_bench_driver.py"

@@ -60,9 +60,10 @@ def run_steps(nsteps, grains, pairs, schedule, box, consts, results):
 
     grains = (gear_pos (N,5,2), gear_rot (N,5), radius, mass, inertia, build_position (N,2));
     pairs = (pair_i, pair_j, pair_first, partner_first, partner_pairs, history, touching) of dem.state.State;
-    schedule = (bounds, workers): the chunks' grain bounds (dem.chunks.chunk_bounds) and the number of
-    threads that take them (numba.get_num_threads() of the caller: a count, not a result); results = (stress (2,2), which receives
-    the last step's tensor, sums (SUM_FIELDS), timers (TIMER_FIELDS)).  Returns the number of steps taken.
+    schedule = (bounds, threads): the chunks' grain bounds (dem.chunks.chunk_bounds) and the number of
+    threads that take them (the caller's numba.get_num_threads(): it changes the speed, never a bit);
+    results = (stress (2,2), which receives the last step's tensor, sums (SUM_FIELDS), timers
+    (TIMER_FIELDS)).  Returns the number of steps taken.
     """
     radius = grains[2]
     pair_j, partner_first = pairs[1], pairs[3]
