@@ -9,10 +9,11 @@ the result, is the same on any number of threads (dem.md section 2.2).
 
     queue[0] = 0
     for _worker in prange(numba.get_num_threads()):
-        c = take_chunk(queue)
-        while c < nchunk:
+        k = take_chunk(queue)
+        while k < nchunk:
+            c = order[k]    # chunk_order: chunks taken at the same time lie far apart
             ... work on grains bounds[c]:bounds[c + 1], write row c ...
-            c = take_chunk(queue)
+            k = take_chunk(queue)
 
 OpenMP's own schedule (and Numba's parallel chunk size on the OpenMP layer) is static: it hands each
 thread a fixed share up front, which is what stalled a step when one core was busy with another process.
@@ -45,11 +46,21 @@ MAX_CHUNKS = 256
 # at least this many chunks (as many as the engine's fixed chunks before), so that small cells can still
 # be shared between threads
 MIN_CHUNKS = 4
+STREAMS = 4      # runs of chunks taken in turn (chunk_order): threads up to this many work far apart
 
 
 def chunk_count(n_grains):
     """Number of chunks for N grains: about N / GRAINS_PER_CHUNK, within [MIN_CHUNKS, MAX_CHUNKS], at most N."""
     return int(max(1, min(n_grains, max(MIN_CHUNKS, min(MAX_CHUNKS, n_grains // GRAINS_PER_CHUNK)))))
+
+
+def chunk_order(nchunk, streams=STREAMS):
+    """The order in which the threads take the chunks: the chunks are cut into `streams` runs and taken
+    one from each run in turn (0, L, 2L, 3L, 1, L+1, ...), so that chunks worked on at the same time lie
+    far apart.  Their pair passes write the force on second grains into the partner CSR, and neighbouring
+    chunks write into the same cache lines there; far-apart chunks do not share them."""
+    run = -(-nchunk // streams)
+    return np.array(sorted(range(nchunk), key=lambda c: (c % run, c // run)), dtype=np.int64)
 
 
 def chunk_bounds(n_grains, nchunk=None):

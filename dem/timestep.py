@@ -60,8 +60,8 @@ def run_steps(nsteps, grains, pairs, schedule, box, consts, results):
 
     grains = (gear_pos (N,5,2), gear_rot (N,5), radius, mass, inertia, build_position (N,2));
     pairs = (pair_i, pair_j, pair_first, partner_first, partner_pairs, history, touching) of dem.state.State;
-    schedule = (bounds, threads): the chunks' grain bounds (dem.chunks.chunk_bounds) and the number of
-    threads that take them (the caller's numba.get_num_threads(): it changes the speed, never a bit);
+    schedule = (bounds, order, threads): the chunks' grain bounds (dem.chunks.chunk_bounds), the order in
+    which they are taken (dem.chunks.chunk_order) and the number of threads that take them (the caller's numba.get_num_threads(): it changes the speed, never a bit);
     results = (stress (2,2), which receives the last step's tensor, sums (SUM_FIELDS), timers
     (TIMER_FIELDS)).  Returns the number of steps taken.
     """
@@ -71,7 +71,7 @@ def run_steps(nsteps, grains, pairs, schedule, box, consts, results):
     dt, k, kt, alpha, f0, mu_p, gdot, inv_eta, p0, skin, r_list = consts
     law = (dt, k, kt, alpha, f0, mu_p)
     n = radius.size
-    bounds, threads = schedule
+    bounds, order, threads = schedule
     nchunk = bounds.size - 1
     workers = max(1, min(threads, nchunk))
     inv_dt = 1.0 / dt
@@ -101,11 +101,12 @@ def run_steps(nsteps, grains, pairs, schedule, box, consts, results):
         return 0
     predict_first = box[11] == 0.0
     for _worker in prange(workers):
-        c = take_chunk(queue)
-        while c < nchunk:
+        k = take_chunk(queue)
+        while k < nchunk:
+            c = order[k]
             set_up_chunk(bounds[c], bounds[c + 1], grains, pairs, gear, kinematics, scales, pair_data, build_height,
                          predict_first)
-            c = take_chunk(queue)
+            k = take_chunk(queue)
     t_pair = cycle_count(queue)
     timers[0] += t_pair - t_start
     done = 0
@@ -123,22 +124,24 @@ def run_steps(nsteps, grains, pairs, schedule, box, consts, results):
         pair_cell = (width, height, shift, dilation, velocity_jump, inv_dt)
         queue[0] = 0
         for worker in prange(workers):
-            c = take_chunk(queue)
-            while c < nchunk:
+            k = take_chunk(queue)
+            while k < nchunk:
+                c = order[k]
                 pair_chunk(bounds[c], bounds[c + 1], pairs, kinematics, slot, lanes[worker], lane_pair[worker],
                            force_first, force_second, pair_cell, law, chunk_contact[c])
-                c = take_chunk(queue)
+                k = take_chunk(queue)
         t_grain = cycle_count(queue)
         # 4. dilation, gather, correct, seam remap, x wrap, non-affine displacement, kinetic stress,
         #    and the next step's predictor
         grain_cell = (width, height, shift, dilation, velocity_jump, dt, gdot, build_shift)
         queue[0] = 0
         for _worker in prange(workers):
-            c = take_chunk(queue)
-            while c < nchunk:
+            k = take_chunk(queue)
+            while k < nchunk:
+                c = order[k]
                 grain_chunk(bounds[c], bounds[c + 1], grains, gear, kinematics, scales, force_first, partner_first,
                             partner_grain, force_second, grain_cell, predict_next, chunk_grain[c])
-                c = take_chunk(queue)
+                k = take_chunk(queue)
         t_sum = cycle_count(queue)
         # 5. stress of the step (chunk order fixed), pressure for the next step, rebuild criterion
         area = width * height
@@ -191,10 +194,11 @@ def run_steps(nsteps, grains, pairs, schedule, box, consts, results):
     # the state's Gear arrays from the kernel's
     queue[0] = 0
     for _worker in prange(workers):
-        c = take_chunk(queue)
-        while c < nchunk:
+        k = take_chunk(queue)
+        while k < nchunk:
+            c = order[k]
             store_chunk(bounds[c], bounds[c + 1], gear, grains)
-            c = take_chunk(queue)
+            k = take_chunk(queue)
     timers[0] += cycle_count(queue) - t_pair
     box[11] = 1.0 if done < nsteps else 0.0
     box[1] = height
