@@ -17,11 +17,15 @@ Order of the sub-steps of one time step (dem.timestep.run_steps), after Macaulay
     is rebuilt, carrying the contact history, before the next step.
 
 Steps 5 and 2 of the next step run in one pass over the grains (the predictor is fused into the
-corrector's loop; the dilation is applied on the fly in the pair pass and to the stored y in the grain
-pass), so one step costs two parallel regions.  Between ``advance`` calls the state is always corrected.
+corrector's pass; the dilation is applied on the fly in the pair pass and to the stored y in the grain
+pass), so one step costs two parallel regions, each over fixed chunks of grains that the threads take
+dynamically (dem.chunks, dem.timestep).  Between ``advance`` calls the state is always corrected.
+
+Threads: ``advance(threads=None)`` runs in segments and chooses, by measuring, between one thread and
+numba.get_num_threads() (dem.threads); the bits are the same on any number.
 
 Velocities are not changed by the dilation (the dilation rate is left out of every pair's relative
-velocity, dem.md 1.5 item 3 option b).
+velocity, docs/equations.rst, D7).
 
 Observables (dem.observables) read a state between chunks: stress, solid fraction, coordination number,
 kinetic energy, positions (x in [0, L_x), y in [0, H)) and velocities.  ``advance`` returns the averages of
@@ -29,19 +33,24 @@ the chunk it ran (:class:`ChunkAverages`); P and tau are summed inside the force
 """
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numba
 import numpy as np
 
+from .chunks import chunk_bounds, chunk_order, seconds_per_tick
 from .neighbours import build_pair_list
 from .params import ShearParams
 from .placement import lattice_placement, random_diameters
 from .state import State, new_state
-from .timestep import run_steps
+from .threads import ThreadChoice, thread_choice
+from .timestep import SUM_FIELDS, TIMER_FIELDS as KERNEL_TIMERS, run_steps
 
 # Below this many grains one thread is faster than two (a parallel region per sub-step costs ~10 us).
 SERIAL_BELOW = 2000
+# what advance(timers=...) accumulates, in seconds
+TIMER_FIELDS = KERNEL_TIMERS + ("pair-list rebuilds",)
 
 
 def prepare(params: ShearParams) -> State:
@@ -87,13 +96,15 @@ def kernel_constants(params: ShearParams, state: State):
             float(params.skin), r_list)
 
 
-def advance(state: State, params: ShearParams, nsteps: int, *, threads=None) -> ChunkAverages:
+def advance(state: State, params: ShearParams, nsteps: int, *, threads=None, timers=None) -> ChunkAverages:
     """Integrate ``nsteps`` time steps in place (order of sub-steps: module docstring).
 
     The pair list is rebuilt, when the criterion asks for it, between steps; a rebuild does not change
     the trajectory (the list holds every pair within the skin), only the work.  ``threads``: Numba threads
-    for this call (default: numba.get_num_threads(), or 1 below SERIAL_BELOW grains, where thread
-    start-up costs more than it saves).  The result is bit-identical for any number of threads.
+    for this call; by default the engine chooses, segment by segment, between 1 and numba.get_num_threads()
+    the count it measures faster (dem.threads), and uses 1 below SERIAL_BELOW grains, where thread start-up
+    costs more than it saves.  The result is bit-identical for any number of threads.  ``timers``: an
+    optional float64 array of len(TIMER_FIELDS) to which the seconds of each part of the work are added.
     """
     if isinstance(nsteps, bool) or int(nsteps) != nsteps or nsteps < 1:
         raise ValueError(f"nsteps = {nsteps!r} is out of range; allowed: an integer >= 1")
@@ -103,35 +114,54 @@ def advance(state: State, params: ShearParams, nsteps: int, *, threads=None) -> 
         raise ValueError(f"state was integrated with dt = {state.dt!r} but params.dt = {params.dt!r}; "
                          "a state continues only with the time step of its Gear arrays")
     if threads is None:
-        threads = 1 if state.n_grains < SERIAL_BELOW else numba.get_num_threads()
-    if int(threads) != threads or not 1 <= threads <= numba.config.NUMBA_NUM_THREADS:
+        choice = thread_choice(state.n_grains, 1 if state.n_grains < SERIAL_BELOW else numba.get_num_threads())
+    elif int(threads) != threads or not 1 <= threads <= numba.config.NUMBA_NUM_THREADS:
         raise ValueError(f"threads = {threads!r} is out of range; allowed: 1 to {numba.config.NUMBA_NUM_THREADS}")
+    else:
+        choice = None
+    if timers is not None and (not isinstance(timers, np.ndarray) or timers.shape != (len(TIMER_FIELDS),)):
+        raise ValueError(f"timers must be a float64 array of shape ({len(TIMER_FIELDS)},): {', '.join(TIMER_FIELDS)}")
     caller_threads = numba.get_num_threads()
-    numba.set_num_threads(int(threads))
     try:
-        return _advance(state, params, int(nsteps))
+        return _advance(state, params, int(nsteps), choice or int(threads), timers)
     finally:
         numba.set_num_threads(caller_threads)
 
 
-def _advance(state, params, nsteps):
+def _advance(state, params, nsteps, threads, timers):
+    """The steps in segments: between two pair-list rebuilds, and of about dem.threads.SEGMENT_SECONDS when
+    the engine chooses the thread count (``threads`` a ThreadChoice, else a count)."""
     consts = kernel_constants(params, state)
-    sums = np.zeros(7)
+    sums = np.zeros(len(SUM_FIELDS))
+    ticks = np.zeros(len(KERNEL_TIMERS), dtype=np.int64)
+    bounds = chunk_bounds(state.n_grains)
+    order = chunk_order(bounds.size - 1)
     rebuilds0, lost0 = state.rebuilds, state.lost_contacts
     remaining = int(nsteps)
     radius = 0.5 * state.diameter
+    rebuild_seconds = 0.0
     predicted = 0.0   # 1 while the Gear arrays hold the next step's prediction (between segments only)
     while remaining > 0:
         if state.needs_rebuild:
+            start = time.perf_counter()
             build_pair_list(state, params)
+            rebuild_seconds += time.perf_counter() - start
+        if isinstance(threads, ThreadChoice):
+            count = threads.pick()
+            segment = threads.steps(count, state.n_grains, remaining)
+        else:
+            count, segment = threads, remaining
         box = np.array([state.width, state.height, state.height_rate, state.shift, state.pressure,
                         state.build_height, state.build_shift, state.strain, state.seam_momentum,
                         float(state.crossings), 0.0, predicted])
         grains = (state.gear_pos, state.gear_rot, radius, state.mass, state.inertia, state.build_position)
-        out = np.zeros((state.n_pairs, 4))
         pairs = (state.pair_i, state.pair_j, state.pair_first, state.partner_first, state.partner_pairs,
-                 state.pair_history, state.pair_touching, out)
-        done = run_steps(remaining, grains, pairs, box, consts, state.stress, sums)
+                 state.pair_history, state.pair_touching)
+        numba.set_num_threads(count)
+        start = time.perf_counter()
+        done = run_steps(segment, grains, pairs, (bounds, order, count), box, consts, (state.stress, sums, ticks))
+        if isinstance(threads, ThreadChoice):
+            threads.record(count, time.perf_counter() - start, done * state.n_grains)
         state.height, state.height_rate, state.shift, state.pressure = (float(v) for v in box[1:5])
         state.build_shift, state.strain, state.seam_momentum = (float(v) for v in box[6:9])
         state.crossings = int(box[9])
@@ -140,6 +170,9 @@ def _advance(state, params, nsteps):
         state.step += done
         state.time = state.step * params.dt
         remaining -= done
+    if timers is not None:
+        timers[:len(KERNEL_TIMERS)] += ticks * seconds_per_tick()
+        timers[len(KERNEL_TIMERS)] += rebuild_seconds
     steps = int(sums[6])
     mean = sums / max(steps, 1)
     stress = np.array([[mean[0], mean[1]], [mean[2], mean[3]]])

@@ -1,19 +1,36 @@
 """The time-step kernel: cell height, forces, correct, seam remap, predict, repeated until a rebuild is due.
 
-One step costs two parallel regions: the pair pass (forces) and the grain pass (dilation, corrector,
-remap, and the *next* step's predictor, fused).  Only the first step of a call runs a separate predictor
-pass; the last step of a call does not predict, so between calls the state holds corrected values.
+A call (``run_steps``) has three kinds of parallel region:
 
-Threads: every parallel loop runs over NCHUNK fixed chunks of grains (a pair belongs to the chunk of its
-first grain), and each chunk writes only its own rows of the partial-sum arrays, which are then added in
-chunk order.  The arithmetic is therefore the same on any number of threads, so 1 and 2 threads agree bit
-for bit (dem.md section 2.2).  Pairs not touching add nothing to any sum, so the trajectory does not depend
-on which extra pairs the list holds, i.e. not on when it was rebuilt.  Forces are written per pair and
-gathered per grain through the pair list's CSR (pair_first for the pairs where the grain is first,
-partner_first/partner_pairs where it is second): no scatter, no race.
+ - set-up, once: the kernel's own copies of the state for the call (dem.grain_pass.set_up_chunk): the
+   Gear values as a structure of arrays, predicted if they are not yet, a packed 64-byte row of the
+   predicted position, velocity, spin, radius and mass of every grain (``kinematics``, what the pair pass
+   reads of a partner), per-grain constants, and per pair its slot in the partner CSR;
+ - per step, two: the pair pass (dem.pair_pass: forces and contact stress) and the grain pass
+   (dem.grain_pass: gather, dilation, corrector, remap, kinetic stress, and the *next* step's predictor,
+   fused);
+ - hand-back, once: the Gear values back into the state's arrays.
+
+The last step of a call does not predict, so between calls the state holds corrected values.  Between the
+regions of a step the serial bookkeeping adds the chunks' partial sums, sets the stress and pressure,
+the next cell height and offset, and tests the rebuild criterion (dem.neighbours).
+
+Threads: the grains are cut into fixed chunks whose bounds depend on N only (dem.chunks); a pair belongs
+to the chunk of its first grain.  In each region the threads take the chunks one by one from a shared
+counter, so a thread stopped by the operating system leaves its chunks to the others.  Each chunk writes
+only its own rows of the partial-sum arrays, which are then added in chunk order, so the arithmetic is
+the same on any number of threads and 1, 2, ... threads agree bit for bit (docs/equations.rst, D6).
+
+Pairs not touching add nothing to any sum, so the trajectory does not depend on which extra pairs the list
+holds, i.e. not on when it was rebuilt.  The force on a grain is summed in the order of a gather through
+the pair list's CSR: first the pairs where it is the first grain (pair_first, in list order), then those
+where it is the second (partner_first/partner_pairs, in list order).  The pair pass adds the first kind as
+it goes (``force_first``) and writes each pair's force on its second grain into that grain's slot of the
+partner CSR (``force_second``); the grain pass subtracts those slots in order: no scatter, no race.
 
 Arrays of the box (in/out, float64): see BOX_FIELDS.  Scalars reach the kernel as one tuple, ``consts``:
-(dt, k, kt, alpha, f0, mu_p, shear_rate, inverse_eta_b, P0, skin, r_list).
+(dt, k, kt, alpha, f0, mu_p, shear_rate, inverse_eta_b, P0, skin, r_list).  ``timers`` accumulates the
+time-stamp-counter ticks of TIMER_FIELDS (dem.chunks.seconds_per_tick converts them).
 """
 from __future__ import annotations
 
@@ -22,40 +39,58 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .boundary import minimum_image, wrap_into
-from .contact import pair_contact
-from .gear import correct, correct_angle, predict, predict_angle
-
-NCHUNK = 4
-# fastmath without nnan/ninf (the kernel compares with inf): same code on any thread count, so still
-# bit-identical between 1 and 2 threads
-FAST_MATH = {"nsz", "arcp", "contract"}
+from .boundary import wrap_into
+from .chunks import cycle_count, take_chunk
+from .grain_pass import GEAR_ROWS, grain_chunk, set_up_chunk, store_chunk
+from .pair_pass import KERNEL, KIN_WIDTH, LANE_ROWS, LANES, pair_chunk
 BOX_FIELDS = ("width", "height", "height_rate", "shift", "pressure", "build_height", "build_shift", "strain",
               "seam_momentum", "crossings", "needs_rebuild", "predicted")
 # accumulated over the steps of a call: stress xx, xy, yx, yy (compression positive), height, contacts, steps
 SUM_FIELDS = ("sxx", "sxy", "syx", "syy", "height", "contacts", "steps")
+# time-stamp-counter ticks accumulated per sub-step (the serial step bookkeeping is in "reduction")
+TIMER_FIELDS = ("set-up and hand-back", "pair pass", "grain pass", "step bookkeeping")
 
 
-@njit(cache=True, parallel=True, fastmath=FAST_MATH)
-def run_steps(nsteps, grains, pairs, box, consts, stress, sums):
+@njit(parallel=True, **KERNEL)
+def run_steps(nsteps, grains, pairs, schedule, box, consts, results):
     """Advance up to nsteps steps in place; stop after a step whose end fires the rebuild criterion.
 
     If box[11] ("predicted") is 1 on entry the Gear arrays already hold the first step's prediction; on
     return it says whether they hold the next step's (a rebuild stopped the call before its last step).
 
     grains = (gear_pos (N,5,2), gear_rot (N,5), radius, mass, inertia, build_position (N,2));
-    pairs = (pair_i, pair_j, pair_first, partner_first, partner_pairs, history, touching, out (P,4));
-    out holds each pair's (f_x, f_y, tau_i, tau_j) and must start at zero for pairs not touching.
-    stress (2,2) receives the last step's tensor.  Returns the number of steps taken.
+    pairs = (pair_i, pair_j, pair_first, partner_first, partner_pairs, history, touching) of dem.state.State;
+    schedule = (bounds, order, threads): the chunks' grain bounds (dem.chunks.chunk_bounds), the order in
+    which they are taken (dem.chunks.chunk_order) and the number of threads that take them (the caller's numba.get_num_threads(): it changes the speed, never a bit);
+    results = (stress (2,2), which receives the last step's tensor, sums (SUM_FIELDS), timers
+    (TIMER_FIELDS)).  Returns the number of steps taken.
     """
-    gp, gr, radius, mass, inertia, build_pos = grains
-    pair_i, pair_j, pair_first, partner_first, partner_pairs, hist, touch, out = pairs
+    radius = grains[2]
+    pair_j, partner_first = pairs[1], pairs[3]
+    stress, sums, timers = results
     dt, k, kt, alpha, f0, mu_p, gdot, inv_eta, p0, skin, r_list = consts
+    law = (dt, k, kt, alpha, f0, mu_p)
     n = radius.size
-    half_dt2 = 0.5 * dt * dt
+    bounds, order, threads = schedule
+    nchunk = bounds.size - 1
+    workers = max(1, min(threads, nchunk))
     inv_dt = 1.0 / dt
-    chunk_contact = np.zeros((NCHUNK, 5))   # sxx, sxy, syx, syy, contacts
-    chunk_grain = np.zeros((NCHUNK, 9))     # kinetic sxx, sxy, syy; seam momentum; crossings; u bounding box
+    # np.empty, not np.zeros: in a parallel kernel every np.zeros is a parallel region of its own
+    queue = np.empty(1, dtype=np.int64)
+    queue[0] = 0
+    t_start = cycle_count(queue)
+    chunk_contact = np.empty((nchunk, 5))   # sxx, sxy, syx, syy, contacts
+    chunk_grain = np.empty((nchunk, 9))     # kinetic sxx, sxy, syy; seam momentum; crossings; u bounding box
+    gear = np.empty((GEAR_ROWS, n))
+    kinematics = np.empty((n, KIN_WIDTH))
+    scales = np.empty((3, n))
+    force_first = np.empty((3, n))
+    slot = np.empty(pair_j.size, dtype=np.int64)
+    partner_grain = np.empty(pair_j.size, dtype=np.int64)
+    force_second = np.empty((pair_j.size, 3))
+    pair_data = (slot, partner_grain, force_second)
+    lanes = np.empty((workers, LANE_ROWS, LANES))
+    lane_pair = np.empty((workers, LANES), dtype=np.int64)
     width = box[0]
     height = box[1]
     shift = box[3]
@@ -64,12 +99,16 @@ def run_steps(nsteps, grains, pairs, box, consts, stress, sums):
     build_shift = box[6]
     if nsteps <= 0:
         return 0
-    if box[11] == 0.0:
-        for c in prange(NCHUNK):
-            for i in range(n * c // NCHUNK, n * (c + 1) // NCHUNK):
-                predict(gp, i, 0)
-                predict(gp, i, 1)
-                predict_angle(gr, i)
+    predict_first = box[11] == 0.0
+    for _worker in prange(workers):
+        k = take_chunk(queue)
+        while k < nchunk:
+            c = order[k]
+            set_up_chunk(bounds[c], bounds[c + 1], grains, pairs, gear, kinematics, scales, pair_data, build_height,
+                         predict_first)
+            k = take_chunk(queue)
+    t_pair = cycle_count(queue)
+    timers[0] += t_pair - t_start
     done = 0
     for step in range(nsteps):
         predict_next = step + 1 < nsteps
@@ -82,131 +121,85 @@ def run_steps(nsteps, grains, pairs, box, consts, stress, sums):
         shift, _turns = wrap_into(shift + velocity_jump * dt, width)
         build_shift += velocity_jump * dt
         # 3. contact forces at the predicted state, y dilated affinely on the fly; history advanced once
-        for c in prange(NCHUNK):
-            sxx = sxy = syx = syy = 0.0
-            contacts = 0.0
-            for p in range(pair_first[n * c // NCHUNK], pair_first[n * (c + 1) // NCHUNK]):
-                i = pair_i[p]
-                j = pair_j[p]
-                dx, dy, img = minimum_image(gp[i, 0, 0] - gp[j, 0, 0], (gp[i, 0, 1] - gp[j, 0, 1]) * dilation,
-                                            width, height, shift)
-                reach = radius[i] + radius[j]
-                if dx * dx + dy * dy >= reach * reach and touch[p] == 0:
-                    continue    # still apart: out[p] and hist[p] already hold zeros
-                dvx = (gp[i, 1, 0] - gp[j, 1, 0]) * inv_dt - img * velocity_jump
-                dvy = (gp[i, 1, 1] - gp[j, 1, 1]) * inv_dt
-                on, fx, fy, ft, li, lj, spring = pair_contact(
-                    dx, dy, dvx, dvy, gr[i, 1] * inv_dt, gr[j, 1] * inv_dt, radius[i], radius[j], mass[i],
-                    mass[j], hist[p], dt, k, kt, alpha, f0, mu_p)
-                hist[p] = spring
-                touch[p] = 1 if on else 0
-                out[p, 0] = fx
-                out[p, 1] = fy
-                out[p, 2] = -li * ft
-                out[p, 3] = -lj * ft
-                if on:
-                    sxx += fx * dx
-                    sxy += fx * dy
-                    syx += fy * dx
-                    syy += fy * dy
-                    contacts += 1.0
-            chunk_contact[c, 0] = sxx
-            chunk_contact[c, 1] = sxy
-            chunk_contact[c, 2] = syx
-            chunk_contact[c, 3] = syy
-            chunk_contact[c, 4] = contacts
+        pair_cell = (width, height, shift, dilation, velocity_jump, inv_dt)
+        queue[0] = 0
+        for worker in prange(workers):
+            k = take_chunk(queue)
+            while k < nchunk:
+                c = order[k]
+                pair_chunk(bounds[c], bounds[c + 1], pairs, kinematics, slot, lanes[worker], lane_pair[worker],
+                           force_first, force_second, pair_cell, law, chunk_contact[c])
+                k = take_chunk(queue)
+        t_grain = cycle_count(queue)
         # 4. dilation, gather, correct, seam remap, x wrap, non-affine displacement, kinetic stress,
         #    and the next step's predictor
-        for c in prange(NCHUNK):
-            kxx = kxy = kyy = 0.0
-            ux_lo = uy_lo = np.inf
-            ux_hi = uy_hi = -np.inf
-            momentum = 0.0
-            crossed = 0.0
-            for i in range(n * c // NCHUNK, n * (c + 1) // NCHUNK):
-                gp[i, 0, 1] *= dilation
-                fx = fy = tq = 0.0
-                for p in range(pair_first[i], pair_first[i + 1]):
-                    fx += out[p, 0]
-                    fy += out[p, 1]
-                    tq += out[p, 2]
-                for q in range(partner_first[i], partner_first[i + 1]):
-                    p = partner_pairs[q]
-                    fx -= out[p, 0]
-                    fy -= out[p, 1]
-                    tq += out[p, 3]
-                correct(gp, i, 0, half_dt2 * fx / mass[i])
-                correct(gp, i, 1, half_dt2 * fy / mass[i])
-                correct_angle(gr, i, half_dt2 * tq / inertia[i])
-                y, m = wrap_into(gp[i, 0, 1], height)
-                if m != 0:
-                    gp[i, 0, 1] = y
-                    gp[i, 0, 0] -= m * shift
-                    gp[i, 1, 0] -= m * velocity_jump * dt
-                    momentum -= m * mass[i] * velocity_jump
-                    crossed += abs(m)
-                x, _mx = wrap_into(gp[i, 0, 0], width)
-                gp[i, 0, 0] = x
-                ux, uy, _mu = minimum_image(
-                    x - build_pos[i, 0] - build_shift * (build_pos[i, 1] / build_height - 0.5),
-                    y - build_pos[i, 1] * height / build_height, width, height, shift)
-                ux_lo = min(ux_lo, ux)
-                ux_hi = max(ux_hi, ux)
-                uy_lo = min(uy_lo, uy)
-                uy_hi = max(uy_hi, uy)
-                vx = gp[i, 1, 0] / dt - gdot * (y - 0.5 * height)
-                vy = gp[i, 1, 1] / dt
-                kxx += mass[i] * vx * vx
-                kxy += mass[i] * vx * vy
-                kyy += mass[i] * vy * vy
-                if predict_next:
-                    predict(gp, i, 0)
-                    predict(gp, i, 1)
-                    predict_angle(gr, i)
-            chunk_grain[c, 0] = kxx
-            chunk_grain[c, 1] = kxy
-            chunk_grain[c, 2] = kyy
-            chunk_grain[c, 3] = momentum
-            chunk_grain[c, 4] = crossed
-            chunk_grain[c, 5] = ux_lo
-            chunk_grain[c, 6] = ux_hi
-            chunk_grain[c, 7] = uy_lo
-            chunk_grain[c, 8] = uy_hi
+        grain_cell = (width, height, shift, dilation, velocity_jump, dt, gdot, build_shift)
+        queue[0] = 0
+        for _worker in prange(workers):
+            k = take_chunk(queue)
+            while k < nchunk:
+                c = order[k]
+                grain_chunk(bounds[c], bounds[c + 1], grains, gear, kinematics, scales, force_first, partner_first,
+                            partner_grain, force_second, grain_cell, predict_next, chunk_grain[c])
+                k = take_chunk(queue)
+        t_sum = cycle_count(queue)
         # 5. stress of the step (chunk order fixed), pressure for the next step, rebuild criterion
         area = width * height
-        s = np.zeros(5)
-        g = np.zeros(5)
-        u_box = np.array([np.inf, -np.inf, np.inf, -np.inf])
-        for c in range(NCHUNK):
-            for q in range(5):
-                s[q] += chunk_contact[c, q]
-                g[q] += chunk_grain[c, q]
-            u_box[0] = min(u_box[0], chunk_grain[c, 5])
-            u_box[1] = max(u_box[1], chunk_grain[c, 6])
-            u_box[2] = min(u_box[2], chunk_grain[c, 7])
-            u_box[3] = max(u_box[3], chunk_grain[c, 8])
-        stress[0, 0] = (s[0] + g[0]) / area
-        stress[0, 1] = (s[1] + g[1]) / area
-        stress[1, 0] = (s[2] + g[1]) / area
-        stress[1, 1] = (s[3] + g[2]) / area
+        s_xx = s_xy = s_yx = s_yy = contacts = 0.0
+        k_xx = k_xy = k_yy = momentum = crossed = 0.0
+        ux_lo = uy_lo = np.inf
+        ux_hi = uy_hi = -np.inf
+        for c in range(nchunk):
+            s_xx += chunk_contact[c, 0]
+            s_xy += chunk_contact[c, 1]
+            s_yx += chunk_contact[c, 2]
+            s_yy += chunk_contact[c, 3]
+            contacts += chunk_contact[c, 4]
+            k_xx += chunk_grain[c, 0]
+            k_xy += chunk_grain[c, 1]
+            k_yy += chunk_grain[c, 2]
+            momentum += chunk_grain[c, 3]
+            crossed += chunk_grain[c, 4]
+            ux_lo = min(ux_lo, chunk_grain[c, 5])
+            ux_hi = max(ux_hi, chunk_grain[c, 6])
+            uy_lo = min(uy_lo, chunk_grain[c, 7])
+            uy_hi = max(uy_hi, chunk_grain[c, 8])
+        stress[0, 0] = (s_xx + k_xx) / area
+        stress[0, 1] = (s_xy + k_xy) / area
+        stress[1, 0] = (s_yx + k_xy) / area
+        stress[1, 1] = (s_yy + k_yy) / area
         pressure = stress[1, 1]
         sums[0] += stress[0, 0]
         sums[1] += stress[0, 1]
         sums[2] += stress[1, 0]
         sums[3] += stress[1, 1]
         sums[4] += height
-        sums[5] += s[4]
+        sums[5] += contacts
         sums[6] += 1.0
         box[7] += gdot * dt
-        box[8] += g[3]
-        box[9] += g[4]
+        box[8] += momentum
+        box[9] += crossed
         box[2] = height_rate
         done += 1
         strain_since_build = abs(build_shift) / build_height + abs(height / build_height - 1.0)
-        spread = math.sqrt((u_box[1] - u_box[0]) ** 2 + (u_box[3] - u_box[2]) ** 2)
+        spread = math.sqrt((ux_hi - ux_lo) ** 2 + (uy_hi - uy_lo) ** 2)
+        t_end = cycle_count(queue)
+        timers[1] += t_grain - t_pair
+        timers[2] += t_sum - t_grain
+        timers[3] += t_end - t_sum
+        t_pair = t_end
         if spread + strain_since_build * r_list >= skin:
             box[10] = 1.0
             break
+    # the state's Gear arrays from the kernel's
+    queue[0] = 0
+    for _worker in prange(workers):
+        k = take_chunk(queue)
+        while k < nchunk:
+            c = order[k]
+            store_chunk(bounds[c], bounds[c + 1], gear, grains)
+            k = take_chunk(queue)
+    timers[0] += cycle_count(queue) - t_pair
     box[11] = 1.0 if done < nsteps else 0.0
     box[1] = height
     box[3] = shift

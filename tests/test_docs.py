@@ -23,9 +23,8 @@ def test_the_api_reference_builds_without_warnings(tmp_path):
 
 
 def test_no_docstring_cites_files_a_user_of_the_package_lacks():
-    """The equations the code cites are in docs/equations.rst, not in ../shared/reference (the kernel files
-    being rewritten elsewhere are left out here)."""
-    skip = {"dem/timestep.py", "dem/plane_shear.py", "dem/neighbours.py", "dem/gear.py", "dem/contact.py"}
+    """The equations the code cites are in docs/equations.rst, not in ../shared/reference."""
+    skip = set()
     offenders = []
     for package in ("rheology", "continuum", "dem", "cohesive"):
         for path in (ROOT / package).rglob("*.py"):

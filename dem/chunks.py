@@ -1,0 +1,122 @@
+"""Fixed chunks of grains taken dynamically by the threads, and a cycle counter for the time split.
+
+The grains are cut into ``chunk_count(N)`` contiguous chunks whose bounds depend on N only, never on
+the number of threads.  Inside a parallel region every thread takes the next untaken chunk from a shared
+counter (an atomic fetch-and-add) until none is left, so a thread that the operating system stops for a
+while leaves its share to the others instead of stalling the step.  Each chunk writes its own rows of the
+partial-sum arrays; they are added in chunk order after the region, so the arithmetic, and every bit of
+the result, is the same on any number of threads (docs/equations.rst, D6).
+
+    queue[0] = 0
+    for _worker in prange(numba.get_num_threads()):
+        k = take_chunk(queue)
+        while k < nchunk:
+            c = order[k]    # chunk_order: chunks taken at the same time lie far apart
+            ... work on grains bounds[c]:bounds[c + 1], write row c ...
+            k = take_chunk(queue)
+
+OpenMP's own schedule (and Numba's parallel chunk size on the OpenMP layer) is static: it hands each
+thread a fixed share up front, which is what stalled a step when one core was busy with another process.
+
+Waiting threads: GNU OpenMP lets a thread that reaches a barrier spin GOMP_SPINCOUNT times before it
+sleeps, 300,000 by default, i.e. milliseconds.  While another process is busy, that spinning thread keeps
+its core from the thread it waits for, and two threads ran many times slower than one.  This module sets
+GOMP_SPINCOUNT to SPIN_COUNT (tens of microseconds, longer than any wait between two regions of a step on
+a free machine) unless the environment already sets it; it must happen before Numba starts the OpenMP
+layer, i.e. at ``import dem``, and has no effect if another library loaded libgomp before.
+"""
+from __future__ import annotations
+
+import os
+import time
+
+import llvmlite.ir as llvm_ir
+import numpy as np
+from numba import njit, types
+from numba.core import cgutils
+from numba.extending import intrinsic
+
+SPIN_COUNT = 1000
+os.environ.setdefault("GOMP_SPINCOUNT", str(SPIN_COUNT))
+
+# grains per chunk: enough chunks to balance two threads when one is slowed down, few enough that the
+# per-chunk cost (one atomic, one row of partial sums) stays far below 1 % of the chunk's work
+GRAINS_PER_CHUNK = 256
+MAX_CHUNKS = 256
+# at least this many chunks (as many as the engine's fixed chunks before), so that small cells can still
+# be shared between threads
+MIN_CHUNKS = 4
+STREAMS = 4      # runs of chunks taken in turn (chunk_order): threads up to this many work far apart
+
+
+def chunk_count(n_grains):
+    """Number of chunks for N grains: about N / GRAINS_PER_CHUNK, within [MIN_CHUNKS, MAX_CHUNKS], at most N."""
+    return int(max(1, min(n_grains, max(MIN_CHUNKS, min(MAX_CHUNKS, n_grains // GRAINS_PER_CHUNK)))))
+
+
+def chunk_order(nchunk, streams=STREAMS):
+    """The order in which the threads take the chunks: the chunks are cut into `streams` runs and taken
+    one from each run in turn (0, L, 2L, 3L, 1, L+1, ...), so that chunks worked on at the same time lie
+    far apart.  Their pair passes write the force on second grains into the partner CSR, and neighbouring
+    chunks write into the same cache lines there; far-apart chunks do not share them."""
+    run = -(-nchunk // streams)
+    return np.array(sorted(range(nchunk), key=lambda c: (c % run, c // run)), dtype=np.int64)
+
+
+def chunk_bounds(n_grains, nchunk=None):
+    """(nchunk + 1,) int64 grain bounds of the chunks: chunk c holds grains bounds[c]:bounds[c + 1]."""
+    nchunk = chunk_count(n_grains) if nchunk is None else int(nchunk)
+    return (np.arange(nchunk + 1, dtype=np.int64) * n_grains) // nchunk
+
+
+@intrinsic
+def take_chunk(typingctx, queue):
+    """queue[0] += 1 atomically; returns the value before the increment (the chunk taken)."""
+    if not (isinstance(queue, types.Array) and queue.dtype == types.int64):
+        return None
+
+    def codegen(context, builder, signature, args):
+        [queue_type] = signature.args
+        array = context.make_array(queue_type)(context, builder, args[0])
+        first = cgutils.get_item_pointer(context, builder, queue_type, array, [context.get_constant(types.intp, 0)])
+        return builder.atomic_rmw("add", first, llvm_ir.Constant(llvm_ir.IntType(64), 1), "monotonic")
+
+    return types.int64(queue), codegen
+
+
+@intrinsic
+def cycle_count(typingctx, queue):
+    """The processor's time-stamp counter (llvm.readcyclecounter): ticks at a constant rate.
+
+    The argument, the queue the parallel regions use, only orders the call: Numba's parfor pass moves
+    statements that share no array with a region across it.
+    """
+    if not isinstance(queue, types.Array):
+        return None
+
+    def codegen(context, builder, signature, args):
+        counter = cgutils.get_or_insert_function(builder.module, llvm_ir.FunctionType(llvm_ir.IntType(64), []),
+                                                 "llvm.readcyclecounter")
+        return builder.call(counter, [])
+
+    return types.int64(queue), codegen
+
+
+@njit(cache=True)
+def _ticks(queue):
+    return cycle_count(queue)
+
+
+_SECONDS_PER_TICK = []
+
+
+def seconds_per_tick():
+    """Seconds per tick of cycle_count, measured once against time.perf_counter over 20 ms."""
+    if not _SECONDS_PER_TICK:
+        queue = np.zeros(1, dtype=np.int64)
+        _ticks(queue)
+        start, ticks = time.perf_counter(), _ticks(queue)
+        while time.perf_counter() - start < 0.02:
+            pass
+        _SECONDS_PER_TICK.append((time.perf_counter() - start) / (_ticks(queue) - ticks))
+    return _SECONDS_PER_TICK[0]

@@ -1,0 +1,161 @@
+"""The pair pass of a time step: contact forces of one chunk of the pair list, in lanes the processor
+computes four at a time.
+
+For the pairs whose first grain is in the chunk, in list order:
+
+ 1. sift (scalar): the Lees-Edwards nearest image of the pair at the predicted, affinely dilated state,
+    written to the next free lane of a small block (``lanes``, one row per input, structure of arrays).
+    The lane is kept only if the pair touches now or touched in the last step; a pair that stays apart
+    is dropped without a branch (its lane is overwritten), and it adds nothing anywhere: its
+    force_second slot and its history hold zeros already.  When the block is full, or the chunk ends, the
+    kept lanes receive the rest of the law's inputs (relative velocity, spins, radii, masses, spring);
+ 2. contact law (vector): dem.contact.pair_contact on every kept lane of the block, a loop with no
+    memory access but the block's rows, which LLVM's loop vectorizer turns into 4-wide SIMD code;
+ 3. scatter (scalar, in list order): springs and touching flags back to the pairs, the force on the
+    second grain to its slot of the partner CSR (``force_second``), the force and torque on the first grain
+    added to ``force_first``, and the contact stress summed.
+
+The kept lanes are the touching pairs and those that touched before, in list order, whatever else the
+list holds, so neither the blocks nor any sum depend on when the list was rebuilt; the law is the same
+scalar function in every lane, so the bits do not depend on where a pair falls in a block either.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .boundary import nearest_image
+from .contact import pair_contact
+
+# No fastmath: with contraction into fused multiply-adds (or reciprocals for divisions) allowed, LLVM
+# makes different choices for the same expression in different compilations (a function compiled afresh
+# and the same function loaded from Numba's cache gave different bits), so the kernels keep IEEE
+# arithmetic as written; the reciprocals worth having are written out.  numpy's error model: a division
+# by zero gives inf or nan (caught by the run's blow-up checks) instead of a test and a branch before
+# every division.
+KERNEL = {"cache": True, "error_model": "numpy"}
+
+# columns of a row of the kernel's packed copy of the predicted state (one 64-byte row per grain)
+KIN_X, KIN_Y, KIN_VX, KIN_VY, KIN_SPIN, KIN_RADIUS, KIN_MASS = range(7)
+KIN_WIDTH = 8
+# rows of a block of lanes: inputs of the contact law, then its outputs
+(LANE_DX, LANE_DY, LANE_DVX, LANE_DVY, LANE_WI, LANE_WJ, LANE_RI, LANE_RJ, LANE_MI, LANE_MJ, LANE_SPRING,
+ LANE_FX, LANE_FY, LANE_TI, LANE_TJ, LANE_ON) = range(16)
+LANE_ROWS = 16
+LANES = 128     # lanes per block: the block's rows stay in the level-1 cache
+
+
+@njit(cache=True, inline="always")
+def grains_of(lo, hi):
+    """range(lo, hi) with an unsigned index: Numba then omits the negative-index wrap on every access
+    (a test and a select each), and LLVM's vectorizer sees plain strided loops."""
+    return range(np.uint64(lo), np.uint64(hi))
+
+
+@njit(**KERNEL)
+def _contact_lanes(count, lanes, law):
+    """The contact law on lanes 0:count (vectorized by LLVM: no branch survives if-conversion)."""
+    dt, k, kt, alpha, f0, mu_p = law
+    for c in grains_of(0, count):
+        on, fx, fy, ft, li, lj, spring = pair_contact(
+            lanes[LANE_DX, c], lanes[LANE_DY, c], lanes[LANE_DVX, c], lanes[LANE_DVY, c], lanes[LANE_WI, c],
+            lanes[LANE_WJ, c], lanes[LANE_RI, c], lanes[LANE_RJ, c], lanes[LANE_MI, c], lanes[LANE_MJ, c],
+            lanes[LANE_SPRING, c], dt, k, kt, alpha, f0, mu_p)
+        lanes[LANE_FX, c] = fx
+        lanes[LANE_FY, c] = fy
+        lanes[LANE_TI, c] = -li * ft
+        lanes[LANE_TJ, c] = -lj * ft
+        lanes[LANE_SPRING, c] = spring
+        lanes[LANE_ON, c] = 1.0 if on else 0.0
+
+
+@njit(**KERNEL)
+def _scatter_lanes(count, lanes, lane_pair, pairs, slot, force_first, force_second, sums):
+    """Lanes 0:count back to their pairs and grains, in list order; returns the updated contact sums."""
+    pair_i, _pair_j, _pair_first, _partner_first, _partner_pairs, hist, touch = pairs
+    sxx, sxy, syx, syy, contacts = sums
+    for c in grains_of(0, count):
+        p = np.uint64(lane_pair[c])
+        i = np.uint64(pair_i[p])
+        fx = lanes[LANE_FX, c]
+        fy = lanes[LANE_FY, c]
+        hist[p] = lanes[LANE_SPRING, c]
+        q = slot[p]
+        force_second[q, 0] = fx
+        force_second[q, 1] = fy
+        force_second[q, 2] = lanes[LANE_TJ, c]
+        force_first[0, i] += fx
+        force_first[1, i] += fy
+        force_first[2, i] += lanes[LANE_TI, c]
+        if lanes[LANE_ON, c] != 0.0:
+            touch[p] = 1
+            dx = lanes[LANE_DX, c]
+            dy = lanes[LANE_DY, c]
+            sxx += fx * dx
+            sxy += fx * dy
+            syx += fy * dx
+            syy += fy * dy
+            contacts += 1.0
+        else:
+            touch[p] = 0
+    return sxx, sxy, syx, syy, contacts
+
+
+@njit(**KERNEL)
+def _gather_lanes(count, lanes, lane_pair, pairs, kinematics, velocity_jump, inv_dt):
+    """The rest of the law's inputs for the kept lanes 0:count (their image number waits in LANE_DVX)."""
+    pair_i, pair_j, _pair_first, _partner_first, _partner_pairs, hist, _touch = pairs
+    for c in grains_of(0, count):
+        p = np.uint64(lane_pair[c])
+        i = np.uint64(pair_i[p])
+        j = np.uint64(pair_j[p])
+        image = lanes[LANE_DVX, c]
+        lanes[LANE_DVX, c] = (kinematics[i, KIN_VX] - kinematics[j, KIN_VX]) * inv_dt - image * velocity_jump
+        lanes[LANE_DVY, c] = (kinematics[i, KIN_VY] - kinematics[j, KIN_VY]) * inv_dt
+        lanes[LANE_WI, c] = kinematics[i, KIN_SPIN] * inv_dt
+        lanes[LANE_WJ, c] = kinematics[j, KIN_SPIN] * inv_dt
+        lanes[LANE_RI, c] = kinematics[i, KIN_RADIUS]
+        lanes[LANE_RJ, c] = kinematics[j, KIN_RADIUS]
+        lanes[LANE_MI, c] = kinematics[i, KIN_MASS]
+        lanes[LANE_MJ, c] = kinematics[j, KIN_MASS]
+        lanes[LANE_SPRING, c] = hist[p]
+
+
+@njit(**KERNEL)
+def pair_chunk(lo, hi, pairs, kinematics, slot, lanes, lane_pair, force_first, force_second, cell, law, partial):
+    """Contact forces of the pairs whose first grain is in lo:hi; springs advanced once.
+
+    cell = (L_x, H, delta, dilation H'/H, U = gdot H, 1/dt); law = (dt, k, kt, alpha, f0, mu_p).  force_first
+    (3 x N: f_x, f_y, torque) columns lo:hi are overwritten; partial receives the contact stress sums
+    xx, xy, yx, yy and the number of contacts.
+    """
+    pair_i, pair_j, pair_first, _partner_first, _partner_pairs, hist, touch = pairs
+    width, height, shift, dilation, velocity_jump, inv_dt = cell
+    for i in grains_of(lo, hi):
+        force_first[0, i] = 0.0
+        force_first[1, i] = 0.0
+        force_first[2, i] = 0.0
+    sums = (0.0, 0.0, 0.0, 0.0, 0.0)
+    kept = 0
+    for p in grains_of(pair_first[lo], pair_first[hi]):
+        i = np.uint64(pair_i[p])
+        j = np.uint64(pair_j[p])
+        dx, dy, img = nearest_image(kinematics[i, KIN_X] - kinematics[j, KIN_X],
+                                    (kinematics[i, KIN_Y] - kinematics[j, KIN_Y]) * dilation, width, height, shift)
+        reach = kinematics[i, KIN_RADIUS] + kinematics[j, KIN_RADIUS]
+        lane = np.uint64(kept)
+        lanes[LANE_DX, lane] = dx
+        lanes[LANE_DY, lane] = dy
+        lanes[LANE_DVX, lane] = img
+        lane_pair[lane] = p
+        kept += (dx * dx + dy * dy < reach * reach) | (touch[p] != 0)
+        if kept == LANES:
+            _gather_lanes(kept, lanes, lane_pair, pairs, kinematics, velocity_jump, inv_dt)
+            _contact_lanes(kept, lanes, law)
+            sums = _scatter_lanes(kept, lanes, lane_pair, pairs, slot, force_first, force_second, sums)
+            kept = 0
+    _gather_lanes(kept, lanes, lane_pair, pairs, kinematics, velocity_jump, inv_dt)
+    _contact_lanes(kept, lanes, law)
+    sums = _scatter_lanes(kept, lanes, lane_pair, pairs, slot, force_first, force_second, sums)
+    for q in range(5):
+        partial[q] = sums[q]
