@@ -13,10 +13,11 @@ Every measurement runs in its own process (benchmarks/dem_bench_driver.py) from 
 ``1`` and ``2`` are fixed thread counts, ``auto`` is advance(threads=None), the engine's measured choice
 between 1 and 2 threads (dem.threads), which is what ``cohesive shear`` uses.  The steps are advanced in
 calls of max(100, 2e6/N) steps (``cohesive shear`` advances a sample of 101 steps at a time at I = 0.07);
-the first call (compilation, or loading Numba's cache) is not timed.  ``--busy`` measures every case a second time while one competing
-CPU-bound process runs (started before, stopped after each measurement).  ``--baseline REV`` checks out REV
-(git archive, into the temporary folder) and measures it with the same driver right after each case, in
-alternating order, so that drifts of the machine's load fall on both; ratios are this tree / REV.  The
+the first call (compilation, or loading Numba's cache) is not timed.  ``--busy`` measures every case a
+second time while one competing CPU-bound process runs (started before, stopped after each measurement).
+``--baseline REV`` checks out REV (git archive, into the temporary folder) and measures it with the same
+driver right after each case, in alternating order, so that drifts of the machine's load fall on both;
+ratios are this tree / REV.  The
 load average is printed at the start and at the end.  The time split per sub-step is in ns per
 particle-step (1 thread, idle).
 """
@@ -206,7 +207,8 @@ def main():
                     if split:
                         splits[n, cohesion] = (mine, old)
                     line = (f"{n:>7} {cohesion:>3g} {load:>4} {threads:>7} {mine['rate']:>10.3e} "
-                            f"{mine['pairs_per_grain']:>7.2f} {mine['rebuild_every']:>5.0f} st {mine['coordination']:>5.2f}")
+                            f"{mine['pairs_per_grain']:>7.2f} {mine['rebuild_every']:>5.0f} st "
+                            f"{mine['coordination']:>5.2f}")
                     if old is not None:
                         line += f" {old['rate']:>20.3e} {mine['rate'] / old['rate']:>6.2f}"
                     if mine["thread_costs"]:

@@ -1,19 +1,23 @@
-"""Fixed chunks of grains taken dynamically by the threads, and a cycle counter for the time split.
+"""Fixed chunks of grains shared out to the threads, with stealing, and a cycle counter for the time split.
 
 The grains are cut into ``chunk_count(N)`` contiguous chunks whose bounds depend on N only, never on
-the number of threads.  Inside a parallel region every thread takes the next untaken chunk from a shared
-counter (an atomic fetch-and-add) until none is left, so a thread that the operating system stops for a
-while leaves its share to the others instead of stalling the step.  Each chunk writes its own rows of the
+the number of threads.  In a parallel region over W workers the chunks are cut again into W contiguous
+runs; worker w takes the chunks of its own run one by one from the run's counter (an atomic
+fetch-and-add), and when its run is done it takes what is left of the others' runs from their counters.
+On a free machine every worker thus works on the same grains step after step (their data stays in its
+core's cache, as with a static schedule); a worker that the operating system stops for a while leaves
+the rest of its run to the others instead of stalling the step.  Each chunk writes its own rows of the
 partial-sum arrays; they are added in chunk order after the region, so the arithmetic, and every bit of
 the result, is the same on any number of threads (dem.md section 2.2).
 
-    queue[0] = 0
-    for _worker in prange(numba.get_num_threads()):
-        k = take_chunk(queue)
-        while k < nchunk:
-            c = order[k]    # chunk_order: chunks taken at the same time lie far apart
-            ... work on grains bounds[c]:bounds[c + 1], write row c ...
-            k = take_chunk(queue)
+    start_runs(queue, nchunk, workers)
+    for worker in prange(workers):
+        for turn in range(workers):
+            run = (worker + turn) % workers
+            c = take_chunk(queue, run)
+            while c < run_end(run, nchunk, workers):
+                ... work on grains bounds[c]:bounds[c + 1], write row c ...
+                c = take_chunk(queue, run)
 
 OpenMP's own schedule (and Numba's parallel chunk size on the OpenMP layer) is static: it hands each
 thread a fixed share up front, which is what stalled a step when one core was busy with another process.
@@ -46,21 +50,11 @@ MAX_CHUNKS = 256
 # at least this many chunks (as many as the engine's fixed chunks before), so that small cells can still
 # be shared between threads
 MIN_CHUNKS = 4
-STREAMS = 4      # runs of chunks taken in turn (chunk_order): threads up to this many work far apart
 
 
 def chunk_count(n_grains):
     """Number of chunks for N grains: about N / GRAINS_PER_CHUNK, within [MIN_CHUNKS, MAX_CHUNKS], at most N."""
     return int(max(1, min(n_grains, max(MIN_CHUNKS, min(MAX_CHUNKS, n_grains // GRAINS_PER_CHUNK)))))
-
-
-def chunk_order(nchunk, streams=STREAMS):
-    """The order in which the threads take the chunks: the chunks are cut into `streams` runs and taken
-    one from each run in turn (0, L, 2L, 3L, 1, L+1, ...), so that chunks worked on at the same time lie
-    far apart.  Their pair passes write the force on second grains into the partner CSR, and neighbouring
-    chunks write into the same cache lines there; far-apart chunks do not share them."""
-    run = -(-nchunk // streams)
-    return np.array(sorted(range(nchunk), key=lambda c: (c % run, c // run)), dtype=np.int64)
 
 
 def chunk_bounds(n_grains, nchunk=None):
@@ -69,19 +63,33 @@ def chunk_bounds(n_grains, nchunk=None):
     return (np.arange(nchunk + 1, dtype=np.int64) * n_grains) // nchunk
 
 
+@njit(cache=True, inline="always")
+def run_end(run, nchunk, workers):
+    """One past the last chunk of run `run` of `workers` runs."""
+    return (run + 1) * nchunk // workers
+
+
+@njit(cache=True, inline="always")
+def start_runs(queue, nchunk, workers):
+    """Every run's counter to its first chunk (before each parallel region)."""
+    for run in range(workers):
+        queue[run] = run * nchunk // workers
+
+
 @intrinsic
-def take_chunk(typingctx, queue):
-    """queue[0] += 1 atomically; returns the value before the increment (the chunk taken)."""
-    if not (isinstance(queue, types.Array) and queue.dtype == types.int64):
+def take_chunk(typingctx, queue, run):
+    """queue[run] += 1 atomically; returns the value before the increment (the chunk taken)."""
+    if not (isinstance(queue, types.Array) and queue.dtype == types.int64 and isinstance(run, types.Integer)):
         return None
 
     def codegen(context, builder, signature, args):
-        [queue_type] = signature.args
+        queue_type, run_type = signature.args
         array = context.make_array(queue_type)(context, builder, args[0])
-        first = cgutils.get_item_pointer(context, builder, queue_type, array, [context.get_constant(types.intp, 0)])
-        return builder.atomic_rmw("add", first, llvm_ir.Constant(llvm_ir.IntType(64), 1), "monotonic")
+        index = context.cast(builder, args[1], run_type, types.intp)
+        slot = cgutils.get_item_pointer(context, builder, queue_type, array, [index])
+        return builder.atomic_rmw("add", slot, llvm_ir.Constant(llvm_ir.IntType(64), 1), "monotonic")
 
-    return types.int64(queue), codegen
+    return types.int64(queue, run), codegen
 
 
 @intrinsic

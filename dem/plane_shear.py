@@ -39,7 +39,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from .chunks import chunk_bounds, chunk_order, seconds_per_tick
+from .chunks import chunk_bounds, seconds_per_tick
 from .neighbours import build_pair_list
 from .params import ShearParams
 from .placement import lattice_placement, random_diameters
@@ -135,7 +135,6 @@ def _advance(state, params, nsteps, threads, timers):
     sums = np.zeros(len(SUM_FIELDS))
     ticks = np.zeros(len(KERNEL_TIMERS), dtype=np.int64)
     bounds = chunk_bounds(state.n_grains)
-    order = chunk_order(bounds.size - 1)
     rebuilds0, lost0 = state.rebuilds, state.lost_contacts
     remaining = int(nsteps)
     radius = 0.5 * state.diameter
@@ -159,7 +158,7 @@ def _advance(state, params, nsteps, threads, timers):
                  state.pair_history, state.pair_touching)
         numba.set_num_threads(count)
         start = time.perf_counter()
-        done = run_steps(segment, grains, pairs, (bounds, order, count), box, consts, (state.stress, sums, ticks))
+        done = run_steps(segment, grains, pairs, (bounds, count), box, consts, (state.stress, sums, ticks))
         if isinstance(threads, ThreadChoice):
             threads.record(count, time.perf_counter() - start, done * state.n_grains)
         state.height, state.height_rate, state.shift, state.pressure = (float(v) for v in box[1:5])

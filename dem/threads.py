@@ -1,15 +1,15 @@
 """How many threads the time step uses when the caller leaves it to the engine: a measured choice.
 
-Two threads are worth having only while two cores are free.  When another process keeps a core busy,
-the operating system stops one of the two threads now and then, and since every step ends in a barrier
-the other thread waits; two threads can then be much slower than one.  The chunk queue (dem.chunks) lets
-the running thread take the stopped one's work, but not the chunk it holds.  So the engine measures:
-``advance(threads=None)`` runs its steps in segments of about SEGMENT_SECONDS, on 1 or on the most
-threads allowed, and uses the count whose measured cost per particle-step is lower.  Now and then it runs
-a short segment on the other count to see whether the machine has changed; each probe that confirms the
-choice makes the interval to the next one GROWTH times longer (up to MAX_INTERVAL segments), and a probe
-that overturns it, or a segment markedly slower than its count's record, starts probing often again.  The results are bit for
-bit the same on any number of threads, so the choice changes only the speed.
+Two threads are worth having only while two cores are free.  When another process keeps a core busy, the
+operating system stops one of the two threads now and then, and since every step ends in a barrier the other
+thread waits; two threads can then be much slower than one.  The chunk runs (dem.chunks) let the running
+thread take the stopped one's work, but not the chunk it holds.  So the engine measures:
+``advance(threads=None)`` runs its steps in segments of about SEGMENT_SECONDS, on 1 or on the most threads
+allowed, and uses the count whose measured cost per particle-step is lower.  Now and then it runs a short
+segment on the other count to see whether the machine has changed; each probe that confirms the choice makes
+the interval to the next one GROWTH times longer (up to MAX_INTERVAL segments), and a probe that overturns
+it, or a segment markedly slower than its count's record, starts probing often again.  The results are bit
+for bit the same on any number of threads, so the choice changes only the speed.
 """
 from __future__ import annotations
 

@@ -16,10 +16,11 @@ regions of a step the serial bookkeeping adds the chunks' partial sums, sets the
 the next cell height and offset, and tests the rebuild criterion (dem.neighbours).
 
 Threads: the grains are cut into fixed chunks whose bounds depend on N only (dem.chunks); a pair belongs
-to the chunk of its first grain.  In each region the threads take the chunks one by one from a shared
-counter, so a thread stopped by the operating system leaves its chunks to the others.  Each chunk writes
-only its own rows of the partial-sum arrays, which are then added in chunk order, so the arithmetic is
-the same on any number of threads and 1, 2, ... threads agree bit for bit (dem.md section 2.2).
+to the chunk of its first grain.  In each region a worker takes the chunks of its own run of chunks from
+the run's counter and then what is left of the other runs, so a thread stopped by the operating system
+leaves its chunks to the others, while on a free machine each thread keeps working on the same grains.
+Each chunk writes only its own rows of the partial-sum arrays, which are then added in chunk order, so the
+arithmetic is the same on any number of threads and 1, 2, ... threads agree bit for bit (dem.md 2.2).
 
 Pairs not touching add nothing to any sum, so the trajectory does not depend on which extra pairs the list
 holds, i.e. not on when it was rebuilt.  The force on a grain is summed in the order of a gather through
@@ -40,7 +41,7 @@ import numpy as np
 from numba import njit, prange
 
 from .boundary import wrap_into
-from .chunks import cycle_count, take_chunk
+from .chunks import cycle_count, run_end, start_runs, take_chunk
 from .grain_pass import GEAR_ROWS, grain_chunk, set_up_chunk, store_chunk
 from .pair_pass import KERNEL, KIN_WIDTH, LANE_ROWS, LANES, pair_chunk
 BOX_FIELDS = ("width", "height", "height_rate", "shift", "pressure", "build_height", "build_shift", "strain",
@@ -60,8 +61,8 @@ def run_steps(nsteps, grains, pairs, schedule, box, consts, results):
 
     grains = (gear_pos (N,5,2), gear_rot (N,5), radius, mass, inertia, build_position (N,2));
     pairs = (pair_i, pair_j, pair_first, partner_first, partner_pairs, history, touching) of dem.state.State;
-    schedule = (bounds, order, threads): the chunks' grain bounds (dem.chunks.chunk_bounds), the order in
-    which they are taken (dem.chunks.chunk_order) and the number of threads that take them (the caller's numba.get_num_threads(): it changes the speed, never a bit);
+    schedule = (bounds, threads): the chunks' grain bounds (dem.chunks.chunk_bounds) and the number of
+    threads that take them (the caller's numba.get_num_threads(): it changes the speed, never a bit);
     results = (stress (2,2), which receives the last step's tensor, sums (SUM_FIELDS), timers
     (TIMER_FIELDS)).  Returns the number of steps taken.
     """
@@ -71,13 +72,13 @@ def run_steps(nsteps, grains, pairs, schedule, box, consts, results):
     dt, k, kt, alpha, f0, mu_p, gdot, inv_eta, p0, skin, r_list = consts
     law = (dt, k, kt, alpha, f0, mu_p)
     n = radius.size
-    bounds, order, threads = schedule
+    bounds, threads = schedule
     nchunk = bounds.size - 1
     workers = max(1, min(threads, nchunk))
     inv_dt = 1.0 / dt
     # np.empty, not np.zeros: in a parallel kernel every np.zeros is a parallel region of its own
-    queue = np.empty(1, dtype=np.int64)
-    queue[0] = 0
+    queue = np.empty(workers, dtype=np.int64)    # each run's next chunk
+    start_runs(queue, nchunk, workers)
     t_start = cycle_count(queue)
     chunk_contact = np.empty((nchunk, 5))   # sxx, sxy, syx, syy, contacts
     chunk_grain = np.empty((nchunk, 9))     # kinetic sxx, sxy, syy; seam momentum; crossings; u bounding box
@@ -100,13 +101,15 @@ def run_steps(nsteps, grains, pairs, schedule, box, consts, results):
     if nsteps <= 0:
         return 0
     predict_first = box[11] == 0.0
-    for _worker in prange(workers):
-        k = take_chunk(queue)
-        while k < nchunk:
-            c = order[k]
-            set_up_chunk(bounds[c], bounds[c + 1], grains, pairs, gear, kinematics, scales, pair_data, build_height,
-                         predict_first)
-            k = take_chunk(queue)
+    start_runs(queue, nchunk, workers)
+    for worker in prange(workers):
+        for turn in range(workers):
+            run = (worker + turn) % workers
+            c = take_chunk(queue, run)
+            while c < run_end(run, nchunk, workers):
+                set_up_chunk(bounds[c], bounds[c + 1], grains, pairs, gear, kinematics, scales, pair_data,
+                             build_height, predict_first)
+                c = take_chunk(queue, run)
     t_pair = cycle_count(queue)
     timers[0] += t_pair - t_start
     done = 0
@@ -122,26 +125,28 @@ def run_steps(nsteps, grains, pairs, schedule, box, consts, results):
         build_shift += velocity_jump * dt
         # 3. contact forces at the predicted state, y dilated affinely on the fly; history advanced once
         pair_cell = (width, height, shift, dilation, velocity_jump, inv_dt)
-        queue[0] = 0
+        start_runs(queue, nchunk, workers)
         for worker in prange(workers):
-            k = take_chunk(queue)
-            while k < nchunk:
-                c = order[k]
-                pair_chunk(bounds[c], bounds[c + 1], pairs, kinematics, slot, lanes[worker], lane_pair[worker],
-                           force_first, force_second, pair_cell, law, chunk_contact[c])
-                k = take_chunk(queue)
+            for turn in range(workers):
+                run = (worker + turn) % workers
+                c = take_chunk(queue, run)
+                while c < run_end(run, nchunk, workers):
+                    pair_chunk(bounds[c], bounds[c + 1], pairs, kinematics, slot, lanes[worker], lane_pair[worker],
+                               force_first, force_second, pair_cell, law, chunk_contact[c])
+                    c = take_chunk(queue, run)
         t_grain = cycle_count(queue)
         # 4. dilation, gather, correct, seam remap, x wrap, non-affine displacement, kinetic stress,
         #    and the next step's predictor
         grain_cell = (width, height, shift, dilation, velocity_jump, dt, gdot, build_shift)
-        queue[0] = 0
-        for _worker in prange(workers):
-            k = take_chunk(queue)
-            while k < nchunk:
-                c = order[k]
-                grain_chunk(bounds[c], bounds[c + 1], grains, gear, kinematics, scales, force_first, partner_first,
-                            partner_grain, force_second, grain_cell, predict_next, chunk_grain[c])
-                k = take_chunk(queue)
+        start_runs(queue, nchunk, workers)
+        for worker in prange(workers):
+            for turn in range(workers):
+                run = (worker + turn) % workers
+                c = take_chunk(queue, run)
+                while c < run_end(run, nchunk, workers):
+                    grain_chunk(bounds[c], bounds[c + 1], grains, gear, kinematics, scales, force_first, partner_first,
+                                partner_grain, force_second, grain_cell, predict_next, chunk_grain[c])
+                    c = take_chunk(queue, run)
         t_sum = cycle_count(queue)
         # 5. stress of the step (chunk order fixed), pressure for the next step, rebuild criterion
         area = width * height
@@ -192,13 +197,14 @@ def run_steps(nsteps, grains, pairs, schedule, box, consts, results):
             box[10] = 1.0
             break
     # the state's Gear arrays from the kernel's
-    queue[0] = 0
-    for _worker in prange(workers):
-        k = take_chunk(queue)
-        while k < nchunk:
-            c = order[k]
-            store_chunk(bounds[c], bounds[c + 1], gear, grains)
-            k = take_chunk(queue)
+    start_runs(queue, nchunk, workers)
+    for worker in prange(workers):
+        for turn in range(workers):
+            run = (worker + turn) % workers
+            c = take_chunk(queue, run)
+            while c < run_end(run, nchunk, workers):
+                store_chunk(bounds[c], bounds[c + 1], gear, grains)
+                c = take_chunk(queue, run)
     timers[0] += cycle_count(queue) - t_pair
     box[11] = 1.0 if done < nsteps else 0.0
     box[1] = height

@@ -69,8 +69,9 @@ def test_chunk_bounds_cover_the_grains_once():
         bounds = chunks.chunk_bounds(n)
         assert bounds[0] == 0 and bounds[-1] == n and np.all(np.diff(bounds) > 0)
         assert bounds.size - 1 == chunks.chunk_count(n) <= chunks.MAX_CHUNKS
-        order = chunks.chunk_order(bounds.size - 1)
-        assert np.array_equal(np.sort(order), np.arange(bounds.size - 1))     # each chunk taken once
+        for workers in (1, 2, 3):       # the runs of the workers cover the chunks once
+            ends = [chunks.run_end(run, bounds.size - 1, workers) for run in range(workers)]
+            assert ends[-1] == bounds.size - 1 and ends == sorted(ends)
 
 
 def test_the_contact_lanes_give_the_scalar_law_bit_for_bit():
