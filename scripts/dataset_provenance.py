@@ -56,11 +56,12 @@ def core_hours(sessions) -> float:
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("folder")
+    parser.add_argument("--note", default="", help="a paragraph added after the command (how the runs were made)")
     args = parser.parse_args(argv)
     folder = Path(args.folder)
     spec = folder / "campaign.toml"
     campaign = load_campaign(spec)
-    rows, missing, aborted = [], [], []
+    rows, missing, aborted, reanalyses = [], [], [], set()
     wall = hours = particle_steps = 0.0
     for point in campaign.points:
         result = folder / point.folder / "result.json"
@@ -72,6 +73,9 @@ def main(argv=None):
             aborted.append(f"{point.folder} ({r.get('reason', 'no reason given')})")
             continue
         p, run, sessions = r["provenance"], r["run"], sessions_of(r)
+        if isinstance(p.get("reanalysis"), dict):
+            q = p["reanalysis"]
+            reanalyses.add(f"{str(q.get('git_commit'))[:10]}{' (dirty)' if q.get('git_dirty') else ''}")
         threads = sorted({s.get("threads") for s in sessions if s.get("threads") is not None}) or [p.get("threads")]
         wall += run["wall_time_s"]
         hours += core_hours(sessions)
@@ -79,7 +83,7 @@ def main(argv=None):
         rows.append(f"| {point.folder} | {p.get('version')} | {commits_text(sessions)} | {r['inputs']['seed']} | "
                     f"{', '.join(map(str, threads))} | {run['steps']} | {run['wall_time_s']:.0f} | "
                     f"{core_hours(sessions):.3f} | {len(sessions) if isinstance(run.get('sessions'), list) else run.get('sessions')} | "
-                    f"{r['steady_window']['steady']} |")
+                    f"{r['steady_window']['steady']} | {r.get('classification', '')} |")
     text = "\n".join([
         f"# Provenance of {folder}",
         "",
@@ -94,12 +98,17 @@ def main(argv=None):
         "resumption), `timeseries.parquet`, `profile.parquet` and `table_row.csv`; a session run from a tree",
         "with uncommitted changes left its diff there as `session-<n>.diff`.",
         "",
+        *([args.note, ""] if args.note else []),
+        *([f"Every run was re-analysed from its files, without a new step, by `cohesive reanalyse {spec} --out "
+           f"{folder}` at commit {', '.join(sorted(reanalyses))} (each result.json: provenance.reanalysis).", ""]
+          if reanalyses else []),
         f"{len(rows)} of {len(campaign.points)} runs finished; total wall time {wall / 3600:.2f} h, "
         f"{hours:.2f} core-hours (wall time x threads, over every session), {particle_steps:.4g} particle-steps "
         "(N x steps).",
         "",
-        "| run | version | commits (sessions) | seed | threads | steps | wall time (s) | core-hours | sessions | steady |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| run | version | commits (sessions) | seed | threads | steps | wall time (s) | core-hours | sessions | steady "
+        "| flow |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
         *rows,
         "",
         *([f"Not finished yet: {', '.join(missing)}.", ""] if missing else []),
