@@ -19,7 +19,7 @@ EXAMPLE = ROOT / "examples" / "lammps"
 LOG = EXAMPLE / "runs" / "I0.07" / "log.plane_shear"
 AVE = EXAMPLE / "runs" / "I0.07" / "shear.avetime"
 DATA = ROOT / "tests" / "data" / "reduce"
-DEM_RUN = ROOT / "data" / "dem" / "I0.07_C0_K0.001_N2000_seed1"
+DEM_RUN = ROOT / "data" / "dem-n2000" / "I0.07_C0_K0.001_N2000_seed1"
 
 
 # ---- conversions: hand values ---------------------------------------------------------------------------
