@@ -10,8 +10,9 @@ import math
 from dataclasses import dataclass
 
 from rheology.domain import check_in_interval, check_nonnegative, check_positive
+from rheology.numbers import DEFAULT_MODEL, check_model
 
-from .params import DEFAULT_MU_P, DEFAULT_N, DEFAULT_POLYDISPERSITY, DEFAULT_RESTITUTION
+from .params import DEFAULT_MU_P, DEFAULT_N, DEFAULT_POLYDISPERSITY, DEFAULT_RESTITUTION, DEFAULT_SKIN
 from .profile import default_bins
 
 K_MAX = 0.1  # softness above which grains are too soft for the seed's rigid-grain rheology
@@ -19,6 +20,9 @@ I_MAX = 1.0  # inertial numbers above: no dense flow, a granular gas (the seed's
 N_MAX = 1_000_000  # grains: memory and time beyond what this engine is for
 SEED_MAX = 2**63 - 1  # seeds are stored as int64 in the table
 STOP_TARGETS = ("strain", "target_error", "min_window")  # when to stop: not part of a trajectory
+# the contact model's inputs and the seed's values of them, which a run's identity leaves out so that runs
+# (and checkpoints) written before the model was an input keep matching
+MODEL_DEFAULTS = {"contact": DEFAULT_MODEL[0], "adhesion": DEFAULT_MODEL[1], "rupture": 0.0}
 
 
 def minimum_grains(polydispersity: float = DEFAULT_POLYDISPERSITY, skin: float = 0.3) -> int:
@@ -47,6 +51,9 @@ class RunInputs:
     compaction_eta_b: float = 1.0  # barostat viscosity of the compaction stage (P0 t_i/d)
     target_error: float = 0.0  # > 0: stop once measured (dem.run.ShearRun.measured); `strain` is then the largest
     min_window: float = 5.0  # strain the steady window must span (dem.result, the "length" test of dem.stationarity)
+    contact: str = "hookean"  # normal elasticity: hookean or hertz (dem.contact; K = P/E* for hertz)
+    adhesion: str = "constant"  # constant (f0 in contact; DMT with hertz) or capillary (a bridge to d_rup)
+    rupture: float = 0.0  # d_rup/d of a capillary bridge, in (0, 1); 0 with constant adhesion
 
     def __post_init__(self):
         check_in_interval("I", self.I, 0.0, I_MAX, low_open=True)
@@ -60,7 +67,8 @@ class RunInputs:
         check_in_interval("polydispersity", self.polydispersity, 0.0, 1.0, high_open=True)
         check_in_interval("target_error", self.target_error, 0.0, 1.0, high_open=True)
         check_nonnegative("min_window", self.min_window)
-        n_min = minimum_grains(self.polydispersity)
+        check_model(self.contact, self.adhesion, self.rupture)
+        n_min = minimum_grains(self.polydispersity, DEFAULT_SKIN + self.rupture)
         if not _whole(self.N) or self.N < n_min:
             raise ValueError(f"N = {self.N!r} is out of range; allowed: an integer N >= {n_min} "
                              f"(fewer grains do not fill a Lees-Edwards cell 3 pair-list ranges tall)")
@@ -74,11 +82,13 @@ class RunInputs:
         object.__setattr__(self, "N", int(self.N))
         object.__setattr__(self, "seed", int(self.seed))
         object.__setattr__(self, "n_bins", int(self.n_bins) or default_bins(self.N))
+        object.__setattr__(self, "rupture", float(self.rupture))
 
     def identity(self) -> dict:
         """The inputs that define the trajectory (all but the targets of when to stop): a resume must match
-        them."""
-        return {k: v for k, v in dataclasses.asdict(self).items() if k not in STOP_TARGETS}
+        them.  The contact model's inputs are left out where they hold the seed's model (MODEL_DEFAULTS)."""
+        return {k: v for k, v in dataclasses.asdict(self).items()
+                if k not in STOP_TARGETS and not (k in MODEL_DEFAULTS and v == MODEL_DEFAULTS[k])}
 
 
 def _whole(value):

@@ -10,7 +10,7 @@ import numpy as np
 from numba import njit
 
 from .boundary import minimum_image
-from .contact import pair_contact
+from .contact import BRIDGED, TOUCHING, contact_law
 
 if TYPE_CHECKING:  # pragma: no cover
     from .params import ShearParams
@@ -47,8 +47,13 @@ def solid_fraction(state: "State") -> float:
 
 
 def coordination_number(state: "State") -> float:
-    """Z = 2 (contacts)/N, contacts = pairs that overlapped in the last force pass."""
-    return 2.0 * float(np.count_nonzero(state.pair_touching)) / state.n_grains
+    """Z = 2 (contacts)/N, contacts = pairs that overlapped in the last force pass (not the bridges)."""
+    return 2.0 * float(np.count_nonzero(state.pair_touching == TOUCHING)) / state.n_grains
+
+
+def bridge_count(state: "State") -> int:
+    """Capillary bridges across a gap after the last force pass (dem.contact: bond BRIDGED)."""
+    return int(np.count_nonzero(state.pair_touching == BRIDGED))
 
 
 def momentum(state: "State", params: "ShearParams") -> np.ndarray:
@@ -67,9 +72,9 @@ def kinetic_energy(state: "State", params: "ShearParams", *, about_mean_shear: b
 
 
 @njit(cache=True)
-def _pair_forces(gp, gr, radius, mass, pair_i, pair_j, hist, box, consts):
+def _pair_forces(gp, gr, radius, mass, pair_i, pair_j, hist, bond, box, consts):
     width, height, shift = box
-    dt, k, kt, alpha, f0, mu_p, gdot = consts
+    dt, k, kt, alpha, f0, mu_p, gdot, hertz, inv_rupture = consts
     n = radius.size
     force = np.zeros((n, 3))
     elastic = 0.0
@@ -79,12 +84,17 @@ def _pair_forces(gp, gr, radius, mass, pair_i, pair_j, hist, box, consts):
         dx, dy, img = minimum_image(gp[i, 0, 0] - gp[j, 0, 0], gp[i, 0, 1] - gp[j, 0, 1], width, height, shift)
         dvx = (gp[i, 1, 0] - gp[j, 1, 0]) / dt - img * jump
         dvy = (gp[i, 1, 1] - gp[j, 1, 1]) / dt
-        on, fx, fy, ft, li, lj, spring = pair_contact(dx, dy, dvx, dvy, gr[i, 1] / dt, gr[j, 1] / dt, radius[i],
-                                                      radius[j], mass[i], mass[j], hist[p], 0.0, k, kt, alpha,
-                                                      f0, mu_p)
-        if on:
+        on, fx, fy, ft, li, lj, spring = contact_law(dx, dy, dvx, dvy, gr[i, 1] / dt, gr[j, 1] / dt, radius[i],
+                                                     radius[j], mass[i], mass[j], hist[p], bond[p], 0.0, k, kt,
+                                                     alpha, f0, mu_p, hertz, inv_rupture)
+        if on == TOUCHING:
             overlap = radius[i] + radius[j] - np.sqrt(dx * dx + dy * dy)
-            elastic += 0.5 * k * overlap * overlap + 0.5 * kt * spring * spring
+            if hertz != 0.0:    # U = (2/5) F^e delta and k_t = kt a
+                root = np.sqrt(radius[i] * radius[j] / (radius[i] + radius[j]) * overlap)
+                elastic += 0.4 * k * root * overlap * overlap + 0.5 * kt * root * spring * spring
+            else:
+                elastic += 0.5 * k * overlap * overlap + 0.5 * kt * spring * spring
+        if on != 0:
             force[i, 0] += fx
             force[i, 1] += fy
             force[i, 2] -= li * ft
@@ -96,13 +106,15 @@ def _pair_forces(gp, gr, radius, mass, pair_i, pair_j, hist, box, consts):
 
 def contact_forces(state: "State", params: "ShearParams") -> np.ndarray:
     """(N, 3) force (x, y) and torque on every grain from the pair list at the current positions and
-    velocities, with the stored tangential springs (not advanced).  A diagnostic twin of the force pass."""
+    velocities, with the stored tangential springs (not advanced) and bonds (capillary bridges).  A
+    diagnostic twin of the force pass."""
     force, _ = _pair_forces(*_pair_arguments(state, params))
     return force
 
 
 def elastic_energy(state: "State", params: "ShearParams") -> float:
-    """sum over contacts of k delta^2/2 + k_t s^2/2 (springs capped as the force pass would)."""
+    """sum over contacts of k delta^2/2 + k_t s^2/2 (springs capped as the force pass would); for Hertz
+    (2/5) F^e delta + k_t s^2/2 with k_t = S_n/2.  Adhesion is not elastic energy and is left out."""
     _, energy = _pair_forces(*_pair_arguments(state, params))
     return float(energy)
 
@@ -110,7 +122,7 @@ def elastic_energy(state: "State", params: "ShearParams") -> float:
 def _pair_arguments(state, params):
     if state.needs_rebuild and state.n_pairs == 0:
         raise ValueError("state has no pair list yet; prepare() or advance() builds it")
-    consts = (float(params.dt), float(params.k), float(params.kt), float(params.alpha), float(params.f0),
-              float(params.mu_p), float(params.shear_rate))
+    consts = (float(params.dt), float(params.k), float(params.kt), float(params.dashpot_alpha), float(params.f0),
+              float(params.mu_p), float(params.shear_rate)) + tuple(float(v) for v in params.family)
     return (state.gear_pos, state.gear_rot, 0.5 * state.diameter, state.mass, state.pair_i, state.pair_j,
-            state.pair_history, (state.width, state.height, state.shift), consts)
+            state.pair_history, state.pair_touching, (state.width, state.height, state.shift), consts)

@@ -25,7 +25,7 @@ import numpy as np
 from numba import njit
 
 from .boundary import nearest_image
-from .contact import pair_contact
+from .contact import TOUCHING, contact_law
 
 # No fastmath: with contraction into fused multiply-adds (or reciprocals for divisions) allowed, LLVM
 # makes different choices for the same expression in different compilations (a function compiled afresh
@@ -43,6 +43,8 @@ KIN_WIDTH = 8
  LANE_FX, LANE_FY, LANE_TI, LANE_TJ, LANE_ON) = range(16)
 LANE_ROWS = 16
 LANES = 128     # lanes per block: the block's rows stay in the level-1 cache
+# the contact family (hertz, inv_rupture) of dem.contact.contact_law: the seed's Hookean law with constant f0
+HOOKEAN_CONSTANT = (0.0, 0.0)
 
 
 @njit(cache=True, inline="always")
@@ -52,21 +54,35 @@ def grains_of(lo, hi):
     return range(np.uint64(lo), np.uint64(hi))
 
 
-@njit(**KERNEL)
-def _contact_lanes(count, lanes, law):
-    """The contact law on lanes 0:count (vectorized by LLVM: no branch survives if-conversion)."""
+@njit(**KERNEL, inline="always")
+def _law_on_lanes(count, lanes, law, hertz, inv_rupture):
     dt, k, kt, alpha, f0, mu_p = law
     for c in grains_of(0, count):
-        on, fx, fy, ft, li, lj, spring = pair_contact(
+        bond, fx, fy, ft, li, lj, spring = contact_law(
             lanes[LANE_DX, c], lanes[LANE_DY, c], lanes[LANE_DVX, c], lanes[LANE_DVY, c], lanes[LANE_WI, c],
             lanes[LANE_WJ, c], lanes[LANE_RI, c], lanes[LANE_RJ, c], lanes[LANE_MI, c], lanes[LANE_MJ, c],
-            lanes[LANE_SPRING, c], dt, k, kt, alpha, f0, mu_p)
+            lanes[LANE_SPRING, c], lanes[LANE_ON, c], dt, k, kt, alpha, f0, mu_p, hertz, inv_rupture)
         lanes[LANE_FX, c] = fx
         lanes[LANE_FY, c] = fy
         lanes[LANE_TI, c] = -li * ft
         lanes[LANE_TJ, c] = -lj * ft
         lanes[LANE_SPRING, c] = spring
-        lanes[LANE_ON, c] = 1.0 if on else 0.0
+        lanes[LANE_ON, c] = bond
+
+
+@njit(**KERNEL)
+def _contact_lanes(count, lanes, law, family=HOOKEAN_CONSTANT):
+    """The contact law on lanes 0:count (vectorized by LLVM: no branch survives if-conversion).
+
+    law = (dt, k, kt, alpha, f0, mu_p); family = (hertz, inv_rupture) of dem.contact.contact_law.  LANE_ON
+    holds each pair's bond of the last step on entry and its new bond on return.  The seed's family is
+    passed on as constants, so that its loop is compiled without the other families' branches (the same
+    law, the same bits: the families' extra factors are exactly 1.0 there)."""
+    hertz, inv_rupture = family
+    if hertz == 0.0 and inv_rupture == 0.0:
+        _law_on_lanes(count, lanes, law, 0.0, 0.0)
+    else:
+        _law_on_lanes(count, lanes, law, hertz, inv_rupture)
 
 
 @njit(**KERNEL)
@@ -87,24 +103,23 @@ def _scatter_lanes(count, lanes, lane_pair, pairs, slot, force_first, force_seco
         force_first[0, i] += fx
         force_first[1, i] += fy
         force_first[2, i] += lanes[LANE_TI, c]
-        if lanes[LANE_ON, c] != 0.0:
-            touch[p] = 1
+        bond = lanes[LANE_ON, c]
+        touch[p] = np.uint8(bond)
+        if bond != 0.0:       # touching, or bridged across a gap (a force, but not a contact)
             dx = lanes[LANE_DX, c]
             dy = lanes[LANE_DY, c]
             sxx += fx * dx
             sxy += fx * dy
             syx += fy * dx
             syy += fy * dy
-            contacts += 1.0
-        else:
-            touch[p] = 0
+            contacts += 1.0 if bond == TOUCHING else 0.0
     return sxx, sxy, syx, syy, contacts
 
 
 @njit(**KERNEL)
 def _gather_lanes(count, lanes, lane_pair, pairs, kinematics, velocity_jump, inv_dt):
     """The rest of the law's inputs for the kept lanes 0:count (their image number waits in LANE_DVX)."""
-    pair_i, pair_j, _pair_first, _partner_first, _partner_pairs, hist, _touch = pairs
+    pair_i, pair_j, _pair_first, _partner_first, _partner_pairs, hist, touch = pairs
     for c in grains_of(0, count):
         p = np.uint64(lane_pair[c])
         i = np.uint64(pair_i[p])
@@ -119,13 +134,16 @@ def _gather_lanes(count, lanes, lane_pair, pairs, kinematics, velocity_jump, inv
         lanes[LANE_MI, c] = kinematics[i, KIN_MASS]
         lanes[LANE_MJ, c] = kinematics[j, KIN_MASS]
         lanes[LANE_SPRING, c] = hist[p]
+        lanes[LANE_ON, c] = touch[p]
 
 
 @njit(**KERNEL)
-def pair_chunk(lo, hi, pairs, kinematics, slot, lanes, lane_pair, force_first, force_second, cell, law, partial):
-    """Contact forces of the pairs whose first grain is in lo:hi; springs advanced once.
+def pair_chunk(lo, hi, pairs, kinematics, slot, lanes, lane_pair, force_first, force_second, cell, law, partial,
+               family=HOOKEAN_CONSTANT):
+    """Contact forces of the pairs whose first grain is in lo:hi; springs and bonds advanced once.
 
-    cell = (L_x, H, delta, dilation H'/H, U = gdot H, 1/dt); law = (dt, k, kt, alpha, f0, mu_p).  force_first
+    cell = (L_x, H, delta, dilation H'/H, U = gdot H, 1/dt); law = (dt, k, kt, alpha, f0, mu_p); family =
+    (hertz, inv_rupture) of dem.contact.contact_law.  force_first
     (3 x N: f_x, f_y, torque) columns lo:hi are overwritten; partial receives the contact stress sums
     xx, xy, yx, yy and the number of contacts.
     """
@@ -151,11 +169,11 @@ def pair_chunk(lo, hi, pairs, kinematics, slot, lanes, lane_pair, force_first, f
         kept += (dx * dx + dy * dy < reach * reach) | (touch[p] != 0)
         if kept == LANES:
             _gather_lanes(kept, lanes, lane_pair, pairs, kinematics, velocity_jump, inv_dt)
-            _contact_lanes(kept, lanes, law)
+            _contact_lanes(kept, lanes, law, family)
             sums = _scatter_lanes(kept, lanes, lane_pair, pairs, slot, force_first, force_second, sums)
             kept = 0
     _gather_lanes(kept, lanes, lane_pair, pairs, kinematics, velocity_jump, inv_dt)
-    _contact_lanes(kept, lanes, law)
+    _contact_lanes(kept, lanes, law, family)
     sums = _scatter_lanes(kept, lanes, lane_pair, pairs, slot, force_first, force_second, sums)
     for q in range(5):
         partial[q] = sums[q]

@@ -10,6 +10,16 @@ and the integration and barostat constants from the seed:
     dt = t_k / 20,  t_k = (m/k)^(1/2) with m the mean grain mass   (ESI "Method details"),
     eta_b = 20 P0 t_i / d                                          (ESI "Method details"),
     k_t = k / 2 (tangential spring), xi = 2 (m_ij k)^(1/2) alpha(e) (ESI "Grain interactions").
+
+The other contact families of dem.contact (docs/equations.rst D8-D9) are chosen by ``contact`` and
+``adhesion``.  Hertz: K = P0/E*, so E* = P0/K and the kernel's k = (4/3) E* (F^e = k a delta with
+a = (R* delta)^(1/2)), k_t = S_n/2 = E* a (kt = 3k/4), the dashpot xi = 5^(1/2) alpha(e) (m* k R*^(1/2))^(1/2)
+delta^(1/4) (dashpot_alpha = (5^(1/2)/2) alpha(e)) and dt = t_k/20 with t_k = (m/S_n)^(1/2) from the
+tangent stiffness S_n = dF^e/ddelta of the mean pair (R* = d/4) at the force F_ref = P0 d^2 + f0 of a
+contact that carries the pressure and holds its bond (for the Hookean law S_n = k at any force).  A
+capillary bridge reaches to d_rup = ``rupture`` d; the pair list's skin then covers it: the list holds the
+pairs within ``skin`` and is rebuilt before any grain moved by skin - d_rup (dem.neighbours), so every
+pair within d_rup is listed.
 """
 from __future__ import annotations
 
@@ -17,7 +27,8 @@ import math
 from dataclasses import dataclass
 
 from rheology.domain import check_in_interval, check_nonnegative, check_positive
-from rheology.numbers import collision_time, dissipation_coefficient, inertial_time, physical_parameters
+from rheology.numbers import (check_model, collision_time, dissipation_coefficient, inertial_time,
+                              physical_parameters)
 
 # The seed's cell: 10^4 grains in a cell 100 d wide, about as tall as wide: width = this * sqrt(N) d.
 WIDTH_PER_ROOT_N = 1.0
@@ -29,6 +40,7 @@ DEFAULT_N = 10000  # grains
 DEFAULT_RESTITUTION = 0.5  # e, normal restitution coefficient of a binary collision
 DEFAULT_MU_P = 0.5  # grain friction coefficient
 DEFAULT_POLYDISPERSITY = 0.2  # diameters uniform in [1 - p, 1 + p] d
+HERTZ_REDUCED_RADIUS = 0.25  # R* of the mean pair (d = 1), for the time step and the numbers of Hertz contacts
 
 
 def mean_grain_mass(polydispersity: float, rho: float = 1.0, d: float = 1.0) -> float:
@@ -37,6 +49,12 @@ def mean_grain_mass(polydispersity: float, rho: float = 1.0, d: float = 1.0) -> 
     <m> = rho pi/4 <d_i^2> d with <d_i^2> = d^2 (1 + p^2/3) for the uniform distribution.
     """
     return rho * math.pi / 4.0 * d**2 * (1.0 + polydispersity**2 / 3.0) * d
+
+
+def hertz_modulus(K: float, P0: float = 1.0) -> float:
+    """E* = P0/K: the contact modulus of Hertz grains of softness K (rheology.numbers.hertz_softness)."""
+    check_positive("K", K)
+    return P0 / K
 
 
 @dataclass(frozen=True)
@@ -49,7 +67,7 @@ class ShearParams:
     n_grains: int                 # N, number of disks
     shear_rate: float             # gdot, imposed mean shear rate (1/t_i); 0 means no Lees-Edwards shift
     f0: float                     # cohesion force, constant while in contact (P0 d)
-    k: float                      # normal contact stiffness (P0)
+    k: float                      # normal elastic constant: stiffness (Hookean, P0), or (4/3) E* (Hertz, P0/d)
     restitution: float = DEFAULT_RESTITUTION  # e, normal restitution coefficient of a binary collision, in (0, 1]
     mu_p: float = DEFAULT_MU_P    # grain friction coefficient, |F_T| <= mu_p k delta
     polydispersity: float = DEFAULT_POLYDISPERSITY  # p: diameters uniform in [1-p, 1+p] (d)
@@ -62,6 +80,9 @@ class ShearParams:
     I: float = math.nan           # inertial number the run was built from (provenance only)
     C: float = math.nan           # cohesion number (provenance only)
     K: float = math.nan           # softness (provenance only)
+    contact: str = "hookean"      # normal elasticity: "hookean" (F^e = k delta) or "hertz" (F^e = k a delta)
+    adhesion: str = "constant"    # "constant" (f0 while in contact) or "capillary" (a bridge to d_rup)
+    rupture: float = 0.0          # d_rup (d), the reach of a capillary bridge; 0 for constant adhesion
 
     def __post_init__(self):
         if int(self.n_grains) != self.n_grains or self.n_grains < 1:
@@ -79,6 +100,10 @@ class ShearParams:
             raise ValueError(f"eta_b = {self.eta_b!r} is out of range; allowed: eta_b > 0 (inf = fixed height)")
         check_positive("P0", self.P0)
         check_positive("skin", self.skin)
+        check_model(self.contact, self.adhesion, self.rupture)
+        if not self.rupture < self.skin:
+            raise ValueError(f"skin = {self.skin!r} is out of range; allowed: skin > rupture = {self.rupture!r} "
+                             f"(the pair list must hold every capillary bridge)")
         if self.dt is None:
             object.__setattr__(self, "dt", self.collision_time / 20.0)
         object.__setattr__(self, "n_grains", int(self.n_grains))
@@ -90,11 +115,13 @@ class ShearParams:
     @classmethod
     def from_numbers(cls, I: float, C: float, K: float, *, N: int = DEFAULT_N, e: float = DEFAULT_RESTITUTION,
                      mu_p: float = DEFAULT_MU_P, seed: int = 0, polydispersity: float = DEFAULT_POLYDISPERSITY,
-                     skin: float = DEFAULT_SKIN, width: float | None = None) -> "ShearParams":
+                     skin: float | None = None, width: float | None = None, contact: str = "hookean",
+                     adhesion: str = "constant", rupture: float = 0.0) -> "ShearParams":
         """The seed's run at inertial number I, cohesion number C and softness K (P0 = d = rho = 1).
 
-        gdot, f0, k from rheology.numbers.physical_parameters; eta_b = 20 P0 t_i/d; dt = t_k/20 with
-        t_k = (<m>/k)^(1/2); width sqrt(N) d unless given (100 d for N = 10^4).
+        gdot, f0, k from rheology.numbers.physical_parameters (Hertz: k = (4/3) E*, E* = P0/K);
+        eta_b = 20 P0 t_i/d; dt = t_k/20 (:attr:`collision_time`); width sqrt(N) d unless given (100 d
+        for N = 10^4).
 
         Parameters
         ----------
@@ -110,10 +137,14 @@ class ShearParams:
             Seed of the placement.
         polydispersity : float
             Diameters uniform in [1 - p, 1 + p] d.
-        skin : float
-            Verlet skin, in d.
+        skin : float, optional
+            Verlet skin, in d (default DEFAULT_SKIN + rupture).
         width : float, optional
             Cell width in d (default sqrt(N) d).
+        contact, adhesion : str
+            The contact family (rheology.numbers.CONTACTS, ADHESIONS).
+        rupture : float
+            d_rup/d of a capillary bridge (0 for constant adhesion).
 
         Returns
         -------
@@ -128,16 +159,22 @@ class ShearParams:
         """
         phys = physical_parameters(I, C, K)
         check_positive("N", N)
+        check_model(contact, adhesion, rupture)
         if width is None:
             width = WIDTH_PER_ROOT_N * math.sqrt(N)
-        return cls(n_grains=N, shear_rate=phys.shear_rate, f0=phys.f0, k=phys.k, restitution=e, mu_p=mu_p,
+        if skin is None:
+            skin = DEFAULT_SKIN + rupture
+        k = phys.k if contact == "hookean" else 4.0 / 3.0 * hertz_modulus(K)
+        return cls(n_grains=N, shear_rate=phys.shear_rate, f0=phys.f0, k=k, restitution=e, mu_p=mu_p,
                    polydispersity=polydispersity, seed=seed, width=width, eta_b=20.0 * inertial_time(),
-                   skin=skin, I=float(I), C=float(C), K=float(K))
+                   skin=skin, I=float(I), C=float(C), K=float(K), contact=contact, adhesion=adhesion,
+                   rupture=float(rupture))
 
     @property
     def kt(self):
-        """Tangential spring stiffness k_t = k/2 (ESI "Grain interactions": F^f = min(k delta/2, mu_p F^e))."""
-        return 0.5 * self.k
+        """Tangential spring stiffness k_t = k/2 (ESI "Grain interactions": F^f = min(k delta/2, mu_p F^e));
+        for Hertz the coefficient 3k/4 = E* of a in k_t = E* a = S_n/2 (dem.contact)."""
+        return 0.5 * self.k if self.contact == "hookean" else 0.75 * self.k
 
     @property
     def alpha(self):
@@ -145,14 +182,45 @@ class ShearParams:
         return dissipation_coefficient(self.restitution)
 
     @property
+    def dashpot_alpha(self):
+        """The kernel's alpha in xi = 2 (m* k)^(1/2) alpha q (dem.contact): alpha(e) for the Hookean law;
+        (5^(1/2)/2) alpha(e) for Hertz, so that xi = 5^(1/2) alpha(e) (m* k_H)^(1/2) delta^(1/4), the
+        dashpot whose binary collisions restitute e at every impact speed (docs/equations.rst, D8)."""
+        return self.alpha if self.contact == "hookean" else 0.5 * math.sqrt(5.0) * self.alpha
+
+    @property
+    def modulus(self):
+        """E* = 3k/4 of a Hertz contact (NaN for the Hookean law)."""
+        return 0.75 * self.k if self.contact == "hertz" else math.nan
+
+    @property
+    def family(self):
+        """(hertz, inv_rupture): the kernel's selection of the contact family (dem.contact.contact_law)."""
+        return (1.0 if self.contact == "hertz" else 0.0, 1.0 / self.rupture if self.adhesion == "capillary" else 0.0)
+
+    @property
+    def reference_stiffness(self):
+        """S_n = dF^e/ddelta of the mean pair at F_ref = P0 d^2 + f0: k (Hookean), or
+        (3/2) (k R*^(1/2))^(2/3) F_ref^(1/3) with R* = d/4 (Hertz)."""
+        if self.contact == "hookean":
+            return self.k
+        return 1.5 * (self.k * math.sqrt(HERTZ_REDUCED_RADIUS)) ** (2.0 / 3.0) * (self.P0 + self.f0) ** (1.0 / 3.0)
+
+    @property
     def collision_time(self):
-        """t_k = (<m>/k)^(1/2) for the mean grain mass."""
-        return collision_time(mean_grain_mass(self.polydispersity), self.k)
+        """t_k = (<m>/S_n)^(1/2) for the mean grain mass, S_n the :attr:`reference_stiffness` (k for the
+        seed's Hookean law)."""
+        return collision_time(mean_grain_mass(self.polydispersity), self.reference_stiffness)
 
     @property
     def list_range(self):
         """r_list = d_max + skin: the largest centre distance a listed pair can have at build time."""
         return (1.0 + self.polydispersity) + self.skin
+
+    @property
+    def motion_skin(self):
+        """skin - d_rup: how far grains may move between two pair-list builds (the rebuild criterion)."""
+        return self.skin - self.rupture
 
     @property
     def inverse_eta_b(self):

@@ -89,11 +89,14 @@ class ChunkAverages:
 
 
 def kernel_constants(params: ShearParams, state: State):
-    """The scalar tuple the time-step kernel sees."""
+    """The scalar tuple the time-step kernel sees (its contact family goes apart: ``params.family``).
+
+    The skin slot is how far grains may move before a rebuild, skin - d_rup (``params.motion_skin``), so
+    that the list, which holds the pairs within ``skin``, holds every capillary bridge (dem.params)."""
     r_list = float(state.diameter.max()) + params.skin
-    return (float(params.dt), float(params.k), float(params.kt), float(params.alpha), float(params.f0),
+    return (float(params.dt), float(params.k), float(params.kt), float(params.dashpot_alpha), float(params.f0),
             float(params.mu_p), float(params.shear_rate), float(params.inverse_eta_b), float(params.P0),
-            float(params.skin), r_list)
+            float(params.motion_skin), r_list)
 
 
 def advance(state: State, params: ShearParams, nsteps: int, *, threads=None, timers=None) -> ChunkAverages:
@@ -132,6 +135,7 @@ def _advance(state, params, nsteps, threads, timers):
     """The steps in segments: between two pair-list rebuilds, and of about dem.threads.SEGMENT_SECONDS when
     the engine chooses the thread count (``threads`` a ThreadChoice, else a count)."""
     consts = kernel_constants(params, state)
+    family = tuple(float(v) for v in params.family)
     sums = np.zeros(len(SUM_FIELDS))
     ticks = np.zeros(len(KERNEL_TIMERS), dtype=np.int64)
     bounds = chunk_bounds(state.n_grains)
@@ -159,7 +163,8 @@ def _advance(state, params, nsteps, threads, timers):
                  state.pair_history, state.pair_touching)
         numba.set_num_threads(count)
         start = time.perf_counter()
-        done = run_steps(segment, grains, pairs, (bounds, order, count), box, consts, (state.stress, sums, ticks))
+        done = run_steps(segment, grains, pairs, (bounds, order, count), box, consts, (state.stress, sums, ticks),
+                         family)
         if isinstance(threads, ThreadChoice):
             threads.record(count, time.perf_counter() - start, done * state.n_grains)
         state.height, state.height_rate, state.shift, state.pressure = (float(v) for v in box[1:5])

@@ -7,7 +7,8 @@ files of a run folder (re-analysis without new steps).
    a span of at least `RunInputs.min_window` strain (drifts below DRIFT_TOLERANCES are negligible);
 3. over the window: mu = <tau>/<P> with its delta-method block error (dem.stationarity.ratio_mean), block means
    of P, tau, phi, Z, H and the kinetic energy; the numbers I, C, K at the measured <P> (what the flow
-   felt) beside the imposed ones; W;
+   felt; K = <P>/E* for Hertz contacts) beside the imposed ones; W, and W^DMT (Hertz with constant
+   adhesion) or W^cap (capillary bridges) from the imposed numbers (rheology.numbers);
 4. the velocity profile in bins of y/H (dem.profile) from the bin sums grouped over BIN_GROUP_STRAIN of
    strain, and banding over time (dem.shear_bands): noise-corrected Delta v of the window and of short
    blocks, the banded fraction, the band's position track and the class (homogeneous, banded,
@@ -27,7 +28,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from rheology.numbers import cohesion_energy_number, dimensionless_numbers, reduced_viscosity, viscosity
+from rheology.numbers import (capillary_energy_number, cohesion_energy_number, dimensionless_numbers,
+                              dmt_energy_number, hertz_softness, reduced_viscosity, viscosity)
 from rheology.provenance import csv_text, json_text, parquet_bytes, provenance
 
 from .profile import Homogeneity, window_profile
@@ -144,7 +146,12 @@ class ShearResult:
         params = run.params
         physical = {"shear_rate": params.shear_rate, "f0": params.f0, "k": params.k, "dt": params.dt,
                     "eta_b": params.eta_b, "compaction_eta_b": run.inputs.compaction_eta_b, "alpha": params.alpha,
-                    "width": params.width, "collision_time": params.collision_time, "P0": params.P0}
+                    "width": params.width, "collision_time": params.collision_time, "P0": params.P0,
+                    "contact": params.contact, "adhesion": params.adhesion, "rupture": params.rupture,
+                    "kt": params.kt, "dashpot_alpha": params.dashpot_alpha, "skin": params.skin,
+                    "reference_stiffness": params.reference_stiffness}
+        if params.contact == "hertz":
+            physical["E_star"] = params.modulus
         return analyse(run.inputs, physical, run.timeseries(), bins, record,
                        provenance(seed=run.inputs.seed, threads=run.threads(), wall_time_s=wall))
 
@@ -220,6 +227,10 @@ class ShearResult:
                "P": a["P"].mean, "P_err": a["P"].error, "H": a["H"].mean, "H_err": a["H"].error,
                "phi": a["phi"].mean, "phi_err": a["phi"].error, "Z": a["Z"].mean, "Z_err": a["Z"].error,
                "e": i.e, "alpha": self.physical["alpha"], "mu_p": i.mu_p, "W": self.W,
+               "contact": i.contact, "adhesion": i.adhesion, "rupture": i.rupture,
+               "W_dmt": float(dmt_energy_number(i.I, i.C, i.K)) if i.contact == "hertz" and i.adhesion == "constant"
+               else math.nan,
+               "W_cap": float(capillary_energy_number(i.I, i.C, i.rupture)) if i.adhesion == "capillary" else math.nan,
                "delta_v": h.delta_v, "delta_v2": h.delta_v2,
                "delta_v2_noise": math.nan if b is None else b.window_noise,
                "delta_v_corrected": math.nan if b is None else b.window_delta_v_corrected,
@@ -242,7 +253,7 @@ class ShearResult:
         flow's class (what `cohesive shear` prints)."""
         a, w = self.averages, self.window
         lines = [f"I = {self.I:.4g} +- {self.I_err:.2g} (imposed {self.inputs.I:g}), C = {self.numbers['C']:.4g}, "
-                 f"K = {self.numbers['K']:.3g}, W = {self.W:.3g}",
+                 f"K = {self.numbers['K']:.3g}, W = {self.W:.3g}" + _model_line(self.inputs),
                  f"mu = {a['mu'].mean:.4f} +- {a['mu'].error:.4f}" + ("" if a["mu"].converged else " (error not converged)")
                  + f", phi = {a['phi'].mean:.4f}, Z = {a['Z'].mean:.3f}, <P> = {a['P'].mean:.4f} +- {a['P'].error:.2g}",
                  f"viscosity eta = mu <P>/gdot = {self.eta:.4g} P0 t_i, eta/(d (rho <P>)^1/2) = mu/I = {self.eta_reduced:.4g}",
@@ -269,6 +280,16 @@ class ShearResult:
             files[BINS] = self.bins.to_bytes()
         files.update({"table_row.csv": csv_text(self.table_row()), "result.json": json_text(self.to_dict())})
         write_output_set(Path(out), files)
+
+
+def _model_line(inputs) -> str:
+    """The contact model and its cohesion-energy number, where it is not the seed's (summary)."""
+    if inputs.contact == "hookean" and inputs.adhesion == "constant":
+        return ""
+    if inputs.adhesion == "capillary":
+        return (f"; {inputs.contact} contacts, capillary bridges to d_rup = {inputs.rupture:g} d, "
+                f"W^cap = {float(capillary_energy_number(inputs.I, inputs.C, inputs.rupture)):.3g}")
+    return f"; hertz contacts, constant adhesion (DMT), W^DMT = {float(dmt_energy_number(inputs.I, inputs.C, inputs.K)):.3g}"
 
 
 def _finite_or_none(record):
@@ -301,6 +322,8 @@ def analyse(inputs, physical, ts, bins, record, prov, stored_profile=None) -> Sh
                          f"steady height (strain {strain_now:.3g}); continue it with a larger strain")
     shear_rate = physical["shear_rate"]
     I, C, K = dimensionless_numbers(shear_rate, physical["f0"], physical["k"], P=P.mean)
+    if inputs.contact == "hertz":    # K = P/E* (rheology.numbers.hertz_softness), not P d/k
+        K = hertz_softness(P.mean, 0.75 * physical["k"])
     numbers = {"I": I, "I_err": I * P.error / (2 * P.mean), "C": C, "K": K, "P": P.mean,
                "I_imposed": inputs.I, "C_imposed": inputs.C, "K_imposed": inputs.K}
     if bins is not None:

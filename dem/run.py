@@ -80,9 +80,10 @@ class RunAborted(RuntimeError):
 
 
 def engine_params(inputs):
-    """The engine's ShearParams of a run (the seed's barostat; dt = t_k/20)."""
+    """The engine's ShearParams of a run (the seed's barostat; dt = t_k/20; its contact family)."""
     return ShearParams.from_numbers(inputs.I, inputs.C, inputs.K, N=inputs.N, e=inputs.e, mu_p=inputs.mu_p,
-                                    seed=inputs.seed, polydispersity=inputs.polydispersity)
+                                    seed=inputs.seed, polydispersity=inputs.polydispersity, contact=inputs.contact,
+                                    adhesion=inputs.adhesion, rupture=inputs.rupture)
 
 
 def engine_threads(inputs):
@@ -95,7 +96,7 @@ def _max_overlap(gp, radius, pair_i, pair_j, touching, box):
     width, height, shift = box
     largest = 0.0
     for p in range(pair_i.size):
-        if touching[p]:
+        if touching[p] == 1:
             i, j = pair_i[p], pair_j[p]
             dx, dy, _n = minimum_image(gp[i, 0, 0] - gp[j, 0, 0], gp[i, 0, 1] - gp[j, 0, 1], width, height, shift)
             largest = max(largest, radius[i] + radius[j] - math.sqrt(dx * dx + dy * dy))
@@ -111,7 +112,11 @@ def max_overlap(state):
 def blow_up(inputs, row, state):
     """None if the sample is sane, else a one-line diagnosis naming the likely cause."""
     where = f"at strain {row['strain']:.3g} (step {row['step']})"
-    soft = f"K = {inputs.K:g} (overlaps ~ K d under P0), C K = {inputs.C * inputs.K:g} (bond overlap in d)"
+    if inputs.contact == "hertz":
+        soft = (f"K = {inputs.K:g} (Hertz overlaps ~ (3K/2)^(2/3) = {(1.5 * inputs.K) ** (2 / 3):.3g} d under P0), "
+                f"C K = {inputs.C * inputs.K:g} (bond overlap (3CK/2)^(2/3) = {(1.5 * inputs.C * inputs.K) ** (2 / 3):.3g} d)")
+    else:
+        soft = f"K = {inputs.K:g} (overlaps ~ K d under P0), C K = {inputs.C * inputs.K:g} (bond overlap in d)"
     if not (np.isfinite(state.gear_pos).all() and all(np.isfinite(row[c]) for c in ("P", "tau", "H"))):
         return f"the state became NaN/inf {where}: the integration diverged; likely cause: {soft}"
     if row["max_overlap"] > MAX_OVERLAP:
@@ -417,13 +422,15 @@ def _finish(run, checkpoint_every_s, on_sample, stop=None):
 def run_shear(I, C, K, *, N=DEFAULT_N, strain=10.0, e=DEFAULT_RESTITUTION, mu_p=DEFAULT_MU_P, seed=0, out=None,
               polydispersity=DEFAULT_POLYDISPERSITY,
               sample_strain=0.01, n_bins=0, compaction_eta_b=1.0, target_error=0.0, min_window=5.0,
-              checkpoint_every_s=180.0, on_sample=None, exclude=()):
+              contact="hookean", adhesion="constant", rupture=0.0, checkpoint_every_s=180.0, on_sample=None,
+              exclude=()):
     """Shear N grains at (I, C, K) to `strain`; return the :class:`~dem.result.ShearResult`.
 
     The inputs are those of :class:`~dem.inputs.RunInputs` (N grains, total `strain`, restitution `e`,
     grain friction `mu_p`, placement `seed`, `polydispersity`, `sample_strain` between samples, `n_bins`
-    of the velocity profile, `compaction_eta_b`, `target_error`, `min_window`), checked before any work;
-    their defaults are the seed's (:mod:`dem.params`).  The result's ``summary()`` says what was
+    of the velocity profile, `compaction_eta_b`, `target_error`, `min_window`, the contact family
+    `contact`, `adhesion` and `rupture`: dem.contact), checked before any work; their defaults are the
+    seed's (:mod:`dem.params`).  The result's ``summary()`` says what was
     measured and ``table_row()`` gives the run's row of the fitting table.
 
     With `target_error` > 0 the run stops as soon as it is measured (:meth:`ShearRun.measured`: a steady
@@ -440,7 +447,8 @@ def run_shear(I, C, K, *, N=DEFAULT_N, strain=10.0, e=DEFAULT_RESTITUTION, mu_p=
     """
     inputs = RunInputs(I=I, C=C, K=K, N=N, strain=strain, e=e, mu_p=mu_p, seed=seed,
                        polydispersity=polydispersity, sample_strain=sample_strain, n_bins=n_bins,
-                       compaction_eta_b=compaction_eta_b, target_error=target_error, min_window=min_window)
+                       compaction_eta_b=compaction_eta_b, target_error=target_error, min_window=min_window,
+                       contact=contact, adhesion=adhesion, rupture=rupture)
     check_nonnegative("checkpoint_every_s", checkpoint_every_s)
     check_sampling(inputs, engine_params(inputs))
     if out is None:

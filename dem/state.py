@@ -37,7 +37,8 @@ class State:
     pair_i: np.ndarray             # (P,) int32 first grain of each listed pair (pair_i < pair_j)
     pair_j: np.ndarray             # (P,) int32 second grain; pairs sorted by key pair_i*N + pair_j, unique
     pair_history: np.ndarray       # (P,) accumulated tangential spring displacement xi along t = (-n_y, n_x)
-    pair_touching: np.ndarray      # (P,) uint8, 1 if the pair overlapped in the last force pass
+    pair_touching: np.ndarray      # (P,) uint8 bond after the last force pass: 1 overlapped, 2 a capillary
+                                   #   bridge across a gap (formed at an earlier contact), 0 apart
     pair_first: np.ndarray         # (N+1,) int64: pairs with pair_i == i are pair_first[i]:pair_first[i+1]
     partner_first: np.ndarray      # (N+1,) int64: partner_pairs[partner_first[j]:partner_first[j+1]] ...
     partner_pairs: np.ndarray      # (P,) int64 ... are the pairs with pair_j == j, in increasing order
@@ -46,7 +47,7 @@ class State:
     build_shift: float             # shift accumulated since the build, not wrapped (affine shear offset)
     needs_rebuild: bool            # the rebuild criterion fired at the end of the last step
     rebuilds: int                  # number of pair-list builds so far (the first one included)
-    lost_contacts: int             # touching pairs missing from a rebuilt list (must stay 0)
+    lost_contacts: int             # touching or bridged pairs missing from a rebuilt list (must stay 0)
     crossings: int                 # number of grain crossings of y = 0 or y = H
     seam_momentum: float           # x momentum added by the seam remaps, sum of -n m_i gdot H
 

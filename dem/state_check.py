@@ -62,8 +62,9 @@ def check_state(state: State) -> None:
             raise ValueError("state field pair_i is not below pair_j in every pair")
         if (np.diff(pi * n + pj) <= 0).any():
             raise ValueError("state fields pair_i, pair_j are not sorted and unique by pair_i N + pair_j")
-        if not np.isin(state.pair_touching, (0, 1)).all():
-            raise ValueError("state field pair_touching holds values other than 0 and 1")
+        if not np.isin(state.pair_touching, (0, 1, 2)).all():
+            raise ValueError("state field pair_touching holds values other than 0, 1 and 2 (apart, touching, "
+                             "bridged)")
         partners = state.partner_pairs
         if partners.min() < 0 or partners.max() >= p:
             raise ValueError(f"state field partner_pairs holds a pair outside 0 to P - 1 = {p - 1}")

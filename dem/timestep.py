@@ -29,7 +29,8 @@ it goes (``force_first``) and writes each pair's force on its second grain into 
 partner CSR (``force_second``); the grain pass subtracts those slots in order: no scatter, no race.
 
 Arrays of the box (in/out, float64): see BOX_FIELDS.  Scalars reach the kernel as one tuple, ``consts``:
-(dt, k, kt, alpha, f0, mu_p, shear_rate, inverse_eta_b, P0, skin, r_list).  ``timers`` accumulates the
+(dt, k, kt, alpha, f0, mu_p, shear_rate, inverse_eta_b, P0, skin, r_list), and the contact family as a
+tuple of its own (dem.pair_pass.HOOKEAN_CONSTANT by default).  ``timers`` accumulates the
 time-stamp-counter ticks of TIMER_FIELDS (dem.chunks.seconds_per_tick converts them).
 """
 from __future__ import annotations
@@ -42,7 +43,7 @@ from numba import njit, prange
 from .boundary import wrap_into
 from .chunks import cycle_count, take_chunk
 from .grain_pass import GEAR_ROWS, grain_chunk, set_up_chunk, store_chunk
-from .pair_pass import KERNEL, KIN_WIDTH, LANE_ROWS, LANES, pair_chunk
+from .pair_pass import HOOKEAN_CONSTANT, KERNEL, KIN_WIDTH, LANE_ROWS, LANES, pair_chunk
 BOX_FIELDS = ("width", "height", "height_rate", "shift", "pressure", "build_height", "build_shift", "strain",
               "seam_momentum", "crossings", "needs_rebuild", "predicted")
 # accumulated over the steps of a call: stress xx, xy, yx, yy (compression positive), height, contacts, steps
@@ -52,7 +53,7 @@ TIMER_FIELDS = ("set-up and hand-back", "pair pass", "grain pass", "step bookkee
 
 
 @njit(parallel=True, **KERNEL)
-def run_steps(nsteps, grains, pairs, schedule, box, consts, results):
+def run_steps(nsteps, grains, pairs, schedule, box, consts, results, family=HOOKEAN_CONSTANT):
     """Advance up to nsteps steps in place; stop after a step whose end fires the rebuild criterion.
 
     If box[11] ("predicted") is 1 on entry the Gear arrays already hold the first step's prediction; on
@@ -63,7 +64,8 @@ def run_steps(nsteps, grains, pairs, schedule, box, consts, results):
     schedule = (bounds, order, threads): the chunks' grain bounds (dem.chunks.chunk_bounds), the order in
     which they are taken (dem.chunks.chunk_order) and the number of threads that take them (the caller's numba.get_num_threads(): it changes the speed, never a bit);
     results = (stress (2,2), which receives the last step's tensor, sums (SUM_FIELDS), timers
-    (TIMER_FIELDS)).  Returns the number of steps taken.
+    (TIMER_FIELDS)); family = (hertz, inv_rupture), the contact family of dem.contact.contact_law (default:
+    the seed's Hookean law with constant f0).  Returns the number of steps taken.
     """
     radius = grains[2]
     pair_j, partner_first = pairs[1], pairs[3]
@@ -128,7 +130,7 @@ def run_steps(nsteps, grains, pairs, schedule, box, consts, results):
             while k < nchunk:
                 c = order[k]
                 pair_chunk(bounds[c], bounds[c + 1], pairs, kinematics, slot, lanes[worker], lane_pair[worker],
-                           force_first, force_second, pair_cell, law, chunk_contact[c])
+                           force_first, force_second, pair_cell, law, chunk_contact[c], family)
                 k = take_chunk(queue)
         t_grain = cycle_count(queue)
         # 4. dilation, gather, correct, seam remap, x wrap, non-affine displacement, kinetic stress,

@@ -13,6 +13,11 @@ softness K                  P d / k                     (t_k / t_i)^2
 cohesion-energy number W    C K^(1/2) / I               t_k t_gdot / t_c^2
 ==========================  ==========================  ===========================
 
+W is the Hookean contact's: W^2 = 2 w0/(P d^3 I^2) with the bond energy w0 = f0^2/(2k).  The same
+normalisation with the bond energy of the other contact families (docs/equations.rst, D10) gives the seed's
+eqs 2 and 3 (section "Adhesion models"), :func:`dmt_energy_number` and :func:`capillary_energy_number`;
+:func:`energy_number` picks the one of a contact model (:data:`CONTACTS`, :data:`ADHESIONS`).
+
 The effective viscosity of a steady flow is eta = tau/gdot = mu P/gdot (:func:`viscosity`); made
 dimensionless with d (rho P)^(1/2) it is mu/I (:func:`reduced_viscosity`), the form the laws give
 (:meth:`rheology.law_registry.Law.viscosity`) and the DEM rows carry (``eta``, ``eta_reduced``).
@@ -109,6 +114,85 @@ def cohesion_energy_number(I: ArrayLike, C: ArrayLike, K: ArrayLike) -> np.ndarr
     10.0
     """
     return np.asarray(C) * np.sqrt(K) / np.asarray(I)
+
+
+# ---- contact models (dem.contact) and their cohesion-energy numbers ----------------------------------
+
+CONTACTS = ("hookean", "hertz")  # normal elasticity: F^e = k delta, or (4/3) E* R*^(1/2) delta^(3/2)
+ADHESIONS = ("constant", "capillary")  # f0 while in contact (DMT with Hertz), or a bridge to s = d_rup
+DEFAULT_MODEL = ("hookean", "constant")  # the seed's model, which tables without these columns hold
+# W^DMT = DMT_PREFACTOR C^(5/6) K^(1/3)/I: (2/5^(1/2)) (3/2)^(1/3), for the mean pair R* = d/4, K = P/E*
+DMT_PREFACTOR = 2.0 / math.sqrt(5.0) * 1.5 ** (1.0 / 3.0)
+
+
+def dmt_energy_number(I: ArrayLike, C: ArrayLike, K: ArrayLike) -> np.ndarray:
+    """W^DMT = (2/5^(1/2)) (3/2)^(1/3) C^(5/6) K^(1/3)/I = 1.0239 C^(5/6) K^(1/3)/I (seed eq. 2).
+
+    The Hertz contact with constant adhesion f0 (DMT) of the mean pair, R* = d/4, so that
+    F^e = (2/3) E* d^(1/2) delta^(3/2), sits at delta_eq/d = (3 C K/2)^(2/3) (K = P/E*) and stores
+    w0 = (2/5) f0 delta_eq there, the seed's bond energy (2/5) E d^3 (C K_s)^(5/3) written with its
+    modulus E = (2/3) E* and K_s = P/E = 3K/2; then W^DMT^2 = 2 w0/(P d^3 I^2), the normalisation that
+    gives the Hookean W from w0 = f0^2/(2k).  The work to pull the pair apart from delta_eq, the depth of
+    its potential well, is (3/5) f0 delta_eq = (3/2) w0: that choice multiplies W^DMT by (3/2)^(1/2).
+    docs/equations.rst, D10.
+
+    Examples
+    --------
+    >>> round(float(dmt_energy_number(0.1, 1.0, 1e-3)), 4)
+    1.0239
+    """
+    return DMT_PREFACTOR * np.asarray(C, dtype=float) ** (5.0 / 6.0) * np.asarray(K, dtype=float) ** (1.0 / 3.0) \
+        / np.asarray(I, dtype=float)
+
+
+def capillary_energy_number(I: ArrayLike, C: ArrayLike, rupture: ArrayLike) -> np.ndarray:
+    """W^cap = (C d_rup/d)^(1/2)/I (seed eq. 3), independent of the stiffness.
+
+    A capillary bridge of the linear law F = f0 (1 - s/d_rup) across a gap s (dem.contact) stores
+    w0 = f0 d_rup/2 between contact and rupture; W^cap^2 = 2 w0/(P d^3 I^2).  The bond's part in contact
+    (f0^2/(2k) or (3/5) f0 delta_eq) is left out: it is smaller by the ratio of the overlap to d_rup.
+    ``rupture`` is d_rup/d.  docs/equations.rst, D10.
+
+    Examples
+    --------
+    >>> round(float(capillary_energy_number(0.1, 1.0, 0.04)), 6)
+    2.0
+    """
+    return np.sqrt(np.asarray(C, dtype=float) * np.asarray(rupture, dtype=float)) / np.asarray(I, dtype=float)
+
+
+def check_model(contact: str, adhesion: str, rupture: float = 0.0) -> None:
+    """Raise ValueError unless (contact, adhesion, rupture) is a contact model of dem.contact: rupture
+    (d_rup/d) > 0 for a capillary bridge and 0 otherwise."""
+    if contact not in CONTACTS:
+        raise ValueError(f"contact = {contact!r} is not a contact law; allowed: {', '.join(CONTACTS)}")
+    if adhesion not in ADHESIONS:
+        raise ValueError(f"adhesion = {adhesion!r} is not an adhesion model; allowed: {', '.join(ADHESIONS)}")
+    if adhesion == "capillary":
+        check_in_interval("rupture", rupture, 0.0, 1.0, low_open=True)
+    elif rupture != 0:
+        raise ValueError(f"rupture = {rupture!r} is out of range; allowed: 0 with adhesion = 'constant' "
+                         f"(the rupture distance is that of a capillary bridge)")
+
+
+def energy_number(I: ArrayLike, C: ArrayLike, K: ArrayLike, *, contact: str = "hookean",
+                  adhesion: str = "constant", rupture: ArrayLike = 0.0) -> np.ndarray:
+    """The cohesion-energy number of a contact model: W (Hookean, constant f0), W^DMT (Hertz, constant
+    f0) or W^cap (a capillary bridge of rupture distance d_rup = rupture d, either elasticity).
+
+    Examples
+    --------
+    >>> float(energy_number(0.1, 10.0, 1e-2))
+    10.0
+    >>> round(float(energy_number(0.1, 1.0, 1e-3, contact="hertz")), 4)
+    1.0239
+    """
+    check_model(contact, adhesion, float(np.max(rupture)) if adhesion == "capillary" else 0.0)
+    if adhesion == "capillary":
+        return capillary_energy_number(I, C, rupture)
+    if contact == "hertz":
+        return dmt_energy_number(I, C, K)
+    return cohesion_energy_number(I, C, K)
 
 
 def viscosity(mu: ArrayLike, P: ArrayLike, shear_rate: ArrayLike) -> np.ndarray:

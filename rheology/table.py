@@ -20,7 +20,15 @@ C_imposed  no        the imposed cohesion number (with K_imposed: the run's seri
                      cross-validation and bootstraps); >= 0
 K_imposed  no        the imposed softness, > 0
 H          no        mean cell height of a DEM run (d): the Lees-Edwards period of the continuum, > 0
+contact    no        normal elasticity: hookean (K = P d/k) or hertz (K = P/E*); default hookean
+adhesion   no        constant (f0 while in contact; DMT with hertz) or capillary (a bridge that breaks
+                     at the gap d_rup); default constant
+rupture    no        d_rup/d of a capillary bridge, in (0, 1) on capillary rows (empty or 0 elsewhere)
 =========  ========  =====================================================================
+
+A table without ``contact`` and ``adhesion`` holds the seed's model (Hookean, constant f0), the one the
+six laws were written for; :func:`contact_models` gives every row's model with that default, and
+rheology.numbers.energy_number the cohesion-energy number of each (W, W^DMT or W^cap).
 
 Rows written by this project's DEM (dem.result) give I, C and K at the measured mean pressure <P> (what the
 flow felt: I = gdot d (rho/<P>)^(1/2), C = f0/(<P> d^2), K = <P> d/k) and the imposed values beside them,
@@ -38,6 +46,7 @@ mu_err_converged       whether mu's block error converged (otherwise a lower bou
 eta, eta_reduced       viscosity mu <P>/gdot (P0 t_i) and eta/(d (rho <P>)^(1/2)) = mu/I
                        (rheology.numbers.viscosity, reduced_viscosity)
 P, Z, W, N, seed, ...  mean pressure, coordination number, C K^(1/2)/I, grains, placement seed
+W_dmt, W_cap           W^DMT of a Hertz run with constant adhesion, W^cap of a capillary one (else empty)
 =====================  ============================================================================
 """
 from __future__ import annotations
@@ -47,7 +56,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .numbers import dissipation_coefficient
+from .numbers import ADHESIONS, CONTACTS, DEFAULT_MODEL, dissipation_coefficient
 
 REQUIRED = ("I", "C", "K", "mu")
 OPTIONAL = ("mu_err", "phi", "phi_err", "e", "alpha", "I_imposed", "C_imposed", "K_imposed", "H")
@@ -123,6 +132,44 @@ def validate_table(table: pd.DataFrame, source: str = "table") -> pd.DataFrame:
         out[column] = values.astype(float)
     if "alpha" not in out.columns and "e" in out.columns:
         out["alpha"] = [dissipation_coefficient(e) for e in out["e"]]
+    _check_models(out, source)
+    return out
+
+
+def _check_models(table: pd.DataFrame, source: str) -> None:
+    """The contact-model columns, where present: known names, and a rupture distance on capillary rows."""
+    for column, allowed in (("contact", CONTACTS), ("adhesion", ADHESIONS)):
+        if column in table.columns:
+            bad = ~table[column].isin(allowed)
+            if bad.any():
+                row = int(np.flatnonzero(bad)[0])
+                raise ValueError(f"{source}: column '{column}' row {row}: {table[column][row]!r} is not allowed; "
+                                 f"allowed: {', '.join(allowed)}")
+    if "rupture" in table.columns or ("adhesion" in table.columns and (table["adhesion"] == "capillary").any()):
+        models = contact_models(table)
+        capillary = (models["adhesion"] == "capillary").to_numpy()
+        rupture = models["rupture"].to_numpy()
+        bad = (capillary & ~((rupture > 0) & (rupture < 1))) | (~capillary & (rupture != 0))
+        if bad.any():
+            row = int(np.flatnonzero(bad)[0])
+            raise ValueError(f"{source}: column 'rupture' row {row}: {rupture[row]!r} is out of range; allowed: "
+                             f"0 < rupture < 1 on capillary rows, empty or 0 on the others")
+
+
+def contact_models(table: pd.DataFrame) -> pd.DataFrame:
+    """Every row's contact model: columns contact, adhesion and rupture (float, 0 where empty), with the
+    seed's model (hookean, constant) where the table does not say.
+
+    Examples
+    --------
+    >>> contact_models(pd.DataFrame({"I": [0.1]})).to_dict("records")
+    [{'contact': 'hookean', 'adhesion': 'constant', 'rupture': 0.0}]
+    """
+    out = pd.DataFrame(index=table.index)
+    out["contact"] = table["contact"] if "contact" in table.columns else DEFAULT_MODEL[0]
+    out["adhesion"] = table["adhesion"] if "adhesion" in table.columns else DEFAULT_MODEL[1]
+    rupture = pd.to_numeric(table["rupture"], errors="coerce") if "rupture" in table.columns else 0.0
+    out["rupture"] = pd.Series(rupture, index=table.index, dtype=float).fillna(0.0)
     return out
 
 
