@@ -10,6 +10,9 @@
     mu_p = 0.5
     target_error = 0.0    # > 0: a run stops once measured: steady window of min_window strain, relative
     min_window = 5.0      #   error of mu <= target_error, banding class resolved; strain is then the largest
+    contact = "hookean"   # normal elasticity: "hookean" or "hertz" (K = P/E*)
+    adhesion = "constant" # "constant" (f0 while in contact; DMT with hertz) or "capillary" (a bridge)
+    rupture = 0.0         # d_rup/d of a capillary bridge, in (0, 1); 0 with constant adhesion
 
     [[grid]]              # a Cartesian product; several [[grid]] tables add up
     I = [0.01, 0.05, 0.1]
@@ -22,7 +25,8 @@
     K = 1e-4
     strain = 20
 
-Every point has its own folder, named from its parameters, so that a campaign is idempotent: a point
+Every point has its own folder, named from its parameters (with the contact model where it is not the
+seed's: I0.1_C1_K0.01_N2000_seed0_hertz, ..._hertz_capillary0.1), so that a campaign is idempotent: a point
 whose folder holds a result is done, one whose folder holds a checkpoint resumes from it.  Every point's
 values pass the same checks as `cohesive shear` (dem.run.RunInputs), with the spec's name and the point
 in the message.
@@ -34,13 +38,15 @@ import tomllib
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
+from dem.inputs import MODEL_DEFAULTS
 from dem.params import DEFAULT_MU_P, DEFAULT_RESTITUTION
 
 # A campaign's own default N (2000, the shipped dataset's) is smaller than a single run's (dem.params.DEFAULT_N).
 RUN_DEFAULTS = dict(N=2000, strain=10.0, seed=0, e=DEFAULT_RESTITUTION, mu_p=DEFAULT_MU_P, target_error=0.0,
-                    min_window=5.0)
+                    min_window=5.0, **MODEL_DEFAULTS)
 _POINT_KEYS = ("I", "C", "K")
 _INTEGER = ("N", "seed")
+_NAMES = ("contact", "adhesion")  # keys whose values are names, not numbers
 
 
 @dataclass(frozen=True)
@@ -57,18 +63,29 @@ class RunPoint:
     mu_p: float
     target_error: float = 0.0  # > 0: stop once measured (dem.run.RunInputs); `strain` is then the largest
     min_window: float = 5.0  # strain the steady window must span
+    contact: str = "hookean"  # the contact model (dem.inputs.RunInputs)
+    adhesion: str = "constant"
+    rupture: float = 0.0
 
     @property
     def folder(self) -> str:
-        """A folder name that identifies the run: I0.01_C20_K0.0001_N2000_seed0."""
-        return f"I{self.I:.6g}_C{self.C:.6g}_K{self.K:.6g}_N{self.N}_seed{self.seed}"
+        """A folder name that identifies the run: I0.01_C20_K0.0001_N2000_seed0, and the contact model
+        where it is not the seed's: ..._hertz (constant adhesion: DMT), ..._hertz_capillary0.1 (d_rup/d)."""
+        name = f"I{self.I:.6g}_C{self.C:.6g}_K{self.K:.6g}_N{self.N}_seed{self.seed}"
+        if self.contact != MODEL_DEFAULTS["contact"]:
+            name += f"_{self.contact}"
+        if self.adhesion != MODEL_DEFAULTS["adhesion"]:
+            name += f"_{self.adhesion}{self.rupture:.6g}"
+        return name
 
     def as_dict(self) -> dict:
         return asdict(self)
 
     def identity(self) -> dict:
-        """The inputs a run folder's result must match (all but the targets of when to stop)."""
-        return {k: v for k, v in asdict(self).items() if k not in ("strain", "target_error", "min_window")}
+        """The inputs a run folder's result must match (all but the targets of when to stop; the contact
+        model only where it is not the seed's, as dem.inputs.RunInputs.identity)."""
+        return {k: v for k, v in asdict(self).items() if k not in ("strain", "target_error", "min_window")
+                and not (k in MODEL_DEFAULTS and v == MODEL_DEFAULTS[k])}
 
 
 @dataclass(frozen=True)
@@ -95,8 +112,15 @@ def _settings(where, table, base):
     if unknown:
         raise ValueError(f"{where}: unknown key(s) {unknown}; allowed: {sorted(RUN_DEFAULTS) + list(_POINT_KEYS)}")
     out = dict(base)
-    out.update({k: _number(where, k, v) for k, v in table.items() if k in RUN_DEFAULTS})
+    out.update({k: _name(where, k, v) if k in _NAMES else _number(where, k, v)
+                for k, v in table.items() if k in RUN_DEFAULTS})
     return out
+
+
+def _name(where, key, value):
+    if not isinstance(value, str):
+        raise ValueError(f"{where}: {key} = {value!r} is not a name (a quoted string)")
+    return value
 
 
 def parse_campaign(text: str, source: str = "spec") -> Campaign:

@@ -68,7 +68,7 @@ class RunInputs:
         check_in_interval("target_error", self.target_error, 0.0, 1.0, high_open=True)
         check_nonnegative("min_window", self.min_window)
         check_model(self.contact, self.adhesion, self.rupture)
-        n_min = minimum_grains(self.polydispersity, DEFAULT_SKIN + self.rupture)
+        n_min = minimum_grains(self.polydispersity, max(DEFAULT_SKIN, 2.0 * self.rupture))
         if not _whole(self.N) or self.N < n_min:
             raise ValueError(f"N = {self.N!r} is out of range; allowed: an integer N >= {n_min} "
                              f"(fewer grains do not fill a Lees-Edwards cell 3 pair-list ranges tall)")

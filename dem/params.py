@@ -17,9 +17,10 @@ a = (R* delta)^(1/2)), k_t = S_n/2 = E* a (kt = 3k/4), the dashpot xi = 5^(1/2) 
 delta^(1/4) (dashpot_alpha = (5^(1/2)/2) alpha(e)) and dt = t_k/20 with t_k = (m/S_n)^(1/2) from the
 tangent stiffness S_n = dF^e/ddelta of the mean pair (R* = d/4) at the force F_ref = P0 d^2 + f0 of a
 contact that carries the pressure and holds its bond (for the Hookean law S_n = k at any force).  A
-capillary bridge reaches to d_rup = ``rupture`` d; the pair list's skin then covers it: the list holds the
-pairs within ``skin`` and is rebuilt before any grain moved by skin - d_rup (dem.neighbours), so every
-pair within d_rup is listed.
+capillary bridge reaches to d_rup = ``rupture`` d, and the pair list's skin covers it (skin > d_rup;
+by default max(DEFAULT_SKIN, 2 d_rup)): a bridge forms at a contact, which the list holds, and a pair
+bridged at a rebuild has a gap <= d_rup < skin, so the rebuilt list holds it again (dem.neighbours counts
+a bridged pair missing from a rebuilt list as a lost contact).
 """
 from __future__ import annotations
 
@@ -138,7 +139,7 @@ class ShearParams:
         polydispersity : float
             Diameters uniform in [1 - p, 1 + p] d.
         skin : float, optional
-            Verlet skin, in d (default DEFAULT_SKIN + rupture).
+            Verlet skin, in d (default max(DEFAULT_SKIN, 2 rupture): it must exceed d_rup).
         width : float, optional
             Cell width in d (default sqrt(N) d).
         contact, adhesion : str
@@ -163,7 +164,7 @@ class ShearParams:
         if width is None:
             width = WIDTH_PER_ROOT_N * math.sqrt(N)
         if skin is None:
-            skin = DEFAULT_SKIN + rupture
+            skin = max(DEFAULT_SKIN, 2.0 * rupture)
         k = phys.k if contact == "hookean" else 4.0 / 3.0 * hertz_modulus(K)
         return cls(n_grains=N, shear_rate=phys.shear_rate, f0=phys.f0, k=k, restitution=e, mu_p=mu_p,
                    polydispersity=polydispersity, seed=seed, width=width, eta_b=20.0 * inertial_time(),
@@ -216,11 +217,6 @@ class ShearParams:
     def list_range(self):
         """r_list = d_max + skin: the largest centre distance a listed pair can have at build time."""
         return (1.0 + self.polydispersity) + self.skin
-
-    @property
-    def motion_skin(self):
-        """skin - d_rup: how far grains may move between two pair-list builds (the rebuild criterion)."""
-        return self.skin - self.rupture
 
     @property
     def inverse_eta_b(self):

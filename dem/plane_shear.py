@@ -89,14 +89,11 @@ class ChunkAverages:
 
 
 def kernel_constants(params: ShearParams, state: State):
-    """The scalar tuple the time-step kernel sees (its contact family goes apart: ``params.family``).
-
-    The skin slot is how far grains may move before a rebuild, skin - d_rup (``params.motion_skin``), so
-    that the list, which holds the pairs within ``skin``, holds every capillary bridge (dem.params)."""
+    """The scalar tuple the time-step kernel sees (its contact family goes apart: ``params.family``)."""
     r_list = float(state.diameter.max()) + params.skin
     return (float(params.dt), float(params.k), float(params.kt), float(params.dashpot_alpha), float(params.f0),
             float(params.mu_p), float(params.shear_rate), float(params.inverse_eta_b), float(params.P0),
-            float(params.motion_skin), r_list)
+            float(params.skin), r_list)
 
 
 def advance(state: State, params: ShearParams, nsteps: int, *, threads=None, timers=None) -> ChunkAverages:

@@ -169,7 +169,7 @@ def check_model(contact: str, adhesion: str, rupture: float = 0.0) -> None:
     if adhesion not in ADHESIONS:
         raise ValueError(f"adhesion = {adhesion!r} is not an adhesion model; allowed: {', '.join(ADHESIONS)}")
     if adhesion == "capillary":
-        check_in_interval("rupture", rupture, 0.0, 1.0, low_open=True)
+        check_in_interval("rupture", rupture, 0.0, 1.0, low_open=True, high_open=True)
     elif rupture != 0:
         raise ValueError(f"rupture = {rupture!r} is out of range; allowed: 0 with adhesion = 'constant' "
                          f"(the rupture distance is that of a capillary bridge)")

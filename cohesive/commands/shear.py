@@ -1,6 +1,8 @@
 """`cohesive shear`: run a DEM plane-shear flow at (I, C, K) and measure its steady state.
 
     cohesive shear --I 0.07 --C 0 --K 1e-3 --N 10000 --strain 10 --out runs/x
+    cohesive shear --I 0.1 --C 1 --K 1e-2 --contact hertz --adhesion constant --out runs/dmt
+    cohesive shear --I 0.1 --C 1 --K 1e-2 --contact hertz --adhesion capillary --rupture 0.1 --out runs/cap
     cohesive shear --resume runs/x [--strain 20]
 
 Writes result.json, timeseries.parquet, profile.parquet and table_row.csv (one row of the fitting table,
@@ -21,8 +23,10 @@ from pathlib import Path
 from cohesive.cli import UsageError
 from cohesive.preflight import require_clean_tree
 from dem.params import DEFAULT_MU_P, DEFAULT_N, DEFAULT_POLYDISPERSITY, DEFAULT_RESTITUTION
+from rheology.numbers import ADHESIONS, CONTACTS
 
-FRESH_ONLY = ("I", "C", "K", "N", "e", "mu_p", "seed", "polydispersity", "sample_strain", "bins")
+FRESH_ONLY = ("I", "C", "K", "N", "e", "mu_p", "seed", "polydispersity", "sample_strain", "bins", "contact",
+              "adhesion", "rupture")
 
 
 def register(subparsers):
@@ -46,6 +50,13 @@ def register(subparsers):
     p.add_argument("--sample-strain", dest="sample_strain", type=float,
                    help="shear strain between samples (default 0.01)")
     p.add_argument("--bins", type=int, help="bins of the velocity profile (default: about 2 d thick)")
+    p.add_argument("--contact", choices=CONTACTS,
+                   help="normal elasticity: hookean (F = k delta, K = P d/k; the default) or hertz "
+                        "(F = (4/3) E* R*^(1/2) delta^(3/2), K = P/E*)")
+    p.add_argument("--adhesion", choices=ADHESIONS,
+                   help="constant: f0 while in contact (the default; DMT with hertz); capillary: a bridge formed "
+                        "at contact, f0 (1 - s/d_rup) across a gap s, broken at d_rup = --rupture d")
+    p.add_argument("--rupture", type=float, help="d_rup/d of a capillary bridge, in (0, 1) (--adhesion capillary)")
     p.add_argument("--out", metavar="DIR", help="output folder of a new run")
     p.add_argument("--resume", metavar="DIR", help="continue the run checkpointed in DIR")
     p.add_argument("--checkpoint-every", dest="checkpoint_every", type=float, default=180.0, metavar="SECONDS",
@@ -168,8 +179,9 @@ def run(args) -> int:
             result = run_shear(inputs.I, inputs.C, inputs.K, N=inputs.N, strain=inputs.strain, e=inputs.e,
                                mu_p=inputs.mu_p, seed=inputs.seed, polydispersity=inputs.polydispersity,
                                sample_strain=inputs.sample_strain, n_bins=inputs.n_bins,
-                               target_error=inputs.target_error, min_window=inputs.min_window, out=folder,
-                               checkpoint_every_s=args.checkpoint_every, on_sample=bar)
+                               target_error=inputs.target_error, min_window=inputs.min_window,
+                               contact=inputs.contact, adhesion=inputs.adhesion, rupture=inputs.rupture,
+                               out=folder, checkpoint_every_s=args.checkpoint_every, on_sample=bar)
     except RunAborted as exc:
         bar.close()
         print(f"cohesive shear: run aborted: {exc}", file=sys.stderr)
