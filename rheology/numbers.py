@@ -187,7 +187,9 @@ def energy_number(I: ArrayLike, C: ArrayLike, K: ArrayLike, *, contact: str = "h
     >>> round(float(energy_number(0.1, 1.0, 1e-3, contact="hertz")), 4)
     1.0239
     """
-    check_model(contact, adhesion, float(np.max(rupture)) if adhesion == "capillary" else 0.0)
+    reach = np.asarray(rupture, dtype=float)
+    for value in {float(reach.min()), float(reach.max())}:
+        check_model(contact, adhesion, value)
     if adhesion == "capillary":
         return capillary_energy_number(I, C, rupture)
     if contact == "hertz":

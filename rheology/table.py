@@ -152,7 +152,7 @@ def _check_models(table: pd.DataFrame, source: str) -> None:
         bad = (capillary & ~((rupture > 0) & (rupture < 1))) | (~capillary & (rupture != 0))
         if bad.any():
             row = int(np.flatnonzero(bad)[0])
-            raise ValueError(f"{source}: column 'rupture' row {row}: {rupture[row]!r} is out of range; allowed: "
+            raise ValueError(f"{source}: column 'rupture' row {row}: {float(rupture[row])!r} is out of range; allowed: "
                              f"0 < rupture < 1 on capillary rows, empty or 0 on the others")
 
 
