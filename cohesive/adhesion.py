@@ -18,6 +18,10 @@ For every family (contact, adhesion) of the table and every imposed I:
     the rms of D (a collapse gives chi2/n ~ 1 and rms D ~ the errors);
   * the energy regime of Macaulay's law at fixed I, g = 1 + b_I X (rheology.adhesion.enhancement), fitted
     by weighted least squares: b_I and chi2/dof;
+- the exponent of K the data ask for: g = 1 + A (C K^beta R)^q fitted by weighted least squares (R = d_rup/d
+  for capillary rows, else 1), beta and q with standard errors scaled by the fit's reduced chi2 (lmfit's
+  scale_covar); the seed's numbers have beta = 1/2 (W), 2/5 (W^DMT = 1.024 (C K^(2/5))^(5/6)/I) and 0
+  (W^cap), SEED_BETA;
 - the verdict: the number of smallest chi2/n collapses the family's data at that I when that chi2/n is at
   most COLLAPSE_CHI2, every other number's is at least SEPARATION times larger, and rows of different K
   share the number (a matched set across K: otherwise the design cannot tell it from the others); then
@@ -45,6 +49,7 @@ SEED_NUMBER = {("hookean", "constant"): "W", ("hertz", "constant"): "W_dmt", ("h
                ("hertz", "capillary"): "W_cap"}
 FAMILY_NAMES = {("hookean", "constant"): "Hookean, constant f0", ("hertz", "constant"): "DMT (Hertz, constant f0)",
                 ("hookean", "capillary"): "capillary (Hookean)", ("hertz", "capillary"): "capillary (Hertz)"}
+SEED_BETA = {"W": 0.5, "W_dmt": 0.4, "W_cap": 0.0}  # the exponent of K in C K^beta of each number
 MATCH = 0.03  # numbers within 3 % (relative) are matched
 # chi2/n at matched number up to this is a collapse (rms D up to ~2.2 times the errors: block errors of one
 # seed are small, and the piecewise-linear curves add a little bias) ...
@@ -144,6 +149,34 @@ def energy_fit(rows: pd.DataFrame, number: str) -> tuple[float, float, float]:
     return b, float(1.0 / math.sqrt(np.sum(w * x * x))), float(np.sum(w * (y - b * x) ** 2) / (x.size - 1))
 
 
+def exponent_fit(rows: pd.DataFrame) -> dict:
+    """g = 1 + A (C K^beta R)^q by weighted least squares (R = d_rup/d where given, else 1): beta, q, A with
+    standard errors scaled by the reduced chi2, the reduced chi2 and the degrees of freedom."""
+    from scipy.optimize import least_squares
+
+    C, K, g, s = (rows[c].to_numpy(dtype=float) for c in ("C", "K", "g", "g_err"))
+    R = np.where(rows["rupture"].to_numpy(dtype=float) > 0, rows["rupture"].to_numpy(dtype=float), 1.0)
+    dof = C.size - 3
+    nan = {"beta": math.nan, "beta_err": math.nan, "q": math.nan, "q_err": math.nan, "A": math.nan,
+           "fit_chi2_red": math.nan, "dof": dof}
+    if dof < 1 or rows["K"].nunique() < 2:
+        return nan
+    base = C * R
+
+    def residuals(p):
+        return (1.0 + np.exp(p[0]) * (base * K ** p[1]) ** p[2] - g) / s
+
+    fit = least_squares(residuals, [math.log(max(np.mean(g) - 1.0, 1e-3)), 0.4, 0.8],
+                        bounds=([-20.0, -2.0, 0.05], [20.0, 3.0, 5.0]))
+    red = float(np.sum(fit.fun**2) / dof)
+    try:
+        cov = np.linalg.inv(fit.jac.T @ fit.jac) * red
+    except np.linalg.LinAlgError:
+        return nan
+    return {"beta": float(fit.x[1]), "beta_err": float(math.sqrt(cov[1, 1])), "q": float(fit.x[2]),
+            "q_err": float(math.sqrt(cov[2, 2])), "A": float(math.exp(fit.x[0])), "fit_chi2_red": red, "dof": dof}
+
+
 def collapse_scores(rows: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
     """(scores, sets): per family, I and number the matched-number statistics and the fit; the matched sets."""
     scores, sets = [], []
@@ -173,15 +206,21 @@ def collapse_scores(rows: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
     return pd.DataFrame(scores), pd.DataFrame(sets)
 
 
-def verdicts(scores: pd.DataFrame) -> pd.DataFrame:
-    """Per family and I: the number that collapses the data (or none), and whether the seed predicted it."""
+def verdicts(scores: pd.DataFrame, rows: pd.DataFrame | None = None) -> pd.DataFrame:
+    """Per family and I: the number that collapses the data (or none), whether the seed predicted it, and
+    (given the rows) the exponent of K the data ask for (:func:`exponent_fit`)."""
     out = []
     for (contact, adhesion, I), group in scores.groupby(["contact", "adhesion", "I"], sort=False):
+        if rows is not None:
+            exponent = exponent_fit(rows[(rows["contact"] == contact) & (rows["adhesion"] == adhesion)
+                                         & np.isclose(rows["I"], I)])
+        else:
+            exponent = {}
         ranked = group.dropna(subset=["chi2_n"]).sort_values("chi2_n")
         seed = SEED_NUMBER[(contact, adhesion)]
         if ranked.empty:
             out.append({"contact": contact, "adhesion": adhesion, "I": I, "collapses_on": "", "seed_number": seed,
-                        "seed_right": None, "why": "no rows at matched number"})
+                        "seed_right": None, "why": "no rows at matched number", **exponent})
             continue
         best, rest = ranked.iloc[0], ranked.iloc[1:]
         separated = rest.empty or bool((rest["chi2_n"] >= SEPARATION * best["chi2_n"]).all())
@@ -193,9 +232,13 @@ def verdicts(scores: pd.DataFrame) -> pd.DataFrame:
             why += (f"; no collapse: the best is above {COLLAPSE_CHI2:g}" if best["chi2_n"] > COLLAPSE_CHI2 else
                     f"; undecided: another number is within a factor {SEPARATION:g}" if not separated else
                     f"; undecided: no rows of different K share {best['number']} (the design cannot tell)")
+        if exponent and math.isfinite(exponent["beta"]):
+            why += (f"; fitted g = 1 + A (C K^beta)^q: beta = {exponent['beta']:.3f} +- {exponent['beta_err']:.3f} "
+                    f"(seed: {SEED_BETA[seed]:g}), q = {exponent['q']:.2f} +- {exponent['q_err']:.2f}, "
+                    f"chi2/dof = {exponent['fit_chi2_red']:.3g}")
         out.append({"contact": contact, "adhesion": adhesion, "I": I,
                     "collapses_on": best["number"] if decided else "", "seed_number": seed,
-                    "seed_right": (best["number"] == seed) if decided else None, "why": why})
+                    "seed_right": (best["number"] == seed) if decided else None, "why": why, **exponent})
     return pd.DataFrame(out)
 
 
@@ -268,7 +311,7 @@ def analyse(table: pd.DataFrame, homogeneous_only: bool = False) -> AdhesionRepo
         raise ValueError("the table holds no steady cohesive row with a C = 0 row of the same I, K and contact "
                          "law: g = mu/mu_d cannot be formed")
     scores, sets = collapse_scores(rows)
-    return AdhesionReport(rows, scores, sets, verdicts(scores))
+    return AdhesionReport(rows, scores, sets, verdicts(scores, rows))
 
 
 def adhesion_report(table: pd.DataFrame, out, *, source: str = "table", homogeneous_only: bool = False,
@@ -303,6 +346,11 @@ def adhesion_report(table: pd.DataFrame, out, *, source: str = "table", homogene
             "`max_set_z`: the largest spread/error of the matched sets below; `b_I`, `fit_chi2`: the fit "
             "g = 1 + b_I X (Macaulay's law at fixed I).\n", _markdown(scores),
             "## Matched sets (numbers within 3 %)\n", _markdown(report.sets, ".3g"),
+            "## The exponent of K the data ask for\n",
+            "g = 1 + A (C K^beta R)^q fitted to each family at each I (R = d_rup/d on capillary rows); errors "
+            "scaled by the fit's reduced chi2.  The seed's numbers: beta = 1/2 (W), 2/5 (W^DMT), 0 (W^cap).\n",
+            _markdown(report.verdicts[[c for c in ("contact", "adhesion", "I", "seed_number", "beta", "beta_err", "q",
+                                                   "q_err", "fit_chi2_red", "dof") if c in report.verdicts]]),
             "## Rows\n", _markdown(shown, ".4g"),
             "## Figures\n", *[f"![{f}]({f}.png)\n" for f in figures]]
     atomic_write_text(out / "report.md", "\n".join(text))
