@@ -45,7 +45,10 @@ from .params import ShearParams
 from .placement import lattice_placement, random_diameters
 from .state import State, new_state
 from .threads import ThreadChoice, thread_choice
-from .timestep import SUM_FIELDS, TIMER_FIELDS as KERNEL_TIMERS, run_steps
+from .timestep import (BOX_BUILD_SHIFT, BOX_CROSSINGS, BOX_FIELDS, BOX_HEIGHT, BOX_HEIGHT_RATE, BOX_NEEDS_REBUILD,
+                       BOX_PREDICTED, BOX_PRESSURE, BOX_SEAM_MOMENTUM, BOX_SHIFT, BOX_STRAIN, SUM_CONTACTS,
+                       SUM_FIELDS, SUM_HEIGHT, SUM_STEPS, SUM_SXX, SUM_SXY, SUM_SYX, SUM_SYY,
+                       TIMER_FIELDS as KERNEL_TIMERS, run_steps)
 
 # Below this many grains one thread is faster than two (a parallel region per sub-step costs ~10 us).
 SERIAL_BELOW = 2000
@@ -151,9 +154,8 @@ def _advance(state, params, nsteps, threads, timers):
             segment = threads.steps(count, state.n_grains, remaining)
         else:
             count, segment = threads, remaining
-        box = np.array([state.width, state.height, state.height_rate, state.shift, state.pressure,
-                        state.build_height, state.build_shift, state.strain, state.seam_momentum,
-                        float(state.crossings), 0.0, predicted])
+        # in the order of BOX_FIELDS (a state's attributes by the same names, and the two flags of a call)
+        box = np.array([float(getattr(state, name)) for name in BOX_FIELDS[:BOX_NEEDS_REBUILD]] + [0.0, predicted])
         grains = (state.gear_pos, state.gear_rot, radius, state.mass, state.inertia, state.build_position)
         pairs = (state.pair_i, state.pair_j, state.pair_first, state.partner_first, state.partner_pairs,
                  state.pair_history, state.pair_touching)
@@ -163,20 +165,23 @@ def _advance(state, params, nsteps, threads, timers):
                          family)
         if isinstance(threads, ThreadChoice):
             threads.record(count, time.perf_counter() - start, done * state.n_grains)
-        state.height, state.height_rate, state.shift, state.pressure = (float(v) for v in box[1:5])
-        state.build_shift, state.strain, state.seam_momentum = (float(v) for v in box[6:9])
-        state.crossings = int(box[9])
-        state.needs_rebuild = bool(box[10])
-        predicted = box[11]
+        state.height, state.height_rate = float(box[BOX_HEIGHT]), float(box[BOX_HEIGHT_RATE])
+        state.shift, state.pressure = float(box[BOX_SHIFT]), float(box[BOX_PRESSURE])
+        state.build_shift, state.strain = float(box[BOX_BUILD_SHIFT]), float(box[BOX_STRAIN])
+        state.seam_momentum = float(box[BOX_SEAM_MOMENTUM])
+        state.crossings = int(box[BOX_CROSSINGS])
+        state.needs_rebuild = bool(box[BOX_NEEDS_REBUILD])
+        predicted = box[BOX_PREDICTED]
         state.step += done
         state.time = state.step * params.dt
         remaining -= done
     if timers is not None:
         timers[:len(KERNEL_TIMERS)] += ticks * seconds_per_tick()
         timers[len(KERNEL_TIMERS)] += rebuild_seconds
-    steps = int(sums[6])
+    steps = int(sums[SUM_STEPS])
     mean = sums / max(steps, 1)
-    stress = np.array([[mean[0], mean[1]], [mean[2], mean[3]]])
-    return ChunkAverages(steps=steps, pressure=float(mean[3]), shear_stress=float(-0.5 * (mean[1] + mean[2])),
-                         stress=stress, height=float(mean[4]), coordination=float(2.0 * mean[5] / state.n_grains),
+    stress = np.array([[mean[SUM_SXX], mean[SUM_SXY]], [mean[SUM_SYX], mean[SUM_SYY]]])
+    return ChunkAverages(steps=steps, pressure=float(mean[SUM_SYY]),
+                         shear_stress=float(-0.5 * (mean[SUM_SXY] + mean[SUM_SYX])), stress=stress,
+                         height=float(mean[SUM_HEIGHT]), coordination=float(2.0 * mean[SUM_CONTACTS] / state.n_grains),
                          rebuilds=state.rebuilds - rebuilds0, lost_contacts=state.lost_contacts - lost0)

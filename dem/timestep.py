@@ -47,8 +47,12 @@ from .grain_pass import GEAR_ROWS, grain_chunk, set_up_chunk, store_chunk
 from .pair_pass import HOOKEAN_CONSTANT, KERNEL, KIN_WIDTH, LANE_ROWS, LANES, pair_chunk
 BOX_FIELDS = ("width", "height", "height_rate", "shift", "pressure", "build_height", "build_shift", "strain",
               "seam_momentum", "crossings", "needs_rebuild", "predicted")
+# the slots of box, by name (module globals: Numba folds them into constants, free at run time)
+(BOX_WIDTH, BOX_HEIGHT, BOX_HEIGHT_RATE, BOX_SHIFT, BOX_PRESSURE, BOX_BUILD_HEIGHT, BOX_BUILD_SHIFT, BOX_STRAIN,
+ BOX_SEAM_MOMENTUM, BOX_CROSSINGS, BOX_NEEDS_REBUILD, BOX_PREDICTED) = range(len(BOX_FIELDS))
 # accumulated over the steps of a call: stress xx, xy, yx, yy (compression positive), height, contacts, steps
 SUM_FIELDS = ("sxx", "sxy", "syx", "syy", "height", "contacts", "steps")
+SUM_SXX, SUM_SXY, SUM_SYX, SUM_SYY, SUM_HEIGHT, SUM_CONTACTS, SUM_STEPS = range(len(SUM_FIELDS))
 # time-stamp-counter ticks accumulated per sub-step (the serial step bookkeeping is in "reduction")
 TIMER_FIELDS = ("set-up and hand-back", "pair pass", "grain pass", "step bookkeeping")
 
@@ -57,7 +61,7 @@ TIMER_FIELDS = ("set-up and hand-back", "pair pass", "grain pass", "step bookkee
 def run_steps(nsteps, grains, pairs, schedule, box, consts, results, family=HOOKEAN_CONSTANT):
     """Advance up to nsteps steps in place; stop after a step whose end fires the rebuild criterion.
 
-    If box[11] ("predicted") is 1 on entry the Gear arrays already hold the first step's prediction; on
+    If box[BOX_PREDICTED] is 1 on entry the Gear arrays already hold the first step's prediction; on
     return it says whether they hold the next step's (a rebuild stopped the call before its last step).
 
     grains = (gear_pos (N,5,2), gear_rot (N,5), radius, mass, inertia, build_position (N,2));
@@ -94,15 +98,15 @@ def run_steps(nsteps, grains, pairs, schedule, box, consts, results, family=HOOK
     pair_data = (slot, partner_grain, force_second)
     lanes = np.empty((workers, LANE_ROWS, LANES))
     lane_pair = np.empty((workers, LANES), dtype=np.int64)
-    width = box[0]
-    height = box[1]
-    shift = box[3]
-    pressure = box[4]
-    build_height = box[5]
-    build_shift = box[6]
+    width = box[BOX_WIDTH]
+    height = box[BOX_HEIGHT]
+    shift = box[BOX_SHIFT]
+    pressure = box[BOX_PRESSURE]
+    build_height = box[BOX_BUILD_HEIGHT]
+    build_shift = box[BOX_BUILD_SHIFT]
     if nsteps <= 0:
         return 0
-    predict_first = box[11] == 0.0
+    predict_first = box[BOX_PREDICTED] == 0.0
     start_runs(queue, nchunk, workers)
     for worker in prange(workers):
         for turn in range(workers):
@@ -176,17 +180,17 @@ def run_steps(nsteps, grains, pairs, schedule, box, consts, results, family=HOOK
         stress[1, 0] = (s_yx + k_xy) / area
         stress[1, 1] = (s_yy + k_yy) / area
         pressure = stress[1, 1]
-        sums[0] += stress[0, 0]
-        sums[1] += stress[0, 1]
-        sums[2] += stress[1, 0]
-        sums[3] += stress[1, 1]
-        sums[4] += height
-        sums[5] += contacts
-        sums[6] += 1.0
-        box[7] += gdot * dt
-        box[8] += momentum
-        box[9] += crossed
-        box[2] = height_rate
+        sums[SUM_SXX] += stress[0, 0]
+        sums[SUM_SXY] += stress[0, 1]
+        sums[SUM_SYX] += stress[1, 0]
+        sums[SUM_SYY] += stress[1, 1]
+        sums[SUM_HEIGHT] += height
+        sums[SUM_CONTACTS] += contacts
+        sums[SUM_STEPS] += 1.0
+        box[BOX_STRAIN] += gdot * dt
+        box[BOX_SEAM_MOMENTUM] += momentum
+        box[BOX_CROSSINGS] += crossed
+        box[BOX_HEIGHT_RATE] = height_rate
         done += 1
         strain_since_build = abs(build_shift) / build_height + abs(height / build_height - 1.0)
         spread = math.sqrt((ux_hi - ux_lo) ** 2 + (uy_hi - uy_lo) ** 2)
@@ -196,7 +200,7 @@ def run_steps(nsteps, grains, pairs, schedule, box, consts, results, family=HOOK
         timers[3] += t_end - t_sum
         t_pair = t_end
         if spread + strain_since_build * r_list >= skin:
-            box[10] = 1.0
+            box[BOX_NEEDS_REBUILD] = 1.0
             break
     # the state's Gear arrays from the kernel's
     start_runs(queue, nchunk, workers)
@@ -208,9 +212,9 @@ def run_steps(nsteps, grains, pairs, schedule, box, consts, results, family=HOOK
                 store_chunk(bounds[c], bounds[c + 1], gear, grains)
                 c = take_chunk(queue, run)
     timers[0] += cycle_count(queue) - t_pair
-    box[11] = 1.0 if done < nsteps else 0.0
-    box[1] = height
-    box[3] = shift
-    box[4] = pressure
-    box[6] = build_shift
+    box[BOX_PREDICTED] = 1.0 if done < nsteps else 0.0
+    box[BOX_HEIGHT] = height
+    box[BOX_SHIFT] = shift
+    box[BOX_PRESSURE] = pressure
+    box[BOX_BUILD_SHIFT] = build_shift
     return done
