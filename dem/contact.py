@@ -2,7 +2,7 @@
 of docs/equations.rst D8-D9, selected by data (``hertz``, ``inv_rupture``), not by separate code.
 
 For a pair at centre distance r, with n the unit vector from j to i, t = (-n_y, n_x), overlap
-delta = (d_i + d_j)/2 - r and the gap s = -delta:
+delta = (d_i + d_j)/2 - r and the gap s = -delta::
 
     F   = F_N n + F_T t                                   (force on i; -F on j)
     F_N = F^e + xi d(delta)/dt - f0          in contact (delta > 0)
@@ -46,9 +46,9 @@ def normal_force(overlap, overlap_rate, k, damping, f0):
 
 @njit(cache=True, inline="always")
 def capped_spring(spring, slip, overlap, k, kt, mu_p):
-    """Tangential spring after a slip increment: s + ds, capped so that k_t |s| <= mu_p k delta.
+    """Tangential spring after a slip increment: ``s + ds``, capped so that ``k_t |s| <= mu_p k delta``.
 
-    Returns (s, F_T) with F_T = -k_t s.  At the cap the grains slide with |F_T| = mu_p F^e exactly.
+    Returns ``(s, F_T)`` with ``F_T = -k_t s``.  At the cap the grains slide with ``|F_T| = mu_p F^e`` exactly.
     For Hertz the caller passes a delta for delta and kt a for kt (so that k delta is F^e, and k_t = S_n/2).
     """
     spring += slip
