@@ -41,6 +41,7 @@ import numpy as np
 import pandas as pd
 
 from rheology.numbers import capillary_energy_number, cohesion_energy_number, dmt_energy_number
+from rheology.plots import log_axis_labels
 from rheology.provenance import atomic_write_csv, atomic_write_text, save_figure
 from rheology.table import contact_models
 
@@ -246,7 +247,6 @@ def plot_collapse(rows: pd.DataFrame, contact: str, adhesion: str, ax=None):
     """g against each candidate number for one family: a panel per number, a colour per I, a marker per
     series (K, d_rup), error bars; banded or intermittent rows open.  Returns the Figure."""
     import matplotlib.pyplot as plt
-    import matplotlib.ticker as mticker
 
     family = rows[(rows["contact"] == contact) & (rows["adhesion"] == adhesion)]
     numbers = [n for n in NUMBERS if not family[n].isna().all()]
@@ -267,21 +267,13 @@ def plot_collapse(rows: pd.DataFrame, contact: str, adhesion: str, ax=None):
                                   color=colours[I], mfc=face, ms=5, capsize=2, lw=0.8,
                                   label=f"I={I:g}, {series}" if face != "none" else None)
         axis.set_xscale("log")
-        axis.xaxis.set_major_formatter(mticker.FormatStrFormatter("%g"))
-        axis.xaxis.set_minor_formatter(mticker.FuncFormatter(_two_and_five))
-        axis.tick_params(axis="x", which="minor", labelsize=7)
+        log_axis_labels(axis)
         axis.set_xlabel(NUMBERS[number].split(" = ")[0])
         axis.set_ylabel("g = mu/mu_d")
         axis.grid(alpha=0.3)
     np.atleast_1d(ax)[0].legend(fontsize=6)
     fig.suptitle(FAMILY_NAMES[(contact, adhesion)], fontsize=9)
     return fig
-
-
-def _two_and_five(value, _position):
-    """Minor-tick label of a log axis: only 2 and 5 times a power of ten, so labels never overlap."""
-    mantissa = value / 10.0 ** math.floor(math.log10(value) + 1e-9)
-    return f"{value:g}" if round(mantissa) in (2, 5) and abs(mantissa - round(mantissa)) < 1e-6 else ""
 
 
 def _markdown(frame: pd.DataFrame, floatfmt=".3g") -> str:

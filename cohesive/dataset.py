@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from rheology.plots import log_axis_labels
 from rheology.provenance import atomic_write_csv, atomic_write_text, save_figure
 
 KEYS = ("I_imposed", "C_imposed", "K_imposed")
@@ -124,6 +125,7 @@ def plot_flow_curve(table, other=None, ax=None):
     ax[1].axhspan(0.80, 0.82, color="0.85", label=r"2D reference $\phi_{max}$")
     for a, y in zip(ax, (r"$\mu$", r"$\phi$")):
         a.set_xscale("log")
+        log_axis_labels(a)
         a.set_xlabel(r"$I$")
         a.set_ylabel(y)
         a.legend(fontsize=7)
@@ -172,6 +174,7 @@ def plot_banding_map(table, ax=None):
                        alpha=1.0 if is_steady else 0.3,
                        label=f"{label}{'' if is_steady else ' (not steady)'} ({len(part)})")
     ax.set_xscale("log")
+    log_axis_labels(ax)
     ax.set_xlabel(r"$I$ (imposed)")
     ax.set_ylabel(r"$C$ (imposed)")
     ax.set_title(f"Banding over time, K = {K:g}")

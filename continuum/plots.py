@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING, Sequence
 import numpy as np
 
 from rheology.homogeneity import HOMOGENEOUS_DELTA_V
+from rheology.plots import log_axis_labels
 
 from .profile import ShearProfile
 from .stability import BandingMap
@@ -65,7 +66,7 @@ def plot_profile(profile: ShearProfile, *, title: str = "", ax: "Sequence[Axes] 
     ax_i.set_title("(b) local inertial number", fontsize=9)
     ax_i.legend(loc="best", fontsize=7)
     for panel in (ax_v, ax_i):
-        panel.tick_params(labelsize=8)
+        panel.tick_params(which="both", labelsize=8)
     if profile.banded:
         state = f"banded: {profile.band_count} band(s), width {profile.band_width:.3g} d"
     else:
@@ -106,6 +107,7 @@ def plot_banding_map(bmap: BandingMap, *, ax: "Axes | None" = None) -> "Figure":
         ax.legend(handles=[Line2D([], [], color="k", lw=1, label=r"threshold $-I\mu' = \ell^2 (2\pi/L)^2$")],
                   fontsize=7, loc="upper right")
     ax.set_xscale("log")
+    log_axis_labels(ax)
     ax.set_xlabel(r"inertial number $I$")
     ax.set_ylabel(r"cohesion number $C$")
     ax.set_title(f"{bmap.law}: linear stability, K = {bmap.K:g}, " + r"$\ell$" + f" = {bmap.l:g} d, "

@@ -65,6 +65,30 @@ def _label_axes(axes, xlabel: str, ylabel: str, *, given: bool, ncol: int = 3) -
             panel.set_ylabel(ylabel, fontsize=9)
 
 
+def log_axis_labels(axis, which: str = "x") -> None:
+    """Label a log axis in plain numbers: every power of ten, 2 and 5 times it where the axis spans at most
+    two decades, and 3 times it too within one (no overlapping ``2 x 10^-1`` minor labels)."""
+    target = axis.xaxis if which == "x" else axis.yaxis
+    target.set_major_formatter(_one_two_five())
+    target.set_minor_formatter(_one_two_five())
+
+
+def _one_two_five():
+    import matplotlib.ticker as mticker
+
+    class OneTwoFive(mticker.Formatter):
+        def __call__(self, value, pos=None):
+            if not np.isfinite(value) or value <= 0:
+                return ""
+            mantissa = value / 10.0 ** np.floor(np.log10(value) + 1e-9)
+            low, high = sorted(abs(v) for v in self.axis.get_view_interval()) if self.axis is not None else (1, 1)
+            span = high / low if low > 0 else np.inf
+            marks = (1.0, 2.0, 3.0, 5.0) if span <= 10.0 else (1.0, 2.0, 5.0) if span <= 100.0 else (1.0,)
+            return f"{value:g}" if any(abs(mantissa - m) < 1e-6 for m in marks) else ""
+
+    return OneTwoFive()
+
+
 def _c_colours(values) -> dict:
     """One colour per cohesion number (viridis, 0 dark to the largest C light)."""
     import matplotlib.pyplot as plt
@@ -173,8 +197,9 @@ def plot_flow_curves(table: pd.DataFrame, fits: Mapping[str, "FitResult"], *, le
             panel.plot(group["I"], group["mu"], "o", ms=3.6, mfc="none", mec=colours[float(C)], alpha=0.45,
                        zorder=3)
         panel.set_xscale("log")
+        log_axis_labels(panel)
         panel.set_title(f"{name}: " + r"$\chi^2_\nu$" + f" = {fit.redchi:.3g}", fontsize=9)
-        panel.tick_params(labelsize=8)
+        panel.tick_params(which="both", labelsize=8)
     low, high = float(every["mu"].min()), float(every["mu"].max())
     axes[0].set_ylim(low - 0.08 * (high - low) - 1e-3, high + 0.12 * (high - low) + 1e-3)  # the data, not stray curves
     _label_axes(axes, r"inertial number $I$", r"$\mu = \tau/P$", given=ax is not None)
@@ -244,9 +269,10 @@ def plot_residuals(table: pd.DataFrame, fits: Mapping[str, "FitResult"], *,
             mask = np.isclose(C, value)
             panel.plot(table["I"].to_numpy(float)[mask], z[mask], "o", ms=3.2, color=colour, zorder=2)
         panel.set_xscale("log")
+        log_axis_labels(panel)
         rms = float(np.sqrt(np.mean(z**2)))
         panel.set_title(f"{name}: rms = {rms:.2f}", fontsize=9)
-        panel.tick_params(labelsize=8)
+        panel.tick_params(which="both", labelsize=8)
     _label_axes(axes, r"inertial number $I$", r"$(\mu_\mathrm{law} - \mu)/\sigma$", given=ax is not None)
     handles = [Line2D([], [], color=c, marker="o", ms=3.5, lw=0, label=f"C = {v:g}") for v, c in colours.items()]
     if ax is None:
@@ -306,10 +332,12 @@ def plot_enhancement(table: pd.DataFrame, slope_fit: SlopeFit, *, ax: "Sequence[
                rf"$I_1$ = {slope_fit.I_1:.3g}")
     right.set_xscale("log")
     right.set_yscale("log")
+    log_axis_labels(right, "x")
+    log_axis_labels(right, "y")
     right.set_xlabel(r"inertial number $I$")
     right.set_ylabel(r"$a = \partial g/\partial C$")
     right.set_title(rf"(b) slope $a(I)$, $R^2$ = {slope_fit.r_squared:.3f}", fontsize=9)
     right.legend(fontsize=7)
     for panel in (left, right):
-        panel.tick_params(labelsize=8)
+        panel.tick_params(which="both", labelsize=8)
     return fig
