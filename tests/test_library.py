@@ -180,3 +180,21 @@ def test_prediction_reports_itself_with_its_viscosity():
     assert not d["banded"] and d["eta_reduced"] == pytest.approx(d["mu"] / 0.05)
     assert d["eta_reduced_homogeneous"] == pytest.approx(LAWS["macaulay"].viscosity(0.05, 0.0, 1e-3))
     assert "linearly stable" in p.summary() and "mu/I" in p.summary()
+
+
+@pytest.mark.parametrize("span, expected", [((0.06, 0.35), ["0.1", "0.2", "0.3"]),
+                                            ((0.02, 1.0), ["0.02", "0.05", "0.1", "0.2", "0.5", "1"]),
+                                            ((1e-3, 1.0), ["0.001", "0.01", "0.1", "1"])])
+def test_log_axes_are_labelled_in_plain_numbers_that_never_crowd(span, expected):
+    from rheology.plots import log_axis_labels
+
+    fig, ax = plt.subplots()
+    ax.set_xscale("log")
+    ax.set_xlim(*span)
+    log_axis_labels(ax)
+    fig.canvas.draw()
+    low, high = span
+    shown = [ax.xaxis.get_major_formatter()(v) for v in ax.xaxis.get_majorticklocs() if low <= v <= high]
+    shown += [ax.xaxis.get_minor_formatter()(v) for v in ax.xaxis.get_minorticklocs() if low <= v <= high]
+    assert sorted((s for s in shown if s), key=float) == expected
+    plt.close(fig)
