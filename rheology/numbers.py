@@ -113,7 +113,8 @@ def cohesion_energy_number(I: ArrayLike, C: ArrayLike, K: ArrayLike) -> np.ndarr
     >>> round(float(cohesion_energy_number(0.1, 10.0, 1e-2)), 12)
     10.0
     """
-    return np.asarray(C) * np.sqrt(K) / np.asarray(I)
+    I, C, K = check_positive("I", I), check_nonnegative("C", C), check_positive("K", K)
+    return C * np.sqrt(K) / I
 
 
 # ---- contact models (dem.contact) and their cohesion-energy numbers ----------------------------------
@@ -141,8 +142,8 @@ def dmt_energy_number(I: ArrayLike, C: ArrayLike, K: ArrayLike) -> np.ndarray:
     >>> round(float(dmt_energy_number(0.1, 1.0, 1e-3)), 4)
     1.0239
     """
-    return DMT_PREFACTOR * np.asarray(C, dtype=float) ** (5.0 / 6.0) * np.asarray(K, dtype=float) ** (1.0 / 3.0) \
-        / np.asarray(I, dtype=float)
+    I, C, K = check_positive("I", I), check_nonnegative("C", C), check_positive("K", K)
+    return DMT_PREFACTOR * C ** (5.0 / 6.0) * K ** (1.0 / 3.0) / I
 
 
 def capillary_energy_number(I: ArrayLike, C: ArrayLike, rupture: ArrayLike) -> np.ndarray:
@@ -158,7 +159,9 @@ def capillary_energy_number(I: ArrayLike, C: ArrayLike, rupture: ArrayLike) -> n
     >>> round(float(capillary_energy_number(0.1, 1.0, 0.04)), 6)
     2.0
     """
-    return np.sqrt(np.asarray(C, dtype=float) * np.asarray(rupture, dtype=float)) / np.asarray(I, dtype=float)
+    I, C = check_positive("I", I), check_nonnegative("C", C)
+    rupture = check_positive("rupture", rupture)
+    return np.sqrt(C * rupture) / I
 
 
 def check_model(contact: str, adhesion: str, rupture: float = 0.0) -> None:

@@ -50,3 +50,17 @@ def test_grain_mass_and_collision_time():
 def test_bad_inputs(call, match):
     with pytest.raises(ValueError, match=match):
         call()
+
+
+@pytest.mark.parametrize("call, name", [
+    (lambda: nb.cohesion_energy_number(0.1, 1.0, -1e-3), "K"),
+    (lambda: nb.cohesion_energy_number(0.0, 1.0, 1e-3), "I"),
+    (lambda: nb.dmt_energy_number(0.1, -1.0, 1e-3), "C"),
+    (lambda: nb.dmt_energy_number(0.1, 1.0, np.nan), "K"),
+    (lambda: nb.capillary_energy_number(0.1, 1.0, 0.0), "rupture"),
+    (lambda: nb.capillary_energy_number(-0.1, 1.0, 0.1), "I"),
+])
+def test_energy_numbers_refuse_values_outside_their_domain(call, name):
+    # a negative softness or a zero rupture distance would give NaN or inf silently
+    with pytest.raises(ValueError, match=rf"^{name} = "):
+        call()
