@@ -62,5 +62,5 @@ def test_bad_inputs(call, match):
 ])
 def test_energy_numbers_refuse_values_outside_their_domain(call, name):
     # a negative softness or a zero rupture distance would give NaN or inf silently
-    with pytest.raises(ValueError, match=rf"^{name} = "):
+    with pytest.raises(ValueError, match=rf"^{name} (= |contains)"):
         call()
