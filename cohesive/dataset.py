@@ -8,6 +8,8 @@ differences against a second dataset.
   values (da Cruz et al. 2005 as recalled in the project's literature notes: mu_min ~ 0.25-0.30,
   phi_max ~ 0.80-0.82, dphi/dI ~ -0.3);
 - the enhancement g = mu/mu_d against C at each I, mu_d the C = 0 row at the same imposed I and K;
+- the seed's figure 1 at the main softness: the slopes a(I) = dg/dC with errors and the fit
+  a = b K^(1/2)/(I + I_1) (rheology.enhancement.fit_cohesion_slopes);
 - the collapse of the softness series: g - 1 against C K^(1/2) at each I, one symbol per K (Macaulay's law
   puts every K on one line at fixed I; a law whose cohesion term ignores K does not);
 - where banding appears in (I, C): each run's banding class;
@@ -26,7 +28,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from rheology.plots import log_axis_labels
+from rheology.enhancement import fit_cohesion_slopes
+from rheology.plots import log_axis_labels, plot_enhancement
 from rheology.provenance import atomic_write_csv, atomic_write_text, save_figure
 
 KEYS = ("I_imposed", "C_imposed", "K_imposed")
@@ -191,6 +194,19 @@ class DatasetReport:
     folder: Path
 
 
+def _figure_one(table: pd.DataFrame):
+    """The figure-1 analysis of the steady homogeneous rows, or (None, why) when they cannot carry it."""
+    rows = table[_flag(table, "steady") & _flag(table, "homogeneous")]
+    try:
+        return fit_cohesion_slopes(rows), ""
+    except ValueError as error:
+        return None, str(error)
+
+
+def _err(value) -> str:
+    return "n/a" if value is None or not np.isfinite(value) else f"{value:.2g}"
+
+
 def _markdown(frame: pd.DataFrame, floatfmt=".4g") -> str:
     cols = list(frame.columns)
     lines = ["| " + " | ".join(map(str, cols)) + " |", "|" + "---|" * len(cols)]
@@ -211,6 +227,9 @@ def dataset_report(table: pd.DataFrame, out, *, other=None, source="table", othe
     if len(enh):
         figures["collapse.png"] = plot_collapse(enh)
     figures["banding_map.png"] = plot_banding_map(table)
+    slope_fit, slope_why = _figure_one(table)
+    if slope_fit is not None:
+        figures["enhancement.png"] = plot_enhancement(table, slope_fit)
     for name, fig in figures.items():
         save_figure(fig, out / name, formats)
     atomic_write_csv(out / "enhancement.csv", enh)
@@ -234,6 +253,17 @@ def dataset_report(table: pd.DataFrame, out, *, other=None, source="table", othe
               f"{len(enh)} steady homogeneous cohesive rows with a C = 0 partner (enhancement.csv).\n"]
     if len(enh):
         parts.append("![collapse](collapse.png)\n")
+    parts.append("## The seed's figure 1: a(I) = dg/dC\n")
+    if slope_fit is None:
+        parts.append(f"Not evaluated: {slope_why}\n")
+    else:
+        f = slope_fit
+        parts += ["![enhancement](enhancement.png)\n",
+                  _markdown(f.slopes[["I", "a", "a_err", "n"]]), "",
+                  f"a(I) = b K^(1/2)/(I + I_1) at K = {f.K:g}: b = {f.b:.3g} +- {_err(f.b_err)}, I_1 = {f.I_1:.3g} "
+                  f"+- {_err(f.I_1_err)} (reduced chi2 {f.redchi:.2f} with the slopes' errors).  Weights from the block "
+                  "errors alone; `cohesive verify` weights with the fitted error floor, which moves a(I) where g(C) "
+                  "is not a straight line.\n"]
     parts += ["## Where banding appears\n", "![banding map](banding_map.png)\n", "## Seed-to-seed scatter\n"]
     if len(replicas):
         parts.append(_markdown(replicas))

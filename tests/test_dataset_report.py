@@ -1,4 +1,6 @@
 """The dataset report (cohesive.dataset) on small synthetic campaign tables with known answers."""
+import re
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -46,3 +48,34 @@ def test_report_writes_its_figures_and_numbers(tmp_path):
     text = (tmp_path / "report.md").read_text()
     assert "Seed-to-seed scatter" in text and "rms z of mu between seeds" in text and "Finite size" in text
     assert len(report.finite_size) == 8
+
+
+def macaulay_table(b=0.6, I_1=0.05, noise=0.0, seed=0):
+    """Rows of Macaulay's law at K = 1e-3 (4 inertial numbers, C = 0, 2, 5, 10), errors 0.5 %."""
+    from rheology.laws import macaulay
+    rng = np.random.default_rng(seed)
+    rows = []
+    for I in (0.02, 0.05, 0.1, 0.2):
+        for C in (0.0, 2.0, 5.0, 10.0):
+            mu = float(macaulay(I, C, 1e-3, mu_s=0.27, mu_2=0.9, I_0=0.6, b=b, I_1=I_1))
+            err = 0.005 * mu
+            rows.append({"I": I, "C": C, "K": 1e-3, "I_imposed": I, "C_imposed": C, "K_imposed": 1e-3,
+                         "mu": mu + noise * err * rng.standard_normal(), "mu_err": err, "phi": 0.8 - 0.3 * I,
+                         "phi_err": 0.001, "N": 10000, "seed": 1, "steady": True, "homogeneous": True,
+                         "banding_class": "homogeneous"})
+    return pd.DataFrame(rows)
+
+
+def test_figure_one_recovers_the_law_it_was_made_with(tmp_path):
+    report = dataset_report(macaulay_table(noise=1.0), tmp_path)
+    text = (tmp_path / "report.md").read_text()
+    assert (tmp_path / "enhancement.png").exists() and "a(I) = b K^(1/2)/(I + I_1)" in text
+    b, I_1 = (float(v) for v in re.search(r"b = ([\d.]+) \+- [\d.e-]+, I_1 = ([\d.]+)", text).groups())
+    assert b == pytest.approx(0.6, rel=0.1) and I_1 == pytest.approx(0.05, rel=0.2)
+    assert report.table is not None
+
+
+def test_figure_one_says_why_when_the_rows_cannot_carry_it(tmp_path):
+    rows = macaulay_table()
+    dataset_report(rows[rows["I"] >= 0.1], tmp_path)   # two inertial numbers: no a(I) fit
+    assert "Not evaluated:" in (tmp_path / "report.md").read_text()
