@@ -99,6 +99,12 @@ def block_profiles(mass: np.ndarray, momentum: np.ndarray, height: np.ndarray, s
     return BlockProfiles(strain, H, u, d2)
 
 
+def _has_empty_bin(mass: np.ndarray, per_block: int) -> bool:
+    """Whether some block of `per_block` groups has a bin that no grain entered."""
+    n_blocks = mass.shape[0] // per_block
+    return bool(n_blocks) and bool((group_sums(mass[: n_blocks * per_block], per_block) <= 0).any())
+
+
 def band_centre(u: np.ndarray, shear_rate: float, height: float, smooth: int = 2) -> float:
     """y/H of the largest local shear rate of one profile u (periodic central differences, smoothed by a
     periodic running mean over 2 `smooth` + 1 bins)."""
@@ -224,9 +230,16 @@ def banding(mass: np.ndarray, momentum: np.ndarray, height: np.ndarray, shear_ra
     window_d2 = float(delta_v2(s * H, v, shear_rate, H))
     tried = []
     chosen = None
+    usable = None  # the first block length whose blocks have grains in every bin
     for strain in block_strains:
         per_block = max(1, int(round(strain / group_strain)))
+        if _has_empty_bin(mass, per_block):
+            tried.append(f"blocks of strain {strain:g} leave a bin without grains (a flow too dilute or clustered "
+                         f"for {n_bins} bins over so short a block)")
+            continue
         profiles = block_profiles(mass, momentum, height, shear_rate, per_block, group_strain)
+        if usable is None:
+            usable = profiles
         n_blocks = profiles.u.shape[0]
         if n_blocks < min_blocks:
             tried.append(f"{n_blocks} blocks of strain {strain:g} (fewer than {min_blocks})")
@@ -245,8 +258,11 @@ def banding(mass: np.ndarray, momentum: np.ndarray, height: np.ndarray, shear_ra
         chosen = (strain, profiles, nu)
         break
     if chosen is None:
-        profiles = block_profiles(mass, momentum, height, shear_rate,
-                                  max(1, int(round(block_strains[0] / group_strain))), group_strain)
+        if usable is None:  # no block length resolves the bins: the window's value alone, its floor unknown
+            track = pd.DataFrame({"strain": np.zeros(0), "delta_v2": np.zeros(0)})
+            return Banding("unresolved", "unresolved: " + "; ".join(tried), math.nan, 0, math.nan, math.nan,
+                           math.nan, window_d2, math.nan, math.nan, math.nan, track)
+        profiles = usable
         floor = _window_floor(profiles, shear_rate, H)
         track = pd.DataFrame({"strain": profiles.strain, "delta_v2": profiles.delta_v2})
         return Banding("unresolved", "unresolved: " + "; ".join(tried), math.nan, int(profiles.u.shape[0]),

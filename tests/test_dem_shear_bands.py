@@ -143,3 +143,25 @@ def test_bad_input_is_named():
     empty[:, 2] = 0.0
     with pytest.raises(ValueError, match="no grain"):
         banding(empty, empty, np.ones(10), RATE, group_strain=0.05)
+
+
+def test_a_bin_empty_in_short_blocks_leaves_them_out_and_the_longer_blocks_decide():
+    """A dilute or clustered flow (C = 63, K = 1e-4 at I = 0.3 in the N = 10^4 campaign) leaves a bin
+    without grains in some short blocks: those blocks cannot be measured, the longer ones can."""
+    rng = np.random.default_rng(7)
+    u = np.array([band_profile(30.0) for _ in range(400)])   # a steady band: 20 strain of groups
+    m, p, h = bin_sums(u, rng, noise=0.002)
+    m[::8, 5] = 0.0   # every 8th group (0.4 strain) has no grain in bin 5
+    p[::8, 5] = 0.0
+    m[1::8, 5] = 0.0
+    p[1::8, 5] = 0.0
+    # blocks of one group (0.05 strain) hit the empty groups; blocks of 0.5 strain always hold full groups
+    result = banding(m, p, h, RATE, group_strain=GROUP_STRAIN, block_strains=(0.05, 0.5))
+    assert result.classification == "banded" and result.block_strain == 0.5
+    # no block length measurable: unresolved, and the reason says why
+    m_all = m.copy()
+    m_all[:, 5] = 0.0
+    m_all[0, 5] = 1.0   # the window as a whole has a grain in every bin
+    result = banding(m_all, p, h, RATE, group_strain=GROUP_STRAIN, block_strains=(0.25, 0.5, 1.0))
+    assert result.classification == "unresolved" and "without grains" in result.reason
+    assert result.window_delta_v2 > 0 and np.isnan(result.banded_fraction)
