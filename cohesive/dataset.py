@@ -146,10 +146,14 @@ def plot_collapse(enh: pd.DataFrame, ax=None):
         fig, ax = plt.subplots(1, n, figsize=(3.0 * n, 3.2), squeeze=False)
         ax = ax[0]
     fig = ax[0].figure
+    softnesses = sorted(enh["K_imposed"].unique())
+    style = {K: (f"C{k}", "osD^v"[k % 5]) for k, K in enumerate(softnesses)}  # one colour per K in every panel
     for a, I in zip(ax, levels):
         at = enh[np.isclose(enh["I_imposed"], I)]
         for K, group in at.groupby("K_imposed"):
-            a.errorbar(group["X"], group["g"] - 1, yerr=group["g_err"], fmt="o", ms=4, label=f"K = {K:g}")
+            colour, marker = style[K]
+            a.errorbar(group["X"], group["g"] - 1, yerr=group["g_err"], fmt=marker, color=colour, ms=4,
+                       label=f"K = {K:g}")
         a.set_title(f"I = {I:g}")
         a.set_xlabel(r"$C K^{1/2}$")
         a.legend(fontsize=7)
@@ -195,12 +199,13 @@ class DatasetReport:
 
 
 def _figure_one(table: pd.DataFrame):
-    """The figure-1 analysis of the steady homogeneous rows, or (None, why) when they cannot carry it."""
+    """(fit, why, rows): the figure-1 analysis of the steady homogeneous rows, or None and why when they
+    cannot carry it."""
     rows = table[_flag(table, "steady") & _flag(table, "homogeneous")]
     try:
-        return fit_cohesion_slopes(rows), ""
+        return fit_cohesion_slopes(rows), "", rows
     except ValueError as error:
-        return None, str(error)
+        return None, str(error), rows
 
 
 def _err(value) -> str:
@@ -227,9 +232,9 @@ def dataset_report(table: pd.DataFrame, out, *, other=None, source="table", othe
     if len(enh):
         figures["collapse.png"] = plot_collapse(enh)
     figures["banding_map.png"] = plot_banding_map(table)
-    slope_fit, slope_why = _figure_one(table)
+    slope_fit, slope_why, slope_rows = _figure_one(table)
     if slope_fit is not None:
-        figures["enhancement.png"] = plot_enhancement(table, slope_fit)
+        figures["enhancement.png"] = plot_enhancement(slope_rows, slope_fit)
     for name, fig in figures.items():
         save_figure(fig, out / name, formats)
     atomic_write_csv(out / "enhancement.csv", enh)
