@@ -68,8 +68,9 @@ def test_rows_say_what_was_measured(table):
 
 
 def dry_series(table, K=1e-3):
+    """The steady C = 0 rows at softness K, one per imposed I (the first seed where a point has two)."""
     dry = table[(table["C_imposed"] == 0) & np.isclose(table["K_imposed"], K) & table["steady"]]
-    return dry.sort_values("I")
+    return dry.sort_values(["I_imposed", "seed"]).drop_duplicates("I_imposed").sort_values("I")
 
 
 def test_cohesionless_flow_curve_is_the_2d_one(table):
