@@ -37,7 +37,7 @@ def test_error_model_forms_and_messages():
         fit_law(table, "macaulay", error_model=ErrorModel("none"))
     # without mu_err the absolute model is least squares with the ML variance: s^2 = mean residual^2
     fit = fit_law(table.assign(mu=table["mu"] + 0.01 * np.random.default_rng(0).standard_normal(len(table))),
-                  "macaulay", error_model=ErrorModel("absolute"))
+                  "macaulay", error_model=ErrorModel("absolute"), tol=1e-12)  # the identity holds at the optimum
     raw = fit.residuals * fit.sigma
     assert fit.floor == pytest.approx(np.sqrt(np.mean(raw**2)), rel=1e-3)
 
