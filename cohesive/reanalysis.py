@@ -7,17 +7,24 @@ Every point whose folder holds a finished run is analysed anew from its files
 or of its checkpoint), its result files are rewritten, and the rows are gathered into table.parquet, with
 each cohesive row's C = 0 baseline beside it (:func:`dem.shear_bands.baseline_check`).  A run's own
 provenance is kept; the re-analysis adds its own under ``provenance.reanalysis``.
+
+A run whose analysis finds that it measured no point (:class:`dem.result.FlowFailed`: its grains lost the
+imposed pressure) is a failure, never a row: its result.json gets status "failed" with the reason (its
+samples and bin sums stay, for a later analysis), and out/failures.json lists it beside the runs that
+aborted, one reason each.
 """
 from __future__ import annotations
 
+import json
 from collections import Counter
 from pathlib import Path
 
 import pandas as pd
 
-from dem.result import ShearResult
+from dem.result import FlowFailed, ShearResult
+from dem.run_folder import write_output_set
 from dem.shear_bands import baseline_check
-from rheology.provenance import atomic_write_parquet
+from rheology.provenance import atomic_write_json, atomic_write_parquet, json_text, provenance
 from rheology.table import validate_table
 
 from .campaign import Campaign
@@ -25,18 +32,28 @@ from .campaign import Campaign
 
 def reanalyse(campaign: Campaign, out, *, on_run=None) -> pd.DataFrame:
     """Re-analyse every finished run of `campaign` under folder `out`, rewrite its result files, gather
-    and write out/table.parquet; returns the table.  Points without a finished run are skipped;
-    `on_run(folder, result_or_error)` is called after each point (progress)."""
+    and write out/table.parquet and out/failures.json (the runs that aborted or measured no point, with
+    their reasons); returns the table.  Points without a finished run are skipped; `on_run(folder,
+    result_or_error)` is called after each point (progress)."""
     out = Path(out)
-    rows = []
+    rows, failures = [], {}
     for point in campaign.points:
         folder = out / point.folder
         if not (folder / "result.json").exists():
             if on_run is not None:
                 on_run(point.folder, "no result.json: not run yet")
             continue
+        record = json.loads((folder / "result.json").read_text())
+        if record.get("status") == "aborted":
+            failures[point.folder] = f"RunAborted: {record.get('reason', 'no reason given')}"
         try:
             result = ShearResult.from_folder(folder, exclude=(out,))
+        except FlowFailed as exc:
+            failures[point.folder] = f"FlowFailed: {exc}"
+            _mark_failed(folder, record, str(exc), out)
+            if on_run is not None:
+                on_run(point.folder, f"failed: {exc}")
+            continue
         except ValueError as exc:
             if on_run is not None:
                 on_run(point.folder, str(exc))
@@ -51,7 +68,20 @@ def reanalyse(campaign: Campaign, out, *, on_run=None) -> pd.DataFrame:
         raise ValueError(f"{out}: no finished run to re-analyse")
     table = baseline_check(validate_table(pd.concat(rows, ignore_index=True), source=f"{out} (re-analysed rows)"))
     atomic_write_parquet(out / "table.parquet", table)
+    if failures:
+        atomic_write_json(out / "failures.json", failures)
+    elif (out / "failures.json").exists():
+        (out / "failures.json").unlink()
     return table
+
+
+def _mark_failed(folder: Path, record: dict, reason: str, out: Path) -> None:
+    """The run's result.json as status "failed" with `reason`; its row and derived files removed."""
+    failed = {k: v for k, v in record.items() if k in ("inputs", "physical", "run", "provenance")}
+    failed["provenance"] = dict(failed.get("provenance", {}), reanalysis=provenance(
+        seed=record.get("inputs", {}).get("seed"), exclude=(out,)))
+    write_output_set(folder, {"result.json": json_text({"status": "failed", "reason": reason, **failed})},
+                     remove=("table_row.csv", "profile.parquet", "banding.parquet"))
 
 
 def class_counts(table: pd.DataFrame) -> dict:

@@ -6,10 +6,10 @@ For each file (cohesive.readers) the map (cohesive.reduce_spec) selects the samp
 query), takes the run's conditions (its own values where the map says "${name}") and maps its columns to the roles strain (or time), P, tau and optionally phi, H, Z.  Then, as in
 dem.result.analyse:
 
-1. the steady window (dem.stationarity.steady_window) is searched in tau and, if mapped, H, with the DEM's
-   tests and thresholds: converged block errors on both halves, no trend, drifts below
-   dem.result.DRIFT_TOLERANCES negligible, a span of at least `min_window` strain, and, given the imposed
-   pressure, the barostat identity |<P> - P0| <= dem.result.Z_PRESSURE sigma_P;
+1. the steady window (dem.stationarity.steady_window) is searched in mu (dem.result.monitored_series) and,
+   if mapped, phi and H, each tested on its own with the DEM's tests and thresholds: converged block
+   errors on both halves, no trend beyond dem.result.DRIFT_TOLERANCES per dem.result.TOLERANCE_STRAIN, a
+   span of at least `min_window` strain; the row says which are steady (steady_mu, steady_phi, steady_H);
 2. over the window: mu = <tau>/<P> with its delta-method block error (dem.stationarity.ratio_mean), block means
    of P, tau, phi, H, Z;
 3. I, C, K at the measured <P> (rheology.numbers.dimensional_numbers, with the contact law named) and at
@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from dem.result import DRIFT_TOLERANCES, MONITORED, Z_PRESSURE
+from dem.result import DRIFT_TOLERANCES, MONITORED, TOLERANCE_STRAIN, monitored_series
 from dem.stationarity import block_mean, ratio_mean, steady_window
 from rheology.numbers import cohesion_energy_number, dimensional_numbers, dissipation_coefficient
 from rheology.provenance import atomic_write_csv, atomic_write_json, atomic_write_parquet, provenance
@@ -167,9 +167,10 @@ def reduce_samples(samples: pd.DataFrame, conditions: RunConditions, *, min_wind
                          f"at least {MIN_SAMPLES} samples and min_window = {min_window:g} strain are needed (run "
                          f"longer, or pass a smaller min_window)")
     P0 = conditions.pressure
-    window = steady_window(samples, names=tuple(m for m in MONITORED if m in samples), tolerances=DRIFT_TOLERANCES,
-                           strain="strain", min_strain=min_window, pressure="P" if P0 is not None else None,
-                           target_pressure=P0, z_pressure=Z_PRESSURE)
+    window = steady_window(monitored_series(samples), names=tuple(m for m in MONITORED if m in samples or m == "mu"),
+                           tolerances=DRIFT_TOLERANCES, tolerance_strain=TOLERANCE_STRAIN, strain="strain",
+                           min_strain=min_window, pressure="P" if P0 is not None and "H" in samples else None,
+                           target_pressure=P0)
     part = samples.iloc[window.start:]
     averages = {"mu": ratio_mean(part["tau"].to_numpy(), part["P"].to_numpy())}
     averages.update({role: block_mean(part[role].to_numpy()) for role in samples.columns if role != "strain"})
@@ -200,10 +201,11 @@ def reduce_samples(samples: pd.DataFrame, conditions: RunConditions, *, min_wind
     row.update({
         "W": float(cohesion_energy_number(*imposed)),
         "banding_class": "homogeneous" if homogeneous else "unresolved",
-        "homogeneous": bool(homogeneous and window.steady),
+        "homogeneous": bool(homogeneous and window.steady_for("mu")),
         "homogeneity": "assumed by the user (assume_homogeneous): no velocity profile" if homogeneous else
                        "unresolved: a time series holds no velocity profile, which the seed's Delta v needs",
         "steady": bool(window.steady), "steady_decided_by": window.decided_by,
+        **{f"steady_{q}": window.steady_for(q) for q in window.quantities},
         "strain": float(ts.iloc[-1]), "strain_start": float(ts.iloc[window.start]),
         "window_strain": float(ts.iloc[-1] - ts.iloc[window.start]),
         "contact_law": conditions.contact_law, "conversion": conversion_text(conditions, P.mean), "source": source,

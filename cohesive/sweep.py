@@ -66,6 +66,8 @@ def not_done(point: RunPoint, folder) -> str | None:
     status = record.get("status")
     if status == "aborted":
         return f"the run aborted: {record.get('reason', 'no reason given')}"
+    if status == "failed":
+        return f"the run measured no point: {record.get('reason', 'no reason given')}"
     if status not in FINISHED_STATUSES:
         return f"{folder / RESULT} has status {status!r}, not a finished run"
     inputs = record["inputs"]

@@ -27,7 +27,7 @@ from rheology.homogeneity import HOMOGENEOUS_DELTA_V
 from rheology.laws import LAWS
 from rheology.plots import plot_enhancement, plot_flow_curves, plot_residuals
 from rheology.provenance import atomic_write_csv, atomic_write_json, atomic_write_text, provenance, save_figure
-from rheology.selection import UNSTEADY, select_rows
+from rheology.selection import UNSTEADY, UNSTEADY_MU, select_rows
 from rheology.table import validate_table
 
 from .analysis import Analysis
@@ -137,7 +137,7 @@ def split_rows(table: pd.DataFrame, *, homogeneous_only=True):
     """(fitted, banded, unsteady): the rows a local law is fitted to, and the two kinds left out of the fit
     (:func:`rheology.selection.select_rows`).  Banded rows still enter the banding comparison."""
     kept, dropped = select_rows(table, steady=True, homogeneous=homogeneous_only)
-    is_unsteady = (dropped["reason"] == UNSTEADY).to_numpy()
+    is_unsteady = dropped["reason"].isin((UNSTEADY, UNSTEADY_MU)).to_numpy()
     unsteady = dropped[is_unsteady].drop(columns="reason").reset_index(drop=True)
     banded = dropped[~is_unsteady].drop(columns="reason").reset_index(drop=True)
     return kept, banded, unsteady
@@ -174,7 +174,7 @@ def verify(table: pd.DataFrame, out, *, source="table", laws=None, folds=None, s
     table = validate_table(table, source=source)
     model = DEFAULT_ERROR_MODEL if error_model is None else error_model
     kept, dropped = select_rows(table, steady=steady_only, homogeneous=homogeneous_only)
-    is_unsteady = (dropped["reason"] == UNSTEADY).to_numpy()
+    is_unsteady = dropped["reason"].isin((UNSTEADY, UNSTEADY_MU)).to_numpy()
     left_out = dropped[is_unsteady].reset_index(drop=True)
     banded = dropped[~is_unsteady].reset_index(drop=True)
     if kept.empty:

@@ -2,17 +2,28 @@
 files of a run folder (re-analysis without new steps).
 
 1. the samples before the end of the compaction and settling stages are left out;
-2. the steady window (dem.stationarity.steady_window) is searched in the shear stress tau and the height H and
-   tested: converged block errors on both halves, no trend, the barostat identity abs(<P> - P0) <= 2 sigma_P,
-   a span of at least `RunInputs.min_window` strain (drifts below DRIFT_TOLERANCES are negligible);
-3. over the window: mu = <tau>/<P> with its delta-method block error (dem.stationarity.ratio_mean), block means
-   of P, tau, phi, Z, H and the kinetic energy; the numbers I, C, K at the measured <P> (what the flow
-   felt; K = <P>/E* for Hertz contacts) beside the imposed ones; W, and W^DMT (Hertz with constant
-   adhesion) or W^cap (capillary bridges) from the imposed numbers (rheology.numbers);
+2. the steady window (dem.stationarity.steady_window) is searched in mu (the linearised ratio series of
+   tau and P, dem.stationarity.ratio_series: a sample's own tau/P is undefined where P = 0), phi and the
+   height H, and each is tested on its own: converged block errors on both halves, no trend beyond its
+   tolerance (DRIFT_TOLERANCES, per TOLERANCE_STRAIN of strain), a span of at least `RunInputs.min_window`
+   strain; the barostat identity <P> - P0 = eta_b dH/dt is the H test.  The row says which quantities are
+   steady (steady_mu, steady_phi, steady_H; steady_banding from dem.shear_bands), and `steady` = all three;
+3. over the window: mu = <tau>/<P> with its delta-method block error (dem.stationarity.ratio_mean), checked
+   against the scatter of blocks of ERROR_BLOCK_STRAIN (dem.stationarity.error_understated: an understated
+   error is raised to that scatter and flagged, mu_err_understated); block means of P, tau, phi, Z, H and
+   the kinetic energy; the numbers I, C, K at the measured <P> (what the flow felt; K = <P>/E* for Hertz
+   contacts) beside the imposed ones; W, and W^DMT (Hertz with constant adhesion) or W^cap (capillary
+   bridges) from the imposed numbers (rheology.numbers).  A run whose grains lost the imposed pressure
+   (<P> < PRESSURE_LOST P0 over a window after the transient, or <P> <= 0: the cell in tension) measured
+   no point of the table: :class:`FlowFailed`, a failure with its reason, never a row;
 4. the velocity profile in bins of y/H (dem.profile) from the bin sums grouped over BIN_GROUP_STRAIN of
    strain, and banding over time (dem.shear_bands): noise-corrected Delta v of the window and of short
    blocks, the banded fraction, the band's position track and the class (homogeneous, banded,
    intermittent, unresolved);
+A run too short to analyse (fewer than MIN_SAMPLES samples after the compaction stage, or fewer than
+MIN_PROFILE_GROUPS groups of bin sums in its window) still gives a row, over its last samples, marked
+unsteady with the reason (the user asked for that strain; the row says it was not enough).
+
 5. outputs: result.json, timeseries.parquet, profile.parquet, banding.parquet, bins.npz (the grouped bin
    sums, so that a later analysis needs no rerun) and table_row.csv (rheology.table schema).
 """
@@ -22,7 +33,7 @@ import dataclasses
 import io
 import json
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -35,15 +46,37 @@ from rheology.provenance import csv_text, json_text, parquet_bytes, provenance
 from .profile import Homogeneity, window_profile
 from .run_folder import write_output_set
 from .shear_bands import Banding, banding, group_sums
-from .stationarity import block_mean, ratio_mean, steady_window
+from .stationarity import (SteadyWindow, block_mean, block_scatter_error, error_understated, ratio_mean,
+                           ratio_series, steady_window)
 
-MONITORED = ("tau", "H")  # steady-window series: tau rather than mu, which is undefined where a sample's P = 0
-# drifts of the half-means below these fractions are negligible: 0.2 % of H is ~0.1 d in a 50 d cell
-DRIFT_TOLERANCES = {"tau": 0.02, "H": 0.002}
-Z_PRESSURE = 2.0  # the barostat test: |<P> - P0| <= Z_PRESSURE sigma_P
+MONITORED = ("mu", "phi", "H")  # steady-window series; mu as dem.stationarity.ratio_series of tau and P
+# Drifts below these fractions of the mean per TOLERANCE_STRAIN of strain (and at most that over the window)
+# are negligible.  mu: 1 % per 10 strain, against the 1 % error a run is measured to (the window mean then
+# sits within 0.5 % of the state at either end).  phi and H (phi = grain area/(L_x H): the same relative
+# drift): 0.2 %, 0.1 d in a 50 d cell and 0.0015 in phi, the precision at which phi(I) is read; through the
+# barostat, <P> - P0 = eta_b dH/dt, it is the pressure identity, with a tolerance.
+DRIFT_TOLERANCES = {"mu": 0.01, "phi": 0.002, "H": 0.002}
+TOLERANCE_STRAIN = 10.0
+PRESSURE_LOST = 0.6  # <P> below 0.6 P0: the grains carry too little of the load; C at <P> 1.7 x the imposed
+ERROR_BLOCK_STRAIN = 2.0  # mu's error checked against the scatter of blocks of this strain
+MIN_SAMPLES = 8  # samples after the compaction stage below which a run is too short to analyse
+MIN_PROFILE_GROUPS = 4  # groups of bin sums a profile needs
 AVERAGED = ("P", "tau", "phi", "Z", "H", "kinetic_energy")  # block means; mu = <tau>/<P> (ratio_mean)
 BIN_GROUP_STRAIN = 0.05  # the bin sums are stored summed over groups of samples spanning this strain
 BINS = "bins.npz"
+
+
+class FlowFailed(ValueError):
+    """The run measured no steady point: its grains lost the imposed pressure (or the cell is in tension).
+    A failure with its reason (failures.json), never a row."""
+
+
+def monitored_series(frame: pd.DataFrame) -> pd.DataFrame:
+    """The frame with its column mu replaced by dem.stationarity.ratio_series(tau, P), the series whose
+    drift is mu's (a sample's own tau/P is undefined at P = 0); what steady_window tests."""
+    out = frame.copy()
+    out["mu"] = ratio_series(frame["tau"].to_numpy(), frame["P"].to_numpy())
+    return out
 
 
 def sample_group(sample_strain: float) -> int:
@@ -100,10 +133,30 @@ class ShearResult:
     bins: GroupedBins | None
     run: dict  # steps, samples, rebuilds, lost_contacts, wall time, checkpoints, sessions, stop reason
     provenance: dict  # rheology.provenance.provenance
+    error_check: dict = field(default_factory=dict)  # mu's error against the scatter of short blocks
 
     @property
     def steady(self) -> bool:
+        """mu, phi and H all steady over the window."""
         return self.window.steady
+
+    @property
+    def steady_mu(self) -> bool:
+        return self.window.steady_for("mu")
+
+    @property
+    def steady_banding(self) -> bool:
+        """The banded fraction is stationary over the window (dem.shear_bands), the class resolved."""
+        return bool(self.banding is not None and self.banding.steady)
+
+    @property
+    def steady_decided_by(self) -> str:
+        """Per quantity, what failed (mu, phi, H from the window; banding from dem.shear_bands)."""
+        parts = [] if self.window.decided_by == "all tests passed" else [self.window.decided_by]
+        if not self.steady_banding:
+            parts.append("banding: " + ("unresolved" if self.banding is None or self.classification == "unresolved"
+                                        else "trend"))
+        return "; ".join(parts) if parts else "all tests passed"
 
     @property
     def I(self) -> float:  # noqa: E743 - the physics' name
@@ -143,6 +196,13 @@ class ShearResult:
                   "steps_per_s": run.state.step / wall if wall > 0 else None,
                   "checkpoints": run.progress["checkpoints"], "sessions": run.progress["sessions"],
                   "stop_reason": run.progress.get("stop_reason", "")}
+        physical = cls.physical_of(run)
+        return analyse(run.inputs, physical, run.timeseries(), bins, record,
+                       provenance(seed=run.inputs.seed, threads=run.threads(), wall_time_s=wall))
+
+    @staticmethod
+    def physical_of(run) -> dict:
+        """The derived parameters of a live run (what result.json stores under "physical")."""
         params = run.params
         physical = {"shear_rate": params.shear_rate, "f0": params.f0, "k": params.k, "dt": params.dt,
                     "eta_b": params.eta_b, "compaction_eta_b": run.inputs.compaction_eta_b, "alpha": params.alpha,
@@ -152,8 +212,7 @@ class ShearResult:
                     "reference_stiffness": params.reference_stiffness}
         if params.contact == "hertz":
             physical["E_star"] = params.modulus
-        return analyse(run.inputs, physical, run.timeseries(), bins, record,
-                       provenance(seed=run.inputs.seed, threads=run.threads(), wall_time_s=wall))
+        return physical
 
     @classmethod
     def from_folder(cls, folder, *, exclude=()) -> "ShearResult":
@@ -197,10 +256,12 @@ class ShearResult:
             "status": "finished", "steady": bool(w.steady), "classification": self.classification,
             "inputs": dataclasses.asdict(self.inputs), "physical": self.physical,
             "steady_window": {"steady": w.steady, "reason": w.reason, "decided_by": w.decided_by, "tests": w.tests,
+                              "quantities": w.quantities, "steady_banding": self.steady_banding,
                               "start_sample": w.start, "stop_sample": w.stop,
                               "strain_start": float(ts["strain"].iloc[w.start]),
                               "strain_stop": float(ts["strain"].iloc[-1]), "drift_sigma": w.drift_sigma},
             "averages": {k: dataclasses.asdict(v) for k, v in self.averages.items()},
+            "mu_error_check": _finite_or_none(self.error_check),
             "numbers": self.numbers, "I_measured": {"mean": self.I, "error": self.I_err},
             "I_imposed": self.inputs.I, "W": self.W,
             "homogeneity": dataclasses.asdict(self.homogeneity),
@@ -223,9 +284,11 @@ class ShearResult:
         row = {"I": n["I"], "I_err": n["I_err"], "C": n["C"], "K": n["K"],
                "I_imposed": i.I, "C_imposed": i.C, "K_imposed": i.K,
                "mu": a["mu"].mean, "mu_err": a["mu"].error, "mu_err_converged": a["mu"].converged,
+               "mu_err_blocks": self.error_check.get("mu_err_blocks", math.nan),
+               "mu_err_understated": bool(self.error_check.get("understated", False)),
                "eta": self.eta, "eta_reduced": self.eta_reduced,
                "P": a["P"].mean, "P_err": a["P"].error, "H": a["H"].mean, "H_err": a["H"].error,
-               "phi": a["phi"].mean, "phi_err": a["phi"].error, "Z": a["Z"].mean, "Z_err": a["Z"].error,
+               "phi": a["phi"].mean, "phi_err": a["phi"].error, "phi_err_converged": a["phi"].converged, "Z": a["Z"].mean, "Z_err": a["Z"].error,
                "e": i.e, "alpha": self.physical["alpha"], "mu_p": i.mu_p, "W": self.W,
                "contact": i.contact, "adhesion": i.adhesion, "rupture": i.rupture,
                "W_dmt": float(dmt_energy_number(i.I, i.C, i.K)) if i.contact == "hertz" and i.adhesion == "constant"
@@ -236,12 +299,19 @@ class ShearResult:
                "delta_v_corrected": math.nan if b is None else b.window_delta_v_corrected,
                "banding_class": self.classification,
                "banded_fraction": math.nan if b is None else b.banded_fraction,
+               "banded_fraction_err": math.nan if b is None else b.banded_fraction_err,
                "block_strain": math.nan if b is None else b.block_strain,
                "block_noise": math.nan if b is None else b.block_noise,
                "block_delta_v": math.nan if b is None else b.block_delta_v_median,
                "band_width": math.nan if b is None else b.band_width,
-               "homogeneous": bool(self.steady and self.classification == "homogeneous"),
-               "steady": self.window.steady, "steady_decided_by": self.window.decided_by, "N": i.N,
+               "band_width_err": math.nan if b is None else b.band_width_err,
+               "band_wander": math.nan if b is None else b.band_wander,
+               "delta_v_block": math.nan if b is None else b.delta_v_block,
+               "delta_v_block_err": math.nan if b is None else b.delta_v_block_err,
+               "homogeneous": bool(self.steady_mu and self.classification == "homogeneous"),
+               "steady": self.window.steady, "steady_mu": self.steady_mu,
+               "steady_phi": self.window.steady_for("phi"), "steady_H": self.window.steady_for("H"),
+               "steady_banding": self.steady_banding, "steady_decided_by": self.steady_decided_by, "N": i.N,
                "strain": float(self.timeseries["strain"].iloc[-1]),
                "strain_start": float(self.timeseries["strain"].iloc[self.window.start]),
                "window_strain": float(self.timeseries["strain"].iloc[-1] - self.timeseries["strain"].iloc[self.window.start]),
@@ -255,9 +325,14 @@ class ShearResult:
         lines = [f"I = {self.I:.4g} +- {self.I_err:.2g} (imposed {self.inputs.I:g}), C = {self.numbers['C']:.4g}, "
                  f"K = {self.numbers['K']:.3g}, W = {self.W:.3g}" + _model_line(self.inputs),
                  f"mu = {a['mu'].mean:.4f} +- {a['mu'].error:.4f}" + ("" if a["mu"].converged else " (error not converged)")
+                 + (f" (raised to the scatter of {self.error_check['block_strain']:g}-strain blocks)"
+                    if self.error_check.get("understated") else "")
                  + f", phi = {a['phi'].mean:.4f}, Z = {a['Z'].mean:.3f}, <P> = {a['P'].mean:.4f} +- {a['P'].error:.2g}",
                  f"viscosity eta = mu <P>/gdot = {self.eta:.4g} P0 t_i, eta/(d (rho <P>)^1/2) = mu/I = {self.eta_reduced:.4g}",
                  ("steady" if w.steady else "NOT steady") + f": {w.reason}",
+                 "steady per quantity: " + ", ".join(f"{q} {'yes' if v['steady'] else 'no'}"
+                                                      for q, v in w.quantities.items())
+                 + f", banding {'yes' if self.steady_banding else 'no'} ({self.steady_decided_by})",
                  f"flow: {self.classification} ({self.classification_reason})"
                  + f"; window Delta v = {self.homogeneity.delta_v:.3f}"]
         if self.run.get("stop_reason"):
@@ -296,30 +371,79 @@ def _finite_or_none(record):
     return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in record.items()}
 
 
+def _too_short(ts, first, why, n_keep):
+    """A window over the last `n_keep` samples, marked unsteady with `why` (a run too short to analyse)."""
+    start = max(0, len(ts) - n_keep)
+    tests = {"length": {"passed": False, "detail": why}}
+    quantities = {name: {"steady": False, "failed": []} for name in MONITORED}
+    return SteadyWindow(start, len(ts), False, f"{why}; the row's averages are over its last {len(ts) - start} "
+                        f"samples; continue it with a larger strain", {name: start for name in MONITORED}, {},
+                        tests, "length", quantities)
+
+
+def _checked_mu(mu, part, sample_strain):
+    """mu's block-averaging error against the scatter of ERROR_BLOCK_STRAIN blocks; (mu, record)."""
+    per_block = max(1, int(round(ERROR_BLOCK_STRAIN / sample_strain)))
+    series = ratio_series(part["tau"].to_numpy(), part["P"].to_numpy())
+    scatter, n_blocks = block_scatter_error(series, per_block)
+    understated = error_understated(mu.error, scatter, n_blocks)
+    record = {"mu_err_blocks": scatter, "n_blocks": n_blocks, "block_strain": per_block * sample_strain,
+              "mu_err_block_averaging": mu.error, "understated": understated}
+    return (dataclasses.replace(mu, error=scatter) if understated else mu), record
+
+
 def analyse(inputs, physical, ts, bins, record, prov, stored_profile=None) -> ShearResult:
     """The analysis of steps 1-4 of the module docstring on a run's samples.
 
     Without `bins` (a run written before bins.npz existed, whose checkpoint is gone) the profile and the
     seed's Delta v of the old window are taken from `stored_profile` = (profile frame, Homogeneity) and
-    the flow is "unresolved": banding over time needs the bin sums."""
+    the flow is "unresolved": banding over time needs the bin sums.
+
+    Raises
+    ------
+    FlowFailed
+        The grains lost the imposed pressure over the window (<P> < PRESSURE_LOST P0) or the cell is in
+        tension (<P> <= 0).
+    ValueError
+        A run with fewer than MIN_SAMPLES samples in all, or without bin sums nor a stored profile.
+    """
     first = int(np.searchsorted(ts["stage"].to_numpy(), 1))
     strain_now = float(ts["strain"].iloc[-1]) if len(ts) else 0.0
-    if len(ts) - first < 8:
-        raise ValueError(f"run too short to analyse: {len(ts) - first} samples after the compaction stage "
-                         f"(at strain {strain_now:.3g}); continue it with a larger strain")
+    group = bins.group if bins is not None else 1
+    n_keep = max(MIN_SAMPLES, MIN_PROFILE_GROUPS * group)
+    if len(ts) < n_keep:
+        raise ValueError(f"run too short to analyse: {len(ts)} samples in all (at strain {strain_now:.3g}), at "
+                         f"least {n_keep} are needed; continue it with a larger strain")
     P0 = float(physical.get("P0", 1.0))
-    found = steady_window(ts.iloc[first:].reset_index(drop=True), names=MONITORED, tolerances=DRIFT_TOLERANCES,
-                          strain="strain", min_strain=inputs.min_window, pressure="P", target_pressure=P0,
-                          z_pressure=Z_PRESSURE)
-    window = dataclasses.replace(found, start=first + found.start, stop=len(ts),
-                                 starts={k: first + v for k, v in found.starts.items()})
+    short = len(ts) - first < MIN_SAMPLES
+    if short:
+        window = _too_short(ts, first, f"run too short to analyse: {len(ts) - first} samples after the compaction "
+                            f"stage (at strain {strain_now:.3g}), fewer than {MIN_SAMPLES}", n_keep)
+    else:
+        found = steady_window(monitored_series(ts.iloc[first:].reset_index(drop=True)), names=MONITORED,
+                              tolerances=DRIFT_TOLERANCES, tolerance_strain=TOLERANCE_STRAIN, strain="strain",
+                              min_strain=inputs.min_window, pressure="P", target_pressure=P0)
+        window = dataclasses.replace(found, start=first + found.start, stop=len(ts),
+                                     starts={k: first + v for k, v in found.starts.items()})
+        short = bins is not None and len(ts) // group - (-(-window.start // group)) < MIN_PROFILE_GROUPS
+        if short:
+            window = _too_short(ts, first, f"run too short to analyse: its window holds fewer than "
+                                f"{MIN_PROFILE_GROUPS} groups of bin sums (of {group} samples) at strain "
+                                f"{strain_now:.3g}", n_keep)
     part = ts.iloc[window.start:]
-    averages = {"mu": ratio_mean(part["tau"].to_numpy(), part["P"].to_numpy())}
+    mu = ratio_mean(part["tau"].to_numpy(), part["P"].to_numpy())
+    mu, error_check = _checked_mu(mu, part, inputs.sample_strain)
+    averages = {"mu": mu}
     averages.update({name: block_mean(part[name].to_numpy()) for name in AVERAGED})
     P = averages["P"]
     if P.mean <= 0:
-        raise ValueError(f"mean P over the window is {P.mean:.3g} <= 0: the cell is in tension, not at its "
-                         f"steady height (strain {strain_now:.3g}); continue it with a larger strain")
+        raise FlowFailed(f"mean P over the window is {P.mean:.3g} <= 0: the cell is in tension, the grains "
+                         f"carry no pressure (strain {strain_now:.3g})")
+    if not short and P.mean < PRESSURE_LOST * P0:
+        raise FlowFailed(f"lost its pressure: <P> = {P.mean:.3g} P0 over the window (strain "
+                         f"{float(part['strain'].iloc[0]):.3g}-{strain_now:.3g}), below {PRESSURE_LOST:g} P0: the "
+                         f"grains no longer carry the imposed load, and the numbers at <P> (C = "
+                         f"{inputs.C * P0 / P.mean:.3g} for {inputs.C:g} imposed) are not the point's")
     shear_rate = physical["shear_rate"]
     I, C, K = dimensionless_numbers(shear_rate, physical["f0"], physical["k"], P=P.mean)
     if inputs.contact == "hertz":    # K = P/E* (rheology.numbers.hertz_softness), not P d/k
@@ -328,10 +452,6 @@ def analyse(inputs, physical, ts, bins, record, prov, stored_profile=None) -> Sh
                "I_imposed": inputs.I, "C_imposed": inputs.C, "K_imposed": inputs.K}
     if bins is not None:
         mass, momentum, heights = bins.window(window.start, window.stop)
-        if mass.shape[0] < 4:
-            raise ValueError(f"run too short to analyse: its window holds {mass.shape[0]} groups of bin sums "
-                             f"(of {bins.group} samples), at least 4 are needed for a profile (at strain "
-                             f"{strain_now:.3g}); continue it with a larger strain")
         profile, homogeneity = window_profile(mass, momentum, heights, shear_rate)
         band = banding(mass, momentum, heights, shear_rate, group_strain=bins.group * inputs.sample_strain)
     elif stored_profile is not None:
@@ -342,4 +462,4 @@ def analyse(inputs, physical, ts, bins, record, prov, stored_profile=None) -> Sh
                          "profile and banding cannot be analysed")
     return ShearResult(inputs, physical, ts, window, averages, numbers,
                        float(cohesion_energy_number(inputs.I, inputs.C, inputs.K)), profile, homogeneity, band,
-                       bins, dict(record), prov)
+                       bins, dict(record), prov, error_check)

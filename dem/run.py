@@ -56,7 +56,7 @@ from .inputs import (I_MAX, K_MAX, N_MAX, STOP_TARGETS, RunInputs, check_samplin
 from .params import DEFAULT_MU_P, DEFAULT_N, DEFAULT_POLYDISPERSITY, DEFAULT_RESTITUTION, ShearParams
 from .plane_shear import SERIAL_BELOW, advance, prepare
 from .profile import bin_momentum
-from .result import ShearResult
+from .result import BINS, FlowFailed, GroupedBins, ShearResult, sample_group
 from .run_folder import (CHECKPOINT, check_new_run_folder, check_not_in_use, check_output_paths, claimed,
                          write_output_set)
 from .session import open_session, past_sessions
@@ -200,17 +200,19 @@ class ShearRun:
         return self.progress["samples"] >= self.total_samples or bool(self.progress.get("measured"))
 
     def measured(self):
-        """(measured, why): with a target error, the run is measured when its steady window passes every test
-        of dem.stationarity (a span of min_window strain included), the relative block error of mu is converged and
-        at most target_error, and the flow's banding class is resolved (dem.shear_bands)."""
+        """(measured, why): with a target error, the run is measured when mu is steady over its window (its
+        own tests of dem.stationarity, a span of min_window strain included: phi and H may still creep, and
+        the row says so), the relative block error of mu is converged and at most target_error, and the
+        flow's banding class is resolved (dem.shear_bands)."""
         try:
             result = self.result()
         except ValueError as exc:
             return False, str(exc)
         mu = result.averages["mu"]
         missing = []
-        if not result.steady:
-            missing.append(f"steady window ({result.window.decided_by})")
+        if not result.steady_mu:
+            failed = result.window.quantities["mu"]["failed"]
+            missing.append("mu not steady (" + (", ".join(failed) if failed else result.window.decided_by) + ")")
         relative = mu.error / abs(mu.mean) if mu.mean else math.inf
         if not mu.converged:
             missing.append(f"mu error not converged ({relative:.2%})")
@@ -221,8 +223,9 @@ class ShearRun:
         if missing:
             return False, "; ".join(missing)
         window = float(result.table_row()["window_strain"].iloc[0])
-        return True, (f"measured at strain {self.state.strain:.3g}: steady over strain {window:.3g}, mu error "
-                      f"{relative:.2%} <= {self.inputs.target_error:.2%}, flow {result.classification}")
+        others = "" if result.steady else f" (not yet steady: {result.window.decided_by})"
+        return True, (f"measured at strain {self.state.strain:.3g}: mu steady over strain {window:.3g}, mu error "
+                      f"{relative:.2%} <= {self.inputs.target_error:.2%}, flow {result.classification}{others}")
 
     def wall_time(self):
         return self.progress["wall_time_s"] + time.monotonic() - self._clock
@@ -397,6 +400,23 @@ def _stamp_provenance(record, run):
     return record
 
 
+def _write_failed(run, reason):
+    """result.json with status "failed" and the reason, beside the samples and bin sums it came from."""
+    run._update_session()
+    acc = run.accumulators()
+    bins = GroupedBins.from_samples(acc["profile_mass"], acc["profile_momentum"], acc["H"],
+                                    sample_group(run.inputs.sample_strain))
+    record = {"status": "failed", "reason": reason, "inputs": dataclasses.asdict(run.inputs),
+              "physical": ShearResult.physical_of(run),
+              "run": {"samples": run.progress["samples"], "steps": run.state.step,
+                      "sessions": run.progress["sessions"], "stop_reason": run.progress.get("stop_reason", "")},
+              "provenance": _stamp_provenance(provenance(seed=run.inputs.seed, threads=run.threads(),
+                                                         wall_time_s=run.wall_time()), run)}
+    write_output_set(run.out, {"timeseries.parquet": parquet_bytes(run.timeseries()), BINS: bins.to_bytes(),
+                               "result.json": json_text(record)},
+                     remove=("profile.parquet", "table_row.csv", "banding.parquet"))
+
+
 def _finish(run, checkpoint_every_s, on_sample, stop=None):
     try:
         run.run(checkpoint_every_s=checkpoint_every_s, on_sample=on_sample, stop=stop)
@@ -412,7 +432,12 @@ def _finish(run, checkpoint_every_s, on_sample, stop=None):
                                        "result.json": json_text(record)},
                              remove=("profile.parquet", "table_row.csv"))
         raise
-    result = run.result()
+    try:
+        result = run.result()
+    except FlowFailed as exc:  # a failure with its reason, never a row; the files stay for a re-analysis
+        if run.out is not None:
+            _write_failed(run, str(exc))
+        raise
     _stamp_provenance(result.provenance, run)
     if run.out is not None:
         result.write(run.out)

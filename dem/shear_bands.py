@@ -39,6 +39,21 @@ the block's velocity profile (periodic in y), is largest; the track of these pos
 band that wanders.  The width of the band is the full width at half maximum of the local shear rate of the
 banded blocks' profiles, each rolled so that its band centre sits at y/H = 1/2, then averaged (above half
 way between its minimum and maximum, as continuum.profile measures the continuum's bands).
+
+A banded flow as a steady state.  A band wanders, but what it is does not: the banded fraction, the band
+width and the blocks' Delta v are stationary where the flow is, and are measured with errors:
+
+- banded fraction f: its error is the Wilson score half-width (Wilson, J. Am. Stat. Assoc. 22, 209 (1927),
+  at one sigma) with n_eff = n/g blocks, g the statistical inefficiency of the banded indicator
+  (dem.stationarity): finite at f = 0 or 1, where the binomial sqrt(f(1-f)/n) would claim certainty;
+- band width: the jackknife error over JACKKNIFE_GROUPS consecutive groups of banded blocks (a group's
+  blocks are correlated; the groups nearly independent), sigma^2 = (G-1)/G sum_g (w_(g) - w_(.))^2;
+- wandering: the rms displacement of the band centre between consecutive banded blocks (periodic in y,
+  the smaller of the two ways round), in d per unit strain of a block;
+- Delta v of the blocks: (mean of the noise-corrected D_b)^(1/2) (the signed mean is unbiased, clipped at
+  0 only then), its error by the delta method from the block error of D_b;
+- steadiness: the drift of the banded indicator over the window (dem.stationarity.linear_drift), steady
+  when within 3 sigma or below FRACTION_TOLERANCE, which is smaller than any class's span of f.
 """
 from __future__ import annotations
 
@@ -51,12 +66,17 @@ import pandas as pd
 from rheology.domain import check_positive
 from rheology.homogeneity import HOMOGENEOUS_DELTA_V, delta_v2, delta_v2_noise
 
+from .stationarity import linear_drift, statistical_inefficiency
+
 BLOCK_STRAINS = (0.5, 0.25, 1.0)  # block lengths tried in this order (strain units)
 MIN_BLOCKS = 8  # blocks needed for a banded fraction and a noise estimate
 HOMOGENEOUS_FRACTION = 0.25  # at most this fraction of banded blocks: homogeneous
 BANDED_FRACTION = 0.75  # at least this fraction: banded (in between: intermittent)
 CLASSES = ("homogeneous", "banded", "intermittent", "unresolved")
 THRESHOLD = HOMOGENEOUS_DELTA_V**2
+JACKKNIFE_GROUPS = 8  # consecutive groups of banded blocks for the band width's error
+FRACTION_TOLERANCE = 0.2  # a drift of the banded fraction below this is negligible (classes span >= 0.25)
+Z_FRACTION = 3.0  # standard errors a banded-fraction drift may reach
 
 
 def group_sums(values: np.ndarray, group: int) -> np.ndarray:
@@ -122,6 +142,10 @@ def band_width(profiles: BlockProfiles, banded: np.ndarray, shear_rate: float) -
     rows = np.flatnonzero(banded)
     if rows.size == 0:
         return math.nan
+    return _width_of(profiles, rows, shear_rate)
+
+
+def _width_of(profiles, rows, shear_rate):
     n = profiles.u.shape[1]
     rates = []
     for b in rows:
@@ -137,6 +161,77 @@ def band_width(profiles: BlockProfiles, banded: np.ndarray, shear_rate: float) -
     while right < n - 1 and above[right + 1]:
         right += 1
     return float((right - left + 1) * np.mean(profiles.height[rows]) / n)
+
+
+def band_width_error(profiles: BlockProfiles, banded: np.ndarray, shear_rate: float,
+                     groups: int = JACKKNIFE_GROUPS) -> float:
+    """Jackknife standard error of :func:`band_width` over `groups` consecutive groups of the banded
+    blocks (module docstring); NaN with fewer than 2 groups."""
+    rows = np.flatnonzero(banded)
+    if rows.size < 2:
+        return math.nan
+    parts = [part for part in np.array_split(rows, min(int(groups), rows.size)) if part.size]
+    if len(parts) < 2:
+        return math.nan
+    widths = np.array([_width_of(profiles, np.setdiff1d(rows, part), shear_rate) for part in parts])
+    G = len(parts)
+    return float(math.sqrt((G - 1) / G * np.sum((widths - widths.mean()) ** 2)))
+
+
+def band_wander(centres: np.ndarray, banded: np.ndarray, height: np.ndarray, block_strain: float) -> float:
+    """rms displacement (in d) of the band centre between consecutive banded blocks, per unit strain of a
+    block: centres in y/H, the periodic minimum image of each step times the blocks' mean H; NaN with
+    fewer than 2 such pairs."""
+    check_positive("block_strain", block_strain)
+    centres, banded = np.asarray(centres, float), np.asarray(banded, bool)
+    pairs = banded[1:] & banded[:-1]
+    if pairs.sum() < 2:
+        return math.nan
+    step = np.diff(centres)[pairs]
+    step = step - np.round(step)  # the shorter way round the periodic cell
+    H = 0.5 * (np.asarray(height, float)[1:] + np.asarray(height, float)[:-1])[pairs]
+    return float(math.sqrt(np.mean((step * H) ** 2)) / block_strain)
+
+
+def banded_fraction_error(banded: np.ndarray) -> float:
+    """Wilson's score half-width (one sigma) of the banded fraction with n/g effective blocks (module
+    docstring); NaN without blocks."""
+    banded = np.asarray(banded, float)
+    n = banded.size
+    if n == 0:
+        return math.nan
+    f = float(banded.mean())
+    g = statistical_inefficiency(banded) if 0.0 < f < 1.0 and n >= 2 else 1.0
+    n_eff = n / g
+    return float(math.sqrt(f * (1 - f) / n_eff + 1 / (4 * n_eff**2)) / (1 + 1 / n_eff))
+
+
+def block_delta_v(corrected: np.ndarray) -> tuple[float, float]:
+    """(Delta v of the blocks, its error): (mean corrected D_b)^(1/2), clipped at 0, and the delta-method
+    error from the block error of the mean of D_b (statistical inefficiency of the block series)."""
+    corrected = np.asarray(corrected, float)
+    if corrected.size < 2:
+        return math.nan, math.nan
+    mean = float(corrected.mean())
+    error = math.sqrt(statistical_inefficiency(corrected) * np.var(corrected, ddof=1) / corrected.size)
+    if mean <= 0:
+        return 0.0, math.sqrt(error)  # the value is 0 within its error; sqrt(error) bounds Delta v
+    return math.sqrt(mean), error / (2 * math.sqrt(mean))
+
+
+def fraction_drift(banded: np.ndarray) -> tuple[bool, str]:
+    """(steady, detail): the drift of the banded indicator over the window within Z_FRACTION standard
+    errors (dem.stationarity.linear_drift) or below FRACTION_TOLERANCE."""
+    banded = np.asarray(banded, float)
+    if banded.size < 8:
+        return False, f"{banded.size} blocks, too few for a drift of the banded fraction"
+    if np.all(banded == banded[0]):
+        return True, f"every block {'banded' if banded[0] else 'homogeneous'}"
+    d = linear_drift(banded)
+    sigma = abs(d.drift) / d.error if d.error > 0 else math.inf
+    steady = abs(d.drift) <= FRACTION_TOLERANCE or (sigma <= Z_FRACTION and d.converged)
+    return steady, (f"banded fraction drifts by {d.drift:+.2f} +- {d.error:.2f} over the window ({sigma:.1f} sigma, "
+                    f"tolerance {FRACTION_TOLERANCE:g})")
 
 
 @dataclass(frozen=True)
@@ -155,6 +250,13 @@ class Banding:
     window_delta_v2_corrected: float  # window_delta_v2 - window_noise (signed)
     band_width: float  # FWHM of the banded blocks' local shear rate (d); NaN without banded blocks
     track: pd.DataFrame = field(repr=False)  # per block: strain, delta_v2, delta_v2_corrected, banded, centre
+    banded_fraction_err: float = math.nan  # Wilson half-width with n/g effective blocks
+    band_width_err: float = math.nan  # jackknife over consecutive groups of banded blocks
+    band_wander: float = math.nan  # rms band-centre displacement between banded blocks, d per unit strain
+    delta_v_block: float = math.nan  # (mean corrected block Delta v^2)^(1/2)
+    delta_v_block_err: float = math.nan
+    steady: bool = False  # the banded fraction is stationary (fraction_drift); False when unresolved
+    steady_detail: str = ""
 
     @property
     def homogeneous(self) -> bool:
@@ -278,9 +380,14 @@ def banding(mass: np.ndarray, momentum: np.ndarray, height: np.ndarray, shear_ra
     floor = _window_floor(profiles, shear_rate, H)
     track = pd.DataFrame({"strain": profiles.strain, "delta_v2": profiles.delta_v2, "delta_v2_corrected": corrected,
                           "banded": banded, "centre": centres})
+    dv, dv_err = block_delta_v(corrected)
+    stationary, detail = fraction_drift(banded)
     return Banding(label, reason, float(strain), int(banded.size), nu, fraction,
                    math.sqrt(max(0.0, float(np.median(corrected)))), window_d2, floor, window_d2 - floor,
-                   band_width(profiles, banded, shear_rate), track)
+                   band_width(profiles, banded, shear_rate), track, banded_fraction_error(banded),
+                   band_width_error(profiles, banded, shear_rate), band_wander(centres, banded, profiles.height,
+                                                                              float(strain)),
+                   dv, dv_err, stationary, detail)
 
 
 def baseline_check(table: pd.DataFrame) -> pd.DataFrame:

@@ -20,9 +20,9 @@ passes, or the series holds fewer than MIN_EFFECTIVE_SAMPLES effectively indepen
 (n/g < 20, where Jonsson's test has too little power to be trusted), the series is too short for its
 correlation time and the error is marked `converged=False`.
 
-Steady-state criterion (`steady_window`), applied to each monitored series (dem.result monitors the
-shear stress tau and the height H: with strong cohesion a sample's P, and so its tau/P, can reach 0 while
-the barostat holds <P> at P0):
+Steady-state criterion (`steady_window`), applied to each monitored series (dem.result monitors mu, as the
+linearised ratio series of :func:`ratio_series`, phi and the height H), **each quantity on its own**: a row
+says which of its quantities are steady, so that mu can serve the friction laws while phi still creeps.
 
 1. **Start.**  For candidate starts t0 on a grid over the first `max_start_fraction` of the series, the
    number of effectively independent samples after t0, N_eff(t0) = (n - t0)/g(x[t0:]), is computed; the
@@ -30,21 +30,30 @@ the barostat holds <P> at P0):
    a long correlation), so starting after it gains more than the samples it discards.  The start of the
    steady window is the latest of the starts of the monitored series.  This finds where a transient
    ends; it is not a test of stationarity, which the tests below are.
-2. **Tests.**  The window is steady only when every one of these passes (each is recorded with its
-   numbers, and the failing ones name the verdict, `SteadyWindow.decided_by`):
+2. **Tests.**  ``length`` (common to all quantities): at least `min_samples` samples and, given the
+   strain, a span of `min_strain`.  Then, per monitored series x (each recorded with its numbers):
 
-   - ``length``: at least `min_samples` samples and, given the strain, a span of `min_strain`;
-   - ``converged``: the block errors of both halves of every monitored series converged (Jonsson's test
-     passed and n/g >= MIN_EFFECTIVE_SAMPLES): an unconverged error is a lower bound, and every test
-     below would then pass too easily;
-   - ``halves:<series>``: the half-means agree, abs(m1 - m2) <= z (e1^2 + e2^2)^(1/2);
-   - ``trend:<series>``: the drift of a straight line through block means (:func:`linear_drift`, an
+   - ``halves:x``: the half-means agree, abs(m1 - m2) <= z (e1^2 + e2^2)^(1/2);
+   - ``trend:x``: the drift of a straight line through block means (:func:`linear_drift`, an
      autocorrelation-aware trend test) is within z standard errors of zero, over at least
      MIN_TREND_BLOCKS independent blocks;
-   - ``pressure`` (given the pressure series): the barostat identity abs(<P> - P0) <= z_pressure sigma_P.
+   - ``converged:x``: the block errors of both halves converged (Jonsson's test passed and n/g >=
+     MIN_EFFECTIVE_SAMPLES): an unconverged error is a lower bound, and the two tests above would then
+     pass too easily.
 
-   A drift (halves or trend) smaller than a stated fraction of the mean (`tolerances`) is negligible and
-   passes however many sigma it is; a series whose drifts are both negligible needs no converged errors.
+   **Tolerance.**  A drift (halves or trend) smaller than the series' tolerance (`tolerances`, a fraction
+   of the mean) is negligible and passes however many sigma it is, and a series whose drifts are both
+   negligible needs no converged errors.  With `tolerance_strain` L the tolerance is a rate, tol per L of
+   strain, and never more than tol over the window: negligible_at = tol abs(mean) min(span, L)/L.  The
+   window's mean then lies within tol/2 of the state at either of its ends.
+
+   **Barostat.**  Under the viscous barostat dH/dt = (P - P0)/eta_b exactly, so <P> - P0 = eta_b
+   (H_stop - H_start)/T: a window whose mean pressure misses P0 is one in which H still moves.  The
+   pressure identity is therefore not a test of its own (it would restate the H test without its
+   tolerance); given the pressure series, <P> - P0 is written into the H test's detail.
+
+   A quantity is steady when ``length`` and its own three tests pass (:attr:`SteadyWindow.quantities`);
+   the window is steady when every monitored quantity is.
 """
 from __future__ import annotations
 
@@ -56,7 +65,7 @@ from scipy.stats import chi2
 
 from rheology.domain import check_in_interval, check_nonnegative, check_positive
 
-STEADY_SERIES = ("mu", "H")  # steady_window's default series; a run's analysis monitors dem.result.MONITORED (tau, H)
+STEADY_SERIES = ("mu", "H")  # steady_window's default series; a run's analysis monitors dem.result.MONITORED
 MIN_EFFECTIVE_SAMPLES = 20
 
 
@@ -223,31 +232,51 @@ class SteadyWindow:
 
     start: int  # first sample of the window
     stop: int  # one past the last sample (the series length)
-    steady: bool  # True when every test of `tests` passed
+    steady: bool  # True when every monitored quantity is steady
     reason: str  # one line: the verdict and, if not steady, which tests failed and by how much
     starts: dict  # per monitored series: its own start t0
     drift_sigma: dict  # per monitored series: |m1 - m2| / (e1^2 + e2^2)^(1/2) of the half-means
     tests: dict = field(default_factory=dict)  # test name -> {"passed": bool, "detail": str}
-    decided_by: str = ""  # the tests that failed ("all tests passed" when steady)
+    decided_by: str = ""  # per quantity, the tests that failed, e.g. "phi: trend; H: trend" ("all tests passed")
+    quantities: dict = field(default_factory=dict)  # series -> {"steady": bool, "failed": [test kinds]}
+
+    def steady_for(self, name: str) -> bool:
+        """Whether the monitored series `name` is steady over the window (its own tests and the length)."""
+        if name not in self.quantities:
+            raise ValueError(f"{name!r} is not a monitored series; monitored: {list(self.quantities)}")
+        return bool(self.quantities[name]["steady"])
 
 
 def _test(tests, name, passed, detail):
     tests[name] = {"passed": bool(passed), "detail": detail}
 
 
+def _verdict(tests, names):
+    """Per quantity: steady and its failed test kinds; and the decided_by line of the whole window."""
+    length = tests["length"]["passed"]
+    quantities = {}
+    for name in names:
+        failed = [kind for kind in ("halves", "trend", "converged")
+                  if f"{kind}:{name}" in tests and not tests[f"{kind}:{name}"]["passed"]]
+        quantities[name] = {"steady": bool(length and not failed), "failed": failed}
+    parts = ([] if length else ["length"]) + [f"{name}: {', '.join(q['failed'])}"
+                                               for name, q in quantities.items() if q["failed"]]
+    return quantities, "; ".join(parts) if parts else "all tests passed"
+
+
 def steady_window(series, *, names=STEADY_SERIES, z: float = 3.0, min_samples: int = 32,
-                  max_start_fraction: float = 0.75, tolerances=None, strain: str | None = None,
-                  min_strain: float = 0.0, pressure: str | None = None, target_pressure: float | None = None,
-                  z_pressure: float = 2.0, require_converged: bool = True) -> "SteadyWindow":
+                  max_start_fraction: float = 0.75, tolerances=None, tolerance_strain: float | None = None,
+                  strain: str | None = None, min_strain: float = 0.0, pressure: str | None = None,
+                  target_pressure: float | None = None, height: str = "H") -> "SteadyWindow":
     """Find the steady window of the time series `series` (a mapping name -> 1-D array of equal length,
-    such as a DataFrame) by the tests of this module's docstring, applied to the series `names`.
+    such as a DataFrame) by the tests of this module's docstring, applied to each of the series `names`.
 
     Parameters
     ----------
     series : mapping of str to array_like
         The time series (e.g. a run's timeseries DataFrame).
     names : sequence of str
-        The monitored series (a run's analysis monitors tau and H, dem.result.MONITORED).
+        The monitored series (a run's analysis monitors mu, phi and H, dem.result.MONITORED).
     z : float
         Standard errors a half-means or trend difference may reach.
     min_samples : int
@@ -256,34 +285,38 @@ def steady_window(series, *, names=STEADY_SERIES, z: float = 3.0, min_samples: i
         Starts are searched over this first share of the series.
     tolerances : mapping name -> relative tolerance, optional
         A drift (trend or half-means) smaller than this fraction of the mean is too small to matter and
-        does not fail the window, however many sigma it is.
+        does not fail the series, however many sigma it is.
+    tolerance_strain : float, optional
+        The tolerances are rates, per this much strain (and at most the tolerance over the window);
+        needs `strain`.  None: the tolerances apply to the drift over the whole window.
     strain : str, optional
         Key of the strain series in `series`; without it only `min_samples` applies.
     min_strain : float
         The smallest strain the window must span (test "length").
     pressure : str, optional
-        Key of the pressure series (test "pressure").
-    target_pressure, z_pressure : float
-        The imposed pressure P0 and the tolerance of the barostat test abs(<P> - P0) <= z_pressure
-        sigma_P.  Under the viscous barostat dH/dt = (P - P0)/eta_b exactly, so <P> - P0 = eta_b
-        (H_stop - H_start)/T: a window whose mean pressure misses P0 is one in which H still moves.
-    require_converged : bool
-        The block errors of both halves of every monitored series must be converged (test
-        "converged"): otherwise the errors that every other test relies on are lower bounds.
+        Key of the pressure series: <P> - P0 is reported in the detail of the `height` series' trend test
+        (the barostat identity, module docstring), which decides.
+    target_pressure : float, optional
+        The imposed pressure P0 (needed with `pressure`).
+    height : str
+        The series the barostat moves (the cell height).
 
     Returns
     -------
     SteadyWindow
-        The start, whether steady, each test with its numbers, and which tests decided.
+        The start, whether steady (each quantity and all), each test with its numbers, and which failed.
     """
     check_positive("z", z)
     check_positive("min_samples", min_samples)
     check_nonnegative("min_strain", min_strain)
-    check_positive("z_pressure", z_pressure)
     names = tuple(names)
     if not names:
         raise ValueError("names must list at least one series to test for stationarity")
-    wanted = names + tuple(k for k in (strain, pressure) if k is not None)
+    if tolerance_strain is not None:
+        check_positive("tolerance_strain", tolerance_strain)
+        if strain is None:
+            raise ValueError("steady_window: tolerance_strain (tolerances per strain) needs the strain series")
+    wanted = names + tuple(k for k in (strain, pressure) if k is not None and k not in names)
     missing = [name for name in wanted if name not in series]
     if missing:
         raise ValueError(f"steady_window: series {missing} missing; available: {list(series.keys())}")
@@ -306,46 +339,98 @@ def steady_window(series, *, names=STEADY_SERIES, z: float = 3.0, min_samples: i
           + " needed)")
     if length < max(min_samples, 8):
         reason = f"no steady window: {length} samples after the transient, fewer than {min_samples}; run longer"
-        return SteadyWindow(start, n, False, reason, starts, drift, tests, "length")
+        quantities, decided = _verdict(tests, names)
+        return SteadyWindow(start, n, False, reason, starts, drift, tests, decided, quantities)
+    scale = 1.0 if tolerance_strain is None else min(span, tolerance_strain) / tolerance_strain
+    per = "" if tolerance_strain is None else f" per {tolerance_strain:g} strain"
     half = start + length // 2
-    unconverged = []
     for name in names:
         a = arrays[name]
         mean = float(a[start:].mean())
-        negligible_at = tolerances.get(name, 0.0) * abs(mean)
+        tolerance = tolerances.get(name, 0.0)
+        negligible_at = tolerance * abs(mean) * scale
         first, second = block_mean(a[start:half]), block_mean(a[half:])
         trend = linear_drift(a[start:])
         negligible = max(abs(second.mean - first.mean), abs(trend.drift)) <= negligible_at
-        if not negligible:  # a drift within the tolerance passes whatever its error bars
-            unconverged += [f"{name} ({which} half)" for which, part in (("first", first), ("second", second))
-                            if not part.converged]
+        within = f" (tolerance {tolerance:.2%}{per}: {negligible_at:.3g})" if tolerance else ""
         spread = np.hypot(first.error, second.error)
         gap = abs(second.mean - first.mean)
         sigma = float(gap / spread) if spread > 0 else (0.0 if gap == 0 else float("inf"))
         drift[name] = sigma
         _test(tests, f"halves:{name}", sigma <= z or gap <= negligible_at,
               f"{name} drifts from {first.mean:.4g} +- {first.error:.2g} to {second.mean:.4g} +- "
-              f"{second.error:.2g} ({sigma:.1f} sigma)")
+              f"{second.error:.2g} ({sigma:.1f} sigma{within})")
         t_sigma = abs(trend.drift) / trend.error if trend.error > 0 else (0.0 if trend.drift == 0 else math.inf)
+        barostat = ""
+        if pressure is not None and name == height:
+            P = block_mean(arrays[pressure][start:])
+            barostat = (f"; <P> = {P.mean:.4g} +- {P.error:.2g} against P0 = {target_pressure:g}, the barostat's "
+                        f"mirror of this drift")
         _test(tests, f"trend:{name}", (t_sigma <= z and trend.converged) or abs(trend.drift) <= negligible_at,
               f"{name} trend {trend.drift:+.3g} +- {trend.error:.2g} over the window ({t_sigma:.1f} sigma, "
               f"{trend.n_blocks} blocks of {trend.block_length}"
-              + ("" if trend.converged else ", too few independent blocks") + ")")
-    if require_converged:
-        _test(tests, "converged", not unconverged,
-              "block errors converged on both halves" if not unconverged else
-              "block errors not converged (too short for the correlation time): " + ", ".join(unconverged))
-    if pressure is not None:
-        P = block_mean(arrays[pressure][start:])
-        off = (P.mean - target_pressure) / P.error if P.error > 0 else (0.0 if P.mean == target_pressure else math.inf)
-        # an unconverged sigma_P is a lower bound: passing with it is the stricter test, so it is not required
-        _test(tests, "pressure", abs(off) <= z_pressure,
-              f"<P> = {P.mean:.4g} +- {P.error:.2g} against P0 = {target_pressure:g} ({off:+.1f} sigma"
-              + ("" if P.converged else ", error not converged: a lower bound") + ")")
+              + ("" if trend.converged else ", too few independent blocks") + within + ")" + barostat)
+        unconverged = [which for which, part in (("first", first), ("second", second)) if not part.converged]
+        _test(tests, f"converged:{name}", negligible or not unconverged,
+              f"{name}: block errors converged on both halves" if not unconverged else
+              f"{name}: block errors not converged on the {' and '.join(unconverged)} half (too short for the "
+              f"correlation time)" + (", but its drifts are negligible" if negligible else ""))
+    quantities, decided = _verdict(tests, names)
     failed = [k for k, v in tests.items() if not v["passed"]]
     if failed:
         reason = "no steady window: " + "; ".join(tests[k]["detail"] for k in failed) + "; run longer"
-        return SteadyWindow(start, n, False, reason, starts, drift, tests, ", ".join(failed))
+        return SteadyWindow(start, n, False, reason, starts, drift, tests, decided, quantities)
     reason = f"steady after {start} of {n} samples: " + ", ".join(
         f"{name} half-means agree within {drift[name]:.1f} sigma" for name in names)
-    return SteadyWindow(start, n, True, reason, starts, drift, tests, "all tests passed")
+    return SteadyWindow(start, n, True, reason, starts, drift, tests, decided, quantities)
+
+
+def block_scatter_error(x, block_length: int) -> tuple[float, int]:
+    """(standard error of the mean, number of blocks) from the scatter of the means of consecutive blocks
+    of `block_length` samples: s_b/n_b^(1/2), s_b the standard deviation of the n_b block means (the
+    batch-means error; the incomplete tail is dropped).  NaN with fewer than MIN_SCATTER_BLOCKS blocks."""
+    x = _series("x", x, minimum=2)
+    check_positive("block_length", block_length)
+    n_blocks = x.size // int(block_length)
+    if n_blocks < MIN_SCATTER_BLOCKS:
+        return math.nan, int(n_blocks)
+    means = x[: n_blocks * int(block_length)].reshape(n_blocks, int(block_length)).mean(axis=1)
+    return float(np.std(means, ddof=1) / math.sqrt(n_blocks)), int(n_blocks)
+
+
+MIN_SCATTER_BLOCKS = 4  # block means needed for a scatter error (3 degrees of freedom)
+UNDERSTATED_CONFIDENCE = 0.95
+
+
+def error_understated(error: float, scatter_error: float, n_blocks: int,
+                      confidence: float = UNDERSTATED_CONFIDENCE) -> bool:
+    """Whether a standard error `error` understates the scatter of n_blocks block means (their error
+    `scatter_error`, :func:`block_scatter_error`).
+
+    If `error` were right, (n_b - 1) (scatter_error/error)^2 would follow chi^2 with n_b - 1 degrees of
+    freedom (block means of blocks longer than the correlation time are independent and normal): the error
+    is understated when that statistic exceeds its `confidence` quantile.  Block means of blocks shorter
+    than the correlation time scatter *less* than independent ones, so a flag is never a false alarm of
+    correlated blocks: it says the blocking level of `error` was chosen too short for the series.
+    """
+    if not (math.isfinite(scatter_error) and n_blocks >= MIN_SCATTER_BLOCKS):
+        return False
+    if error <= 0:
+        return scatter_error > 0
+    dof = n_blocks - 1
+    return bool(dof * (scatter_error / error) ** 2 > chi2.ppf(confidence, dof))
+
+
+def ratio_series(numerator, denominator) -> np.ndarray:
+    """The linearised ratio series r + (a - r b)/<b>, r = <a>/<b>: its mean is r exactly, and its block
+    error that of the delta method (:func:`ratio_mean`); its local means follow the ratio's drift, where
+    a sample's own a/b would be undefined (b = 0)."""
+    a = _series("numerator", numerator, minimum=4)
+    b = _series("denominator", denominator, minimum=4)
+    if a.shape != b.shape:
+        raise ValueError(f"numerator and denominator have different lengths ({a.size}, {b.size})")
+    b_mean = float(b.mean())
+    if b_mean == 0:
+        raise ValueError("the denominator averages to 0: the ratio of means is undefined")
+    r = float(a.mean()) / b_mean
+    return r + (a - r * b) / b_mean

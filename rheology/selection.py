@@ -1,10 +1,11 @@
 """Which rows of a table a law is fitted to, and how rows group into series.
 
-A local friction law mu(I, C, K) is a statement about steady, homogeneous flows: a run without a steady
-window measures nothing, and a banded flow (ESI section 1: Delta v > 0.15) is not a local measurement of
-mu(I).  :func:`select_rows` keeps the rows that are both, from the table's `steady` and `homogeneous`
-columns (falling back on `delta_v` <= 0.15 where there is no `homogeneous` column), and returns the others
-with the reason each was dropped.  The command line (`cohesive fit`, `compare`, `verify`) calls it by
+A local friction law mu(I, C, K) is a statement about steady, homogeneous flows: a run whose mu has no
+steady window measures nothing, and a banded flow (ESI section 1: Delta v > 0.15) is not a local
+measurement of mu(I).  :func:`select_rows` keeps the rows that are both, from the table's `steady_mu`
+column (mu's own stationarity: a row whose phi or H still creeps measures mu all the same; a table
+without it falls back on `steady`) and its `homogeneous` column (falling back on `delta_v` <= 0.15 where
+there is no `homogeneous` column), and returns the others with the reason each was dropped.  The command line (`cohesive fit`, `compare`, `verify`) calls it by
 default; the library functions take the table as given.
 
 A *series* is one flow curve: the runs at one imposed (C, K), i.e. the columns C_imposed, K_imposed where
@@ -19,6 +20,7 @@ import pandas as pd
 from .homogeneity import HOMOGENEOUS_DELTA_V
 
 UNSTEADY = "unsteady (steady = False)"
+UNSTEADY_MU = "mu unsteady (steady_mu = False)"
 BANDED = "banded (homogeneous = False)"
 BANDED_DELTA_V = f"banded (delta_v > {HOMOGENEOUS_DELTA_V})"
 
@@ -32,17 +34,18 @@ def _flags(column: pd.Series) -> np.ndarray:
 
 def select_rows(table: pd.DataFrame, *, steady: bool = True,
                 homogeneous: bool = True) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """(kept, dropped): the rows that are steady (when `steady`) and homogeneous (when `homogeneous`), and
-    the others with a column `reason` (the first that applies: unsteady before banded).
+    """(kept, dropped): the rows whose mu is steady (when `steady`: column steady_mu, else steady) and
+    homogeneous (when `homogeneous`), and the others with a column `reason` (the first that applies:
+    unsteady before banded).
 
     A table without the columns keeps every row: it makes no claim that any row is unsteady or banded.
 
     Parameters
     ----------
     table : pandas.DataFrame
-        Rows with optional columns ``steady``, ``homogeneous`` or ``delta_v``.
+        Rows with optional columns ``steady_mu`` (or ``steady``), ``homogeneous`` or ``delta_v``.
     steady : bool
-        Drop the rows with steady = False.
+        Drop the rows with steady_mu = False (steady = False where the table has no steady_mu).
     homogeneous : bool
         Drop the banded rows (homogeneous = False, else delta_v > 0.15).
 
@@ -54,7 +57,9 @@ def select_rows(table: pd.DataFrame, *, steady: bool = True,
         The others, with a column ``reason``.
     """
     reason = np.full(len(table), "", dtype=object)
-    if steady and "steady" in table.columns:
+    if steady and "steady_mu" in table.columns:
+        reason[~_flags(table["steady_mu"])] = UNSTEADY_MU
+    elif steady and "steady" in table.columns:
         reason[~_flags(table["steady"])] = UNSTEADY
     if homogeneous:
         if "homogeneous" in table.columns:
@@ -133,4 +138,4 @@ def main_softness(table: pd.DataFrame) -> float:
 
 
 __all__ = ["select_rows", "describe_dropped", "series_keys", "run_ids", "distinct_runs", "imposed",
-           "main_softness", "UNSTEADY", "BANDED", "BANDED_DELTA_V"]
+           "main_softness", "UNSTEADY", "UNSTEADY_MU", "BANDED", "BANDED_DELTA_V"]

@@ -35,14 +35,25 @@ flow felt: I = gdot d (rho/<P>)^(1/2), C = f0/(<P> d^2), K = <P> d/k) and the im
 and also carry (kept untouched, not checked here):
 
 =====================  ============================================================================
-steady                 the steady window passed every test of dem.stationarity (steady_decided_by: which
-                       failed)
+steady_mu, steady_phi,  each quantity passed its own tests of dem.stationarity over the window (drift
+steady_H               tolerances of dem.result.DRIFT_TOLERANCES; the barostat identity is the H test)
+steady_banding         the banded fraction is stationary and the class resolved (dem.shear_bands)
+steady                 steady_mu and steady_phi and steady_H (steady_decided_by: per quantity, which
+                       tests failed, e.g. "phi: trend; H: trend")
 banding_class          homogeneous, banded, intermittent or unresolved (dem.shear_bands)
-homogeneous            steady and banding_class == "homogeneous": the rows a local law is fitted to
+homogeneous            steady_mu and banding_class == "homogeneous": the rows a local law is fitted to
+                       (rheology.selection.select_rows)
 delta_v, delta_v2      the seed's Delta v (ESI eq. 1) of the window's mean profile, raw
 delta_v_corrected      the same less its noise floor from the scatter between blocks
 banded_fraction        share of short blocks whose noise-corrected Delta v exceeds 0.15
-mu_err_converged       whether mu's block error converged (otherwise a lower bound)
+mu_err_converged       whether mu's block error converged (otherwise a lower bound); phi_err_converged
+                       the same for phi
+mu_err_blocks          standard error of mu from the scatter of ~2-strain block means; mu_err_understated
+                       when the block-averaging error is significantly below it (mu_err then raised to it)
+banded_fraction_err,   errors of banded_fraction and band_width (FWHM of the banded blocks' shear rate, d)
+band_width_err
+band_wander            rms band-centre displacement between banded blocks, d per unit strain
+delta_v_block(_err)    Delta v of the short blocks, (mean corrected block Delta v^2)^(1/2), and its error
 eta, eta_reduced       viscosity mu <P>/gdot (P0 t_i) and eta/(d (rho <P>)^(1/2)) = mu/I
                        (rheology.numbers.viscosity, reduced_viscosity)
 P, Z, W, N, seed, ...  mean pressure, coordination number, C K^(1/2)/I, grains, placement seed

@@ -165,3 +165,59 @@ def test_a_bin_empty_in_short_blocks_leaves_them_out_and_the_longer_blocks_decid
     result = banding(m_all, p, h, RATE, group_strain=GROUP_STRAIN, block_strains=(0.25, 0.5, 1.0))
     assert result.classification == "unresolved" and "without grains" in result.reason
     assert result.window_delta_v2 > 0 and np.isnan(result.banded_fraction)
+
+
+def wandering_band(rng, n_blocks, per_block, step, width, present):
+    """Profiles (n_blocks * per_block groups) of a band of `width` d whose centre stays put within a block
+    and jumps by a normal step of rms `step` d between blocks, present in the blocks where `present`."""
+    centres = 30.0 + np.cumsum(rng.normal(0.0, step, n_blocks))
+    u = np.zeros((n_blocks * per_block, N_BINS))
+    for b in np.flatnonzero(present):
+        u[b * per_block:(b + 1) * per_block] = band_profile(centres[b] % HEIGHT, width=width)
+    return u
+
+
+def test_a_wandering_band_is_a_steady_state_of_known_width_wander_and_delta_v():
+    """A band of sigma = 6 d (FWHM 14.1 d) in every block, its centre jumping by 5 d rms between blocks of
+    0.5 strain (10 d per unit strain): width, wandering, banded fraction and block Delta v come back with
+    their errors, and the banded fraction is stationary."""
+    rng = np.random.default_rng(4)
+    n_blocks, per_block = 60, 10
+    u = wandering_band(rng, n_blocks, per_block, 5.0, 6.0, np.ones(n_blocks, bool))
+    m, p, h = bin_sums(u, rng, noise=0.01)
+    result = banding(m, p, h, RATE, group_strain=GROUP_STRAIN, block_strains=(0.5,))
+    assert result.classification == "banded" and result.steady, result.steady_detail
+    assert result.banded_fraction == 1.0 and 0 < result.banded_fraction_err < 0.05
+    assert result.band_width == pytest.approx(2.355 * 6.0, abs=max(3 * result.band_width_err, 2.5))
+    assert result.band_width_err < 0.2 * result.band_width
+    assert result.band_wander == pytest.approx(5.0 / 0.5, rel=0.2)
+    band = np.sqrt(true_delta_v2(band_profile(30.0, width=6.0)))
+    # within 5 %: a band that jumps between blocks enters the neighbour differences the noise comes from
+    assert result.delta_v_block == pytest.approx(band, abs=3 * result.delta_v_block_err + 0.05 * band)
+
+
+@pytest.mark.parametrize("share", [0.5, 0.7])
+def test_an_intermittent_band_gives_its_fraction_with_an_error_that_covers_it(share):
+    rng = np.random.default_rng(5)
+    n_blocks, per_block = 80, 10
+    present = np.zeros(n_blocks, bool)
+    for start in range(0, n_blocks, 10):  # episodes of 5 strain, the band there for `share` of each
+        present[start:start + int(round(share * 10))] = True
+    u = wandering_band(rng, n_blocks, per_block, 2.0, 6.0, present)
+    m, p, h = bin_sums(u, rng, noise=0.01)
+    result = banding(m, p, h, RATE, group_strain=GROUP_STRAIN, block_strains=(0.5,))
+    assert result.steady, result.steady_detail
+    assert abs(result.banded_fraction - share) <= max(2 * result.banded_fraction_err, 0.03)
+    # episodes of 10 blocks: the indicator is correlated, so its error exceeds the binomial one
+    assert result.banded_fraction_err > np.sqrt(share * (1 - share) / n_blocks)
+
+
+def test_a_band_that_sets_in_half_way_is_not_a_steady_banded_fraction():
+    rng = np.random.default_rng(6)
+    n_blocks, per_block = 60, 10
+    present = np.arange(n_blocks) >= n_blocks // 2
+    u = wandering_band(rng, n_blocks, per_block, 2.0, 6.0, present)
+    m, p, h = bin_sums(u, rng, noise=0.01)
+    result = banding(m, p, h, RATE, group_strain=GROUP_STRAIN, block_strains=(0.5,))
+    assert result.banded_fraction == pytest.approx(0.5, abs=0.05)
+    assert not result.steady and "drifts" in result.steady_detail

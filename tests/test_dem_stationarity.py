@@ -159,26 +159,106 @@ def frame(rng, n=2000, P_mean=1.0):
             "P": P_mean + ar1(n, 0.8, rng, 0.05), "strain": np.linspace(0.0, 10.0, n)}
 
 
-def test_the_barostat_test_fails_a_mean_pressure_off_target():
+def test_the_pressure_identity_is_the_H_test_with_its_tolerance():
+    """A mean pressure off P0 is a moving H (the barostat): it no longer fails a window on its own; the H
+    test decides, and an H drift within its tolerance passes whatever <P> is."""
     rng = np.random.default_rng(22)
     args = dict(names=("tau", "H"), strain="strain", min_strain=5.0, pressure="P", target_pressure=1.0)
-    good = steady.steady_window(frame(rng), **args)
-    assert good.steady and good.decided_by == "all tests passed" and good.tests["pressure"]["passed"]
-    off = steady.steady_window(frame(rng, P_mean=0.97), **args)  # ~10 sigma below P0
-    assert not off.steady and off.decided_by == "pressure" and "against P0 = 1" in off.reason
+    off = steady.steady_window(frame(rng, P_mean=0.97), **args)  # ~10 sigma below P0, H stationary
+    assert off.steady and off.decided_by == "all tests passed" and "pressure" not in off.tests
+    assert "against P0 = 1" in off.tests["trend:H"]["detail"]
+    creeping = frame(rng, P_mean=0.97)
+    creeping["H"] = creeping["H"] + np.linspace(0.0, 0.05, creeping["H"].size)  # 0.1 % of H, many sigma
+    assert not steady.steady_window(creeping, **args).steady_for("H")
+    tolerant = steady.steady_window(creeping, **args, tolerances={"H": 0.002}, tolerance_strain=10.0)
+    assert tolerant.steady_for("H") and tolerant.steady
 
 
 def test_a_window_shorter_than_the_minimum_strain_is_not_steady():
     rng = np.random.default_rng(23)
     window = steady.steady_window(frame(rng), names=("tau", "H"), strain="strain", min_strain=12.0)
     assert not window.steady and window.decided_by == "length" and "strain 12 needed" in window.reason
+    assert not window.steady_for("tau") and not window.steady_for("H")
 
 
 def test_errors_not_converged_are_not_a_steady_window():
     """A series far longer correlated than the window: its half-means may agree, but only because their
-    errors are lower bounds; the window is not steady."""
+    errors are lower bounds; that quantity is not steady, the other is."""
     rng = np.random.default_rng(24)
     series = {"tau": ar1(400, 0.995, rng, 0.01), "H": 50.0 + ar1(400, 0.5, rng, 0.05)}
     window = steady.steady_window(series, names=("tau", "H"))
-    assert not window.steady and "converged" in window.decided_by
-    assert "tau" in window.tests["converged"]["detail"]
+    assert not window.steady and "tau: " in window.decided_by and "converged" in window.decided_by
+    assert not window.tests["converged:tau"]["passed"] and window.tests["converged:H"]["passed"]
+    assert window.steady_for("H") and not window.steady_for("tau")
+
+
+def test_a_creeping_phi_with_a_stationary_mu_is_steady_in_mu_only():
+    """phi falls by 0.3 % per 10 strain (above its 0.2 % tolerance, many sigma) while mu is stationary:
+    the window says mu is steady and phi is not, and the verdict names phi alone."""
+    rng = np.random.default_rng(25)
+    n = 4000
+    strain = np.linspace(0.0, 40.0, n)
+    phi = 0.65 * (1.0 - 0.003 * strain / 10.0) + ar1(n, 0.8, rng, 2e-4)
+    mu = 0.45 + ar1(n, 0.8, rng, 0.02)
+    tolerances = {"mu": 0.01, "phi": 0.002}
+    window = steady.steady_window({"mu": mu, "phi": phi, "strain": strain}, names=("mu", "phi"), strain="strain",
+                                  tolerances=tolerances, tolerance_strain=10.0)
+    assert window.steady_for("mu") and not window.steady_for("phi") and not window.steady
+    assert window.decided_by.startswith("phi: ") and "mu:" not in window.decided_by
+    # the same creep at half the rate is within the tolerance: steady in both
+    slow = 0.65 * (1.0 - 0.001 * strain / 10.0) + ar1(n, 0.8, rng, 2e-4)
+    both = steady.steady_window({"mu": mu, "phi": slow, "strain": strain}, names=("mu", "phi"), strain="strain",
+                                tolerances=tolerances, tolerance_strain=10.0)
+    assert both.steady and both.decided_by == "all tests passed"
+
+
+def test_a_tolerance_per_strain_is_a_rate_and_never_more_than_the_tolerance():
+    """tolerance_strain: a drift of 0.15 % per 10 strain passes a 0.2 % tolerance over 10 strain of window
+    but fails it over 40 strain (0.6 % in all: the window's mean would be off its ends by more).  (A start
+    searched over most of the series would put a steady drift down to a transient and cut the window.)"""
+    rng = np.random.default_rng(26)
+    for span, passes in ((10.0, True), (40.0, False)):
+        n = int(100 * span)
+        strain = np.linspace(0.0, span, n)
+        H = 50.0 * (1.0 + 0.0015 * strain / 10.0) + ar1(n, 0.5, rng, 1e-3)
+        window = steady.steady_window({"H": H, "mu": 0.4 + ar1(n, 0.5, rng, 0.01), "strain": strain},
+                                      names=("mu", "H"), strain="strain", tolerances={"H": 0.002},
+                                      tolerance_strain=10.0, max_start_fraction=0.05)  # the whole series
+        assert window.start < 0.05 * n
+        assert window.steady_for("H") is passes, window.tests["trend:H"]["detail"]
+    with pytest.raises(ValueError, match="tolerance_strain"):
+        steady.steady_window({"mu": np.zeros(100), "H": np.zeros(100)}, tolerance_strain=10.0)
+
+
+def test_an_understated_error_is_detected_on_an_ar1_series():
+    """AR(1) with a = 0.96 (g = 49): blocks of 1000 samples, 40 g long, scatter as the true error
+    sqrt(g/n) says.  The white-noise error 1/sqrt(n), 7 times too small, is flagged; the block-averaging
+    error is not, and neither is the true error on most series (5 % false alarms by construction)."""
+    rng = np.random.default_rng(27)
+    a, n, length = 0.96, 40000, 1000
+    exact = np.sqrt((1 + a) / (1 - a) / n)
+    flagged_true, scatters = 0, []
+    for _ in range(20):
+        x = ar1(n, a, rng)
+        scatter, n_blocks = steady.block_scatter_error(x, length)
+        scatters.append(scatter)
+        assert n_blocks == 40
+        assert steady.error_understated(1.0 / np.sqrt(n), scatter, n_blocks)
+        assert not steady.error_understated(steady.block_mean(x).error * 1.3, scatter, n_blocks)
+        flagged_true += steady.error_understated(exact, scatter, n_blocks)
+    assert np.mean(scatters) == pytest.approx(exact, rel=0.15)
+    assert flagged_true <= 3
+    assert np.isnan(steady.block_scatter_error(np.zeros(100), 40)[0])  # 2 blocks: no scatter error
+    assert not steady.error_understated(0.1, np.nan, 2)
+
+
+def test_the_ratio_series_has_the_ratio_as_mean_and_follows_its_drift():
+    rng = np.random.default_rng(28)
+    n = 4000
+    P = 1.0 + 0.5 * rng.standard_normal(n)
+    mu_t = 0.4 + 0.05 * np.arange(n) / n  # mu drifts by 0.05 over the series
+    tau = mu_t * P + 0.02 * rng.standard_normal(n)
+    series = steady.ratio_series(tau, P)
+    assert series.mean() == pytest.approx(tau.mean() / P.mean(), rel=1e-12)
+    assert steady.linear_drift(series).drift == pytest.approx(0.05, abs=0.015)
+    assert steady.ratio_mean(tau, P).error == pytest.approx(steady.block_mean(series).error, rel=1e-9)

@@ -21,10 +21,14 @@ def run(args) -> int:
             print(f"{folder}: skipped: {outcome}")
             return
         a = outcome.averages["mu"]
-        print(f"{folder}: mu = {a.mean:.4f} +- {a.error:.4f}, {'steady' if outcome.steady else 'not steady'} "
-              f"({outcome.window.decided_by}), flow {outcome.classification}")
+        steady = [q for q, v in outcome.window.quantities.items() if v["steady"]]
+        steady += ["banding"] if outcome.steady_banding else []
+        print(f"{folder}: mu = {a.mean:.4f} +- {a.error:.4f}, steady in {', '.join(steady) or 'nothing'} "
+              f"({outcome.steady_decided_by}), flow {outcome.classification}")
 
     table = reanalyse(load_campaign(args.spec), args.out, on_run=report)
     counts = ", ".join(f"{n} {s} {c}" for (s, c), n in sorted(class_counts(table).items()))
     print(f"gathered {len(table)} rows into {args.out}/table.parquet: {counts}")
+    print("steady rows: " + ", ".join(f"{int(table[f'steady_{q}'].sum())} in {q}"
+                                      for q in ("mu", "phi", "H", "banding")))
     return 0
