@@ -170,7 +170,7 @@ def reduce_samples(samples: pd.DataFrame, conditions: RunConditions, *, min_wind
     window = steady_window(monitored_series(samples), names=tuple(m for m in MONITORED if m in samples or m == "mu"),
                            tolerances=DRIFT_TOLERANCES, tolerance_strain=TOLERANCE_STRAIN, strain="strain",
                            min_strain=min_window, pressure="P" if P0 is not None and "H" in samples else None,
-                           target_pressure=P0)
+                           target_pressure=P0, start_from=("mu",))
     part = samples.iloc[window.start:]
     averages = {"mu": ratio_mean(part["tau"].to_numpy(), part["P"].to_numpy())}
     averages.update({role: block_mean(part[role].to_numpy()) for role in samples.columns if role != "strain"})

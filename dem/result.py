@@ -4,7 +4,7 @@ files of a run folder (re-analysis without new steps).
 1. the samples before the end of the compaction and settling stages are left out;
 2. the steady window (dem.stationarity.steady_window) is searched in mu (the linearised ratio series of
    tau and P, dem.stationarity.ratio_series: a sample's own tau/P is undefined where P = 0), phi and the
-   height H, and each is tested on its own: converged block errors on both halves, no trend beyond its
+   height H, from the end of mu's transient, and each is tested on its own: converged block errors on both halves, no trend beyond its
    tolerance (DRIFT_TOLERANCES, per TOLERANCE_STRAIN of strain), a span of at least `RunInputs.min_window`
    strain; the barostat identity <P> - P0 = eta_b dH/dt is the H test.  The row says which quantities are
    steady (steady_mu, steady_phi, steady_H; steady_banding from dem.shear_bands), and `steady` = all three;
@@ -14,7 +14,8 @@ files of a run folder (re-analysis without new steps).
    the kinetic energy; the numbers I, C, K at the measured <P> (what the flow felt; K = <P>/E* for Hertz
    contacts) beside the imposed ones; W, and W^DMT (Hertz with constant adhesion) or W^cap (capillary
    bridges) from the imposed numbers (rheology.numbers).  A run whose grains lost the imposed pressure
-   (<P> < PRESSURE_LOST P0 over a window after the transient, or <P> <= 0: the cell in tension) measured
+   (<P> < PRESSURE_LOST P0 over its window or the window's last quarter, after the transient; or <P> <= 0:
+   the cell in tension) measured
    no point of the table: :class:`FlowFailed`, a failure with its reason, never a row;
 4. the velocity profile in bins of y/H (dem.profile) from the bin sums grouped over BIN_GROUP_STRAIN of
    strain, and banding over time (dem.shear_bands): noise-corrected Delta v of the window and of short
@@ -50,9 +51,8 @@ from .stationarity import (SteadyWindow, block_mean, block_scatter_error, error_
                            ratio_series, steady_window)
 
 MONITORED = ("mu", "phi", "H")  # steady-window series; mu as dem.stationarity.ratio_series of tau and P
-# Drifts below these fractions of the mean per TOLERANCE_STRAIN of strain (and at most that over the window)
-# are negligible.  mu: 1 % per 10 strain, against the 1 % error a run is measured to (the window mean then
-# sits within 0.5 % of the state at either end).  phi and H (phi = grain area/(L_x H): the same relative
+# Drifts below these fractions of the mean per TOLERANCE_STRAIN of strain are negligible.  mu: 1 % per 10
+# strain, against the 1 % error a run is measured to.  phi and H (phi = grain area/(L_x H): the same relative
 # drift): 0.2 %, 0.1 d in a 50 d cell and 0.0015 in phi, the precision at which phi(I) is read; through the
 # barostat, <P> - P0 = eta_b dH/dt, it is the pressure identity, with a tolerance.
 DRIFT_TOLERANCES = {"mu": 0.01, "phi": 0.002, "H": 0.002}
@@ -422,7 +422,7 @@ def analyse(inputs, physical, ts, bins, record, prov, stored_profile=None) -> Sh
     else:
         found = steady_window(monitored_series(ts.iloc[first:].reset_index(drop=True)), names=MONITORED,
                               tolerances=DRIFT_TOLERANCES, tolerance_strain=TOLERANCE_STRAIN, strain="strain",
-                              min_strain=inputs.min_window, pressure="P", target_pressure=P0)
+                              min_strain=inputs.min_window, pressure="P", target_pressure=P0, start_from=("mu",))
         window = dataclasses.replace(found, start=first + found.start, stop=len(ts),
                                      starts={k: first + v for k, v in found.starts.items()})
         short = bins is not None and len(ts) // group - (-(-window.start // group)) < MIN_PROFILE_GROUPS
@@ -439,9 +439,12 @@ def analyse(inputs, physical, ts, bins, record, prov, stored_profile=None) -> Sh
     if P.mean <= 0:
         raise FlowFailed(f"mean P over the window is {P.mean:.3g} <= 0: the cell is in tension, the grains "
                          f"carry no pressure (strain {strain_now:.3g})")
-    if not short and P.mean < PRESSURE_LOST * P0:
+    end = part.iloc[-max(1, len(part) // 4):]
+    P_end = float(end["P"].mean())
+    if not short and min(P.mean, P_end) < PRESSURE_LOST * P0:
         raise FlowFailed(f"lost its pressure: <P> = {P.mean:.3g} P0 over the window (strain "
-                         f"{float(part['strain'].iloc[0]):.3g}-{strain_now:.3g}), below {PRESSURE_LOST:g} P0: the "
+                         f"{float(part['strain'].iloc[0]):.3g}-{strain_now:.3g}), {P_end:.3g} P0 over its last "
+                         f"quarter (from strain {float(end['strain'].iloc[0]):.3g}), below {PRESSURE_LOST:g} P0: the "
                          f"grains no longer carry the imposed load, and the numbers at <P> (C = "
                          f"{inputs.C * P0 / P.mean:.3g} for {inputs.C:g} imposed) are not the point's")
     shear_rate = physical["shear_rate"]

@@ -28,8 +28,10 @@ says which of its quantities are steady, so that mu can serve the friction laws 
    number of effectively independent samples after t0, N_eff(t0) = (n - t0)/g(x[t0:]), is computed; the
    start of the series is the t0 that maximises it (Chodera 2016).  A transient inflates g (it looks like
    a long correlation), so starting after it gains more than the samples it discards.  The start of the
-   steady window is the latest of the starts of the monitored series.  This finds where a transient
-   ends; it is not a test of stationarity, which the tests below are.
+   steady window is the latest of the starts of the series `start_from` (default: all monitored; a run's
+   analysis starts from mu's alone: a slow, long-correlated series such as H puts its own t0 late in any
+   run, and would cut mu's window short; phi and H are then tested over mu's window).  This finds where a
+   transient ends; it is not a test of stationarity, which the tests below are.
 2. **Tests.**  ``length`` (common to all quantities): at least `min_samples` samples and, given the
    strain, a span of `min_strain`.  Then, per monitored series x (each recorded with its numbers):
 
@@ -44,8 +46,8 @@ says which of its quantities are steady, so that mu can serve the friction laws 
    **Tolerance.**  A drift (halves or trend) smaller than the series' tolerance (`tolerances`, a fraction
    of the mean) is negligible and passes however many sigma it is, and a series whose drifts are both
    negligible needs no converged errors.  With `tolerance_strain` L the tolerance is a rate, tol per L of
-   strain, and never more than tol over the window: negligible_at = tol abs(mean) min(span, L)/L.  The
-   window's mean then lies within tol/2 of the state at either of its ends.
+   strain: negligible_at = tol abs(mean) span/L (a quasi-steady state, one that changes by less than tol
+   over L of strain).
 
    **Barostat.**  Under the viscous barostat dH/dt = (P - P0)/eta_b exactly, so <P> - P0 = eta_b
    (H_stop - H_start)/T: a window whose mean pressure misses P0 is one in which H still moves.  The
@@ -267,7 +269,7 @@ def _verdict(tests, names):
 def steady_window(series, *, names=STEADY_SERIES, z: float = 3.0, min_samples: int = 32,
                   max_start_fraction: float = 0.75, tolerances=None, tolerance_strain: float | None = None,
                   strain: str | None = None, min_strain: float = 0.0, pressure: str | None = None,
-                  target_pressure: float | None = None, height: str = "H") -> "SteadyWindow":
+                  target_pressure: float | None = None, height: str = "H", start_from=None) -> "SteadyWindow":
     """Find the steady window of the time series `series` (a mapping name -> 1-D array of equal length,
     such as a DataFrame) by the tests of this module's docstring, applied to each of the series `names`.
 
@@ -287,8 +289,7 @@ def steady_window(series, *, names=STEADY_SERIES, z: float = 3.0, min_samples: i
         A drift (trend or half-means) smaller than this fraction of the mean is too small to matter and
         does not fail the series, however many sigma it is.
     tolerance_strain : float, optional
-        The tolerances are rates, per this much strain (and at most the tolerance over the window);
-        needs `strain`.  None: the tolerances apply to the drift over the whole window.
+        The tolerances are rates, per this much strain; needs `strain`.  None: the tolerances apply to the drift over the whole window.
     strain : str, optional
         Key of the strain series in `series`; without it only `min_samples` applies.
     min_strain : float
@@ -300,6 +301,8 @@ def steady_window(series, *, names=STEADY_SERIES, z: float = 3.0, min_samples: i
         The imposed pressure P0 (needed with `pressure`).
     height : str
         The series the barostat moves (the cell height).
+    start_from : sequence of str, optional
+        The monitored series whose starts set the window's (the latest of them); default all of `names`.
 
     Returns
     -------
@@ -328,7 +331,11 @@ def steady_window(series, *, names=STEADY_SERIES, z: float = 3.0, min_samples: i
         raise ValueError(f"steady_window: series have different lengths {sorted(lengths)}")
     n = lengths.pop()
     tolerances = dict(tolerances or {})
-    starts = {name: equilibration_start(arrays[name], max_start_fraction=max_start_fraction)[0] for name in names}
+    start_from = names if start_from is None else tuple(start_from)
+    if not start_from or set(start_from) - set(names):
+        raise ValueError(f"steady_window: start_from = {list(start_from)} must name some of the monitored series "
+                         f"{list(names)}")
+    starts = {name: equilibration_start(arrays[name], max_start_fraction=max_start_fraction)[0] for name in start_from}
     start = max(starts.values())
     length = n - start
     tests, drift = {}, {}
@@ -341,7 +348,7 @@ def steady_window(series, *, names=STEADY_SERIES, z: float = 3.0, min_samples: i
         reason = f"no steady window: {length} samples after the transient, fewer than {min_samples}; run longer"
         quantities, decided = _verdict(tests, names)
         return SteadyWindow(start, n, False, reason, starts, drift, tests, decided, quantities)
-    scale = 1.0 if tolerance_strain is None else min(span, tolerance_strain) / tolerance_strain
+    scale = 1.0 if tolerance_strain is None else span / tolerance_strain
     per = "" if tolerance_strain is None else f" per {tolerance_strain:g} strain"
     half = start + length // 2
     for name in names:

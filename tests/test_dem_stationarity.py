@@ -212,20 +212,21 @@ def test_a_creeping_phi_with_a_stationary_mu_is_steady_in_mu_only():
     assert both.steady and both.decided_by == "all tests passed"
 
 
-def test_a_tolerance_per_strain_is_a_rate_and_never_more_than_the_tolerance():
-    """tolerance_strain: a drift of 0.15 % per 10 strain passes a 0.2 % tolerance over 10 strain of window
-    but fails it over 40 strain (0.6 % in all: the window's mean would be off its ends by more).  (A start
+def test_a_tolerance_per_strain_is_a_rate():
+    """tolerance_strain: H creeping by 0.15 % per 10 strain passes a tolerance of 0.2 % per 10 strain over
+    a window of 10 strain and of 40 (a rate, not a total), and fails one of 0.1 % (many sigma).  (A start
     searched over most of the series would put a steady drift down to a transient and cut the window.)"""
     rng = np.random.default_rng(26)
-    for span, passes in ((10.0, True), (40.0, False)):
+    for span in (10.0, 40.0):
         n = int(100 * span)
         strain = np.linspace(0.0, span, n)
         H = 50.0 * (1.0 + 0.0015 * strain / 10.0) + ar1(n, 0.5, rng, 1e-3)
-        window = steady.steady_window({"H": H, "mu": 0.4 + ar1(n, 0.5, rng, 0.01), "strain": strain},
-                                      names=("mu", "H"), strain="strain", tolerances={"H": 0.002},
-                                      tolerance_strain=10.0, max_start_fraction=0.05)  # the whole series
-        assert window.start < 0.05 * n
-        assert window.steady_for("H") is passes, window.tests["trend:H"]["detail"]
+        series = {"H": H, "mu": 0.4 + ar1(n, 0.5, rng, 0.01), "strain": strain}
+        for tolerance, passes in ((0.002, True), (0.001, False)):
+            window = steady.steady_window(series, names=("mu", "H"), strain="strain", tolerances={"H": tolerance},
+                                          tolerance_strain=10.0, max_start_fraction=0.05)  # the whole series
+            assert window.start < 0.05 * n
+            assert window.steady_for("H") is passes, window.tests["trend:H"]["detail"]
     with pytest.raises(ValueError, match="tolerance_strain"):
         steady.steady_window({"mu": np.zeros(100), "H": np.zeros(100)}, tolerance_strain=10.0)
 
