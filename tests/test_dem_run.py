@@ -171,14 +171,14 @@ def test_a_run_folder_reanalysed_from_its_files_gives_the_same_row(tmp_path):
     row = live.table_row().iloc[0]
     f0, k, P = live.physical["f0"], live.physical["k"], live.averages["P"].mean
     assert row["C"] == pytest.approx(f0 / P) and row["K"] == pytest.approx(P / k) and row["C_imposed"] == 2.0
-    assert row["H"] == pytest.approx(live.averages["H"].mean) and row["homogeneous"] <= row["steady"]
+    assert row["H"] == pytest.approx(live.averages["H"].mean) and row["homogeneous"] <= row["steady_mu"]
 
 
 def test_a_run_with_a_target_error_stops_once_measured_and_says_why(tmp_path):
     inputs = dict(N=150, out=tmp_path, checkpoint_every_s=1e9, min_window=1.0)
     result = run.run_shear(0.3, 0.0, 1e-3, strain=30.0, target_error=0.2, **inputs)  # a loose target: met early
     stop = json.loads((tmp_path / "result.json").read_text())["run"]["stop_reason"]
-    assert stop.startswith("measured at strain") and result.steady
+    assert stop.startswith("measured at strain") and result.steady_mu
     assert float(result.timeseries["strain"].iloc[-1]) < 30.0
     assert result.averages["mu"].error / result.averages["mu"].mean <= 0.2
     other = tmp_path / "strict"

@@ -19,14 +19,16 @@ N = 2000
 
 
 def steady_run(tmp_path, I, C, strain, K=1e-3):
+    """A run whose mu is steady (what the friction laws use: phi or H may still creep, the row says so)."""
     result = run_shear(I, C, K, N=N, strain=strain, out=tmp_path / f"I{I:g}_C{C:g}", checkpoint_every_s=600)
-    assert result.steady, result.window.reason
+    assert result.steady_mu, result.window.reason
     assert result.run["lost_contacts"] == 0
     return result
 
 
 def test_cohesionless_friction_law_in_the_2d_range(tmp_path):
-    results = [steady_run(tmp_path, I, 0.0, strain) for I, strain in ((0.02, 6.0), (0.1, 10.0), (0.3, 15.0))]
+    # at I = 0.02 the compaction and settling take ~1.5 strain: 8 leave more than min_window = 5 of window
+    results = [steady_run(tmp_path, I, 0.0, strain) for I, strain in ((0.02, 8.0), (0.1, 10.0), (0.3, 15.0))]
     mu = np.array([r.averages["mu"].mean for r in results])
     err = np.array([r.averages["mu"].error for r in results])
     phi = np.array([r.averages["phi"].mean for r in results])

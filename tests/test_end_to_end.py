@@ -52,10 +52,10 @@ def test_tiny_campaign_end_to_end(tmp_path):
     # every row says why it is (not) steady and how its flow is classified
     assert table["steady_decided_by"].str.len().gt(0).all()
     assert set(table["banding_class"]) <= {"homogeneous", "banded", "intermittent", "unresolved"}
-    assert (table["homogeneous"] <= table["steady"]).all()  # homogeneous implies steady
+    assert (table["homogeneous"] <= table["steady_mu"]).all()  # homogeneous implies mu steady
     # N = 300 runs of a few strain units rarely pass every steady test (converged errors, no trend, the
     # barostat identity): the rest of the loop is exercised on all rows, marked as the fits require
-    table = table.assign(steady=True, homogeneous=True, banding_class="homogeneous")
+    table = table.assign(steady=True, steady_mu=True, homogeneous=True, banding_class="homogeneous")
     out = tmp_path / "verify"
     result = verify(table, out, laws=["macaulay", "rognon"], folds=4, progress=False)
     assert set(result.comparison["law"]) == {"macaulay", "rognon"}

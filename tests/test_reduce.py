@@ -1,3 +1,4 @@
+import re
 """`cohesive reduce`: the readers on committed files, the unit conversions against hand values, the round
 trip through our own DEM's files, and every bad input as a one-line error with exit status 2."""
 import math
@@ -136,7 +137,8 @@ def test_our_own_dem_run_round_trips_through_the_generic_path(tmp_path):
     reduction, _ = reduce_file(DEM_RUN / "timeseries.parquet", spec)
     row, own = reduction.row, ours.table_row().iloc[0]
     assert reduction.window.start == ours.window.start - int(np.searchsorted(ours.timeseries["stage"], 1))
-    assert row["steady"] == own["steady"] and row["steady_decided_by"] == own["steady_decided_by"]
+    assert row["steady"] == own["steady"] and reduction.window.decided_by == ours.window.decided_by
+    assert all(row[f"steady_{q}"] == own[f"steady_{q}"] for q in ("mu", "phi", "H"))
     for key in ("mu", "mu_err", "I", "K", "phi", "H", "P"):
         assert abs(row[key] - own[key]) <= 1e-12 * abs(own[key]), key
 
@@ -148,7 +150,7 @@ def test_an_unsteady_long_series_gives_a_row_that_says_so():
                             "tau": 0.3 + 0.05 * strain + 0.01 * rng.standard_normal(600)})  # tau drifts
     conditions = run_conditions({"dimension": 2, "shear_rate": 0.07, "k": 1000.0, "d": 1.0, "rho": 1.0})
     row = reduce_samples(samples, conditions, min_window=1.0).row
-    assert row["steady"] is False and "trend:tau" in row["steady_decided_by"]
+    assert row["steady"] is False and row["steady_mu"] is False and row["steady_decided_by"].startswith("mu: ")
 
 
 def test_several_runs_reduce_into_one_table_that_fits(tmp_path):
@@ -162,13 +164,16 @@ def test_several_runs_reduce_into_one_table_that_fits(tmp_path):
     assert (rows["homogeneous"] == rows["steady"]).all()
     assert rows.sort_values("I_imposed")["mu"].is_monotonic_increasing  # mu rises with I at C = 0
     assert rows.set_index("I_imposed").loc[[0.04, 0.07, 0.15], "steady"].all()
-    assert not rows.set_index("I_imposed").loc[0.3, "steady"]  # too few independent samples
+    # I = 0.3: H (and phi) drift by 0.1 % per 10 strain, many sigma but within their 0.2 % tolerance, and
+    # <P> = 0.963 P0 mirrors that drift through the barostat: steady in every quantity
+    at_03 = rows.set_index("I_imposed").loc[0.3]
+    assert at_03["steady_mu"] and at_03["steady_H"] and at_03["steady"]
     assert (tmp_path / "lammps.provenance.json").exists()
     steady = tmp_path / "steady.csv"
     assert main(["reduce", *map(str, logs), "--map", str(EXAMPLE / "map.toml"), "--steady-only",
                  "--out", str(steady)]) == 0
     assert len(pd.read_csv(steady)) == int(rows["steady"].sum())
-    # three steady rows: the two free parameters of the C = 0 flow rule, weighted by the rows' own errors
+    # four steady rows: the two free parameters of the C = 0 flow rule, weighted by the rows' own errors
     assert main(["fit", str(table), "--law", "rognon", "--fix", "mu_minC=0", "--fix", "bC=0",
                  "--error-model", "none"]) == 0
 
@@ -217,7 +222,8 @@ def test_stress_columns_in_other_units_than_the_pressure_do_not_fit(capsys, tmp_
     text = (DATA / "dimensional_2d.toml").read_text().replace('P = "mN/m"', 'P = "N/m"')
     err = _one_line_error(capsys, ["reduce", str(DATA / "dimensional_2d.csv"), "--map", _map(tmp_path, text),
                                    "--out", str(tmp_path / "t.csv")])
-    assert "units that do not fit" in err and "1.02e+03 times the imposed pressure" in err
+    # mN/m read as N/m: a factor of 1000 (up to the window's <P>/P0)
+    assert "units that do not fit" in err and re.search(r"1\.0\de\+03 times the imposed pressure", err)
 
 
 def test_map_units_against_the_logs_units(capsys, tmp_path):

@@ -41,6 +41,16 @@ def test_select_rows_drops_unsteady_then_banded_rows_and_says_why(table):
     assert len(select_rows(t, steady=False, homogeneous=False)[0]) == len(t)
 
 
+
+def test_select_rows_fits_on_steady_mu_where_the_table_has_it(table):
+    """A row whose phi still creeps (steady = False) but whose mu is steady is fitted; a row whose mu is
+    not steady is dropped with that reason, whatever its steady column says."""
+    t = table.assign(steady=False, steady_mu=True, homogeneous=True)
+    t.loc[[0, 1], "steady_mu"] = False
+    t.loc[1, "steady"] = True  # inconsistent on purpose: steady_mu decides
+    kept, dropped = select_rows(t)
+    assert len(kept) == len(t) - 2 and list(dropped["reason"]) == ["mu unsteady (steady_mu = False)"] * 2
+
 def test_fit_command_drops_rows_by_default_and_all_rows_keeps_them(table, tmp_path, capsys):
     t = table.assign(steady=np.arange(len(table)) % 10 != 0)
     path = tmp_path / "t.csv"
