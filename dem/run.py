@@ -408,8 +408,9 @@ def _write_failed(run, reason):
                                     sample_group(run.inputs.sample_strain))
     record = {"status": "failed", "reason": reason, "inputs": dataclasses.asdict(run.inputs),
               "physical": ShearResult.physical_of(run),
-              "run": {"samples": run.progress["samples"], "steps": run.state.step,
-                      "sessions": run.progress["sessions"], "stop_reason": run.progress.get("stop_reason", "")},
+              "run": {"samples": run.progress["samples"], "steps": run.state.step, "wall_time_s": run.wall_time(),
+                      "sessions": run.progress["sessions"], "stop_reason": run.progress.get("stop_reason", ""),
+                      "rebuilds": run.state.rebuilds, "lost_contacts": run.state.lost_contacts},
               "provenance": _stamp_provenance(provenance(seed=run.inputs.seed, threads=run.threads(),
                                                          wall_time_s=run.wall_time()), run)}
     write_output_set(run.out, {"timeseries.parquet": parquet_bytes(run.timeseries()), BINS: bins.to_bytes(),

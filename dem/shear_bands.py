@@ -37,7 +37,7 @@ banded fraction are reported beside the cohesive runs' (:func:`baseline_check`).
 Band position.  For each block the band centre is where the local shear rate, the smoothed derivative of
 the block's velocity profile (periodic in y), is largest; the track of these positions (in y/H) shows a
 band that wanders.  The width of the band is the full width at half maximum of the local shear rate of the
-banded blocks' profiles, each rolled so that its band centre sits at y/H = 1/2, then averaged (above half
+banded blocks' profiles (crossings interpolated between bins), each rolled so that its band centre sits at y/H = 1/2, then averaged (above half
 way between its minimum and maximum, as continuum.profile measures the continuum's bands).
 
 A banded flow as a steady state.  A band wanders, but what it is does not: the banded fraction, the band
@@ -153,14 +153,19 @@ def _width_of(profiles, rows, shear_rate):
         shift = n // 2 - int(band_centre(u, shear_rate, H) * n)
         rates.append(np.roll(shear_rate + (np.roll(u, -1) - np.roll(u, 1)) / (2 * H / n), shift))
     rate = np.mean(rates, axis=0)
-    above = rate > 0.5 * (rate.min() + rate.max())  # the continuum's definition (continuum.profile)
+    half = 0.5 * (rate.min() + rate.max())  # the continuum's definition (continuum.profile)
+    above = rate > half
     centre = n // 2
     left, right = centre, centre
     while left > 0 and above[left - 1]:
         left -= 1
     while right < n - 1 and above[right + 1]:
         right += 1
-    return float((right - left + 1) * np.mean(profiles.height[rows]) / n)
+    # the half-maximum crossings, linearly interpolated between bin centres (a width in whole bins would
+    # be a step function of the profile, and its jackknife error would miss the bin's width)
+    x_left = left - 0.5 if left == 0 else left - 1 + (half - rate[left - 1]) / (rate[left] - rate[left - 1])
+    x_right = right + 0.5 if right == n - 1 else right + (rate[right] - half) / (rate[right] - rate[right + 1])
+    return float((x_right - x_left) * np.mean(profiles.height[rows]) / n)
 
 
 def band_width_error(profiles: BlockProfiles, banded: np.ndarray, shear_rate: float,

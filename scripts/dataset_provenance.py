@@ -77,13 +77,14 @@ def main(argv=None):
             q = p["reanalysis"]
             reanalyses.add(f"{str(q.get('git_commit'))[:10]}{' (dirty)' if q.get('git_dirty') else ''}")
         threads = sorted({s.get("threads") for s in sessions if s.get("threads") is not None}) or [p.get("threads")]
-        wall += run["wall_time_s"]
+        wall += run.get("wall_time_s") or 0.0
         hours += core_hours(sessions)
         particle_steps += r["inputs"]["N"] * run["steps"]
         rows.append(f"| {point.folder} | {p.get('version')} | {commits_text(sessions)} | {r['inputs']['seed']} | "
-                    f"{', '.join(map(str, threads))} | {run['steps']} | {run['wall_time_s']:.0f} | "
+                    f"{', '.join(map(str, threads))} | {run['steps']} | {run.get('wall_time_s') or 0.0:.0f} | "
                     f"{core_hours(sessions):.3f} | {len(sessions) if isinstance(run.get('sessions'), list) else run.get('sessions')} | "
-                    f"{r['steady_window']['steady']} | {r.get('classification', '')} |")
+                    f"{r['steady_window']['steady'] if 'steady_window' in r else 'failed: ' + r.get('reason', '')} | "
+                    f"{r.get('classification', '')} |")
     text = "\n".join([
         f"# Provenance of {folder}",
         "",

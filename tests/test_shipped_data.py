@@ -61,15 +61,52 @@ def test_rows_say_what_was_measured(table):
     np.testing.assert_allclose(table["K"] / table["P"], table["K_imposed"], rtol=1e-9)
     np.testing.assert_allclose(table["I"] * np.sqrt(table["P"]), table["I_imposed"], rtol=1e-9)
     assert (table["H"] > 90).all()  # the cell of 10^4 grains is about 100 d tall
-    steady = table[table["steady"]]
-    assert (steady["window_strain"] >= 5.0 - 1e-9).all() and steady["mu_err_converged"].all()
+    steady = table[table["steady_mu"]]
+    assert (steady["window_strain"] >= 5.0 - 1e-9).all()
     assert set(table["banding_class"]) <= {"homogeneous", "banded", "intermittent", "unresolved"}
-    assert (table["homogeneous"] <= table["steady"]).all()
+    assert (table["homogeneous"] <= table["steady_mu"]).all()
+    # steady = every quantity steady; an understated block error was raised to the short blocks' scatter
+    assert (table["steady"] == (table["steady_mu"] & table["steady_phi"] & table["steady_H"])).all()
+    raised = table[table["mu_err_understated"]]
+    np.testing.assert_allclose(raised["mu_err"], raised["mu_err_blocks"], rtol=1e-12)
+
+
+def test_the_creeping_cohesive_runs_are_steady_in_mu_while_phi_and_H_creep(table):
+    """Issue 19: the homogeneous runs at K = 1e-3, C >= 20, I >= 0.07 creep in phi and H (the cohesive
+    packing still dilates after 40-80 strain), not in mu: their rows serve the friction laws."""
+    creeping = table[np.isclose(table["K_imposed"], 1e-3) & (table["C_imposed"] >= 20)
+                     & (table["I_imposed"] >= 0.07) & (table["banding_class"] == "homogeneous")]
+    assert len(creeping) >= 8
+    assert creeping["steady_mu"].all()
+    assert not creeping["steady_phi"].any() and not creeping["steady_H"].any()
+    assert creeping["steady_decided_by"].str.contains("phi: ").all()
+    assert not creeping["steady_decided_by"].str.contains("mu: ").any()
+
+
+def test_runs_that_lost_their_pressure_are_failures_not_rows(table):
+    failures = json.loads((DATA / "failures.json").read_text())
+    lost = {run for run, why in failures.items() if "lost its pressure" in why}
+    assert {"I0.3_C63.2_K0.0001_N10000_seed1", "I0.1_C63.2_K0.0001_N10000_seed1"} <= lost
+    assert not lost & set(table["run"])
+    for run in lost:
+        record = json.loads((DATA / run / "result.json").read_text())
+        assert record["status"] == "failed" and not (DATA / run / "table_row.csv").exists()
+
+
+def test_banded_rows_carry_their_band_with_errors(table):
+    banded = table[table["banding_class"] == "banded"]
+    assert len(banded) >= 10
+    assert ((banded["banded_fraction"] >= 0.75) & (banded["banded_fraction_err"] > 0)).all()
+    assert ((banded["band_width"] > 0) & (banded["band_width"] < banded["H"])).all()
+    assert (banded["band_width_err"] < banded["band_width"]).all()
+    assert (banded["band_wander"] > 0).all()
+    # a band's short blocks have Delta v above the homogeneity threshold, their mean well resolved
+    assert ((banded["delta_v_block"] > 0.15) & (banded["delta_v_block_err"] < 0.5 * banded["delta_v_block"])).all()
 
 
 def dry_series(table, K=1e-3):
     """The steady C = 0 rows at softness K, one per imposed I (the first seed where a point has two)."""
-    dry = table[(table["C_imposed"] == 0) & np.isclose(table["K_imposed"], K) & table["steady"]]
+    dry = table[(table["C_imposed"] == 0) & np.isclose(table["K_imposed"], K) & table["steady_mu"]]
     return dry.sort_values(["I_imposed", "seed"]).drop_duplicates("I_imposed").sort_values("I")
 
 
@@ -87,11 +124,11 @@ def test_cohesionless_flow_curve_is_the_2d_one(table):
     if dry["I"].min() <= 0.02:
         assert 0.80 < dry["phi"].iloc[0] < 0.82 and 0.25 < dry["mu"].iloc[0] < 0.30
     # without cohesion every steady flow is homogeneous: the baseline of the banding classes
-    assert (table[(table["C_imposed"] == 0) & table["steady"]]["banding_class"] == "homogeneous").all()
+    assert (table[(table["C_imposed"] == 0) & table["steady_mu"]]["banding_class"] == "homogeneous").all()
 
 
 def test_cohesion_raises_friction_and_softer_grains_feel_it_more(table):
-    steady = table[table["steady"]]
+    steady = table[table["steady_mu"]]
     decisive = 0
     for (I, K), series in steady.groupby(["I_imposed", "K_imposed"]):
         series = series.sort_values("C_imposed")
