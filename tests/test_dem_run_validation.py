@@ -27,8 +27,9 @@ def steady_run(tmp_path, I, C, strain, K=1e-3):
 
 
 def test_cohesionless_friction_law_in_the_2d_range(tmp_path):
-    # at I = 0.02 the compaction and settling take ~1.5 strain: 8 leave more than min_window = 5 of window
-    results = [steady_run(tmp_path, I, 0.0, strain) for I, strain in ((0.02, 8.0), (0.1, 10.0), (0.3, 15.0))]
+    # the compaction stage takes ~1 strain at I = 0.02 and ~12 at I = 0.3 (its length is set in t_i, and
+    # strain = I t): 8 and 20 leave more than min_window = 5 of window
+    results = [steady_run(tmp_path, I, 0.0, strain) for I, strain in ((0.02, 8.0), (0.1, 10.0), (0.3, 20.0))]
     mu = np.array([r.averages["mu"].mean for r in results])
     err = np.array([r.averages["mu"].error for r in results])
     phi = np.array([r.averages["phi"].mean for r in results])
