@@ -21,12 +21,12 @@ files of a run folder (re-analysis without new steps).
    strain, and banding over time (dem.shear_bands): noise-corrected Delta v of the window and of short
    blocks, the banded fraction, the band's position track and the class (homogeneous, banded,
    intermittent, unresolved);
+5. outputs: result.json, timeseries.parquet, profile.parquet, banding.parquet, bins.npz (the grouped bin
+   sums, so that a later analysis needs no rerun) and table_row.csv (rheology.table schema).
+
 A run too short to analyse (fewer than MIN_SAMPLES samples after the compaction stage, or fewer than
 MIN_PROFILE_GROUPS groups of bin sums in its window) still gives a row, over its last samples, marked
 unsteady with the reason (the user asked for that strain; the row says it was not enough).
-
-5. outputs: result.json, timeseries.parquet, profile.parquet, banding.parquet, bins.npz (the grouped bin
-   sums, so that a later analysis needs no rerun) and table_row.csv (rheology.table schema).
 """
 from __future__ import annotations
 

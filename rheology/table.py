@@ -35,8 +35,8 @@ flow felt: I = gdot d (rho/<P>)^(1/2), C = f0/(<P> d^2), K = <P> d/k) and the im
 and also carry (kept untouched, not checked here):
 
 =====================  ============================================================================
-steady_mu, steady_phi,  each quantity passed its own tests of dem.stationarity over the window (drift
-steady_H               tolerances of dem.result.DRIFT_TOLERANCES; the barostat identity is the H test)
+steady_mu/phi/H        each quantity passed its own tests of dem.stationarity over the window (drift
+                       tolerances of dem.result.DRIFT_TOLERANCES; the barostat identity is the H test)
 steady_banding         the banded fraction is stationary and the class resolved (dem.shear_bands)
 steady                 steady_mu and steady_phi and steady_H (steady_decided_by: per quantity, which
                        tests failed, e.g. "phi: trend; H: trend")
@@ -50,8 +50,8 @@ mu_err_converged       whether mu's block error converged (otherwise a lower bou
                        the same for phi
 mu_err_blocks          standard error of mu from the scatter of ~2-strain block means; mu_err_understated
                        when the block-averaging error is significantly below it (mu_err then raised to it)
-banded_fraction_err,   errors of banded_fraction and band_width (FWHM of the banded blocks' shear rate, d)
-band_width_err
+banded_fraction_err    errors of banded_fraction and band_width (FWHM of the banded blocks' shear rate, d)
+band_width_err         (jackknife)
 band_wander            rms band-centre displacement between banded blocks, d per unit strain
 delta_v_block(_err)    Delta v of the short blocks, (mean corrected block Delta v^2)^(1/2), and its error
 eta, eta_reduced       viscosity mu <P>/gdot (P0 t_i) and eta/(d (rho <P>)^(1/2)) = mu/I

@@ -1,5 +1,7 @@
 """A tiny real campaign through sweep -> table -> fit -> continuum predictions -> report."""
 import json
+import os
+import signal
 
 import numpy as np
 
@@ -10,6 +12,7 @@ from cohesive.campaign import parse_campaign
 from cohesive.sweep import sweep
 from cohesive.verify import verify
 from dem.run import run_shear
+from dem.stop import RunInterrupted
 
 SPEC = """
 [run]
@@ -28,10 +31,17 @@ K = [1e-3]
 def test_tiny_campaign_end_to_end(tmp_path):
     campaign = parse_campaign(SPEC)
     runs = tmp_path / "runs"
-    # one point was interrupted in an earlier session: its folder holds a checkpoint and no result
+    # one point was interrupted in an earlier session (SIGTERM, as a batch system sends at its walltime):
+    # its folder holds a checkpoint and no result
     first = campaign.points[0]
-    with pytest.raises(ValueError, match="run too short to analyse"):
-        run_shear(first.I, first.C, first.K, N=first.N, seed=first.seed, strain=0.5, out=runs / first.folder)
+
+    def terminate_after_30_samples(run, row):
+        if run.progress["samples"] == 30:
+            os.kill(os.getpid(), signal.SIGTERM)
+
+    with pytest.raises(RunInterrupted):
+        run_shear(first.I, first.C, first.K, N=first.N, seed=first.seed, strain=0.5, out=runs / first.folder,
+                  on_sample=terminate_after_30_samples)
     assert (runs / first.folder / "checkpoint.npz").exists() and not (runs / first.folder / "result.json").exists()
 
     report = sweep(campaign, runs, n_workers=2, progress=False)
