@@ -5,6 +5,7 @@ A bad argument or file gives a one-line error on stderr and exit status 2, never
 from __future__ import annotations
 
 import argparse
+import errno
 import importlib
 import logging
 import sys
@@ -41,6 +42,19 @@ def build_parser() -> argparse.ArgumentParser:
 PATH_ERRORS = (FileNotFoundError, FileExistsError, IsADirectoryError, NotADirectoryError, PermissionError)
 
 
+# OSErrors of the environment while writing (read-only file system, full disk, quota, I/O): exit status 1,
+# one line naming the file, and what to do.
+WRITE_ERRNOS = (errno.EROFS, errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EIO)
+DEFAULT_WRITE_HINT = "nothing already written was replaced; free space or choose another output, then run the same command again"
+
+
+def write_failure(exc: OSError, hint: str | None = None) -> str:
+    """'cannot write PATH: reason; HINT' for an OSError of the environment (`hint`: what is kept, what to run)."""
+    where = exc.filename or "the output"
+    reason = exc.strerror or " ".join(str(exc).split()) or type(exc).__name__
+    return f"cannot write {where}: {reason}; {hint or DEFAULT_WRITE_HINT}"
+
+
 def _one_line(exc) -> str:
     if isinstance(exc, KeyError) and exc.args:
         return str(exc.args[0])
@@ -70,21 +84,34 @@ def configure(verbose: int = 0) -> None:
 
 
 def main(argv=None) -> int:
-    argv = list(sys.argv[1:] if argv is None else argv)
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    args.argv = argv
-    configure(args.verbose)
+    """Run one command; every failure ends in one line on stderr and an exit status (Ctrl-C at any
+    moment, the imports included: 130)."""
+    command, args = "cohesive", None
     try:
+        argv = list(sys.argv[1:] if argv is None else argv)
+        parser = build_parser()
+        args = parser.parse_args(argv)
+        args.argv = argv
+        command = f"cohesive {args.command}"
+        configure(args.verbose)
         return int(args.func(args) or 0)
     except BrokenPipeError:  # output piped into `head` and cut: not an error of ours
         sys.stderr.close()
         return 0
     except (UsageError, ValueError, KeyError, *PATH_ERRORS) as exc:
-        print(f"cohesive {args.command}: error: {_one_line(exc)}", file=sys.stderr)
+        print(f"{command}: error: {_one_line(exc)}", file=sys.stderr)
         return 2
+    except OSError as exc:
+        if exc.errno not in WRITE_ERRNOS:
+            raise
+        hint = getattr(args, "write_hint", None)
+        print(f"{command}: error: {write_failure(exc, hint)}", file=sys.stderr)
+        return 1
+    except MemoryError:
+        print(f"{command}: error: out of memory; the input asks for more than this machine has", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
-        print(f"cohesive {args.command}: interrupted", file=sys.stderr)
+        print(f"{command}: interrupted", file=sys.stderr)
         return 130
 
 

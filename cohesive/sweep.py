@@ -19,6 +19,8 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
+import signal
+import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -26,7 +28,7 @@ from typing import Callable
 
 import pandas as pd
 
-from dem.run_folder import FINISHED_STATUSES, FolderLock, RunFolderError, read_result
+from dem.run_folder import FINISHED_STATUSES, FolderLock, RunFolderError, read_result, remove_stale_temporaries
 from rheology.provenance import atomic_write_json, atomic_write_parquet, provenance
 from rheology.table import validate_table
 
@@ -167,7 +169,36 @@ def _client(scheduler, n_workers):
     # silence_logs: a failing point is reported once, in one line, not as the workers' tracebacks
     cluster = LocalCluster(n_workers=n_workers or os.cpu_count() or 1, threads_per_worker=1,
                            processes=True, dashboard_address=":0", silence_logs=logging.CRITICAL)
+    for nanny in cluster.workers.values():  # a worker that dies (SIGTERM, SIGKILL) is not restarted to
+        with contextlib.suppress(AttributeError):  # retake the freed locks and start its runs again
+            nanny.close_gracefully(reason="cohesive sweep: workers are never restarted")
     return Client(cluster), cluster
+
+
+def _workers_left(client) -> int:
+    try:
+        return len(client.scheduler_info(n_workers=-1)["workers"])
+    except TypeError:  # older distributed: no n_workers argument
+        return len(client.scheduler_info()["workers"])
+
+
+def _completed(futures, client, poll_s=0.2, check_every_s=2.0):
+    """The futures in the order they end; KeyboardInterrupt("workers gone") when no worker is left to run
+    the others (every worker of a local cluster, `client` given, was stopped, e.g. by a SIGTERM to the
+    process group)."""
+    pending, checked = list(futures), time.monotonic()
+    while pending:
+        ended = [f for f in pending if f.done()]
+        for future in ended:
+            pending.remove(future)
+            yield future
+        if ended or not pending:
+            continue
+        time.sleep(poll_s)
+        if client is not None and time.monotonic() - checked > check_every_s:
+            checked = time.monotonic()
+            if _workers_left(client) == 0:
+                raise KeyboardInterrupt("SIGTERM: every worker was stopped")
 
 
 def _one_line(exc) -> str:
@@ -207,8 +238,29 @@ def sweep(campaign: Campaign, out, *, scheduler: str | None = None, n_workers: i
     """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    with FolderLock(out, SWEEP_LOCK):
+    with FolderLock(out, SWEEP_LOCK), _stop_on_signals():
+        remove_stale_temporaries(out)
         return _sweep(campaign, out, scheduler, n_workers, runner, progress)
+
+
+def _raise_interrupt(signum, _frame):
+    raise KeyboardInterrupt(signal.Signals(signum).name)
+
+
+@contextlib.contextmanager
+def _stop_on_signals():
+    """SIGINT and SIGTERM raise KeyboardInterrupt in the sweep's main thread, whatever disposition the process
+    inherited: a sweep started in the background from a non-interactive shell gets SIGINT ignored, and
+    Ctrl-C (or ``kill -INT``) must still stop it.  Elsewhere than the main thread nothing is installed."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = {signum: signal.signal(signum, _raise_interrupt) for signum in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
 
 
 def _sweep(campaign, out, scheduler, n_workers, runner, progress):
@@ -246,14 +298,12 @@ def _sweep(campaign, out, scheduler, n_workers, runner, progress):
 
 
 def _run_all(todo: list[RunPoint], out, scheduler, n_workers, runner, progress, report):
-    from dask.distributed import as_completed
-
     client, cluster = _client(scheduler, n_workers)
     futures = {}
     try:
         futures = {client.submit(runner, p.as_dict(), str(out / p.folder), key=f"run-{p.folder}",
                                  retries=1, pure=False): p for p in todo}
-        for done, future in enumerate(as_completed(futures), start=1):
+        for done, future in enumerate(_completed(futures, client if cluster else None), start=1):
             point = futures[future]
             if future.status == "finished":
                 reason = not_done(point, out / point.folder)

@@ -185,7 +185,12 @@ class ShearRun:
         if expect is not None:
             check_compatible(path, saved.params, expect.identity())
         _check_saved_progress(path, saved, inputs)
-        return cls(inputs, saved.state, saved.accumulators, saved.progress, out, exclude=exclude)
+        run = cls(inputs, saved.state, saved.accumulators, saved.progress, out, exclude=exclude)
+        if strain is not None and run.progress["samples"] > run.total_samples:
+            raise CheckpointError(f"checkpoint {path}: the run already holds {run.progress['samples']} samples "
+                                  f"(run to strain {saved.params.get('strain')}); a resume to strain {strain:g} "
+                                  f"would extend nothing and mislabel the run; ask a larger strain")
+        return run
 
     @property
     def steps_per_sample(self):
@@ -423,7 +428,7 @@ def run_shear(I, C, K, *, N=DEFAULT_N, strain=10.0, e=DEFAULT_RESTITUTION, mu_p=
               polydispersity=DEFAULT_POLYDISPERSITY,
               sample_strain=0.01, n_bins=0, compaction_eta_b=1.0, target_error=0.0, min_window=5.0,
               contact="hookean", adhesion="constant", rupture=0.0, checkpoint_every_s=180.0, on_sample=None,
-              exclude=()):
+              exclude=(), force=False):
     """Shear N grains at (I, C, K) to `strain`; return the :class:`~dem.result.ShearResult`.
 
     The inputs are those of :class:`~dem.inputs.RunInputs` (N grains, total `strain`, restitution `e`,
@@ -441,7 +446,7 @@ def run_shear(I, C, K, *, N=DEFAULT_N, strain=10.0, e=DEFAULT_RESTITUTION, mu_p=
     compaction stage, every `checkpoint_every_s` seconds of wall time, at the end and on SIGINT/SIGTERM
     (dem.stop; then RunInterrupted), and writes result.json, timeseries.parquet, profile.parquet,
     table_row.csv as one set.  A folder holding a checkpoint or anything but a run of the same inputs is
-    refused.  Changes under `out` and the folders in `exclude` (a campaign folder) do not make the source
+    refused, and so is one holding a result run to a larger strain, unless `force`.  Changes under `out` and the folders in `exclude` (a campaign folder) do not make the source
     tree dirty (dem.session).  `on_sample(run, row)` is called after every sample (the progress bar).
     Raises ValueError for bad inputs or folders, RunAborted when the run blows up.
     """
@@ -453,7 +458,7 @@ def run_shear(I, C, K, *, N=DEFAULT_N, strain=10.0, e=DEFAULT_RESTITUTION, mu_p=
     check_sampling(inputs, engine_params(inputs))
     if out is None:
         return _finish(ShearRun.start(inputs), checkpoint_every_s, on_sample)
-    check_new_run_folder(out, inputs.identity())
+    check_new_run_folder(out, inputs.identity(), strain=inputs.strain, force=force)
     with StopOnSignal() as stop, claimed(out) as folder:
         return _finish(ShearRun.start(inputs, folder, exclude=exclude), checkpoint_every_s, on_sample, stop)
 

@@ -32,7 +32,7 @@ logger = logging.getLogger(__name__)
 LOCK = "run.lock"
 CHECKPOINT = "checkpoint.npz"
 RESULT = "result.json"
-OUTPUTS = (RESULT, "timeseries.parquet", "profile.parquet", "table_row.csv")
+OUTPUTS = (RESULT, "timeseries.parquet", "profile.parquet", "banding.parquet", "bins.npz", "table_row.csv")
 FINISHED_STATUSES = ("finished", "steady", "not steady")  # what dem.result.ShearResult.to_dict writes; "aborted" is not
 
 
@@ -96,8 +96,26 @@ def check_output_paths(folder) -> None:
             raise RunFolderError(f"cannot replace {path}: it is a folder; move it away")
 
 
-def check_new_run_folder(folder, identity: dict) -> None:
-    """Raise RunFolderError unless a new run of inputs `identity` (RunInputs.identity()) may start in `folder`."""
+def remove_stale_temporaries(folder) -> list:
+    """Delete the ``.NAME.xxxx.tmp`` files an atomic write killed midway (SIGKILL, power loss) left in
+    `folder`; call it while holding the folder's lock (nobody else writes there).  Returns their names."""
+    removed = []
+    for path in Path(folder).glob(".*.tmp"):
+        if path.is_file() and not path.name.startswith((f".{LOCK}.", ".sweep.lock.")):  # a starter's lock
+            with contextlib.suppress(OSError):
+                path.unlink()
+                removed.append(path.name)
+    if removed:
+        logger.info("%s: removed %d temporary file(s) of an interrupted write: %s", folder, len(removed),
+                    ", ".join(sorted(removed)))
+    return removed
+
+
+def check_new_run_folder(folder, identity: dict, *, strain=None, force=False) -> None:
+    """Raise RunFolderError unless a new run of inputs `identity` (RunInputs.identity()) may start in `folder`.
+
+    A folder holding a result of the same inputs run to a larger strain than `strain` is refused unless
+    `force`: a rerun never replaces a longer result with a shorter one unasked."""
     folder = Path(folder)
     if not folder.exists():
         parent = next((p for p in folder.parents if p.exists()), Path("."))
@@ -129,6 +147,12 @@ def check_new_run_folder(folder, identity: dict) -> None:
     if differ:
         shown = ", ".join(f"{k} = {a!r} there, {b!r} here" for k, (a, b) in differ.items())
         raise RunFolderError(f"{folder} holds the result of another run ({shown}); choose another folder")
+    saved = record["inputs"].get("strain")
+    if (strain is not None and not force and isinstance(saved, (int, float)) and saved > strain
+            and record.get("status") != "aborted"):
+        raise RunFolderError(f"{folder} holds a result run to strain {saved:g}; a new run to strain {strain:g} "
+                             f"would replace it with a shorter one; choose another folder, or pass --force to "
+                             f"replace it")
     check_output_paths(folder)
 
 
@@ -302,6 +326,7 @@ def claimed(folder, *, create=True, lock_name=LOCK):
     except BaseException:
         _remove_empty(created)
         raise
+    remove_stale_temporaries(folder)
     try:
         yield folder
     except BaseException:

@@ -61,6 +61,11 @@ def _apply_mode(fd: int) -> None:
         logger.debug("could not set the mode of a new file; it keeps mkstemp's 0600")
 
 
+def _named(exc: OSError, path) -> OSError:
+    """The same OSError (errno, reason, subclass) naming `path` instead of a temporary file."""
+    return OSError(exc.errno, exc.strerror, str(path)) if exc.errno is not None else exc
+
+
 def atomic_write_bytes(path, data: bytes) -> Path:
     """Write `data` to `path` atomically (temporary file in the same folder, fsync, os.replace).
 
@@ -70,7 +75,10 @@ def atomic_write_bytes(path, data: bytes) -> Path:
     folder = path.parent if str(path.parent) else Path(".")
     if not folder.is_dir():
         raise FileNotFoundError(f"cannot write {path}: folder {folder} does not exist")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
+    except OSError as exc:  # read-only, full, over quota: named by the file meant, not the temporary one
+        raise _named(exc, path) from None
     try:
         _apply_mode(fd)
         with os.fdopen(fd, "wb") as handle:
@@ -78,6 +86,10 @@ def atomic_write_bytes(path, data: bytes) -> Path:
             handle.flush()
             os.fsync(handle.fileno())
         os.replace(tmp, path)
+    except OSError as exc:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise _named(exc, path) from None
     except BaseException:
         if os.path.exists(tmp):
             os.unlink(tmp)

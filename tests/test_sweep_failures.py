@@ -107,17 +107,29 @@ def test_a_corrupt_row_is_run_again_and_a_runner_that_leaves_none_fails(tmp_path
     assert "table_row.csv is missing" in report.failed[first.name]
 
 
-def test_ctrl_c_stops_the_workers_and_says_which_points_finished(tmp_path):
+@pytest.fixture(params=["default", "ignored"])
+def sigint_disposition(request):
+    """SIGINT as a terminal gives it (Python's KeyboardInterrupt) and as a background start from a
+    non-interactive shell does (ignored): the sweep must stop on Ctrl-C under both."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler if request.param == "default"
+                             else signal.SIG_IGN)
+    yield request.param
+    signal.signal(signal.SIGINT, previous)
+
+
+def test_ctrl_c_stops_the_workers_and_says_which_points_finished(tmp_path, sigint_disposition):
     campaign = parse_campaign("[run]\nN=300\n[[grid]]\nI=[0.1]\nC=[0, 1]\nK=[1e-3]")
     fake, parent = _fake_dem(), os.getpid()
     done_first = tmp_path / campaign.points[0].folder / "table_row.csv"
+    never = tmp_path / "never-released"
 
     def runner(point, folder):
         if point["C"] == 1.0:  # wait until the other point is done, then press Ctrl-C in the sweep
             while not done_first.exists():
                 time.sleep(0.05)
             os.kill(parent, signal.SIGINT)
-            time.sleep(600)  # still running when the workers are stopped
+            while not never.exists():  # still running when the workers are stopped
+                time.sleep(0.05)
         return fake(point, folder)
 
     with pytest.raises(SweepInterrupted) as info:
@@ -125,9 +137,34 @@ def test_ctrl_c_stops_the_workers_and_says_which_points_finished(tmp_path):
     report = info.value.report
     assert report.interrupted and report.finished == [campaign.points[0].folder]
     assert report.unfinished == [campaign.points[1].folder]
+    assert report.stopped_by == "SIGINT"
     record = json.loads((tmp_path / "sweep.json").read_text())
     assert record["interrupted"] and record["finished"] == report.finished
     assert not (tmp_path / "sweep.lock").exists()
+    assert signal.getsignal(signal.SIGINT) is (signal.default_int_handler if sigint_disposition == "default"
+                                               else signal.SIG_IGN)  # the sweep's handler is gone again
+
+
+def test_a_worker_stopped_by_sigterm_is_not_restarted_to_run_its_point_again(tmp_path):
+    campaign = parse_campaign("[run]\nN=300\n[[grid]]\nI=[0.1]\nC=[0, 1]\nK=[1e-3]")
+    fake = _fake_dem()
+    starts = tmp_path / "starts"
+
+    def runner(point, folder):
+        if point["C"] == 1.0:  # the batch system's SIGTERM reaches the worker running this point
+            with open(starts, "a") as handle:
+                handle.write("x")
+            os.kill(os.getpid(), signal.SIGTERM)
+            while True:
+                time.sleep(0.05)
+        return fake(point, folder)
+
+    with pytest.raises(SweepInterrupted) as info:
+        sweep(campaign, tmp_path, runner=runner, n_workers=1, progress=False)
+    assert starts.read_text() == "x"  # no restarted worker took the point up again
+    assert info.value.report.stopped_by == "SIGTERM"
+    assert info.value.report.finished == [campaign.points[0].folder]
+    assert info.value.report.unfinished == [campaign.points[1].folder]
 
 
 @pytest.mark.parametrize("stopped_by, status", [("SIGINT", 130), ("SIGTERM", 143)])

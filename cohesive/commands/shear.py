@@ -65,6 +65,8 @@ def register(subparsers):
     p.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
     p.add_argument("--allow-dirty", action="store_true",
                    help="run from a git tree with uncommitted changes (their diff is stored in the run folder)")
+    p.add_argument("--force", action="store_true",
+                   help="let a new run replace a result of the same inputs run to a larger strain")
     p.set_defaults(func=run)
 
 
@@ -145,7 +147,7 @@ def _check(args):
                    if getattr(args, name) is not None})
     inputs = RunInputs(args.I, args.C, args.K, strain=10.0 if args.strain is None else args.strain, **chosen)
     check_sampling(inputs, engine_params(inputs))
-    check_new_run_folder(args.out, inputs.identity())
+    check_new_run_folder(args.out, inputs.identity(), strain=inputs.strain, force=args.force)
     return args.out, inputs
 
 
@@ -159,6 +161,7 @@ def _again(args, folder):
 
 
 def run(args) -> int:
+    from cohesive.cli import WRITE_ERRNOS, write_failure
     from dem.run import RunAborted, RunInterrupted, resume_shear, run_shear
 
     folder, inputs = _check(args)
@@ -181,7 +184,15 @@ def run(args) -> int:
                                sample_strain=inputs.sample_strain, n_bins=inputs.n_bins,
                                target_error=inputs.target_error, min_window=inputs.min_window,
                                contact=inputs.contact, adhesion=inputs.adhesion, rupture=inputs.rupture,
-                               out=folder, checkpoint_every_s=args.checkpoint_every, on_sample=bar)
+                               out=folder, checkpoint_every_s=args.checkpoint_every, on_sample=bar,
+                               force=args.force)
+    except OSError as exc:  # read-only, full disk, quota: the last checkpoint written is intact
+        bar.close()
+        if exc.errno not in WRITE_ERRNOS:
+            raise
+        print(f"cohesive shear: error: {write_failure(exc, 'nothing of the run is lost; ' + _again(args, folder))}",
+              file=sys.stderr)
+        return 1
     except RunAborted as exc:
         bar.close()
         print(f"cohesive shear: run aborted: {exc}", file=sys.stderr)
