@@ -191,7 +191,12 @@ def load_campaign(path) -> Campaign:
     path = Path(path)
     if not path.exists():
         raise FileNotFoundError(f"campaign spec not found: {path}")
-    return parse_campaign(path.read_text(), source=str(path))
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{path}: not UTF-8 text (byte {exc.start}: {exc.object[exc.start:exc.start + 1]!r}); "
+                         f"a TOML spec must be UTF-8") from None
+    return parse_campaign(text, source=str(path))
 
 
 def with_settings(campaign: Campaign, **settings) -> Campaign:

@@ -36,6 +36,27 @@ def check_law_values(law: Law, values: dict, option="--set") -> None:
                 raise UsageError(f"{option} {name} = {value:g} is out of range; allowed: {name} in {shown}")
 
 
+def check_fit_record(law: Law, params: dict, source: str) -> dict:
+    """The parameters of a fit file (`source`, e.g. "--params fit.json:"): every parameter of `law` given,
+    each a finite number within the law's bounds, none unknown; returns them as floats.  A missing one is
+    never filled with the law's default (a fitted I_1 = 0.030 must not become the default 0.1008)."""
+    missing = [name for name in law.parameters if name not in params]
+    if missing:
+        raise UsageError(f"{source} the fit of law '{law.name}' has no value of {', '.join(missing)}; a fit file "
+                         f"must hold every parameter of its law: {', '.join(law.parameters)}")
+    unknown = [name for name in params if name not in law.parameters]
+    if unknown:
+        raise UsageError(f"{source} {', '.join(unknown)} is not a parameter of law '{law.name}'; allowed: "
+                         f"{', '.join(law.parameters)}")
+    values = {}
+    for name, value in params.items():
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise UsageError(f"{source} {name} = {value!r} is not a number")
+        values[name] = float(value)
+    check_law_values(law, values, option=source)
+    return values
+
+
 def check_numbers(C, K) -> None:
     """C >= 0 and K > 0, finite."""
     if not (math.isfinite(C) and C >= 0):

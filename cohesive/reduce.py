@@ -35,7 +35,7 @@ from dem.result import DRIFT_TOLERANCES, MONITORED, Z_PRESSURE
 from dem.stationarity import block_mean, ratio_mean, steady_window
 from rheology.numbers import cohesion_energy_number, dimensional_numbers, dissipation_coefficient
 from rheology.provenance import atomic_write_csv, atomic_write_json, atomic_write_parquet, provenance
-from rheology.table import validate_table
+from rheology.table import check_unique_rows, validate_table
 
 from .readers import Series, read_series
 from .reduce_spec import ReduceSpec, RunConditions, to_system
@@ -98,8 +98,14 @@ def select_samples(series: Series, spec: ReduceSpec) -> pd.DataFrame:
     if spec.where:
         try:
             frame = frame.query(spec.where, engine="python")
-        except Exception as exc:
-            raise ValueError(f"{source}: where = {spec.where!r} cannot be applied: {exc}") from None
+        except Exception as exc:  # the reason in one short line (pandas may print a whole frame into it)
+            reason = " ".join(str(exc).split()) or type(exc).__name__
+            reason = reason if len(reason) <= 160 else reason[:157] + "..."
+            columns = ", ".join(map(str, frame.columns[:12])) + (", ..." if len(frame.columns) > 12 else "")
+            raise ValueError(f"{source}: where = {spec.where!r} cannot be applied ({type(exc).__name__}: "
+                             f"{reason}); it must be a condition on the columns {columns}") from None
+        if not isinstance(frame, pd.DataFrame) or len(frame.columns) == 0:
+            raise ValueError(f"{source}: where = {spec.where!r} is not a condition on the rows") from None
         if frame.empty:
             raise ValueError(f"{source}: where = {spec.where!r} leaves no sample")
     return frame.reset_index(drop=True)
@@ -244,8 +250,12 @@ def reduce_file(path, spec: ReduceSpec) -> tuple[Reduction, dict]:
 def reduce_files(paths, spec: ReduceSpec, *, on_run=None) -> tuple[pd.DataFrame, list]:
     """Reduce every file of `paths` into one validated table (rheology.table schema) and their records;
     `on_run(reduction)` is called after each file (progress)."""
-    rows, records = [], []
+    rows, records, seen = [], [], {}
     for path in paths:
+        digest = hashlib.sha256(Path(path).read_bytes()).hexdigest() if Path(path).is_file() else path
+        if digest in seen:  # the same log twice (two names, or a copy) would count its run twice
+            raise ValueError(f"{path}: the same time series as {seen[digest]}; each run must be given once")
+        seen[digest] = path
         reduction, record = reduce_file(path, spec)
         rows.append(reduction.row)
         records.append(record)
@@ -253,7 +263,7 @@ def reduce_files(paths, spec: ReduceSpec, *, on_run=None) -> tuple[pd.DataFrame,
             on_run(reduction)
     if not rows:
         raise ValueError("no time series given to reduce")
-    table = validate_table(pd.DataFrame(rows), source="the reduced rows")
+    table = check_unique_rows(validate_table(pd.DataFrame(rows), source="the reduced rows"), "the reduced rows")
     return table, records
 
 

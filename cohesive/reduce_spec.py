@@ -177,7 +177,9 @@ def load_spec(path=None, *, columns=None, settings=None) -> ReduceSpec:
         if not path.is_file():
             raise FileNotFoundError(f"map file not found: {path}")
         try:
-            data = tomllib.loads(path.read_text())
+            data = tomllib.loads(path.read_text(encoding="utf-8"))
+        except UnicodeDecodeError as exc:
+            raise ValueError(f"{path}: not UTF-8 text (byte {exc.start}); a TOML map must be UTF-8") from None
         except tomllib.TOMLDecodeError as exc:
             raise ValueError(f"{path}: not valid TOML: {exc}") from None
     where = str(path) if path is not None else "the map"

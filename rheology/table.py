@@ -60,6 +60,9 @@ from .numbers import ADHESIONS, CONTACTS, DEFAULT_MODEL, dissipation_coefficient
 
 REQUIRED = ("I", "C", "K", "mu")
 OPTIONAL = ("mu_err", "phi", "phi_err", "e", "alpha", "I_imposed", "C_imposed", "K_imposed", "H")
+# Flag columns: True or False (empty allowed); text such as "yes" is refused, never read as False.
+BOOLEAN = ("steady", "homogeneous", "mu_err_converged", "phi_err_converged", "steady_mu", "steady_phi", "steady_H",
+           "steady_banding", "mu_err_understated")
 
 # column -> (test, description of the allowed range)
 _DOMAINS = {
@@ -114,6 +117,7 @@ def validate_table(table: pd.DataFrame, source: str = "table") -> pd.DataFrame:
     for column in REQUIRED + OPTIONAL:
         if column not in out.columns:
             continue
+        _check_number_type(out[column], column, source)
         values = pd.to_numeric(out[column], errors="coerce")
         bad_type = values.isna() & out[column].notna()
         if bad_type.any():
@@ -132,8 +136,62 @@ def validate_table(table: pd.DataFrame, source: str = "table") -> pd.DataFrame:
         out[column] = values.astype(float)
     if "alpha" not in out.columns and "e" in out.columns:
         out["alpha"] = [dissipation_coefficient(e) for e in out["e"]]
+    _check_flags(out, source)
     _check_models(out, source)
     return out
+
+
+def _check_number_type(column: pd.Series, name: str, source: str) -> None:
+    """A schema column holds numbers: dates, durations, flags and text are refused, never converted (a
+    datetime would become nanoseconds, the text '0.1' a number nobody wrote)."""
+    kind = column.dtype
+    if (pd.api.types.is_datetime64_any_dtype(kind) or pd.api.types.is_timedelta64_dtype(kind)
+            or pd.api.types.is_bool_dtype(kind)):
+        raise ValueError(f"{source}: column '{name}' holds {kind} values (row 0: {column.iloc[0]!r}); "
+                         f"allowed: numbers")
+    if kind == object or pd.api.types.is_string_dtype(kind):
+        text = [(row, v) for row, v in enumerate(column) if isinstance(v, (str, bytes, bool, np.bool_))]
+        for row, value in text:
+            try:
+                float(value)
+            except (TypeError, ValueError):
+                raise ValueError(f"{source}: column '{name}' row {row}: {value!r} is not a number") from None
+        if text:
+            row, value = text[0]
+            raise ValueError(f"{source}: column '{name}' row {row}: {value!r} is {type(value).__name__}, not a "
+                             f"number; allowed: numbers (store the column as numbers, not text)")
+
+
+def _check_flags(table: pd.DataFrame, source: str) -> None:
+    """The flag columns (BOOLEAN) hold True or False, or nothing."""
+    for name in BOOLEAN:
+        if name not in table.columns or pd.api.types.is_bool_dtype(table[name].dtype):
+            continue
+        for row, value in enumerate(table[name]):
+            if isinstance(value, (bool, np.bool_)) or value is None or (isinstance(value, float) and np.isnan(value)):
+                continue
+            raise ValueError(f"{source}: column '{name}' row {row}: {value!r} is not a flag; allowed: True or "
+                             f"False (or empty)")
+
+
+def check_unique_rows(table: pd.DataFrame, source: str = "table") -> pd.DataFrame:
+    """Refuse a table in which a row appears twice, or a run (column ``run``) has two rows: each would count
+    twice in a fit and shrink its standard errors by 2^(1/2).  Returns `table`."""
+    hashable = table.apply(lambda c: c.map(repr) if c.dtype == object else c).reset_index(drop=True)
+    twice = hashable.duplicated(keep="first").to_numpy()
+    if twice.any():
+        row = int(np.flatnonzero(twice)[0])
+        first = int(np.flatnonzero((hashable == hashable.iloc[row]).all(axis=1).to_numpy())[0])
+        raise ValueError(f"{source}: rows {first} and {row} are the same ({int(twice.sum())} duplicate row(s)); "
+                         f"each flow must appear once: drop the duplicates")
+    if "run" in table.columns:
+        runs = table["run"].astype(str)
+        again = runs.duplicated(keep="first").to_numpy()
+        if again.any():
+            row = int(np.flatnonzero(again)[0])
+            raise ValueError(f"{source}: column 'run' row {row}: run {runs.iloc[row]!r} has more than one row; "
+                             f"allowed: one row per run")
+    return table
 
 
 def _check_models(table: pd.DataFrame, source: str) -> None:
@@ -191,24 +249,23 @@ def load_table(path) -> pd.DataFrame:
     FileNotFoundError
         When the file does not exist.
     ValueError
-        For an unknown suffix, an unreadable file, or a table that fails :func:`validate_table`.
+        For an unknown suffix, an unreadable file, a table that fails :func:`validate_table`, or one with a
+        row or a run twice (:func:`check_unique_rows`).
     """
     path = Path(path)
     if not path.exists():
         raise FileNotFoundError(f"table file not found: {path}")
     suffix = path.suffix.lower()
+    if suffix not in (".csv", ".parquet", ".pq"):
+        raise ValueError(f"{path}: unknown table format '{suffix}'; allowed: .csv, .parquet")
     try:
-        if suffix == ".csv":
-            table = pd.read_csv(path)
-        elif suffix in (".parquet", ".pq"):
-            table = pd.read_parquet(path)
-        else:
-            raise ValueError(f"{path}: unknown table format '{suffix}'; allowed: .csv, .parquet")
-    except ValueError:
-        raise
+        table = pd.read_csv(path) if suffix == ".csv" else pd.read_parquet(path)
+    except pd.errors.EmptyDataError:
+        raise ValueError(f"{path}: the file is empty; a table needs a header line with columns "
+                         f"{', '.join(REQUIRED)} and a row") from None
     except Exception as exc:  # a corrupt file: say which and why, in one line
-        raise ValueError(f"{path}: cannot be read as {suffix[1:]}: {exc}") from exc
-    return validate_table(table, source=str(path))
+        raise ValueError(f"{path}: cannot be read as {suffix[1:]}: {' '.join(str(exc).split())}") from exc
+    return check_unique_rows(validate_table(table, source=str(path)), source=str(path))
 
 
 def law_inputs(table: pd.DataFrame, extra_inputs) -> dict:

@@ -3,6 +3,8 @@
 (`--format`); and tqdm bars for the library's progress callbacks."""
 from __future__ import annotations
 
+import argparse
+import math
 import sys
 
 from rheology.error_model import KINDS, ErrorModel
@@ -25,6 +27,35 @@ def parse_assignments(items, option: str) -> dict[str, float]:
     return out
 
 
+def integer(minimum: int, maximum: int | None = None):
+    """An argparse type: an integer in [minimum, maximum], refused while the options are parsed (before
+    any work), with the value and the allowed range."""
+    def parse(text):
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+        if value < minimum or (maximum is not None and value > maximum):
+            allowed = f">= {minimum}" if maximum is None else f"{minimum} to {maximum}"
+            raise argparse.ArgumentTypeError(f"{value} is out of range; allowed: {allowed}")
+        return value
+    return parse
+
+
+def positive_number(text):
+    """An argparse type: a finite number > 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"{value:g} is out of range; allowed: a finite number > 0")
+    return value
+
+
+SEED_MAX = 2**32 - 1  # numpy's seeds
+
+
 FORMATS = ("png", "pdf", "svg")
 
 
@@ -34,17 +65,19 @@ def add_format_argument(parser):
                         help="figure formats to write: png (default), pdf, svg; several may be given")
 
 
-def add_model_arguments(parser, *, bootstrap: int):
-    """--all-rows, --error-model, --floor, --bootstrap B and --seed."""
+def add_model_arguments(parser, *, bootstrap: int, min_bootstrap: int = 0):
+    """--all-rows, --error-model, --floor, --bootstrap B (at least `min_bootstrap`) and --seed."""
     parser.add_argument("--all-rows", action="store_true",
                         help="fit every row; by default rows with steady = False or homogeneous = False are dropped")
     parser.add_argument("--error-model", choices=KINDS, default="relative",
                         help="sigma^2 = mu_err^2 + (f mu)^2 (relative, default), + s^2 (absolute), or mu_err only (none)")
     parser.add_argument("--floor", default="fit", metavar="fit|VALUE",
                         help="the error floor f (or s): 'fit' (maximum likelihood, default) or a fixed value, e.g. 0.02")
-    parser.add_argument("--bootstrap", type=int, default=bootstrap, metavar="B",
-                        help=f"bootstrap resamples of the runs for parameter intervals (default {bootstrap}; 0: none)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the bootstrap and of the folds (default 0)")
+    least = "0: none" if min_bootstrap == 0 else f"at least {min_bootstrap}: the claims are decided by bootstrap"
+    parser.add_argument("--bootstrap", type=integer(min_bootstrap), default=bootstrap, metavar="B",
+                        help=f"bootstrap resamples of the runs for parameter intervals (default {bootstrap}; {least})")
+    parser.add_argument("--seed", type=integer(0, SEED_MAX), default=0,
+                        help=f"seed of the bootstrap and of the folds, 0 to {SEED_MAX} (default 0)")
 
 
 def error_model(args) -> ErrorModel:

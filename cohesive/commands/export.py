@@ -34,8 +34,11 @@ def register(subparsers):
 
 
 def load_fit(path, law=None):
-    """The FitResult in `path`: a single fit's JSON, or one of the fits of a fits.json."""
+    """The FitResult in `path`: a single fit's JSON, or one of the fits of a fits.json; its parameters
+    complete and within the law's bounds (cohesive.limits.check_fit_record)."""
+    from cohesive.limits import check_fit_record
     from rheology.fit import FitResult
+    from rheology.laws import LAWS
 
     try:
         record = json.loads(Path(path).read_text())
@@ -53,6 +56,9 @@ def load_fit(path, law=None):
         raise UsageError(f"{path}: expected a fit result with keys 'law' and 'params' (cohesive fit --json)")
     if law is not None and record["law"] != law:
         raise UsageError(f"--law {law} disagrees with {path}, a fit of law {record['law']!r}")
+    if record["law"] not in LAWS:
+        raise UsageError(f"{path}: unknown law {record['law']!r}; allowed: {', '.join(sorted(LAWS))}")
+    check_fit_record(LAWS[record["law"]], record["params"], f"{path}:")
     return FitResult.from_dict(record)
 
 

@@ -16,7 +16,7 @@ import numpy as np
 
 from cohesive.cli import UsageError
 from cohesive.commands._common import add_format_argument, parse_assignments
-from cohesive.limits import check_law_values, check_mesh, check_numbers
+from cohesive.limits import check_fit_record, check_law_values, check_mesh, check_numbers
 from cohesive.preflight import check_output_folder
 from cohesive.preflight import output_folder as _output_folder
 from continuum import ConvergenceError
@@ -58,11 +58,7 @@ def law_and_values(args):
         if law_name is not None and law_name != fit["law"]:
             raise UsageError(f"--law {law_name} disagrees with --params {args.params}, a fit of law {fit['law']!r}")
         law_name = fit["law"]
-        try:
-            values.update({k: float(v) for k, v in fit["params"].items()})
-        except (TypeError, ValueError):
-            raise UsageError(f"--params {args.params}: the parameters must be numbers") from None
-        check_law_values(LAWS[law_name], {k: v for k, v in values.items()}, option=f"--params {args.params}:")
+        values.update(check_fit_record(LAWS[law_name], fit["params"], f"--params {args.params}:"))
     if law_name is None:
         raise UsageError("give --law NAME or --params FIT.json")
     given = parse_assignments(args.set, "--set")

@@ -13,7 +13,7 @@ from pathlib import Path
 
 from continuum.steady import DEFAULT_LENGTH
 
-from ._common import Bars, add_format_argument, add_model_arguments, error_model
+from ._common import Bars, add_format_argument, add_model_arguments, error_model, integer, positive_number
 
 DEFAULT_NAME = "data/dem/table.parquet"  # how reports name the default table: never this machine's path
 DEFAULT_TABLE = Path(__file__).resolve().parents[2] / DEFAULT_NAME
@@ -25,13 +25,13 @@ def register(subparsers):
     p.add_argument("table", nargs="?", default=None,
                    help="CSV or Parquet table (default: the shipped DEM dataset, data/dem/table.parquet)")
     p.add_argument("--out", default="out/verify", metavar="DIR", help="output folder (default out/verify)")
-    p.add_argument("--length", type=float, default=None,
+    p.add_argument("--length", type=positive_number, default=None,
                    help="continuum regularisation length l in d (default: measured from the DEM's band widths, "
                         f"else {DEFAULT_LENGTH:g})")
-    p.add_argument("--folds", type=int, default=None,
+    p.add_argument("--folds", type=integer(2), default=None,
                    help="cross-validation folds of whole (C, K) series (default: one series per fold)")
     p.add_argument("--laws", nargs="+", metavar="LAW", help="laws to compare (default: all six)")
-    add_model_arguments(p, bootstrap=200)
+    add_model_arguments(p, bootstrap=200, min_bootstrap=1)
     add_format_argument(p)
     p.set_defaults(func=run)
 
