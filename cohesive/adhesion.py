@@ -255,8 +255,10 @@ def plot_collapse(rows: pd.DataFrame, contact: str, adhesion: str, ax=None):
                                layout="constrained")
         ax = ax[0]
     fig = np.atleast_1d(ax)[0].figure
-    markers = dict(zip(sorted(family["series"].unique()), "osD^vP*X"))
-    colours = dict(zip(sorted(family["I"].unique()), ("C0", "C3", "C2", "C1")))
+    # as many markers and colours as there are series and inertial numbers (cycled: never a missing key)
+    markers = {series: "osD^vP*X"[k % 8] for k, series in enumerate(sorted(family["series"].unique()))}
+    colours = {I: ("C0", "C3", "C2", "C1", "C4", "C5", "C6", "C7", "C8", "C9")[k % 10]
+               for k, I in enumerate(sorted(family["I"].unique()))}
     for axis, number in zip(np.atleast_1d(ax), numbers):
         for (I, series), s in family.groupby(["I", "series"]):
             s = s.sort_values(number)

@@ -205,3 +205,49 @@ def with_settings(campaign: Campaign, **settings) -> Campaign:
     for p in points:
         _check_point(campaign.source, p)
     return Campaign(points=points, source=campaign.source, allow_dirty=campaign.allow_dirty)
+
+
+def spec_hash(campaign: Campaign) -> str:
+    """SHA-256 of the campaign's points (every input and target, in order): what a gathered table says it
+    was gathered from (``table.attrs["gathered_from"]``)."""
+    import hashlib
+    import json
+
+    points = [p.as_dict() for p in campaign.points]
+    return hashlib.sha256(json.dumps(points, sort_keys=True).encode()).hexdigest()
+
+
+def stamp_gathered(table, campaign: Campaign, out):
+    """Mark a gathered table with what produced it: the spec's hash and the SHA-256 of each row's run
+    folder's result.json (rheology.table.check_gathered refuses the table once one changes)."""
+    from rheology.table import GATHERED, result_digest
+
+    runs = [str(r) for r in table["run"]] if "run" in table.columns else []
+    table.attrs[GATHERED] = {"spec_sha256": spec_hash(campaign), "source": campaign.source,
+                             "results": {run: result_digest(Path(out) / run) for run in runs}}
+    return table
+
+
+def set_aside_stale_table(campaign: Campaign, out, name="table.parquet"):
+    """Rename out/`name` to table.stale.parquet when it was not gathered from this spec (another spec's
+    points, or no mark at all); returns the new path, or None when the table is current or absent."""
+    import logging
+
+    import pandas as pd
+
+    from rheology.table import GATHERED
+
+    path = Path(out) / name
+    if not path.is_file():
+        return None
+    try:
+        mark = pd.read_parquet(path).attrs.get(GATHERED, {})
+    except Exception:  # unreadable: not a table of this spec either
+        mark = {}
+    if isinstance(mark, dict) and mark.get("spec_sha256") == spec_hash(campaign):
+        return None
+    stale = path.with_name("table.stale.parquet")
+    path.replace(stale)
+    logging.getLogger(__name__).warning("%s was not gathered from %s (another spec, or unmarked): renamed to %s",
+                                        path, campaign.source, stale.name)
+    return stale

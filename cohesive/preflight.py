@@ -4,7 +4,7 @@
   command created it and then fails;
 - :func:`output_file`: an ``--out`` file whose folder exists and which is not itself a folder;
 - :func:`require_clean_tree`: the code runs from a committed git tree, unless ``--allow-dirty``;
-- :func:`check_scheduler`: a Dask scheduler address that answers.
+- :func:`check_scheduler`: a Dask scheduler address that answers, as a Dask scheduler, within the timeout.
 """
 from __future__ import annotations
 
@@ -115,8 +115,39 @@ def check_scheduler(address: str, timeout=CONNECT_TIMEOUT_S) -> None:
     if not host or not 0 < port < 65536:
         raise UsageError(f"--scheduler {address}: expected tcp://HOST:PORT")
     try:
-        socket.create_connection((host.strip("[]"), port), timeout=timeout).close()
+        connection = socket.create_connection((host.strip("[]"), port), timeout=timeout)
     except OSError as exc:
         reason = exc.strerror or str(exc) or type(exc).__name__
         raise UsageError(f"--scheduler {address}: cannot connect ({reason}); is a Dask scheduler running "
                          f"there?") from None
+    if scheme == "tcp":
+        with connection:
+            greeting = _greeting(connection, timeout)
+        if not any(mark in greeting for mark in DASK_HANDSHAKE):
+            heard = "no answer" if not greeting else f"an answer that is not Dask's ({greeting[:24]!r})"
+            raise UsageError(f"--scheduler {address}: {heard} within {timeout:g} s; this is not a Dask "
+                             f"scheduler (its default port is 8786; 8787 is its dashboard)")
+    else:
+        connection.close()
+
+
+# A Dask comm opens with a handshake frame (msgpack) naming these keys, sent by the server on connect.
+DASK_HANDSHAKE = (b"compression", b"pickle-protocol")
+
+
+def _greeting(connection, timeout) -> bytes:
+    """What the server sends unasked within `timeout` seconds (at most 512 bytes)."""
+    import time
+
+    connection.settimeout(timeout)
+    data, deadline = b"", time.monotonic() + timeout
+    try:
+        while len(data) < 512 and not any(mark in data for mark in DASK_HANDSHAKE):
+            connection.settimeout(max(0.01, deadline - time.monotonic()))
+            chunk = connection.recv(512 - len(data))
+            if not chunk:
+                break
+            data += chunk
+    except OSError:  # the timeout included: what came so far
+        pass
+    return data

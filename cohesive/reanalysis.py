@@ -20,7 +20,9 @@ from dem.shear_bands import baseline_check
 from rheology.provenance import atomic_write_parquet
 from rheology.table import validate_table
 
-from .campaign import Campaign
+from dem.run_folder import RunFolderError, differing_inputs, read_result
+
+from .campaign import Campaign, set_aside_stale_table, stamp_gathered
 
 
 def reanalyse(campaign: Campaign, out, *, on_run=None) -> pd.DataFrame:
@@ -28,12 +30,14 @@ def reanalyse(campaign: Campaign, out, *, on_run=None) -> pd.DataFrame:
     and write out/table.parquet; returns the table.  Points without a finished run are skipped;
     `on_run(folder, result_or_error)` is called after each point (progress)."""
     out = Path(out)
+    set_aside_stale_table(campaign, out)
     rows = []
     for point in campaign.points:
         folder = out / point.folder
-        if not (folder / "result.json").exists():
+        reason = _foreign(point, folder)
+        if reason is not None:
             if on_run is not None:
-                on_run(point.folder, "no result.json: not run yet")
+                on_run(point.folder, reason)
             continue
         try:
             result = ShearResult.from_folder(folder, exclude=(out,))
@@ -50,8 +54,25 @@ def reanalyse(campaign: Campaign, out, *, on_run=None) -> pd.DataFrame:
     if not rows:
         raise ValueError(f"{out}: no finished run to re-analyse")
     table = baseline_check(validate_table(pd.concat(rows, ignore_index=True), source=f"{out} (re-analysed rows)"))
-    atomic_write_parquet(out / "table.parquet", table)
+    atomic_write_parquet(out / "table.parquet", stamp_gathered(table, campaign, out))
     return table
+
+
+def _foreign(point, folder):
+    """Why `folder` holds no run of `point` to re-analyse (None: it does).  The labels of a row come from
+    the folder's own result.json: a folder holding another point's run (two folders swapped, a copy) is
+    never gathered under this point's name."""
+    try:
+        record = read_result(folder)
+    except RunFolderError as exc:
+        return str(exc)
+    if record is None:
+        return "no result.json: not run yet"
+    differ = differing_inputs(record["inputs"], point.identity())
+    if differ:
+        shown = ", ".join(f"{k} = {a!r} there, the spec asks {b!r}" for k, (a, b) in differ.items())
+        return f"{folder / 'result.json'} is the result of another point ({shown}); not gathered"
+    return None
 
 
 def class_counts(table: pd.DataFrame) -> dict:

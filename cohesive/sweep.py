@@ -32,7 +32,7 @@ from dem.run_folder import FINISHED_STATUSES, FolderLock, RunFolderError, read_r
 from rheology.provenance import atomic_write_json, atomic_write_parquet, provenance
 from rheology.table import validate_table
 
-from .campaign import Campaign, RunPoint
+from .campaign import Campaign, RunPoint, set_aside_stale_table, stamp_gathered
 
 logger = logging.getLogger(__name__)
 
@@ -134,6 +134,7 @@ class SweepReport:
     interrupted: bool = False
     stopped_by: str = ""  # after an interrupt: "SIGINT" (Ctrl-C) or "SIGTERM"
     unfinished: list = field(default_factory=list)  # after an interrupt: the points not done
+    stale_table: Path | None = None  # a table.parquet of another spec, renamed aside (table.stale.parquet)
 
 
 class SweepInterrupted(Exception):
@@ -266,6 +267,7 @@ def _stop_on_signals():
 def _sweep(campaign, out, scheduler, n_workers, runner, progress):
     start = time.time()
     report = SweepReport()
+    report.stale_table = set_aside_stale_table(campaign, out)
     todo = []
     for point in campaign.points:
         if is_done(point, out / point.folder):
@@ -291,7 +293,7 @@ def _sweep(campaign, out, scheduler, n_workers, runner, progress):
         (out / "failures.json").unlink()
     if report.skipped or report.finished:
         report.table = gather_table(campaign, out)
-        atomic_write_parquet(out / "table.parquet", report.table)
+        atomic_write_parquet(out / "table.parquet", stamp_gathered(report.table, campaign, out))
     if report.interrupted:
         raise SweepInterrupted(report)
     return report

@@ -3,7 +3,9 @@
 :func:`check_state` checks what the kernels take for granted and never test: the shapes of all arrays
 against N grains and P listed pairs, the pair indices (in [0, N), pair_i < pair_j, sorted and unique by
 pair_i N + pair_j, the CSR offsets pair_first and partner_first consistent with them), 0/1 flags, and
-finite values with positive sizes, masses and time step.  A failure raises ValueError naming the field.
+finite values with positive sizes, masses and time step, and a cell whose solid fraction lies in
+[MIN_SOLID_FRACTION, 1] with sides of at least the largest grain (a width or height of 1e9 would make the cell
+list ask for more memory than any machine has).  A failure raises ValueError naming the field.
 """
 from __future__ import annotations
 
@@ -12,6 +14,7 @@ import numpy as np
 from .state import GEAR_ORDER, State
 
 _POSITIVE = ("dt", "width", "height", "build_height")
+MIN_SOLID_FRACTION = 0.01  # far below any packing a run makes (placement: about 0.6; sheared: 0.7-0.85)
 _FINITE = ("time", "strain", "height_rate", "shift", "pressure", "build_shift", "seam_momentum")
 
 
@@ -52,6 +55,7 @@ def check_state(state: State) -> None:
     for name in ("step", "rebuilds", "lost_contacts", "crossings"):
         if getattr(state, name) < 0:
             raise ValueError(f"state field {name} = {getattr(state, name)} is out of range; allowed: >= 0")
+    _check_cell(state)
     pi, pj = state.pair_i.astype(np.int64), state.pair_j.astype(np.int64)
     if p:
         for name, index in (("pair_i", pi), ("pair_j", pj)):
@@ -72,3 +76,19 @@ def check_state(state: State) -> None:
             raise ValueError("state field partner_pairs does not list the pairs of each pair_j in order")
     _offsets("pair_first", state.pair_first, pi, n)
     _offsets("partner_first", state.partner_first, np.sort(pj), n)
+
+
+def _check_cell(state: State) -> None:
+    """The cell holds its grains: solid fraction sum(pi d_i^2/4)/(W H) in [MIN_SOLID_FRACTION, 1], sides
+    at least the largest diameter."""
+    largest = float(state.diameter.max())
+    for name in ("width", "height", "build_height"):
+        side = float(getattr(state, name))
+        if side < largest:
+            raise ValueError(f"state field {name} = {side:g} is out of range; allowed: at least the largest "
+                             f"diameter {largest:g}")
+    fraction = float(np.sum(np.pi * state.diameter**2 / 4) / (state.width * state.height))
+    if not MIN_SOLID_FRACTION <= fraction <= 1.0:
+        raise ValueError(f"state fields width = {state.width:g}, height = {state.height:g} give a solid fraction "
+                         f"of {fraction:.3g} for its {state.diameter.size} grains; allowed: {MIN_SOLID_FRACTION:g} "
+                         f"to 1")

@@ -231,6 +231,34 @@ def contact_models(table: pd.DataFrame) -> pd.DataFrame:
     return out
 
 
+GATHERED = "gathered_from"  # table.attrs key of a campaign's gathered table: spec hash and result digests
+
+
+def result_digest(folder) -> str:
+    """SHA-256 of a run folder's result.json ('' when it has none)."""
+    import hashlib
+
+    path = Path(folder) / "result.json"
+    return hashlib.sha256(path.read_bytes()).hexdigest() if path.is_file() else ""
+
+
+def check_gathered(table: pd.DataFrame, path) -> None:
+    """A campaign's gathered table (``table.attrs["gathered_from"]``) whose run folders lie beside it must
+    agree with them: a folder whose result.json changed (a rerun, a swap, a re-analysis) since the table
+    was gathered makes the table stale, refused with the folder named.  A table moved away from its
+    folders cannot be checked and is taken as it is."""
+    mark = table.attrs.get(GATHERED)
+    if not isinstance(mark, dict) or not isinstance(mark.get("results"), dict):
+        return
+    here = Path(path).parent
+    present = {run: digest for run, digest in mark["results"].items() if (here / run).is_dir()}
+    changed = [run for run, digest in present.items() if result_digest(here / run) != digest]
+    if changed:
+        shown = ", ".join(changed[:3]) + (f" and {len(changed) - 3} more" if len(changed) > 3 else "")
+        raise ValueError(f"{path}: stale: the result.json of {shown} changed after the table was gathered; "
+                         f"gather it again (cohesive sweep or cohesive reanalyse with its spec)")
+
+
 def load_table(path) -> pd.DataFrame:
     """Read a CSV or Parquet table and validate it (see :func:`validate_table`).
 
@@ -265,6 +293,7 @@ def load_table(path) -> pd.DataFrame:
                          f"{', '.join(REQUIRED)} and a row") from None
     except Exception as exc:  # a corrupt file: say which and why, in one line
         raise ValueError(f"{path}: cannot be read as {suffix[1:]}: {' '.join(str(exc).split())}") from exc
+    check_gathered(table, path)
     return check_unique_rows(validate_table(table, source=str(path)), source=str(path))
 
 

@@ -18,13 +18,14 @@ def register(subparsers):
 
 def run(args) -> int:
     from cohesive.adhesion import adhesion_report
-    from cohesive.preflight import check_output_folder
+    from cohesive.preflight import check_output_folder, output_folder
     from rheology.table import load_table
 
     check_output_folder(args.out)
     table = load_table(args.table)
-    report = adhesion_report(table, args.out, source=args.table, homogeneous_only=args.homogeneous_only,
-                             formats=args.format)
+    with output_folder(args.out) as out:  # a folder this command created is removed again if it fails
+        report = adhesion_report(table, out, source=args.table, homogeneous_only=args.homogeneous_only,
+                                 formats=args.format)
     print(report.summary())
     print(f"wrote {args.out}/report.md")
     return 0

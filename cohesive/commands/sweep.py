@@ -81,6 +81,9 @@ def run(args) -> int:
     finally:
         if main_thread:
             signal.signal(signal.SIGTERM, previous)
+    if report.stale_table is not None:
+        print(f"cohesive sweep: {Path(args.out) / 'table.parquet'} was not gathered from {args.spec}: renamed to "
+              f"{report.stale_table.name}", file=sys.stderr)
     print(f"{len(report.finished)} run(s) finished, {len(report.skipped)} already done, "
           f"{len(report.failed)} failed, in {report.wall_time_s:.0f} s")
     for folder, error in report.failed.items():
