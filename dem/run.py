@@ -188,7 +188,7 @@ class ShearRun:
         run = cls(inputs, saved.state, saved.accumulators, saved.progress, out, exclude=exclude)
         if strain is not None and run.progress["samples"] > run.total_samples:
             raise CheckpointError(f"checkpoint {path}: the run already holds {run.progress['samples']} samples "
-                                  f"(run to strain {saved.params.get('strain')}); a resume to strain {strain:g} "
+                                  f"(strain {saved.state.strain:.4g} reached); a resume to strain {strain:g} "
                                   f"would extend nothing and mislabel the run; ask a larger strain")
         return run
 
