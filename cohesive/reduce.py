@@ -97,15 +97,18 @@ def select_samples(series: Series, spec: ReduceSpec) -> pd.DataFrame:
                              f"{sorted(series.frame['run'].unique().tolist())}")
     if spec.where:
         try:
-            frame = frame.query(spec.where, engine="python")
-        except Exception as exc:  # the reason in one short line (pandas may print a whole frame into it)
+            mask = frame.eval(spec.where, engine="python")
+        except Exception as exc:  # the reason in one short line (pandas may print a whole column into it)
             reason = " ".join(str(exc).split()) or type(exc).__name__
             reason = reason if len(reason) <= 160 else reason[:157] + "..."
             columns = ", ".join(map(str, frame.columns[:12])) + (", ..." if len(frame.columns) > 12 else "")
             raise ValueError(f"{source}: where = {spec.where!r} cannot be applied ({type(exc).__name__}: "
                              f"{reason}); it must be a condition on the columns {columns}") from None
-        if not isinstance(frame, pd.DataFrame) or len(frame.columns) == 0:
-            raise ValueError(f"{source}: where = {spec.where!r} is not a condition on the rows") from None
+        if not (isinstance(mask, pd.Series) and pd.api.types.is_bool_dtype(mask.dtype)):
+            got = mask.dtype if isinstance(mask, pd.Series) else type(mask).__name__
+            raise ValueError(f"{source}: where = {spec.where!r} is not a condition: it gives {got} values, not "
+                             f"True or False per sample (e.g. where = \"Strain >= 3\")")
+        frame = frame[mask.to_numpy()]
         if frame.empty:
             raise ValueError(f"{source}: where = {spec.where!r} leaves no sample")
     return frame.reset_index(drop=True)
