@@ -373,7 +373,7 @@ def write_output_set(folder, files: dict, *, remove=(), commit=RESULT) -> None:
     for name in (*order, *remove):
         if (folder / name).is_dir():
             raise RunFolderError(f"cannot replace {folder / name}: it is a folder; move it away")
-    temporary = {}
+    temporary, name = {}, commit
     try:
         for name in order:
             data = files[name]
@@ -383,6 +383,10 @@ def write_output_set(folder, files: dict, *, remove=(), commit=RESULT) -> None:
         for name in order:
             os.replace(temporary[name], folder / name)
             del temporary[name]
+    except OSError as exc:  # read-only, full, over quota: named by the result file meant
+        if exc.errno is None:
+            raise
+        raise OSError(exc.errno, exc.strerror, str(folder / name)) from None
     finally:
         for tmp in temporary.values():
             with contextlib.suppress(OSError):
