@@ -11,3 +11,22 @@ def one_thread():
     numba.set_num_threads(1)
     yield
     numba.set_num_threads(before)
+
+
+@pytest.fixture(scope="session")
+def finished_run(tmp_path_factory):
+    """A finished DEM run of 100 grains at I = 0.1, C = 0, K = 1e-3 to strain 3, with its checkpoint (the
+    fault suite copies it; never change it in place)."""
+    import numba
+
+    from cohesive.cli import main
+
+    before = numba.get_num_threads()
+    numba.set_num_threads(1)
+    folder = tmp_path_factory.mktemp("dem") / "I0.1_C0_K0.001_N100_seed0"
+    try:
+        assert main(["shear", "--I", "0.1", "--C", "0", "--K", "1e-3", "--N", "100", "--sample-strain", "0.02",
+                     "--strain", "3", "--allow-dirty", "--no-progress", "--out", str(folder)]) == 0
+    finally:
+        numba.set_num_threads(before)
+    return folder

@@ -7,7 +7,7 @@ import shutil
 import pandas as pd
 import pytest
 
-from cohesive.campaign import parse_campaign
+from cohesive.campaign import parse_campaign, spec_hash
 from cohesive.cli import main
 from cohesive.sweep import gather_table, sweep
 from dem.run_folder import OUTPUTS, RunFolderError, check_new_run_folder, claimed
@@ -19,19 +19,6 @@ pytestmark = pytest.mark.usefixtures("one_thread")
 
 RUN = ["--C", "0", "--K", "1e-3", "--N", "100", "--sample-strain", "0.02", "--allow-dirty", "--no-progress"]
 SPEC = "[run]\nN = 100\nstrain = 3\n[[points]]\nI = 0.1\nC = 0\nK = 1e-3\n[[points]]\nI = 0.2\nC = 0\nK = 1e-3\n"
-
-
-@pytest.fixture(scope="module")
-def finished_run(tmp_path_factory):
-    """A finished DEM run of 100 grains at I = 0.1 to strain 3, with its checkpoint (copied by each test)."""
-    import numba
-
-    before = numba.get_num_threads()
-    numba.set_num_threads(1)
-    folder = tmp_path_factory.mktemp("dem") / "I0.1_C0_K0.001_N100_seed0"
-    assert main(["shear", "--I", "0.1", *RUN, "--strain", "3", "--out", str(folder)]) == 0
-    numba.set_num_threads(before)
-    return folder
 
 
 def _copy(run, where):
@@ -56,7 +43,9 @@ def test_a_swapped_folder_is_never_gathered_under_the_name_it_sits_in(finished_r
 def test_a_table_of_another_spec_is_set_aside_and_a_changed_folder_makes_it_stale(tmp_path, capsys):
     campaign = parse_campaign("[run]\nN=300\ne=0.5\n[[grid]]\nI=[0.1]\nC=[0, 1]\nK=[1e-3]")
     sweep(campaign, tmp_path, runner=_fake_dem(), n_workers=1, progress=False)
-    assert len(load_table(tmp_path / "table.parquet")) == 2
+    assert len(load_table(tmp_path / "table.parquet")) == 2 == len(gather_table(campaign, tmp_path))
+    mark = pd.read_parquet(tmp_path / "table.parquet").attrs["gathered_from"]  # what produced the table
+    assert mark["spec_sha256"] == spec_hash(campaign) and list(mark["results"]) == [p.folder for p in campaign.points]
     # a run's result changes after the table was gathered: the table no longer says what produced it
     result = tmp_path / campaign.points[0].folder / "result.json"
     result.write_text(result.read_text().replace('"status": "steady"', '"status": "not steady"'))
@@ -67,6 +56,7 @@ def test_a_table_of_another_spec_is_set_aside_and_a_changed_folder_makes_it_stal
     spec = tmp_path / "e09.toml"
     spec.write_text("[run]\nN=300\ne=0.9\n[[grid]]\nI=[0.1]\nC=[0, 1]\nK=[1e-3]\n")
     other = parse_campaign(spec.read_text())
+    assert spec_hash(other) != spec_hash(campaign)
 
     def refused(point, folder):  # what the DEM says of a folder holding a run of other inputs
         raise ValueError(f"{folder} holds the result of another run (e = 0.5 there, 0.9 here)")
@@ -76,18 +66,6 @@ def test_a_table_of_another_spec_is_set_aside_and_a_changed_folder_makes_it_stal
     assert report.stale_table == tmp_path / "table.stale.parquet" and report.table is None
     assert not (tmp_path / "table.parquet").exists() and (tmp_path / "table.stale.parquet").exists()
     assert not (tmp_path / ".table.parquet.k3j2.tmp").exists()
-
-
-def test_a_gathered_table_carries_the_spec_it_came_from(tmp_path):
-    campaign = parse_campaign("[run]\nN=300\n[[grid]]\nI=[0.1]\nC=[0]\nK=[1e-3]")
-    sweep(campaign, tmp_path, runner=_fake_dem(), n_workers=1, progress=False)
-    from cohesive.campaign import spec_hash
-
-    mark = pd.read_parquet(tmp_path / "table.parquet").attrs["gathered_from"]
-    assert mark["spec_sha256"] == spec_hash(campaign) != spec_hash(parse_campaign(
-        "[run]\nN=300\ne=0.9\n[[grid]]\nI=[0.1]\nC=[0]\nK=[1e-3]"))
-    assert list(mark["results"]) == [campaign.points[0].folder]
-    assert len(gather_table(campaign, tmp_path)) == 1
 
 
 def test_a_resume_to_a_smaller_strain_is_refused_and_changes_nothing(finished_run, tmp_path, capsys):

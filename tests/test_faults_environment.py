@@ -22,7 +22,7 @@ from dem.checkpoint import load_checkpoint, save_checkpoint
 from dem.state_check import check_state
 from rheology.synthetic import synthetic_table
 
-from test_faults_campaign import _copy, finished_run  # noqa: F401 (a fixture)
+from test_faults_campaign import _copy
 
 pytestmark = pytest.mark.usefixtures("one_thread")
 

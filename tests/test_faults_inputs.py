@@ -71,7 +71,7 @@ def test_a_fit_file_with_a_parameter_out_of_bounds_is_refused(fit_file, tmp_path
     (["verify", "t.csv", "--bootstrap", "0"], "argument --bootstrap: 0 is out of range; allowed: >= 1"),
     (["fit", "t.csv", "--law", "macaulay", "--bootstrap", "-5"], "argument --bootstrap: -5 is out of range"),
     (["fit", "t.csv", "--law", "macaulay", "--seed", "-1"], "argument --seed: -1 is out of range; allowed: 0 to"),
-    (["compare", "t.csv", "--folds", "x"], "argument --folds"),
+    (["compare", "t.csv", "--folds", "1"], "argument --folds: 1 is out of range; allowed: >= 2"),
 ])
 def test_numeric_options_are_checked_before_any_work(tmp_path, capsys, monkeypatch, argv, message):
     monkeypatch.chdir(tmp_path)

@@ -11,14 +11,14 @@ from pathlib import Path
 
 from rheology.laws import LAWS
 
-from ._common import Bars, add_format_argument, add_model_arguments, error_model, selected_rows
+from ._common import Bars, add_format_argument, add_model_arguments, error_model, integer, selected_rows
 
 
 def register(subparsers):
     p = subparsers.add_parser("compare", help="fit and rank all laws on a table", description=__doc__)
     p.add_argument("table", help="CSV or Parquet file in the table schema (see ARCHITECTURE.md)")
     p.add_argument("--laws", nargs="+", choices=sorted(LAWS), help="laws to compare (default: all six)")
-    p.add_argument("--folds", type=int, default=None,
+    p.add_argument("--folds", type=integer(2), default=None,
                    help="folds of whole (C, K) series in the cross-validation (default: one series per fold)")
     p.add_argument("--out", metavar="DIR", help="write comparison.csv, fits.json and figures into DIR")
     add_model_arguments(p, bootstrap=0)
