@@ -72,7 +72,7 @@ CASES = [
     (["verify", "missing.parquet", "--out", "v"], "table file not found"),
     (["verify", "t.csv", "--out", "A_FILE"], "exists and is not a folder"),
     (["verify", "t.csv", "--out", "v", "--laws", "bogus"], "unknown law 'bogus'"),  # once left an empty v/
-    (["verify", "t.csv", "--out", "v/deeper", "--folds", "1"], "folds = 1 is out of range"),
+    (["verify", "t.csv", "--out", "v/deeper", "--folds", "1"], "argument --folds: 1 is out of range; allowed: >= 2"),
 ]
 
 
@@ -95,7 +95,10 @@ def workplace(tmp_path, monkeypatch):
     (tmp_path / "spec.toml").write_text(SPEC)
     (tmp_path / "bad.toml").write_text("[[grid]\n")
     (tmp_path / "soft.toml").write_text(SPEC.replace("K = [1e-3]", "K = [0.5]"))
-    (tmp_path / "wild_fit.json").write_text(json.dumps({"law": "macaulay", "params": {"I_0": 1e6}}))
+    from rheology.laws import LAWS
+
+    wild = dict(LAWS["macaulay"].defaults, I_0=1e6)  # a fit file holds every parameter of its law
+    (tmp_path / "wild_fit.json").write_text(json.dumps({"law": "macaulay", "params": wild}))
     synthetic_table("macaulay", {}, I=np.geomspace(0.01, 0.3, 5), C=[0.0, 5.0], K=[1e-3], noise=0.0,
                     seed=1).to_csv(tmp_path / "t.csv", index=False)
     return tmp_path
