@@ -177,11 +177,11 @@ def _check_flags(table: pd.DataFrame, source: str) -> None:
 def check_unique_rows(table: pd.DataFrame, source: str = "table") -> pd.DataFrame:
     """Refuse a table in which a row appears twice, or a run (column ``run``) has two rows: each would count
     twice in a fit and shrink its standard errors by 2^(1/2).  Returns `table`."""
-    hashable = table.apply(lambda c: c.map(repr) if c.dtype == object else c).reset_index(drop=True)
-    twice = hashable.duplicated(keep="first").to_numpy()
+    keys = pd.Series([repr(tuple(row)) for row in table.itertuples(index=False)])  # NaN equals NaN here
+    twice = keys.duplicated(keep="first").to_numpy()
     if twice.any():
         row = int(np.flatnonzero(twice)[0])
-        first = int(np.flatnonzero((hashable == hashable.iloc[row]).all(axis=1).to_numpy())[0])
+        first = int(np.flatnonzero((keys == keys.iloc[row]).to_numpy())[0])
         raise ValueError(f"{source}: rows {first} and {row} are the same ({int(twice.sum())} duplicate row(s)); "
                          f"each flow must appear once: drop the duplicates")
     if "run" in table.columns:
