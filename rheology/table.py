@@ -26,6 +26,12 @@ adhesion   no        constant (f0 while in contact; DMT with hertz) or capillary
 rupture    no        d_rup/d of a capillary bridge, in (0, 1) on capillary rows (empty or 0 elsewhere)
 =========  ========  =====================================================================
 
+:func:`load_table` is the one gate for table files: schema columns must hold numbers (dates, durations,
+flags and text are refused, never converted), the flag columns (``BOOLEAN``) True or False, and no row or
+run may appear twice (:func:`check_unique_rows`).  A campaign's gathered table carries
+``attrs["gathered_from"]`` (the spec's hash, each row's result.json digest) and is refused once a run
+folder beside it has changed (:func:`check_gathered`).
+
 A table without ``contact`` and ``adhesion`` holds the seed's model (Hookean, constant f0), the one the
 six laws were written for; :func:`contact_models` gives every row's model with that default, and
 rheology.numbers.energy_number the cohesion-energy number of each (W, W^DMT or W^cap).
