@@ -22,12 +22,12 @@ from pathlib import Path
 import pandas as pd
 
 from dem.result import FlowFailed, ShearResult
-from dem.run_folder import write_output_set
+from dem.run_folder import RunFolderError, differing_inputs, read_result, write_output_set
 from dem.shear_bands import baseline_check
 from rheology.provenance import atomic_write_json, atomic_write_parquet, json_text, provenance
 from rheology.table import validate_table
 
-from .campaign import Campaign
+from .campaign import Campaign, set_aside_stale_table, stamp_gathered
 
 
 def reanalyse(campaign: Campaign, out, *, on_run=None) -> pd.DataFrame:
@@ -36,12 +36,14 @@ def reanalyse(campaign: Campaign, out, *, on_run=None) -> pd.DataFrame:
     their reasons); returns the table.  Points without a finished run are skipped; `on_run(folder,
     result_or_error)` is called after each point (progress)."""
     out = Path(out)
+    set_aside_stale_table(campaign, out)
     rows, failures = [], {}
     for point in campaign.points:
         folder = out / point.folder
-        if not (folder / "result.json").exists():
+        reason = _foreign(point, folder)
+        if reason is not None:
             if on_run is not None:
-                on_run(point.folder, "no result.json: not run yet")
+                on_run(point.folder, reason)
             continue
         record = json.loads((folder / "result.json").read_text())
         if record.get("status") == "aborted":
@@ -67,7 +69,7 @@ def reanalyse(campaign: Campaign, out, *, on_run=None) -> pd.DataFrame:
     if not rows:
         raise ValueError(f"{out}: no finished run to re-analyse")
     table = baseline_check(validate_table(pd.concat(rows, ignore_index=True), source=f"{out} (re-analysed rows)"))
-    atomic_write_parquet(out / "table.parquet", table)
+    atomic_write_parquet(out / "table.parquet", stamp_gathered(table, campaign, out))
     if failures:
         atomic_write_json(out / "failures.json", failures)
     elif (out / "failures.json").exists():
@@ -82,6 +84,23 @@ def _mark_failed(folder: Path, record: dict, reason: str, out: Path) -> None:
         seed=record.get("inputs", {}).get("seed"), exclude=(out,)))
     write_output_set(folder, {"result.json": json_text({"status": "failed", "reason": reason, **failed})},
                      remove=("table_row.csv", "profile.parquet", "banding.parquet"))
+
+
+def _foreign(point, folder):
+    """Why `folder` holds no run of `point` to re-analyse (None: it does).  The labels of a row come from
+    the folder's own result.json: a folder holding another point's run (two folders swapped, a copy) is
+    never gathered under this point's name."""
+    try:
+        record = read_result(folder)
+    except RunFolderError as exc:
+        return str(exc)
+    if record is None:
+        return "no result.json: not run yet"
+    differ = differing_inputs(record["inputs"], point.identity())
+    if differ:
+        shown = ", ".join(f"{k} = {a!r} there, the spec asks {b!r}" for k, (a, b) in differ.items())
+        return f"{folder / 'result.json'} is the result of another point ({shown}); not gathered"
+    return None
 
 
 def class_counts(table: pd.DataFrame) -> dict:

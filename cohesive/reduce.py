@@ -35,7 +35,7 @@ from dem.result import DRIFT_TOLERANCES, MONITORED, TOLERANCE_STRAIN, monitored_
 from dem.stationarity import block_mean, ratio_mean, steady_window
 from rheology.numbers import cohesion_energy_number, dimensional_numbers, dissipation_coefficient
 from rheology.provenance import atomic_write_csv, atomic_write_json, atomic_write_parquet, provenance
-from rheology.table import validate_table
+from rheology.table import check_unique_rows, validate_table
 
 from .readers import Series, read_series
 from .reduce_spec import ReduceSpec, RunConditions, to_system
@@ -97,9 +97,18 @@ def select_samples(series: Series, spec: ReduceSpec) -> pd.DataFrame:
                              f"{sorted(series.frame['run'].unique().tolist())}")
     if spec.where:
         try:
-            frame = frame.query(spec.where, engine="python")
-        except Exception as exc:
-            raise ValueError(f"{source}: where = {spec.where!r} cannot be applied: {exc}") from None
+            mask = frame.eval(spec.where, engine="python")
+        except Exception as exc:  # the reason in one short line (pandas may print a whole column into it)
+            reason = " ".join(str(exc).split()) or type(exc).__name__
+            reason = reason if len(reason) <= 160 else reason[:157] + "..."
+            columns = ", ".join(map(str, frame.columns[:12])) + (", ..." if len(frame.columns) > 12 else "")
+            raise ValueError(f"{source}: where = {spec.where!r} cannot be applied ({type(exc).__name__}: "
+                             f"{reason}); it must be a condition on the columns {columns}") from None
+        if not (isinstance(mask, pd.Series) and pd.api.types.is_bool_dtype(mask.dtype)):
+            got = mask.dtype if isinstance(mask, pd.Series) else type(mask).__name__
+            raise ValueError(f"{source}: where = {spec.where!r} is not a condition: it gives {got} values, not "
+                             f"True or False per sample (e.g. where = \"Strain >= 3\")")
+        frame = frame[mask.to_numpy()]
         if frame.empty:
             raise ValueError(f"{source}: where = {spec.where!r} leaves no sample")
     return frame.reset_index(drop=True)
@@ -246,8 +255,12 @@ def reduce_file(path, spec: ReduceSpec) -> tuple[Reduction, dict]:
 def reduce_files(paths, spec: ReduceSpec, *, on_run=None) -> tuple[pd.DataFrame, list]:
     """Reduce every file of `paths` into one validated table (rheology.table schema) and their records;
     `on_run(reduction)` is called after each file (progress)."""
-    rows, records = [], []
+    rows, records, seen = [], [], {}
     for path in paths:
+        digest = hashlib.sha256(Path(path).read_bytes()).hexdigest() if Path(path).is_file() else path
+        if digest in seen:  # the same log twice (two names, or a copy) would count its run twice
+            raise ValueError(f"{path}: the same time series as {seen[digest]}; each run must be given once")
+        seen[digest] = path
         reduction, record = reduce_file(path, spec)
         rows.append(reduction.row)
         records.append(record)
@@ -255,7 +268,7 @@ def reduce_files(paths, spec: ReduceSpec, *, on_run=None) -> tuple[pd.DataFrame,
             on_run(reduction)
     if not rows:
         raise ValueError("no time series given to reduce")
-    table = validate_table(pd.DataFrame(rows), source="the reduced rows")
+    table = check_unique_rows(validate_table(pd.DataFrame(rows), source="the reduced rows"), "the reduced rows")
     return table, records
 
 
