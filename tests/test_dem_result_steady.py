@@ -40,6 +40,9 @@ def test_a_run_that_lost_its_pressure_is_a_failure_with_its_reason_never_a_row(t
     # a second, healthy run (the same files under another seed's folder) keeps the table non-empty
     ok_point = RunPoint(**{k: inputs[k] for k in ("I", "C", "K", "N", "strain", "e", "mu_p")}, seed=2)
     shutil.copytree(RUN, out / ok_point.folder)
+    record = json.loads((out / ok_point.folder / "result.json").read_text())
+    record["inputs"]["seed"] = 2  # its own result.json names its point (reanalyse gathers no foreign folder)
+    (out / ok_point.folder / "result.json").write_text(json.dumps(record))
     table = reanalyse(Campaign((point, ok_point), "test"), out)
     assert list(table["run"]) == [ok_point.folder]
     failures = json.loads((out / "failures.json").read_text())
