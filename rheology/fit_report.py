@@ -2,18 +2,23 @@
 
 A warning is one line starting "WARNING:" for: a parameter at or within 0.1 % of a bound (relative to
 the parameter's size, max(abs(value), abs(start), abs(bound)): a small I_1 far from its lower bound 1e-5 is not
-flagged, Gu's mu_s = 4e-5 on its bound 0 is), a parameter unchanged from its starting value (the data do not constrain it, e.g. the cohesive
-parameters on a table with C = 0 only; or one the model does not depend on at all, which the solver may
-nudge), a free parameter without a standard error or with one larger
-than its value, a floor on its upper bound, and a minimiser that did not converge.  A fitted floor of 0 is
-not a warning: it says the stat errors already explain the scatter.
+flagged, Gu's mu_s = 4e-5 on its bound 0 is), a parameter the fitted model does not depend on (stepping
+it changes no residual: e.g. the cohesive parameters on a table with C = 0 only), a free parameter
+without a standard error or with one larger than its value, a floor on its upper bound, a floor on its
+lower bound (the statistical errors explain the scatter: the floor's Gauss-Newton error is then
+meaningless and is not shown), a floor whose error exceeds itself, the law's singularities inside or
+near the data (:func:`rheology.fit_domain.singularity_notes`), and a minimiser that did not converge.
+
+A parameter that merely ends where it started is not a warning: the starts are often the defaults fitted
+to the same table (rheology/fitted_defaults.json), or the end of an earlier solve of the multi-start
+(``result.starts``), and the data do constrain such a parameter when its standard error is small.
 """
 from __future__ import annotations
 
 import math
 
 BOUND_TOLERANCE = 1e-3  # share of a parameter's size that counts as "on a bound"
-START_TOLERANCE = 1e-6  # relative change below which a parameter "kept its start"
+FLOOR_TOLERANCE = 1e-6  # share of the floor's upper bound (100 %) that counts as "on its lower bound"
 
 
 def _on_bound(value, start, low, high) -> str | None:
@@ -43,11 +48,9 @@ def fit_warnings(result) -> list[str]:
             bound = low if side == "lower" else high
             out.append(f"WARNING: {p} = {value:.4g} is on its {side} bound {bound:g}: the data do not determine "
                        f"it within the bounds (fix it, or widen the bounds)")
-        kept = start is not None and abs(value - start) <= START_TOLERANCE * max(abs(start), abs(value), 1e-300)
-        if kept or p in getattr(result, "insensitive", ()):
-            how = "unchanged from its starting value" if kept else f"free to stay at its start ({start:.4g})"
-            out.append(f"WARNING: {p} = {value:.4g} is {how}: the fit does not depend on it, the data do not "
-                       f"constrain it")
+        if p in getattr(result, "insensitive", ()):
+            out.append(f"WARNING: {p} = {value:.4g}: the fitted model does not depend on it (stepping it changes "
+                       f"no residual), the data do not constrain it")
         err = result.stderr.get(p)
         if err is None:
             out.append(f"WARNING: {p} has no standard error (singular covariance: a parameter the data do not "
@@ -56,9 +59,30 @@ def fit_warnings(result) -> list[str]:
             out.append(f"WARNING: {p} = {value:.4g} +/- {err:.3g}: the standard error exceeds |value|")
     if result.floor_fitted:
         low, high = result.bounds.get("floor", (0.0, math.inf))
-        if _on_bound(result.floor, None, low, high) == "upper":
+        side = floor_on_bound(result)
+        err = result.floor_stderr
+        if side == "upper":
             out.append(f"WARNING: the error floor = {result.floor:.4g} is on its upper bound {high:g}")
+        elif side == "lower":
+            out.append(f"WARNING: the error floor = {result.floor:.3g} is on its lower bound {low:g}: the statistical "
+                       f"errors explain the scatter, and its standard error"
+                       + (f" ({err:.3g})" if err is not None else "") + " is meaningless at the bound")
+        elif err is not None and err > abs(result.floor):
+            out.append(f"WARNING: the error floor = {result.floor:.4g} +/- {err:.3g}: the standard error exceeds "
+                       f"the floor (not determined by the data)")
     return out
+
+
+def floor_on_bound(result) -> str | None:
+    """'lower' or 'upper' when the fitted floor is on that bound (within FLOOR_TOLERANCE of the upper
+    bound's size), else None."""
+    if not result.floor_fitted:
+        return None
+    low, high = result.bounds.get("floor", (0.0, math.inf))
+    scale = high if math.isfinite(high) else 1.0
+    if result.floor - low <= FLOOR_TOLERANCE * scale:
+        return "lower"
+    return "upper" if _on_bound(result.floor, None, low, high) == "upper" else None
 
 
 def _interval(result, name) -> str:
@@ -98,7 +122,10 @@ def fit_report(result, *, min_correl=0.1) -> str:
     if result.error_model != "none":
         symbol = "f" if result.error_model == "relative" else "s"
         lines.append("[[Error floor]]")
-        if result.floor_fitted:
+        if result.floor_fitted and floor_on_bound(result) == "lower":
+            lines.append(f"    {symbol} = {result.floor:.3g} (maximum likelihood, on its lower bound: the statistical "
+                         f"errors explain the scatter){_interval(result, 'floor')}")
+        elif result.floor_fitted:
             lines.append(f"    {symbol} = {_plus_minus(result.floor, result.floor_stderr)}{_interval(result, 'floor')}"
                          "  (maximum likelihood; the Gauss-Newton stderr is approximate)")
         else:
@@ -123,10 +150,21 @@ def fit_report(result, *, min_correl=0.1) -> str:
         lines.append(f"[[Correlations]] (unreported correlations are < {min_correl:.3f})")
         for (p, q), r in sorted(pairs.items(), key=lambda kv: -abs(kv[1])):
             lines.append(f"    C({p}, {q}) = {r:+.4f}")
+    if len(result.starts) > 1:
+        lines.append("[[Multi-start]] (the fit is the free-floor solve of largest ln L)")
+        for run in result.starts:
+            mark = "  <- the fit" if run["floor_free"] and run["loglike"] == result.loglike else ""
+            lines.append(f"    {run['from']:<40} floor {run['floor']:<10.4g} ln L = {run['loglike']:.6g}{mark}")
+    notes = [n for n in result.domain_notes if not n.startswith("WARNING")]
+    if notes:
+        lines.append("[[Domain]]")
+        lines.extend(f"    {n}" for n in notes)
+    if result.data_range:
+        lines.append("[[Data range]] " + ", ".join(f"{k} {lo:.3g}-{hi:.3g}" for k, (lo, hi) in result.data_range.items()))
     if result.warnings:
         lines.append("[[Warnings]]")
         lines.extend(f"    {w}" for w in result.warnings)
     return "\n".join(lines)
 
 
-__all__ = ["fit_report", "fit_warnings"]
+__all__ = ["fit_report", "fit_warnings", "floor_on_bound"]

@@ -1,10 +1,14 @@
-"""The six cohesive friction laws compared in Macaulay & Rognon (2021, ESI section 3).
+"""The six cohesive friction laws compared in Macaulay & Rognon (2021, ESI section 3), and their registry.
 
 Each law is a plain vectorised function of the inertial number I, the cohesion number C and the softness
 K (see :mod:`rheology.numbers`), with its constants as keyword-only parameters, so that it reads like its
 equation.  All six share the non-cohesive base law mu_d(I), so that they differ only in their cohesive
 corrections.  The registry :data:`LAWS` wraps each function in a :class:`Law` that adds the parameter
-defaults and their sources, fitting bounds, the analytic derivative dmu/dI and the viscosity mu/I.
+defaults and their sources, fitting bounds, the analytic derivative dmu/dI, the viscosity mu/I and the
+law's singularities (:attr:`Law.domain`), and registers it with :func:`rheology.law_registry.register_law`.
+Roy's law with its published a = 1.47 held is registered as ``roy_published``; this project's extensions
+of Macaulay's law (a free softness exponent, a softness-dependent dry friction) live in
+:mod:`rheology.laws_softness` and are registered after the six.
 
 Out-of-domain input raises ValueError naming the parameter, the value and the allowed domain:
 I <= 0, C < 0, K <= 0, NaN anywhere, I_c >= 1 in Berger's and Mandal's laws, alpha outside (0, 1],
@@ -19,51 +23,15 @@ from importlib import resources
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.optimize import least_squares
 
 from .domain import check_in_interval, check_nonnegative, check_positive
-from .law_registry import Law, Parameter
+from .dry_friction import BASE_PARAMETERS, BASE_SPECS as _BASE, START as _START, dmu_d_dI, guess_base, guess_linear, \
+    mu_d
+from .law_registry import LAWS, Law, Parameter, register_law
 
 
 def _inputs(I, C, K):
     return check_positive("I", I), check_nonnegative("C", C), check_positive("K", K)
-
-
-# --------------------------------------------------------------------------------------------------
-# mu_d(I): the non-cohesive base law
-# --------------------------------------------------------------------------------------------------
-def mu_d(I: ArrayLike, *, mu_s: float, mu_2: float, I_0: float) -> np.ndarray:
-    """mu_d(I) = mu_s + (mu_2 - mu_s)/(1 + I_0/I)   (Jop, Forterre & Pouliquen 2006 form).
-
-    Written as mu_s + (mu_2 - mu_s) I/(I + I_0), which is regular as I -> 0 (mu_d -> mu_s).
-
-    Parameters
-    ----------
-    I : array_like
-        Inertial number, > 0.
-    mu_s, mu_2 : float
-        Friction at I -> 0 and I -> infinity.
-    I_0 : float
-        The inertial number half-way between them.
-
-    Returns
-    -------
-    numpy.ndarray
-        The non-cohesive friction coefficient.
-
-    Examples
-    --------
-    >>> round(float(mu_d(0.1, mu_s=0.26, mu_2=0.9, I_0=0.5)), 6)
-    0.366667
-    """
-    I = check_positive("I", I)
-    return mu_s + (mu_2 - mu_s) * I / (I + I_0)
-
-
-def dmu_d_dI(I: ArrayLike, *, mu_s: float, mu_2: float, I_0: float) -> np.ndarray:
-    """d mu_d/dI = (mu_2 - mu_s) I_0/(I + I_0)^2."""
-    I = check_positive("I", I)
-    return (mu_2 - mu_s) * I_0 / (I + I_0) ** 2
 
 
 # --------------------------------------------------------------------------------------------------
@@ -121,7 +89,8 @@ def rognon(I: ArrayLike, C: ArrayLike, K: ArrayLike, *, mu_min0: float, mu_minC:
            bC: float) -> np.ndarray:
     """mu = mu_min(C) + b(C) I with mu_min = mu_min0 + mu_minC C and b = b0 + bC C   (ESI eq. 8).
 
-    K is accepted for a uniform signature and does not enter.
+    ESI section 3.1: "both functions mu_min(C) and b(C) are linearly increasing with C", so the fit
+    bounds hold mu_minC >= 0 and bC >= 0.  K is accepted for a uniform signature and does not enter.
 
     Parameters
     ----------
@@ -191,6 +160,38 @@ def roy(I: ArrayLike, C: ArrayLike, K: ArrayLike, *, mu_s: float, mu_2: float, I
     return mu_d(I, mu_s=mu_s, mu_2=mu_2, I_0=I_0) * (1.0 - np.sqrt(K / K_0)) * (1.0 + a * C)
 
 
+#: Roy, Luding & Weinhart's published enhancement per unit C, as quoted in ESI eq. 9.
+ROY_A = 1.47
+
+
+def roy_published(I: ArrayLike, C: ArrayLike, K: ArrayLike, *, mu_s: float, mu_2: float, I_0: float,
+                  K_0: float) -> np.ndarray:
+    """Roy's law (ESI eq. 9) with its published a = 1.47 held: mu = mu_d(I) (1 - (K/K_0)^(1/2)) (1 + 1.47 C).
+
+    The same as ``fit_law(table, "roy", fixed={"a": 1.47})``, registered so that the ranking sees Roy's
+    law as published beside the refitted one.
+
+    Examples
+    --------
+    >>> round(float(roy_published(0.1, 10.0, 1e-3, mu_s=0.26, mu_2=0.9, I_0=0.5, K_0=0.9)), 6)
+    5.564778
+    """
+    return roy(I, C, K, mu_s=mu_s, mu_2=mu_2, I_0=I_0, a=ROY_A, K_0=K_0)
+
+
+def _droy_published_dI(I, C, K, *, mu_s, mu_2, I_0, K_0):
+    return _droy_dI(I, C, K, mu_s=mu_s, mu_2=mu_2, I_0=I_0, a=ROY_A, K_0=K_0)
+
+
+def _roy_domain(I, C, K, *, K_0, **_):
+    """Roy's softness factor 1 - (K/K_0)^(1/2) is <= 0 for K >= K_0: no friction left."""
+    K = np.broadcast_to(np.asarray(K, float), np.broadcast(I, C, K).shape)
+    out = np.full(K.shape, "", dtype=object)
+    bad = K >= K_0
+    out[bad] = [f"Roy: K = {k:.3g} >= K_0 = {K_0:.3g} (1 - (K/K_0)^(1/2) <= 0)" for k in K[bad]]
+    return out
+
+
 def _droy_dI(I, C, K, *, mu_s, mu_2, I_0, a, K_0):
     I, C, K = _inputs(I, C, K)
     return dmu_d_dI(I, mu_s=mu_s, mu_2=mu_2, I_0=I_0) * (1.0 - np.sqrt(K / K_0)) * (1.0 + a * C)
@@ -203,6 +204,26 @@ def _cohesive_inertial_number(I, C, a2):
     """I_c = I/(1 + a2 C)^(1/2), required < 1 for ln(1 - I_c) to exist."""
     I_c = I / np.sqrt(1.0 + a2 * C)
     return check_in_interval("I_c = I/(1 + a2 C)^(1/2)", I_c, 0.0, 1.0, high_open=True)
+
+
+def _singular_I_c(label, I, C, a2):
+    """Where I_c = I/(1 + a2 C)^(1/2) >= 1 (ln(1 - I_c) singular): the reason, else ''."""
+    I, C = np.broadcast_arrays(np.asarray(I, float), np.asarray(C, float))
+    I_c = I / np.sqrt(1.0 + a2 * C)
+    out = np.full(I.shape, "", dtype=object)
+    bad = I_c >= 1.0
+    out[bad] = [f"{label}: I_c = {v:.3g} >= 1 (log singular)" for v in I_c[bad]]
+    return out
+
+
+def _berger_domain(I, C, K, *, a2, **_):
+    return _singular_I_c("Berger", I, C, a2)
+
+
+def _mandal_domain(I, C, K, *, alpha, a2, **_):
+    alpha = np.asarray(alpha, float)
+    C_eff = np.asarray(C, float) ** 1.5 * np.sqrt(np.asarray(K, float)) / np.clip(alpha, 1e-300, None) ** 0.25
+    return _singular_I_c("Mandal", I, C_eff, a2)
 
 
 def _berger_form(I, C, *, mu_s, mu_2, I_0, a0, a1, a2):
@@ -374,45 +395,11 @@ def _dgu_dI(I, C, K, *, phi, mu_s, mu_2, I_0, a0, a1, a2, a3, a4):
 
 
 # --------------------------------------------------------------------------------------------------
-# Starting guesses from the non-cohesive rows (each law's `dry_guess`)
-# --------------------------------------------------------------------------------------------------
-BASE_PARAMETERS = ("mu_s", "mu_2", "I_0")
-
-
-def guess_base(I, mu, law) -> dict:
-    """mu_s, mu_2, I_0 of mu_d(I) fitted (bounded least squares, from the law's defaults) to rows with
-    C = 0; {} when the fit fails.  The guess of every law built on mu_d."""
-    specs = [p for p in law.parameter_specs if p.name in BASE_PARAMETERS]
-    low = np.array([p.bounds[0] for p in specs])
-    high = np.array([p.bounds[1] for p in specs])
-    start = np.clip([p.default for p in specs], low + 1e-3 * (high - low), high - 1e-3 * (high - low))
-
-    def residual(x):
-        return mu_d(I, **dict(zip(BASE_PARAMETERS, x))) - mu
-
-    out = least_squares(residual, start, bounds=(low, high))
-    return {name: float(v) for name, v in zip(BASE_PARAMETERS, out.x)} if out.success else {}
-
-
-def guess_linear(I, mu, law) -> dict:
-    """mu_min0 and b0 of Rognon's law, the straight line through the rows with C = 0."""
-    slope, intercept = np.polyfit(I, mu, 1)
-    return {"mu_min0": float(intercept), "b0": float(slope)}
-
-
-# --------------------------------------------------------------------------------------------------
 # The registry
 # --------------------------------------------------------------------------------------------------
-_START = "starting value, no published constant for 2D disks (replaced by a fit to this project's DEM data)"
-_BASE = (
-    Parameter("mu_s", 0.26, (0.0, 2.0), "starting value: 2D frictional disks, mu(I -> 0) ~ 0.25-0.30 "
-              "(da Cruz et al. 2005, recalled; docs/references.rst)"),
-    Parameter("mu_2", 0.90, (0.0, 5.0), _START),
-    Parameter("I_0", 0.50, (1e-4, 10.0), _START),
-)
-
-LAWS = {
-    law.name: law
+#: The six laws of the seed (ESI section 3), in its order.
+SEED_LAWS = tuple(
+    register_law(law)
     for law in (
         Law(name="macaulay", function=macaulay, derivative=_dmacaulay_dI, dry_guess=guess_base,
             parameter_specs=_BASE + (
@@ -424,19 +411,20 @@ LAWS = {
         Law(name="rognon", function=rognon, derivative=_drognon_dI, dry_guess=guess_linear,
             parameter_specs=(
                 Parameter("mu_min0", 0.26, (-1.0, 2.0), _START),
-                Parameter("mu_minC", 0.02, (-1.0, 5.0), _START),
+                Parameter("mu_minC", 0.02, (0.0, 5.0), _START + "; >= 0: mu_min(C) increases (ESI section 3.1)"),
                 Parameter("b0", 1.0, (-10.0, 20.0), _START),
-                Parameter("bC", 0.0, (-10.0, 20.0), _START),
+                Parameter("bC", 0.01, (0.0, 20.0), _START + "; >= 0: b(C) increases (ESI section 3.1)"),
             ),
-            equation="mu = (mu_min0 + mu_minC C) + (b0 + bC C) I", citation="Rognon et al. 2008, ESI eq. 8"),
-        Law(name="roy", function=roy, derivative=_droy_dI, dry_guess=guess_base,
+            equation="mu = (mu_min0 + mu_minC C) + (b0 + bC C) I, mu_minC >= 0, bC >= 0",
+            citation="Rognon et al. 2008, ESI eq. 8 and section 3.1"),
+        Law(name="roy", function=roy, derivative=_droy_dI, dry_guess=guess_base, domain=_roy_domain,
             parameter_specs=_BASE + (
                 Parameter("a", 1.47, (0.0, 100.0), "published: Roy et al. 2017, quoted in ESI eq. 9"),
                 Parameter("K_0", 0.9, (1e-3, 100.0), "recalled, unverified: Roy et al. 2017, K_0 ~ 0.9 "
                           "(docs/references.rst)"),
             ),
             equation="mu = mu_d(I) (1 - (K/K_0)^(1/2)) (1 + a C)", citation="Roy, Luding & Weinhart 2017, ESI eq. 9"),
-        Law(name="berger", function=berger, derivative=_dberger_dI, dry_guess=guess_base,
+        Law(name="berger", function=berger, derivative=_dberger_dI, dry_guess=guess_base, domain=_berger_domain,
             parameter_specs=_BASE + (
                 Parameter("a0", 0.05, (0.0, 10.0), _START),
                 Parameter("a1", 1.0, (0.0, 1000.0), _START),
@@ -445,6 +433,7 @@ LAWS = {
             equation="mu = mu_d(I) + a0 C/(1 - a1 ln(1 - I_c)), I_c = I/(1 + a2 C)^(1/2)",
             citation="Berger et al. 2016, ESI eq. 11"),
         Law(name="mandal", function=mandal, derivative=_dmandal_dI, dry_guess=guess_base, extra_inputs=("alpha",),
+            domain=_mandal_domain,
             parameter_specs=_BASE + (
                 Parameter("a0", 0.5, (0.0, 100.0), _START),
                 Parameter("a1", 1.0, (0.0, 1000.0), _START),
@@ -463,7 +452,20 @@ LAWS = {
             equation="mu = mu_d(I) + a0/(I K^(1/2)/a1 + 1)^(3/2) + a2 phi (phi - a3) C/(I/(a4 C^(1/2)) + 1)",
             citation="Gu, Chialvo & Sundaresan 2014, ESI eq. 12"),
     )
-}
+)
+
+#: Roy's law with its published a = 1.47 held, registered beside the refitted one.
+ROY_PUBLISHED = register_law(
+    Law(name="roy_published", function=roy_published, derivative=_droy_published_dI, dry_guess=guess_base,
+        domain=_roy_domain,
+        parameter_specs=_BASE + (
+            Parameter("K_0", 0.9, (1e-3, 100.0), "recalled, unverified: Roy et al. 2017, K_0 ~ 0.9 "
+                      "(docs/references.rst)"),
+        ),
+        equation="mu = mu_d(I) (1 - (K/K_0)^(1/2)) (1 + 1.47 C)",
+        citation="Roy, Luding & Weinhart 2017, ESI eq. 9, with the published a = 1.47 held"))
+
+from .laws_softness import SOFTNESS_LAWS  # noqa: E402  (this project's extensions, registered after the six)
 
 
 def with_fitted_defaults(laws: dict, path) -> dict:
@@ -476,14 +478,18 @@ def with_fitted_defaults(laws: dict, path) -> dict:
     source = f"fit to {record['dataset']} ({record['command']}, version {record['version']})"
     out = dict(laws)
     for name, values in record["laws"].items():
+        if name not in laws:
+            continue
         law = laws[name]
         kept = {p.name for p in law.parameter_specs if p.source.startswith("published")}
-        out[name] = law.with_defaults({k: v for k, v in values.items() if k not in kept}, source)
+        inside = {k: v for k, v in values.items() if k not in kept and k in law.bounds
+                  and law.bounds[k][0] <= v <= law.bounds[k][1]}  # a value outside today's bounds is stale
+        out[name] = law.with_defaults(inside, source)
     return out
 
 
 FITTED_DEFAULTS = "fitted_defaults.json"
-LAWS = with_fitted_defaults(LAWS, resources.files("rheology") / FITTED_DEFAULTS)
+LAWS.update(with_fitted_defaults(dict(LAWS), resources.files("rheology") / FITTED_DEFAULTS))
 
-__all__ = ["LAWS", "Law", "Parameter", "mu_d", "guess_base", "guess_linear", "BASE_PARAMETERS", "dmu_d_dI", "macaulay", "rognon", "roy", "berger",
+__all__ = ["LAWS", "SEED_LAWS", "SOFTNESS_LAWS", "register_law", "roy_published", "ROY_A", "Law", "Parameter", "mu_d", "guess_base", "guess_linear", "BASE_PARAMETERS", "dmu_d_dI", "macaulay", "rognon", "roy", "berger",
            "mandal", "gu", "effective_cohesion_number"]

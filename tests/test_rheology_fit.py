@@ -6,7 +6,7 @@ import pytest
 from rheology.compare import akaike_weights, compare
 from rheology.enhancement import fit_cohesion_slopes
 from rheology.fit import fit_law
-from rheology.laws import LAWS
+from rheology.laws import LAWS, SEED_LAWS
 from rheology.synthetic import synthetic_table
 from rheology.table import load_table, validate_table
 
@@ -58,7 +58,7 @@ def test_fixed_and_initial_parameters():
 @pytest.mark.parametrize("generator", ["macaulay", "berger"])
 def test_compare_ranks_the_generating_law_first(generator):
     table = synthetic_table(generator, TRUE[generator], **GRID, noise=0.01, seed=5)
-    frame = compare(table, folds=4)
+    frame = compare(table, [law.name for law in SEED_LAWS], folds=4)  # the six: the extensions nest Macaulay's
     assert frame["law"].iloc[0] == generator
     assert frame["cv_rmse"].idxmin() == 0
     assert frame["akaike_weight"].iloc[0] > 0.99

@@ -131,7 +131,10 @@ def test_extra_inputs_missing_or_out_of_range():
 
 
 def test_registry_metadata():
-    assert set(LAWS) == {"macaulay", "rognon", "roy", "berger", "mandal", "gu"}
+    from rheology.laws import SEED_LAWS
+
+    assert [law.name for law in SEED_LAWS] == ["macaulay", "rognon", "roy", "berger", "mandal", "gu"]
+    assert set(LAWS) == {law.name for law in SEED_LAWS} | {"roy_published", "macaulay_beta", "macaulay_kdry"}
     assert LAWS["roy"].defaults["a"] == 1.47 and "published" in LAWS["roy"].sources["a"]
     assert LAWS["gu"].extra_inputs == ("phi",) and LAWS["mandal"].extra_inputs == ("alpha",)
     for law in LAWS.values():
