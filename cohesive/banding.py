@@ -38,6 +38,8 @@ logger = logging.getLogger(__name__)
 
 DECIDED = ("homogeneous", "banded")  # DEM classes in the confusion table; intermittent is shown apart too
 APART = ("intermittent", "unresolved")
+#: A band a hundredth of the cell wide carries the whole velocity jump: its local I is ~100 times the mean.
+BAND_REACH = 100.0
 
 
 def _series_key(row):
@@ -109,6 +111,20 @@ def _constrained(table, key, I_a, I_b):
     return bool(((same["I"] >= I_a) & (same["I"] <= I_b)).any())
 
 
+def _failure_reason(law, values, row, exc) -> str:
+    """Why the continuum solve at `row` failed: the law's singularity on the rates a band reaches (up to
+    BAND_REACH times the imposed I) when it has one there, with the solver's message."""
+    I = float(row["I"])
+    grid = np.geomspace(I, BAND_REACH * I, 61)
+    inputs = {k: np.full(grid.size, v) if k in law.extra_inputs else v for k, v in values.items()}
+    reasons = law.problems(grid, np.full(grid.size, float(row["C"])), np.full(grid.size, float(row["K"])), **inputs)
+    hit = np.flatnonzero(reasons != "")
+    if hit.size:
+        return (f"the law is singular at I = {grid[hit[0]]:.3g}, {grid[hit[0]] / I:.2g} times the imposed I, "
+                f"which a band's local rate reaches: {reasons[hit[0]]} (the solver: {exc})")
+    return str(exc)
+
+
 def predict_banding(table: pd.DataFrame, fit: FitResult, *, l=DEFAULT_LENGTH, progress=None) -> pd.DataFrame:
     """One row per DEM row: the continuum's prediction beside the DEM's measurements (module docstring).
 
@@ -118,6 +134,10 @@ def predict_banding(table: pd.DataFrame, fit: FitResult, *, l=DEFAULT_LENGTH, pr
     if "H" not in table or not np.isfinite(table["H"].to_numpy(float)).all():
         raise ValueError("the table has no cell height H for every row (the continuum's period); re-analyse "
                          "the campaign: cohesive reanalyse SPEC --out DIR")
+    domain = fit.domain_problems(table)
+    if (domain != "").any():
+        logger.warning("the fit of %s is used outside its data range or domain at %d of %d points (column 'domain')",
+                       fit.law, int((domain != "").sum()), len(table))
     out_rows = []
     for n, (_, row) in enumerate(table.iterrows()):
         law, values = _law_values(fit, row)
@@ -128,13 +148,15 @@ def predict_banding(table: pd.DataFrame, fit: FitResult, *, l=DEFAULT_LENGTH, pr
                "delta_v_dem_corrected": float(row.get("delta_v_corrected", np.nan)),
                "block_delta_v_dem": float(row.get("block_delta_v", np.nan)),
                "banded_fraction_dem": float(row.get("banded_fraction", np.nan)),
-               "weakening": bool(law.dmu_dI(float(row["I"]), float(row["C"]), float(row["K"]), **values) < 0)}
+               "weakening": bool(law.dmu_dI(float(row["I"]), float(row["C"]), float(row["K"]), **values) < 0),
+               "domain": domain.iloc[n]}
         try:
             flow, state = _solve(fit, row, l)
         except (ValueError, ConvergenceError) as exc:
             logger.info("continuum solve at I = %g, C = %g, K = %g failed: %s", row["I"], row["C"], row["K"], exc)
             out.update(delta_v_continuum=np.nan, mu_continuum=np.nan, mu_star=np.nan, unstable=None,
-                       band_count=None, band_width_continuum=np.nan, extrapolated=None, continuum_error=str(exc))
+                       band_count=None, band_width_continuum=np.nan, extrapolated=None,
+                       continuum_error=_failure_reason(law, values, row, exc))
         else:
             profile = state.profile
             extrapolated = None

@@ -30,6 +30,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="cohesive", description=DESCRIPTION)
     parser.add_argument("-v", "--verbose", action="count", default=0,
                         help="log what the library does: -v fallbacks and failed solves (INFO), -vv details (DEBUG)")
+    _add_law_module_argument(parser)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
     for name in COMMANDS:
@@ -69,8 +70,50 @@ def configure(verbose: int = 0) -> None:
             log.addHandler(handler)
 
 
+def _add_law_module_argument(parser):
+    parser.add_argument("--law-module", action="append", metavar="FILE.py", default=[],
+                        help="a Python file that registers friction laws of its own with "
+                             "rheology.law_registry.register_law (repeatable; before the command)")
+
+
+def load_law_modules(paths) -> list[str]:
+    """Run each Python file of `paths` once (it registers its laws with `register_law`); the names of the
+    laws it added.  A file that is missing, fails or registers nothing is a UsageError."""
+    import importlib.util
+    from pathlib import Path
+
+    from rheology.laws import LAWS
+
+    added = []
+    for path in paths:
+        file = Path(path)
+        if not file.is_file():
+            raise UsageError(f"--law-module {path}: no such file")
+        before = set(LAWS)
+        name = f"cohesive_law_module_{len(sys.modules)}_{file.stem}"
+        spec = importlib.util.spec_from_file_location(name, file)
+        module = importlib.util.module_from_spec(spec)
+        try:
+            spec.loader.exec_module(module)
+        except Exception as exc:  # the user's file: any failure is theirs, reported in one line
+            raise UsageError(f"--law-module {path}: {type(exc).__name__}: {_one_line(exc)}") from None
+        sys.modules[name] = module
+        new = sorted(set(LAWS) - before)
+        if not new:
+            raise UsageError(f"--law-module {path}: registers no law (call rheology.law_registry.register_law)")
+        added.extend(new)
+    return added
+
+
 def main(argv=None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
+    early = argparse.ArgumentParser(add_help=False, allow_abbrev=False)  # the law modules first: the commands' --law choices see them
+    _add_law_module_argument(early)
+    try:
+        load_law_modules(early.parse_known_args(argv)[0].law_module)
+    except UsageError as exc:
+        print(f"cohesive: error: {exc}", file=sys.stderr)
+        return 2
     parser = build_parser()
     args = parser.parse_args(argv)
     args.argv = argv

@@ -95,3 +95,29 @@ class Bars:
     def stage(self, stage):
         """A progress(done, total) callback for one stage."""
         return lambda done, total: self(stage, done, total)
+
+
+def add_extrapolate_argument(parser):
+    """--extrapolate: use a fitted law outside the range of I, C and K it was fitted to (with a warning)."""
+    parser.add_argument("--extrapolate", action="store_true",
+                        help="use the fitted law outside its data range (I, C, K of the rows fitted) or where "
+                             "the law is singular; without it such points are refused")
+
+
+def check_fit_domain(fit, points, *, extrapolate: bool, what: str) -> None:
+    """Refuse (UsageError) the points (a DataFrame of I, C, K and the law's extra inputs) where the fitted
+    law is undefined or outside its data range (`FitResult.domain_problems`); with `extrapolate`, print a
+    warning instead.  A fit without a recorded range is used with a warning that the range is unknown."""
+    from cohesive.cli import UsageError
+    from rheology.fit_result import RANGE_UNKNOWN
+
+    if not fit.data_range:
+        print(f"cohesive: {RANGE_UNKNOWN}", file=sys.stderr)
+    reasons = [part for r in fit.domain_problems(points) if r for part in r.split("; ")]
+    if not reasons:
+        return
+    unique = list(dict.fromkeys(reasons))
+    text = "; ".join(unique[:3]) + (f"; and {len(unique) - 3} more" if len(unique) > 3 else "")
+    if not extrapolate:
+        raise UsageError(f"{what} lies outside the fit of {fit.law}: {text} (pass --extrapolate to use the law there)")
+    print(f"cohesive: WARNING: {what} extrapolates the fit of {fit.law}: {text}", file=sys.stderr)

@@ -11,7 +11,7 @@ import time
 import numpy as np
 
 from cohesive.cli import UsageError
-from cohesive.commands.predict import add_law_arguments, law_and_values, output_folder
+from cohesive.commands.predict import add_law_arguments, fitted_domain, law_and_values, output_folder
 from cohesive.limits import check_numbers
 from cohesive.preflight import check_output_folder
 from continuum import banding_map
@@ -50,6 +50,9 @@ def run(args) -> int:
         if not 1 <= getattr(args, name) <= 2000:
             raise UsageError(f"--{name.replace('_', '-')} = {getattr(args, name)} is out of range; allowed: 1 to 2000")
     check_numbers(0.0, args.K)
+    corners = np.array([(i, c) for i in (I_lo, I_hi) for c in (C_lo, C_hi)])
+    fitted_domain(args, law, values, corners[:, 0], corners[:, 1], np.full(4, args.K),
+                  f"the map over I {I_lo:g}-{I_hi:g}, C {C_lo:g}-{C_hi:g} at K = {args.K:g}")
     for option, value in (("--L", args.L), ("--l", args.l)):
         if not (math.isfinite(value) and value > 0):
             raise UsageError(f"{option} = {value} is out of range; allowed: {option} > 0")

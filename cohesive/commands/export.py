@@ -14,7 +14,7 @@ from pathlib import Path
 
 from cohesive.cli import UsageError
 
-from ._common import parse_assignments
+from ._common import add_extrapolate_argument, check_fit_domain, parse_assignments
 
 
 def register(subparsers):
@@ -30,6 +30,7 @@ def register(subparsers):
     p.add_argument("--n", type=int, default=200, help="rows per table (default 200)")
     p.add_argument("--set", action="append", metavar="NAME=VALUE",
                    help="an extra input held fixed along the tables: phi (Gu's law), alpha (Mandal's)")
+    add_extrapolate_argument(p)
     p.set_defaults(func=run)
 
 
@@ -72,6 +73,19 @@ def run(args) -> int:
         raise UsageError(f"--I-range {args.I_range[0]:g} {args.I_range[1]:g} is out of range; allowed: 0 < MIN < MAX")
     if not 2 <= args.n <= 100000:
         raise UsageError(f"--n = {args.n} is out of range; allowed: 2 to 100000")
+    if args.C:
+        import pandas as pd
+
+        I_ends = args.I_range if args.I_range is not None else fit.data_range.get("I")
+        if I_ends is not None:
+            points = pd.DataFrame([{"I": i, "C": C, "K": args.K} for i in I_ends for C in args.C])
+            for name in fit._law().extra_inputs:
+                if name not in inputs:
+                    raise UsageError(f"law {fit.law} needs --set {name}=VALUE for its tables")
+                points[name] = inputs[name]
+            check_fit_domain(fit, points, extrapolate=args.extrapolate,
+                             what=f"the tables over I {I_ends[0]:g}-{I_ends[1]:g} at C = "
+                                  f"{', '.join(f'{c:g}' for c in args.C)}, K = {args.K:g}")
     check_output_folder(args.out)
     record = fit.law_record()
     with output_folder(args.out) as out:

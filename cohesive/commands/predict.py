@@ -15,7 +15,8 @@ from pathlib import Path
 import numpy as np
 
 from cohesive.cli import UsageError
-from cohesive.commands._common import add_format_argument, parse_assignments
+from cohesive.commands._common import add_extrapolate_argument, add_format_argument, check_fit_domain, \
+    parse_assignments
 from cohesive.limits import check_law_values, check_mesh, check_numbers
 from cohesive.preflight import check_output_folder
 from cohesive.preflight import output_folder as _output_folder
@@ -30,11 +31,29 @@ from rheology.provenance import atomic_write_json, atomic_write_text, provenance
 
 
 def add_law_arguments(parser):
-    """--law, --params and --set, shared by `predict` and `map`."""
+    """--law, --params, --set and --extrapolate, shared by `predict` and `map`."""
     parser.add_argument("--law", choices=sorted(LAWS), help="friction law (default: the law of --params)")
     parser.add_argument("--params", metavar="FIT.json", help="fit result of `cohesive fit --json`: its law and parameters")
     parser.add_argument("--set", action="append", metavar="NAME=VALUE", default=None,
                         help="override a law parameter or give an extra input (phi, alpha); repeatable")
+    add_extrapolate_argument(parser)
+
+
+def fitted_domain(args, law, values, I, C, K, what) -> None:
+    """With --params, refuse points outside the fit's data range or where the law is singular
+    (`_common.check_fit_domain`; --extrapolate overrides with a warning)."""
+    if not args.params:
+        return
+    import pandas as pd
+
+    from rheology.fit import FitResult
+
+    fit = FitResult.from_dict(json.loads(Path(args.params).read_text()))
+    fit.params = {k: float(values[k]) for k in law.parameters}
+    points = pd.DataFrame({"I": np.ravel(I), "C": np.ravel(C), "K": np.ravel(K)})
+    for name in law.extra_inputs:
+        points[name] = values[name]
+    check_fit_domain(fit, points, extrapolate=args.extrapolate, what=what)
 
 
 def output_folder(out):
@@ -107,6 +126,7 @@ def run(args) -> int:
             raise UsageError(f"{option} = {getattr(args, name)} is out of range; allowed: {option} > 0")
     check_numbers(args.C, args.K)
     check_mesh(args.L, args.l, args.elements)
+    fitted_domain(args, law, values, args.I, args.C, args.K, f"I = {args.I:g}, C = {args.C:g}, K = {args.K:g}")
     if args.out:
         check_output_folder(args.out)
     with output_folder(args.out) as out:

@@ -30,7 +30,7 @@ def register(subparsers):
                         f"else {DEFAULT_LENGTH:g})")
     p.add_argument("--folds", type=int, default=None,
                    help="cross-validation folds of whole (C, K) series (default: one series per fold)")
-    p.add_argument("--laws", nargs="+", metavar="LAW", help="laws to compare (default: all six)")
+    p.add_argument("--laws", nargs="+", metavar="LAW", help="laws to compare (default: every registered law the table can evaluate)")
     add_model_arguments(p, bootstrap=200)
     add_format_argument(p)
     p.set_defaults(func=run)
