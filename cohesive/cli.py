@@ -89,6 +89,10 @@ def load_law_modules(paths) -> list[str]:
         file = Path(path)
         if not file.is_file():
             raise UsageError(f"--law-module {path}: no such file")
+        key = str(file.resolve())
+        if key in _LAW_MODULES and all(name in LAWS for name in _LAW_MODULES[key]):  # main() called again
+            added.extend(_LAW_MODULES[key])
+            continue
         before = set(LAWS)
         name = f"cohesive_law_module_{len(sys.modules)}_{file.stem}"
         spec = importlib.util.spec_from_file_location(name, file)
@@ -101,8 +105,12 @@ def load_law_modules(paths) -> list[str]:
         new = sorted(set(LAWS) - before)
         if not new:
             raise UsageError(f"--law-module {path}: registers no law (call rheology.law_registry.register_law)")
+        _LAW_MODULES[key] = new
         added.extend(new)
     return added
+
+
+_LAW_MODULES: dict[str, list[str]] = {}  # law files loaded in this process -> the laws each registered
 
 
 def main(argv=None) -> int:

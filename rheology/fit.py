@@ -125,7 +125,11 @@ def fit_law(table: pd.DataFrame, name: str | Law, *, fixed=None, initial: dict |
     n_free = sum(params[p].vary for p in params)
     if len(table) <= n_free:
         raise ValueError(f"the table has {len(table)} rows; fitting '{law.name}' needs more than {n_free}")
-    runs = _multistart(problem, params, DEFAULT_FLOORS if floors is None else tuple(floors), tol)
+    alternative = None
+    if set(free) <= set(initial):  # a warm start may sit in a local optimum: try the guess too
+        alternative = problem.parameters(guess(table, law) | {k: v for k, v in fixed.items() if v is not None},
+                                         floor_start)
+    runs = _multistart(problem, params, DEFAULT_FLOORS if floors is None else tuple(floors), tol, alternative)
     best = max((r for r in runs if r.floor_free or not model.fitted), key=lambda r: r.loglike)
     out, values, begin = best.out, best.values, best.start
     m, var = problem.pieces(dict(values))
@@ -254,10 +258,11 @@ def _inside(value, low, high) -> float:
     return float(min(max(value, low + margin(low)), high - margin(high)))
 
 
-def _multistart(problem, params, floors, tol) -> list:
+def _multistart(problem, params, floors, tol, alternative=None) -> list:
     """The solves of one fit (module docstring): from the start with the floor free; then, when the floor
-    is fitted, with it fixed at each of `floors` (scaled by the median mu for an absolute floor) and freed
-    again from the best of those.  A solve the law's domain stops (ValueError) is skipped unless all are."""
+    is fitted, with it fixed at each of `floors` (scaled by the median mu for an absolute floor), at the
+    first of them also from `alternative` (the law's guess, when the start was given), and freed again
+    from the best of those.  A solve the law's domain stops (ValueError) is skipped unless all are."""
     runs, errors = [], []
 
     def attempt(trial, label, tolerance):
@@ -278,9 +283,16 @@ def _multistart(problem, params, floors, tol) -> list:
                 continue
             trial = params.copy()
             trial[FLOOR].set(value=value, vary=False)
-            run = attempt(trial, f"floor fixed at {value:.3g}", FIXED_FLOOR_TOL if tol is None else max(tol, FIXED_FLOOR_TOL))
+            tolerance = FIXED_FLOOR_TOL if tol is None else max(tol, FIXED_FLOOR_TOL)
+            run = attempt(trial, f"floor fixed at {value:.3g}", tolerance)
             if run is not None:
                 held.append(run)
+            if alternative is not None and not any(r.label.endswith("from the guess") for r in held):
+                trial = alternative.copy()
+                trial[FLOOR].set(value=value, vary=False)
+                run = attempt(trial, f"floor fixed at {value:.3g}, from the guess", tolerance)
+                if run is not None:
+                    held.append(run)
         if held:
             best = max(held, key=lambda r: r.loglike)
             trial = params.copy()
