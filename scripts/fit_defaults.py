@@ -1,4 +1,4 @@
-"""Fit the six laws to a DEM table and write rheology/fitted_defaults.json, their new default parameters.
+"""Fit every registered law to a DEM table and write rheology/fitted_defaults.json, their new default parameters.
 
     python scripts/fit_defaults.py data/dem/table.parquet
 
@@ -33,9 +33,8 @@ def main(argv=None):
             continue
         fixed = {p.name: p.default for p in law.parameter_specs if p.source.startswith("published")}
         result = fit_law(table, name, fixed=fixed)
-        bounds = law.bounds
-        at_bound = [k for k, v in result.params.items()
-                    if k not in fixed and min(v - bounds[k][0], bounds[k][1] - v) <= 1e-6 * (bounds[k][1] - bounds[k][0])]
+        at_bound = [k for k in result.params if k not in fixed
+                    and any(w.startswith(f"WARNING: {k} = ") and "bound" in w for w in result.warnings)]
         if at_bound:  # not determined by the data: keep the previous default
             print(f"{name}: {at_bound} ended on a bound; their defaults are kept", file=sys.stderr)
         laws[name] = {k: v for k, v in result.params.items() if k not in fixed and k not in at_bound}
