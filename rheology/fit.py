@@ -16,7 +16,8 @@ issue 18; statistics.md section 7).  So :func:`fit_law` is a multi-start: one so
 the floor free, one with the floor held at each of :data:`DEFAULT_FLOORS` (0 first), one freeing the
 floor from the best of those, and the free-floor solve of largest ln L is the fit.  Every refit (the
 bootstrap, the cross-validation, the verification's variants) goes through :func:`fit_law` and so
-through the same multi-start.  ``FitResult.starts`` lists the solves and the report prints them.
+through the same multi-start; a refit warm-started from the full fit holds the floor at 0 only
+(:data:`WARM_FLOORS`), from its start and from the law's guess, which is what escapes a trapped start.  ``FitResult.starts`` lists the solves and the report prints them.
 
 The statistics (chisqr = sum r^2/sigma^2, ln L, AIC, AICc, BIC) come from one code path,
 :func:`rheology.error_model.information_criteria`.  lmfit's nan_policy is 'raise'.
@@ -42,6 +43,9 @@ logger = logging.getLogger(__name__)
 
 #: The relative floors held fixed, one solve each, before the floor is freed from the best of them.
 DEFAULT_FLOORS = (0.0, 0.01, 0.03, 0.1)
+#: A warm start (every free parameter given, as in a bootstrap or cross-validation refit from the full
+#: fit) holds the floor at 0 only, from the start and from the law's guess, before freeing it.
+WARM_FLOORS = (0.0,)
 FIXED_FLOOR_TOL = 1e-6  # solver tolerance of the fixed-floor solves: starting points, not results
 
 
@@ -79,7 +83,8 @@ def fit_law(table: pd.DataFrame, name: str | Law, *, fixed=None, initial: dict |
         start in a bootstrap use 1e-6, which moves AICc by < 1e-3 and halves the time.
     floors : sequence of float, optional
         The floors held fixed before the floor is freed (module docstring; default :data:`DEFAULT_FLOORS`,
-        relative, or times the median mu for an absolute floor); ``()`` solves from the start only.
+        or :data:`WARM_FLOORS` when `initial` gives every free parameter; relative, or times the median mu
+        for an absolute floor); ``()`` solves from the start only.
 
     Returns
     -------
@@ -129,7 +134,9 @@ def fit_law(table: pd.DataFrame, name: str | Law, *, fixed=None, initial: dict |
     if set(free) <= set(initial):  # a warm start may sit in a local optimum: try the guess too
         alternative = problem.parameters(guess(table, law) | {k: v for k, v in fixed.items() if v is not None},
                                          floor_start)
-    runs = _multistart(problem, params, DEFAULT_FLOORS if floors is None else tuple(floors), tol, alternative)
+    if floors is None:
+        floors = WARM_FLOORS if alternative is not None else DEFAULT_FLOORS
+    runs = _multistart(problem, params, tuple(floors), tol, alternative)
     best = max((r for r in runs if r.floor_free or not model.fitted), key=lambda r: r.loglike)
     out, values, begin = best.out, best.values, best.start
     m, var = problem.pieces(dict(values))
@@ -327,4 +334,4 @@ def _insensitive(pieces, values, params, mu, names) -> tuple:
 
 fit_model = fit_law  # the same function, for a Law that is not in the registry
 
-__all__ = ["FitResult", "fit_law", "fit_model", "get_law", "guess", "FLOOR", "DEFAULT_FLOORS"]
+__all__ = ["FitResult", "fit_law", "fit_model", "get_law", "guess", "FLOOR", "DEFAULT_FLOORS", "WARM_FLOORS"]

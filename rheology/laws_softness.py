@@ -4,7 +4,7 @@ The DEM data of this project do not collapse on Macaulay's W = C K^(1/2)/I: the 
 scales as K^beta with beta about 0.3, and the dry friction itself falls with K (at I = 0.3, mu = 0.542,
 0.517 and 0.470 at K = 1e-4, 1e-3 and 1e-2), which every law with a K-independent mu_d(I) carries as
 misfit (issue 18).  Each extension frees one of these two assumptions and keeps the rest of Macaulay &
-Rognon's law (ESI eqs 4-5):
+Rognon's law (ESI eqs 4-5)::
 
     macaulay_beta:  mu = mu_d(I) (1 + b C K^beta/(I + I_1)),      W = C K^beta/I, beta in [0, 1]
     macaulay_kdry:  mu = mu_d(I, K) (1 + b C K^(1/2)/(I + I_1)),

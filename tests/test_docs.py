@@ -37,7 +37,7 @@ def test_no_docstring_cites_files_a_user_of_the_package_lacks():
 
 
 @pytest.mark.parametrize("module", ["rheology.laws", "rheology.numbers", "rheology.export", "rheology.fit",
-                                    "rheology.law_registry", "rheology.error_model", "continuum.selection", "continuum.steady",
+                                    "rheology.law_registry", "rheology.laws_softness", "rheology.error_model", "continuum.selection", "continuum.steady",
                                     "continuum.stability", "dem.params"])
 def test_docstring_examples_run(module):
     """One doctest per law and per number: the examples in the docstrings are what the code returns."""
