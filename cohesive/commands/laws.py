@@ -1,4 +1,5 @@
-"""`cohesive laws`: the six friction laws, their parameters, defaults and where each default comes from."""
+"""`cohesive laws`: the registered friction laws (the seed's six, `roy_published`, this project's two extensions
+and any a `--law-module` file registers), their parameters, defaults and where each default comes from."""
 from __future__ import annotations
 
 from rheology.laws import LAWS
