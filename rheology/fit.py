@@ -46,6 +46,10 @@ DEFAULT_FLOORS = (0.0, 0.01, 0.03, 0.1)
 #: A warm start (every free parameter given, as in a bootstrap or cross-validation refit from the full
 #: fit) holds the floor at 0 only, from the start and from the law's guess, before freeing it.
 WARM_FLOORS = (0.0,)
+#: ... and frees the floor from the better of those only when its ln L is within WARM_MARGIN of the warm
+#: solve's: a held floor far below the optimum the warm start reached rarely leads above it, and the full fit
+#: (which the warm start comes from) has tried every floor of DEFAULT_FLOORS.
+WARM_MARGIN = 2.0
 FIXED_FLOOR_TOL = 1e-6  # solver tolerance of the fixed-floor solves: starting points, not results
 
 
@@ -300,8 +304,11 @@ def _multistart(problem, params, floors, tol, alternative=None) -> list:
                 run = attempt(trial, f"floor fixed at {value:.3g}, from the guess", tolerance)
                 if run is not None:
                     held.append(run)
-        if held:
-            best = max(held, key=lambda r: r.loglike)
+        best = max(held, key=lambda r: r.loglike) if held else None
+        if best is not None and alternative is not None and runs[0].floor_free \
+                and best.loglike < runs[0].loglike - WARM_MARGIN:
+            best = None  # the warm start holds a better optimum than any held floor (WARM_MARGIN)
+        if best is not None:
             trial = params.copy()
             for p in trial:
                 if trial[p].vary:

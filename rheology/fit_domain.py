@@ -15,7 +15,7 @@ import pandas as pd
 #: How far past the largest I of the data a fit's singularities are looked for: a shear band's local
 #: inertial number is several times the cell's mean, and the continuum evaluates the law there.
 REACH = 10.0
-_RELATIVE = 1e-9  # a point this close to an end of the range is inside it
+_RELATIVE = 1e-3  # a point this close to an end of the range (relative) is inside it: I, C, K are measured
 
 
 def _fmt(value: float) -> str:
