@@ -81,7 +81,7 @@ def softened_dry_friction(I: ArrayLike, K: ArrayLike, *, mu_s: float, mu_2: floa
     Examples
     --------
     >>> round(float(softened_dry_friction(0.1, 1e-3, mu_s=0.26, mu_2=0.9, I_0=0.5, K_d=0.1)), 6)
-    0.3564
+    0.356
     """
     I, K = check_positive("I", I), check_positive("K", K)
     return mu_s + (mu_2 - mu_s) * (1.0 - np.sqrt(K / K_d)) * I / (I + I_0)
