@@ -11,7 +11,7 @@ in sigma already, so scaling by redchi would count it twice); for the floor this
 approximate, and the bootstrap (:mod:`rheology.bootstrap`) gives the intervals to trust.
 
 The joint likelihood of a law and its floor has local optima where the floor absorbs the law's misfit
-(a 12 % floor with ln L 1,000 below the optimum on a synthetic table of Macaulay's law without floor,
+(a 20 % floor with ln L 1,100 below the optimum on a synthetic table of Macaulay's law without floor,
 issue 18, docs/equations.rst S1b).  So :func:`fit_law` is a multi-start: one solve from the start with
 the floor free, one with the floor held at each of :data:`DEFAULT_FLOORS` (0 first), one freeing the
 floor from the best of those, and the free-floor solve of largest ln L is the fit.  Every refit (the
