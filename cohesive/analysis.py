@@ -1,10 +1,15 @@
 """One pass of the verdict analysis on one table: what every claim and the ranking are decided from.
 
-:func:`analyse` fits every law under one error model, takes I_1 from the Macaulay fit, and computes the
-laws' extra scatter in each regime, the figure-1 analysis (weighted with the Macaulay fit's floor), the
-softness exponent beta, and the shear-weakening slope.  It runs on the data, on each bootstrap resample
-and on each robustness variant, so that a claim is the same rule applied to each (`cohesive.claims`).
-Nothing here raises for a quantity the table cannot give: it is None, with the reason in `errors`.
+:func:`analyse` fits every law under one error model (the law-misfit floor fitted: it serves the laws),
+takes I_1 from the Macaulay fit, refits the laws at the main softness alone (the regime claims are
+judged at fixed K and across K), fits Roy's law with its published a = 1.47 beside the refitted one, and
+computes the model-free quantities on the stat errors (times the replica check's factor): figure 1, its
+energy exponent, the softness exponent beta, and the shear-weakening slope.  It runs on the data, on each
+bootstrap resample and on each robustness variant, so that a claim is the same statistic computed on
+each (`cohesive.claims`).  The fixed-K fits are made once, on the data: a resample or a floor variant
+reuses them on its own rows at that softness (refitting them, Gu's law above all, would cost more than
+the rest of the verification), so their intervals carry the rows' scatter, not the fits'.  Nothing here raises for a quantity the table cannot give: it is None, with
+the reason in `errors`.
 """
 from __future__ import annotations
 
@@ -14,27 +19,35 @@ import numpy as np
 import pandas as pd
 
 from rheology.bootstrap import REFIT_TOL
-from rheology.enhancement import SlopeFit, energy_exponent, fit_cohesion_slopes
+from rheology.enhancement import SlopeFit, energy_exponent, figure_one
+from rheology.error_model import ErrorModel
 from rheology.fit import FitResult, fit_law
-from rheology.regimes import Slope, regime_floors, softness_exponent, weakening_slope
-from rheology.selection import imposed
+from rheology.regimes import Slope, softness_exponent, weakening_slope
+from rheology.replicas import ReplicaCheck, replica_check
+from rheology.selection import imposed, main_softness
 
 MACAULAY = "macaulay"
+ROY_PUBLISHED_A = 1.47  # Roy et al. (2017), as the seed's ESI 3.2 quotes it
 
 
 @dataclass
 class Analysis:
     """The fits and derived quantities of one table (see the module docstring)."""
 
-    fits: dict  # law -> FitResult, or None where the fit failed
+    fits: dict  # law -> FitResult, or None where the fit failed (all rows, all softnesses)
     I_1: float | None  # from the Macaulay fit
-    floors: dict  # law -> {regime: f_R or None}
-    slope_fit: SlopeFit | None  # figure 1
+    slope_fit: SlopeFit | None  # figure 1 (stat errors)
     energy_exponent: tuple | None  # (n, n_err) of a(I) = A (I + I_1)^-n, figure 1
-    softness: FitResult | None  # the fit with beta free
-    weakening: Slope | None
+    softness: FitResult | None  # the fit with beta free (stat errors)
+    weakening: Slope | None  # stat errors
     n_rows: int
     I_min: float  # the smallest measured I among cohesive rows at figure 1's softness (or all cohesive rows)
+    table: pd.DataFrame | None = field(default=None, repr=False)  # the rows analysed
+    K_main: float | None = None  # the softness of the fixed-K fits
+    fixed_K: dict = field(default_factory=dict)  # law -> FitResult on the rows at K_main alone (or None)
+    roy_published: FitResult | None = None  # Roy's law with a = 1.47 held
+    error_scale: float = 1.0  # the factor on mu_err of the model-free quantities
+    replicas: ReplicaCheck | None = None
     errors: dict = field(default_factory=dict)  # what failed, and why
 
     @property
@@ -56,6 +69,13 @@ class Analysis:
     def beta(self) -> float | None:
         return None if self.softness is None else self.softness.params["beta"]
 
+    @property
+    def at_K_main(self) -> pd.DataFrame | None:
+        """The rows at the main softness (those the fixed-K fits saw)."""
+        if self.table is None or self.K_main is None:
+            return None
+        return self.table[np.isclose(imposed(self.table, "K"), self.K_main)]
+
 
 def _try(errors, key, function):
     try:
@@ -65,53 +85,88 @@ def _try(errors, key, function):
         return None
 
 
+def _fit(errors, key, table, law, *, error_model, start, tol, fixed=None):
+    fit = _try(errors, key, lambda: fit_law(table, law, error_model=error_model, initial=start, check=False, tol=tol,
+                                            fixed=fixed))
+    if fit is not None and not fit.success:
+        errors[key] = f"did not converge: {fit.message}"
+        fit = None
+    return fit
+
+
 def analyse(table: pd.DataFrame, laws, *, error_model=None, reference: Analysis | None = None,
-            fits: dict | None = None) -> Analysis:
+            fits: dict | None = None, extras: bool = True) -> Analysis:
     """The :class:`Analysis` of a validated table.  `reference` (the analysis of the full data) gives warm
-    starts and the solver tolerance of refits; `fits` (law -> FitResult), where given, are used as they
-    are instead of refitting (the cross-validation's fits of the same rows)."""
+    starts, the solver tolerance of refits and the replica check's error scale (a resample's duplicated
+    runs are no replicas); `fits` (law -> FitResult), where given, are used as they are instead of
+    refitting (the cross-validation's fits of the same rows).  `extras` False skips the fixed-K fits and
+    Roy's published a (the leave-one-series-out variants)."""
     laws = list(dict.fromkeys([*laws, MACAULAY]))
     errors = {}
     tol = None if reference is None else REFIT_TOL
+    warm = lambda source, law: (None if source is None or source.get(law) is None  # noqa: E731
+                                else source[law].starting_point())
     out = {}
     for law in laws:
         if fits is not None and fits.get(law) is not None:
             out[law] = fits[law]
             continue
-        start = None
-        if reference is not None and reference.fits.get(law) is not None:
-            start = reference.fits[law].starting_point()
-        fit = _try(errors, law, lambda: fit_law(table, law, error_model=error_model, initial=start, check=False,
-                                                tol=tol))
-        if fit is not None and not fit.success:
-            errors[law] = f"did not converge: {fit.message}"
-            fit = None
-        out[law] = fit
+        out[law] = _fit(errors, law, table, law, error_model=error_model,
+                        start=warm(None if reference is None else reference.fits, law), tol=tol)
     macaulay = out[MACAULAY]
     I_1 = None if macaulay is None else macaulay.params["I_1"]
-    floors = {law: (None if fit is None or I_1 is None else regime_floors(fit, table, I_1)) for law, fit in out.items()}
-    floor = macaulay.floor if macaulay is not None and macaulay.error_model == "relative" else 0.0
-    slope_fit = _try(errors, "figure 1", lambda: fit_cohesion_slopes(table, floor=floor, check=False))
+    replicas = reference.replicas if reference is not None else replica_check(table)
+    scale = reference.error_scale if reference is not None else replicas.scale
+    stat_only = ErrorModel("none") if "mu_err" in table.columns else None
+    K_main, fixed_K, roy = None, {}, None
+    if extras:
+        K_main = reference.K_main if reference is not None and reference.K_main is not None else main_softness(table)
+        at_K = table[np.isclose(imposed(table, "K"), K_main)].reset_index(drop=True)
+        one_softness = len(at_K) == len(table)
+        for law in laws:
+            if one_softness:
+                fixed_K[law] = out[law]
+            elif reference is not None:
+                fixed_K[law] = reference.fixed_K.get(law)  # not refitted: see the module docstring
+            else:
+                fixed_K[law] = _fit(errors, f"{law} at K = {K_main:g}", at_K, law, error_model=error_model,
+                                    start=warm(out, law), tol=tol)
+        if "roy" in laws:
+            start = (reference.roy_published.starting_point() if reference is not None
+                     and reference.roy_published is not None else warm(out, "roy"))
+            start = None if start is None else {k: v for k, v in start.items() if k != "a"}
+            roy = _fit(errors, "roy (a = 1.47)", table, "roy", error_model=error_model, start=start, tol=tol,
+                       fixed={"a": ROY_PUBLISHED_A})
+    slope_fit = _try(errors, "figure 1", lambda: figure_one(table, error_scale=scale, check=False))
     exponent = None if slope_fit is None else _try(errors, "energy exponent", lambda: energy_exponent(slope_fit))
     softness = None
     if macaulay is not None:
-        start = {**macaulay.starting_point(), "beta": 0.5}
+        start = {**{k: v for k, v in macaulay.starting_point().items() if k != "floor"}, "beta": 0.5}
         if reference is not None and reference.softness is not None:
             start = reference.softness.starting_point()
         softness = _try(errors, "softness exponent",
-                        lambda: softness_exponent(table, error_model=error_model, initial=start, tol=tol))
+                        lambda: softness_exponent(_scaled(table, scale), error_model=stat_only, initial=start,
+                                                  tol=tol))
     series = {}  # the series the data chose: a resample tests the same one
     if reference is not None and reference.weakening is not None:
         series = {"C": reference.weakening.C, "K": reference.weakening.K}
-    weakening = None if macaulay is None else _try(errors, "weakening",
-                                                   lambda: weakening_slope(table, I_1, macaulay, **series))
+    weakening = None if I_1 is None else _try(errors, "weakening",
+                                              lambda: weakening_slope(table, I_1, error_scale=scale, **series))
     cohesive = table["C"].to_numpy(float) > 0
     I_min = float(table.loc[cohesive, "I"].min()) if cohesive.any() else float("nan")
     if slope_fit is not None:
         at_K = cohesive & np.isclose(imposed(table, "K"), slope_fit.K)
         if at_K.any():
             I_min = float(table.loc[at_K, "I"].min())
-    return Analysis(out, I_1, floors, slope_fit, exponent, softness, weakening, len(table), I_min, errors)
+    return Analysis(out, I_1, slope_fit, exponent, softness, weakening, len(table), I_min, table, K_main, fixed_K,
+                    roy, scale, replicas, errors)
 
 
-__all__ = ["Analysis", "analyse", "MACAULAY"]
+def _scaled(table: pd.DataFrame, scale: float) -> pd.DataFrame:
+    """The table with mu_err multiplied by `scale` (the same table when 1)."""
+    if scale == 1.0 or "mu_err" not in table.columns:
+        return table
+    return table.assign(mu_err=scale * table["mu_err"].to_numpy(float))
+
+
+__all__ = ["Analysis", "analyse", "MACAULAY", "ROY_PUBLISHED_A"]

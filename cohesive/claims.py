@@ -1,38 +1,40 @@
-"""The claims of the seed's section 3, each restated as a rule the data can test, decided by bootstrap.
+"""The claims of the seed's section 3, each as the sentence it tests, a statistic with its 95 % interval,
+and a verdict: holds, fails, undecided, or fragile.
 
-Macaulay & Rognon (2021, ESI 3.6): existing models "appear to successfully capture either the
-cohesive-energy (Berger's, Mandal's, Gu's) or the cohesive-strength (Rognon's, Roy's) regimes. However,
-none seem to capture both", while Macaulay's law captures both, with shear-induced weakening at high C
-(3.1, 3.3); its two limits (eqs 6-7) say g - 1 is independent of I in the strength regime and scales
-with W = C K^(1/2)/I in the energy regime, and the softness enters through C K^(1/2) (3.2, 3.5).
+Macaulay & Rognon (2021, ESI 3.1-3.6) compare six cohesive friction laws.  Each :class:`Claim` quotes the
+seed's sentence verbatim, names the statistic that tests it and the rule, fixed in advance, that turns the
+statistic's 95 % interval into a verdict.  The interval is the percentile interval over the bootstrap
+resamples of the runs, except for a statistic with its own standard error from the stat errors (the
+shear-weakening slope: 3 to 5 runs, which resampling only redraws), whose interval is +- 1.96 of it.
 
-Each :class:`Claim` is a rule fixed in advance that gives True or False (or None: not evaluable; or a
-probability of being true, see shear weakening) on an :class:`~cohesive.analysis.Analysis`.  The rule is applied to every bootstrap resample of the runs; its
-share p among the resamples where it could be evaluated decides (docs/equations.rst, S3):
-holds if p >= 0.95, fails if p <= 0.05, undecided otherwise, and undecided when fewer than half of the
-resamples could evaluate it.  A p within 2 Monte Carlo standard errors sqrt(p (1 - p)/n) of its threshold
-is undecided too: another seed of the bootstrap could move it across (the knife edge of issue 9).  The thresholds of the rules:
+- *Regimes* (ESI eqs 6-7): cohesive rows below the Macaulay fit's I_1 (all rows, all softnesses) are the
+  cohesive-strength regime, the others the cohesive-energy regime; each resample splits at its own I_1,
+  so that I_1's uncertainty is carried into the intervals of the regime statistics (the report gives
+  I_1's interval and how many rows change regime between resamples).  A law *captures* a
+  regime when the upper end of the interval of its extra relative scatter there, f_R
+  (:func:`rheology.error_model.regime_floor`), is <= CAPTURE_TOLERANCE = 5 % of mu; it *misses* it when
+  the lower end is > 5 % (the cohesive enhancement g - 1 is 0.5 to 4 at the C of the regimes: a law that
+  misses the trend misses by tens of per cent; seed-to-seed variations are a few per cent).  Each regime
+  claim is judged twice: at the main softness alone (the laws fitted to its rows) and across softness
+  (fitted to all rows), so that a law that fails across K but not at fixed K fails on softness, not on
+  the regimes.  Roy's law is judged with its published a = 1.47 and with a refitted.
+- *K-collapse*: beta of g - 1 ~ C K^beta: holds when 1/2 is inside beta's interval and 1/3 (the Hertz/DMT
+  exponent of the seed's eq. 2) is not; fails when 1/2 is outside it; undecided when both are inside.
+- *Energy scaling*: n of a(I) = A (I + I_1)^-n: holds when its interval lies inside 1 +- EXPONENT_MARGIN
+  (0.25), fails when it lies outside, else undecided (an equivalence test).
+- *Strength plateau*: a(I_min)/a(0) = I_1/(I_min + I_1) of figure 1 at its smallest cohesive I: holds
+  when the lower end is >= 2/3 (the rows reach the plateau); otherwise undecided (the rows do not reach
+  I << I_1: the claim is not tested, it does not fail).
+- *Shear weakening*: d mu/d ln I at high C below I_1: holds when its interval lies below 0, fails when
+  above.
+- *Mandal at low I* (ESI 3.4): the mean relative residual (mu_Mandal - mu)/mu over the strength regime:
+  holds when its interval lies below 0; fails when its lower end is above -UNDERESTIMATE_MARGIN (1 %: no
+  underestimate beyond the seed-to-seed scatter).
 
-- CAPTURE_TOLERANCE = 0.05: a law *captures* a regime when its extra relative scatter there beyond the
-  stat errors, f_R (:func:`rheology.error_model.regime_floor`), is <= 5 % of mu.  Five per cent is what
-  separates a description from a miss on these data: the cohesive enhancement g - 1 is 0.5 to 4 at the
-  C of the regimes, so a law that misses the regime's trend misses by tens of per cent, while seed-to-seed
-  and finite-size (N = 2000) variations of mu in 2D plane shear are a few per cent.  At least
-  MIN_REGIME_ROWS = 3 distinct runs are needed in a regime.
-- PLATEAU_FACTOR = 2: the strength regime is sampled (g - 1 independent of I below I_1) when figure 1's
-  I_1 is at least twice the smallest cohesive I at its softness, so that a(I) there is within 2/3 of its
-  plateau a(0).
-- EXPONENT_MARGIN = 0.25: g - 1 scales with W in the energy regime when a(I) = A (I + I_1)^-n, fitted to
-  figure 1's slopes with A, I_1 and n free, has |n - 1| <= 0.25 (equivalence margin: n = 0, an
-  enhancement that does not fall with I, and n = 2 are both far outside).
-- SOFTNESS_MARGIN = 0.2: the K-collapse holds when beta in g - 1 ~ C K^beta satisfies |beta - 1/2| <= 0.2,
-  which excludes beta = 0 (Roy's and Gu's cohesion terms) and beta = 1.
-- Shear weakening: the weighted slope d mu/d ln I below I_1 at the highest C with >= 3 inertial numbers
-  there (main softness) is < 0; p >= 0.95 makes it a significant slope.  On so few runs the resamples
-  redraw the same points, so each resample contributes P(slope < 0) from the slope's standard error
-  rather than a yes or no (p is then the mean of these probabilities).  The series (C, K) is chosen on
-  the data and the same series is tested in every resample (not evaluable where it has < 3 inertial
-  numbers below the resample's I_1), so that the resamples do not drift to a lower C.
+Sensitivity: each robustness variant (fixed floors, each series left out) recomputes every statistic; its
+verdict is the rule applied to the data's interval shifted by the variant's change of the statistic (or to
+its own interval, for a statistic with its own error).  A holds or fails that some variant changes is
+reported **fragile**, naming the variants; the table of every variant's verdict is in the report.
 """
 from __future__ import annotations
 
@@ -40,206 +42,354 @@ import math
 from dataclasses import dataclass, field
 from typing import Callable
 
-from scipy.stats import norm
+import numpy as np
 
-from rheology.regimes import ENERGY, STRENGTH
+from rheology.bootstrap import percentile_interval
+from rheology.regimes import ENERGY, STRENGTH, regime_floors, regime_masks
 
-from .analysis import Analysis
+from .analysis import ROY_PUBLISHED_A, Analysis
 
 CAPTURE_TOLERANCE = 0.05
-PLATEAU_FACTOR = 2.0
+PLATEAU_RATIO = 2.0 / 3.0
 EXPONENT_MARGIN = 0.25
-SOFTNESS_MARGIN = 0.2
-HOLDS, FAILS = 0.95, 0.05  # bootstrap fractions that decide
-MIN_EVALUATED = 0.5  # share of resamples that must evaluate a rule for it to be decided
-MC_Z = 2.0  # a p within MC_Z Monte Carlo standard errors of its threshold decides nothing
-MONTE_CARLO = "Monte Carlo error of p (within 2 standard errors of the threshold: raise --bootstrap)"
-HOLD, FAIL, UNDECIDED = "holds", "fails", "undecided"
+UNDERESTIMATE_MARGIN = 0.01
+LEVEL = 0.95
+Z = 1.959963984540054  # the 97.5 % normal quantile
+MIN_EVALUATED = 0.5  # share of resamples that must evaluate a statistic for its interval to count
+HOLD, FAIL, UNDECIDED, FRAGILE = "holds", "fails", "undecided", "fragile"
+NA = "n/a"
+
+
+@dataclass(frozen=True)
+class Context:
+    """What one verification's claims share: I_1 and its 95 % interval over the resamples, and how many
+    rows change regime between resamples."""
+
+    split: tuple  # (I_1 low, I_1 high)
+    I_1: float = math.nan
+    switching: int = 0  # cohesive rows on both sides of some resample's I_1
 
 
 @dataclass(frozen=True)
 class Claim:
-    """A statement of the seed in a form the data can test."""
+    """A sentence of the seed, the statistic that tests it and the rule on its interval."""
 
     name: str
-    statement: str  # the testable form
-    seed: str  # what the seed says, and where
-    rule: Callable[[Analysis], bool | float | None] = field(repr=False)  # True/False, or P(true), or None
-    evidence: Callable[[Analysis], str] = field(repr=False)  # the numbers behind the rule, on one analysis
-    laws: tuple = ()  # laws the rule needs
+    quote: str  # the seed's sentence, verbatim
+    where: str  # its section
+    statement: str  # what is tested, and the rule
+    statistics: Callable = field(repr=False)  # (Analysis, Context) -> {name: value or None}
+    rule: Callable = field(repr=False)  # {name: (low, high)} -> (verdict, reason)
+    own_errors: Callable | None = field(default=None, repr=False)  # Analysis -> {name: standard error}
+    laws: tuple = ()  # laws the statistic needs
 
 
-def captures(a: Analysis, law: str, regime: str) -> bool | None:
-    """f_R <= CAPTURE_TOLERANCE, or None (the law failed, or too few rows in the regime)."""
-    floors = a.floors.get(law)
-    if floors is None or floors.get(regime) is None:
-        return None
-    return floors[regime] <= CAPTURE_TOLERANCE
+# ---------------------------------------------------------------- the statistics
+
+def _regime_floors(a: Analysis, ctx: Context, law: str, fixed_K: bool, published: bool = False) -> dict:
+    fit = a.roy_published if published else (a.fixed_K.get(law) if fixed_K else a.fits.get(law))
+    rows = a.at_K_main if fixed_K else a.table
+    if fit is None or rows is None:
+        return {STRENGTH: None, ENERGY: None}
+    if a.I_1 is None:
+        return {STRENGTH: None, ENERGY: None}
+    return regime_floors(fit, rows, a.I_1)
 
 
-def _both(x, y):
-    return None if x is None or y is None else bool(x and y)
+def _mandal_low(a: Analysis, ctx: Context) -> dict:
+    fit = a.fits.get("mandal")
+    if fit is None or a.table is None:
+        return {"mean residual": None}
+    if a.I_1 is None:
+        return {"mean residual": None}
+    mask = regime_masks(a.table, a.I_1)[STRENGTH]
+    if mask.sum() < 3:
+        return {"mean residual": None}
+    rows = a.table[mask]
+    mu = rows["mu"].to_numpy(float)
+    return {"mean residual": float(np.mean((fit.predict(rows, check=False) - mu) / mu))}
 
 
-def _floors(law):
-    def evidence(a):
-        f = a.floors.get(law) or {}
-        show = lambda v: "n/a" if v is None else f"{100 * v:.1f} %"  # noqa: E731
-        return (f"f_R strength {show(f.get(STRENGTH))}, energy {show(f.get(ENERGY))} "
-                f"(tolerance {100 * CAPTURE_TOLERANCE:g} %, I_1 = {a.I_1:.3g})" if a.I_1 else "no Macaulay fit")
-    return evidence
+def _beta(a: Analysis, ctx: Context) -> dict:
+    return {"beta": a.beta}
 
 
-def _law_claim(law, good, bad, section):
-    statement = (f"{law}'s law captures the cohesive-{good} regime (f_R <= {100 * CAPTURE_TOLERANCE:g} %) "
-                 f"and not the cohesive-{bad} regime (f_R > {100 * CAPTURE_TOLERANCE:g} %)")
-    rule = lambda a: _both(captures(a, law, good), None if captures(a, law, bad) is None  # noqa: E731
-                           else not captures(a, law, bad))
-    return Claim(law, statement, f"ESI {section} and 3.6: {law}'s model captures the cohesive-{good} regime only",
-                 rule, _floors(law), (law,))
+def _n(a: Analysis, ctx: Context) -> dict:
+    return {"n": None if a.energy_exponent is None else a.energy_exponent[0]}
 
 
-def _plateau(a):
+def _plateau(a: Analysis, ctx: Context) -> dict:
     if a.slope_fit is None or math.isnan(a.I_min):
-        return None
-    return a.slope_fit.I_1 >= PLATEAU_FACTOR * a.I_min
+        return {"a(I_min)/a(0)": None}
+    return {"a(I_min)/a(0)": a.slope_fit.I_1 / (a.I_min + a.slope_fit.I_1)}
 
 
-def _energy(a):
-    return None if a.energy_exponent is None else abs(a.energy_exponent[0] - 1.0) <= EXPONENT_MARGIN
+def _slope(a: Analysis, ctx: Context) -> dict:
+    return {"d mu/d ln I": None if a.weakening is None else a.weakening.slope}
 
 
-def _softness(a):
-    return None if a.beta is None else abs(a.beta - 0.5) <= SOFTNESS_MARGIN
+def _slope_error(a: Analysis) -> dict:
+    return {"d mu/d ln I": None if a.weakening is None else a.weakening.slope_err}
 
 
-def _weakening(a):
-    """P(slope < 0) = Phi(-slope/slope_err): the slope comes from 3 to 5 runs, and resampling rows of so
-    short a series redraws the same few points, blind to their measurement noise; the slope's own
-    standard error puts that noise back (a bootstrap of the rows plus a Gaussian for each row's error)."""
-    w = a.weakening
-    if w is None:
-        return None
-    return float(norm.cdf(-w.slope / w.slope_err)) if w.slope_err > 0 else bool(w.slope < 0)
+# ---------------------------------------------------------------- the rules
+
+def _captures(iv) -> bool:
+    return iv[1] <= CAPTURE_TOLERANCE
 
 
-def _evidence_plateau(a):
-    if a.slope_fit is None:
-        return "figure 1 not available"
-    return f"figure-1 I_1 = {a.slope_fit.I_1:.3g}, smallest cohesive I = {a.I_min:.3g}"
+def _misses(iv) -> bool:
+    return iv[0] > CAPTURE_TOLERANCE
 
 
-def _evidence_energy(a):
-    if a.energy_exponent is None:
-        return "figure 1 has fewer than 4 inertial numbers"
-    n, err = a.energy_exponent
-    return f"n = {n:.3g} +/- {err:.2g}"
+def _regime_rule(good, bad):
+    def rule(iv):
+        g, b = iv[good], iv[bad]
+        if _misses(g):
+            return FAIL, f"it misses the cohesive-{good} regime (f_R > {100 * CAPTURE_TOLERANCE:g} %)"
+        if _captures(b):
+            return FAIL, f"it captures the cohesive-{bad} regime too (f_R <= {100 * CAPTURE_TOLERANCE:g} %)"
+        if _captures(g) and _misses(b):
+            return HOLD, f"it captures the cohesive-{good} regime and misses the cohesive-{bad} one"
+        return UNDECIDED, f"an interval of f_R straddles {100 * CAPTURE_TOLERANCE:g} %"
+    return rule
 
 
-def _evidence_softness(a):
-    if a.softness is None:
-        return "one softness among the cohesive rows"
-    err = a.softness.stderr.get("beta")
-    return f"beta = {a.beta:.3g}" + ("" if err is None else f" +/- {err:.2g}")
+def _both_rule(iv):
+    s, e = iv[STRENGTH], iv[ENERGY]
+    if _misses(s) or _misses(e):
+        return FAIL, "it misses " + " and ".join(r for r, x in ((STRENGTH, s), (ENERGY, e)) if _misses(x)) + " regime"
+    if _captures(s) and _captures(e):
+        return HOLD, "it captures both regimes"
+    return UNDECIDED, f"an interval of f_R straddles {100 * CAPTURE_TOLERANCE:g} %"
 
 
-def _evidence_weakening(a):
-    w = a.weakening
-    if w is None:
-        return "no cohesion number with 3 inertial numbers below I_1 at the main softness"
-    return (f"at C = {w.C:g}, K = {w.K:g}, I = {w.I_range[0]:.3g} to {w.I_range[1]:.3g} ({w.n} inertial numbers): "
-            f"d mu/d ln I = {w.slope:+.3g} +/- {w.slope_err:.2g}")
+def _beta_rule(iv):
+    lo, hi = iv["beta"]
+    half, third = lo <= 0.5 <= hi, lo <= 1 / 3 <= hi
+    if not half:
+        return FAIL, "1/2 is outside beta's interval" + (" (1/3, the Hertz/DMT exponent, is inside)" if third else "")
+    if third:
+        return UNDECIDED, "both 1/2 and 1/3 (Hertz/DMT) are inside beta's interval"
+    return HOLD, "1/2 is inside beta's interval and 1/3 (Hertz/DMT) is not"
 
 
-CLAIMS = (
-    _law_claim("rognon", STRENGTH, ENERGY, "3.1"),
-    _law_claim("roy", STRENGTH, ENERGY, "3.2"),
-    _law_claim("berger", ENERGY, STRENGTH, "3.3"),
-    _law_claim("mandal", ENERGY, STRENGTH, "3.4"),
-    _law_claim("gu", ENERGY, STRENGTH, "3.5"),
-    Claim("macaulay", f"Macaulay's law captures both regimes (f_R <= {100 * CAPTURE_TOLERANCE:g} % in each)",
-          "ESI 3.6: Macaulay's model reconciles the two regimes", lambda a: _both(captures(a, "macaulay", STRENGTH),
-                                                                                 captures(a, "macaulay", ENERGY)),
-          _floors("macaulay"), ("macaulay",)),
-    Claim("weakening", "at high C, friction falls with I below I_1 (shear-induced weakening): d mu/d ln I < 0 "
-          "at the highest C with >= 3 inertial numbers below I_1", "ESI 3.1 and 3.3: shear-induced weakening at "
-          "high cohesion numbers", _weakening, _evidence_weakening),
-    Claim("strength plateau", f"in the cohesive-strength regime g - 1 is independent of I: a(I) saturates, "
-          f"figure 1's I_1 >= {PLATEAU_FACTOR:g} x the smallest cohesive I", "ESI eq. 6: g(I << I_1) = 1 + b C "
-          "K^(1/2)/I_1", _plateau, _evidence_plateau),
-    Claim("energy scaling", f"in the cohesive-energy regime g - 1 scales with W: a(I) = A (I + I_1)^-n with "
-          f"|n - 1| <= {EXPONENT_MARGIN:g} (figure 1's slopes, A, I_1, n fitted)", "ESI eq. 7: g(I >> I_1) = 1 + b W", _energy, _evidence_energy),
-    Claim("K-collapse", f"the softness enters through C K^(1/2): g - 1 ~ C K^beta with |beta - 1/2| <= "
-          f"{SOFTNESS_MARGIN:g}", "ESI 3.2, 3.4, 3.5: C K^(1/2) drives the effect of cohesion (Roy's and Gu's "
-          "cohesion terms lack it)", _softness, _evidence_softness),
-)
+def _n_rule(iv):
+    lo, hi = iv["n"]
+    if 1 - EXPONENT_MARGIN <= lo and hi <= 1 + EXPONENT_MARGIN:
+        return HOLD, f"n's interval lies inside 1 +- {EXPONENT_MARGIN:g}"
+    if hi < 1 - EXPONENT_MARGIN or lo > 1 + EXPONENT_MARGIN:
+        return FAIL, f"n's interval lies outside 1 +- {EXPONENT_MARGIN:g}"
+    return UNDECIDED, f"n's interval overlaps the edge of 1 +- {EXPONENT_MARGIN:g}"
 
 
-def decide(p, evaluated, B) -> str:
-    """holds / fails / undecided from the bootstrap fraction p of `evaluated` out of B resamples."""
-    if p is None or evaluated < MIN_EVALUATED * B:
-        return UNDECIDED
-    return HOLD if p >= HOLDS else (FAIL if p <= FAILS else UNDECIDED)
+def _plateau_rule(iv):
+    lo, _ = iv["a(I_min)/a(0)"]
+    if lo >= PLATEAU_RATIO:
+        return HOLD, "the smallest cohesive I is on the plateau: a(I_min) >= 2/3 a(0)"
+    return UNDECIDED, "the rows do not reach I << I_1 (a(I_min) may be below 2/3 of a(0)): not tested"
 
+
+def _negative_rule(name, what):
+    def rule(iv):
+        lo, hi = iv[name]
+        if hi < 0:
+            return HOLD, f"the interval lies below 0 ({what})"
+        if lo > 0:
+            return FAIL, "the interval lies above 0"
+        return UNDECIDED, "the interval includes 0"
+    return rule
+
+
+def _underestimate_rule(iv):
+    lo, hi = iv["mean residual"]
+    if hi < 0:
+        return HOLD, "Mandal's law underestimates mu at low I"
+    if lo > -UNDERESTIMATE_MARGIN:
+        return FAIL, f"Mandal's law does not underestimate mu at low I by more than {100 * UNDERESTIMATE_MARGIN:g} %"
+    return UNDECIDED, "the interval includes 0"
+
+
+# ---------------------------------------------------------------- the claims, quoting the seed
+
+SUMMARY = ("In summary, existing models appear to successfully capture either the cohesive-energy (Berger's, "
+           "Mandal's, Gu's) or the cohesive-strength (Rognon's, Roy's) regimes.")
+ROGNON = ("Consistently, Rognon's model does not predict the cohesive-energy rheology (Eq. 7) or the shear-induced "
+          "weakening (decrease of μ with I at high cohesion numbers) captured in Macaulay's.")
+ROY = ("However, it does not capture the existence of the cohesive-energy regime, characterised by a coefficient a "
+       "decreasing with higher inertial numbers, as shown in figure 1.")
+BERGER = ("This does not capture the behaviour observed in Macaulay's cohesive-strength regime (Eq. 6), in which the "
+          "inertial number no longer influences to the role of cohesion C on friction.")
+MANDAL = "The observation made is that this model captures the measured friction at high inertial numbers well."
+MANDAL_LOW = "However, it underestimates the friction at low inertial numbers."
+MACAULAY = ("In identifying the existence of these two rheological regimes, Macaulay's model provides a way to "
+            "understand the origin of their differences and to reconcile these seemingly different rheologies.")
+COLLAPSE = ("Qualitatively, these results are consistent with Macaulay's observation in that a quantity resembling "
+            "$CK^{\\frac{1}{2}}$ drives the effect of cohesion.")
+FIGURE_1 = ("To help with model comparison, figure 1 plots our measured function $g = \\mu/\\mu_d$, and how its "
+            "slope $a = \\frac{\\partial g}{\\partial C}$ decreases with the inertial number.")
+SECTIONS = {"rognon": ("3.1", ROGNON), "roy": ("3.2", ROY), "berger": ("3.3", BERGER), "mandal": ("3.4", MANDAL),
+            "gu": ("3.6", SUMMARY)}
+GOOD = {"rognon": STRENGTH, "roy": STRENGTH, "berger": ENERGY, "mandal": ENERGY, "gu": ENERGY}
+
+
+def _regime_claim(law, *, fixed_K, published=False):
+    good = GOOD[law]
+    bad = ENERGY if good == STRENGTH else STRENGTH
+    where, quote = SECTIONS[law]
+    scope = "at the main softness alone" if fixed_K else "across softness (all K)"
+    label = f"{law}{f' (a = {ROY_PUBLISHED_A:g})' if published else ''} ({'fixed K' if fixed_K else 'all K'})"
+    statement = (f"{law}'s law{f' with the published a = {ROY_PUBLISHED_A:g}' if published else ''}, fitted "
+                 f"{scope}, captures the cohesive-{good} regime and misses the cohesive-{bad} regime: f_R "
+                 f"<= {100 * CAPTURE_TOLERANCE:g} % in one, > {100 * CAPTURE_TOLERANCE:g} % in the other")
+    return Claim(label, quote, f"ESI {where} (and 3.6)", statement,
+                 lambda a, ctx: _regime_floors(a, ctx, law, fixed_K, published), _regime_rule(good, bad),
+                 laws=(law,))
+
+
+def _macaulay_claim(fixed_K):
+    scope = "at the main softness alone" if fixed_K else "across softness (all K)"
+    return Claim(f"macaulay ({'fixed K' if fixed_K else 'all K'})", MACAULAY, "ESI 3.6",
+                 f"Macaulay's law, fitted {scope}, captures both regimes: f_R <= {100 * CAPTURE_TOLERANCE:g} % in each",
+                 lambda a, ctx: _regime_floors(a, ctx, "macaulay", fixed_K), _both_rule, laws=("macaulay",))
+
+
+def claims_for(laws) -> list[Claim]:
+    """The claims whose laws are among `laws`, in the report's order."""
+    out = [Claim("K-collapse", COLLAPSE, "ESI 3.4 (and eq. 5: W = C K^(1/2)/I)",
+                 "the softness enters through C K^(1/2): beta of g - 1 ~ C K^beta has 1/2 inside its interval and "
+                 "1/3 (Hertz/DMT, the seed's eq. 2) outside it", _beta, _beta_rule),
+           _macaulay_claim(True), _macaulay_claim(False)]
+    for law in ("rognon", "roy", "berger", "mandal", "gu"):
+        out += [_regime_claim(law, fixed_K=True), _regime_claim(law, fixed_K=False)]
+        if law == "roy":
+            out.append(_regime_claim(law, fixed_K=False, published=True))
+    out += [Claim("mandal at low I", MANDAL_LOW, "ESI 3.4",
+                  "Mandal's law fitted to all rows underestimates mu in the cohesive-strength regime: the mean of "
+                  "(mu_Mandal - mu)/mu there is below 0", _mandal_low, _underestimate_rule, laws=("mandal",)),
+            Claim("weakening", ROGNON, "ESI 3.1 (and 3.3)",
+                  "at high C, friction falls with I below I_1: d mu/d ln I < 0 at the highest C with >= 3 inertial "
+                  "numbers below I_1 (main softness), weighted by the stat errors", _slope,
+                  _negative_rule("d mu/d ln I", "shear-induced weakening"), own_errors=_slope_error),
+            Claim("strength plateau", BERGER, "ESI 3.3 (eq. 6)",
+                  "below I_1 the inertial number no longer changes the effect of C: figure 1's a(I) reaches its "
+                  "plateau, a(I_min)/a(0) = I_1/(I_min + I_1) >= 2/3 at the smallest cohesive I", _plateau,
+                  _plateau_rule),
+            Claim("energy scaling", FIGURE_1, "ESI figure 1 (and eq. 7)",
+                  f"in the cohesive-energy regime g - 1 scales with W = C K^(1/2)/I: a(I) = A (I + I_1)^-n with n "
+                  f"inside 1 +- {EXPONENT_MARGIN:g} (figure 1's slopes on the stat errors)", _n, _n_rule)]
+    return [c for c in out if all(law in laws for law in c.laws)]
+
+
+# ---------------------------------------------------------------- deciding
 
 @dataclass
 class Verdict:
-    """A claim decided: the bootstrap fraction, its decision and what the robustness variants say."""
+    """A claim decided: its statistic with the interval, the verdict, and each variant's verdict."""
 
     name: str
+    quote: str
+    where: str
     statement: str
-    seed: str
-    decision: str  # holds / fails / undecided, after the robustness check
-    p: float | None  # share of evaluated resamples where the rule holds
+    estimates: dict  # statistic -> value on the data (None: not evaluable)
+    intervals: dict  # statistic -> (low, high) at 95 % (NaN: not evaluable)
+    verdict: str  # holds / fails / undecided / fragile
+    decided: str  # holds / fails / undecided, before the sensitivity check
+    reason: str
+    evaluated: int  # resamples that evaluated every statistic
     B: int
-    evaluated: int
-    on_data: bool | None  # the rule on the data themselves
-    evidence: str  # on the data
-    bootstrap_decision: str  # from p alone
-    robustness: dict = field(default_factory=dict)  # variant -> True / False / None
-    flipped_by: list = field(default_factory=list)
+    sensitivity: dict = field(default_factory=dict)  # variant -> holds / fails / undecided / n/a
+    fragile_by: list = field(default_factory=list)
 
-    @property
-    def not_evaluable(self) -> int:
-        return self.B - self.evaluated
+    def statistic_text(self) -> str:
+        parts = []
+        for name, value in self.estimates.items():
+            lo, hi = self.intervals.get(name, (math.nan, math.nan))
+            shown = "n/a" if value is None else _fmt(name, value)
+            interval = "" if not np.isfinite([lo, hi]).all() else f" [{_fmt(name, lo)}, {_fmt(name, hi)}]"
+            parts.append(f"{name} = {shown}{interval}")
+        return "; ".join(parts)
 
     def report_line(self) -> str:
-        p = "n/a" if self.p is None else f"{self.p:.2f}"
-        flips = f"; flipped by {', '.join(self.flipped_by)}" if self.flipped_by else ""
-        return (f"**{self.decision}** (p = {p}, {self.evaluated} of {self.B} resamples evaluable{flips}): "
-                f"{self.statement}. On the data: {self.evidence}.")
+        fragile = f" (fragile: {', '.join(self.fragile_by)} give another verdict)" if self.fragile_by else ""
+        return (f"**{self.verdict}**{fragile}: {self.statement}. Statistic (95 % interval): {self.statistic_text()}; "
+                f"{self.reason}.")
 
 
-def _truth(value) -> bool | None:
-    """A rule's value as True/False: a probability counts as true above 1/2."""
-    return None if value is None else bool(value > 0.5)
+def _fmt(name, value) -> str:
+    if name in (STRENGTH, ENERGY) or name == "mean residual":
+        return f"{100 * value:.1f} %"
+    return f"{value:.3g}"
 
 
-def evaluate(claim: Claim, data: Analysis, resamples, variants: dict) -> Verdict:
+def _interval(values, level=LEVEL):
+    return percentile_interval(values, level) if values else (math.nan, math.nan)
+
+
+def evaluate(claim: Claim, data: Analysis, resamples, variants: dict, ctx: Context) -> Verdict:
     """Decide `claim` from the analyses of the data, of each bootstrap resample (None: failed), and of
     each robustness variant (label -> Analysis or None)."""
-    values = [None if a is None else claim.rule(a) for a in resamples]
-    evaluated = [float(v) for v in values if v is not None]
-    p = sum(evaluated) / len(evaluated) if evaluated else None
-    first = decide(p, len(evaluated), len(values))
-    robustness = {label: _truth(None if a is None else claim.rule(a)) for label, a in variants.items()}
-    robustness = {"the data (fitted floor)": _truth(claim.rule(data)), **robustness}
-    flipped = []
-    if first in (HOLD, FAIL):
-        flipped = [label for label, v in robustness.items() if v is not None and v != (first == HOLD)]
-        threshold = HOLDS if first == HOLD else FAILS
-        if abs(p - threshold) < MC_Z * (p * (1 - p) / len(evaluated)) ** 0.5:
-            flipped.append(MONTE_CARLO)
-    return Verdict(claim.name, claim.statement, claim.seed, UNDECIDED if flipped else first, p, len(values),
-                   len(evaluated), robustness["the data (fitted floor)"], claim.evidence(data), first, robustness,
-                   flipped)
+    estimates = claim.statistics(data, ctx)
+    B = len(resamples)
+    if claim.own_errors is not None:
+        errors = claim.own_errors(data)
+        intervals = {k: ((v - Z * errors[k], v + Z * errors[k]) if v is not None and errors.get(k) is not None
+                         else (math.nan, math.nan)) for k, v in estimates.items()}
+        evaluated = B
+    else:
+        sampled = [None if a is None else claim.statistics(a, ctx) for a in resamples]
+        complete = [s for s in sampled if s is not None and all(v is not None for v in s.values())]
+        evaluated = len(complete)
+        enough = evaluated >= MIN_EVALUATED * B and evaluated > 0
+        intervals = {k: (_interval([s[k] for s in complete]) if enough and estimates[k] is not None
+                         else (math.nan, math.nan)) for k in estimates}
+    if all(np.isfinite(iv).all() for iv in intervals.values()):
+        decided, reason = claim.rule(intervals)
+    else:
+        decided, reason = UNDECIDED, "not evaluable (too few rows, or too few resamples could compute it)"
+    sensitivity = {}
+    for label, a in variants.items():
+        values = None if a is None else claim.statistics(a, ctx)
+        if values is None or any(v is None for v in values.values()) or decided == UNDECIDED and reason.startswith("not"):
+            sensitivity[label] = NA
+            continue
+        if claim.own_errors is not None:
+            errs = claim.own_errors(a)
+            shifted = {k: (v - Z * errs[k], v + Z * errs[k]) for k, v in values.items()}
+        else:
+            shifted = {k: (intervals[k][0] + v - estimates[k], intervals[k][1] + v - estimates[k])
+                       for k, v in values.items()}
+        sensitivity[label] = claim.rule(shifted)[0]
+    fragile_by = ([label for label, v in sensitivity.items() if v not in (decided, NA)]
+                  if decided in (HOLD, FAIL) else [])
+    return Verdict(claim.name, claim.quote, claim.where, claim.statement, estimates, intervals,
+                   FRAGILE if fragile_by else decided, decided, reason, evaluated, B, sensitivity, fragile_by)
 
 
-def evaluate_claims(data: Analysis, resamples, variants: dict, *, laws=None) -> list[Verdict]:
-    """Every claim of CLAIMS whose laws are among `laws` (default: all)."""
-    return [evaluate(c, data, resamples, variants) for c in CLAIMS
-            if laws is None or all(law in laws for law in c.laws)]
+def regime_split(data: Analysis, resamples, level=LEVEL) -> Context:
+    """The Context of a verification: the regime split at the 95 % interval of I_1 over the resamples (the
+    data's I_1 on both sides when no resample has one)."""
+    values = [a.I_1 for a in resamples if a is not None and a.I_1 is not None]
+    if data.I_1 is None:
+        return Context((math.nan, math.nan))
+    if len(values) < 2:
+        return Context((data.I_1, data.I_1), data.I_1)
+    lo, hi = percentile_interval(values, level)
+    switching = 0
+    if data.table is not None:
+        I, C = data.table["I"].to_numpy(float), data.table["C"].to_numpy(float)
+        switching = int(np.sum((C > 0) & (I >= lo) & (I < hi)))
+    return Context((lo, hi), data.I_1, switching)
 
 
-__all__ = ["CLAIMS", "Claim", "Verdict", "evaluate", "evaluate_claims", "decide", "captures",
-           "CAPTURE_TOLERANCE", "PLATEAU_FACTOR", "EXPONENT_MARGIN", "SOFTNESS_MARGIN", "HOLD", "FAIL", "UNDECIDED"]
+def evaluate_claims(data: Analysis, resamples, variants: dict, *, laws=None, context: Context | None = None
+                    ) -> list[Verdict]:
+    """Every claim of :func:`claims_for` whose laws are among `laws` (default: those fitted)."""
+    ctx = regime_split(data, resamples) if context is None else context
+    laws = set(data.fits) if laws is None else set(laws)
+    return [evaluate(c, data, resamples, variants, ctx) for c in claims_for(laws)]
+
+
+__all__ = ["Claim", "Context", "Verdict", "claims_for", "evaluate", "evaluate_claims", "regime_split",
+           "CAPTURE_TOLERANCE", "PLATEAU_RATIO", "EXPONENT_MARGIN", "UNDERESTIMATE_MARGIN", "HOLD", "FAIL",
+           "UNDECIDED", "FRAGILE", "NA"]

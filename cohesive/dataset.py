@@ -9,7 +9,8 @@ differences against a second dataset.
   phi_max ~ 0.80-0.82, dphi/dI ~ -0.3);
 - the enhancement g = mu/mu_d against C at each I, mu_d the C = 0 row at the same imposed I and K;
 - the seed's figure 1 at the main softness: the slopes a(I) = dg/dC with errors and the fit
-  a = b K^(1/2)/(I + I_1) (rheology.enhancement.fit_cohesion_slopes);
+  a = b K^(1/2)/(I + I_1), on the rows `cohesive verify` fits and by the same method
+  (rheology.enhancement.figure_one: block errors after the replica check), with the curvature of g(C);
 - the collapse of the softness series: g - 1 against C K^(1/2) at each I, one symbol per K (Macaulay's law
   puts every K on one line at fixed I; a law whose cohesion term ignores K does not);
 - where banding appears in (I, C): each run's banding class;
@@ -28,9 +29,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from rheology.enhancement import fit_cohesion_slopes
+from rheology.enhancement import figure_one
 from rheology.plots import log_axis_labels, plot_enhancement
 from rheology.provenance import atomic_write_csv, atomic_write_text, save_figure
+from rheology.selection import select_rows
+
+from .verdict_report import figure1_text
 
 KEYS = ("I_imposed", "C_imposed", "K_imposed")
 CLASS_MARKERS = {"homogeneous": "o", "banded": "s", "intermittent": "^", "unresolved": "x"}
@@ -83,6 +87,9 @@ def replica_scatter(table: pd.DataFrame, columns=("mu", "phi")) -> pd.DataFrame:
         for c in columns:
             e = math.hypot(a[f"{c}_err"], b[f"{c}_err"])
             row.update({f"{c}_1": a[c], f"{c}_2": b[c], f"{c}_z": (a[c] - b[c]) / e if e > 0 else math.nan})
+        for c in columns:  # an error bar the run did not converge is a lower bound: say so beside its z
+            if f"{c}_err_converged" in group:
+                row[f"{c}_err_converged"] = bool(a[f"{c}_err_converged"] and b[f"{c}_err_converged"])
         if "delta_v_corrected" in group:
             row.update(delta_v_1=a["delta_v_corrected"], delta_v_2=b["delta_v_corrected"])
         rows.append(row)
@@ -199,11 +206,11 @@ class DatasetReport:
 
 
 def _figure_one(table: pd.DataFrame):
-    """(fit, why, rows): the figure-1 analysis of the steady homogeneous rows, or None and why when they
-    cannot carry it."""
-    rows = table[_flag(table, "steady") & _flag(table, "homogeneous")]
+    """(fit, why, rows): the figure-1 analysis of the rows the laws are fitted to (select_rows: steady,
+    homogeneous), by `cohesive verify`'s method, or None and why when they cannot carry it."""
+    rows, _ = select_rows(table)
     try:
-        return fit_cohesion_slopes(rows), "", rows
+        return figure_one(rows), "", rows
     except ValueError as error:
         return None, str(error), rows
 
@@ -263,17 +270,20 @@ def dataset_report(table: pd.DataFrame, out, *, other=None, source="table", othe
         parts.append(f"Not evaluated: {slope_why}\n")
     else:
         f = slope_fit
-        parts += ["![enhancement](enhancement.png)\n",
-                  _markdown(f.slopes[["I", "a", "a_err", "n"]]), "",
-                  f"a(I) = b K^(1/2)/(I + I_1) at K = {f.K:g}: b = {f.b:.3g} +- {_err(f.b_err)}, I_1 = {f.I_1:.3g} "
-                  f"+- {_err(f.I_1_err)} (reduced chi2 {f.redchi:.2f} with the slopes' errors).  Weights from the block "
-                  "errors alone; `cohesive verify` weights with the fitted error floor, which moves a(I) where g(C) "
-                  "is not a straight line.\n"]
+        parts += ["![enhancement](enhancement.png)\n", figure1_text(f),
+                  "The same method and rows as `cohesive verify` (which adds bootstrap intervals of b and I_1).\n"]
     parts += ["## Where banding appears\n", "![banding map](banding_map.png)\n", "## Seed-to-seed scatter\n"]
     if len(replicas):
         parts.append(_markdown(replicas))
         parts.append(f"\nrms z of mu between seeds: {np.sqrt(np.nanmean(replicas['mu_z'] ** 2)):.2f} (1 if the block "
                      f"errors describe the seed-to-seed scatter).\n")
+        if "phi_z" in replicas:
+            flagged = ("phi_err_converged" in replicas and not replicas["phi_err_converged"].all())
+            parts.append(f"rms z of phi between seeds: {np.sqrt(np.nanmean(replicas['phi_z'] ** 2)):.2f}; "
+                         + ("phi errors flagged not converged (phi_err_converged) are lower bounds and weight "
+                            "nothing.\n" if flagged else
+                            "where it is far above 1 the phi block errors are lower bounds (the table's "
+                            "phi_err_converged flags them) and weight nothing.\n"))
     else:
         parts.append("No point was run with two seeds.\n")
     if sizes is not None:

@@ -13,7 +13,7 @@ import pandas as pd
 from rheology.bootstrap import BootstrapRuns, bootstrap, parameter_intervals, percentile_interval, win_shares
 
 from .analysis import Analysis, analyse
-from .claims import evaluate_claims
+from .claims import Context, evaluate_claims, regime_split
 from .robustness import FLOORS, Robustness, headline, robustness
 
 
@@ -25,6 +25,7 @@ class Decision:
     runs: BootstrapRuns  # values: the Analysis of each resample (None: failed)
     robustness: Robustness
     verdicts: list  # cohesive.claims.Verdict, one per claim
+    context: Context  # the regime split (I_1's interval)
     win_shares: dict  # law -> share of resamples where it has the lowest AICc
     best: str | None  # the best law when the ranking is decided, else None
     headline: str
@@ -44,13 +45,16 @@ def decide_claims(table: pd.DataFrame, laws, *, error_model=None, B=200, seed=0,
     data = analyse(table, laws, error_model=error_model, fits=fits)
     runs = bootstrap(table, lambda sample: analyse(sample, laws, error_model=error_model, reference=data), B=B,
                      seed=seed, progress=stage("bootstrap"))
-    for law, fit in data.fits.items():
+    for law, fit in [*data.fits.items(), ("roy (a = 1.47)", data.roy_published)]:
         if fit is None:
             continue
-        sample_fits = [None if a is None else a.fits.get(law) for a in runs.values]
+        sample_fits = [None if a is None else (a.roy_published if law == "roy (a = 1.47)" else a.fits.get(law))
+                       for a in runs.values]
         fit.intervals = parameter_intervals(sample_fits, reference=fit)
         fit.bootstrap = {"B": runs.B, "failed": sum(f is None for f in sample_fits), "unit": runs.unit,
                          "seed": runs.seed}
+    if data.softness is not None:
+        data.softness.intervals = parameter_intervals([None if a is None else a.softness for a in runs.values])
     if data.slope_fit is not None:
         data.slope_fit.intervals = {
             name: percentile_interval([getattr(a.slope_fit, name) for a in runs.ok if a.slope_fit is not None],
@@ -58,9 +62,10 @@ def decide_claims(table: pd.DataFrame, laws, *, error_model=None, B=200, seed=0,
     shares = win_shares([None if a is None else a.aicc for a in runs.values])
     robust = robustness(table, laws, data, floors=floors, leave_out=leave_out, cv_fits=cv_fits,
                         progress=stage("robustness"))
-    verdicts = evaluate_claims(data, runs.values, robust.variants, laws=set(data.fits))
+    context = regime_split(data, runs.values)
+    verdicts = evaluate_claims(data, runs.values, robust.variants, laws=set(data.fits), context=context)
     best, text = headline(data, robust.ranking, shares)
-    return Decision(data, runs, robust, verdicts, shares, best, text)
+    return Decision(data, runs, robust, verdicts, context, shares, best, text)
 
 
 __all__ = ["Decision", "decide_claims"]

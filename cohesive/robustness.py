@@ -6,9 +6,11 @@ The variants are point estimates (no bootstrap inside each, to stay fast):
 - each (C, K) series left out in turn, the floor fitted (the fits of a leave-one-series-out
   cross-validation, when given, are these very fits and are reused).
 
-A claim whose decision a variant contradicts is reported undecided, naming the variant
-(:func:`cohesive.claims.evaluate`); the ranking under each variant is a table, and the headline names a
-best law only when every variant agrees with the data and the bootstrap (:func:`headline`).
+The leave-one-series-out variants skip the fixed-K fits and Roy's published a (their claims read n/a
+there).  A claim whose holds or fails a variant changes is reported fragile, naming the variant
+(:func:`cohesive.claims.evaluate`); the in-sample ranking under each variant is a table, and its
+sentence names a best law by AICc only when every variant agrees with the data and the bootstrap
+(:func:`headline`).  The headline ranking of `cohesive verify` is by prediction (:mod:`rheology.holdout`).
 """
 from __future__ import annotations
 
@@ -70,7 +72,8 @@ def robustness(table: pd.DataFrame, laws, data: Analysis, *, floors=FLOORS, leav
         try:
             if model is not None:
                 model.check("mu_err" in rows.columns)
-            variants[label] = analyse(rows, laws, error_model=model, reference=data, fits=fits)
+            variants[label] = analyse(rows, laws, error_model=model, reference=data, fits=fits,
+                                      extras=model is not None)
         except ValueError as exc:
             variants[label], errors[label] = None, str(exc)
         if progress is not None:

@@ -1,12 +1,16 @@
-"""The verification loop: DEM table -> six fitted laws, ranked with an error model -> the seed's claims
-decided by bootstrap, checked for robustness -> continuum predictions -> Delta v against the DEM.
+"""The verification loop: DEM table -> the registered laws, ranked by how well they predict held-out
+rows (rheology.holdout), with the in-sample AICc beside -> the seed's claims, each a quoted sentence, a
+statistic with its 95 % interval and a verdict, with a sensitivity table -> continuum predictions ->
+Delta v against the DEM.
 
     report = verify(load_table("data/dem/table.parquet"), "out/verify")
 
-Writes into the output folder: comparison.csv (the ranking), ranking_robustness.csv, claims.csv (each
-verdict with its bootstrap fraction and robustness), fits.json, fit_reports.txt, flow_curves.png,
-residuals.png, enhancement.png (the seed's figure 1), banding.csv, banding.png (continuum against DEM
-Delta v), and report.md, which puts them together.
+Writes into the output folder: prediction.csv (held-out errors per law and split), comparison.csv (the
+in-sample ranking), per_softness.csv (each law fitted to each K alone), ranking_robustness.csv,
+claims.csv (each claim's statistic, interval, verdict and every variant's verdict), fits.json,
+fit_reports.txt, flow_curves.png, residuals.png, enhancement.png (the seed's figure 1), banding.csv,
+banding.png (continuum against DEM Delta v), and report.md, which leads with the prediction ranking, the
+softness exponent beta and the claims.
 """
 from __future__ import annotations
 
@@ -23,6 +27,7 @@ from rheology.bootstrap import BootstrapRuns
 from rheology.compare import compare
 from rheology.enhancement import Reconciliation, SlopeFit, reconcile
 from rheology.error_model import DEFAULT_ERROR_MODEL, ErrorModel
+from rheology.holdout import PredictionRanking, fits_per_softness, rank_by_prediction
 from rheology.homogeneity import HOMOGENEOUS_DELTA_V
 from rheology.laws import LAWS
 from rheology.plots import plot_enhancement, plot_flow_curves, plot_residuals
@@ -33,10 +38,11 @@ from rheology.table import validate_table
 from .analysis import Analysis
 from .banding import (LengthCalibration, agreement, banded_comparison, calibrate_length, confusion_table,
                       predict_banding, summary_numbers)
-from .claims import Claim, Verdict
+from .claims import Claim, Context, Verdict
 from .decide import decide_claims
 from .robustness import FLOORS, Robustness
-from .verdict_report import claims_section, figure1_section, markdown, ranking_section, warnings_section
+from .verdict_report import (claims_detail_section, claims_section, figure1_section, markdown, per_softness_section,
+                             prediction_section, ranking_section, softness_line, warnings_section)
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
@@ -71,6 +77,10 @@ class VerifyReport:
     seconds: dict = field(default_factory=dict)  # wall time of each stage
     length: LengthCalibration | None = None  # the continuum's regularisation length and its source
     banding_note: str = ""  # why the banding comparison was not done, when it was not
+    prediction: PredictionRanking | None = None  # the headline ranking, by held-out prediction
+    per_softness: pd.DataFrame | None = None  # each law fitted to each K alone
+    context: Context | None = None  # the regime split
+    aicc_headline: str = ""  # the in-sample ranking's sentence (AICc, robustness variants, win shares)
 
 
 MARKERS = {"homogeneous": "o", "banded": "s", "intermittent": "^", "unresolved": "x"}
@@ -191,6 +201,12 @@ def verify(table: pd.DataFrame, out, *, source="table", laws=None, folds=None, s
     fits, cv = details["fits"], details["cross_validation"]
     clock["ranking"] = time.perf_counter()
     loso = folds is None and cv is not None
+    starts = {law: fit.starting_point() for law, fit in fits.items()}
+    prediction = rank_by_prediction(fitted, laws, error_model=model, initial=starts, seed=seed,
+                                    fold_fits={"series": cv.fits} if loso else None,
+                                    progress=_stage(progress, "prediction"))
+    per_softness = fits_per_softness(fitted, laws, error_model=model, initial=starts)
+    clock["prediction"] = time.perf_counter()
     decision = decide_claims(fitted, laws, error_model=model, B=bootstrap, seed=seed, floors=floors, fits=fits,
                              cv_fits=cv.fits if loso else None, progress=progress if callable(progress) else None)
     data, runs, robust, verdicts = decision.data, decision.runs, decision.robustness, decision.verdicts
@@ -203,12 +219,17 @@ def verify(table: pd.DataFrame, out, *, source="table", laws=None, folds=None, s
         reconciliation = reconcile(slope_fit, fits["macaulay"], fitted, error_model=model)
 
     comparison = comparison.assign(win_share=[shares.get(law, np.nan) for law in comparison["law"]])
+    atomic_write_csv(out / "prediction.csv", prediction.scores)
     atomic_write_csv(out / "comparison.csv", comparison)
+    atomic_write_csv(out / "per_softness.csv", per_softness)
     atomic_write_csv(out / "ranking_robustness.csv", robust.ranking)
     atomic_write_csv(out / "claims.csv", pd.DataFrame([
-        {"claim": v.name, "decision": v.decision, "p": v.p, "B": v.B, "evaluated": v.evaluated,
-         "on_data": v.on_data, "bootstrap_decision": v.bootstrap_decision, "flipped_by": "; ".join(v.flipped_by),
-         "statement": v.statement, **{f"variant: {k}": x for k, x in v.robustness.items()}} for v in verdicts]))
+        {"claim": v.name, "verdict": v.verdict, "before sensitivity": v.decided, "statistic": v.statistic_text(),
+         **{f"{k}": x for k, x in v.estimates.items()},
+         **{f"{k} low": iv[0] for k, iv in v.intervals.items()}, **{f"{k} high": iv[1] for k, iv in v.intervals.items()},
+         "reason": v.reason, "evaluated": v.evaluated, "B": v.B, "fragile by": "; ".join(v.fragile_by),
+         "where": v.where, "quote": v.quote, "statement": v.statement,
+         **{f"variant: {k}": x for k, x in v.sensitivity.items()}} for v in verdicts]))
     atomic_write_json(out / "fits.json", {"table": source, "provenance": provenance(seed=seed),
                                           "error_model": model.label(), "bootstrap": runs.describe(),
                                           "fits": {k: v.to_dict() for k, v in fits.items()}})
@@ -226,7 +247,7 @@ def verify(table: pd.DataFrame, out, *, source="table", laws=None, folds=None, s
                         "comparison is not done; re-analyse the campaign (`cohesive reanalyse`) to add it.")
         logger.warning("verify: %s", banding_note.replace("`", ""))
     elif "delta_v" in fitted.columns:
-        law_for_banding = fits[best or comparison["law"].iloc[0]]
+        law_for_banding = fits[prediction.ranking()[0]]
         calibration = (calibrate_length(steady_rows, law_for_banding) if length is None else
                        LengthCalibration(float(length), f"set: l = {length:g} d", pd.DataFrame()))
         banding = predict_banding(steady_rows, law_for_banding, l=calibration.l,
@@ -237,11 +258,13 @@ def verify(table: pd.DataFrame, out, *, source="table", laws=None, folds=None, s
         decided = int(confusion.loc[["DEM homogeneous", "DEM banded"]].to_numpy().sum())
         share = agreement(banding) if decided else None
     clock["end"] = time.perf_counter()
-    seconds = {"ranking": clock["ranking"] - clock["start"], "verdicts": clock["verdicts"] - clock["ranking"],
+    seconds = {"ranking": clock["ranking"] - clock["start"], "prediction": clock["prediction"] - clock["ranking"],
+               "verdicts": clock["verdicts"] - clock["prediction"],
                "figures and banding": clock["end"] - clock["verdicts"], "total": clock["end"] - clock["start"]}
     report = VerifyReport(comparison, fits, slope_fit, slope_error, verdicts, banding, confusion, share, out,
-                          left_out, banded, data, runs, robust, reconciliation, shares, best, head, model, seconds,
-                          calibration, banding_note)
+                          left_out, banded, data, runs, robust, reconciliation, shares, prediction.best,
+                          prediction.verdict, model, seconds,
+                          calibration, banding_note, prediction, per_softness, decision.context, head)
     atomic_write_text(out / "report.md", render_report(report, source=source))
     return report
 
@@ -258,7 +281,8 @@ def render_banding(r: VerifyReport, best: str) -> str:
                       "there is nothing to compare the continuum predictions with.") + "\n")
         return "\n".join(parts)
     n = summary_numbers(r.banding)
-    parts.append(f"{'Best law' if r.best else 'Lowest-AICc law (the ranking is undecided)'} ({best}) in the "
+    which = "Best-predicting law" if r.best else "Law with the lowest held-out error (the ranking is undecided)"
+    parts.append(f"{which} ({best}) in the "
                  f"fluidity model, one Lees-Edwards period = the DEM cell's own mean "
                  f"height H; regularisation length {r.length.source}. The DEM side is each run's class over "
                  f"time (short blocks of its steady window, noise-corrected Delta v > {HOMOGENEOUS_DELTA_V} "
@@ -286,19 +310,18 @@ def render_banding(r: VerifyReport, best: str) -> str:
 
 
 def render_report(r: VerifyReport, *, source) -> str:
-    best = r.best or r.comparison["law"].iloc[0]
+    best = r.prediction.ranking()[0] if r.prediction is not None else (r.best or r.comparison["law"].iloc[0])
     n_fitted = r.fits[r.comparison["law"].iloc[0]].ndata
     parts = [f"# Verification report\n\nTable: `{source}`. Generated by `cohesive verify` in "
              f"{r.seconds.get('total', float('nan')):.0f} s ("
              + ", ".join(f"{k} {v:.0f} s" for k, v in r.seconds.items() if k != "total")
              + "); provenance in `fits.json`.\n",
-             f"{r.headline[0].upper() + r.headline[1:]}.\n",
+             prediction_section(r), softness_line(r), claims_section(r),
              f"{n_fitted} rows fitted (steady, homogeneous)"
              + (f"; {len(r.banded)} banded rows left out of the fits: " + _points(r.banded) if len(r.banded) else "")
              + (f"; {len(r.left_out)} left out because their run found no steady window: " + _points(r.left_out)
                 if len(r.left_out) else "") + ".\n",
-             ranking_section(r),
-             f"Regimes split at I_1 = {r.comparison.attrs['I_1']:.4g} (Macaulay fit).\n",
+             ranking_section(r), per_softness_section(r),
              "![flow curves](flow_curves.png)\n",
              "*Each law fitted to the steady homogeneous rows (filled symbols, one colour per C), drawn at every C "
              "over the whole range of I; the banded and unsteady rows left out of the fits are the open faint "
@@ -306,7 +329,7 @@ def render_report(r: VerifyReport, *, source) -> str:
              "![residuals](residuals.png)\n",
              "*Weighted residuals (mu_law - mu)/sigma with the fit's own sigma (the DEM error bar and the fitted "
              "floor), coloured by C; the grey band is |z| < 2.*\n",
-             warnings_section(r), figure1_section(r), claims_section(r)]
+             warnings_section(r), figure1_section(r), claims_detail_section(r)]
     parts.append(render_banding(r, best))
     return "\n".join(parts) + "\n"
 

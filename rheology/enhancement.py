@@ -2,11 +2,16 @@
 
 At fixed softness K, Macaulay's law (ESI eq. 5) gives g = 1 + a(I) C with a(I) = b K^(1/2)/(I + I_1).
 So mu_d(I) is fitted to the rows with C = 0, g = mu/mu_d(I) is formed for the cohesive rows, a straight
-line through g(C = 0) = 1 gives a(I) for each inertial number, and a fit of a(I) gives b and I_1
-independently of the full law fit.  Every step is weighted: sigma_i^2 = mu_err_i^2 + (f mu_i)^2 with
-the relative floor f of the caller's error model (the full Macaulay fit's, in `cohesive verify`), so
-sigma_g = sigma/mu_d, and a_err = (sum C^2/sigma_g^2)^(-1/2) plus the error of mu_d that a whole I group
-shares (:func:`cohesion_slopes`).  The errors of different I groups through mu_d are correlated, which
+line through g(C = 0) = 1 gives a(I) for each inertial number (one cohesive C suffices, so that the rows
+at I <= 0.02 cover the low-I plateau), and a fit of a(I) gives b and I_1 independently of the full law
+fit.  Every step is weighted: sigma_i^2 = (s mu_err_i)^2 + (f mu_i)^2, so sigma_g = sigma/mu_d, and
+a_err = (sum C^2/sigma_g^2)^(-1/2) plus the error of mu_d that a whole I group shares
+(:func:`cohesion_slopes`).  :func:`figure_one` is the one method both reports use (`cohesive dataset`
+and `cohesive verify`): the block errors alone (f = 0), scaled by s = the replica check's factor
+(:mod:`rheology.replicas`: 1 when the seed-to-seed scatter validates them); a law-misfit floor f serves
+the ranking of laws, never a model-free quantity.  g(C) at fixed I need not be a line: each I group with
+>= 2 cohesive C also gets the reduced chi-square of its line and the exponent n of g - 1 = A C^n (the
+curvature; n = 1 is the line).  The errors of different I groups through mu_d are correlated, which
 the a(I) fit ignores; the bootstrap over runs (`cohesive verify`) gives the intervals to trust.
 
 :func:`reconcile` compares (b, I_1) of figure 1 with the full Macaulay fit's and, when their intervals do
@@ -28,10 +33,11 @@ from .table import validate_table
 BASE = ("mu_s", "mu_2", "I_0")
 
 
-def _sigma(table: pd.DataFrame, floor: float) -> np.ndarray:
-    """sigma_i from mu_err (when present) and a relative floor on the measured mu; 1 for neither."""
+def _sigma(table: pd.DataFrame, floor: float, error_scale: float = 1.0) -> np.ndarray:
+    """sigma_i from mu_err (when present, times `error_scale`) and a relative floor on the measured mu; 1
+    for neither."""
     mu = table["mu"].to_numpy(float)
-    err = table["mu_err"].to_numpy(float) if "mu_err" in table.columns else np.zeros_like(mu)
+    err = error_scale * (table["mu_err"].to_numpy(float) if "mu_err" in table.columns else np.zeros_like(mu))
     sigma = np.sqrt(err**2 + (floor * mu) ** 2)
     return sigma if np.all(sigma > 0) else np.ones_like(mu)
 
@@ -41,7 +47,7 @@ def fit_base_law(table: pd.DataFrame, *, floor: float = 0.0) -> dict[str, float]
     return _base_fit(table, floor)[0]
 
 
-def _base_fit(table: pd.DataFrame, floor: float):
+def _base_fit(table: pd.DataFrame, floor: float, error_scale: float = 1.0):
     """(parameters, their covariance or None) of :func:`fit_base_law`."""
     dry = table[table["C"] == 0]
     if len(set(imposed(dry, "I"))) < 3:
@@ -53,7 +59,7 @@ def _base_fit(table: pd.DataFrame, floor: float):
     for p in LAWS["macaulay"].parameter_specs[:3]:
         lo, hi = p.bounds
         params.add(p.name, value=float(np.clip(p.default, lo + 1e-3 * (hi - lo), hi - 1e-3 * (hi - lo))), min=lo, max=hi)
-    I, mu, sigma = dry["I"].to_numpy(float), dry["mu"].to_numpy(float), _sigma(dry, floor)
+    I, mu, sigma = dry["I"].to_numpy(float), dry["mu"].to_numpy(float), _sigma(dry, floor, error_scale)
     with np.errstate(invalid="ignore", divide="ignore"):  # lmfit's correlations of a singular covariance
         out = lmfit.minimize(lambda q: (mu_d(I, **q.valuesdict()) - mu) / sigma, params, method="least_squares",
                              nan_policy="raise", scale_covar=False)
@@ -85,20 +91,41 @@ class SlopeFit:
     I_1: float
     I_1_err: float | None
     r_squared: float
-    slopes: pd.DataFrame  # columns I, I_group, a, a_err, n
+    slopes: pd.DataFrame  # columns I, I_group, a, a_err, n, line_redchi, n_C, n_C_err
     base: dict = field(default_factory=dict)  # the mu_d parameters used for g
     floor: float = 0.0
     redchi: float = float("nan")  # of the a(I) fit, with the a_err above
     intervals: dict = field(default_factory=dict)  # b, I_1 -> bootstrap interval, when run
+    error_scale: float = 1.0  # the factor on mu_err (the replica check's)
+    replicas: object = None  # the rheology.replicas.ReplicaCheck behind error_scale, when figure_one made it
 
     def a(self, I):
         return self.b * np.sqrt(self.K) / (np.asarray(I, dtype=float) + self.I_1)
 
 
-def cohesion_slopes(table: pd.DataFrame, base: dict, *, floor: float = 0.0, base_covar=None) -> pd.DataFrame:
-    """For each inertial number, a = dg/dC from the weighted line g = 1 + a C (ESI figure 1), over >= 2
-    distinct cohesive C; rows with C = 0 constrain nothing.  Returns I (the group's mean measured I),
-    I_group, a, a_err and n (cohesive rows used).
+def _power_law(C, g, sigma_g):
+    """(n, n_err) of g - 1 = A C^n weighted by sigma_g (the curvature of g(C)); NaN when it cannot be fitted."""
+    from scipy.optimize import curve_fit
+
+    y = g - 1.0
+    if np.any(y <= 0):
+        return float("nan"), float("nan")
+    try:
+        (A, n), cov = curve_fit(lambda c, A, n: A * c**n, C, y, p0=(float(np.mean(y / C)), 1.0), sigma=sigma_g,
+                                absolute_sigma=True, maxfev=2000)
+    except (RuntimeError, ValueError):
+        return float("nan"), float("nan")
+    err = float(np.sqrt(cov[1, 1])) if np.all(np.isfinite(cov)) else float("nan")
+    return float(n), err
+
+
+def cohesion_slopes(table: pd.DataFrame, base: dict, *, floor: float = 0.0, base_covar=None,
+                    error_scale: float = 1.0) -> pd.DataFrame:
+    """For each inertial number, a = dg/dC from the weighted line g = 1 + a C (ESI figure 1), over >= 1
+    cohesive C (the line passes through g(0) = 1); rows with C = 0 constrain nothing.  Returns I (the
+    group's mean measured I), I_group, a, a_err, n (cohesive rows used), and for groups with >= 2
+    distinct cohesive C the line's reduced chi-square (line_redchi) and the exponent n_C (+- n_C_err) of
+    g - 1 = A C^n (NaN otherwise).
 
     a_err adds to the line's own error the error of mu_d shared by the whole group (from `base_covar`,
     the covariance of mu_d's parameters): a relative error d of mu_d moves every g - 1 by about
@@ -106,23 +133,28 @@ def cohesion_slopes(table: pd.DataFrame, base: dict, *, floor: float = 0.0, base
     rows = []
     for I_group, group in table.groupby(group_inertial_number(table)):
         wet = group["C"] > 0
-        if group.loc[wet, "C"].nunique() < 2:
+        if not wet.any():
             continue
         sub = group[wet]
         C = sub["C"].to_numpy(float)
         base_mu = mu_d(sub["I"].to_numpy(float), **base)
         g = sub["mu"].to_numpy(float) / base_mu
-        w = (base_mu / _sigma(sub, floor)) ** 2
+        sigma_g = _sigma(sub, floor, error_scale) / base_mu
+        w = 1.0 / sigma_g**2
         a = float(np.sum(w * C * (g - 1.0)) / np.sum(w * C**2))
         lever = np.sum(w * C * (1.0 + a * C)) / np.sum(w * C**2)
         shared = float(np.mean(_base_variance(sub["I"].to_numpy(float), base, base_covar)))
+        curved = sub["C"].nunique() >= 2
+        line_redchi = float(np.sum(w * (g - 1.0 - a * C) ** 2) / (len(C) - 1)) if curved else float("nan")
+        n_C, n_C_err = _power_law(C, g, sigma_g) if curved else (float("nan"), float("nan"))
         rows.append({"I": float(group["I"].mean()), "I_group": float(I_group), "a": a,
-                     "a_err": float(np.sqrt(1.0 / np.sum(w * C**2) + lever**2 * shared)), "n": len(C)})
-    return pd.DataFrame(rows, columns=["I", "I_group", "a", "a_err", "n"])
+                     "a_err": float(np.sqrt(1.0 / np.sum(w * C**2) + lever**2 * shared)), "n": len(C),
+                     "line_redchi": line_redchi, "n_C": n_C, "n_C_err": n_C_err})
+    return pd.DataFrame(rows, columns=["I", "I_group", "a", "a_err", "n", "line_redchi", "n_C", "n_C_err"])
 
 
 def fit_cohesion_slopes(table: pd.DataFrame, *, K: float | None = None, floor: float = 0.0,
-                        check: bool = True) -> SlopeFit:
+                        error_scale: float = 1.0, check: bool = True) -> SlopeFit:
     """The whole figure-1 analysis at one softness: mu_d from C = 0, a(I) per I, then b and I_1.
 
     Parameters
@@ -133,7 +165,9 @@ def fit_cohesion_slopes(table: pd.DataFrame, *, K: float | None = None, floor: f
         The softness whose rows are used (default: the main softness,
         :func:`rheology.selection.main_softness`).
     floor : float
-        The relative error floor added to mu_err in the weights.
+        The relative error floor added to mu_err in the weights (0 for the model-free figure 1).
+    error_scale : float
+        The factor mu_err is multiplied by (the replica check's, :func:`figure_one`).
     check : bool
         Validate the table first.
 
@@ -152,10 +186,10 @@ def fit_cohesion_slopes(table: pd.DataFrame, *, K: float | None = None, floor: f
     at_K = table[np.isclose(imposed(table, "K"), K, rtol=1e-9)]
     if at_K.empty:
         raise ValueError(f"K = {K} matches no row; the table has K in {sorted(set(imposed(table, 'K')))}")
-    base, base_covar = _base_fit(at_K, floor)
-    slopes = cohesion_slopes(at_K, base, floor=floor, base_covar=base_covar)
+    base, base_covar = _base_fit(at_K, floor, error_scale)
+    slopes = cohesion_slopes(at_K, base, floor=floor, base_covar=base_covar, error_scale=error_scale)
     if len(slopes) < 3:
-        raise ValueError(f"the slope fit needs >= 3 inertial numbers with >= 2 cohesive C each at K = {K:g}; "
+        raise ValueError(f"the slope fit needs >= 3 inertial numbers with a cohesive C each at K = {K:g}; "
                          f"found {len(slopes)}")
     params = lmfit.Parameters()
     params.add("b", value=1.0, min=0.0)
@@ -170,7 +204,39 @@ def fit_cohesion_slopes(table: pd.DataFrame, *, K: float | None = None, floor: f
     return SlopeFit(K=K, b=float(out.params["b"].value), b_err=out.params["b"].stderr,
                     I_1=float(out.params["I_1"].value), I_1_err=out.params["I_1"].stderr,
                     r_squared=float(1.0 - ss_res / ss_tot), slopes=slopes, base=base, floor=float(floor),
-                    redchi=float(out.chisqr / max(len(a) - 2, 1)))
+                    redchi=float(out.chisqr / max(len(a) - 2, 1)), error_scale=float(error_scale))
+
+
+def figure_one(table: pd.DataFrame, *, K: float | None = None, error_scale: float | None = None,
+               check: bool = True) -> SlopeFit:
+    """The seed's figure 1 as both reports draw it: :func:`fit_cohesion_slopes` on the block errors alone
+    (no law-misfit floor), scaled by the replica check of the same rows (:func:`rheology.replicas.replica_check`).
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        The steady homogeneous rows (:func:`rheology.selection.select_rows`).
+    K : float, optional
+        The softness (default the main one).
+    error_scale : float, optional
+        The factor on mu_err; default from the replica check of `table` (a bootstrap resample passes the
+        data's, since its duplicated runs are no replicas).
+    check : bool
+        Validate the table first.
+
+    Returns
+    -------
+    SlopeFit
+        With ``error_scale`` and ``replicas`` (the check, when made here) set.
+    """
+    from .replicas import replica_check
+
+    table = validate_table(table) if check else table
+    replicas = replica_check(table) if error_scale is None else None
+    scale = replicas.scale if replicas is not None else float(error_scale)
+    fit = fit_cohesion_slopes(table, K=K, floor=0.0, error_scale=scale, check=False)
+    fit.replicas = replicas
+    return fit
 
 
 def energy_exponent(slope_fit: SlopeFit, *, min_groups: int = 4) -> tuple[float, float] | None:
@@ -251,5 +317,5 @@ def reconcile(slope_fit: SlopeFit, macaulay: FitResult, table: pd.DataFrame, *, 
     return Reconciliation(agree, fig, full, pick(same_rows), pick(same_base), reason)
 
 
-__all__ = ["fit_base_law", "cohesion_slopes", "fit_cohesion_slopes", "group_inertial_number", "SlopeFit",
+__all__ = ["fit_base_law", "cohesion_slopes", "fit_cohesion_slopes", "figure_one", "group_inertial_number", "SlopeFit",
            "energy_exponent", "Reconciliation", "reconcile"]

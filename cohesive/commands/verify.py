@@ -1,11 +1,12 @@
 """`cohesive verify [TABLE] [--out DIR]`: the main job, the whole DEM -> law -> continuum loop on a table.
 
-Fits all six laws to the steady homogeneous rows under an error model with a fitted floor and ranks them
-(AICc, grouped cross-validation, bootstrap win shares), reproduces the seed's figure 1 and reconciles it
-with the full Macaulay fit, decides each of the seed's section-3 claims by bootstrap over the runs and
-checks every verdict under fixed error floors and leave-one-series-out, predicts with the best law and the
-continuum solver the Delta v of every DEM point beside the DEM's own, and writes a Markdown report with its
-figures into DIR (default out/verify).
+Fits every registered law to the steady homogeneous rows and ranks them by how well they predict held-out
+rows (leave one softness, one inertial number, one (C, K) series out; intervals from a bootstrap over
+series), with the in-sample AICc beside; measures the softness exponent beta; decides each of the seed's
+section-3 claims by a statistic's 95 % interval, with a sensitivity table over fixed error floors and
+leave-one-series-out; reproduces the seed's figure 1 on the stat errors; predicts with the best-predicting
+law and the continuum solver the Delta v of every DEM point beside the DEM's own, and writes a Markdown
+report with its figures into DIR (default out/verify).
 """
 from __future__ import annotations
 
@@ -30,7 +31,7 @@ def register(subparsers):
                         f"else {DEFAULT_LENGTH:g})")
     p.add_argument("--folds", type=int, default=None,
                    help="cross-validation folds of whole (C, K) series (default: one series per fold)")
-    p.add_argument("--laws", nargs="+", metavar="LAW", help="laws to compare (default: all six)")
+    p.add_argument("--laws", nargs="+", metavar="LAW", help="laws to compare (default: every registered law the table has inputs for)")
     add_model_arguments(p, bootstrap=200)
     add_format_argument(p)
     p.set_defaults(func=run)
@@ -54,19 +55,23 @@ def run(args) -> int:
     dropped = len(report.left_out) + len(report.banded)
     print(f"{len(table) - dropped} of {len(table)} rows fitted; dropped {len(report.left_out)} unsteady and "
           f"{len(report.banded)} banded" + ("" if args.all_rows else " (--all-rows keeps them)"))
-    shown = ["law", "nvarys", "floor", "aicc", "akaike_weight", "win_share", "cv_rmse", "cv_nll", "warnings"]
-    with pd.option_context("display.width", 200, "display.max_columns", 20, "display.precision", 4):
-        print(report.comparison[shown].to_string(index=False))
     print(report.headline.replace("**", ""))
+    shown = report.prediction.overall[["law", "error_pct", "error_pct_low", "error_pct_high"]]
+    with pd.option_context("display.width", 200, "display.max_columns", 20, "display.precision", 3):
+        print(shown.rename(columns={"error_pct": "held-out error %", "error_pct_low": "low",
+                                    "error_pct_high": "high"}).to_string(index=False))
+    print(report.aicc_headline.replace("**", "") + " (in sample)")
+    if report.analysis is not None and report.analysis.softness is not None:
+        lo, hi = report.analysis.softness.intervals.get("beta", (float("nan"), float("nan")))
+        print(f"softness exponent beta = {report.analysis.beta:.3g} [95 %: {lo:.3g}, {hi:.3g}] (1/2: Macaulay's W, "
+              f"1/3: Hertz/DMT)")
     if report.slope_fit is not None and report.reconciliation is not None:
         s = report.slope_fit
         print(f"figure 1 at K = {s.K:g}: b = {s.b:.4g}, I_1 = {s.I_1:.4g}; "
               f"{'agrees' if report.reconciliation.agree else 'disagrees'} with the full Macaulay fit "
               f"({report.reconciliation.reason})")
     for v in report.claims:
-        p = "n/a" if v.p is None else f"{v.p:.3f}"
-        flips = f", flipped by {', '.join(v.flipped_by)}" if v.flipped_by else ""
-        print(f"{v.decision:>9} (p = {p}, {v.evaluated}/{v.B}{flips}): {v.statement}")
+        print(f"{v.verdict:>9}: {v.name}: {v.statistic_text()}")
     if report.agreement is not None:
         print(f"continuum and DEM agree on banding for {100 * report.agreement:.0f} % of the points")
     print(f"report: {Path(args.out) / 'report.md'} ({report.seconds['total']:.0f} s)")
