@@ -24,13 +24,18 @@ def test_verify_writes_the_report(macaulay_table, tmp_path):
     report = verify(table, tmp_path, folds=None, progress=False, bootstrap=20, laws=["macaulay", "rognon", "berger"])
     text = (tmp_path / "report.md").read_text()
     assert report.comparison["law"].iloc[0] == "macaulay"
-    for name in ("comparison.csv", "ranking_robustness.csv", "claims.csv", "fits.json", "fit_reports.txt",
-                 "flow_curves.png", "residuals.png", "enhancement.png", "banding.csv", "banding.png"):
+    for name in ("prediction.csv", "comparison.csv", "per_softness.csv", "ranking_robustness.csv", "claims.csv",
+                 "fits.json", "fit_reports.txt", "flow_curves.png", "residuals.png", "enhancement.png", "banding.csv",
+                 "banding.png"):
         assert (tmp_path / name).exists(), name
-    for heading in ("## Laws ranked by AICc, with the fitted error floor", "### The ranking under each robustness variant",
-                    "## Fit warnings", "## The seed's figure 1", "## The seed's section-3 claims, tested",
-                    "### The claims under each robustness variant", "agree on banding"):
-        assert heading in text, heading
+    headings = ["## Laws ranked by prediction (the headline)", "**Softness exponent beta**",
+                "## The seed's section-3 claims", "## In sample: the laws ranked by AICc",
+                "### The ranking under each robustness variant", "## Fit warnings", "## The seed's figure 1",
+                "### Sensitivity: each claim's verdict under each robustness variant", "agree on banding"]
+    at = [text.index(h) if h in text else -1 for h in headings]
+    assert -1 not in at and at == sorted(at), dict(zip(headings, at))  # the report leads with the prediction
+    assert report.prediction.ranking()[0] == "macaulay" and report.headline == report.prediction.verdict
+    assert report.headline in text.replace("**", "") or report.headline[1:] in text
     assert 0.0 <= report.agreement <= 1.0
     banded = int((table["delta_v"] > 0.15).sum())
     assert len(report.left_out) == 1 and len(report.banded) == banded > 0
@@ -38,21 +43,19 @@ def test_verify_writes_the_report(macaulay_table, tmp_path):
     assert len(report.banding) == len(table) - 1  # every steady row is compared for banding
     assert "1 left out because their run found no steady window" in text
     assert f"{banded} banded rows" in text
-    # the verdicts: each decision follows from its bootstrap fraction and survives every variant
-    assert {v.name for v in report.claims} == {"rognon", "berger", "macaulay", "weakening", "strength plateau",
-                                               "energy scaling", "K-collapse"}
+    # the claims: each with its quoted sentence, its statistic and interval, and a verdict in the report
+    names = {v.name for v in report.claims}
+    assert {"macaulay (fixed K)", "rognon (all K)", "berger (fixed K)", "weakening", "strength plateau",
+            "energy scaling", "K-collapse"} <= names
+    assert next(v for v in report.claims if v.name == "K-collapse").verdict == "undecided"  # one softness: no beta
     for v in report.claims:
-        assert v.B == 20 and f"| {v.name} | {v.decision} |" in text
-        if v.decision != "undecided":
-            holds = v.decision == "holds"
-            assert (v.p >= 0.95) if holds else (v.p <= 0.05)
-            assert all(x is None or x == holds for x in v.robustness.values())
+        assert v.B == 20 and f"| {v.name} | {v.verdict} |" in text and v.quote in text
+        assert v.verdict in ("holds", "fails", "undecided", "fragile")
+        assert (v.verdict == "fragile") == bool(v.fragile_by)
     assert report.fits["macaulay"].intervals and report.fits["macaulay"].bootstrap["B"] == 20
     variants = set(report.robustness.ranking["variant"])
     assert {"fitted floor (the data)", "floor 0 %", "floor 2 %", "floor 5 %"} <= variants
     assert len(variants) == 4 + table[table["steady"]]["C"].nunique()  # one per series left out (one K)
-    if report.best is not None:
-        assert set(report.robustness.ranking["best"]) == {report.best}
 
 
 def test_verify_without_cell_heights_says_why_there_is_no_banding_comparison(macaulay_table, tmp_path):
