@@ -137,7 +137,8 @@ def analyse(table: pd.DataFrame, laws, *, error_model=None, reference: Analysis 
             start = None if start is None else {k: v for k, v in start.items() if k != "a"}
             roy = _fit(errors, "roy (a = 1.47)", table, "roy", error_model=error_model, start=start, tol=tol,
                        fixed={"a": ROY_PUBLISHED_A})
-    slope_fit = _try(errors, "figure 1", lambda: figure_one(table, error_scale=scale, check=False))
+    slope_fit = _try(errors, "figure 1", lambda: figure_one(table, error_scale=scale, curvature=reference is None,
+                                                                    check=False))
     exponent = None if slope_fit is None else _try(errors, "energy exponent", lambda: energy_exponent(slope_fit))
     softness = None
     if macaulay is not None:

@@ -242,7 +242,8 @@ def _regime_claim(law, *, fixed_K, published=False):
     statement = (f"{law}'s law{f' with the published a = {ROY_PUBLISHED_A:g}' if published else ''}, fitted "
                  f"{scope}, captures the cohesive-{good} regime and misses the cohesive-{bad} regime: f_R "
                  f"<= {100 * CAPTURE_TOLERANCE:g} % in one, > {100 * CAPTURE_TOLERANCE:g} % in the other")
-    return Claim(label, quote, f"ESI {where} (and 3.6)", statement,
+    also = "" if where == "3.6" else " (and 3.6)"
+    return Claim(label, quote, f"ESI {where}{also}", statement,
                  lambda a, ctx: _regime_floors(a, ctx, law, fixed_K, published), _regime_rule(good, bad),
                  laws=(law,))
 

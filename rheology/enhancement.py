@@ -120,12 +120,12 @@ def _power_law(C, g, sigma_g):
 
 
 def cohesion_slopes(table: pd.DataFrame, base: dict, *, floor: float = 0.0, base_covar=None,
-                    error_scale: float = 1.0) -> pd.DataFrame:
+                    error_scale: float = 1.0, curvature: bool = True) -> pd.DataFrame:
     """For each inertial number, a = dg/dC from the weighted line g = 1 + a C (ESI figure 1), over >= 1
     cohesive C (the line passes through g(0) = 1); rows with C = 0 constrain nothing.  Returns I (the
     group's mean measured I), I_group, a, a_err, n (cohesive rows used), and for groups with >= 2
     distinct cohesive C the line's reduced chi-square (line_redchi) and the exponent n_C (+- n_C_err) of
-    g - 1 = A C^n (NaN otherwise).
+    g - 1 = A C^n (NaN otherwise, or with `curvature` False: a bootstrap resample does not need them).
 
     a_err adds to the line's own error the error of mu_d shared by the whole group (from `base_covar`,
     the covariance of mu_d's parameters): a relative error d of mu_d moves every g - 1 by about
@@ -146,7 +146,7 @@ def cohesion_slopes(table: pd.DataFrame, base: dict, *, floor: float = 0.0, base
         shared = float(np.mean(_base_variance(sub["I"].to_numpy(float), base, base_covar)))
         curved = sub["C"].nunique() >= 2
         line_redchi = float(np.sum(w * (g - 1.0 - a * C) ** 2) / (len(C) - 1)) if curved else float("nan")
-        n_C, n_C_err = _power_law(C, g, sigma_g) if curved else (float("nan"), float("nan"))
+        n_C, n_C_err = _power_law(C, g, sigma_g) if curved and curvature else (float("nan"), float("nan"))
         rows.append({"I": float(group["I"].mean()), "I_group": float(I_group), "a": a,
                      "a_err": float(np.sqrt(1.0 / np.sum(w * C**2) + lever**2 * shared)), "n": len(C),
                      "line_redchi": line_redchi, "n_C": n_C, "n_C_err": n_C_err})
@@ -154,7 +154,7 @@ def cohesion_slopes(table: pd.DataFrame, base: dict, *, floor: float = 0.0, base
 
 
 def fit_cohesion_slopes(table: pd.DataFrame, *, K: float | None = None, floor: float = 0.0,
-                        error_scale: float = 1.0, check: bool = True) -> SlopeFit:
+                        error_scale: float = 1.0, curvature: bool = True, check: bool = True) -> SlopeFit:
     """The whole figure-1 analysis at one softness: mu_d from C = 0, a(I) per I, then b and I_1.
 
     Parameters
@@ -168,6 +168,8 @@ def fit_cohesion_slopes(table: pd.DataFrame, *, K: float | None = None, floor: f
         The relative error floor added to mu_err in the weights (0 for the model-free figure 1).
     error_scale : float
         The factor mu_err is multiplied by (the replica check's, :func:`figure_one`).
+    curvature : bool
+        Fit g - 1 = A C^n per inertial number too (:func:`cohesion_slopes`).
     check : bool
         Validate the table first.
 
@@ -187,7 +189,8 @@ def fit_cohesion_slopes(table: pd.DataFrame, *, K: float | None = None, floor: f
     if at_K.empty:
         raise ValueError(f"K = {K} matches no row; the table has K in {sorted(set(imposed(table, 'K')))}")
     base, base_covar = _base_fit(at_K, floor, error_scale)
-    slopes = cohesion_slopes(at_K, base, floor=floor, base_covar=base_covar, error_scale=error_scale)
+    slopes = cohesion_slopes(at_K, base, floor=floor, base_covar=base_covar, error_scale=error_scale,
+                             curvature=curvature)
     if len(slopes) < 3:
         raise ValueError(f"the slope fit needs >= 3 inertial numbers with a cohesive C each at K = {K:g}; "
                          f"found {len(slopes)}")
@@ -208,7 +211,7 @@ def fit_cohesion_slopes(table: pd.DataFrame, *, K: float | None = None, floor: f
 
 
 def figure_one(table: pd.DataFrame, *, K: float | None = None, error_scale: float | None = None,
-               check: bool = True) -> SlopeFit:
+               curvature: bool = True, check: bool = True) -> SlopeFit:
     """The seed's figure 1 as both reports draw it: :func:`fit_cohesion_slopes` on the block errors alone
     (no law-misfit floor), scaled by the replica check of the same rows (:func:`rheology.replicas.replica_check`).
 
@@ -221,6 +224,8 @@ def figure_one(table: pd.DataFrame, *, K: float | None = None, error_scale: floa
     error_scale : float, optional
         The factor on mu_err; default from the replica check of `table` (a bootstrap resample passes the
         data's, since its duplicated runs are no replicas).
+    curvature : bool
+        Measure the curvature of g(C) per inertial number too.
     check : bool
         Validate the table first.
 
@@ -234,7 +239,7 @@ def figure_one(table: pd.DataFrame, *, K: float | None = None, error_scale: floa
     table = validate_table(table) if check else table
     replicas = replica_check(table) if error_scale is None else None
     scale = replicas.scale if replicas is not None else float(error_scale)
-    fit = fit_cohesion_slopes(table, K=K, floor=0.0, error_scale=scale, check=False)
+    fit = fit_cohesion_slopes(table, K=K, floor=0.0, error_scale=scale, curvature=curvature, check=False)
     fit.replicas = replicas
     return fit
 

@@ -1,8 +1,8 @@
 """The shipped DEM dataset (data/dem): provenance, the physics it shows, and the form of its verdicts.
 
 These tests assert only what is decisive on these data: physics facts far from any threshold, and the
-structure and statistics of the verdicts (every "holds" has a bootstrap fraction >= 0.95 and survives
-every robustness variant, every "fails" <= 0.05 likewise).  They never pin which claims hold, nor which law
+structure and statistics of the verdicts (every verdict follows from its statistic's interval; a holds or
+fails that a robustness variant changes is fragile).  They never pin which claims hold, nor which law
 ranks first: with one seed per point and a partly finished campaign those move with the noise, and the report says so.
 """
 import json
@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from cohesive.campaign import load_campaign
-from cohesive.claims import CLAIMS
+from cohesive.claims import claims_for
 from cohesive.decide import decide_claims
 from rheology.error_model import ErrorModel
 from rheology.fit import fit_law
@@ -127,20 +127,28 @@ def test_the_stat_errors_alone_do_not_explain_the_scatter(decided):
     assert d.data.fits["macaulay"].intervals["floor"][0] > 0.02
 
 
-def test_every_verdict_is_decided_by_its_bootstrap_fraction_and_survives_every_variant(decided):
+def test_every_verdict_follows_from_its_interval_and_a_variant_that_changes_it_makes_it_fragile(decided):
     rows, d = decided
-    assert [v.name for v in d.verdicts] == [c.name for c in CLAIMS]  # every claim of the seed is reported
+    assert [v.name for v in d.verdicts] == [c.name for c in claims_for(set(LAWS))]  # every claim is reported
     for v in d.verdicts:
-        assert v.B == B and 0 <= v.evaluated <= B
-        if v.decision == "holds":
-            assert v.p >= 0.95 and all(x is not False for x in v.robustness.values()), v
-        elif v.decision == "fails":
-            assert v.p <= 0.05 and all(x is not True for x in v.robustness.values()), v
-        else:
-            assert v.decision == "undecided"
-            assert v.flipped_by or v.p is None or 0.05 < v.p < 0.95 or v.evaluated < B / 2
+        assert v.B == B and 0 <= v.evaluated <= B and v.quote and v.statement
+        assert v.verdict in ("holds", "fails", "undecided", "fragile")
+        if v.verdict == "fragile":
+            assert v.decided in ("holds", "fails") and v.fragile_by
+            assert all(v.sensitivity[label] != v.decided for label in v.fragile_by)
+        elif v.verdict in ("holds", "fails"):
+            assert all(x in (v.verdict, "n/a") for x in v.sensitivity.values()), v.sensitivity
+        for name, value in v.estimates.items():
+            low, high = v.intervals[name]
+            assert value is None or not np.isfinite(low) or low <= high
     n_series = len(set(series_keys(rows)))
     assert len(d.robustness.ranking) == 1 + 3 + n_series
+
+
+def test_the_softness_exponent_is_measured_with_an_interval(decided):
+    _, d = decided
+    low, high = d.data.softness.intervals["beta"]
+    assert low < d.data.beta < high and high - low < 0.3
 
 
 def test_the_headline_names_a_law_only_when_every_variant_agrees(decided):
