@@ -127,6 +127,9 @@ def _pct(value, low, high) -> str:
 def prediction_section(r) -> str:
     """The headline: the laws ranked by held-out prediction error, with intervals, and the verdict."""
     p = r.prediction
+    if p is None:
+        return ("## Laws ranked by prediction (the headline)\n\nNot done: the rows have one softness, one inertial "
+                "number and one series, so nothing can be held out; the in-sample ranking below stands alone.\n")
     parts = ["## Laws ranked by prediction (the headline)\n",
              f"**{p.verdict[0].upper() + p.verdict[1:]}.**\n",
              "Each law is fitted without one group of rows and predicts them (rheology.holdout): leave one softness "

@@ -202,9 +202,13 @@ def verify(table: pd.DataFrame, out, *, source="table", laws=None, folds=None, s
     clock["ranking"] = time.perf_counter()
     loso = folds is None and cv is not None
     starts = {law: fit.starting_point() for law, fit in fits.items()}
-    prediction = rank_by_prediction(fitted, laws, error_model=model, initial=starts, seed=seed,
-                                    fold_fits={"series": cv.fits} if loso else None,
-                                    progress=_stage(progress, "prediction"))
+    try:
+        prediction = rank_by_prediction(fitted, laws, error_model=model, initial=starts, seed=seed,
+                                        fold_fits={"series": cv.fits} if loso else None,
+                                        progress=_stage(progress, "prediction"))
+    except ValueError as exc:  # one softness, one I and one series: nothing to hold out
+        prediction = None
+        logger.warning("verify: no ranking by prediction: %s", exc)
     per_softness = fits_per_softness(fitted, laws, error_model=model, initial=starts)
     clock["prediction"] = time.perf_counter()
     decision = decide_claims(fitted, laws, error_model=model, B=bootstrap, seed=seed, floors=floors, fits=fits,
@@ -219,7 +223,8 @@ def verify(table: pd.DataFrame, out, *, source="table", laws=None, folds=None, s
         reconciliation = reconcile(slope_fit, fits["macaulay"], fitted, error_model=model)
 
     comparison = comparison.assign(win_share=[shares.get(law, np.nan) for law in comparison["law"]])
-    atomic_write_csv(out / "prediction.csv", prediction.scores)
+    if prediction is not None:
+        atomic_write_csv(out / "prediction.csv", prediction.scores)
     atomic_write_csv(out / "comparison.csv", comparison)
     atomic_write_csv(out / "per_softness.csv", per_softness)
     atomic_write_csv(out / "ranking_robustness.csv", robust.ranking)
@@ -247,7 +252,7 @@ def verify(table: pd.DataFrame, out, *, source="table", laws=None, folds=None, s
                         "comparison is not done; re-analyse the campaign (`cohesive reanalyse`) to add it.")
         logger.warning("verify: %s", banding_note.replace("`", ""))
     elif "delta_v" in fitted.columns:
-        law_for_banding = fits[prediction.ranking()[0]]
+        law_for_banding = fits[prediction.ranking()[0] if prediction is not None else comparison["law"].iloc[0]]
         calibration = (calibrate_length(steady_rows, law_for_banding) if length is None else
                        LengthCalibration(float(length), f"set: l = {length:g} d", pd.DataFrame()))
         banding = predict_banding(steady_rows, law_for_banding, l=calibration.l,
@@ -262,8 +267,9 @@ def verify(table: pd.DataFrame, out, *, source="table", laws=None, folds=None, s
                "verdicts": clock["verdicts"] - clock["prediction"],
                "figures and banding": clock["end"] - clock["verdicts"], "total": clock["end"] - clock["start"]}
     report = VerifyReport(comparison, fits, slope_fit, slope_error, verdicts, banding, confusion, share, out,
-                          left_out, banded, data, runs, robust, reconciliation, shares, prediction.best,
-                          prediction.verdict, model, seconds,
+                          left_out, banded, data, runs, robust, reconciliation, shares,
+                          None if prediction is None else prediction.best,
+                          head if prediction is None else prediction.verdict, model, seconds,
                           calibration, banding_note, prediction, per_softness, decision.context, head)
     atomic_write_text(out / "report.md", render_report(report, source=source))
     return report

@@ -68,7 +68,7 @@ def run(args) -> int:
 
 
 def _write(args, out, table, frame, fits, model):
-    from rheology.enhancement import fit_cohesion_slopes
+    from rheology.enhancement import figure_one
     from rheology.plots import plot_enhancement, plot_flow_curves, plot_residuals
     from rheology.provenance import atomic_write_csv, atomic_write_json, atomic_write_text, provenance, save_figure
 
@@ -81,14 +81,13 @@ def _write(args, out, table, frame, fits, model):
                *save_figure(plot_flow_curves(table, fits, left_out=getattr(args, "left_out", None)),
                             out / "flow_curves.png", args.format),
                *save_figure(plot_residuals(table, fits), out / "residuals.png", args.format)]
-    macaulay = fits.get("macaulay")
-    floor = macaulay.floor if macaulay is not None and macaulay.error_model == "relative" else 0.0
     try:
-        slope_fit = fit_cohesion_slopes(table, floor=floor)
+        slope_fit = figure_one(table)  # the method of `cohesive dataset` and `cohesive verify`: stat errors
     except ValueError as exc:  # the table cannot support the figure-1 analysis: say why, keep the rest
         print(f"figure 1 (g against C) not drawn: {exc}")
     else:
         written.extend(save_figure(plot_enhancement(table, slope_fit), out / "enhancement.png", args.format))
         print(f"figure 1: b = {slope_fit.b:.4g} +/- {slope_fit.b_err or float('nan'):.2g}, "
-              f"I_1 = {slope_fit.I_1:.4g} +/- {slope_fit.I_1_err or float('nan'):.2g} (weighted, floor f = {floor:.3g})")
+              f"I_1 = {slope_fit.I_1:.4g} +/- {slope_fit.I_1_err or float('nan'):.2g} (weighted by the block errors "
+              f"times {slope_fit.error_scale:.3g}, the replica check's)")
     print("wrote " + ", ".join(str(p) for p in written))

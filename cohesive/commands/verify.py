@@ -56,10 +56,11 @@ def run(args) -> int:
     print(f"{len(table) - dropped} of {len(table)} rows fitted; dropped {len(report.left_out)} unsteady and "
           f"{len(report.banded)} banded" + ("" if args.all_rows else " (--all-rows keeps them)"))
     print(report.headline.replace("**", ""))
-    shown = report.prediction.overall[["law", "error_pct", "error_pct_low", "error_pct_high"]]
-    with pd.option_context("display.width", 200, "display.max_columns", 20, "display.precision", 3):
-        print(shown.rename(columns={"error_pct": "held-out error %", "error_pct_low": "low",
-                                    "error_pct_high": "high"}).to_string(index=False))
+    if report.prediction is not None:
+        shown = report.prediction.overall[["law", "error_pct", "error_pct_low", "error_pct_high"]]
+        with pd.option_context("display.width", 200, "display.max_columns", 20, "display.precision", 3):
+            print(shown.rename(columns={"error_pct": "held-out error %", "error_pct_low": "low",
+                                        "error_pct_high": "high"}).to_string(index=False))
     print(report.aicc_headline.replace("**", "") + " (in sample)")
     if report.analysis is not None and report.analysis.softness is not None:
         lo, hi = report.analysis.softness.intervals.get("beta", (float("nan"), float("nan")))
