@@ -8,7 +8,8 @@ energy exponent, the softness exponent beta, and the shear-weakening slope.  It 
 bootstrap resample and on each robustness variant, so that a claim is the same statistic computed on
 each (`cohesive.claims`).  The fixed-K fits are made once, on the data: a resample or a floor variant
 reuses them on its own rows at that softness (refitting them, Gu's law above all, would cost more than
-the rest of the verification), so their intervals carry the rows' scatter, not the fits'.  Nothing here raises for a quantity the table cannot give: it is None, with
+the rest of the verification), so their intervals carry the rows' scatter, not the fits'.  Nothing here
+raises for a quantity the table cannot give: it is None, with
 the reason in `errors`.
 """
 from __future__ import annotations

@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 
 from .claims import CAPTURE_TOLERANCE
-from .robustness import FLOORS, WIN_SHARE, floor_label
+from .robustness import FLOORS, floor_label
 
 
 def markdown(frame: pd.DataFrame, floatfmt=".4g") -> str:

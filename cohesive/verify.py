@@ -214,7 +214,7 @@ def verify(table: pd.DataFrame, out, *, source="table", laws=None, folds=None, s
     decision = decide_claims(fitted, laws, error_model=model, B=bootstrap, seed=seed, floors=floors, fits=fits,
                              cv_fits=cv.fits if loso else None, progress=progress if callable(progress) else None)
     data, runs, robust, verdicts = decision.data, decision.runs, decision.robustness, decision.verdicts
-    shares, best, head = decision.win_shares, decision.best, decision.headline
+    shares, head = decision.win_shares, decision.headline
     fits = {law: fit for law, fit in data.fits.items() if fit is not None}  # Macaulay's included
     slope_fit = data.slope_fit
     clock["verdicts"] = time.perf_counter()

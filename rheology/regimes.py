@@ -73,7 +73,8 @@ def weakening_slope(table: pd.DataFrame, I_1: float, *, error_scale: float = 1.0
                     K=None) -> Slope | None:
     """d mu/d ln I below I_1 at the highest C with >= `min_points` distinct imposed I there, at the main
     softness; weights 1/(s mu_err)^2, the stat errors times `error_scale` s (the replica check's factor,
-    :mod:`rheology.replicas`), equal weights without mu_err.  None when no cohesion number qualifies.  `C` and `K` (e.g. those chosen on the full data, for a bootstrap
+    :mod:`rheology.replicas`), equal weights without mu_err.  None when no cohesion number qualifies.
+    `C` and `K` (e.g. those chosen on the full data, for a bootstrap
     resample) fix the series instead: None when it has fewer than `min_points` I below I_1."""
     K_main = main_softness(table) if K is None else K
     K_all, C_all, I_imp = imposed(table, "K"), imposed(table, "C"), imposed(table, "I")

@@ -1,7 +1,6 @@
 """Laws ranked by held-out prediction: the law that made a table predicts it best, and the splits hold out
 whole groups."""
 import numpy as np
-import pandas as pd
 import pytest
 
 from rheology.fit import fit_law
