@@ -8,6 +8,8 @@ Grain pass of grains lo:hi (sub-steps 4-5 and the next step's 2, dem.plane_shear
 
  1. the forces of the pairs where a grain is second (force_second, in partner-CSR order) are subtracted
     from the sums of those where it is first (force_first): the same order as a gather through the CSR;
+    then, only when the body force amplitude F is not 0 (a Kolmogorov flow), m_i F sin(2 pi y_i/H) is
+    added to the x force at the predicted, dilated y_i (plane shear, F = 0, takes no extra pass);
  2. (vector) affine dilation of y; corrector of x, y and the rotation;
  3. (scalar) seam remap (y -= n H, x -= n delta, r1_x -= n U dt), x wrap, non-affine displacement since the
     build (its bounding box is the rebuild criterion) and kinetic stress about the mean shear, summed in
@@ -113,10 +115,20 @@ def _add_second(lo, hi, force, partner_first, partner_grain, force_second):
 
 
 @njit(**KERNEL)
+def _add_body_force(lo, hi, force, gear, mass, dilation, height, body_force):
+    """force[0] of grains lo:hi plus the Kolmogorov body force m_i F sin(2 pi y_i/H) (docs/equations.rst D11),
+    y_i the predicted y dilated to the new height H (the y the pair pass saw; the sine is periodic, so a
+    grain not yet remapped into [0, H) feels the force of its image)."""
+    wavenumber = 2.0 * np.pi / height
+    for i in grains_of(lo, hi):
+        force[0, i] += mass[i] * body_force * np.sin(wavenumber * (gear[GEAR_Y, i] * dilation))
+
+
+@njit(**KERNEL)
 def _remap_chunk(lo, hi, grains, gear, scales, cell, partial):
     """Seam remap, x wrap, non-affine displacement and kinetic stress of grains lo:hi (sub-step 3)."""
     _gp, _gr, _radius, mass, _inertia, build_pos = grains
-    width, height, shift, dilation, velocity_jump, dt, gdot, build_shift = cell
+    width, height, shift, dilation, velocity_jump, dt, gdot, build_shift, _body_force = cell
     inv_dt = 1.0 / dt
     kxx = kxy = kyy = 0.0
     ux_lo = uy_lo = np.inf
@@ -159,9 +171,11 @@ def _remap_chunk(lo, hi, grains, gear, scales, cell, partial):
 def grain_chunk(lo, hi, grains, gear, kinematics, scales, force, partner_first, partner_grain, force_second, cell,
                 predict_next, partial):
     """Sub-steps 1-4 of the module docstring for grains lo:hi.  cell = (L_x, H, delta, dilation, U, dt, gdot,
-    shear offset since the build).  partial receives the kinetic stress sums xx, xy, yy, the seam momentum,
+    shear offset since the build, body force amplitude F).  partial receives the kinetic stress sums xx, xy, yy, the seam momentum,
     the crossings and the bounding box (x lo, x hi, y lo, y hi) of the non-affine displacements."""
     _add_second(lo, hi, force, partner_first, partner_grain, force_second)
+    if cell[8] != 0.0:
+        _add_body_force(lo, hi, force, gear, grains[3], cell[3], cell[1], cell[8])
     _correct_chunk(lo, hi, gear, scales, force, cell[3], 0.5 * cell[5] * cell[5])
     _remap_chunk(lo, hi, grains, gear, scales, cell, partial)
     if predict_next:

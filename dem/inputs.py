@@ -22,7 +22,7 @@ SEED_MAX = 2**63 - 1  # seeds are stored as int64 in the table
 STOP_TARGETS = ("strain", "target_error", "min_window")  # when to stop: not part of a trajectory
 # the contact model's inputs and the seed's values of them, which a run's identity leaves out so that runs
 # (and checkpoints) written before the model was an input keep matching
-MODEL_DEFAULTS = {"contact": DEFAULT_MODEL[0], "adhesion": DEFAULT_MODEL[1], "rupture": 0.0}
+MODEL_DEFAULTS = {"contact": DEFAULT_MODEL[0], "adhesion": DEFAULT_MODEL[1], "rupture": 0.0, "body_force": 0.0}
 
 
 def minimum_grains(polydispersity: float = DEFAULT_POLYDISPERSITY, skin: float = 0.3) -> int:
@@ -37,7 +37,7 @@ def minimum_grains(polydispersity: float = DEFAULT_POLYDISPERSITY, skin: float =
 class RunInputs:
     """What the user chooses; checked on construction (ValueError naming the parameter and range)."""
 
-    I: float  # imposed inertial number, > 0
+    I: float  # imposed inertial number, > 0 (0 allowed with a body force: the pure Kolmogorov flow)
     C: float  # cohesion number, >= 0
     K: float  # softness, in (0, 0.1]
     N: int = DEFAULT_N  # number of grains
@@ -54,9 +54,14 @@ class RunInputs:
     contact: str = "hookean"  # normal elasticity: hookean or hertz (dem.contact; K = P/E* for hertz)
     adhesion: str = "constant"  # constant (f0 in contact; DMT with hertz) or capillary (a bridge to d_rup)
     rupture: float = 0.0  # d_rup/d of a capillary bridge, in (0, 1); 0 with constant adhesion
+    body_force: float = 0.0  # F >= 0: the Kolmogorov body force f_x = F sin(2 pi y/H) per unit mass; 0: plane shear
 
     def __post_init__(self):
-        check_in_interval("I", self.I, 0.0, I_MAX, low_open=True)
+        check_nonnegative("body_force", self.body_force)
+        if self.body_force > 0:
+            check_in_interval("I", self.I, 0.0, I_MAX)
+        else:
+            check_in_interval("I", self.I, 0.0, I_MAX, low_open=True)
         check_nonnegative("C", self.C)
         check_in_interval("K", self.K, 0.0, K_MAX, low_open=True)
         check_in_interval("e", self.e, 0.0, 1.0, low_open=True)
@@ -83,6 +88,18 @@ class RunInputs:
         object.__setattr__(self, "seed", int(self.seed))
         object.__setattr__(self, "n_bins", int(self.n_bins) or default_bins(self.N))
         object.__setattr__(self, "rupture", float(self.rupture))
+        object.__setattr__(self, "body_force", float(self.body_force))
+
+    @property
+    def forced(self) -> bool:
+        """A Kolmogorov flow (body force F > 0), with or without the mean shear I."""
+        return self.body_force > 0
+
+    @property
+    def clock_rate(self) -> float:
+        """The rate (1/t_i) that turns the run's time into its `strain`: gdot = I, or 1/t_i = 1 when I = 0
+        (the pure Kolmogorov flow, where `strain`, `sample_strain` and `min_window` count time in t_i)."""
+        return float(self.I) if self.I > 0 else 1.0
 
     def identity(self) -> dict:
         """The inputs that define the trajectory (all but the targets of when to stop): a resume must match
@@ -103,7 +120,7 @@ def _whole(value):
 
 def check_sampling(inputs: RunInputs, params) -> None:
     """A sample must span at least one time step: sample_strain >= gdot dt."""
-    per_step = params.shear_rate * params.dt
+    per_step = inputs.clock_rate * params.dt
     if inputs.sample_strain < per_step:
         raise ValueError(f"sample_strain = {inputs.sample_strain:g} is out of range; allowed: sample_strain >= "
-                         f"gdot dt = {per_step:.3g} (one time step at I = {inputs.I:g})")
+                         f"gdot dt = {per_step:.3g} (one time step at I = {inputs.I:g}; with I = 0 the clock is t/t_i)")

@@ -24,6 +24,7 @@ a bridged pair missing from a rebuilt list as a lost contact).
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -84,6 +85,7 @@ class ShearParams:
     contact: str = "hookean"      # normal elasticity: "hookean" (F^e = k delta) or "hertz" (F^e = k a delta)
     adhesion: str = "constant"    # "constant" (f0 while in contact) or "capillary" (a bridge to d_rup)
     rupture: float = 0.0          # d_rup (d), the reach of a capillary bridge; 0 for constant adhesion
+    body_force: float = 0.0       # F: the Kolmogorov body force f_x = F sin(2 pi y/H) per unit mass (P0/(rho d)); 0: none
 
     def __post_init__(self):
         if int(self.n_grains) != self.n_grains or self.n_grains < 1:
@@ -100,6 +102,7 @@ class ShearParams:
         if not self.eta_b > 0:
             raise ValueError(f"eta_b = {self.eta_b!r} is out of range; allowed: eta_b > 0 (inf = fixed height)")
         check_positive("P0", self.P0)
+        check_nonnegative("body_force", self.body_force)
         check_positive("skin", self.skin)
         check_model(self.contact, self.adhesion, self.rupture)
         if not self.rupture < self.skin:
@@ -117,8 +120,11 @@ class ShearParams:
     def from_numbers(cls, I: float, C: float, K: float, *, N: int = DEFAULT_N, e: float = DEFAULT_RESTITUTION,
                      mu_p: float = DEFAULT_MU_P, seed: int = 0, polydispersity: float = DEFAULT_POLYDISPERSITY,
                      skin: float | None = None, width: float | None = None, contact: str = "hookean",
-                     adhesion: str = "constant", rupture: float = 0.0) -> "ShearParams":
+                     adhesion: str = "constant", rupture: float = 0.0, body_force: float = 0.0) -> "ShearParams":
         """The seed's run at inertial number I, cohesion number C and softness K (P0 = d = rho = 1).
+
+        With a body force (``body_force`` F > 0, a Kolmogorov flow) I may be 0: no mean shear (gdot = 0,
+        no Lees-Edwards offset), the pure Kolmogorov flow.
 
         gdot, f0, k from rheology.numbers.physical_parameters (Hertz: k = (4/3) E*, E* = P0/K);
         eta_b = 20 P0 t_i/d; dt = t_k/20 (:attr:`collision_time`); width sqrt(N) d unless given (100 d
@@ -146,6 +152,9 @@ class ShearParams:
             The contact family (rheology.numbers.CONTACTS, ADHESIONS).
         rupture : float
             d_rup/d of a capillary bridge (0 for constant adhesion).
+        body_force : float
+            Amplitude F >= 0 of the body force f_x(y) = F sin(2 pi y/H) per unit mass (docs/equations.rst
+            D11), in P0/(rho d); 0 for plane shear.
 
         Returns
         -------
@@ -158,7 +167,11 @@ class ShearParams:
         >>> p.shear_rate, p.f0, p.k, p.width
         (0.1, 10.0, 1000.0, 20.0)
         """
-        phys = physical_parameters(I, C, K)
+        check_nonnegative("body_force", body_force)
+        if I == 0 and body_force > 0:   # the pure Kolmogorov flow: f0 and k do not depend on I
+            phys = dataclasses.replace(physical_parameters(1.0, C, K), shear_rate=0.0)
+        else:
+            phys = physical_parameters(I, C, K)
         check_positive("N", N)
         check_model(contact, adhesion, rupture)
         if width is None:
@@ -169,7 +182,7 @@ class ShearParams:
         return cls(n_grains=N, shear_rate=phys.shear_rate, f0=phys.f0, k=k, restitution=e, mu_p=mu_p,
                    polydispersity=polydispersity, seed=seed, width=width, eta_b=20.0 * inertial_time(),
                    skin=skin, I=float(I), C=float(C), K=float(K), contact=contact, adhesion=adhesion,
-                   rupture=float(rupture))
+                   rupture=float(rupture), body_force=float(body_force))
 
     @property
     def kt(self):

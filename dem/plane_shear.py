@@ -96,7 +96,7 @@ def kernel_constants(params: ShearParams, state: State):
     r_list = float(state.diameter.max()) + params.skin
     return (float(params.dt), float(params.k), float(params.kt), float(params.dashpot_alpha), float(params.f0),
             float(params.mu_p), float(params.shear_rate), float(params.inverse_eta_b), float(params.P0),
-            float(params.skin), r_list)
+            float(params.skin), r_list, float(params.body_force))
 
 
 def advance(state: State, params: ShearParams, nsteps: int, *, threads=None, timers=None) -> ChunkAverages:

@@ -32,14 +32,17 @@ from rheology.numbers import (capillary_energy_number, cohesion_energy_number, d
                               dmt_energy_number, hertz_softness, reduced_viscosity, viscosity)
 from rheology.provenance import csv_text, json_text, parquet_bytes, provenance
 
+from .kolmogorov import FORCED_FIELDS, ForcedSummary, forced_profile
 from .profile import Homogeneity, window_profile
 from .run_folder import write_output_set
 from .shear_bands import Banding, banding, group_sums
 from .stationarity import block_mean, ratio_mean, steady_window
 
 MONITORED = ("tau", "H")  # steady-window series: tau rather than mu, which is undefined where a sample's P = 0
+# a forced run's: the sine-mode amplitude of v_x (its mean tau is 0 in the pure Kolmogorov flow)
+FORCED_MONITORED = ("amplitude", "H")
 # drifts of the half-means below these fractions are negligible: 0.2 % of H is ~0.1 d in a 50 d cell
-DRIFT_TOLERANCES = {"tau": 0.02, "H": 0.002}
+DRIFT_TOLERANCES = {"tau": 0.02, "H": 0.002, "amplitude": 0.02}
 Z_PRESSURE = 2.0  # the barostat test: |<P> - P0| <= Z_PRESSURE sigma_P
 AVERAGED = ("P", "tau", "phi", "Z", "H", "kinetic_energy")  # block means; mu = <tau>/<P> (ratio_mean)
 BIN_GROUP_STRAIN = 0.05  # the bin sums are stored summed over groups of samples spanning this strain
@@ -59,28 +62,40 @@ class GroupedBins:
     mass: np.ndarray  # (n_groups, n_bins)
     momentum: np.ndarray  # (n_groups, n_bins)
     height: np.ndarray  # (n_groups,) mean H over the group
+    forced: dict = dataclasses.field(default_factory=dict)  # a forced run's FORCED_FIELDS, (n_groups, n_bins) each
 
     @classmethod
-    def from_samples(cls, mass, momentum, height, group):
+    def from_samples(cls, mass, momentum, height, group, forced=None):
         return cls(int(group), group_sums(mass, group), group_sums(momentum, group),
-                   group_sums(np.asarray(height, dtype=float)[:, None], group)[:, 0] / group)
+                   group_sums(np.asarray(height, dtype=float)[:, None], group)[:, 0] / group,
+                   {k: group_sums(v, group) for k, v in (forced or {}).items()})
+
+    def _groups(self, start_sample, stop_sample):
+        return slice(-(-int(start_sample) // self.group), int(stop_sample) // self.group)
 
     def window(self, start_sample, stop_sample):
         """The groups lying wholly inside samples [start_sample, stop_sample)."""
-        first = -(-int(start_sample) // self.group)
-        last = int(stop_sample) // self.group
-        return self.mass[first:last], self.momentum[first:last], self.height[first:last]
+        g = self._groups(start_sample, stop_sample)
+        return self.mass[g], self.momentum[g], self.height[g]
+
+    def forced_window(self, start_sample, stop_sample):
+        """A forced run's group sums inside the window (dem.kolmogorov.forced_profile's `groups`)."""
+        g = self._groups(start_sample, stop_sample)
+        out = {k: v[g] for k, v in self.forced.items()}
+        out.update(mass=self.mass[g], momentum=self.momentum[g], samples=np.full(self.mass[g].shape[0], self.group))
+        return out, self.height[g]
 
     def to_bytes(self) -> bytes:
         buffer = io.BytesIO()
         np.savez_compressed(buffer, group=np.array(self.group), mass=self.mass, momentum=self.momentum,
-                            height=self.height)
+                            height=self.height, **{f"forced_{k}": v for k, v in self.forced.items()})
         return buffer.getvalue()
 
     @classmethod
     def load(cls, path):
         with np.load(path, allow_pickle=False) as data:
-            return cls(int(data["group"]), data["mass"], data["momentum"], data["height"])
+            forced = {k[len("forced_"):]: data[k] for k in data.files if k.startswith("forced_")}
+            return cls(int(data["group"]), data["mass"], data["momentum"], data["height"], forced)
 
 
 @dataclass
@@ -100,6 +115,7 @@ class ShearResult:
     bins: GroupedBins | None
     run: dict  # steps, samples, rebuilds, lost_contacts, wall time, checkpoints, sessions, stop reason
     provenance: dict  # rheology.provenance.provenance
+    forced: ForcedSummary | None = None  # a Kolmogorov flow's profile in numbers (dem.kolmogorov); None: plane shear
 
     @property
     def steady(self) -> bool:
@@ -115,20 +131,29 @@ class ShearResult:
 
     @property
     def eta(self) -> float:
-        """The effective viscosity eta = mu <P>/gdot (rheology.numbers.viscosity), in P0 t_i."""
+        """The effective viscosity eta = mu <P>/gdot (rheology.numbers.viscosity), in P0 t_i (NaN without a
+        mean shear)."""
+        if self.physical["shear_rate"] == 0:
+            return math.nan
         return float(viscosity(self.averages["mu"].mean, self.averages["P"].mean, self.physical["shear_rate"]))
 
     @property
     def eta_reduced(self) -> float:
         """eta/(d (rho <P>)^(1/2)) = mu/I with I at the measured pressure (rheology.numbers.reduced_viscosity)."""
+        if self.I == 0:
+            return math.nan
         return float(reduced_viscosity(self.averages["mu"].mean, self.I))
 
     @property
     def classification(self) -> str:
+        if self.inputs.forced:
+            return "forced"
         return self.banding.classification if self.banding is not None else "unresolved"
 
     @property
     def classification_reason(self) -> str:
+        if self.inputs.forced:
+            return "a Kolmogorov flow (body force): its profile is not linear by design; see the forced profile"
         return self.banding.reason if self.banding is not None else \
             "unresolved: the run stored no per-sample bin sums (bins.npz), so banding over time is unknown"
 
@@ -136,7 +161,8 @@ class ShearResult:
     def from_run(cls, run) -> "ShearResult":
         acc = run.accumulators()
         bins = GroupedBins.from_samples(acc["profile_mass"], acc["profile_momentum"], acc["H"],
-                                        sample_group(run.inputs.sample_strain))
+                                        sample_group(run.inputs.sample_strain),
+                                        {f: acc[f"profile_{f}"] for f in FORCED_FIELDS} if run.inputs.forced else None)
         wall = run.wall_time()
         record = {"steps": run.state.step, "samples": int(acc["H"].size), "steps_per_sample": run.steps_per_sample,
                   "rebuilds": run.state.rebuilds, "lost_contacts": run.state.lost_contacts, "wall_time_s": wall,
@@ -149,7 +175,7 @@ class ShearResult:
                     "width": params.width, "collision_time": params.collision_time, "P0": params.P0,
                     "contact": params.contact, "adhesion": params.adhesion, "rupture": params.rupture,
                     "kt": params.kt, "dashpot_alpha": params.dashpot_alpha, "skin": params.skin,
-                    "reference_stiffness": params.reference_stiffness}
+                    "reference_stiffness": params.reference_stiffness, "body_force": params.body_force}
         if params.contact == "hertz":
             physical["E_star"] = params.modulus
         return analyse(run.inputs, physical, run.timeseries(), bins, record,
@@ -177,7 +203,8 @@ class ShearResult:
             acc = load_checkpoint(folder / CHECKPOINT).accumulators
             if acc["profile_mass"].shape[0] == len(timeseries):
                 bins = GroupedBins.from_samples(acc["profile_mass"], acc["profile_momentum"], acc["H"],
-                                                sample_group(inputs.sample_strain))
+                                                sample_group(inputs.sample_strain),
+                                                {f: acc[f"profile_{f}"] for f in FORCED_FIELDS} if inputs.forced else None)
         stored = None
         if bins is None:
             old = record.get("homogeneity", {})
@@ -202,7 +229,8 @@ class ShearResult:
                               "strain_stop": float(ts["strain"].iloc[-1]), "drift_sigma": w.drift_sigma},
             "averages": {k: dataclasses.asdict(v) for k, v in self.averages.items()},
             "numbers": self.numbers, "I_measured": {"mean": self.I, "error": self.I_err},
-            "I_imposed": self.inputs.I, "W": self.W,
+            "I_imposed": self.inputs.I, "W": self.W, "body_force": self.inputs.body_force,
+            "forced": None if self.forced is None else dataclasses.asdict(self.forced),
             "homogeneity": dataclasses.asdict(self.homogeneity),
             "banding": {"classification": self.classification, "reason": self.classification_reason}
             if self.banding is None else _finite_or_none(self.banding.summary()),
@@ -245,7 +273,9 @@ class ShearResult:
                "strain": float(self.timeseries["strain"].iloc[-1]),
                "strain_start": float(self.timeseries["strain"].iloc[self.window.start]),
                "window_strain": float(self.timeseries["strain"].iloc[-1] - self.timeseries["strain"].iloc[self.window.start]),
-               "stop_reason": self.run.get("stop_reason", ""), "seed": i.seed}
+               "stop_reason": self.run.get("stop_reason", ""), "seed": i.seed, "body_force": i.body_force}
+        if self.forced is not None:
+            row.update({name: value for name, value in dataclasses.asdict(self.forced).items()})
         return pd.DataFrame([row])
 
     def summary(self) -> str:
@@ -256,6 +286,10 @@ class ShearResult:
                  f"K = {self.numbers['K']:.3g}, W = {self.W:.3g}" + _model_line(self.inputs),
                  f"mu = {a['mu'].mean:.4f} +- {a['mu'].error:.4f}" + ("" if a["mu"].converged else " (error not converged)")
                  + f", phi = {a['phi'].mean:.4f}, Z = {a['Z'].mean:.3f}, <P> = {a['P'].mean:.4f} +- {a['P'].error:.2g}",
+                 f"Kolmogorov flow F = {self.inputs.body_force:g}: tau_0 = {self.forced.tau_0:.4g}, v peak = "
+                 f"{self.forced.v_peak:.4g} (profile error {self.forced.profile_error:.2%}), max mu = "
+                 f"{self.forced.mu_max:.4g}, momentum balance rms {self.forced.balance_rms:.3g}"
+                 if self.forced is not None else
                  f"viscosity eta = mu <P>/gdot = {self.eta:.4g} P0 t_i, eta/(d (rho <P>)^1/2) = mu/I = {self.eta_reduced:.4g}",
                  ("steady" if w.steady else "NOT steady") + f": {w.reason}",
                  f"flow: {self.classification} ({self.classification_reason})"
@@ -308,7 +342,7 @@ def analyse(inputs, physical, ts, bins, record, prov, stored_profile=None) -> Sh
         raise ValueError(f"run too short to analyse: {len(ts) - first} samples after the compaction stage "
                          f"(at strain {strain_now:.3g}); continue it with a larger strain")
     P0 = float(physical.get("P0", 1.0))
-    found = steady_window(ts.iloc[first:].reset_index(drop=True), names=MONITORED, tolerances=DRIFT_TOLERANCES,
+    found = steady_window(ts.iloc[first:].reset_index(drop=True), names=FORCED_MONITORED if inputs.forced else MONITORED, tolerances=DRIFT_TOLERANCES,
                           strain="strain", min_strain=inputs.min_window, pressure="P", target_pressure=P0,
                           z_pressure=Z_PRESSURE)
     window = dataclasses.replace(found, start=first + found.start, stop=len(ts),
@@ -326,7 +360,15 @@ def analyse(inputs, physical, ts, bins, record, prov, stored_profile=None) -> Sh
         K = hertz_softness(P.mean, 0.75 * physical["k"])
     numbers = {"I": I, "I_err": I * P.error / (2 * P.mean), "C": C, "K": K, "P": P.mean,
                "I_imposed": inputs.I, "C_imposed": inputs.C, "K_imposed": inputs.K}
-    if bins is not None:
+    forced = None
+    if inputs.forced:
+        if bins is None or not bins.forced:
+            raise ValueError("the forced run has no bin sums of its profiles (bins.npz or a checkpoint)")
+        groups, heights = bins.forced_window(window.start, window.stop)
+        profile, forced = forced_profile(groups, heights, physical["width"], inputs.body_force)
+        homogeneity = Homogeneity(math.nan, math.nan, math.nan, False)
+        band = None
+    elif bins is not None:
         mass, momentum, heights = bins.window(window.start, window.stop)
         if mass.shape[0] < 4:
             raise ValueError(f"run too short to analyse: its window holds {mass.shape[0]} groups of bin sums "
@@ -340,6 +382,6 @@ def analyse(inputs, physical, ts, bins, record, prov, stored_profile=None) -> Sh
     else:
         raise ValueError("the run has no bin sums of its velocity profile (bins.npz or a checkpoint): the "
                          "profile and banding cannot be analysed")
-    return ShearResult(inputs, physical, ts, window, averages, numbers,
-                       float(cohesion_energy_number(inputs.I, inputs.C, inputs.K)), profile, homogeneity, band,
-                       bins, dict(record), prov)
+    W = float(cohesion_energy_number(inputs.I, inputs.C, inputs.K)) if inputs.I > 0 else math.nan
+    return ShearResult(inputs, physical, ts, window, averages, numbers, W, profile, homogeneity, band,
+                       bins, dict(record), prov, forced)

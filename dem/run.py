@@ -55,6 +55,7 @@ from .inputs import (I_MAX, K_MAX, N_MAX, STOP_TARGETS, RunInputs, check_samplin
                      minimum_grains)
 from .params import DEFAULT_MU_P, DEFAULT_N, DEFAULT_POLYDISPERSITY, DEFAULT_RESTITUTION, ShearParams
 from .plane_shear import SERIAL_BELOW, advance, prepare
+from .kolmogorov import FORCED_FIELDS, mode_amplitude, sample_bins
 from .profile import bin_momentum
 from .result import ShearResult
 from .run_folder import (CHECKPOINT, check_new_run_folder, check_not_in_use, check_output_paths, claimed,
@@ -68,11 +69,17 @@ PHI_RANGE = (0.25, 0.95)  # solid fractions outside: the cell exploded or collap
 STAGES = ("compaction", "settling", "shear")
 COLUMNS = ("sample", "step", "strain", "time", "stage", "P", "tau", "mu", "H", "phi", "Z", "kinetic_energy",
            "rebuilds", "lost_contacts", "max_overlap")
+FORCED_COLUMNS = ("amplitude",)  # a forced run's sine-mode amplitude of v_x (dem.kolmogorov.mode_amplitude)
 COMPACTION_WINDOW = 10  # samples: the compaction stage ends when their mean P reaches P0 ...
 SETTLE_WINDOW = 5.0  # t_i: settling ends when the mean H of the last SETTLE_WINDOW t_i ...
 SETTLE_TOLERANCE = 2e-3  # ... differs from that of the window before by less than this fraction ...
 SETTLE_MAX = 200.0  # ... or after this many t_i of settling at the latest
 CHECK_STRAIN = 0.5  # with a target error, whether the run is measured is checked every this much strain
+
+
+def columns(inputs):
+    """The time-series columns of a run: COLUMNS, and FORCED_COLUMNS for a Kolmogorov flow."""
+    return COLUMNS + (FORCED_COLUMNS if inputs.forced else ())
 
 
 class RunAborted(RuntimeError):
@@ -83,7 +90,7 @@ def engine_params(inputs):
     """The engine's ShearParams of a run (the seed's barostat; dt = t_k/20; its contact family)."""
     return ShearParams.from_numbers(inputs.I, inputs.C, inputs.K, N=inputs.N, e=inputs.e, mu_p=inputs.mu_p,
                                     seed=inputs.seed, polydispersity=inputs.polydispersity, contact=inputs.contact,
-                                    adhesion=inputs.adhesion, rupture=inputs.rupture)
+                                    adhesion=inputs.adhesion, rupture=inputs.rupture, body_force=inputs.body_force)
 
 
 def engine_threads(inputs):
@@ -142,7 +149,9 @@ class ShearRun:
         self.params = engine_params(inputs)
         self.compaction = dataclasses.replace(self.params, eta_b=inputs.compaction_eta_b)
         self.state = state
-        self.rows = {c: list(accumulators.get(c, ())) for c in COLUMNS}
+        self.rows = {c: list(accumulators.get(c, ())) for c in columns(inputs)}
+        self.forced_bins = {f: list(accumulators.get(f"profile_{f}", ())) for f in FORCED_FIELDS} \
+            if inputs.forced else {}
         self.profile_mass = list(accumulators.get("profile_mass", ()))
         self.profile_momentum = list(accumulators.get("profile_momentum", ()))
         self.out = None if out is None else Path(out)
@@ -189,11 +198,11 @@ class ShearRun:
 
     @property
     def steps_per_sample(self):
-        return max(1, round(self.inputs.sample_strain / (self.params.shear_rate * self.params.dt)))
+        return max(1, round(self.inputs.sample_strain / (self.inputs.clock_rate * self.params.dt)))
 
     @property
     def total_samples(self):
-        return math.ceil(self.inputs.strain / (self.params.shear_rate * self.params.dt * self.steps_per_sample))
+        return math.ceil(self.inputs.strain / (self.inputs.clock_rate * self.params.dt * self.steps_per_sample))
 
     @property
     def done(self):
@@ -211,6 +220,15 @@ class ShearRun:
         missing = []
         if not result.steady:
             missing.append(f"steady window ({result.window.decided_by})")
+        if self.inputs.forced:   # a Kolmogorov flow: measured when its velocity profile is
+            error = result.forced.profile_error
+            if error > self.inputs.target_error:
+                missing.append(f"profile error {error:.2%} > target {self.inputs.target_error:.2%}")
+            if missing:
+                return False, "; ".join(missing)
+            window = float(result.table_row()["window_strain"].iloc[0])
+            return True, (f"measured at strain {row_strain(self.state, self.inputs):.3g}: steady over {window:.3g}, "
+                          f"profile error {error:.2%} <= {self.inputs.target_error:.2%}")
         relative = mu.error / abs(mu.mean) if mu.mean else math.inf
         if not mu.converged:
             missing.append(f"mu error not converged ({relative:.2%})")
@@ -233,20 +251,25 @@ class ShearRun:
         chunk = advance(self.state, self.params if shearing else self.compaction, self.steps_per_sample)
         state = self.state
         area = float(np.sum(np.pi * state.diameter**2 / 4.0))
-        row = {"sample": self.progress["samples"], "step": state.step, "strain": state.strain,
+        row = {"sample": self.progress["samples"], "step": state.step, "strain": row_strain(state, self.inputs),
                "time": state.time, "stage": int(shearing), "P": chunk.pressure, "tau": chunk.shear_stress,
                "mu": chunk.shear_stress / chunk.pressure if chunk.pressure > 0 else math.nan,
                "H": chunk.height, "phi": area / (state.width * chunk.height), "Z": chunk.coordination,
                "kinetic_energy": observables.kinetic_energy(state, self.params), "rebuilds": state.rebuilds,
                "lost_contacts": state.lost_contacts, "max_overlap": max_overlap(state)}
+        y = observables.positions(state)[:, 1]
+        vx = observables.velocities(state, self.params)[:, 0]
+        if self.inputs.forced:
+            row["amplitude"] = mode_amplitude(y, vx, state.mass, state.height)
         diagnosis = blow_up(self.inputs, row, state)
         if diagnosis is not None:
             kept = " ; the last good checkpoint is kept" if self.out and (self.out / CHECKPOINT).exists() else ""
             raise RunAborted(diagnosis + kept)
-        for c in COLUMNS:
+        for c in columns(self.inputs):
             self.rows[c].append(row[c])
-        y = observables.positions(state)[:, 1]
-        vx = observables.velocities(state, self.params)[:, 0]
+        if self.inputs.forced:
+            for name, value in sample_bins(state, self.params, self.inputs.n_bins).items():
+                self.forced_bins[name].append(value)
         mass, momentum = bin_momentum(y, vx, state.mass, state.height, self.inputs.n_bins)
         self.profile_mass.append(mass)
         self.profile_momentum.append(momentum)
@@ -263,6 +286,8 @@ class ShearRun:
 
     def _restore_profile(self, stage):
         """A stage starts from the affine streaming profile (dem.streaming); the departure removed is kept."""
+        if self.params.shear_rate == 0:   # the pure Kolmogorov flow: no streaming profile to restore
+            return
         removed = restore_affine_profile(self.state, self.params.shear_rate, self.params.dt, self.inputs.n_bins)
         self.progress.setdefault("profile_restored", {})[stage] = removed
 
@@ -281,8 +306,11 @@ class ShearRun:
         return abs(last.mean() - before.mean()) < SETTLE_TOLERANCE * last.mean()
 
     def accumulators(self):
-        acc = {c: np.asarray(self.rows[c], dtype=float) for c in COLUMNS}
+        acc = {c: np.asarray(self.rows[c], dtype=float) for c in columns(self.inputs)}
         shape = (0, self.inputs.n_bins)
+        for name, values in self.forced_bins.items():
+            acc[f"profile_{name}"] = np.asarray(values, dtype=float).reshape(-1, self.inputs.n_bins) \
+                if values else np.zeros(shape)
         acc["profile_mass"] = np.asarray(self.profile_mass, dtype=float).reshape(-1, self.inputs.n_bins) \
             if self.profile_mass else np.zeros(shape)
         acc["profile_momentum"] = np.asarray(self.profile_momentum, dtype=float).reshape(-1, self.inputs.n_bins) \
@@ -351,7 +379,7 @@ class ShearRun:
         raise RunInterrupted(stop.signal, None if self.out is None else self.out / CHECKPOINT, self.state.strain)
 
     def timeseries(self):
-        frame = pd.DataFrame({c: np.asarray(self.rows[c]) for c in COLUMNS})
+        frame = pd.DataFrame({c: np.asarray(self.rows[c]) for c in columns(self.inputs)})
         for c in ("sample", "step", "stage", "rebuilds", "lost_contacts"):
             frame[c] = frame[c].astype(np.int64)
         return frame
@@ -379,8 +407,10 @@ def _check_saved_progress(path, saved, inputs):
     elif saved.state.n_grains != inputs.N:
         problem = f"the state holds {saved.state.n_grains} grains, its inputs N = {inputs.N}"
     else:
-        shapes = {c: (samples,) for c in COLUMNS}
+        shapes = {c: (samples,) for c in columns(inputs)}
         shapes.update(profile_mass=(samples, inputs.n_bins), profile_momentum=(samples, inputs.n_bins))
+        if inputs.forced:
+            shapes.update({f"profile_{f}": (samples, inputs.n_bins) for f in FORCED_FIELDS})
         for name, shape in shapes.items():
             found = None if name not in acc else list(acc[name].shape)
             if found != list(shape):
@@ -388,6 +418,11 @@ def _check_saved_progress(path, saved, inputs):
                 break
     if problem is not None:
         raise CheckpointError(f"checkpoint {path} is inconsistent: {problem}; delete it to start the run again")
+
+
+def row_strain(state, inputs):
+    """The run's clock: the strain of the mean shear, or t/t_i where there is none (I = 0, RunInputs.clock_rate)."""
+    return state.strain if inputs.I > 0 else state.time * inputs.clock_rate
 
 
 def _stamp_provenance(record, run):
@@ -422,14 +457,15 @@ def _finish(run, checkpoint_every_s, on_sample, stop=None):
 def run_shear(I, C, K, *, N=DEFAULT_N, strain=10.0, e=DEFAULT_RESTITUTION, mu_p=DEFAULT_MU_P, seed=0, out=None,
               polydispersity=DEFAULT_POLYDISPERSITY,
               sample_strain=0.01, n_bins=0, compaction_eta_b=1.0, target_error=0.0, min_window=5.0,
-              contact="hookean", adhesion="constant", rupture=0.0, checkpoint_every_s=180.0, on_sample=None,
-              exclude=()):
+              contact="hookean", adhesion="constant", rupture=0.0, body_force=0.0, checkpoint_every_s=180.0,
+              on_sample=None, exclude=()):
     """Shear N grains at (I, C, K) to `strain`; return the :class:`~dem.result.ShearResult`.
 
     The inputs are those of :class:`~dem.inputs.RunInputs` (N grains, total `strain`, restitution `e`,
     grain friction `mu_p`, placement `seed`, `polydispersity`, `sample_strain` between samples, `n_bins`
     of the velocity profile, `compaction_eta_b`, `target_error`, `min_window`, the contact family
-    `contact`, `adhesion` and `rupture`: dem.contact), checked before any work; their defaults are the
+    `contact`, `adhesion` and `rupture`: dem.contact; `body_force` F, the Kolmogorov flow of dem.kolmogorov,
+    where I may be 0 and the run's strain counts t/t_i), checked before any work; their defaults are the
     seed's (:mod:`dem.params`).  The result's ``summary()`` says what was
     measured and ``table_row()`` gives the run's row of the fitting table.
 
@@ -448,7 +484,7 @@ def run_shear(I, C, K, *, N=DEFAULT_N, strain=10.0, e=DEFAULT_RESTITUTION, mu_p=
     inputs = RunInputs(I=I, C=C, K=K, N=N, strain=strain, e=e, mu_p=mu_p, seed=seed,
                        polydispersity=polydispersity, sample_strain=sample_strain, n_bins=n_bins,
                        compaction_eta_b=compaction_eta_b, target_error=target_error, min_window=min_window,
-                       contact=contact, adhesion=adhesion, rupture=rupture)
+                       contact=contact, adhesion=adhesion, rupture=rupture, body_force=body_force)
     check_nonnegative("checkpoint_every_s", checkpoint_every_s)
     check_sampling(inputs, engine_params(inputs))
     if out is None:

@@ -30,7 +30,8 @@ it goes (``force_first``) and writes each pair's force on its second grain into 
 partner CSR (``force_second``); the grain pass subtracts those slots in order: no scatter, no race.
 
 Arrays of the box (in/out, float64): see BOX_FIELDS.  Scalars reach the kernel as one tuple, ``consts``:
-(dt, k, kt, alpha, f0, mu_p, shear_rate, inverse_eta_b, P0, skin, r_list), and the contact family as a
+(dt, k, kt, alpha, f0, mu_p, shear_rate, inverse_eta_b, P0, skin, r_list, body_force), the last the
+amplitude F of the Kolmogorov body force f_x = F sin(2 pi y/H) per unit mass (0: plane shear), and the contact family as a
 tuple of its own (dem.pair_pass.HOOKEAN_CONSTANT by default).  ``timers`` accumulates the
 time-stamp-counter ticks of TIMER_FIELDS (dem.chunks.seconds_per_tick converts them).
 """
@@ -75,7 +76,7 @@ def run_steps(nsteps, grains, pairs, schedule, box, consts, results, family=HOOK
     radius = grains[2]
     pair_j, partner_first = pairs[1], pairs[3]
     stress, sums, timers = results
-    dt, k, kt, alpha, f0, mu_p, gdot, inv_eta, p0, skin, r_list = consts
+    dt, k, kt, alpha, f0, mu_p, gdot, inv_eta, p0, skin, r_list, body_force = consts
     law = (dt, k, kt, alpha, f0, mu_p)
     n = radius.size
     bounds, threads = schedule
@@ -143,7 +144,7 @@ def run_steps(nsteps, grains, pairs, schedule, box, consts, results, family=HOOK
         t_grain = cycle_count(queue)
         # 4. dilation, gather, correct, seam remap, x wrap, non-affine displacement, kinetic stress,
         #    and the next step's predictor
-        grain_cell = (width, height, shift, dilation, velocity_jump, dt, gdot, build_shift)
+        grain_cell = (width, height, shift, dilation, velocity_jump, dt, gdot, build_shift, body_force)
         start_runs(queue, nchunk, workers)
         for worker in prange(workers):
             for turn in range(workers):

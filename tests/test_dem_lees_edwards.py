@@ -238,7 +238,7 @@ def test_rebuild_criterion_needs_its_strain_term(monkeypatch, strain_term):
     state = dem.prepare(params)
     if not strain_term:
         real = plane_shear.kernel_constants
-        monkeypatch.setattr(plane_shear, "kernel_constants", lambda p, s: real(p, s)[:10] + (0.0,))
+        monkeypatch.setattr(plane_shear, "kernel_constants", lambda p, s: real(p, s)[:10] + (0.0,) + real(p, s)[11:])
     missing = 0
     for _ in range(30):
         advance(state, params, 50)
