@@ -13,6 +13,8 @@
     contact = "hookean"   # normal elasticity: "hookean" or "hertz" (K = P/E*)
     adhesion = "constant" # "constant" (f0 while in contact; DMT with hertz) or "capillary" (a bridge)
     rupture = 0.0         # d_rup/d of a capillary bridge, in (0, 1); 0 with constant adhesion
+    body_force = 0.0      # F: the Kolmogorov body force f_x = F sin(2 pi y/H) per unit mass (I may then be 0)
+    sample_strain = 0.01  # strain between samples (with I = 0: time in t_i, as strain and min_window)
 
     [[grid]]              # a Cartesian product; several [[grid]] tables add up
     I = [0.01, 0.05, 0.1]
@@ -29,7 +31,7 @@ Every point has its own folder, named from its parameters (with the contact mode
 seed's: I0.1_C1_K0.01_N2000_seed0_hertz, ..._hertz_capillary0.1), so that a campaign is idempotent: a point
 whose folder holds a result is done, one whose folder holds a checkpoint resumes from it.  Every point's
 values pass the same checks as `cohesive shear` (dem.run.RunInputs), with the spec's name and the point
-in the message.
+in the message.  A forced point (body_force > 0) adds _F<F> to its folder name.
 """
 from __future__ import annotations
 
@@ -42,8 +44,9 @@ from dem.inputs import MODEL_DEFAULTS
 from dem.params import DEFAULT_MU_P, DEFAULT_RESTITUTION
 
 # A campaign's own default N (2000, the shipped dataset's) is smaller than a single run's (dem.params.DEFAULT_N).
+SAMPLING_DEFAULTS = {"sample_strain": 0.01}  # dem.inputs.RunInputs's; left out of a point's identity there
 RUN_DEFAULTS = dict(N=2000, strain=10.0, seed=0, e=DEFAULT_RESTITUTION, mu_p=DEFAULT_MU_P, target_error=0.0,
-                    min_window=5.0, **MODEL_DEFAULTS)
+                    min_window=5.0, **MODEL_DEFAULTS, **SAMPLING_DEFAULTS)
 _POINT_KEYS = ("I", "C", "K")
 _INTEGER = ("N", "seed")
 _NAMES = ("contact", "adhesion")  # keys whose values are names, not numbers
@@ -66,6 +69,8 @@ class RunPoint:
     contact: str = "hookean"  # the contact model (dem.inputs.RunInputs)
     adhesion: str = "constant"
     rupture: float = 0.0
+    body_force: float = 0.0  # F of the Kolmogorov body force (dem.kolmogorov); 0: plane shear
+    sample_strain: float = 0.01  # strain (I = 0: time in t_i) between samples
 
     @property
     def folder(self) -> str:
@@ -76,6 +81,8 @@ class RunPoint:
             name += f"_{self.contact}"
         if self.adhesion != MODEL_DEFAULTS["adhesion"]:
             name += f"_{self.adhesion}{self.rupture:.6g}"
+        if self.body_force != 0:
+            name += f"_F{self.body_force:.6g}"
         return name
 
     def as_dict(self) -> dict:
@@ -85,7 +92,8 @@ class RunPoint:
         """The inputs a run folder's result must match (all but the targets of when to stop; the contact
         model only where it is not the seed's, as dem.inputs.RunInputs.identity)."""
         return {k: v for k, v in asdict(self).items() if k not in ("strain", "target_error", "min_window")
-                and not (k in MODEL_DEFAULTS and v == MODEL_DEFAULTS[k])}
+                and not (k in MODEL_DEFAULTS and v == MODEL_DEFAULTS[k])
+                and not (k in SAMPLING_DEFAULTS and v == SAMPLING_DEFAULTS[k])}
 
 
 @dataclass(frozen=True)

@@ -113,7 +113,8 @@ def run_point(point: dict, folder: str, threads: int = 1) -> str:
         resume_shear(folder, strain=p.strain, expect=RunInputs(**p.as_dict()), exclude=campaign, **targets)
     else:
         run_shear(p.I, p.C, p.K, N=p.N, strain=p.strain, e=p.e, mu_p=p.mu_p, seed=p.seed, out=folder,
-                  contact=p.contact, adhesion=p.adhesion, rupture=p.rupture, exclude=campaign, **targets)
+                  contact=p.contact, adhesion=p.adhesion, rupture=p.rupture, body_force=p.body_force,
+                  sample_strain=p.sample_strain, exclude=campaign, **targets)
     reason = not_done(p, folder)
     if reason is not None:
         raise RuntimeError(f"the run ended, but the point is not done: {reason}")

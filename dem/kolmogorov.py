@@ -18,7 +18,7 @@ crosses, in proportion to the length of the branch inside each, divided by the b
 binned stresses add up to the cell's Love-Weber contact stress, and the bin average of the balance above
 holds for them exactly in the time average (the momentum carried across a bin's faces by the grains is
 the kinetic term).  The balance's prediction (:func:`balance_profile`) integrates the measured body force
-of the bins, mode by mode.
+of the bins, mode by mode, less the slab's mean acceleration over the window (0 in a steady state).
 
 Profiles (:func:`forced_profile`): over a window of groups of samples, v_x = sum m v_x/sum m; the kinetic
 stress about the bin's mean velocity, sigma^k_xy = <sum m v_x v_y>/A_b - v_x <sum m v_y>/A_b; tau =
@@ -167,7 +167,8 @@ class ForcedSummary:
     mu_max: float          # max |mu| over the bins
 
 
-def forced_profile(groups: dict, heights: np.ndarray, width: float, body_force: float) -> tuple[pd.DataFrame, ForcedSummary]:
+def forced_profile(groups: dict, heights: np.ndarray, width: float, body_force: float,
+                   times: np.ndarray | None = None) -> tuple[pd.DataFrame, ForcedSummary]:
     """Profiles of a forced run over a window of groups of samples (module docstring).
 
     Parameters
@@ -181,9 +182,14 @@ def forced_profile(groups: dict, heights: np.ndarray, width: float, body_force: 
         L_x.
     body_force : float
         F.
+    times : array (n_groups,), optional
+        Mean time of each group: the balance then includes the slab's mean acceleration (the least-squares
+        slope of each bin's momentum density over the window), so that it holds in a window where the
+        flow still accelerates.
 
     Returns (DataFrame, ForcedSummary): one row per bin with s, y, vx, vx_err, shear_rate, phi, phi_err, tau,
-    tau_err, P, P_err, mu, mu_err, I, body (the bin's body-force density rho_b f_x), tau_balance.
+    tau_err, P, P_err, mu, mu_err, I, body (the bin's body-force density rho_b f_x), acceleration (d(rho v_x)/dt,
+    0 without `times`), tau_balance (d tau/dy = -(body - acceleration)).
     """
     mass = np.asarray(groups["mass"], dtype=float)
     n_groups, n_bins = mass.shape
@@ -222,14 +228,19 @@ def forced_profile(groups: dict, heights: np.ndarray, width: float, body_force: 
     P, P_err = stats(P_series)
     phi, phi_err = stats(phi_series)
     body = mean("body").mean(axis=0)
-    balance = balance_profile(body, height) + tau.mean()
+    acceleration = np.zeros(n_bins)
+    if times is not None:
+        density = momentum / count / bin_area
+        t = np.asarray(times, dtype=float) - np.mean(times)
+        acceleration = (t @ (density - density.mean(axis=0))) / (t @ t)
+    balance = balance_profile(body - acceleration, height) + tau.mean()
     gdot = (np.roll(vx, -1) - np.roll(vx, 1)) / (2.0 * dy)
     mu = tau / P
     mu_err = np.abs(mu) * np.sqrt((tau_err / np.where(tau != 0, tau, np.inf)) ** 2 + (P_err / P) ** 2)
     I = np.array([float(inertial_number(abs(g), p)) if p > 0 else math.nan for g, p in zip(gdot, P)])
     frame = pd.DataFrame({"s": s, "y": y, "vx": vx, "vx_err": vx_err, "shear_rate": gdot, "phi": phi,
                           "phi_err": phi_err, "tau": tau, "tau_err": tau_err, "P": P, "P_err": P_err, "mu": mu,
-                          "mu_err": mu_err, "I": I, "body": body, "tau_balance": balance, "mass": mean_mass})
+                          "mu_err": mu_err, "I": I, "body": body, "acceleration": acceleration, "tau_balance": balance, "mass": mean_mass})
     v_peak = float(np.max(np.abs(vx - vx.mean())))
     residual = tau - balance
     summary = ForcedSummary(

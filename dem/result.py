@@ -365,7 +365,9 @@ def analyse(inputs, physical, ts, bins, record, prov, stored_profile=None) -> Sh
         if bins is None or not bins.forced:
             raise ValueError("the forced run has no bin sums of its profiles (bins.npz or a checkpoint)")
         groups, heights = bins.forced_window(window.start, window.stop)
-        profile, forced = forced_profile(groups, heights, physical["width"], inputs.body_force)
+        times = group_sums(ts["time"].to_numpy(dtype=float)[:, None], bins.group)[:, 0] / bins.group
+        times = times[bins._groups(window.start, window.stop)]
+        profile, forced = forced_profile(groups, heights, physical["width"], inputs.body_force, times)
         homogeneity = Homogeneity(math.nan, math.nan, math.nan, False)
         band = None
     elif bins is not None:

@@ -5,7 +5,9 @@ window measures nothing, and a banded flow (ESI section 1: Delta v > 0.15) is no
 mu(I).  :func:`select_rows` keeps the rows that are both, from the table's `steady` and `homogeneous`
 columns (falling back on `delta_v` <= 0.15 where there is no `homogeneous` column), and returns the others
 with the reason each was dropped.  The command line (`cohesive fit`, `compare`, `verify`) calls it by
-default; the library functions take the table as given.
+default; the library functions take the table as given.  Rows of a Kolmogorov flow (a column `body_force`
+not 0: a stress that varies across the cell, dem.kolmogorov) are never fitted: they test a law, they do not
+measure it.
 
 A *series* is one flow curve: the runs at one imposed (C, K), i.e. the columns C_imposed, K_imposed where
 the table has them, else C and K rounded to 3 significant figures.  Cross-validation holds out whole series
@@ -21,6 +23,7 @@ from .homogeneity import HOMOGENEOUS_DELTA_V
 UNSTEADY = "unsteady (steady = False)"
 BANDED = "banded (homogeneous = False)"
 BANDED_DELTA_V = f"banded (delta_v > {HOMOGENEOUS_DELTA_V})"
+FORCED = "Kolmogorov flow (body_force != 0): not a plane-shear measurement"
 
 
 def _flags(column: pd.Series) -> np.ndarray:
@@ -33,7 +36,8 @@ def _flags(column: pd.Series) -> np.ndarray:
 def select_rows(table: pd.DataFrame, *, steady: bool = True,
                 homogeneous: bool = True) -> tuple[pd.DataFrame, pd.DataFrame]:
     """(kept, dropped): the rows that are steady (when `steady`) and homogeneous (when `homogeneous`), and
-    the others with a column `reason` (the first that applies: unsteady before banded).
+    the others with a column `reason` (the first that applies: forced, unsteady, banded).  Rows with
+    a body force (column ``body_force`` != 0) are always dropped.
 
     A table without the columns keeps every row: it makes no claim that any row is unsteady or banded.
 
@@ -56,6 +60,8 @@ def select_rows(table: pd.DataFrame, *, steady: bool = True,
     reason = np.full(len(table), "", dtype=object)
     if steady and "steady" in table.columns:
         reason[~_flags(table["steady"])] = UNSTEADY
+    if "body_force" in table.columns:
+        reason[pd.to_numeric(table["body_force"], errors="coerce").fillna(0.0).to_numpy() != 0] = FORCED
     if homogeneous:
         if "homogeneous" in table.columns:
             banded, label = ~_flags(table["homogeneous"]), BANDED

@@ -4,6 +4,14 @@
     cohesive shear --I 0.1 --C 1 --K 1e-2 --contact hertz --adhesion constant --out runs/dmt
     cohesive shear --I 0.1 --C 1 --K 1e-2 --contact hertz --adhesion capillary --rupture 0.1 --out runs/cap
     cohesive shear --resume runs/x [--strain 20]
+    cohesive shear --I 0 --C 5 --K 1e-3 --N 2500 --body-force 0.1 --sample-strain 0.2 --strain 100 --out runs/k
+
+With --body-force F every grain feels f_x = F sin(2 pi y/H) per unit mass (a Kolmogorov flow, dem.kolmogorov),
+on top of the mean shear --I, which may then be 0 (the pure Kolmogorov flow: no Lees-Edwards offset, and
+--strain, --sample-strain and --min-window count time in t_i); its profiles (v_x, shear rate, tau, P, phi, I,
+mu per bin and the momentum balance's tau) are profile.parquet, its numbers in result.json's "forced" and
+the table row (body_force, tau_0, v_peak, profile_error, balance_rms, balance_chi2, mu_max); with
+--target-error the run stops once the rms error of its v_x profile is that fraction of the peak velocity.
 
 Writes result.json, timeseries.parquet, profile.parquet and table_row.csv (one row of the fitting table,
 read by `cohesive fit`) in the output folder, and checkpoints there after the compaction stage, every few
@@ -26,13 +34,13 @@ from dem.params import DEFAULT_MU_P, DEFAULT_N, DEFAULT_POLYDISPERSITY, DEFAULT_
 from rheology.numbers import ADHESIONS, CONTACTS
 
 FRESH_ONLY = ("I", "C", "K", "N", "e", "mu_p", "seed", "polydispersity", "sample_strain", "bins", "contact",
-              "adhesion", "rupture")
+              "adhesion", "rupture", "body_force")
 
 
 def register(subparsers):
     p = subparsers.add_parser("shear", help="run a DEM plane-shear flow and measure its steady state",
                               description=__doc__.split("\n\n")[0])
-    p.add_argument("--I", type=float, help="imposed inertial number, > 0")
+    p.add_argument("--I", type=float, help="imposed inertial number, > 0 (0 allowed with --body-force)")
     p.add_argument("--C", type=float, help="cohesion number, >= 0")
     p.add_argument("--K", type=float, help="softness, in (0, 0.1]")
     p.add_argument("--N", type=int, help=f"number of grains (default {DEFAULT_N})")
@@ -57,6 +65,9 @@ def register(subparsers):
                    help="constant: f0 while in contact (the default; DMT with hertz); capillary: a bridge formed "
                         "at contact, f0 (1 - s/d_rup) across a gap s, broken at d_rup = --rupture d")
     p.add_argument("--rupture", type=float, help="d_rup/d of a capillary bridge, in (0, 1) (--adhesion capillary)")
+    p.add_argument("--body-force", dest="body_force", type=float, metavar="F",
+                   help="amplitude F >= 0 of the Kolmogorov body force f_x = F sin(2 pi y/H) per unit mass "
+                        "(P0/(rho d); default 0: plane shear)")
     p.add_argument("--out", metavar="DIR", help="output folder of a new run")
     p.add_argument("--resume", metavar="DIR", help="continue the run checkpointed in DIR")
     p.add_argument("--checkpoint-every", dest="checkpoint_every", type=float, default=180.0, metavar="SECONDS",
@@ -181,7 +192,7 @@ def run(args) -> int:
                                sample_strain=inputs.sample_strain, n_bins=inputs.n_bins,
                                target_error=inputs.target_error, min_window=inputs.min_window,
                                contact=inputs.contact, adhesion=inputs.adhesion, rupture=inputs.rupture,
-                               out=folder, checkpoint_every_s=args.checkpoint_every, on_sample=bar)
+                               body_force=inputs.body_force, out=folder, checkpoint_every_s=args.checkpoint_every, on_sample=bar)
     except RunAborted as exc:
         bar.close()
         print(f"cohesive shear: run aborted: {exc}", file=sys.stderr)
