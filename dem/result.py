@@ -229,9 +229,10 @@ class ShearResult:
                               "strain_stop": float(ts["strain"].iloc[-1]), "drift_sigma": w.drift_sigma},
             "averages": {k: dataclasses.asdict(v) for k, v in self.averages.items()},
             "numbers": self.numbers, "I_measured": {"mean": self.I, "error": self.I_err},
-            "I_imposed": self.inputs.I, "W": self.W, "body_force": self.inputs.body_force,
-            "forced": None if self.forced is None else dataclasses.asdict(self.forced),
-            "homogeneity": dataclasses.asdict(self.homogeneity),
+            "I_imposed": self.inputs.I, "W": self.W if math.isfinite(self.W) else None,
+            "body_force": self.inputs.body_force,
+            "forced": None if self.forced is None else _finite_or_none(dataclasses.asdict(self.forced)),
+            "homogeneity": _finite_or_none(dataclasses.asdict(self.homogeneity)),
             "banding": {"classification": self.classification, "reason": self.classification_reason}
             if self.banding is None else _finite_or_none(self.banding.summary()),
             "run": self.run, "provenance": self.provenance,

@@ -1,0 +1,300 @@
+"""The Kolmogorov comparison: DEM profiles of forced runs against the fluidity model of every law.
+
+For each forced DEM run (a run folder whose result.json has body_force > 0) the stress is known from
+momentum balance, mu(y) = mu_m + mu_0 cos(2 pi y/H) with mu_0 = tau_0/<P>, tau_0 = rho_b F <H>/(2 pi) and
+mu_m the run's mean tau/<P> (dem.kolmogorov).  Each law's flow curve at the run's C and K (its phi and
+alpha where the law needs them) gives, under that stress, the steady profile of the fluidity model for
+each l of a grid (continuum.kolmogorov.solve_forced) and of the local law (l -> 0, local_forced).  Per run
+and law:
+
+- the rms profile error, rms_b(v_c(y_b) - v_DEM(y_b))/v_peak over the DEM bins, both velocities with their
+  mean removed (v_peak = max |v_DEM - <v_DEM>|);
+- the width of the flowing zone: the total width where |dv/dy| exceeds half its maximum, per zone
+  (two per period), for the DEM and for the continuum at the fitted l;
+- l fitted per (law, C): the l of the grid with the least summed error over the runs at that C.
+
+Per run: the creep decay length of the DEM where |mu| < mu_s = mu_loc(0) (of the best-ranked law): in each
+creeping bin lambda = -dy/d(ln I) from neighbouring bins, and the fit of lambda = A (mu_s - |mu|)^(-1/2)
+(Bouzid et al., PRL 111, 238301, 2013), i.e. A, and the free exponent of ln lambda against
+ln(mu_s - |mu|) to set beside -1/2.  The laws are ranked by their mean profile error at their fitted l,
+none of them having been fitted to this flow.
+"""
+from __future__ import annotations
+
+import json
+import logging
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from continuum import ConvergenceError, flow_curve_from_law
+from continuum.kolmogorov import local_forced, solve_forced
+from rheology.fit import get_law
+from rheology.numbers import dissipation_coefficient
+
+logger = logging.getLogger(__name__)
+
+DEFAULT_L_GRID = (0.1, 0.2, 0.35, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0)
+MIN_ELEMENTS, MAX_ELEMENTS = 400, 4000
+
+
+@dataclass(frozen=True)
+class ForcedRun:
+    """What the comparison reads of one forced DEM run."""
+
+    name: str
+    C: float
+    K: float
+    F: float
+    H: float
+    phi: float
+    P: float
+    e: float
+    mu_0: float
+    mu_m: float
+    profile: pd.DataFrame  # dem.kolmogorov.forced_profile's frame (profile.parquet)
+    record: dict = field(repr=False, default_factory=dict)
+
+
+def load_forced_run(folder) -> ForcedRun:
+    """A forced run from its folder (result.json and profile.parquet)."""
+    folder = Path(folder)
+    record = json.loads((folder / "result.json").read_text())
+    if record.get("status") != "finished":
+        raise ValueError(f"{folder}: the run is not finished ({record.get('status')}: {record.get('reason', '')})")
+    inputs = record["inputs"]
+    F = float(inputs.get("body_force", 0.0))
+    if F <= 0:
+        raise ValueError(f"{folder}: not a forced run (body_force = {F:g}); cohesive profiles compares Kolmogorov flows")
+    profile = pd.read_parquet(folder / "profile.parquet")
+    averages = record["averages"]
+    P, H, phi = float(averages["P"]["mean"]), float(averages["H"]["mean"]), float(averages["phi"]["mean"])
+    tau_0 = float(record["forced"]["tau_0"])
+    return ForcedRun(folder.name, float(inputs["C"]), float(inputs["K"]), F, H, phi, P, float(inputs["e"]),
+                     tau_0 / P, float(profile["tau"].mean()) / P, profile, record)
+
+
+def find_forced_runs(paths) -> list[Path]:
+    """The forced run folders among `paths` and their sub-folders (a campaign's output folder)."""
+    found = []
+    for path in map(Path, paths):
+        if not path.exists():
+            raise FileNotFoundError(f"{path}: no such folder")
+        candidates = [path] if (path / "result.json").is_file() else sorted(p.parent for p in path.glob("*/result.json"))
+        for folder in candidates:
+            try:
+                record = json.loads((folder / "result.json").read_text())
+            except (OSError, json.JSONDecodeError):
+                continue
+            if record.get("status") == "finished" and float(record["inputs"].get("body_force", 0.0)) > 0:
+                found.append(folder)
+    return found
+
+
+def flowing_width(y, shear_rate, period) -> float:
+    """Width of one flowing zone: the total width where |dv/dy| > max|dv/dy|/2, over the two zones of a period."""
+    rate = np.abs(np.asarray(shear_rate, dtype=float))
+    if rate.max() <= 0:
+        return 0.0
+    return float(np.mean(rate > 0.5 * rate.max()) * period / 2.0)
+
+
+def _dem_rate(run):
+    p = run.profile
+    return np.abs(p["shear_rate"].to_numpy())
+
+
+def creep_length(run: ForcedRun, mu_s: float) -> dict:
+    """The DEM's creep decay lengths where |mu| < mu_s, and the fit lambda = A (mu_s - |mu|)^(-1/2)
+    (module docstring); NaN where fewer than 2 creeping bins are resolved (I above 3 times its error)."""
+    p = run.profile
+    n = len(p)
+    dy = run.H / n
+    mu = np.abs(run.mu_m + run.mu_0 * np.cos(2 * np.pi * p["s"].to_numpy()))
+    I = np.abs(p["I"].to_numpy())
+    I_err = np.sqrt(2.0) * p["vx_err"].to_numpy() / (2.0 * dy) / np.sqrt(np.maximum(p["P"].to_numpy(), 1e-12))
+    rows = []
+    for b in range(n):
+        if not mu[b] < mu_s or not I[b] > 3 * I_err[b]:
+            continue
+        up, down = I[(b + 1) % n], I[(b - 1) % n]
+        # the decay deeper into the creeping zone: towards the neighbour of lower |mu|
+        deeper, nearer = (up, down) if mu[(b + 1) % n] < mu[(b - 1) % n] else (down, up)
+        if deeper > 0 and nearer > 0 and nearer > deeper:
+            rows.append({"s": float(p["s"].iloc[b]), "mu": float(mu[b]),
+                         "decay_length": 2.0 * dy / math.log(nearer / deeper)})
+    frame = pd.DataFrame(rows, columns=["s", "mu", "decay_length"])
+    out = {"creep_bins": len(frame), "creep_A": math.nan, "creep_exponent": math.nan, "creep_lengths": frame}
+    if len(frame) >= 1:
+        x = np.log(mu_s - frame["mu"].to_numpy())
+        z = np.log(frame["decay_length"].to_numpy())
+        out["creep_A"] = float(math.exp(np.mean(z + 0.5 * x)))
+        if len(frame) >= 2 and np.ptp(x) > 0:
+            out["creep_exponent"] = float(np.polyfit(x, z, 1)[0])
+    return out
+
+
+def law_flow(name, run: ForcedRun, params=None):
+    """The flow curve of law `name` (its fitted parameters `params`, else its defaults) at the run's C, K."""
+    law = get_law(name)
+    values = dict(params or {})
+    if "phi" in law.extra_inputs:
+        values["phi"] = run.phi
+    if "alpha" in law.extra_inputs:
+        values["alpha"] = float(dissipation_coefficient(run.e))
+    return flow_curve_from_law(law, run.C, run.K, values)
+
+
+def _elements(period, l):
+    return int(min(max(MIN_ELEMENTS, math.ceil(5 * period / max(l, 1e-9))), MAX_ELEMENTS))
+
+
+def _error(run, profile):
+    p = run.profile
+    v_dem = p["vx"].to_numpy() - np.average(p["vx"], weights=p["mass"])
+    v_c = profile.at(p["y"].to_numpy())["v"]
+    v_c = v_c - np.average(v_c, weights=p["mass"])
+    peak = np.max(np.abs(v_dem))
+    return float(np.sqrt(np.mean((v_c - v_dem) ** 2)) / peak)
+
+
+@dataclass
+class ProfilesReport:
+    """What `cohesive profiles` writes."""
+
+    runs: pd.DataFrame      # one row per run: C, K, F, H, phi, mu_0, mu_m, v_peak, profile_error, widths, creep
+    errors: pd.DataFrame    # run x law x l (l = 0: the local law): rms profile error, continuum width
+    fitted_l: pd.DataFrame  # law x C: the fitted l and its summed error
+    ranking: pd.DataFrame   # law: mean error at its fitted l, mean error of its local law, rank
+    profiles: dict          # (run, law, l) -> continuum.kolmogorov.ForcedProfile (for the figures)
+    band_l: float = math.nan
+    band_l_source: str = ""
+
+
+def compare_profiles(runs, laws: dict, l_grid=DEFAULT_L_GRID, progress=None) -> ProfilesReport:
+    """The comparison of the module docstring; `laws` maps a law's name to its parameters (None: defaults)."""
+    if not runs:
+        raise ValueError("no forced run to compare (runs with body_force > 0)")
+    l_grid = tuple(float(l) for l in l_grid)
+    if not l_grid or min(l_grid) <= 0:
+        raise ValueError(f"l_grid = {l_grid} is out of range; allowed: lengths > 0")
+    rows, profiles = [], {}
+    total, done = len(runs) * len(laws) * (len(l_grid) + 1), 0
+    for run in runs:
+        for name, params in laws.items():
+            flow = law_flow(name, run, params)
+            for l in (0.0,) + l_grid:
+                reason = ""
+                try:
+                    if l == 0.0:
+                        profile = local_forced(flow, run.mu_0, run.H, mu_m=run.mu_m, n_elements=MAX_ELEMENTS)
+                    else:
+                        profile = solve_forced(flow, run.mu_0, run.H, l, mu_m=run.mu_m, n_elements=_elements(run.H, l))
+                    error = _error(run, profile)
+                    width = flowing_width(profile.y, profile.shear_rate, run.H)
+                    profiles[(run.name, name, l)] = profile
+                except (ValueError, ConvergenceError) as exc:
+                    error, width, reason = math.nan, math.nan, str(exc)
+                    logger.info("%s, %s, l = %g: %s", run.name, name, l, exc)
+                rows.append({"run": run.name, "C": run.C, "law": name, "l": l, "error": error,
+                             "width_continuum": width, "reason": reason})
+                done += 1
+                if progress is not None:
+                    progress(done, total)
+    errors = pd.DataFrame(rows)
+    nonlocal_rows = errors[errors["l"] > 0]
+    fitted = []
+    for (name, C), group in nonlocal_rows.groupby(["law", "C"]):
+        summed = group.groupby("l")["error"].sum(min_count=group["run"].nunique())
+        if summed.notna().any():
+            fitted.append({"law": name, "C": C, "l_fit": float(summed.idxmin()),
+                           "error_sum": float(summed.min()), "runs": int(group["run"].nunique())})
+        else:
+            fitted.append({"law": name, "C": C, "l_fit": math.nan, "error_sum": math.nan,
+                           "runs": int(group["run"].nunique())})
+    fitted_l = pd.DataFrame(fitted, columns=["law", "C", "l_fit", "error_sum", "runs"])
+    best = errors.merge(fitted_l[["law", "C", "l_fit"]], on=["law", "C"])
+    at_fit = best[best["l"] == best["l_fit"]]
+    local = errors[errors["l"] == 0.0]
+    ranking = pd.DataFrame({"error_fitted_l": at_fit.groupby("law")["error"].mean(),
+                            "error_local": local.groupby("law")["error"].mean(),
+                            "runs_solved": at_fit.groupby("law")["error"].count()}).reindex(list(laws))
+    ranking = ranking.sort_values("error_fitted_l", na_position="last")
+    ranking["rank"] = np.arange(1, len(ranking) + 1)
+    ranking = ranking.reset_index().rename(columns={"index": "law"})
+    top = ranking["law"].iloc[0]
+    run_rows = []
+    for run in runs:
+        mu_s = float(law_flow(top, run, laws[top]).mu(0.0))
+        creep = creep_length(run, mu_s)
+        fit_row = fitted_l[(fitted_l["law"] == top) & (fitted_l["C"] == run.C)]
+        l_fit = float(fit_row["l_fit"].iloc[0]) if len(fit_row) else math.nan
+        chosen = profiles.get((run.name, top, l_fit))
+        run_rows.append({"run": run.name, "C": run.C, "K": run.K, "body_force": run.F, "H": run.H, "phi": run.phi,
+                         "mu_0": run.mu_0, "mu_m": run.mu_m, "mu_s": mu_s,
+                         "v_peak": float(run.record["forced"]["v_peak"]),
+                         "profile_error_dem": float(run.record["forced"]["profile_error"]),
+                         "width_dem": flowing_width(run.profile["y"], run.profile["shear_rate"], run.H),
+                         "best_law": top, "l_fit": l_fit,
+                         "error_best": _error(run, chosen) if chosen is not None else math.nan,
+                         "width_continuum": flowing_width(chosen.y, chosen.shear_rate, run.H) if chosen is not None
+                         else math.nan,
+                         "creep_bins": creep["creep_bins"], "creep_A": creep["creep_A"],
+                         "creep_exponent": creep["creep_exponent"]})
+    return ProfilesReport(pd.DataFrame(run_rows), errors, fitted_l, ranking, profiles)
+
+
+def plot_run(run: ForcedRun, report: ProfilesReport, ax=None):
+    """DEM v(y) with its errors and the continuum's (best law at its fitted l, and its local law); mu(y)."""
+    import matplotlib.pyplot as plt
+
+    if ax is None:
+        fig, ax = plt.subplots(1, 2, figsize=(8, 3.2), layout="constrained")
+    fig = ax[0].figure
+    p = run.profile
+    row = report.runs[report.runs["run"] == run.name].iloc[0]
+    v_dem = p["vx"] - np.average(p["vx"], weights=p["mass"])
+    ax[0].errorbar(p["y"], v_dem, yerr=p["vx_err"], fmt="o", ms=3, color="k", label="DEM")
+    for l, style, label in ((row["l_fit"], "-", f"{row['best_law']}, l = {row['l_fit']:g} d"),
+                            (0.0, "--", f"{row['best_law']}, local (l -> 0)")):
+        profile = report.profiles.get((run.name, row["best_law"], l))
+        if profile is not None:
+            ax[0].plot(profile.y, profile.v - np.mean(profile.v), style, label=label)
+    ax[0].set_xlabel("y (d)")
+    ax[0].set_ylabel("v_x (d/t_i)")
+    ax[0].set_title(f"C = {run.C:g}, K = {run.K:g}, F = {run.F:g}", fontsize=9)
+    ax[0].legend(fontsize=7)
+    ax[1].errorbar(p["y"], p["mu"], yerr=p["mu_err"], fmt="o", ms=3, color="k", label="DEM tau/P")
+    y = np.linspace(0, run.H, 200)
+    ax[1].plot(y, run.mu_m + run.mu_0 * np.cos(2 * np.pi * y / run.H), "-", label="momentum balance")
+    for sign in (1, -1):
+        ax[1].axhline(sign * row["mu_s"], color="grey", lw=0.8, ls=":")
+    ax[1].set_xlabel("y (d)")
+    ax[1].set_ylabel("mu = tau/P")
+    ax[1].legend(fontsize=7)
+    return fig
+
+
+def report_text(report: ProfilesReport, sources) -> str:
+    """report.md: what was compared, the ranking, the fitted l, and per run its numbers."""
+    from cohesive.verdict_report import markdown as table
+
+    lines = ["# Kolmogorov flow: DEM profiles against the fluidity model", "",
+             f"Runs: {len(report.runs)} forced DEM runs from {', '.join(map(str, sources))}.  The stress is the "
+             "momentum balance's, mu(y) = mu_m + mu_0 cos(2 pi y/H); each law's steady fluidity profile under it "
+             "(continuum.kolmogorov) at each l of the grid, and its local law (l -> 0).  Error: rms over the DEM "
+             "bins of (v_continuum - v_DEM)/v_peak, both with their mean removed.", "",
+             "## Laws ranked on this flow (none was fitted to it)", "", table(report.ranking), "",
+             "## l fitted per law and C", "", table(report.fitted_l), "",
+             f"l from the band widths of plane shear: {report.band_l:.3g} d ({report.band_l_source})"
+             if math.isfinite(report.band_l) else
+             f"l from the band widths of plane shear: not computed ({report.band_l_source or 'give --fits and --table'})",
+             "", "## Runs", "",
+             "width: one flowing zone's width where |dv/dy| > max/2 (d); creep_A: lambda = A (mu_s - |mu|)^(-1/2) "
+             "fitted to the DEM's creep decay lengths (Bouzid et al. 2013), creep_exponent the free exponent "
+             "(-1/2 in that scaling).", "",
+             table(report.runs), ""]
+    return "\n".join(lines)
