@@ -14,7 +14,7 @@ DESCRIPTION = ("cohesive-rheology: simulate plane shear of cohesive grains (DEM)
 
 # Sub-command modules, in the order `cohesive --help` lists them.
 COMMANDS = ("laws", "fit", "compare", "export", "shear", "sweep", "reanalyse", "reduce", "dataset", "predict",
-            "bandmap", "verify", "adhesion")
+            "bandmap", "verify", "adhesion", "profiles")
 
 
 class UsageError(Exception):

@@ -60,26 +60,43 @@ def stress_amplitude(F: float, bulk_density: float, period: float, P: float = 1.
 def local_profile(flow: FlowCurve, mu) -> np.ndarray:
     """I(y) of the local law: the largest root of mu_loc(I) = |mu| in (0, I_SEARCH_MAX], 0 where none."""
     target = np.abs(np.asarray(mu, dtype=float))
-    grid = np.concatenate([[0.0], np.geomspace(1e-8, I_SEARCH_MAX, 4000)])
+    grid = np.concatenate([[0.0], np.geomspace(1e-8, _domain_end(flow), 4000)])
     curve = flow.mu(grid)
-    out = np.zeros_like(target)
-    for k, m in np.ndenumerate(target):
-        below = np.flatnonzero(curve <= m)
-        if below.size == 0:
-            continue
-        j = below[-1]
-        if j == grid.size - 1:
-            raise ValueError(f"|mu| = {m:g} is out of range of the flow curve {flow.label}: mu_loc stays "
-                             f"below it up to I = {I_SEARCH_MAX:g}")
-        lo, hi = grid[j], grid[j + 1]
-        for _ in range(60):   # bisection on the bracket of the last crossing
-            mid = 0.5 * (lo + hi)
-            if flow.mu(mid) <= m:
-                lo = mid
-            else:
-                hi = mid
-        out[k] = 0.5 * (lo + hi) if j > 0 or curve[0] < m else 0.0
-    return out
+    flat = target.ravel()
+    below = curve[None, :] <= flat[:, None]
+    last = grid.size - 1 - np.argmax(below[:, ::-1], axis=1)   # the last grid point at or below |mu|
+    found = below.any(axis=1)
+    if np.any(found & (last == grid.size - 1)):
+        worst = float(flat[found & (last == grid.size - 1)].max())
+        raise ValueError(f"|mu| = {worst:g} is out of range of the flow curve {flow.label}: mu_loc stays "
+                         f"below it up to I = {grid[-1]:g}")
+    flowing = found & ((last > 0) | (curve[0] < flat))
+    j = np.where(flowing, last, 0)
+    lo, hi = grid[j], grid[np.minimum(j + 1, grid.size - 1)]
+    for _ in range(60):   # bisection on each bracket of the last crossing
+        mid = 0.5 * (lo + hi)
+        up = flow.mu(mid) <= flat
+        lo, hi = np.where(up, mid, lo), np.where(up, hi, mid)
+    return np.where(flowing, 0.5 * (lo + hi), 0.0).reshape(target.shape)
+
+
+def _domain_end(flow: FlowCurve) -> float:
+    """I_SEARCH_MAX, or the largest I below it where the law is still defined (a law such as Berger's is
+    singular beyond a cohesive inertial number of 1)."""
+    try:
+        flow.mu(I_SEARCH_MAX)
+        return I_SEARCH_MAX
+    except ValueError:
+        pass
+    lo, hi = 1e-8, I_SEARCH_MAX
+    for _ in range(60):
+        mid = math.sqrt(lo * hi)
+        try:
+            flow.mu(mid)
+            lo = mid
+        except ValueError:
+            hi = mid
+    return lo * (1 - 1e-9)
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,85 @@
+"""`cohesive shear --body-force` and `cohesive profiles` end to end on a tiny forced run made here."""
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from cohesive.cli import main
+from cohesive.profiles import creep_length, flowing_width, load_forced_run
+
+pytestmark = pytest.mark.usefixtures("one_thread")
+
+
+@pytest.fixture(scope="module")
+def forced_folder(tmp_path_factory):
+    """A pure Kolmogorov flow of 400 grains (H ~ 21 d, peak mu ~ 0.6 at C = 0), 40 t_i."""
+    import numba
+
+    before = numba.get_num_threads()
+    numba.set_num_threads(1)
+    folder = tmp_path_factory.mktemp("campaign") / "forced"
+    try:
+        status = main(["shear", "--I", "0", "--C", "0", "--K", "1e-3", "--N", "400", "--body-force", "0.22",
+                       "--sample-strain", "0.2", "--strain", "40", "--bins", "10", "--seed", "2",
+                       "--allow-dirty", "--no-progress", "--out", str(folder)])
+    finally:
+        numba.set_num_threads(before)
+    assert status == 0
+    return folder
+
+
+def test_a_forced_run_writes_its_profiles_and_row(forced_folder):
+    record = json.loads((forced_folder / "result.json").read_text())
+    assert record["body_force"] == 0.22 and record["W"] is None and record["forced"]["tau_0"] > 0
+    row = pd.read_csv(forced_folder / "table_row.csv").iloc[0]
+    assert row["body_force"] == 0.22 and row["I_imposed"] == 0
+    profile = pd.read_parquet(forced_folder / "profile.parquet")
+    for column in ("vx", "vx_err", "shear_rate", "tau", "tau_err", "P", "phi", "I", "mu", "tau_balance"):
+        assert profile[column].notna().all(), column
+    assert "amplitude" in pd.read_parquet(forced_folder / "timeseries.parquet")
+
+
+def test_profiles_compares_the_run_with_the_continuum(forced_folder, tmp_path, capsys):
+    out = tmp_path / "profiles"
+    status = main(["profiles", str(forced_folder.parent), "--laws", "macaulay", "rognon", "--l-grid", "0.3", "1.0",
+                   "--out", str(out)])
+    assert status == 0
+    printed = capsys.readouterr().out
+    assert "forced: C = 0" in printed and "best law on this flow" in printed
+    for name in ("report.md", "runs.csv", "errors.csv", "fitted_l.csv", "ranking.csv", "profile_forced.png"):
+        assert (out / name).exists(), name
+    runs = pd.read_csv(out / "runs.csv")
+    assert len(runs) == 1
+    run = runs.iloc[0]
+    # the best law at its fitted l follows the DEM's velocity profile, which none of them was fitted to
+    assert run["error_best"] < 0.3
+    assert 0 < run["width_dem"] < run["H"] / 2
+    errors = pd.read_csv(out / "errors.csv")
+    assert set(errors["l"]) == {0.0, 0.3, 1.0} and set(errors["law"]) == {"macaulay", "rognon"}
+    ranking = pd.read_csv(out / "ranking.csv")
+    assert list(ranking["rank"]) == [1, 2]
+    assert ranking["error_fitted_l"].is_monotonic_increasing
+
+
+def test_profiles_refuses_folders_without_forced_runs(tmp_path, capsys):
+    (tmp_path / "empty").mkdir()
+    assert main(["profiles", str(tmp_path / "empty"), "--out", str(tmp_path / "o")]) == 2
+    assert "no finished forced run" in capsys.readouterr().err
+
+
+def test_flowing_width_and_creep_length_on_a_known_profile():
+    y = np.linspace(0, 40, 400, endpoint=False)
+    rate = np.cos(2 * np.pi * y / 40)       # two zones of |rate| > 1/2, each H/3 wide
+    assert flowing_width(y, rate, 40.0) == pytest.approx(40 / 3, rel=0.02)
+    # a DEM-like frame whose I decays as exp(-y/lambda) into a zone below mu_s
+    from cohesive.profiles import ForcedRun
+    s = (np.arange(20) + 0.5) / 20
+    mu = 0.6 * np.cos(2 * np.pi * s)
+    lam = 1.5
+    I = np.where(np.abs(mu) < 0.4, 1e-2 * np.exp(-np.abs(np.abs(mu) - 0.4) * 40 / lam), 0.1)
+    frame = pd.DataFrame({"s": s, "y": s * 40, "I": I, "vx_err": 1e-9, "P": 1.0, "vx": 0.0, "shear_rate": I,
+                          "mass": 1.0})
+    run = ForcedRun("x", 0.0, 1e-3, 0.1, 40.0, 0.8, 1.0, 0.5, 0.6, 0.0, frame)
+    creep = creep_length(run, 0.4)
+    assert creep["creep_bins"] >= 2 and np.isfinite(creep["creep_A"])
