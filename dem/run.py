@@ -75,6 +75,7 @@ SETTLE_WINDOW = 5.0  # t_i: settling ends when the mean H of the last SETTLE_WIN
 SETTLE_TOLERANCE = 2e-3  # ... differs from that of the window before by less than this fraction ...
 SETTLE_MAX = 200.0  # ... or after this many t_i of settling at the latest
 CHECK_STRAIN = 0.5  # with a target error, whether the run is measured is checked every this much strain
+CHECK_TIME = 10.0  # ... and every this many t_i in a pure Kolmogorov flow (I = 0), whose clock is t/t_i
 
 
 def columns(inputs):
@@ -340,7 +341,7 @@ class ShearRun:
         signal, the run checkpoints (with an output folder) and raises RunInterrupted."""
         check_nonnegative("checkpoint_every_s", checkpoint_every_s)
         taken = 0
-        check = max(1, round(CHECK_STRAIN / self.inputs.sample_strain))
+        check = max(1, round((CHECK_STRAIN if self.inputs.I > 0 else CHECK_TIME) / self.inputs.sample_strain))
         if self.progress.get("measured") and self.progress["samples"] < self.total_samples:
             self.progress["measured"] = False  # asked again (a resume with other targets): check anew
         while not self.done and (max_samples is None or taken < max_samples):
