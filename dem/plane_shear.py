@@ -10,7 +10,8 @@ Order of the sub-steps of one time step (dem.timestep.run_steps), after Macaulay
  4. contact forces at the predicted positions and velocities through the pair list, Lees-Edwards minimum
     image (relative x velocity - n gdot H' for an image n cells up); the tangential springs advance once;
     the contact part of the Love-Weber stress is summed in the same pass;
- 5. correct (Gear) every grain; seam remap of a grain that left [0, H'): y -= n H', x -= n delta,
+ 5. with a body force (ShearParams.body_force F != 0, a Kolmogorov flow, dem.kolmogorov) add
+    m_i F sin(2 pi y_i/H') to each grain's x force (docs/equations.rst, D11); correct (Gear) every grain; seam remap of a grain that left [0, H'): y -= n H', x -= n delta,
     v_x -= n gdot H' (in the scaled r1 = dt v); x wrapped into [0, L_x); the kinetic stress (about
     v_x = gdot (y - H'/2)) summed in the same pass; non-affine displacement since the list was built;
  6. stress of the step and its pressure P; rebuild criterion (dem.neighbours).  When it fires the pair list
