@@ -8,8 +8,9 @@ Grain pass of grains lo:hi (sub-steps 4-5 and the next step's 2, dem.plane_shear
 
  1. the forces of the pairs where a grain is second (force_second, in partner-CSR order) are subtracted
     from the sums of those where it is first (force_first): the same order as a gather through the CSR;
-    then, only when the body force amplitude F is not 0 (a Kolmogorov flow), m_i F sin(2 pi y_i/H) is
-    added to the x force at the predicted, dilated y_i (plane shear, F = 0, takes no extra pass);
+    then, only when the body force amplitude F is not 0 (a Kolmogorov flow: :func:`forced_grain_chunk`),
+    m_i F sin(2 pi y_i/H) is added to the x force at the predicted, dilated y_i (plane shear, F = 0, runs
+    :func:`grain_chunk`, the same code without that pass);
  2. (vector) affine dilation of y; corrector of x, y and the rotation;
  3. (scalar) seam remap (y -= n H, x -= n delta, r1_x -= n U dt), x wrap, non-affine displacement since the
     build (its bounding box is the rebuild criterion) and kinetic stress about the mean shear, summed in
@@ -174,8 +175,20 @@ def grain_chunk(lo, hi, grains, gear, kinematics, scales, force, partner_first, 
     shear offset since the build, body force amplitude F).  partial receives the kinetic stress sums xx, xy, yy, the seam momentum,
     the crossings and the bounding box (x lo, x hi, y lo, y hi) of the non-affine displacements."""
     _add_second(lo, hi, force, partner_first, partner_grain, force_second)
-    if cell[8] != 0.0:
-        _add_body_force(lo, hi, force, gear, grains[3], cell[3], cell[1], cell[8])
+    _correct_chunk(lo, hi, gear, scales, force, cell[3], 0.5 * cell[5] * cell[5])
+    _remap_chunk(lo, hi, grains, gear, scales, cell, partial)
+    if predict_next:
+        _predict_chunk(lo, hi, gear)
+        _fill_kinematics(lo, hi, gear, kinematics)
+
+
+@njit(**KERNEL)
+def forced_grain_chunk(lo, hi, grains, gear, kinematics, scales, force, partner_first, partner_grain, force_second,
+                       cell, predict_next, partial):
+    """:func:`grain_chunk` with the Kolmogorov body force added to the x force before the corrector (cell[8] =
+    F); dem.timestep calls it only when F != 0, so that plane shear runs grain_chunk's code unchanged."""
+    _add_second(lo, hi, force, partner_first, partner_grain, force_second)
+    _add_body_force(lo, hi, force, gear, grains[3], cell[3], cell[1], cell[8])
     _correct_chunk(lo, hi, gear, scales, force, cell[3], 0.5 * cell[5] * cell[5])
     _remap_chunk(lo, hi, grains, gear, scales, cell, partial)
     if predict_next:

@@ -44,7 +44,7 @@ from numba import njit, prange
 
 from .boundary import wrap_into
 from .chunks import cycle_count, run_end, start_runs, take_chunk
-from .grain_pass import GEAR_ROWS, grain_chunk, set_up_chunk, store_chunk
+from .grain_pass import GEAR_ROWS, forced_grain_chunk, grain_chunk, set_up_chunk, store_chunk
 from .pair_pass import HOOKEAN_CONSTANT, KERNEL, KIN_WIDTH, LANE_ROWS, LANES, pair_chunk
 BOX_FIELDS = ("width", "height", "height_rate", "shift", "pressure", "build_height", "build_shift", "strain",
               "seam_momentum", "crossings", "needs_rebuild", "predicted")
@@ -78,6 +78,7 @@ def run_steps(nsteps, grains, pairs, schedule, box, consts, results, family=HOOK
     stress, sums, timers = results
     dt, k, kt, alpha, f0, mu_p, gdot, inv_eta, p0, skin, r_list, body_force = consts
     law = (dt, k, kt, alpha, f0, mu_p)
+    forced = body_force != 0.0   # a Kolmogorov flow: the grain pass with the body force (dem.grain_pass)
     n = radius.size
     bounds, threads = schedule
     nchunk = bounds.size - 1
@@ -151,8 +152,13 @@ def run_steps(nsteps, grains, pairs, schedule, box, consts, results, family=HOOK
                 run = (worker + turn) % workers
                 c = take_chunk(queue, run)
                 while c < run_end(run, nchunk, workers):
-                    grain_chunk(bounds[c], bounds[c + 1], grains, gear, kinematics, scales, force_first, partner_first,
-                                partner_grain, force_second, grain_cell, predict_next, chunk_grain[c])
+                    if forced:
+                        forced_grain_chunk(bounds[c], bounds[c + 1], grains, gear, kinematics, scales, force_first,
+                                           partner_first, partner_grain, force_second, grain_cell, predict_next,
+                                           chunk_grain[c])
+                    else:
+                        grain_chunk(bounds[c], bounds[c + 1], grains, gear, kinematics, scales, force_first,
+                                    partner_first, partner_grain, force_second, grain_cell, predict_next, chunk_grain[c])
                     c = take_chunk(queue, run)
         t_sum = cycle_count(queue)
         # 5. stress of the step (chunk order fixed), pressure for the next step, rebuild criterion

@@ -83,3 +83,27 @@ def test_flowing_width_and_creep_length_on_a_known_profile():
     run = ForcedRun("x", 0.0, 1e-3, 0.1, 40.0, 0.8, 1.0, 0.5, 0.6, 0.0, frame)
     creep = creep_length(run, 0.4)
     assert creep["creep_bins"] >= 2 and np.isfinite(creep["creep_A"])
+
+
+def test_the_kolmogorov_campaign_asks_peak_stresses_above_each_cohesions_yield():
+    """data/dem-kolmogorov: two amplitudes per C, peak mu_0 = F N <a>/(2 pi L_x) above mu_s(C) of the shipped
+    Macaulay law, and one point in a cell of another height."""
+    import math
+    from pathlib import Path
+
+    from cohesive.campaign import load_campaign
+    from continuum import flow_curve_from_law
+    from rheology.laws import LAWS
+
+    campaign = load_campaign(Path(__file__).resolve().parent.parent / "data" / "dem-kolmogorov" / "campaign.toml")
+    points = campaign.points
+    assert all(p.I == 0 and p.body_force > 0 and p.K == 1e-3 for p in points)
+    assert sorted({p.C for p in points}) == [0, 2, 5, 10] and {p.N for p in points} == {10000, 2500}
+    grain_area = math.pi / 4 * (1 + 0.2**2 / 3)
+    for p in points:
+        mu_0 = p.body_force * p.N * grain_area / (2 * math.pi * math.sqrt(p.N))
+        mu_s = float(flow_curve_from_law(LAWS["macaulay"], p.C, p.K).mu(0.0))
+        assert 1.0 < mu_0 / mu_s < 1.7, p.folder
+    for C in (0, 2, 5, 10):
+        amplitudes = sorted(p.body_force for p in points if p.C == C and p.N == 10000)
+        assert len(amplitudes) == 2 and amplitudes[0] < amplitudes[1]
