@@ -8,15 +8,15 @@ each l of a grid (continuum.kolmogorov.solve_forced) and of the local law (l -> 
 and law:
 
 - the rms profile error, rms_b(v_c(y_b) - v_DEM(y_b))/v_peak over the DEM bins, both velocities with their
-  mean removed (v_peak = max |v_DEM - <v_DEM>|);
-- the width of the flowing zone: the total width where |dv/dy| exceeds half its maximum, per zone
+  mean removed (v_peak = max abs(v_DEM - <v_DEM>));
+- the width of the flowing zone: the total width where abs(dv/dy) exceeds half its maximum, per zone
   (two per period), for the DEM and for the continuum at the fitted l;
 - l fitted per (law, C): the l of the grid with the least summed error over the runs at that C.
 
-Per run: the creep decay length of the DEM where |mu| < mu_s = mu_loc(0) (of the best-ranked law): in each
-creeping bin lambda = -dy/d(ln I) from neighbouring bins, and the fit of lambda = A (mu_s - |mu|)^(-1/2)
+Per run: the creep decay length of the DEM where abs(mu) < mu_s = mu_loc(0) (of the best-ranked law): in each
+creeping bin lambda = -dy/d(ln I) from neighbouring bins, and the fit of lambda = A (mu_s - abs(mu))^(-1/2)
 (Bouzid et al., PRL 111, 238301, 2013), i.e. A, and the free exponent of ln lambda against
-ln(mu_s - |mu|) to set beside -1/2.  The laws are ranked by their mean profile error at their fitted l,
+ln(mu_s - abs(mu)) to set beside -1/2.  The laws are ranked by their mean profile error at their fitted l,
 none of them having been fitted to this flow.
 """
 from __future__ import annotations
@@ -95,7 +95,7 @@ def find_forced_runs(paths) -> list[Path]:
 
 
 def flowing_width(y, shear_rate, period) -> float:
-    """Width of one flowing zone: the total width where |dv/dy| > max|dv/dy|/2, over the two zones of a period."""
+    """Width of one flowing zone: the total width where abs(dv/dy) > max abs(dv/dy)/2, over the two zones of a period."""
     rate = np.abs(np.asarray(shear_rate, dtype=float))
     if rate.max() <= 0:
         return 0.0
@@ -108,7 +108,7 @@ def _dem_rate(run):
 
 
 def creep_length(run: ForcedRun, mu_s: float) -> dict:
-    """The DEM's creep decay lengths where |mu| < mu_s, and the fit lambda = A (mu_s - |mu|)^(-1/2)
+    """The DEM's creep decay lengths where abs(mu) < mu_s, and the fit lambda = A (mu_s - abs(mu))^(-1/2)
     (module docstring); NaN where fewer than 2 creeping bins are resolved (I above 3 times its error)."""
     p = run.profile
     n = len(p)
@@ -121,7 +121,7 @@ def creep_length(run: ForcedRun, mu_s: float) -> dict:
         if not mu[b] < mu_s or not I[b] > 3 * I_err[b]:
             continue
         up, down = I[(b + 1) % n], I[(b - 1) % n]
-        # the decay deeper into the creeping zone: towards the neighbour of lower |mu|
+        # the decay deeper into the creeping zone: towards the neighbour of lower abs(mu)
         deeper, nearer = (up, down) if mu[(b + 1) % n] < mu[(b - 1) % n] else (down, up)
         if deeper > 0 and nearer > 0 and nearer > deeper:
             rows.append({"s": float(p["s"].iloc[b]), "mu": float(mu[b]),
@@ -293,7 +293,7 @@ def report_text(report: ProfilesReport, sources) -> str:
              if math.isfinite(report.band_l) else
              f"l from the band widths of plane shear: not computed ({report.band_l_source or 'give --fits and --table'})",
              "", "## Runs", "",
-             "width: one flowing zone's width where |dv/dy| > max/2 (d); creep_A: lambda = A (mu_s - |mu|)^(-1/2) "
+             "width: one flowing zone's width where abs(dv/dy) > max/2 (d); creep_A: lambda = A (mu_s - abs(mu))^(-1/2) "
              "fitted to the DEM's creep decay lengths (Bouzid et al. 2013), creep_exponent the free exponent "
              "(-1/2 in that scaling).", "",
              table(report.runs), ""]

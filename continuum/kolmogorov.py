@@ -10,18 +10,18 @@ mu_m the mean stress ratio (0 for the pure Kolmogorov flow, by the flow's symmet
 shear measures it).  The fluidity g >= 0 then obeys the generalised dynamic fluidity equation with the
 magnitude of that stress (docs/equations.rst, C1), the shear rate having the sign of the stress:
 
-    t0 dg/dt = l^2 g'' + (|mu| - mu_loc(g |mu|)) g,     I = g |mu|,   dv/dy = g mu.
+    t0 dg/dt = l^2 g'' + (abs(mu) - mu_loc(g abs(mu))) g,     I = g abs(mu),   dv/dy = g mu.
 
 Inertia is left out: in this flow the stress does not wait for the velocity (momentum balance fixes it at
 every instant in the quasi-static limit), so the transient (:func:`solve_forced_transient`) is the
 relaxation of the fluidity under the imposed stress, and the steady state (:func:`solve_forced`) its limit,
 found by pseudo-transient continuation with Newton steps (as continuum.steady).  g = 0 is a solution
-everywhere; the flowing state grows from a positive start where |mu| exceeds mu_loc(0), and spreads into
-the zones below it over the creep length l/(mu_loc(0) - |mu|)^(1/2) (Bouzid et al. 2013).
+everywhere; the flowing state grows from a positive start where abs(mu) exceeds mu_loc(0), and spreads into
+the zones below it over the creep length l/(mu_loc(0) - abs(mu))^(1/2) (Bouzid et al. 2013).
 
-The local law (l -> 0, :func:`local_profile`) gives I(y) pointwise: the largest root of mu_loc(I) = |mu(y)|
+The local law (l -> 0, :func:`local_profile`) gives I(y) pointwise: the largest root of mu_loc(I) = abs(mu(y))
 (the flowing branch), and I = 0 (rigid) where there is none, i.e. below the smallest stress of the rising
-branch; for a law rising from I = 0, rigid exactly where |mu| < mu_loc(0).
+branch; for a law rising from I = 0, rigid exactly where abs(mu) < mu_loc(0).
 """
 from __future__ import annotations
 
@@ -58,17 +58,17 @@ def stress_amplitude(F: float, bulk_density: float, period: float, P: float = 1.
 
 
 def local_profile(flow: FlowCurve, mu) -> np.ndarray:
-    """I(y) of the local law: the largest root of mu_loc(I) = |mu| in (0, I_SEARCH_MAX], 0 where none."""
+    """I(y) of the local law: the largest root of mu_loc(I) = abs(mu) in (0, I_SEARCH_MAX], 0 where none."""
     target = np.abs(np.asarray(mu, dtype=float))
     grid = np.concatenate([[0.0], np.geomspace(1e-8, _domain_end(flow), 4000)])
     curve = flow.mu(grid)
     flat = target.ravel()
     below = curve[None, :] <= flat[:, None]
-    last = grid.size - 1 - np.argmax(below[:, ::-1], axis=1)   # the last grid point at or below |mu|
+    last = grid.size - 1 - np.argmax(below[:, ::-1], axis=1)   # the last grid point at or below abs(mu)
     found = below.any(axis=1)
     if np.any(found & (last == grid.size - 1)):
         worst = float(flat[found & (last == grid.size - 1)].max())
-        raise ValueError(f"|mu| = {worst:g} is out of range of the flow curve {flow.label}: mu_loc stays "
+        raise ValueError(f"abs(mu) = {worst:g} is out of range of the flow curve {flow.label}: mu_loc stays "
                          f"below it up to I = {grid[-1]:g}")
     flowing = found & ((last > 0) | (curve[0] < flat))
     j = np.where(flowing, last, 0)
@@ -103,7 +103,7 @@ def _domain_end(flow: FlowCurve) -> float:
 class ForcedProfile:
     """A Kolmogorov profile of the fluidity model at the nodes of one period (y from the bottom, [0, H)).
 
-    y, mu (the imposed stress ratio), I (= g |mu|), fluidity g, shear_rate (= g mu), v (its integral, zero
+    y, mu (the imposed stress ratio), I (= g abs(mu)), fluidity g, shear_rate (= g mu), v (its integral, zero
     mean); l, period; steps and iterations of the solve (0 for the local law); t (the model time reached,
     inf at steady state).
     """
@@ -212,7 +212,7 @@ def solve_forced_transient(flow: FlowCurve, mu_0: float, period: float, l: float
     > 0), by implicit Euler with at least 20 steps between outputs.
 
     `g_start` (nodal values on the solver's grid, or None) defaults to the local law's fluidity plus 1e-3,
-    so that the flowing zones are seeded everywhere |mu| exceeds mu_loc(0).
+    so that the flowing zones are seeded everywhere abs(mu) exceeds mu_loc(0).
     """
     _check(flow, mu_0, period, l, t0)
     times = np.asarray(times, dtype=float)

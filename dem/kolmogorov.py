@@ -23,7 +23,7 @@ of the bins, mode by mode, less the slab's mean acceleration over the window (0 
 Profiles (:func:`forced_profile`): over a window of groups of samples, v_x = sum m v_x/sum m; the kinetic
 stress about the bin's mean velocity, sigma^k_xy = <sum m v_x v_y>/A_b - v_x <sum m v_y>/A_b; tau =
 -(sigma_xy + sigma_yx)/2, P = sigma_yy; phi; the shear rate dv_x/dy (centred differences, periodic);
-I = |gdot| d (rho/P)^(1/2) (rheology.numbers.inertial_number) and mu = tau/P per bin; the errors are block
+I = abs(gdot) d (rho/P)^(1/2) (rheology.numbers.inertial_number) and mu = tau/P per bin; the errors are block
 errors over the groups (dem.stationarity.block_mean).  The balance's prediction tau_balance(y) is set to the
 same mean as the measured tau.
 """
@@ -160,11 +160,11 @@ class ForcedSummary:
     """What a forced run's profile gives in a few numbers."""
 
     tau_0: float           # rho_b F <H>/(2 pi) with rho_b = <phi> rho
-    v_peak: float          # max |v_x - <v_x>| over the bins
+    v_peak: float          # max abs(v_x - <v_x>) over the bins
     profile_error: float   # rms of the bins' v_x errors relative to v_peak
     balance_rms: float     # rms of tau - tau_balance over the bins
     balance_chi2: float    # mean of ((tau - tau_balance)/tau_err)^2 over the bins
-    mu_max: float          # max |mu| over the bins
+    mu_max: float          # max abs(mu) over the bins
 
 
 def forced_profile(groups: dict, heights: np.ndarray, width: float, body_force: float,
