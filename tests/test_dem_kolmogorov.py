@@ -46,9 +46,9 @@ def test_a_free_grain_gains_the_velocity_of_its_height(one_thread):
     assert np.array_equal(other.gear_pos[:, 1, :], np.zeros_like(other.gear_pos[:, 1, :]))
 
 
-def forced_run(N, F, strain, n_bins):
-    inputs = run.RunInputs(I=0.0, C=5.0, K=1e-3, N=N, strain=strain, sample_strain=0.2, body_force=F,
-                           n_bins=n_bins, min_window=5.0, seed=1)
+def forced_run(N, F, strain, n_bins, target_error=0.0, min_window=5.0, sample_strain=0.2):
+    inputs = run.RunInputs(I=0.0, C=5.0, K=1e-3, N=N, strain=strain, sample_strain=sample_strain, body_force=F,
+                           n_bins=n_bins, min_window=min_window, seed=1, target_error=target_error)
     return run.ShearRun.start(inputs).run()
 
 
@@ -94,8 +94,10 @@ def test_the_binned_stress_balances_the_body_force(small):
 
 @pytest.mark.slow
 def test_the_binned_stress_balances_the_body_force_in_a_larger_cell(one_thread):
-    """N = 2,500 (H ~ 55 d), peak mu ~ 0.65, 60 t_i, bins 2.5 d thick."""
-    check_balance(forced_run(2500, 0.1, 60.0, 20).result(), steady=True)
+    """N = 2,500 (H ~ 54 d), peak mu ~ 0.65, bins 2.7 d thick, run until measured (steady over 30 t_i, profile
+    error 2 %; about 90 t_i)."""
+    check_balance(forced_run(2500, 0.1, 200.0, 20, target_error=0.02, min_window=30.0, sample_strain=0.5).result(),
+                  steady=True)
 
 
 def test_x_momentum_changes_only_by_the_net_body_force(small, one_thread):
