@@ -167,3 +167,14 @@ def test_zero_mean_shear_needs_a_body_force():
         run.RunInputs(I=0.1, C=0.0, K=1e-3, N=120, body_force=-0.1)
     assert run.RunInputs(I=0.0, C=0.0, K=1e-3, N=120, body_force=0.1).clock_rate == 1.0
     assert "body_force" not in run.RunInputs(I=0.1, C=0.0, K=1e-3, N=120).identity()
+
+
+def test_a_body_force_on_top_of_the_mean_shear(one_thread):
+    """With a Lees-Edwards mean shear the stress is tau_m + tau_0 cos(2 pi y/H), tau_m > 0 resisting the shear,
+    and the binned stress still balances the body force."""
+    result = run.ShearRun.start(run.RunInputs(I=0.1, C=0.0, K=1e-3, N=400, strain=6.0, sample_strain=0.02,
+                                              body_force=0.1, n_bins=8, min_window=1.0, seed=1)).run().result()
+    profile, forced = result.profile, result.forced
+    assert profile["tau"].mean() > 0.1 and forced.balance_rms < 0.15 * forced.tau_0
+    mode = 2 * np.mean(profile["tau"] * np.cos(2 * np.pi * profile["s"])) / np.sinc(1 / len(profile))
+    assert mode > 0.5 * forced.tau_0
