@@ -1,204 +1,463 @@
-"""Continuum predictions of banding for each DEM point, beside what the DEM measured over time.
+"""The continuum's banding prediction tested against the DEM: held-out length, confusion matrices, widths.
 
-For every steady row of a DEM table the fitted law is taken at the row's C and K (at the measured
-pressure, as fitted; its phi and alpha where the law needs them), and the continuum solver predicts the
-steady profile of a Lees-Edwards cell whose period is the DEM cell's own mean height H at the row's
-inertial number.  Both sides use the same metric (`rheology.homogeneity.delta_v2`) and threshold
-(Delta v > 0.15); the DEM side is its banding class over time (dem.shear_bands), not one window value.
+The rows compared are every DEM row whose mu and banding class are measured (:func:`comparison_rows`):
+mu measured means `steady_mu` where the table has that column, else `mu_err_converged`, else a finite mu;
+the class is dem.shear_bands' class over time (homogeneous, banded or intermittent; unresolved rows are
+left out with the reason).  Unsteady rows enter: their class and mu are measured even when H or phi drift.
 
-The regularisation length l of the fluidity model is measured, not assumed (:func:`calibrate_length`):
-the continuum band's width at half maximum grows in proportion to l, so l is chosen so that the continuum
-band of each banded DEM run is as wide as the DEM's own band (the banded blocks' mean local shear rate at
-half maximum, dem.shear_bands.band_width), the median over the banded runs, then held fixed for every row.
+Each row is predicted by the fluidity model (continuum.steady, model B) in a Lees-Edwards cell whose
+period is the row's own mean height H, from a *flow source*: a fitted law at the row's C and K, or the
+DEM's own flow curve (:func:`dem_flow_curves`: mu(I) of the row's (C, K) series, monotone PCHIP in ln I
+through the series' rows, no law), so that law error and continuum error are told apart.  The solver
+starts from noise when the homogeneous flow is linearly stable (L = H < L_c, continuum.stability), and
+noise then decays: such a row is predicted homogeneous by its linear stability, without a solve
+(:func:`continuum_state`).  A row where a law cannot be evaluated is reported with the law's own reason
+(e.g. Mandal's I_c >= 1), never as a solve that did not converge.
 
-Beside the class, each row carries: the reduced viscosity mu/I of both (eta_reduced_dem, eta_reduced_continuum:
-the continuum's from its selected stress at the imposed mean I); the DEM's mu against the continuum's selected stress mu* (the
-equal-area rule) for banded runs; the DEM's typical block Delta v (its time-resolved value) against the
-continuum's Delta v; whether the law is shear-weakening at the row (dmu/dI < 0); and, for a band the
-continuum predicts, whether the law's weakening branch there is constrained by any homogeneous row of the
-same (C, K) series, or only *extrapolated* from rows elsewhere.
+The regularisation length l is calibrated on half of the banded runs and tested on the other half
+(:func:`split_banded`, :func:`calibrate_length`): l minimises the squared mismatch of the continuum's Delta v
+(or band width / H) with the DEM's over the calibration half, for the DEM's own flow curve (the one source
+without law error), and is then held fixed for every source.  The confusion matrix (DEM class x continuum
+class) is reported on the test half and on all non-calibration rows (:func:`confusion_matrix`).
+Intermittent DEM rows are a row of their own in the matrix: they count neither as agreement nor as
+disagreement, and never enter the calibration.
 """
 from __future__ import annotations
 
 import logging
 import math
-from dataclasses import dataclass
+import time
+from dataclasses import dataclass, field
+from typing import Callable
 
 import numpy as np
 import pandas as pd
 
-from continuum import ConvergenceError, flow_curve_from_law, solve_steady
-from continuum.selection import spinodal
-from continuum.steady import DEFAULT_LENGTH, element_count
-from rheology.fit import FitResult, get_law
+from continuum import ConvergenceError, FlowCurve, flow_curve_from_law, flow_curve_from_points, solve_steady
+from continuum.selection import equal_area_stress, lever_fraction
+from continuum.stability import critical_period as continuum_critical_period
+from continuum.stability import instability_drive
+from continuum.steady import element_count
+from rheology.fit import FitResult
 from rheology.homogeneity import HOMOGENEOUS_DELTA_V
-from rheology.numbers import reduced_viscosity
 
 logger = logging.getLogger(__name__)
 
-DECIDED = ("homogeneous", "banded")  # DEM classes in the confusion table; intermittent is shown apart too
-APART = ("intermittent", "unresolved")
+DEM_CLASSES = ("homogeneous", "banded", "intermittent")  # rows of the confusion matrix
+CONTINUUM_CLASSES = ("banded", "homogeneous")
+NO_PREDICTION = "no prediction"
+DATA_SOURCE = "DEM flow curve"  # the name of the "law" that is the data
+INTERMITTENT_RULE = ("intermittent DEM rows are a row of their own: neither agreement nor disagreement, and "
+                     "never in the calibration")
+LENGTH_GRID = (0.1, 0.2, 0.4, 0.8, 1.6, 3.2)  # coarse search of l (in d) before the bounded refinement
+TARGETS = ("delta_v", "band_width")
+MAX_ELEMENTS = 4000  # the study's cap on P1 elements per cell (h >= H/4000, about 0.03 d at H = 110 d)
 
 
-def _series_key(row):
-    C = row["C_imposed"] if "C_imposed" in row and pd.notna(row["C_imposed"]) else round(float(row["C"]), 3)
+# --------------------------------------------------------------------------------------------------
+# The rows compared
+# --------------------------------------------------------------------------------------------------
+def series_key(row) -> tuple[float, float]:
+    """(C, K) of a row's series: C_imposed and K_imposed, else C and K to 3 significant figures."""
+    C = row["C_imposed"] if "C_imposed" in row and pd.notna(row["C_imposed"]) else float(f"{float(row['C']):.3g}")
     K = row["K_imposed"] if "K_imposed" in row and pd.notna(row["K_imposed"]) else float(f"{float(row['K']):.3g}")
     return float(C), float(K)
 
 
-def _law_values(fit: FitResult, row):
-    law = get_law(fit.law)
-    values = dict(fit.params)
-    for name in law.extra_inputs:
-        values[name] = float(row[name])
-    return law, values
+def run_identity(row) -> str:
+    """A run's identity: its `run` column, else its (I, C, K) and seed."""
+    if "run" in row and isinstance(row["run"], str) and row["run"]:
+        return row["run"]
+    I = row["I_imposed"] if "I_imposed" in row and pd.notna(row["I_imposed"]) else float(f"{float(row['I']):.3g}")
+    C, K = series_key(row)
+    seed = int(row["seed"]) if "seed" in row and pd.notna(row["seed"]) else 0
+    return f"I{I:g}_C{C:g}_K{K:g}_seed{seed}"
 
 
-def _period(row):
-    if "H" not in row or not np.isfinite(row["H"]):
-        raise ValueError("the table has no cell height H (re-analyse the campaign: cohesive reanalyse)")
-    return float(row["H"])
+def dem_target(table: pd.DataFrame) -> pd.Series:
+    """The DEM's Delta v that the continuum's is compared with: the short-block value (delta_v_block, else
+    block_delta_v: a band that wanders is not averaged away), else the window's delta_v."""
+    out = pd.Series(np.nan, index=table.index, dtype=float)
+    for name in ("delta_v", "block_delta_v", "delta_v_block"):  # later names win where they are measured
+        if name in table:
+            values = pd.to_numeric(table[name], errors="coerce")
+            out = values.where(values.notna(), out)
+    return out
 
 
-def _solve(fit, row, l):
-    law, values = _law_values(fit, row)
-    flow = flow_curve_from_law(law, float(row["C"]), float(row["K"]), values)
-    period = _period(row)
-    return flow, solve_steady(flow, float(row["I"]), period, l, n_elements=element_count(flow, period, l))
+def mu_measured(table: pd.DataFrame) -> tuple[pd.Series, str]:
+    """(mask, rule): which rows have a measured mu, and by which column (module docstring)."""
+    if "steady_mu" in table:
+        return table["steady_mu"].fillna(False).astype(bool), "steady_mu (mu's own drift test)"
+    if "mu_err_converged" in table:
+        return table["mu_err_converged"].fillna(False).astype(bool), "mu_err_converged (the table has no steady_mu)"
+    return pd.Series(np.isfinite(table["mu"].to_numpy(float)), index=table.index), "a finite mu"
+
+
+def comparison_rows(table: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame, str]:
+    """(rows, dropped, rule): the rows whose mu and banding class are measured, the others with a `reason`.
+
+    `rows` gains class_dem, series (the (C, K) key), run_id and delta_v_dem (:func:`dem_target`).  Without
+    a banding_class column the class is Delta v > 0.15 (banded) or not (homogeneous).
+    """
+    table = table.reset_index(drop=True)
+    measured, rule = mu_measured(table)
+    if "banding_class" in table:
+        dem_class = table["banding_class"].astype(str)
+    elif "delta_v" in table:
+        dem_class = pd.Series(np.where(table["delta_v"].to_numpy(float) > HOMOGENEOUS_DELTA_V, "banded",
+                                       "homogeneous"), index=table.index)
+    else:
+        raise ValueError("the table has neither banding_class nor delta_v: no DEM banding class to compare with")
+    reason = pd.Series("", index=table.index, dtype=object)
+    has_H = "H" in table
+    H = table["H"].to_numpy(float) if has_H else np.full(len(table), np.nan)
+    force = table["body_force"].to_numpy(float) if "body_force" in table else np.zeros(len(table))
+    reason[~np.isfinite(H)] = "no cell height H (re-analyse: cohesive reanalyse)"
+    reason[force != 0] = "a body force (Kolmogorov flow), not plane shear"
+    reason[(reason == "") & ~dem_class.isin(DEM_CLASSES)] = "banding class " + dem_class + " (not measured)"
+    reason[(reason == "") & ~measured.to_numpy()] = f"mu not measured ({rule.split(' ')[0]} is False)"
+    keep = (reason == "").to_numpy()
+    rows = table[keep].copy()
+    rows["class_dem"] = dem_class[keep].to_numpy()
+    rows["series"] = [series_key(r) for _, r in rows.iterrows()]
+    rows["run_id"] = [run_identity(r) for _, r in rows.iterrows()]
+    rows["delta_v_dem"] = dem_target(rows).to_numpy()
+    dropped = table[~keep].assign(reason=reason[~keep].to_numpy())
+    return rows.reset_index(drop=True), dropped.reset_index(drop=True), rule
+
+
+def combine_tables(base: pd.DataFrame, *newer: pd.DataFrame | None) -> pd.DataFrame:
+    """`base` with every run of the `newer` tables (e.g. the same runs to a larger strain) replacing its own
+    rows of that run; runs only in a newer table are added."""
+    out = base
+    for extra in newer:
+        if extra is None or extra.empty:
+            continue
+        ids = {run_identity(r) for _, r in extra.iterrows()}
+        keep = [run_identity(r) not in ids for _, r in out.iterrows()]
+        out = pd.concat([out[keep], extra], ignore_index=True)
+    return out.reset_index(drop=True)
+
+
+# --------------------------------------------------------------------------------------------------
+# Flow sources: a law, or the data
+# --------------------------------------------------------------------------------------------------
+def dem_flow_curves(rows: pd.DataFrame) -> dict:
+    """The DEM's own flow curve of each (C, K) series: key -> FlowCurve, or the reason (str) there is none.
+
+    Replicas at one imposed I are averaged (weights 1/mu_err^2 where mu_err is known) at their mean I; the
+    points are interpolated by :func:`continuum.flow_curve_from_points`.  Banded rows enter with their
+    measured mu, the stress the cell selects: the DEM's flow curve at imposed mean I, as measured.
+    """
+    curves = {}
+    keys = rows["series"] if "series" in rows else pd.Series([series_key(r) for _, r in rows.iterrows()])
+    for key in sorted(set(keys)):
+        s = rows[(keys == key).to_numpy()]
+        level = s["I_imposed"] if "I_imposed" in s and s["I_imposed"].notna().all() else s["I"].round(4)
+        points = []
+        for _, g in s.groupby(level.to_numpy()):
+            w = (1.0 / g["mu_err"].to_numpy(float) ** 2 if "mu_err" in g and np.isfinite(g["mu_err"]).all()
+                 and (g["mu_err"] > 0).all() else np.ones(len(g)))
+            points.append((float(g["I"].mean()), float(np.sum(w * g["mu"].to_numpy(float)) / np.sum(w))))
+        points.sort()
+        if len(points) < 2:
+            curves[key] = f"its (C, K) = ({key[0]:g}, {key[1]:g}) series has one inertial number only"
+            continue
+        I, mu = np.array(points).T
+        curves[key] = flow_curve_from_points(I, mu, label=f"DEM flow curve (C={key[0]:g}, K={key[1]:g})")
+    return curves
+
+
+@dataclass
+class FlowSource:
+    """A named way to get a row's local flow curve: `flow(row)` returns a FlowCurve or raises ValueError with
+    the reason (outside the law's domain, no series)."""
+
+    name: str
+    kind: str  # "law" or "data"
+    flow: Callable
+    fit: FitResult | None = None
+    notes: Callable | None = None  # row -> str: where the row lies outside the fit's data range, etc.
+
+
+def law_source(fit: FitResult) -> FlowSource:
+    """A fitted law at the row's C and K (its phi, alpha where the law needs them)."""
+    law = fit._law()
+
+    def flow(row):
+        values = dict(fit.params)
+        for name in law.extra_inputs:
+            if name not in row or not np.isfinite(float(row[name])):
+                raise ValueError(f"{law.name}: the row has no {name}")
+            values[name] = float(row[name])
+        I, C, K = float(row["I"]), float(row["C"]), float(row["K"])
+        try:  # the law at the row itself: a row outside its domain says why
+            law.mu(I, C, K, **values)
+            law.dmu_dI(I, C, K, **values)
+        except ValueError as exc:
+            raise ValueError(f"{law.name} outside its domain at the row: {exc}") from None
+        return flow_curve_from_law(law, C, K, values)
+
+    def notes(table):
+        if hasattr(fit, "domain_problems"):  # fit18: outside the law's domain or the fit's data range
+            return fit.domain_problems(table).astype(str).to_numpy()
+        return np.full(len(table), "")
+
+    return FlowSource(fit.law, "law", flow, fit, notes)
+
+
+def data_source(curves: dict) -> FlowSource:
+    """The DEM's own flow curve of the row's series (:func:`dem_flow_curves`)."""
+
+    def flow(row):
+        key = series_key(row)
+        curve = curves.get(key)
+        if curve is None:
+            raise ValueError(f"no DEM flow curve of the (C, K) = ({key[0]:g}, {key[1]:g}) series")
+        if isinstance(curve, str):
+            raise ValueError(f"no DEM flow curve: {curve}")
+        return curve
+
+    return FlowSource(DATA_SOURCE, "data", flow)
+
+
+# --------------------------------------------------------------------------------------------------
+# One continuum prediction, and a cache of them
+# --------------------------------------------------------------------------------------------------
+def continuum_state(flow: FlowCurve, I: float, H: float, l: float, *, max_elements: int = MAX_ELEMENTS) -> dict:
+    """The continuum's steady state at mean I in a cell of period H with length l, as plain data.
+
+    Linearly stable homogeneous flow (H <= L_c) is the steady state the solver reaches from noise, so it is
+    returned without a solve (`solved` False); otherwise the steady solve (start "auto": a band at the
+    equal-area plateaus, or noise) gives Delta v, the band width and the selected mu.  Also: the drive
+    -I mu', L_c, the equal-area stress and plateaus, and the lever-rule flowing fraction f.  The mesh is
+    continuum.steady.element_count's, capped at `max_elements` (the cost of a solve grows with it; the cap
+    binds only where the creep or interface length is far below l).
+    """
+    drive = float(instability_drive(flow, I))
+    L_c = continuum_critical_period(flow, I, l)
+    try:
+        binodal, no_binodal = equal_area_stress(flow), ""
+    except ValueError as exc:
+        binodal, no_binodal = None, str(exc)
+    out = {"drive": drive, "L_c": L_c, "unstable": bool(H > L_c), "mu_star": np.nan, "I_lo": np.nan,
+           "I_hi": np.nan, "lever_fraction": np.nan, "no_binodal": no_binodal}
+    if binodal is not None:
+        out.update(mu_star=binodal.mu, I_lo=binodal.I_lo, I_hi=binodal.I_hi)
+        f = lever_fraction(I, binodal.I_lo, binodal.I_hi)
+        out["lever_fraction"] = float(f) if 0.0 < f < 1.0 else np.nan
+    if not out["unstable"]:
+        out.update(solved=False, delta_v=0.0, band_width=0.0, band_count=0, mu=float(flow.mu(I)), cpu_s=0.0)
+        return out
+    started = time.process_time()
+    state = solve_steady(flow, I, H, l, n_elements=min(element_count(flow, H, l, binodal), int(max_elements)))
+    p = state.profile
+    out.update(solved=True, delta_v=float(p.delta_v), band_width=float(p.band_width) if p.banded else 0.0,
+               band_count=int(p.band_count), mu=float(p.mu), cpu_s=time.process_time() - started)
+    return out
+
+
+@dataclass
+class SolveCache:
+    """Continuum states already computed, keyed by (source, series or row, I, H, l): no solve twice."""
+
+    states: dict = field(default_factory=dict)
+    solves: int = 0
+    cpu_s: float = 0.0  # CPU time of the solves (process time: the machine may be shared)
+
+    def get(self, source: FlowSource, row, l: float) -> dict:
+        """The state of `row` under `source` at length l; {"error": reason} where there is none."""
+        I, H = float(row["I"]), float(row["H"])
+        where = series_key(row) if source.kind == "data" else (float(row["C"]), float(row["K"]))
+        extra = () if source.fit is None else tuple(float(row[n]) for n in source.fit._law().extra_inputs
+                                                     if n in row)
+        key = (source.name, where, extra, round(I, 12), round(H, 9), round(float(l), 12))
+        if key not in self.states:
+            try:
+                flow = source.flow(row)
+            except ValueError as exc:
+                self.states[key] = {"error": str(exc), "error_kind": "domain"}
+            else:
+                try:
+                    state = continuum_state(flow, I, H, l)
+                    self.solves += int(state["solved"])
+                    self.cpu_s += state["cpu_s"]
+                except ConvergenceError as exc:
+                    self.states[key] = {"error": f"did not converge: {exc}", "error_kind": "convergence"}
+                except ValueError as exc:  # the solve left the law's domain (e.g. I_c >= 1 inside the band)
+                    self.states[key] = {"error": f"the continuum left the law's domain: {exc}", "error_kind": "domain"}
+                else:
+                    self.states[key] = state
+        return self.states[key]
+
+
+def continuum_class(state: dict) -> str:
+    """banded (Delta v > 0.15), homogeneous, or NO_PREDICTION where there is no state."""
+    if "error" in state:
+        return NO_PREDICTION
+    return "banded" if state["delta_v"] > HOMOGENEOUS_DELTA_V else "homogeneous"
+
+
+def predict(rows: pd.DataFrame, sources, l: float, cache: SolveCache | None = None,
+            progress: Callable | None = None) -> pd.DataFrame:
+    """One row per (source, compared row): the DEM's class and measurements beside the continuum's.
+
+    Columns: source, kind, row (index into `rows`), run_id, I, C, K, H, class_dem, delta_v_dem,
+    band_width_dem, banded_fraction_dem, and the continuum's class_continuum, delta_v, band_width, mu, mu_star,
+    lever_fraction, drive, L_c, unstable, solved, reason (why there is no prediction), note (fit18's
+    domain_problems where a fit has them: outside its data range).
+    """
+    cache = cache if cache is not None else SolveCache()
+    out = []
+    total, done = len(rows) * len(sources), 0
+    for source in sources:
+        notes = source.notes(rows) if source.notes is not None else np.full(len(rows), "")
+        for i, (_, row) in enumerate(rows.iterrows()):
+            state = cache.get(source, row, l)
+            record = {"source": source.name, "kind": source.kind, "row": i, "run_id": row["run_id"],
+                      "I": float(row["I"]), "C": float(row["C"]), "K": float(row["K"]),
+                      "C_series": row["series"][0], "K_series": row["series"][1], "H": float(row["H"]),
+                      "class_dem": row["class_dem"], "delta_v_dem": float(row["delta_v_dem"]),
+                      "band_width_dem": float(row.get("band_width", np.nan)),
+                      "band_width_err_dem": float(row.get("band_width_err", np.nan)),
+                      "banded_fraction_dem": float(row.get("banded_fraction", np.nan)),
+                      "mu_dem": float(row["mu"]), "class_continuum": continuum_class(state),
+                      "reason": state.get("error", ""), "note": str(notes[i] or "")}
+            for name in ("delta_v", "band_width", "mu", "mu_star", "lever_fraction", "drive", "L_c", "unstable",
+                         "solved", "I_lo", "I_hi"):
+                record[name] = state.get(name, np.nan)
+            out.append(record)
+            done += 1
+            if callable(progress):
+                progress(done, total)
+    return pd.DataFrame(out)
+
+
+# --------------------------------------------------------------------------------------------------
+# The held-out calibration of l
+# --------------------------------------------------------------------------------------------------
+def split_banded(rows: pd.DataFrame, seed: int = 0) -> tuple[list, list]:
+    """(calibration runs, test runs): the runs with a banded DEM row, shuffled with numpy's
+    default_rng(seed) and cut in two (the calibration half has n // 2 runs, at least one when n >= 2).
+    Whole runs are split, so no run is in both halves."""
+    runs = sorted(set(rows.loc[rows["class_dem"] == "banded", "run_id"]))
+    if len(runs) < 2:
+        raise ValueError(f"{len(runs)} banded DEM run(s): at least 2 are needed to calibrate l on one half "
+                         "and test it on the other")
+    order = np.random.default_rng(seed).permutation(len(runs))
+    n_cal = len(runs) // 2
+    calibration = sorted(runs[i] for i in order[:n_cal])
+    test = sorted(runs[i] for i in order[n_cal:])
+    return calibration, test
 
 
 @dataclass(frozen=True)
 class LengthCalibration:
-    """The regularisation length l and where it came from."""
+    """The regularisation length l, how it was found, and the objective at each length tried."""
 
     l: float
-    source: str  # "measured: ..." or "assumed: ..."
-    estimates: pd.DataFrame  # per banded DEM run used: I, C, K, band_width_dem, band_width_continuum, l
+    source: str  # a sentence: "calibrated: ...", "set: ...", "assumed: ..."
+    target: str = "delta_v"
+    calibration_runs: tuple = ()
+    test_runs: tuple = ()
+    objective: pd.DataFrame = field(default_factory=pd.DataFrame)  # l, objective, banded (continuum) count
+    at_bound: bool = False
 
 
-def calibrate_length(table: pd.DataFrame, fit: FitResult, *, l_ref=DEFAULT_LENGTH) -> LengthCalibration:
-    """l such that the continuum bands are as wide as the DEM's (module docstring); l_ref when no banded
-    DEM run has a measured band width or no continuum solve there bands."""
-    rows = []
-    if "band_width" in table and "banding_class" in table:
-        banded = table[(table["banding_class"] == "banded") & np.isfinite(table["band_width"])]
-        for _, row in banded.iterrows():
-            try:
-                _, state = _solve(fit, row, l_ref)
-            except (ValueError, ConvergenceError):
-                continue
-            if state.profile.banded and state.profile.band_width > 0:
-                rows.append({"I": row["I"], "C": row["C"], "K": row["K"], "band_width_dem": row["band_width"],
-                             "band_width_continuum": state.profile.band_width,
-                             "l": l_ref * row["band_width"] / state.profile.band_width})
-    estimates = pd.DataFrame(rows, columns=["I", "C", "K", "band_width_dem", "band_width_continuum", "l"])
-    if estimates.empty:
-        return LengthCalibration(float(l_ref), f"assumed: l = {l_ref:g} d (no banded DEM run with a measured "
-                                 f"band width where the continuum bands)", estimates)
-    l = float(np.median(estimates["l"]))
-    return LengthCalibration(l, f"measured: l = {l:.3g} d, the median over {len(estimates)} banded DEM runs of "
-                             f"l_ref x (DEM band width / continuum band width at l_ref = {l_ref:g} d)", estimates)
+def _mismatch(state, row, target):
+    if "error" in state:
+        return math.nan
+    if target == "delta_v":
+        return state["delta_v"] - float(row["delta_v_dem"])
+    return (state["band_width"] - float(row["band_width"])) / float(row["H"])
 
 
-def _constrained(table, key, I_a, I_b):
-    """Whether a homogeneous row of series `key` lies on the weakening branch [I_a, I_b] of its law."""
-    if "homogeneous" not in table:
-        return False
-    in_series = np.array([_series_key(r) == key for _, r in table.iterrows()], dtype=bool)
-    same = table[in_series & table["homogeneous"].astype(bool).to_numpy()]
-    return bool(((same["I"] >= I_a) & (same["I"] <= I_b)).any())
+def calibrate_length(rows: pd.DataFrame, source: FlowSource, *, target: str = "delta_v",
+                     cache: SolveCache | None = None, grid=LENGTH_GRID, rtol: float = 0.05) -> LengthCalibration:
+    """l minimising sum_i m_i(l)^2 over the banded `rows` (the calibration half), for one flow source.
 
-
-def predict_banding(table: pd.DataFrame, fit: FitResult, *, l=DEFAULT_LENGTH, progress=None) -> pd.DataFrame:
-    """One row per DEM row: the continuum's prediction beside the DEM's measurements (module docstring).
-
-    A point where the continuum solve fails is reported with its error in `continuum_error` (and NaN
-    predictions), never dropped.  `progress(done, total)`, if given, is called after each row.
+    m_i = Delta v_continuum - Delta v_DEM (`target` "delta_v") or (w_continuum - w_DEM)/H ("band_width",
+    w = 0 where the continuum stays homogeneous).  The coarse `grid` is searched first, then the best
+    bracket [l_{j-1}, l_{j+1}] by bounded Brent in ln l to a relative tolerance `rtol`.  Rows without a
+    measured target, or whose continuum state fails, are left out of the sum.
     """
-    if "H" not in table or not np.isfinite(table["H"].to_numpy(float)).all():
-        raise ValueError("the table has no cell height H for every row (the continuum's period); re-analyse "
-                         "the campaign: cohesive reanalyse SPEC --out DIR")
-    out_rows = []
-    for n, (_, row) in enumerate(table.iterrows()):
-        law, values = _law_values(fit, row)
-        dem_class = str(row["banding_class"]) if "banding_class" in row else (
-            "banded" if row.get("delta_v", 0.0) > HOMOGENEOUS_DELTA_V else "homogeneous")
-        out = {"I": row["I"], "C": row["C"], "K": row["K"], "period": row.get("H", np.nan), "class_dem": dem_class,
-               "mu_dem": row["mu"], "delta_v_dem": float(row["delta_v"]) if "delta_v" in row else np.nan,
-               "delta_v_dem_corrected": float(row.get("delta_v_corrected", np.nan)),
-               "block_delta_v_dem": float(row.get("block_delta_v", np.nan)),
-               "banded_fraction_dem": float(row.get("banded_fraction", np.nan)),
-               "weakening": bool(law.dmu_dI(float(row["I"]), float(row["C"]), float(row["K"]), **values) < 0)}
-        try:
-            flow, state = _solve(fit, row, l)
-        except (ValueError, ConvergenceError) as exc:
-            logger.info("continuum solve at I = %g, C = %g, K = %g failed: %s", row["I"], row["C"], row["K"], exc)
-            out.update(delta_v_continuum=np.nan, mu_continuum=np.nan, mu_star=np.nan, unstable=None,
-                       band_count=None, band_width_continuum=np.nan, extrapolated=None, continuum_error=str(exc))
-        else:
-            profile = state.profile
-            extrapolated = None
-            if profile.banded:
-                try:
-                    spin = spinodal(flow)
-                except ValueError:
-                    spin = None
-                extrapolated = spin is None or not _constrained(table, _series_key(row), spin.I_a, spin.I_b)
-            out.update(delta_v_continuum=profile.delta_v, mu_continuum=profile.mu,
-                       mu_star=np.nan if state.binodal is None else state.binodal.mu, unstable=state.unstable,
-                       band_count=profile.band_count, band_width_continuum=profile.band_width,
-                       extrapolated=extrapolated, continuum_error="")
-        out_rows.append(out)
-        if progress is not None and callable(progress):
-            progress(n + 1, len(table))
-    frame = pd.DataFrame(out_rows)
-    frame["eta_reduced_dem"] = reduced_viscosity(frame["mu_dem"].to_numpy(float), frame["I"].to_numpy(float))
-    frame["eta_reduced_continuum"] = reduced_viscosity(frame["mu_continuum"].to_numpy(float), frame["I"].to_numpy(float))
-    frame["banded_dem"] = frame["class_dem"] == "banded"
-    frame["banded_continuum"] = frame["delta_v_continuum"] > HOMOGENEOUS_DELTA_V
-    return frame
+    if target not in TARGETS:
+        raise ValueError(f"target = {target!r} is not allowed; allowed: {', '.join(TARGETS)}")
+    from scipy.optimize import minimize_scalar
+
+    cache = cache if cache is not None else SolveCache()
+    column = "delta_v_dem" if target == "delta_v" else "band_width"
+    if column not in rows:
+        raise ValueError(f"the calibration rows have no {column} column (target {target!r})")
+    used = rows[np.isfinite(rows[column].to_numpy(float))]
+    if used.empty:
+        raise ValueError(f"no calibration row has a measured {column}")
+    tried = {}
+
+    def objective(l):
+        l = float(l)
+        if l not in tried:
+            m = np.array([_mismatch(cache.get(source, row, l), row, target) for _, row in used.iterrows()])
+            banded = sum(continuum_class(cache.get(source, row, l)) == "banded" for _, row in used.iterrows())
+            tried[l] = (float(np.nansum(m**2)) if np.isfinite(m).any() else math.inf, int(banded))
+        return tried[l][0]
+
+    grid = sorted(float(g) for g in grid)
+    values = [objective(l) for l in grid]
+    j = int(np.argmin(values))
+    lo, hi = grid[max(j - 1, 0)], grid[min(j + 1, len(grid) - 1)]
+    best = grid[j]
+    if hi > lo:
+        result = minimize_scalar(lambda x: objective(math.exp(x)), bounds=(math.log(lo), math.log(hi)),
+                                 method="bounded", options={"xatol": rtol})
+        candidate = float(math.exp(result.x))
+        if objective(candidate) < objective(best):
+            best = candidate
+    table = pd.DataFrame([{"l": l, "objective": v[0], "continuum_banded": v[1]} for l, v in sorted(tried.items())])
+    at_bound = best <= grid[0] * (1 + rtol) or best >= grid[-1] * (1 - rtol)
+    what = "Delta v" if target == "delta_v" else "band width / H"
+    sentence = (f"calibrated: l = {best:.3g} d, the least-squares match of the continuum's {what} to the DEM's "
+                f"over {len(used)} banded row(s) of the calibration half, on the {source.name}"
+                + (f" (at the end of the range searched, {grid[0]:g}-{grid[-1]:g} d)" if at_bound else ""))
+    return LengthCalibration(best, sentence, target, objective=table, at_bound=at_bound)
 
 
-def confusion_table(predictions: pd.DataFrame) -> pd.DataFrame:
-    """Counts of DEM class (rows: homogeneous, banded, then intermittent and unresolved apart) against the
-    continuum's banded/homogeneous (columns), over the rows with a continuum prediction."""
-    p = predictions[predictions["delta_v_continuum"].notna()]
-    index = [f"DEM {c}" for c in DECIDED + APART]
-    table = pd.DataFrame(0, index=index, columns=["continuum banded", "continuum homogeneous"])
-    for dem, banded in zip(p["class_dem"], p["banded_continuum"]):
-        table.loc[f"DEM {dem}", "continuum banded" if banded else "continuum homogeneous"] += 1
+# --------------------------------------------------------------------------------------------------
+# Confusion matrices and widths
+# --------------------------------------------------------------------------------------------------
+def confusion_matrix(predictions: pd.DataFrame) -> pd.DataFrame:
+    """Counts of DEM class (rows: homogeneous, banded, intermittent) against the continuum's (columns:
+    banded, homogeneous, no prediction) over the given predictions of one source."""
+    table = pd.DataFrame(0, index=[f"DEM {c}" for c in DEM_CLASSES],
+                         columns=[f"continuum {c}" for c in CONTINUUM_CLASSES] + [NO_PREDICTION])
+    for dem, cont in zip(predictions["class_dem"], predictions["class_continuum"]):
+        table.loc[f"DEM {dem}", cont if cont == NO_PREDICTION else f"continuum {cont}"] += 1
     return table
 
 
-def agreement(predictions: pd.DataFrame) -> float:
-    """Fraction of the decided points (DEM homogeneous or banded) where the continuum agrees."""
-    c = confusion_table(predictions)
-    decided = int(c.loc[["DEM homogeneous", "DEM banded"]].to_numpy().sum())
-    if decided == 0:
-        raise ValueError("no decided point (DEM homogeneous or banded) has a continuum Delta v to compare")
-    return float((c.loc["DEM banded", "continuum banded"] + c.loc["DEM homogeneous", "continuum homogeneous"])
-                 / decided)
+def scores(matrix: pd.DataFrame) -> dict:
+    """Agreement, false bands and missed bands of a confusion matrix (decided rows with a prediction)."""
+    hit = int(matrix.loc["DEM banded", "continuum banded"])
+    missed = int(matrix.loc["DEM banded", "continuum homogeneous"])
+    false = int(matrix.loc["DEM homogeneous", "continuum banded"])
+    right = int(matrix.loc["DEM homogeneous", "continuum homogeneous"])
+    decided = hit + missed + false + right
+    return {"decided": decided, "agree": hit + right, "false_bands": false, "missed_bands": missed,
+            "found_bands": hit, "dem_bands": hit + missed,
+            "intermittent": int(matrix.loc["DEM intermittent"].sum()),
+            "no_prediction": int(matrix[NO_PREDICTION].sum()),
+            "agreement": (hit + right) / decided if decided else math.nan}
 
 
-def banded_comparison(predictions: pd.DataFrame) -> pd.DataFrame:
-    """The banded DEM runs: their mu against mu*, their block Delta v against the continuum's."""
+def band_widths(predictions: pd.DataFrame) -> pd.DataFrame:
+    """The banded DEM rows, per source: the DEM's band width / H, the lever rule's flowing fraction f
+    (the equal-area plateaus), and the continuum's band width / H at the same H; the DEM's banded fraction
+    (the share of its short blocks that band, a time fraction) beside the continuum's class."""
     p = predictions[predictions["class_dem"] == "banded"]
-    return p[["I", "C", "K", "mu_dem", "mu_star", "mu_continuum", "block_delta_v_dem", "delta_v_continuum",
-              "extrapolated"]].reset_index(drop=True)
-
-
-def summary_numbers(predictions: pd.DataFrame) -> dict:
-    """A few figures of the comparison for the report."""
-    decided = predictions[predictions["class_dem"].isin(DECIDED) & predictions["delta_v_continuum"].notna()]
-    predicted = predictions[predictions["banded_continuum"]]
-    banded = predictions[(predictions["class_dem"] == "banded") & predictions["mu_star"].notna()]
-    return {
-        "decided": int(len(decided)),
-        "apart": int(predictions["class_dem"].isin(APART).sum()),
-        "failed": int((predictions["continuum_error"] != "").sum()),
-        "predicted_banded": int(len(predicted)),
-        "extrapolated": int(predicted["extrapolated"].fillna(False).astype(bool).sum()),
-        "homogeneous_weakening": int((predictions["class_dem"].eq("homogeneous") & predictions["weakening"]).sum()),
-        "mu_star_relative_error": (float(np.median(np.abs(banded["mu_star"] / banded["mu_dem"] - 1.0)))
-                                   if len(banded) else math.nan),
-    }
+    return pd.DataFrame({
+        "source": p["source"], "run_id": p["run_id"], "I": p["I"], "C": p["C"], "K": p["K"], "H": p["H"],
+        "width_dem": p["band_width_dem"] / p["H"], "width_err_dem": p["band_width_err_dem"] / p["H"],
+        "lever_fraction": p["lever_fraction"], "width_continuum": p["band_width"] / p["H"],
+        "banded_fraction_dem": p["banded_fraction_dem"], "delta_v_dem": p["delta_v_dem"],
+        "delta_v_continuum": p["delta_v"], "class_continuum": p["class_continuum"]}).reset_index(drop=True)

@@ -5,8 +5,9 @@ decided by bootstrap, checked for robustness -> continuum predictions -> Delta v
 
 Writes into the output folder: comparison.csv (the ranking), ranking_robustness.csv, claims.csv (each
 verdict with its bootstrap fraction and robustness), fits.json, fit_reports.txt, flow_curves.png,
-residuals.png, enhancement.png (the seed's figure 1), banding.csv, banding.png (continuum against DEM
-Delta v), and report.md, which puts them together.
+residuals.png, enhancement.png (the seed's figure 1), banding.csv (every law's and the DEM flow curve's
+continuum prediction per DEM row), banding_widths.csv, banding_confusion.csv, banding_height.csv (when the
+height runs are given), banding.png (cohesive.banding_report), and report.md, which puts them together.
 """
 from __future__ import annotations
 
@@ -14,7 +15,7 @@ import logging
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Sequence
+from typing import Sequence
 
 import numpy as np
 import pandas as pd
@@ -23,7 +24,6 @@ from rheology.bootstrap import BootstrapRuns
 from rheology.compare import compare
 from rheology.enhancement import Reconciliation, SlopeFit, reconcile
 from rheology.error_model import DEFAULT_ERROR_MODEL, ErrorModel
-from rheology.homogeneity import HOMOGENEOUS_DELTA_V
 from rheology.laws import LAWS
 from rheology.plots import plot_enhancement, plot_flow_curves, plot_residuals
 from rheology.provenance import atomic_write_csv, atomic_write_json, atomic_write_text, provenance, save_figure
@@ -31,16 +31,12 @@ from rheology.selection import UNSTEADY, select_rows
 from rheology.table import validate_table
 
 from .analysis import Analysis
-from .banding import (LengthCalibration, agreement, banded_comparison, calibrate_length, confusion_table,
-                      predict_banding, summary_numbers)
+from .banding import LengthCalibration, scores
+from .banding_report import BandingStudy, banding_section, banding_study, plot_banding_study
 from .claims import Claim, Verdict
 from .decide import decide_claims
 from .robustness import FLOORS, Robustness
 from .verdict_report import claims_section, figure1_section, markdown, ranking_section, warnings_section
-
-if TYPE_CHECKING:  # pragma: no cover
-    from matplotlib.axes import Axes
-    from matplotlib.figure import Figure
 
 logger = logging.getLogger(__name__)
 
@@ -71,66 +67,7 @@ class VerifyReport:
     seconds: dict = field(default_factory=dict)  # wall time of each stage
     length: LengthCalibration | None = None  # the continuum's regularisation length and its source
     banding_note: str = ""  # why the banding comparison was not done, when it was not
-
-
-MARKERS = {"homogeneous": "o", "banded": "s", "intermittent": "^", "unresolved": "x"}
-
-
-def plot_banding(predictions: pd.DataFrame, *, ax: "Axes | None" = None) -> "Figure":
-    """Continuum Delta v against the DEM's, one point per DEM run, marked by the DEM's class over time.
-
-    The DEM side is its typical short-block Delta v (noise-corrected) where measured, else the window
-    value.  The threshold Delta v = 0.15 on both axes splits the plane into four quadrants, each labelled
-    with its count of runs: agreement lies bottom-left (both homogeneous) and top-right (both banded).
-
-    Parameters
-    ----------
-    predictions : pandas.DataFrame
-        What :func:`cohesive.banding.predict_banding` returns.
-    ax : matplotlib Axes, optional
-        The axes to draw into; default a new figure.
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-        The figure.
-    """
-    import matplotlib.pyplot as plt
-
-    p = predictions.dropna(subset=["delta_v_continuum"])
-    dem = (p["block_delta_v_dem"].where(p["block_delta_v_dem"].notna(), p["delta_v_dem"]) if len(p)
-           else p["delta_v_dem"]).to_numpy(float)
-    cont = p["delta_v_continuum"].to_numpy(float)
-    if ax is None:
-        fig, ax = plt.subplots(figsize=(4.6, 4.2), layout="constrained")
-    fig = ax.figure
-    for colour, (label, marker) in enumerate(MARKERS.items()):
-        mask = (p["class_dem"] == label).to_numpy()
-        if mask.any():
-            ax.scatter(dem[mask], cont[mask], marker=marker, s=24, color=f"C{colour}", label=f"DEM {label} ({mask.sum()})",
-                       zorder=3)
-    values = np.r_[dem, cont]
-    top = max(1.0, float(np.nanmax(values)) * 1.05) if values.size else 1.0
-    ax.plot([0, top], [0, top], ":", color="0.4", lw=0.8, zorder=1, label="equal")
-    t = HOMOGENEOUS_DELTA_V
-    ax.axvline(t, color="0.3", lw=0.8, ls="--", zorder=1)
-    ax.axhline(t, color="0.3", lw=0.8, ls="--", zorder=1)
-    # the counts sit in margins that hold no data (Delta v >= 0, and below the top of the data)
-    ax.set_xlim(-0.03 * top, 1.02 * top)
-    ax.set_ylim(-0.13 * top, 1.13 * top)
-    quadrants = {(False, False): ("both homogeneous", 0.5 * t, -0.075 * top, "center"),
-                 (True, False): ("DEM banded only", 0.5 * (t + top), -0.075 * top, "center"),
-                 (False, True): ("continuum banded only", 0.0, 1.075 * top, "left"),
-                 (True, True): ("both banded", 0.5 * (t + top), 1.075 * top, "center")}
-    for (dem_banded, cont_banded), (text, x, y, ha) in quadrants.items():
-        n = int(np.sum(((dem > t) == dem_banded) & ((cont > t) == cont_banded)))
-        ax.text(x, y, f"{text}: {n}", ha=ha, va="center", fontsize=7,
-                bbox={"boxstyle": "round,pad=0.2", "fc": "white", "ec": "0.7", "lw": 0.5}, zorder=4)
-    ax.set_xlabel(r"DEM $\Delta v$ (typical short block, noise-corrected)")
-    ax.set_ylabel(r"continuum $\Delta v$ (steady, cell period $L = H$)")
-    ax.set_title(rf"Shear banding: continuum against DEM ($\Delta v$ = {t:g} dashed)", fontsize=9)
-    ax.legend(fontsize=7, loc="center right")
-    return fig
+    banding_study: BandingStudy | None = None  # the whole banding comparison (cohesive.banding_report)
 
 
 def split_rows(table: pd.DataFrame, *, homogeneous_only=True):
@@ -158,7 +95,8 @@ def _stage(progress, stage):
 
 def verify(table: pd.DataFrame, out, *, source="table", laws=None, folds=None, seed=0, length=None,
            homogeneous_only=True, steady_only=True, progress=True, bootstrap=DEFAULT_BOOTSTRAP, error_model=None,
-           floors=FLOORS, formats: Sequence[str] = ("png",)) -> VerifyReport:
+           floors=FLOORS, formats: Sequence[str] = ("png",), banded_table: pd.DataFrame | None = None,
+           height_table: pd.DataFrame | None = None) -> VerifyReport:
     """Run the whole verification on `table` and write its outputs and report.md into `out`.
 
     The laws (default: every law the table has inputs for; Macaulay's law is always fitted, for I_1) are
@@ -167,7 +105,9 @@ def verify(table: pd.DataFrame, out, *, source="table", laws=None, folds=None, s
     with grouped cross-validation (`folds` of whole series; None: leave one series out), refitted on
     `bootstrap` resamples of the runs (seeded by `seed`) for intervals, win shares and the claims, and
     again under the robustness variants (fixed relative `floors`, and leave-one-series-out).  The banding
-    comparison takes every steady row.  `progress`: a callable(stage, done, total) for the stages
+    comparison (:func:`cohesive.banding_report.banding_study`) takes every row whose mu and banding class
+    are measured, with `banded_table`'s runs replacing theirs, every fitted law and the DEM's own flow curve,
+    l held out (or set to `length`), and the cell-height test on `height_table`.  `progress`: a callable(stage, done, total) for the stages
     cross-validation, bootstrap, robustness and continuum (anything else reports nothing; the command
     line draws bars from it).  `formats`: the figure formats written (png, pdf, svg)."""
     clock = {"start": time.perf_counter()}
@@ -219,70 +159,44 @@ def verify(table: pd.DataFrame, out, *, source="table", laws=None, folds=None, s
     slope_error = data.errors.get("figure 1", "")
     if slope_fit is not None:
         save_figure(plot_enhancement(fitted, slope_fit), out / "enhancement.png", formats)
-    banding = confusion = share = calibration = None
+    banding = confusion = share = calibration = study = None
     banding_note = ""
-    if "delta_v" in fitted.columns and not ("H" in steady_rows and np.isfinite(steady_rows["H"].to_numpy(float)).all()):
+    has_class = "banding_class" in table.columns or "delta_v" in table.columns
+    if has_class and not ("H" in table and np.isfinite(table["H"].to_numpy(float)).any()):
         banding_note = ("The table has no cell height `H` for every row (the continuum's period), so the banding "
                         "comparison is not done; re-analyse the campaign (`cohesive reanalyse`) to add it.")
         logger.warning("verify: %s", banding_note.replace("`", ""))
-    elif "delta_v" in fitted.columns:
-        law_for_banding = fits[best or comparison["law"].iloc[0]]
-        calibration = (calibrate_length(steady_rows, law_for_banding) if length is None else
-                       LengthCalibration(float(length), f"set: l = {length:g} d", pd.DataFrame()))
-        banding = predict_banding(steady_rows, law_for_banding, l=calibration.l,
-                                  progress=_stage(progress, "continuum"))
+    elif has_class:
+        ordered = [best] if best else []
+        ordered += [law for law in comparison["law"] if law not in ordered]
+        ordered += [law for law in fits if law not in ordered]
+        study = banding_study(table, {law: fits[law] for law in ordered if law in fits},
+                              banded_table=banded_table, height_table=height_table, length=length, seed=seed,
+                              progress=_stage(progress, "continuum"))
+        calibration, banding = study.length, study.predictions
         atomic_write_csv(out / "banding.csv", banding)
-        save_figure(plot_banding(banding), out / "banding.png", formats)
-        confusion = confusion_table(banding)
-        decided = int(confusion.loc[["DEM homogeneous", "DEM banded"]].to_numpy().sum())
-        share = agreement(banding) if decided else None
+        atomic_write_csv(out / "banding_widths.csv", study.widths)
+        atomic_write_csv(out / "banding_confusion.csv", pd.concat(
+            [study.matrix(name, half).reset_index().rename(columns={"index": "DEM"}).assign(source=name, rows=half)
+             for name in study.sources for half in ("test", "non-calibration")], ignore_index=True))
+        if study.height is not None:
+            atomic_write_csv(out / "banding_height.csv", study.height)
+        save_figure(plot_banding_study(study), out / "banding.png", formats)
+        confusion = study.matrix(study.sources[0], "non-calibration")
+        s = scores(confusion)
+        share = s["agreement"] if s["decided"] else None
     clock["end"] = time.perf_counter()
     seconds = {"ranking": clock["ranking"] - clock["start"], "verdicts": clock["verdicts"] - clock["ranking"],
                "figures and banding": clock["end"] - clock["verdicts"], "total": clock["end"] - clock["start"]}
     report = VerifyReport(comparison, fits, slope_fit, slope_error, verdicts, banding, confusion, share, out,
                           left_out, banded, data, runs, robust, reconciliation, shares, best, head, model, seconds,
-                          calibration, banding_note)
+                          calibration, banding_note, study)
     atomic_write_text(out / "report.md", render_report(report, source=source))
     return report
 
 
 def _points(rows) -> str:
     return ", ".join(f"(I={row.I:.3g}, C={row.C:g}, K={row.K:g})" for row in rows.itertuples())
-
-
-def render_banding(r: VerifyReport, best: str) -> str:
-    """The banding section of the report: the continuum (best law) against the DEM's classes over time."""
-    parts = ["## Banding: continuum prediction against the DEM\n"]
-    if r.banding is None:
-        parts.append((r.banding_note or "The table has no `delta_v` column (the DEM's homogeneity metric), so "
-                      "there is nothing to compare the continuum predictions with.") + "\n")
-        return "\n".join(parts)
-    n = summary_numbers(r.banding)
-    parts.append(f"{'Best law' if r.best else 'Lowest-AICc law (the ranking is undecided)'} ({best}) in the "
-                 f"fluidity model, one Lees-Edwards period = the DEM cell's own mean "
-                 f"height H; regularisation length {r.length.source}. The DEM side is each run's class over "
-                 f"time (short blocks of its steady window, noise-corrected Delta v > {HOMOGENEOUS_DELTA_V} "
-                 f"counts as banded); intermittent and unresolved runs are counted apart.\n")
-    parts.append(markdown(r.confusion.reset_index().rename(columns={"index": ""}), ".0f"))
-    if r.agreement is not None:
-        parts.append(f"\nThe continuum and the DEM agree on banding for {100 * r.agreement:.0f} % of the "
-                     f"{n['decided']} decided points ({n['apart']} intermittent or unresolved apart).")
-    parts.append(f"\nOf {n['predicted_banded']} bands the continuum predicts, {n['extrapolated']} lie on a weakening "
-                 f"branch that no homogeneous row of their (C, K) series constrains (extrapolated). "
-                 f"{n['homogeneous_weakening']} homogeneous DEM rows sit where the fitted law is shear-weakening.")
-    comparison = banded_comparison(r.banding)
-    if len(comparison):
-        parts.append(f"\nBanded DEM runs: their mu against the equal-area stress mu* of the law (median relative "
-                     f"difference {100 * n['mu_star_relative_error']:.0f} %), their typical block Delta v against "
-                     f"the continuum's:\n")
-        parts.append(markdown(comparison))
-    if n["failed"]:
-        parts.append(f"\n{n['failed']} continuum solve(s) did not converge (see banding.csv).")
-    parts.append("\n![banding](banding.png)\n")
-    parts.append("*Continuum Delta v (steady state of the best law in a cell of the DEM's height) against the DEM's "
-                 "typical short-block Delta v, one point per steady run, marked by the DEM's class over time; the "
-                 "dashed lines are the threshold 0.15 and each quadrant gives its count.*\n")
-    return "\n".join(parts)
 
 
 def render_report(r: VerifyReport, *, source) -> str:
@@ -307,8 +221,8 @@ def render_report(r: VerifyReport, *, source) -> str:
              "*Weighted residuals (mu_law - mu)/sigma with the fit's own sigma (the DEM error bar and the fitted "
              "floor), coloured by C; the grey band is |z| < 2.*\n",
              warnings_section(r), figure1_section(r), claims_section(r)]
-    parts.append(render_banding(r, best))
+    parts.append(banding_section(r.banding_study, r.banding_note))
     return "\n".join(parts) + "\n"
 
 
-__all__ = ["verify", "VerifyReport", "Claim", "Verdict", "render_report", "plot_banding", "split_rows"]
+__all__ = ["verify", "VerifyReport", "Claim", "Verdict", "render_report", "split_rows"]

@@ -113,3 +113,66 @@ def example_flow_curve(mu_s=0.26, b=1.0, X=0.02, I_1=0.01, I_floor=DEFAULT_I_FLO
         return (1.0 + b * X / (I + I_1)) - (mu_s + I) * b * X / (I + I_1) ** 2
 
     return FlowCurve(friction, slope, I_floor, f"example(mu_s={mu_s:g}, b={b:g}, X={X:g}, I_1={I_1:g})")
+
+
+def flow_curve_from_points(I, mu, *, label: str = "", I_floor: float = DEFAULT_I_FLOOR) -> FlowCurve:
+    """A measured flow curve, no law: mu(I) interpolated through points (I_i, mu_i) of one (C, K) series.
+
+    The interpolant is the monotone piecewise-cubic Hermite (PCHIP, Fritsch & Carlson 1980) of mu in
+    x = ln I: it passes through every point, keeps each interval's monotonicity (no overshoot, so a rise or a
+    fall between two points is the data's own), and its slope is dmu/dI = (dmu/dx)/I.  Outside the measured
+    range [I_1, I_n] the curve is held flat at its end values (slope 0 beyond them; at I_1 and I_n the
+    interpolant's one-sided slope): nothing is known there, and a flat continuation neither weakens nor
+    stiffens the flow.
+
+    Parameters
+    ----------
+    I : array_like
+        Inertial numbers (> 0, at least two distinct values; replicas must be averaged first).
+    mu : array_like
+        The measured friction at each I (finite).
+    label : str
+        A description for reports.
+    I_floor : float
+        The curve is evaluated at max(I, I_floor) in jammed regions.
+
+    Returns
+    -------
+    FlowCurve
+        mu(I) and its slope.
+
+    Examples
+    --------
+    >>> flow = flow_curve_from_points([0.01, 0.1, 1.0], [0.6, 0.5, 0.7])
+    >>> float(flow.mu(0.1)), float(flow.dmu_dI(1e-4)), float(flow.mu(5.0))
+    (0.5, 0.0, 0.7)
+    """
+    from scipy.interpolate import PchipInterpolator
+
+    I = check_positive("I", I).ravel()
+    mu = np.asarray(mu, dtype=float).ravel()
+    if mu.shape != I.shape:
+        raise ValueError(f"I and mu must have the same length, got {I.size} and {mu.size}")
+    if not np.isfinite(mu).all():
+        raise ValueError("mu must be finite at every point of the flow curve")
+    order = np.argsort(I)
+    I, mu = I[order], mu[order]
+    if I.size < 2 or np.any(np.diff(I) <= 0):
+        raise ValueError(f"a measured flow curve needs at least two distinct inertial numbers, each once; got "
+                         f"I = {', '.join(f'{v:g}' for v in I)} (average replicas first)")
+    x = np.log(I)
+    curve = PchipInterpolator(x, mu, extrapolate=False)
+    dcurve = curve.derivative()
+    lo, hi = x[0], x[-1]
+
+    def friction(values):
+        xs = np.log(np.asarray(values, dtype=float))
+        return np.where(xs <= lo, mu[0], np.where(xs >= hi, mu[-1], curve(np.clip(xs, lo, hi))))
+
+    def slope(values):
+        values = np.asarray(values, dtype=float)
+        xs = np.log(values)
+        inside = (xs >= lo) & (xs <= hi)  # the end points keep the interpolant's one-sided slope
+        return np.where(inside, dcurve(np.clip(xs, lo, hi)) / values, 0.0)
+
+    return FlowCurve(friction, slope, I_floor, label or f"measured({I.size} points, I = {I[0]:g}-{I[-1]:g})")

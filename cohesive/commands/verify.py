@@ -17,6 +17,15 @@ from ._common import Bars, add_format_argument, add_model_arguments, error_model
 
 DEFAULT_NAME = "data/dem/table.parquet"  # how reports name the default table: never this machine's path
 DEFAULT_TABLE = Path(__file__).resolve().parents[2] / DEFAULT_NAME
+BANDED_NAME, HEIGHT_NAME = "data/dem-banded/table.parquet", "data/dem-height/table.parquet"
+
+
+def _companion(given, name, default_table):
+    """The table given, else (with the shipped table only) the shipped companion table when it exists."""
+    if given:
+        return Path(given)
+    path = Path(__file__).resolve().parents[2] / name
+    return path if default_table and path.exists() else None
 
 
 def register(subparsers):
@@ -30,6 +39,11 @@ def register(subparsers):
                         f"else {DEFAULT_LENGTH:g})")
     p.add_argument("--folds", type=int, default=None,
                    help="cross-validation folds of whole (C, K) series (default: one series per fold)")
+    p.add_argument("--banded-table", default=None, metavar="TABLE",
+                   help="the banded runs to a larger strain, replacing the table's rows of the same runs (default "
+                        f"with the shipped table: {BANDED_NAME} when present)")
+    p.add_argument("--height-table", default=None, metavar="TABLE",
+                   help=f"the cell-height runs (default with the shipped table: {HEIGHT_NAME} when present)")
     p.add_argument("--laws", nargs="+", metavar="LAW", help="laws to compare (default: all six)")
     add_model_arguments(p, bootstrap=200)
     add_format_argument(p)
@@ -46,11 +60,15 @@ def run(args) -> int:
     check_output_folder(args.out)
     source = args.table or DEFAULT_NAME  # as given (relative), for report.md and fits.json
     table = load_table(args.table or DEFAULT_TABLE)
+    banded_path = _companion(args.banded_table, BANDED_NAME, args.table is None)
+    height_path = _companion(args.height_table, HEIGHT_NAME, args.table is None)
+    banded = load_table(banded_path) if banded_path is not None else None
+    height = load_table(height_path) if height_path is not None else None
     with output_folder(args.out) as out:
         report = verify(table, out, source=source, laws=args.laws, folds=args.folds, length=args.length,
                         seed=args.seed, bootstrap=args.bootstrap, error_model=error_model(args),
                         homogeneous_only=not args.all_rows, steady_only=not args.all_rows, progress=Bars(),
-                        formats=args.format)
+                        formats=args.format, banded_table=banded, height_table=height)
     dropped = len(report.left_out) + len(report.banded)
     print(f"{len(table) - dropped} of {len(table)} rows fitted; dropped {len(report.left_out)} unsteady and "
           f"{len(report.banded)} banded" + ("" if args.all_rows else " (--all-rows keeps them)"))

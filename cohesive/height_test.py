@@ -1,0 +1,164 @@
+"""The cell-height test of the continuum's critical period (issue 19, item 4).
+
+Linear stability of homogeneous plane shear in the fluidity model (continuum.stability, docs/equations.rst
+C3) says that a shear-weakening flow (dmu/dI < 0) is unstable only in a cell taller than
+
+    L_c = 2 pi l / (-I dmu/dI)^(1/2),
+
+so a weakening flow in a cell of height H < L_c stays homogeneous.  The DEM runs of data/dem-height put
+one banded point (I = 0.02, C = 5) and one weakening-but-homogeneous point (I = 0.1, C = 10) of the
+K = 1e-3 grid in square cells of H ~ 50, 100 and 200 d: :func:`height_test` sets each run's DEM class and
+Delta v beside the continuum's at the same H (every flow source: each law, the DEM's own flow curve) and
+L_c.  This says whether the homogeneous weakening flows are stable because the cell is short (the DEM
+bands once H > L_c), or because the local criterion is wrong (homogeneous at every H).
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from continuum import FlowCurve, flow_curve_from_law
+from rheology.domain import check_positive
+from rheology.fit import FitResult
+
+from .banding import FlowSource, SolveCache, comparison_rows, continuum_class, series_key
+
+HEIGHT_SPEC = "data/dem-height/campaign.toml"
+
+
+def critical_period(flow: "FlowCurve | FitResult", I: float, C: float | None = None, K: float | None = None,
+                    l: float = 0.5, *, values: dict | None = None) -> float:
+    """L_c = 2 pi l / (-I dmu/dI)^(1/2), the shortest cell period in which homogeneous flow is unstable.
+
+    Parameters
+    ----------
+    flow : FlowCurve or FitResult
+        A flow curve mu(I) at fixed C and K (a law's, or the DEM's own), or a fit, taken at C and K.
+    I : float
+        Inertial number of the homogeneous flow (> 0).
+    C, K : float, optional
+        Cohesion number and softness: required with a fit, ignored with a flow curve.
+    l : float
+        Regularisation length in d (> 0).
+    values : dict, optional
+        Extra inputs of the fit's law (phi, alpha).
+
+    Returns
+    -------
+    float
+        L_c in d.
+
+    Raises
+    ------
+    ValueError
+        Where dmu/dI >= 0 (no weakening: no cell is unstable, there is no L_c), with the slope; or bad input.
+
+    Examples
+    --------
+    >>> from continuum import example_flow_curve
+    >>> round(critical_period(example_flow_curve(), 0.04, l=1.0), 2)
+    31.42
+    """
+    check_positive("I", I)
+    check_positive("l", l)
+    if isinstance(flow, FitResult):
+        if C is None or K is None:
+            raise ValueError("C and K are required with a fit (the flow curve is the law at fixed C and K)")
+        flow = flow_curve_from_law(flow._law(), C, K, {**flow.params, **dict(values or {})})
+    slope = float(flow.dmu_dI(I))
+    if not math.isfinite(slope):
+        raise ValueError(f"dmu/dI = {slope} at I = {I:g} is not finite: no L_c")
+    if slope >= 0.0:
+        raise ValueError(f"no weakening at I = {I:g}: dmu/dI = {slope:.3g} >= 0, so homogeneous flow is stable in "
+                         f"every cell and there is no critical period; L_c exists only where dmu/dI < 0")
+    return 2.0 * math.pi * l / math.sqrt(-I * slope)
+
+
+def critical_period_or_reason(flow: FlowCurve, I: float, l: float) -> tuple[float, str]:
+    """(L_c, "") or (nan, the reason there is none), for tables."""
+    try:
+        return critical_period(flow, I, l=l), ""
+    except ValueError as exc:
+        return math.nan, str(exc)
+
+
+def spec_points(path=HEIGHT_SPEC) -> pd.DataFrame:
+    """The points of the height campaign's spec (I, C, K, N, seed, strain), or an empty frame if it is absent."""
+    path = Path(path)
+    if not path.exists():
+        return pd.DataFrame(columns=["I", "C", "K", "N", "seed", "strain"])
+    from .campaign import load_campaign
+
+    campaign = load_campaign(path)
+    return pd.DataFrame([{"I": p.I, "C": p.C, "K": p.K, "N": p.N, "seed": p.seed, "strain": p.strain}
+                         for p in campaign.points])
+
+
+def height_test(height_table: pd.DataFrame, sources, l: float, cache: SolveCache | None = None) -> pd.DataFrame:
+    """One row per (DEM run of the height table, flow source): the DEM's class, Delta v and H beside the
+    continuum's class and Delta v in a cell of the same H, and L_c (or why there is none).
+
+    The DEM's own flow curve of a point is the series of the main table (the source carries it); the
+    height runs themselves do not enter it.  Rows whose mu or class is not measured are kept with their
+    reason in `dem_reason` and the DEM class they have.
+    """
+    cache = cache if cache is not None else SolveCache()
+    rows, dropped, _ = comparison_rows(height_table)
+    if len(dropped):
+        extra = dropped.copy()
+        extra["class_dem"] = (extra["banding_class"].astype(str) if "banding_class" in extra else "unknown")
+        extra["series"] = [series_key(r) for _, r in extra.iterrows()]
+        from .banding import dem_target, run_identity
+
+        extra["run_id"] = [run_identity(r) for _, r in extra.iterrows()]
+        extra["delta_v_dem"] = dem_target(extra).to_numpy()
+        extra = extra.rename(columns={"reason": "dem_reason"})
+        rows = pd.concat([rows.assign(dem_reason=""), extra], ignore_index=True)
+    else:
+        rows = rows.assign(dem_reason="")
+    out = []
+    for _, row in rows.iterrows():
+        for source in sources:
+            record = {"I_point": row.get("I_imposed", row["I"]), "C_point": row["series"][0],
+                      "K_point": row["series"][1], "N": row.get("N", np.nan), "H": float(row["H"]),
+                      "run_id": row["run_id"], "class_dem": row["class_dem"],
+                      "delta_v_dem": float(row["delta_v_dem"]), "dem_reason": row["dem_reason"],
+                      "source": source.name}
+            if not np.isfinite(float(row["H"])):
+                record.update(class_continuum="", delta_v=np.nan, L_c=np.nan, reason="no cell height H")
+                out.append(record)
+                continue
+            try:
+                flow = source.flow(row)
+            except ValueError as exc:
+                record.update(class_continuum="", delta_v=np.nan, L_c=np.nan, reason=str(exc))
+                out.append(record)
+                continue
+            L_c, why = critical_period_or_reason(flow, float(row["I"]), l)
+            state = cache.get(source, row, l)
+            record.update(class_continuum=continuum_class(state), delta_v=state.get("delta_v", np.nan),
+                          L_c=L_c, reason=state.get("error", why))
+            out.append(record)
+    columns = ["I_point", "C_point", "K_point", "N", "H", "run_id", "class_dem", "delta_v_dem", "dem_reason",
+               "source", "class_continuum", "delta_v", "L_c", "reason"]
+    return pd.DataFrame(out, columns=columns).sort_values(["I_point", "C_point", "source", "H"]).reset_index(drop=True)
+
+
+def critical_periods(sources, points, l: float) -> pd.DataFrame:
+    """L_c of each source at each point (rows with I, C, K and, for the data source, the series), with the
+    reason where there is none."""
+    out = []
+    for _, row in points.iterrows():
+        for source in sources:
+            try:
+                flow = source.flow(row)
+            except ValueError as exc:
+                L_c, why = math.nan, str(exc)
+            else:
+                L_c, why = critical_period_or_reason(flow, float(row["I"]), l)
+            out.append({"I": float(row["I"]), "C": float(row["C"]), "K": float(row["K"]), "source": source.name,
+                        "L_c": L_c, "reason": why})
+    return pd.DataFrame(out)
