@@ -234,7 +234,9 @@ def _draw_widths(ax, study):
             ax.scatter(s["width_dem"], s["lever_fraction"], s=18, marker="x", color="0.4", zorder=2,
                        label="lever rule f (DEM flow curve)")
     ax.plot([0, 1], [0, 1], ":", color="0.5", lw=0.8)
-    ax.set_xlim(0, max(0.4, float(np.nanmax(w["width_dem"])) * 1.2) if len(w) else 1)
+    measured = w["width_dem"].to_numpy(float)
+    measured = measured[np.isfinite(measured)]
+    ax.set_xlim(0, max(0.4, float(measured.max()) * 1.2) if measured.size else 1.0)
     ax.set_ylim(-0.02, 1.0)
     ax.set_xlabel("DEM band width / H")
     ax.set_ylabel("continuum band width / H")

@@ -26,7 +26,8 @@ from rheology.fit import FitResult
 
 from .banding import FlowSource, SolveCache, comparison_rows, continuum_class, series_key
 
-HEIGHT_SPEC = "data/dem-height/campaign.toml"
+HEIGHT_SPEC = "data/dem-height/campaign.toml"  # relative to the repository (how reports name it)
+_REPOSITORY = Path(__file__).resolve().parents[1]
 
 
 def critical_period(flow: "FlowCurve | FitResult", I: float, C: float | None = None, K: float | None = None,
@@ -85,9 +86,10 @@ def critical_period_or_reason(flow: FlowCurve, I: float, l: float) -> tuple[floa
         return math.nan, str(exc)
 
 
-def spec_points(path=HEIGHT_SPEC) -> pd.DataFrame:
-    """The points of the height campaign's spec (I, C, K, N, seed, strain), or an empty frame if it is absent."""
-    path = Path(path)
+def spec_points(path=None) -> pd.DataFrame:
+    """The points of the height campaign's spec (I, C, K, N, seed, strain), or an empty frame if it is absent
+    (default: the repository's data/dem-height/campaign.toml)."""
+    path = _REPOSITORY / HEIGHT_SPEC if path is None else Path(path)
     if not path.exists():
         return pd.DataFrame(columns=["I", "C", "K", "N", "seed", "strain"])
     from .campaign import load_campaign

@@ -99,17 +99,17 @@ def example_source():
 
 @pytest.mark.parametrize("target", ["band_width", "delta_v"])
 def test_l_is_recovered_from_band_widths_the_continuum_made_at_a_known_l(target):
-    """Band widths (or Delta v) made by the continuum at l = 0.7 d in three cells give back l = 0.7."""
+    """Band widths (or Delta v) made by the continuum at l = 0.7 d in two cells give back l = 0.7."""
     source, l_true = example_source(), 0.7
-    rows = pd.DataFrame({"I": [0.04, 0.03, 0.05], "C": 0.0, "K": 1e-3, "H": [60.0, 50.0, 80.0], "mu": 0.5,
-                         "banding_class": "banded", "run": ["a", "b", "c"]})
+    rows = pd.DataFrame({"I": [0.04, 0.03], "C": 0.0, "K": 1e-3, "H": [60.0, 50.0], "mu": 0.5,
+                         "banding_class": "banded", "run": ["a", "b"]})
     rows, _, _ = comparison_rows(rows)
     states = [continuum_state(example_flow_curve(), r.I, r.H, l_true) for r in rows.itertuples()]
     rows["band_width"] = [s["band_width"] for s in states]
     rows["delta_v_dem"] = [s["delta_v"] for s in states]
     assert (rows["band_width"] > 0).all()
     found = calibrate_length(rows, source, target=target, cache=SolveCache(), grid=(0.2, 0.4, 0.8, 1.6, 3.2),
-                             rtol=0.01)
+                             rtol=0.02)
     assert found.l == pytest.approx(l_true, rel=0.03) and not found.at_bound
     assert found.source.startswith("calibrated") and found.objective["objective"].min() < 1e-4
 

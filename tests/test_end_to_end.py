@@ -59,6 +59,7 @@ def test_tiny_campaign_end_to_end(tmp_path):
     out = tmp_path / "verify"
     result = verify(table, out, laws=["macaulay", "rognon"], folds=4, progress=False)
     assert set(result.comparison["law"]) == {"macaulay", "rognon"}
-    assert len(result.banding) == len(table) and (result.banding["continuum_error"] == "").all()
+    assert len(result.banding_study.rows) == len(table)
+    assert (result.banding.loc[result.banding["kind"] == "law", "reason"] == "").all()
     assert result.banding["delta_v_dem"].notna().all()
     assert "## Banding: continuum prediction against the DEM" in (out / "report.md").read_text()

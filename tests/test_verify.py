@@ -29,14 +29,21 @@ def test_verify_writes_the_report(macaulay_table, tmp_path):
         assert (tmp_path / name).exists(), name
     for heading in ("## Laws ranked by AICc, with the fitted error floor", "### The ranking under each robustness variant",
                     "## Fit warnings", "## The seed's figure 1", "## The seed's section-3 claims, tested",
-                    "### The claims under each robustness variant", "agree on banding"):
+                    "### The claims under each robustness variant", "## Banding: continuum prediction against the DEM",
+                    "**Regularisation length, held out.**", "height runs not yet available"):
         assert heading in text, heading
     assert 0.0 <= report.agreement <= 1.0
     banded = int((table["delta_v"] > 0.15).sum())
     assert len(report.left_out) == 1 and len(report.banded) == banded > 0
     assert report.fits["macaulay"].ndata == len(table) - 1 - banded  # fitted: steady and homogeneous rows
-    assert len(report.banding) == len(table) - 1  # every steady row is compared for banding
+    # every row whose mu and class are measured is compared for banding (the unsteady one too), by every law
+    # fitted and by the DEM's own flow curve; the banded runs are split in two halves for l
+    study = report.banding_study
+    assert len(study.rows) == len(table) and len(report.banding) == len(table) * len(study.sources)
+    assert study.sources[-1] == "DEM flow curve" and set(report.fits) <= set(study.sources)
+    assert len(study.calibration_runs) == banded // 2 and len(study.test_runs) == banded - banded // 2
     assert "1 left out because their run found no steady window" in text
+    assert (tmp_path / "banding_widths.csv").exists() and (tmp_path / "banding_confusion.csv").exists()
     assert f"{banded} banded rows" in text
     # the verdicts: each decision follows from its bootstrap fraction and survives every variant
     assert {v.name for v in report.claims} == {"rognon", "berger", "macaulay", "weakening", "strength plateau",

@@ -1,0 +1,68 @@
+"""The critical period L_c = 2 pi l / (-I mu')^(1/2) and the cell-height test (cohesive.height_test)."""
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from cohesive.banding import FlowSource, SolveCache
+from cohesive.height_test import critical_period, critical_period_or_reason, height_test, spec_points
+from continuum import example_flow_curve, solve_steady
+from continuum.stability import growth_rate
+from rheology.fit import FitResult
+from rheology.laws import LAWS
+
+
+def test_critical_period_is_where_the_longest_mode_of_the_linear_stability_is_neutral():
+    flow = example_flow_curve()
+    for I, l in ((0.04, 1.0), (0.02, 0.5)):
+        L_c = critical_period(flow, I, l=l)
+        assert growth_rate(flow, I, l, 2 * math.pi / L_c) == pytest.approx(0.0, abs=1e-12)
+        assert growth_rate(flow, I, l, 2 * math.pi / (1.1 * L_c)) > 0 > growth_rate(flow, I, l, 2 * math.pi / (0.9 * L_c))
+    # and the steady solver agrees on both sides of it (docs: 0.9 L_c homogeneous, 1.15 L_c banded)
+    L_c = critical_period(flow, 0.04, l=1.0)
+    assert solve_steady(flow, 0.04, 0.9 * L_c, 1.0, n_elements=400).profile.delta_v < 1e-3
+    assert solve_steady(flow, 0.04, 1.15 * L_c, 1.0, n_elements=400).profile.delta_v > 0.3
+
+
+def test_critical_period_refuses_where_the_flow_does_not_weaken():
+    flow = example_flow_curve()
+    with pytest.raises(ValueError, match="no weakening at I = 0.2"):
+        critical_period(flow, 0.2, l=1.0)
+    value, why = critical_period_or_reason(flow, 0.2, 1.0)
+    assert math.isnan(value) and "dmu/dI" in why
+    with pytest.raises(ValueError, match="l"):
+        critical_period(flow, 0.04, l=0.0)
+
+
+def test_critical_period_of_a_fit_is_the_laws_at_its_c_and_k():
+    params = {**LAWS["macaulay"].defaults, "b": 0.05, "I_1": 0.03}
+    fit = FitResult(law="macaulay", params=params, stderr={}, fixed=(), chisqr=0.0, redchi=0.0, aic=0.0, bic=0.0,
+                    ndata=1, nvarys=0, residuals=np.zeros(1))
+    slope = float(LAWS["macaulay"].dmu_dI(0.005, 40.0, 1e-3, **params))
+    assert slope < 0
+    assert critical_period(fit, 0.005, 40.0, 1e-3, l=0.3) == pytest.approx(2 * math.pi * 0.3 / math.sqrt(-0.005 * slope))
+    with pytest.raises(ValueError, match="C and K are required"):
+        critical_period(fit, 0.005, l=0.3)
+
+
+def test_height_test_sets_the_dem_beside_the_continuum_at_each_height():
+    """A stand-in height table: one weakening point at H = 20, 40 and 80 d (L_c = 31.4 d at l = 1): the
+    continuum is homogeneous below L_c and banded above; each row keeps its DEM class and Delta v."""
+    flow = example_flow_curve()
+    source = FlowSource("example", "law", lambda row: flow)
+    stand_in = pd.DataFrame({"I": 0.04, "I_imposed": 0.04, "C": 0.0, "C_imposed": 0.0, "K": 1e-3, "K_imposed": 1e-3,
+                             "mu": 0.45, "H": [20.0, 40.0, 80.0], "N": [400, 1600, 6400],
+                             "banding_class": ["homogeneous", "homogeneous", "banded"],
+                             "delta_v": [0.05, 0.1, 0.6], "run": ["h20", "h40", "h80"]})
+    h = height_test(stand_in, [source], 1.0, SolveCache())
+    assert list(h["H"]) == [20.0, 40.0, 80.0] and list(h["class_dem"]) == ["homogeneous", "homogeneous", "banded"]
+    assert list(h["class_continuum"]) == ["homogeneous", "banded", "banded"]
+    np.testing.assert_allclose(h["L_c"], 2 * math.pi / math.sqrt(-0.04 * float(flow.dmu_dI(0.04))))
+    assert list(h["delta_v_dem"]) == [0.05, 0.1, 0.6] and (h["delta_v"].iloc[1:] > 0.15).all()
+
+
+def test_the_spec_of_the_height_campaign_is_listed():
+    spec = spec_points()
+    assert set(zip(spec["I"], spec["C"])) == {(0.1, 10.0), (0.02, 5.0)} and sorted(set(spec["N"])) == [2500, 10000, 40000]
+    assert spec_points("no/such/spec.toml").empty
