@@ -225,7 +225,8 @@ def data_source(curves: dict) -> FlowSource:
 # --------------------------------------------------------------------------------------------------
 # One continuum prediction, and a cache of them
 # --------------------------------------------------------------------------------------------------
-def continuum_state(flow: FlowCurve, I: float, H: float, l: float, *, max_elements: int = MAX_ELEMENTS) -> dict:
+def continuum_state(flow: FlowCurve, I: float, H: float, l: float, *, max_elements: int = MAX_ELEMENTS,
+                    lever: bool = True) -> dict:
     """The continuum's steady state at mean I in a cell of period H with length l, as plain data.
 
     Linearly stable homogeneous flow (H <= L_c) is the steady state the solver reaches from noise, so it is
@@ -233,16 +234,19 @@ def continuum_state(flow: FlowCurve, I: float, H: float, l: float, *, max_elemen
     equal-area plateaus, or noise) gives Delta v, the band width and the selected mu.  Also: the drive
     -I mu', L_c, the equal-area stress and plateaus, and the lever-rule flowing fraction f.  The mesh is
     continuum.steady.element_count's, capped at `max_elements` (the cost of a solve grows with it; the cap
-    binds only where the creep or interface length is far below l).
+    binds only where the creep or interface length is far below l).  `lever` False skips the equal-area
+    rule where the flow is linearly stable (it costs a scan of the whole curve).
     """
     drive = float(instability_drive(flow, I))
     L_c = continuum_critical_period(flow, I, l)
-    try:
-        binodal, no_binodal = equal_area_stress(flow), ""
-    except ValueError as exc:
-        binodal, no_binodal = None, str(exc)
     out = {"drive": drive, "L_c": L_c, "unstable": bool(H > L_c), "mu_star": np.nan, "I_lo": np.nan,
-           "I_hi": np.nan, "lever_fraction": np.nan, "no_binodal": no_binodal}
+           "I_hi": np.nan, "lever_fraction": np.nan, "no_binodal": "not computed (linearly stable)"}
+    binodal = None
+    if lever or out["unstable"]:
+        try:
+            binodal, out["no_binodal"] = equal_area_stress(flow), ""
+        except ValueError as exc:
+            out["no_binodal"] = str(exc)
     if binodal is not None:
         out.update(mu_star=binodal.mu, I_lo=binodal.I_lo, I_hi=binodal.I_hi)
         f = lever_fraction(I, binodal.I_lo, binodal.I_hi)
@@ -266,13 +270,16 @@ class SolveCache:
     solves: int = 0
     cpu_s: float = 0.0  # CPU time of the solves (process time: the machine may be shared)
 
-    def get(self, source: FlowSource, row, l: float) -> dict:
-        """The state of `row` under `source` at length l; {"error": reason} where there is none."""
+    def get(self, source: FlowSource, row, l: float, lever: bool | None = None) -> dict:
+        """The state of `row` under `source` at length l; {"error": reason} where there is none.  The
+        equal-area rule of a stable row is computed only where `lever` (default: the row is DEM-banded)."""
+        if lever is None:
+            lever = "class_dem" in row and row["class_dem"] == "banded"
         I, H = float(row["I"]), float(row["H"])
         where = series_key(row) if source.kind == "data" else (float(row["C"]), float(row["K"]))
         extra = () if source.fit is None else tuple(float(row[n]) for n in source.fit._law().extra_inputs
                                                      if n in row)
-        key = (source.name, where, extra, round(I, 12), round(H, 9), round(float(l), 12))
+        key = (source.name, where, extra, round(I, 12), round(H, 9), round(float(l), 12), bool(lever))
         if key not in self.states:
             try:
                 flow = source.flow(row)
@@ -280,7 +287,7 @@ class SolveCache:
                 self.states[key] = {"error": str(exc), "error_kind": "domain"}
             else:
                 try:
-                    state = continuum_state(flow, I, H, l)
+                    state = continuum_state(flow, I, H, l, lever=bool(lever))
                     self.solves += int(state["solved"])
                     self.cpu_s += state["cpu_s"]
                 except ConvergenceError as exc:

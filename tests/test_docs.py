@@ -38,7 +38,8 @@ def test_no_docstring_cites_files_a_user_of_the_package_lacks():
 
 @pytest.mark.parametrize("module", ["rheology.laws", "rheology.numbers", "rheology.export", "rheology.fit",
                                     "rheology.law_registry", "rheology.error_model", "continuum.selection", "continuum.steady",
-                                    "continuum.stability", "dem.params"])
+                                    "continuum.stability", "continuum.flow_curve", "cohesive.height_test",
+                                    "dem.params"])
 def test_docstring_examples_run(module):
     """One doctest per law and per number: the examples in the docstrings are what the code returns."""
     import doctest
