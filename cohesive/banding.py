@@ -49,7 +49,7 @@ NO_PREDICTION = "no prediction"
 DATA_SOURCE = "DEM flow curve"  # the name of the "law" that is the data
 INTERMITTENT_RULE = ("intermittent DEM rows are a row of their own: neither agreement nor disagreement, and "
                      "never in the calibration")
-LENGTH_GRID = (0.1, 0.2, 0.4, 0.8, 1.6, 3.2)  # coarse search of l (in d) before the bounded refinement
+LENGTH_GRID = (0.2, 0.4, 0.8, 1.6, 3.2)  # coarse search of l (in d) before the bounded refinement
 TARGETS = ("delta_v", "band_width")
 MAX_ELEMENTS = 4000  # the study's cap on P1 elements per cell (h >= H/4000, about 0.03 d at H = 110 d)
 
@@ -381,12 +381,14 @@ def _mismatch(state, row, target):
 
 
 def calibrate_length(rows: pd.DataFrame, source: FlowSource, *, target: str = "delta_v",
-                     cache: SolveCache | None = None, grid=LENGTH_GRID, rtol: float = 0.05) -> LengthCalibration:
+                     cache: SolveCache | None = None, grid=LENGTH_GRID, rtol: float = 0.05,
+                     max_refinements: int = 6) -> LengthCalibration:
     """l minimising sum_i m_i(l)^2 over the banded `rows` (the calibration half), for one flow source.
 
     m_i = Delta v_continuum - Delta v_DEM (`target` "delta_v") or (w_continuum - w_DEM)/H ("band_width",
     w = 0 where the continuum stays homogeneous).  The coarse `grid` is searched first, then the best
-    bracket [l_{j-1}, l_{j+1}] by bounded Brent in ln l to a relative tolerance `rtol`.  Rows without a
+    bracket [l_{j-1}, l_{j+1}] by bounded Brent in ln l to a relative tolerance `rtol` (at most
+    `max_refinements` more evaluations: each costs a solve per calibration row that bands).  Rows without a
     measured target, or whose continuum state fails, are left out of the sum.
     """
     if target not in TARGETS:
@@ -417,7 +419,7 @@ def calibrate_length(rows: pd.DataFrame, source: FlowSource, *, target: str = "d
     best = grid[j]
     if hi > lo:
         result = minimize_scalar(lambda x: objective(math.exp(x)), bounds=(math.log(lo), math.log(hi)),
-                                 method="bounded", options={"xatol": rtol})
+                                 method="bounded", options={"xatol": rtol, "maxiter": int(max_refinements)})
         candidate = float(math.exp(result.x))
         if objective(candidate) < objective(best):
             best = candidate

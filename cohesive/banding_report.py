@@ -168,11 +168,10 @@ def _draw_matrices(ax, study):
             cell_text.append([str(int(v)) for v in m.loc[f"DEM {dem}"]])
         row_labels[-3] += f"  (agree {s['agree']}/{s['decided']})"
     table = ax.table(cellText=cell_text, rowLabels=row_labels, colLabels=["cont. banded", "cont. homog.", "none"],
-                     loc="center", cellLoc="center")
+                     cellLoc="center", bbox=[0.42, 0.0, 0.58, 0.93])
     table.auto_set_font_size(False)
     table.set_fontsize(6)
-    table.scale(0.55, 0.9)
-    ax.set_title(f"Confusion on the non-calibration rows (l = {study.length.l:.3g} d)", fontsize=8)
+    ax.set_title(f"Confusion on the non-calibration rows (l = {study.length.l:.3g} d)", fontsize=8, pad=2)
 
 
 def _draw_map(ax, study, K=1e-3):
@@ -289,6 +288,17 @@ def _runs(ids):
     return ", ".join(ids) if ids else "none"
 
 
+def _reason_kind(reason: str) -> str:
+    """The kind of a no-prediction reason, without its numbers."""
+    for text, kind in (("the continuum left the law's domain", "the continuum's band leaves the law's domain"),
+                       ("outside its domain at the row", "the law is undefined at the row"),
+                       ("did not converge", "the solve did not converge"),
+                       ("no DEM flow curve", "no DEM flow curve (one I in the series)")):
+        if text in reason:
+            return kind
+    return reason.split(":")[0]
+
+
 def banding_section(study: BandingStudy | None, note: str = "") -> str:
     """The Markdown of the banding section (module docstring)."""
     parts = ["## Banding: continuum prediction against the DEM\n"]
@@ -337,12 +347,15 @@ def banding_section(study: BandingStudy | None, note: str = "") -> str:
         m = study.matrix(source, "non-calibration")
         parts.append(f"\n{source}, non-calibration rows:\n")
         parts.append(markdown(m.reset_index().rename(columns={"index": ""}), ".0f"))
-    reasons = p[p["class_continuum"] == "no prediction"].groupby(["source", "reason"]).size()
-    if len(reasons):
-        parts.append("\n**No prediction** (the law outside its domain, or the DEM series too short; never a "
-                     "silent failure):\n")
-        parts.append(markdown(reasons.rename("rows").reset_index().assign(
-            reason=lambda f: f["reason"].str.slice(0, 160)), ".0f"))
+    missing = p[p["class_continuum"] == "no prediction"]
+    if len(missing):
+        kinds = missing.assign(kind=missing["reason"].map(_reason_kind))
+        grouped = kinds.groupby(["source", "kind"]).agg(rows=("reason", "size"), example=("reason", "first"))
+        parts.append("\n**No prediction**, by kind of reason (every row's own in banding.csv, column reason): a law "
+                     "outside its domain at the row, or left by the continuum's band (the flowing plateau where "
+                     "the law is not defined), a DEM series too short for a flow curve, or a solve that did not "
+                     "converge:\n")
+        parts.append(markdown(grouped.reset_index().assign(example=lambda f: f["example"].str.slice(0, 150)), ".0f"))
     notes = p[(p["note"] != "") & (p["class_continuum"] != "no prediction")].groupby("source").size()
     if len(notes):
         parts.append("\nRows predicted outside a fit's data range (FitResult.domain_problems): "
