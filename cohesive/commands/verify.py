@@ -85,7 +85,10 @@ def run(args) -> int:
         p = "n/a" if v.p is None else f"{v.p:.3f}"
         flips = f", flipped by {', '.join(v.flipped_by)}" if v.flipped_by else ""
         print(f"{v.decision:>9} (p = {p}, {v.evaluated}/{v.B}{flips}): {v.statement}")
-    if report.agreement is not None:
-        print(f"continuum and DEM agree on banding for {100 * report.agreement:.0f} % of the points")
+    if report.agreement is not None and report.banding_study is not None:
+        study = report.banding_study
+        print(f"continuum ({study.sources[0]}, l = {study.length.l:.3g} d held out) and DEM agree on banding for "
+              f"{100 * report.agreement:.0f} % of the decided non-calibration rows (report.md: every law and the "
+              f"DEM's own flow curve)")
     print(f"report: {Path(args.out) / 'report.md'} ({report.seconds['total']:.0f} s)")
     return 0
