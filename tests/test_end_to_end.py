@@ -59,7 +59,8 @@ def test_tiny_campaign_end_to_end(tmp_path):
     out = tmp_path / "verify"
     result = verify(table, out, laws=["macaulay", "rognon"], folds=4, progress=False)
     assert set(result.comparison["law"]) == {"macaulay", "rognon"}
-    assert len(result.banding_study.rows) == len(table)
+    study = result.banding_study  # every row compared, or left out with its reason (mu or class not measured)
+    assert len(study.rows) + len(study.dropped) == len(table) and (study.dropped["reason"] != "").all()
     assert (result.banding.loc[result.banding["kind"] == "law", "reason"] == "").all()
     assert result.banding["delta_v_dem"].notna().all()
     assert "## Banding: continuum prediction against the DEM" in (out / "report.md").read_text()
