@@ -31,17 +31,27 @@ def test_verify_writes_the_report(macaulay_table, tmp_path):
     headings = ["## Laws ranked by prediction (the headline)", "**Softness exponent beta**",
                 "## The seed's section-3 claims", "## In sample: the laws ranked by AICc",
                 "### The ranking under each robustness variant", "## Fit warnings", "## The seed's figure 1",
-                "### Sensitivity: each claim's verdict under each robustness variant", "agree on banding"]
+                "### Sensitivity: each claim's verdict under each robustness variant",
+                "## Banding: continuum prediction against the DEM"]
     at = [text.index(h) if h in text else -1 for h in headings]
     assert -1 not in at and at == sorted(at), dict(zip(headings, at))  # the report leads with the prediction
     assert report.prediction.ranking()[0] == "macaulay" and report.headline == report.prediction.verdict
     assert report.headline in text.replace("**", "") or report.headline[1:] in text
+    for heading in ("## Banding: continuum prediction against the DEM", "**Regularisation length, held out.**",
+                    "height runs not yet available"):
+        assert heading in text, heading
     assert 0.0 <= report.agreement <= 1.0
     banded = int((table["delta_v"] > 0.15).sum())
     assert len(report.left_out) == 1 and len(report.banded) == banded > 0
     assert report.fits["macaulay"].ndata == len(table) - 1 - banded  # fitted: steady and homogeneous rows
-    assert len(report.banding) == len(table) - 1  # every steady row is compared for banding
+    # every row whose mu and class are measured is compared for banding (the unsteady one too), by every law
+    # fitted and by the DEM's own flow curve; the banded runs are split in two halves for l
+    study = report.banding_study
+    assert len(study.rows) == len(table) and len(report.banding) == len(table) * len(study.sources)
+    assert study.sources[-1] == "DEM flow curve" and set(report.fits) <= set(study.sources)
+    assert len(study.calibration_runs) == banded // 2 and len(study.test_runs) == banded - banded // 2
     assert "1 left out because their run found no steady window" in text
+    assert (tmp_path / "banding_widths.csv").exists() and (tmp_path / "banding_confusion.csv").exists()
     assert f"{banded} banded rows" in text
     # the claims: each with its quoted sentence, its statistic and interval, and a verdict in the report
     names = {v.name for v in report.claims}
