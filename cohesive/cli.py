@@ -1,6 +1,10 @@
 """`cohesive`: the command line.  Each sub-command lives in `cohesive.commands.<name>`.
 
-A bad argument or file gives a one-line error on stderr and exit status 2, never a traceback.
+A mistake gives a one-line error on stderr, never a traceback, and one exit status per kind (EXIT_STATUS):
+1 for bad data (a table, a log, a fit file or a value the data cannot take: DataError, ValueError, KeyError),
+2 for bad usage (an unknown option, a malformed or out-of-range option value, a folder that cannot be
+written: UsageError and argparse's own errors).  `-v` may stand anywhere on the line, before or after the
+command; `--version` prints the toolkit's version.
 """
 from __future__ import annotations
 
@@ -18,7 +22,24 @@ COMMANDS = ("laws", "fit", "compare", "export", "shear", "sweep", "reanalyse", "
 
 
 class UsageError(Exception):
-    """A user mistake: printed as one line, exit status 2."""
+    """A mistake in the command line (an option, its value, an output path): one line, exit status 2."""
+
+
+class DataError(ValueError):
+    """Data that cannot be used (a table, a log, a fit file): one line, exit status 1.  Library code raises
+    ValueError, which the command line treats alike."""
+
+
+# exception type -> exit status, the first match wins (one mapping for every command)
+EXIT_STATUS = ((UsageError, 2), (DataError, 1), (ValueError, 1), (KeyError, 1))
+
+
+def exit_status(exc) -> int:
+    """The exit status of an exception that reached the command line (EXIT_STATUS; 2 for path errors)."""
+    for kind, status in EXIT_STATUS:
+        if isinstance(exc, kind):
+            return status
+    return 2
 
 
 class _Parser(argparse.ArgumentParser):
@@ -26,14 +47,32 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
+VERBOSE_HELP = "log what the library does: -v fallbacks and failed solves (INFO), -vv details (DEBUG)"
+
+
+def version() -> str:
+    """The installed toolkit's version (pyproject.toml's, through the package metadata)."""
+    from importlib.metadata import PackageNotFoundError, version as _version
+
+    try:
+        return _version("cohesive-rheology")
+    except PackageNotFoundError:  # run from a source tree that is not installed
+        return "unknown (not installed)"
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="cohesive", description=DESCRIPTION)
-    parser.add_argument("-v", "--verbose", action="count", default=0,
-                        help="log what the library does: -v fallbacks and failed solves (INFO), -vv details (DEBUG)")
+    parser.add_argument("--version", action="version", version=f"cohesive-rheology {version()}")
+    parser.add_argument("-v", "--verbose", action="count", default=0, help=VERBOSE_HELP)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
     for name in COMMANDS:
         importlib.import_module(f"cohesive.commands.{name}").register(sub)
+    # -v after the command too: every sub-command takes it, counted with the one before (SUPPRESS keeps
+    # a sub-command's default from overwriting the top-level count)
+    for command in sub.choices.values():
+        command.add_argument("-v", "--verbose", action="count", default=argparse.SUPPRESS, dest="verbose_after",
+                             help=VERBOSE_HELP)
     return parser
 
 
@@ -74,6 +113,7 @@ def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     args.argv = argv
+    args.verbose += getattr(args, "verbose_after", 0)
     configure(args.verbose)
     try:
         return int(args.func(args) or 0)
@@ -82,7 +122,7 @@ def main(argv=None) -> int:
         return 0
     except (UsageError, ValueError, KeyError, *PATH_ERRORS) as exc:
         print(f"cohesive {args.command}: error: {_one_line(exc)}", file=sys.stderr)
-        return 2
+        return exit_status(exc)
     except KeyboardInterrupt:
         print(f"cohesive {args.command}: interrupted", file=sys.stderr)
         return 130

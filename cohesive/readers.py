@@ -8,7 +8,10 @@ Formats (`read_series(path, format=None)`; without a format it is told from the 
                 package; a column ``run`` numbers the thermo sections (one per `run` command) from 0,
                 and a row repeated where one run ends and the next starts is kept once.  The meta
                 holds the LAMMPS version, the `units` and `dimension` commands echoed in the log, the
-                equal-style variables whose echoed definition is a plain number (the last one wins)
+                variables (`log_variables`: equal- and index-style definitions, comments allowed,
+                and the values LAMMPS substituted for ``${name}``, so variables given on the
+                command line with ``-var`` are found wherever the deck uses them), the shear rate
+                of ``fix deform ... xy erate R`` as echoed, the files of ``fix ave/time ... file``
                 and each run's loop time, steps and atoms (its throughput)
 ``ave-time``    a file written by LAMMPS's ``fix ave/time ... file`` in scalar mode (one line per
                 output step; its column names from the second comment line)
@@ -32,7 +35,10 @@ FORMATS = ("lammps-log", "ave-time", "csv", "parquet")
 _VERSION = re.compile(r"^LAMMPS \((.+)\)\s*$")
 _UNITS = re.compile(r"^\s*units\s+(\S+)")
 _DIMENSION = re.compile(r"^\s*dimension\s+(\S+)")
-_EQUAL = re.compile(r"^\s*variable\s+(\S+)\s+equal\s+(\S+)\s*$")
+_DEFINITION = re.compile(r"^\s*variable\s+(\w+)\s+(equal|index)\s+(\S+)")
+_ERATE = re.compile(r"^\s*fix\s+\S+\s+\S+\s+deform\s+\S+\s+(?:.*\s)?xy\s+erate\s+(\S+)")
+_AVE_TIME = re.compile(r"^\s*fix\s+\S+\s+\S+\s+ave/time\s.*\sfile\s+(\S+)")
+_REFERENCE = re.compile(r"\$\{(\w+)\}|\$([A-Za-z])(?![\w({])|\$\((.*?)\)")
 _LOOP = re.compile(r"^Loop time of (\S+) on (\d+) procs? for (\d+) steps with (\d+) atoms")
 
 
@@ -95,10 +101,15 @@ def read_lammps_log(path) -> Series:
     except ImportError as exc:  # a declared dependency; only a broken install gets here
         raise ValueError("reading LAMMPS logs needs the lammps-logfile package: pip install lammps-logfile") from exc
     text = Path(path).read_text(errors="replace").splitlines()
-    meta = {"reader": f"lammps-logfile {_package_version('lammps-logfile')}", "loops": [], "variables": {}}
+    meta = {"reader": f"lammps-logfile {_package_version('lammps-logfile')}", "loops": [],
+            "variables": log_variables(text)}
     for line in text:
-        if (m := _EQUAL.match(line)) and _is_number(m.group(2)):  # as echoed after substitution
-            meta["variables"][m.group(1)] = float(m.group(2))
+        line = _uncommented(line)
+        if m := _ERATE.match(line):
+            if _is_number(m.group(1)):  # the echo after substitution (the raw line may hold ${gd})
+                meta.setdefault("erates", []).append(float(m.group(1)))
+        elif (m := _AVE_TIME.match(line)) and "$" not in m.group(1):
+            meta.setdefault("ave_time_files", []).append(m.group(1))
         elif (m := _VERSION.match(line)) and "lammps_version" not in meta:
             meta["lammps_version"] = m.group(1)
         elif (m := _UNITS.match(line)) and "units" not in meta:
@@ -117,6 +128,75 @@ def read_lammps_log(path) -> Series:
         repeated = (frame["Step"].diff() == 0) & (frame["run"].diff() != 0)
         frame = frame[~repeated].reset_index(drop=True)
     return Series(frame, "lammps-log", Path(path), meta)
+
+
+def _uncommented(line):
+    """The line without its trailing comment ('#' outside quotes, as LAMMPS strips it)."""
+    quote = None
+    for i, ch in enumerate(line):
+        if ch in "\"'" and quote in (None, ch):
+            quote = None if quote else ch
+        elif ch == "#" and quote is None:
+            return line[:i].rstrip()
+    return line.rstrip()
+
+
+def substituted_values(raw: str, echoed: str) -> dict:
+    """{name: number} of the variables LAMMPS substituted into `raw` to give `echoed`, the line it echoes
+    next (it echoes a line as read, then again after each substitution of ``${name}`` or ``$x``)."""
+    a, b = _uncommented(raw).split(), _uncommented(echoed).split()
+    if len(a) != len(b) or "$" not in raw:
+        return {}
+    found = {}
+    for token, value in zip(a, b):
+        if "$" not in token or token == value:
+            continue
+        names, pattern, last = [], "", 0
+        for m in _REFERENCE.finditer(token):
+            pattern += re.escape(token[last:m.start()])
+            if m.group(3) is not None:  # an immediate $(...) expression: any text
+                pattern += r".*?"
+            elif m.group(1) or m.group(2):
+                names.append(m.group(1) or m.group(2))
+                pattern += r"([-+0-9.eE]+)"
+            last = m.end()
+        pattern += re.escape(token[last:])
+        m = re.fullmatch(pattern, value)
+        if m is None:  # the echoed token keeps a reference that a later echo substitutes
+            continue
+        for name, text in zip(names, m.groups()):
+            if _is_number(text):
+                found[name] = float(text)
+    return found
+
+
+def log_variables(lines) -> dict:
+    """The numeric LAMMPS variables of a log, in the order LAMMPS defines them.
+
+    - ``variable NAME equal NUMBER`` (comments allowed; an echo after substitution counts): the last wins;
+    - ``variable NAME index NUMBER ...``: the first value, unless NAME is already known (LAMMPS ignores an
+      index definition of a variable given on the command line with ``-var``);
+    - a value substituted for ``${NAME}`` (or ``$x``) in an echoed line: what LAMMPS actually used, which
+      finds variables given with ``-var`` (the log never shows the command line) and overrides an index
+      definition that the command line replaced.
+    """
+    lines = list(lines)
+    out, index_only = {}, set()
+    for i, line in enumerate(lines):
+        if m := _DEFINITION.match(_uncommented(line)):
+            name, style, value = m.groups()
+            if _is_number(value):
+                if style == "equal":
+                    out[name] = float(value)
+                    index_only.discard(name)
+                elif name not in out:
+                    out[name] = float(value)
+                    index_only.add(name)
+        if i + 1 < len(lines) and "$" in line:
+            for name, value in substituted_values(line, lines[i + 1]).items():
+                out[name] = value
+                index_only.discard(name)
+    return out
 
 
 def _is_number(text):

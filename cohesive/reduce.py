@@ -18,6 +18,12 @@ dem.result.analyse:
    time series does not hold; a user who knows the flows are homogeneous says so (`assume_homogeneous`),
    and the row records it (`homogeneity`).
 
+Beside the verdict of the window (tau and, when mapped, H tested together: `steady`,
+`steady_decided_by`), each quantity has its own (`steady_mu`: tau alone; `steady_H`: H and the barostat
+identity), so the verdict on mu does not depend on whether H is mapped; `steady_verdict` says in plain
+words which test failed and why, and a window whose block errors did not converge says that the series
+is too sparse and names the denser file the log writes (a `fix ave/time ... file`), if any.
+
 A series too short for a steady window (fewer than MIN_SAMPLES samples, or less than `min_window`
 strain) raises; a long enough one that is not steady gives a row with steady = False and the tests that
 failed (steady_decided_by), as the DEM's own rows do.
@@ -32,7 +38,7 @@ import numpy as np
 import pandas as pd
 
 from dem.result import DRIFT_TOLERANCES, MONITORED, Z_PRESSURE
-from dem.stationarity import block_mean, ratio_mean, steady_window
+from dem.stationarity import MIN_EFFECTIVE_SAMPLES, block_mean, ratio_mean, statistical_inefficiency, steady_window
 from rheology.numbers import cohesion_energy_number, dimensional_numbers, dissipation_coefficient
 from rheology.provenance import atomic_write_csv, atomic_write_json, atomic_write_parquet, provenance
 from rheology.table import validate_table
@@ -55,13 +61,79 @@ class Reduction:
     averages: dict  # role -> dem.stationarity.BlockMean over the window; "mu" = <tau>/<P>
     conditions: RunConditions
     row: dict
+    warnings: tuple = ()  # one line each: a sparse series (and the denser file to use), a guessed condition
 
     def summary(self) -> str:
         mu, r = self.averages["mu"], self.row
         phi = f", phi = {r['phi']:.4f} +- {r['phi_err']:.4f}" if "phi" in r else ""
         return (f"{self.source}: mu = {mu.mean:.4f} +- {mu.error:.4f}{phi}, I = {r['I']:.4g}, C = {r['C']:.4g}, "
-                f"K = {r['K']:.3g}; {'steady' if self.window.steady else 'NOT steady'} ({self.window.decided_by}), "
-                f"window strain {r['window_strain']:.3g}")
+                f"K = {r['K']:.3g}; {r['steady_verdict']}; window strain {r['window_strain']:.3g}")
+
+
+WHAT = {"tau": "tau", "H": "the cell height H", "P": "P"}
+
+
+def plain_verdict(window, names) -> list[str]:
+    """The failed tests of a dem.stationarity.SteadyWindow in plain words, one phrase each."""
+    n = window.stop - window.start
+    words = []
+    for test, result in window.tests.items():
+        if result["passed"]:
+            continue
+        kind, _, name = test.partition(":")
+        if kind == "converged":
+            late = [q for q in names if f"{q} (" in result["detail"]]
+            for q in late:
+                halves = [h for h in ("first", "second") if f"{q} ({h} half)" in result["detail"]]
+                words.append(f"{WHAT.get(q, q)}'s block error did not converge on the {' and '.join(halves)} "
+                             f"half{'s' if len(halves) > 1 else ''}: {n} samples in the window, too few for its "
+                             f"correlation time")
+        elif kind == "length":
+            words.append(f"the window is too short: {result['detail']}")
+        elif kind == "halves":
+            words.append(f"{WHAT.get(name, name)}'s two half-means differ: {result['detail']}")
+        elif kind == "trend":
+            words.append(f"{WHAT.get(name, name)} still drifts: {result['detail']}")
+        elif kind == "pressure":
+            words.append(f"the mean pressure misses the imposed one: {result['detail']}")
+        else:
+            words.append(f"{test}: {result['detail']}")
+    return words
+
+
+def _failed(window, name) -> list[str]:
+    return [t.partition(":")[0] for t, r in window.tests.items() if not r["passed"]]
+
+
+def verdicts(samples, P0, min_window) -> dict:
+    """Each monitored quantity's own window: tau alone (steady_mu) and H with the barostat identity
+    (steady_H), as dem.result's per-quantity verdicts."""
+    out = {}
+    for role, column in (("tau", "steady_mu"), ("H", "steady_H")):
+        if role not in samples:
+            continue
+        barostat = role == "H" and P0 is not None
+        out[column] = steady_window(samples, names=(role,), tolerances=DRIFT_TOLERANCES, strain="strain",
+                                    min_strain=min_window, pressure="P" if barostat else None,
+                                    target_pressure=P0 if barostat else None, z_pressure=Z_PRESSURE)
+    return out
+
+
+def sparse_warning(samples, window, mu, names, denser=()) -> str | None:
+    """A line when the window holds too few samples for converged block errors on both of its halves
+    (MIN_EFFECTIVE_SAMPLES effectively independent samples each): the series is sparse; names the denser
+    file the log writes, if any."""
+    part = samples.iloc[window.start:]
+    g = {q: statistical_inefficiency(part[q].to_numpy()) for q in names}
+    worst = max(g, key=g.get)
+    needed = int(np.ceil(2 * MIN_EFFECTIVE_SAMPLES * g[worst]))
+    if mu.converged and len(part) >= needed:
+        return None
+    advice = (f"reduce the denser file this run wrote instead (its fix ave/time): {', '.join(denser)}" if denser else
+              "write the series more often (a smaller thermo interval, or a fix ave/time file) or run longer")
+    return (f"sparse series: {len(part)} samples in the steady window, {len(part) / g[worst]:.0f} of them "
+            f"independent (statistical inefficiency g = {g[worst]:.1f} for {worst}); converged block errors on "
+            f"both halves need about {needed} ({MIN_EFFECTIVE_SAMPLES} independent per half): {advice}")
 
 
 def evaluate(frame: pd.DataFrame, expression: str, role: str, source: str) -> np.ndarray:
@@ -158,7 +230,7 @@ def _numbers(c: RunConditions, P):
 
 
 def reduce_samples(samples: pd.DataFrame, conditions: RunConditions, *, min_window=5.0, assume_homogeneous=False,
-                   source="series") -> Reduction:
+                   source="series", denser=()) -> Reduction:
     """Steps 1-4 of the module docstring on mapped samples (strain, P, tau and optional phi, H, Z)."""
     n = len(samples)
     span = float(samples["strain"].iloc[-1] - samples["strain"].iloc[0]) if n else 0.0
@@ -167,9 +239,11 @@ def reduce_samples(samples: pd.DataFrame, conditions: RunConditions, *, min_wind
                          f"at least {MIN_SAMPLES} samples and min_window = {min_window:g} strain are needed (run "
                          f"longer, or pass a smaller min_window)")
     P0 = conditions.pressure
-    window = steady_window(samples, names=tuple(m for m in MONITORED if m in samples), tolerances=DRIFT_TOLERANCES,
+    names = tuple(m for m in MONITORED if m in samples)
+    window = steady_window(samples, names=names, tolerances=DRIFT_TOLERANCES,
                            strain="strain", min_strain=min_window, pressure="P" if P0 is not None else None,
                            target_pressure=P0, z_pressure=Z_PRESSURE)
+    own = verdicts(samples, P0, min_window)
     part = samples.iloc[window.start:]
     averages = {"mu": ratio_mean(part["tau"].to_numpy(), part["P"].to_numpy())}
     averages.update({role: block_mean(part[role].to_numpy()) for role in samples.columns if role != "strain"})
@@ -203,29 +277,56 @@ def reduce_samples(samples: pd.DataFrame, conditions: RunConditions, *, min_wind
         "homogeneous": bool(homogeneous and window.steady),
         "homogeneity": "assumed by the user (assume_homogeneous): no velocity profile" if homogeneous else
                        "unresolved: a time series holds no velocity profile, which the seed's Delta v needs",
-        "steady": bool(window.steady), "steady_decided_by": window.decided_by,
+        "steady": bool(window.steady),
+        **{column: bool(w.steady) for column, w in own.items()},
+        "steady_decided_by": window.decided_by,
+        "steady_verdict": _verdict_text(window, names, own),
         "strain": float(ts.iloc[-1]), "strain_start": float(ts.iloc[window.start]),
         "window_strain": float(ts.iloc[-1] - ts.iloc[window.start]),
         "contact_law": conditions.contact_law, "conversion": conversion_text(conditions, P.mean), "source": source,
     })
     if conditions.N is not None:
         row["N"] = conditions.N
-    return Reduction(source, samples, window, averages, conditions, row)
+    notes = [w for w in (sparse_warning(samples, window, averages["mu"], names, denser),) if w]
+    return Reduction(source, samples, window, averages, conditions, row, tuple(notes))
+
+
+def _verdict_text(window, names, own) -> str:
+    tested = " and ".join(WHAT.get(q, q) for q in names)
+    if window.steady:
+        return f"steady (all tests passed on {tested})"
+    text = f"NOT steady: {'; '.join(plain_verdict(window, names))}"
+    mu_window = own.get("steady_mu")
+    if mu_window is not None and mu_window.steady and "H" in names:
+        text += (f" (tau tested alone passes, steady_mu = True: its own window starts at sample "
+                 f"{mu_window.start}, the joint window with H, which is mapped, at {window.start})")
+    return text
 
 
 def reduce_file(path, spec: ReduceSpec) -> tuple[Reduction, dict]:
     """Read, map and reduce one file; returns the reduction and its provenance record."""
+    spec = spec.for_file(path)
     series = read_series(path, spec.format)
     source = str(path)
     frame = select_samples(series, spec)
+    defaults, notes = {}, []
+    erates = sorted(set(series.meta.get("erates", [])))
+    if "shear_rate" not in spec.run and len(erates) == 1:  # the log's own `fix deform ... xy erate R`
+        defaults["shear_rate"] = erates[0]
+    elif "shear_rate" not in spec.run and len(erates) > 1:
+        raise ValueError(f"{source}: the log's fix deform commands set several shear rates {erates}; give "
+                         f"shear_rate (the map, --set or a manifest)")
     conditions = spec.conditions(series.meta.get("units"), series.meta.get("dimension"), source=source,
-                                 lookup=file_value(series, frame))
+                                 lookup=file_value(series, frame), defaults=defaults)
     if series.format == "lammps-log" and "units" not in series.meta and conditions.units != "lj":
         raise ValueError(f"{source}: units that do not fit: the log echoes no `units` command (LAMMPS's default is "
                          f"lj) and the map says units = {conditions.units!r}")
     samples = mapped_samples(frame, spec, conditions, source)
+    denser = tuple(str(Path(path).parent / name) for name in series.meta.get("ave_time_files", ()))
     reduction = reduce_samples(samples, conditions, min_window=spec.min_window,
-                               assume_homogeneous=spec.assume_homogeneous, source=source)
+                               assume_homogeneous=spec.assume_homogeneous, source=source, denser=denser)
+    if defaults:
+        reduction.row["conversion"] += f"; shear_rate from the log's fix deform erate {defaults['shear_rate']:g}"
     if "lammps_version" in series.meta:
         reduction.row["code"] = f"LAMMPS ({series.meta['lammps_version']})"
     w = reduction.window
@@ -236,8 +337,9 @@ def reduce_file(path, spec: ReduceSpec) -> tuple[Reduction, dict]:
                       "assume_homogeneous": spec.assume_homogeneous},
               "run": conditions.given, "conversion": reduction.row["conversion"],
               "steady_window": {"steady": w.steady, "reason": w.reason, "decided_by": w.decided_by, "tests": w.tests,
-                                "start_sample": w.start, "stop_sample": w.stop},
-              "samples": len(samples)}
+                                "start_sample": w.start, "stop_sample": w.stop,
+                                "verdict": reduction.row["steady_verdict"]},
+              "warnings": list(reduction.warnings), "samples": len(samples)}
     return reduction, record
 
 
@@ -245,6 +347,11 @@ def reduce_files(paths, spec: ReduceSpec, *, on_run=None) -> tuple[pd.DataFrame,
     """Reduce every file of `paths` into one validated table (rheology.table schema) and their records;
     `on_run(reduction)` is called after each file (progress)."""
     rows, records = [], []
+    if spec.manifest:
+        missing = [str(p) for p in paths if str(Path(p).resolve()) not in spec.manifest]
+        if missing:
+            raise ValueError(f"the manifest has no row for {', '.join(missing)}; give every file a row "
+                             f"(its column 'file')")
     for path in paths:
         reduction, record = reduce_file(path, spec)
         rows.append(reduction.row)
@@ -263,7 +370,7 @@ def write_table(table: pd.DataFrame, records: list, out) -> tuple[Path, Path]:
     out = Path(out)
     suffix = out.suffix.lower()
     if suffix not in (".csv", ".parquet", ".pq"):
-        raise ValueError(f"--out {out}: unknown table format {suffix!r}; allowed: .csv, .parquet")
+        raise ValueError(f"--save {out}: unknown table format {suffix!r}; allowed: .csv, .parquet")
     (atomic_write_csv if suffix == ".csv" else atomic_write_parquet)(out, table)
     sidecar = out.with_suffix(".provenance.json")
     atomic_write_json(sidecar, {"table": out.name, "provenance": provenance(), "rows": records})

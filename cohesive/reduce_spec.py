@@ -4,7 +4,9 @@ A map is a small TOML file (or the same keys on the command line, ``--col ROLE=E
 ``--set KEY=VALUE``)::
 
     format = "lammps-log"     # optional: lammps-log, ave-time, csv, parquet (else told from the file)
-    runs = [2]                # LAMMPS logs: the thermo sections to keep, numbered from 0 (optional)
+    runs = [2]                # LAMMPS logs: the thermo sections to keep, numbered from 0 (optional;
+                              # on the command line --set runs=2, --set runs=1,2 or --set "runs=[1, 2]")
+    manifest = "runs.csv"     # optional: a table of each file's own conditions (below)
     where = "Strain >= 3"     # optional: a pandas query on the file's columns (names in `backticks`
                               # where they are not identifiers, e.g. `c_ave[2]`)
     min_window = 5.0          # strain the steady window must span (default 5, as `cohesive shear`)
@@ -20,12 +22,13 @@ A map is a small TOML file (or the same keys on the command line, ``--col ROLE=E
 
     [run]                     # plain numbers in `units`, strings with their units ("1 mm", "10 kPa"), or
                               # "${name}" (with units: "${name} 1/s"): a value read from each file, the
-                              # LAMMPS equal-style variable `name` echoed in a log as a plain number, or
-                              # a column `name` constant over the selected samples (CSV, Parquet)
+                              # LAMMPS variable `name` of a log (an equal- or index-style definition, or
+                              # the value LAMMPS substituted for ${name}, which finds -var variables),
+                              # or a column `name` constant over the selected samples (CSV, Parquet)
     units = "lj"              # lj (reduced, any consistent set), si, cgs, micro or nano (LAMMPS's)
     dimension = 2             # 2: stresses are forces per length, densities masses per area
     contact_law = "hookean"   # hookean (needs k), or hertz, dmt, jkr (need E_star, or E and nu)
-    shear_rate = 0.07         # gdot
+    shear_rate = 0.07         # gdot; without it, a log's echoed `fix deform ... xy erate R` gives it
     pressure = 1.0            # imposed P0 (optional: the barostat test and I, C, K_imposed)
     k = 1000.0                # hookean normal stiffness (force per length)
     f0 = 0.0                  # cohesive (pull-off) force
@@ -37,6 +40,18 @@ A map is a small TOML file (or the same keys on the command line, ``--col ROLE=E
 
     [column_units]            # optional, not with units = "lj": units of the stress and time columns
     P = "kPa"                 # (default: those of the system, Pa, or N/m in 2D, for si)
+
+The **manifest** (a CSV file, `manifest = "runs.csv"` in the map or ``--manifest runs.csv``) holds what
+differs from file to file, for files that cannot carry it (a fix ave/time file has no variables), one row
+per file::
+
+    file,shear_rate,pressure,k
+    runs/a/shear.avetime,0.02,1.0,1000
+    runs/b/shear.avetime,0.07,1.0,1000
+
+`file` is the path as given on the command line, or relative to the manifest's folder; the other columns
+are [run] keys (and `runs`, `where`), and a non-empty cell overrides the map's value for that file.  A
+reduced file that the manifest does not list, or a manifest column that is unknown, is an error.
 
 Quantities are checked against their physical dimension (pint); one that does not fit raises a one-line
 ValueError that names it, its units and what was expected.
@@ -51,7 +66,8 @@ from pathlib import Path
 
 from rheology.numbers import CONTACT_LAWS, contact_modulus
 
-TOP_KEYS = ("format", "runs", "where", "min_window", "assume_homogeneous")
+TOP_KEYS = ("format", "runs", "where", "min_window", "assume_homogeneous", "manifest")
+PER_FILE_KEYS = ("runs", "where")  # top keys a manifest row may override
 SECTIONS = ("columns", "run", "column_units")
 ROLES = ("strain", "time", "P", "tau", "phi", "H", "Z")
 RUN_KEYS = ("units", "dimension", "contact_law", "shear_rate", "pressure", "k", "E_star", "E", "nu", "f0", "d",
@@ -160,17 +176,80 @@ class ReduceSpec:
     where: str | None = None
     min_window: float = 5.0
     assume_homogeneous: bool = False
+    manifest: dict = field(default_factory=dict)  # resolved file path -> {key: value} of its manifest row
 
-    def conditions(self, file_units=None, file_dimension=None, source="", lookup=None) -> RunConditions:
-        """The run's conditions, with the file's own values for "${name}" (`lookup`), checked against what
-        its file says (a LAMMPS log's units and dimension)."""
-        run = resolve_references(self.run, lookup or (lambda name: None), source)
+    def for_file(self, path) -> "ReduceSpec":
+        """The map with the manifest's row of `path` applied (its [run] values and `runs`, `where`)."""
+        row = dict(self.manifest.get(_key(path), {}))
+        if not row:
+            return self
+        run = {**self.run, **{k: v for k, v in row.items() if k in RUN_KEYS}}
+        runs = _runs(row["runs"]) if "runs" in row else self.runs
+        return ReduceSpec(self.columns, run, self.column_units, self.format, runs, row.get("where", self.where),
+                          self.min_window, self.assume_homogeneous, {})
+
+    def conditions(self, file_units=None, file_dimension=None, source="", lookup=None, defaults=None) -> RunConditions:
+        """The run's conditions, with the file's own values for "${name}" (`lookup`) and for the keys the map
+        leaves out (`defaults`, e.g. the shear rate of a log's fix deform), checked against what its file
+        says (a LAMMPS log's units and dimension)."""
+        run = resolve_references({**(defaults or {}), **self.run}, lookup or (lambda name: None), source)
         return run_conditions(run, file_units=file_units, file_dimension=file_dimension, source=source)
 
 
-def load_spec(path=None, *, columns=None, settings=None) -> ReduceSpec:
+def _key(path) -> str:
+    return str(Path(path).resolve())
+
+
+def _runs(value) -> tuple:
+    """`runs` as a tuple of ints from a TOML list, an int, or text: "2", "1,2", "[1, 2]"."""
+    if isinstance(value, str):
+        items = [v for v in value.strip().strip("[]").replace(" ", "").split(",") if v]
+    elif isinstance(value, (list, tuple)):
+        items = list(value)
+    else:
+        items = [value]
+    try:
+        runs = tuple(int(v) if not isinstance(v, bool) and float(v) == int(float(v)) else None for v in items)
+    except (TypeError, ValueError):
+        runs = (None,)
+    if not runs or None in runs:
+        raise ValueError(f"runs = {value!r}: expected thermo section numbers, e.g. runs = [1] (TOML) or "
+                         f"--set runs=1,2")
+    return runs
+
+
+def load_manifest(path, reduced_from=None) -> dict:
+    """{resolved file path: {key: value}} from a manifest CSV (see the module docstring)."""
+    import csv
+
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"manifest file not found: {path}")
+    with open(path, newline="") as handle:
+        rows = list(csv.DictReader(handle))
+    if not rows or "file" not in rows[0]:
+        raise ValueError(f"{path}: a manifest needs a header line with a 'file' column and one row per file")
+    bad = [k for k in rows[0] if k != "file" and k not in RUN_KEYS + PER_FILE_KEYS]
+    if bad:
+        raise ValueError(f"{path}: unknown manifest column(s) {bad}; allowed: file, "
+                         f"{', '.join(RUN_KEYS + PER_FILE_KEYS)}")
+    out = {}
+    for number, row in enumerate(rows, start=2):
+        name = (row.get("file") or "").strip()
+        if not name:
+            raise ValueError(f"{path}: line {number} has no file")
+        target = Path(name) if Path(name).exists() else path.parent / name
+        values = {k: (v.strip() if k in ("where", "runs") else _parse_value(v.strip()))
+                  for k, v in row.items() if k != "file" and v is not None and v.strip()}
+        if _key(target) in out:
+            raise ValueError(f"{path}: {name} is listed twice")
+        out[_key(target)] = values
+    return out
+
+
+def load_spec(path=None, *, columns=None, settings=None, manifest=None) -> ReduceSpec:
     """A map from a TOML file and/or command-line items (`columns`: ROLE=EXPR, `settings`: KEY=VALUE,
-    which override the file's)."""
+    which override the file's; `manifest`: a manifest CSV, which overrides the map's `manifest`)."""
     data = {}
     if path is not None:
         path = Path(path)
@@ -195,7 +274,7 @@ def load_spec(path=None, *, columns=None, settings=None) -> ReduceSpec:
         key, value = _item(item, "--set")
         value = _parse_value(value)
         if key in TOP_KEYS:
-            top[key] = [int(v) for v in str(value).split(",")] if key == "runs" else value
+            top[key] = _runs(value) if key == "runs" else value
         else:
             run[key] = value
     for name, table, allowed in (("columns", cols, ROLES), ("run", run, RUN_KEYS),
@@ -210,7 +289,11 @@ def load_spec(path=None, *, columns=None, settings=None) -> ReduceSpec:
         raise ValueError(f"{where}: neither 'strain' nor 'time' is mapped; map one (--col strain=NAME)")
     runs = top.get("runs")
     if runs is not None:
-        runs = tuple(int(r) for r in (runs if isinstance(runs, (list, tuple)) else [runs]))
+        runs = _runs(runs)
+    manifest_path = manifest or top.get("manifest")
+    if manifest_path is not None and manifest is None and path is not None:
+        manifest_path = path.parent / manifest_path  # a map's manifest is relative to the map
+    table = load_manifest(manifest_path) if manifest_path is not None else {}
     min_window = float(top.get("min_window", 5.0))
     if not min_window >= 0:
         raise ValueError(f"min_window = {min_window!r} is out of range; allowed: min_window >= 0")
@@ -218,7 +301,7 @@ def load_spec(path=None, *, columns=None, settings=None) -> ReduceSpec:
     if not isinstance(assume, bool):
         raise ValueError(f"assume_homogeneous = {assume!r}: expected true or false")
     return ReduceSpec({k: str(v) for k, v in cols.items()}, run, {k: str(v) for k, v in column_units.items()},
-                      top.get("format"), runs, top.get("where"), min_window, assume)
+                      top.get("format"), runs, top.get("where"), min_window, assume, table)
 
 
 def _item(item, option):
@@ -254,7 +337,8 @@ def resolve_references(run: dict, lookup, source="") -> dict:
         number = lookup(m.group(1))
         if number is None:
             raise ValueError(f"{source}: {key} = {value!r}: the file has no value '{m.group(1)}' (a LAMMPS "
-                             f"equal-style variable echoed as a number, or a column constant over the samples)")
+                             f"variable defined or substituted in the log, or a column constant over the samples); "
+                             f"give it per file in a manifest (--manifest) or for all files (--set {key}=VALUE)")
         out[key] = f"{number!r} {m.group(2)}" if m.group(2) else number
     return out
 

@@ -15,6 +15,9 @@ wrote it.  A reader checks the format and version before anything else (:func:`l
 """
 from __future__ import annotations
 
+import json
+import os
+from pathlib import Path
 from typing import TYPE_CHECKING, Mapping
 
 import numpy as np
@@ -149,13 +152,13 @@ _EXTRA_INPUTS = {"phi": "solid fraction, in (0, 1), measured at each point (Gu's
                  "alpha": "dissipation coefficient alpha(e) = -ln e/(pi^2 + ln^2 e)^(1/2), in (0, 1] (Mandal's law)"}
 
 
-def load_law_record(record: Mapping) -> tuple[Law, dict]:
+def load_law_record(record) -> tuple[Law, dict]:
     """The Law and parameter values of a record that :func:`law_record` wrote.
 
     Parameters
     ----------
-    record : mapping
-        The parsed JSON.
+    record : mapping, str or path
+        The parsed JSON, or the path of a law.json file (`cohesive export` writes one).
 
     Returns
     -------
@@ -169,6 +172,14 @@ def load_law_record(record: Mapping) -> tuple[Law, dict]:
     """
     from .laws import LAWS
 
+    if isinstance(record, (str, os.PathLike)):
+        path = Path(record)
+        try:
+            record = json.loads(path.read_text())
+        except json.JSONDecodeError as exc:
+            raise ValueError(f"{path}: not valid JSON ({exc.msg}, line {exc.lineno})") from None
+        if not isinstance(record, Mapping):
+            raise ValueError(f"{path}: not a friction-law record (a JSON object with 'format')")
     if record.get("format") != FORMAT:
         raise ValueError(f"not a friction-law record: format = {record.get('format')!r}; expected {FORMAT!r}")
     version = record.get("format_version")

@@ -199,6 +199,13 @@ class FitResult:
             "data_range": {k: [float(lo), float(hi)] for k, (lo, hi) in self.data_range.items()},
         }
 
+    def save(self, path) -> "Path":
+        """Write :meth:`to_dict` as JSON to `path` (atomically); :func:`load_fit` reads it back, as lmfit's
+        ``save_modelresult`` / ``load_modelresult``."""
+        from .provenance import atomic_write_json
+
+        return atomic_write_json(path, self.to_dict())
+
     @classmethod
     def from_dict(cls, d: dict) -> "FitResult":
         """The FitResult that :meth:`to_dict` wrote (without the per-row arrays and lmfit's result)."""
@@ -225,6 +232,27 @@ class FitResult:
             warnings=list(d.get("warnings", [])), insensitive=tuple(d.get("insensitive", ())), sigma=np.array([]),
             data_range={k: (float(v[0]), float(v[1])) for k, v in d.get("data_range", {}).items()},
         )
+
+
+def load_fit(path) -> FitResult:
+    """The FitResult that :meth:`FitResult.save` (or ``cohesive fit --save`` / ``--json``) wrote to `path`.
+
+    Raises
+    ------
+    ValueError
+        A file that is not JSON or holds no fit (keys 'law' and 'params').
+    """
+    import json
+    from pathlib import Path
+
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text())
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{path}: not valid JSON ({exc.msg}, line {exc.lineno})") from None
+    if not isinstance(data, dict) or "law" not in data or "params" not in data:
+        raise ValueError(f"{path}: holds no fit result (keys 'law' and 'params', as FitResult.save writes)")
+    return FitResult.from_dict(data)
 
 
 def guess(table: pd.DataFrame, name: str | Law) -> dict[str, float]:

@@ -11,18 +11,28 @@ from rheology.selection import describe_dropped, select_rows
 
 def parse_assignments(items, option: str) -> dict[str, float]:
     """{NAME: VALUE} from repeated NAME=VALUE options (`--fix`, `--initial`, `--set`); a malformed item
-    raises ValueError naming the option (one line, exit status 2)."""
+    raises UsageError naming the option (one line, exit status 2)."""
+    from cohesive.cli import UsageError
+
     out = {}
     for item in items or ():
         name, sep, value = item.partition("=")
         name = name.strip()
         if not sep or not name:
-            raise ValueError(f"{option} {item!r}: expected NAME=VALUE")
+            raise UsageError(f"{option} {item!r}: expected NAME=VALUE")
         try:
             out[name] = float(value)
         except ValueError:
-            raise ValueError(f"{option} {item!r}: {value!r} is not a number") from None
+            raise UsageError(f"{option} {item!r}: {value!r} is not a number") from None
     return out
+
+
+def deprecated(value, old: str, new: str):
+    """`value` of an option given under its old name `old`: a deprecation message on stderr (the old
+    spelling keeps working); None passes through."""
+    if value is not None and value is not False:
+        print(f"cohesive: warning: {old} is deprecated here, use {new} (same meaning)", file=sys.stderr)
+    return value
 
 
 FORMATS = ("png", "pdf", "svg")
@@ -48,14 +58,19 @@ def add_model_arguments(parser, *, bootstrap: int):
 
 
 def error_model(args) -> ErrorModel:
-    """The ErrorModel of --error-model and --floor (a bad floor raises ValueError: one line, status 2)."""
+    """The ErrorModel of --error-model and --floor (a bad floor raises UsageError: one line, status 2)."""
+    from cohesive.cli import UsageError
+
     if args.floor == "fit":
         return ErrorModel(args.error_model, None)
     try:
         floor = float(args.floor)
     except ValueError:
-        raise ValueError(f"--floor {args.floor!r}: expected 'fit' or a number") from None
-    return ErrorModel(args.error_model, floor)
+        raise UsageError(f"--floor {args.floor!r}: expected 'fit' or a number") from None
+    try:
+        return ErrorModel(args.error_model, floor)
+    except ValueError as exc:
+        raise UsageError(f"--floor: {exc}") from None
 
 
 def selected_rows(table, args, *, stream=None):
@@ -70,6 +85,21 @@ def selected_rows(table, args, *, stream=None):
     if kept.empty:
         raise ValueError("no steady homogeneous row is left to fit; --all-rows fits every row")
     return kept
+
+
+def progress_wanted(args) -> bool:
+    """Progress bars on stderr: --progress/--no-progress, else only when stderr is a terminal (a log file or
+    a pipe gets no carriage returns)."""
+    wanted = getattr(args, "progress", None)
+    return sys.stderr.isatty() if wanted is None else bool(wanted)
+
+
+def add_progress_argument(parser):
+    """--progress / --no-progress (default: bars only when stderr is a terminal)."""
+    parser.add_argument("--progress", dest="progress", action="store_true", default=None,
+                        help="progress bars on stderr even when it is not a terminal")
+    parser.add_argument("--no-progress", dest="progress", action="store_false",
+                        help="no progress bars (the default when stderr is not a terminal)")
 
 
 class Bars:

@@ -11,7 +11,8 @@ from pathlib import Path
 
 from rheology.laws import LAWS
 
-from ._common import Bars, add_format_argument, add_model_arguments, error_model, selected_rows
+from ._common import (Bars, add_format_argument, add_model_arguments, add_progress_argument, error_model,
+                      progress_wanted, selected_rows)
 
 
 def register(subparsers):
@@ -23,6 +24,7 @@ def register(subparsers):
     p.add_argument("--out", metavar="DIR", help="write comparison.csv, fits.json and figures into DIR")
     add_model_arguments(p, bootstrap=0)
     add_format_argument(p)
+    add_progress_argument(p)
     p.set_defaults(func=run)
 
 
@@ -42,7 +44,7 @@ def run(args) -> int:
     args.left_out = None if args.all_rows else select_rows(full)[1].drop(columns="reason")
     model = error_model(args)
     fits = {}
-    bars = Bars()
+    bars = Bars(progress_wanted(args))
     frame = compare(table, args.laws, folds=args.folds, seed=args.seed, fits=fits, error_model=model,
                     progress=bars.stage("cross-validation"))
     if args.bootstrap > 0:

@@ -7,6 +7,7 @@ lmfit-style report with warnings for parameters on a bound or at their start.
 """
 from __future__ import annotations
 
+import argparse
 import json
 import sys
 
@@ -16,7 +17,8 @@ from rheology.laws import LAWS
 from rheology.provenance import atomic_write_json
 from rheology.table import load_table
 
-from ._common import Bars, add_model_arguments, error_model, parse_assignments, selected_rows
+from ._common import (Bars, add_model_arguments, add_progress_argument, deprecated, error_model, parse_assignments,
+                      progress_wanted, selected_rows)
 
 
 def register(subparsers):
@@ -26,8 +28,12 @@ def register(subparsers):
     p.add_argument("--fix", action="append", metavar="NAME=VALUE", help="hold a parameter fixed (repeatable)")
     p.add_argument("--initial", action="append", metavar="NAME=VALUE", help="starting value (repeatable)")
     p.add_argument("--json", action="store_true", help="print the result as JSON (what `cohesive predict --params` reads)")
-    p.add_argument("--out", metavar="FILE", help="also write the JSON result to FILE")
+    p.add_argument("--save", metavar="FILE", help="also write the JSON result to FILE (FitResult.save; load_fit reads it)")
+    p.add_argument("--out", dest="out_old", metavar="FILE", help=argparse.SUPPRESS)  # old name of --save
+    p.add_argument("--profile", action="store_true",
+                   help="profile-likelihood intervals of the parameters (as lmfit's conf_interval) beside the bootstrap")
     add_model_arguments(p, bootstrap=200)
+    add_progress_argument(p)
     p.set_defaults(func=run)
 
 
@@ -39,20 +45,28 @@ def run(args) -> int:
     law = LAWS[args.law]
     check_law_values(law, {k: v for k, v in fixed.items() if k in law.bounds}, option="--fix")
     check_law_values(law, {k: v for k, v in initial.items() if k in law.bounds}, option="--initial")
-    if args.out:
-        output_file(args.out)
+    args.save = args.save or deprecated(args.out_old, "--out", "--save (--out names a folder in other commands)")
+    if args.save:
+        output_file(args.save, option="--save")
     table = load_table(args.table)
     rows = selected_rows(table, args, stream=sys.stderr if args.json else sys.stdout)
     model = error_model(args)
     result = fit_law(rows, args.law, fixed=fixed, initial=initial, error_model=model, check=False)
     if args.bootstrap > 0 and result.success:
         bootstrap_laws(rows, {result.law: result}, error_model=model, B=args.bootstrap, seed=args.seed,
-                       progress=Bars(not args.json).stage("bootstrap"))
+                       progress=Bars(progress_wanted(args) and not args.json).stage("bootstrap"))
     summary = result.to_dict()
     summary["table"] = str(args.table)
     summary["rows"] = {"fitted": len(rows), "in table": len(table), "all_rows": bool(args.all_rows)}
-    if args.out:
-        atomic_write_json(args.out, summary)
+    if args.profile and result.success:
+        from rheology.profile_likelihood import profile_intervals
+
+        profile = profile_intervals(rows, result)
+        summary["profile_intervals"] = profile.to_dict()
+        if not args.json:
+            print(profile.report())
+    if args.save:
+        atomic_write_json(args.save, summary)
     if args.json:
         print(json.dumps(summary, indent=2))
     else:

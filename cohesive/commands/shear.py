@@ -21,6 +21,7 @@ import time
 from pathlib import Path
 
 from cohesive.cli import UsageError
+from cohesive.commands._common import add_progress_argument, progress_wanted
 from cohesive.preflight import require_clean_tree
 from dem.params import DEFAULT_MU_P, DEFAULT_N, DEFAULT_POLYDISPERSITY, DEFAULT_RESTITUTION
 from rheology.numbers import ADHESIONS, CONTACTS
@@ -62,7 +63,7 @@ def register(subparsers):
     p.add_argument("--checkpoint-every", dest="checkpoint_every", type=float, default=180.0, metavar="SECONDS",
                    help="wall time between checkpoints (default 180)")
     p.add_argument("--threads", type=int, help="Numba threads (default: all cores)")
-    p.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
+    add_progress_argument(p)
     p.add_argument("--allow-dirty", action="store_true",
                    help="run from a git tree with uncommitted changes (their diff is stored in the run folder)")
     p.set_defaults(func=run)
@@ -166,7 +167,7 @@ def run(args) -> int:
     if args.threads is not None:
         import numba
         numba.set_num_threads(args.threads)
-    bar = ProgressBar(args.progress)
+    bar = ProgressBar(progress_wanted(args))
     main_thread = threading.current_thread() is threading.main_thread()
     if main_thread:  # SIGTERM outside the run loop (which stops at a sample boundary) as a KeyboardInterrupt
         previous = signal.signal(signal.SIGTERM, _raise_interrupt)

@@ -15,13 +15,14 @@ from pathlib import Path
 from cohesive.campaign import load_campaign, with_settings
 from cohesive.preflight import check_output_folder, check_scheduler, output_folder, require_clean_tree
 
-from ._common import Bars
+from ._common import Bars, add_progress_argument, progress_wanted
 
 
 def register(subparsers):
     p = subparsers.add_parser("sweep", help="run a DEM campaign on Dask", description=__doc__)
     p.add_argument("spec", help="campaign spec (TOML): [run] settings, [[grid]] and [[points]] tables")
     p.add_argument("--out", required=True, metavar="DIR", help="campaign folder (one sub-folder per run)")
+    add_progress_argument(p)
     p.add_argument("--scheduler", metavar="ADDRESS", help="use an existing Dask cluster (e.g. tcp://host:8786)")
     p.add_argument("--workers", type=int, help="local workers (default: one per core)")
     p.add_argument("--N", type=int, help="override the number of grains of every point")
@@ -71,7 +72,7 @@ def run(args) -> int:
     try:
         with output_folder(args.out, keep_partial=True) as out:
             report = sweep(campaign, out, scheduler=args.scheduler, n_workers=args.workers,
-                           progress=Bars().stage("runs"))
+                           progress=Bars(progress_wanted(args)).stage("runs"))
     except SweepInterrupted as exc:
         r = exc.report
         print(f"cohesive sweep: interrupted; {len(r.finished)} run(s) finished in this sweep"

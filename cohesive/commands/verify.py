@@ -13,7 +13,7 @@ from pathlib import Path
 
 from continuum.steady import DEFAULT_LENGTH
 
-from ._common import Bars, add_format_argument, add_model_arguments, error_model
+from ._common import Bars, add_format_argument, add_model_arguments, add_progress_argument, error_model, progress_wanted
 
 DEFAULT_NAME = "data/dem/table.parquet"  # how reports name the default table: never this machine's path
 DEFAULT_TABLE = Path(__file__).resolve().parents[2] / DEFAULT_NAME
@@ -33,6 +33,7 @@ def register(subparsers):
     p.add_argument("--laws", nargs="+", metavar="LAW", help="laws to compare (default: all six)")
     add_model_arguments(p, bootstrap=200)
     add_format_argument(p)
+    add_progress_argument(p)
     p.set_defaults(func=run)
 
 
@@ -49,7 +50,7 @@ def run(args) -> int:
     with output_folder(args.out) as out:
         report = verify(table, out, source=source, laws=args.laws, folds=args.folds, length=args.length,
                         seed=args.seed, bootstrap=args.bootstrap, error_model=error_model(args),
-                        homogeneous_only=not args.all_rows, steady_only=not args.all_rows, progress=Bars(),
+                        homogeneous_only=not args.all_rows, steady_only=not args.all_rows, progress=Bars(progress_wanted(args)),
                         formats=args.format)
     dropped = len(report.left_out) + len(report.banded)
     print(f"{len(table) - dropped} of {len(table)} rows fitted; dropped {len(report.left_out)} unsteady and "
