@@ -1,9 +1,9 @@
 """`cohesive`: the command line.  Each sub-command lives in `cohesive.commands.<name>`.
 
 A mistake gives a one-line error on stderr, never a traceback, and one exit status per kind (EXIT_STATUS):
-1 for bad data (a table, a log, a fit file or a value the data cannot take: DataError, ValueError, KeyError),
-2 for bad usage (an unknown option, a malformed or out-of-range option value, a folder that cannot be
-written: UsageError and argparse's own errors).  `-v` may stand anywhere on the line, before or after the
+1 for bad data (a table, a time series or a fit file whose content cannot be used: DataError), 2 for bad
+usage (an unknown option, a malformed or out-of-range option value, a folder that cannot be written:
+UsageError, any other ValueError, and argparse's own errors).  `-v` may stand anywhere on the line, before or after the
 command; `--version` prints the toolkit's version.
 """
 from __future__ import annotations
@@ -21,17 +21,16 @@ COMMANDS = ("laws", "fit", "compare", "export", "shear", "sweep", "reanalyse", "
             "bandmap", "verify", "adhesion")
 
 
-class UsageError(Exception):
+class UsageError(ValueError):
     """A mistake in the command line (an option, its value, an output path): one line, exit status 2."""
 
 
-class DataError(ValueError):
-    """Data that cannot be used (a table, a log, a fit file): one line, exit status 1.  Library code raises
-    ValueError, which the command line treats alike."""
-
+# Data that cannot be used (a table, a log, a fit file): rheology.domain.DataError, a ValueError that the
+# library raises where the content of a file is wrong.  Any other ValueError is a bad argument value.
+from rheology.domain import DataError  # noqa: E402
 
 # exception type -> exit status, the first match wins (one mapping for every command)
-EXIT_STATUS = ((UsageError, 2), (DataError, 1), (ValueError, 1), (KeyError, 1))
+EXIT_STATUS = ((UsageError, 2), (DataError, 1), (ValueError, 2), (KeyError, 2))
 
 
 def exit_status(exc) -> int:

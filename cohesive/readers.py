@@ -30,6 +30,8 @@ from pathlib import Path
 
 import pandas as pd
 
+from rheology.domain import DataError
+
 FORMATS = ("lammps-log", "ave-time", "csv", "parquet")
 
 _VERSION = re.compile(r"^LAMMPS \((.+)\)\s*$")
@@ -66,7 +68,7 @@ def detect_format(path) -> str:
         return "ave-time"
     if any(_VERSION.match(line) for line in head) or path.name.startswith("log."):
         return "lammps-log"
-    raise ValueError(f"{path}: cannot tell the format from its name or first lines; give one of "
+    raise DataError(f"{path}: cannot tell the format from its name or first lines; give one of "
                      f"{', '.join(FORMATS)} (--format, or `format` in the map)")
 
 
@@ -77,12 +79,12 @@ def read_series(path, format=None) -> Series:
         raise FileNotFoundError(f"time series file not found: {path}")
     format = format or detect_format(path)
     if format not in FORMATS:
-        raise ValueError(f"format = {format!r} is unknown; allowed: {', '.join(FORMATS)}")
+        raise DataError(f"format = {format!r} is unknown; allowed: {', '.join(FORMATS)}")
     readers = {"lammps-log": read_lammps_log, "ave-time": read_ave_time,
                "csv": lambda p: _read_table(p, "csv"), "parquet": lambda p: _read_table(p, "parquet")}
     series = readers[format](path)
     if series.frame.empty:
-        raise ValueError(f"{path}: no samples found in the {format} file")
+        raise DataError(f"{path}: no samples found in the {format} file")
     return series
 
 
@@ -90,7 +92,7 @@ def _read_table(path, format) -> Series:
     try:
         frame = pd.read_parquet(path) if format == "parquet" else pd.read_csv(path)
     except Exception as exc:  # a corrupt file: say which and why, in one line
-        raise ValueError(f"{path}: cannot be read as {format}: {exc}") from exc
+        raise DataError(f"{path}: cannot be read as {format}: {exc}") from exc
     return Series(frame, format, path, {"reader": f"pandas {pd.__version__}"})
 
 
@@ -99,7 +101,7 @@ def read_lammps_log(path) -> Series:
     try:
         from lammps_logfile import read_log
     except ImportError as exc:  # a declared dependency; only a broken install gets here
-        raise ValueError("reading LAMMPS logs needs the lammps-logfile package: pip install lammps-logfile") from exc
+        raise DataError("reading LAMMPS logs needs the lammps-logfile package: pip install lammps-logfile") from exc
     text = Path(path).read_text(errors="replace").splitlines()
     meta = {"reader": f"lammps-logfile {_package_version('lammps-logfile')}", "loops": [],
             "variables": log_variables(text)}
@@ -122,7 +124,7 @@ def read_lammps_log(path) -> Series:
                                   "particle_steps_per_s": atoms * steps / seconds if seconds > 0 else None})
     frame = read_log(str(path))
     if frame.empty:
-        raise ValueError(f"{path}: no thermo output found in the LAMMPS log (is it a log of a run?)")
+        raise DataError(f"{path}: no thermo output found in the LAMMPS log (is it a log of a run?)")
     frame = frame.rename(columns={"run_num": "run"})
     if "Step" in frame.columns:  # the last row of a run is printed again as the first of the next
         repeated = (frame["Step"].diff() == 0) & (frame["run"].diff() != 0)
@@ -209,7 +211,7 @@ def _is_number(text):
 
 def _dimension(path, word):
     if word not in ("2", "3"):
-        raise ValueError(f"{path}: the log's `dimension {word}` is not 2 or 3")
+        raise DataError(f"{path}: the log's `dimension {word}` is not 2 or 3")
     return int(word)
 
 
@@ -222,18 +224,18 @@ def read_ave_time(path) -> Series:
                 break
             comments.append(line[1:].split())
     if len(comments) < 2 or not comments[1] or comments[1][0] != "TimeStep":
-        raise ValueError(f"{path}: not a fix ave/time file (its second line should be '# TimeStep <names>')")
+        raise DataError(f"{path}: not a fix ave/time file (its second line should be '# TimeStep <names>')")
     names = comments[1]
     if len(comments) > 2 or names[1:2] == ["Number-of-rows"]:
-        raise ValueError(f"{path}: a fix ave/time file in vector mode (blocks of rows); only scalar mode "
+        raise DataError(f"{path}: a fix ave/time file in vector mode (blocks of rows); only scalar mode "
                          f"(one line per output step) is read: write the values as scalars")
     try:
         frame = pd.read_csv(path, sep=r"\s+", comment="#", header=None, names=names)
     except Exception as exc:
-        raise ValueError(f"{path}: cannot be read as a fix ave/time file: {exc}") from exc
+        raise DataError(f"{path}: cannot be read as a fix ave/time file: {exc}") from exc
     bad = [c for c in names if not pd.api.types.is_numeric_dtype(frame[c])]
     if bad:
-        raise ValueError(f"{path}: column(s) {bad} of the fix ave/time file hold non-numbers")
+        raise DataError(f"{path}: column(s) {bad} of the fix ave/time file hold non-numbers")
     return Series(frame, "ave-time", Path(path), {"reader": "cohesive.readers.read_ave_time"})
 
 

@@ -39,6 +39,7 @@ import pandas as pd
 
 from dem.result import DRIFT_TOLERANCES, MONITORED, Z_PRESSURE
 from dem.stationarity import MIN_EFFECTIVE_SAMPLES, block_mean, ratio_mean, statistical_inefficiency, steady_window
+from rheology.domain import DataError
 from rheology.numbers import cohesion_energy_number, dimensional_numbers, dissipation_coefficient
 from rheology.provenance import atomic_write_csv, atomic_write_json, atomic_write_parquet, provenance
 from rheology.table import validate_table
@@ -147,12 +148,12 @@ def evaluate(frame: pd.DataFrame, expression: str, role: str, source: str) -> np
             values = frame.eval(expression, engine="python")
         except Exception as exc:
             if type(exc).__name__ == "UndefinedVariableError" or isinstance(exc, KeyError):
-                raise ValueError(f"{source}: missing column {expression!r} (mapped to {role}); the file has: "
+                raise DataError(f"{source}: missing column {expression!r} (mapped to {role}); the file has: "
                                  f"{list(frame.columns)}") from None
-            raise ValueError(f"{source}: cannot evaluate {expression!r} (mapped to {role}): {exc}") from None
+            raise DataError(f"{source}: cannot evaluate {expression!r} (mapped to {role}): {exc}") from None
     values = pd.to_numeric(pd.Series(values), errors="coerce").to_numpy(dtype=float)
     if values.shape != (len(frame),):
-        raise ValueError(f"{source}: {expression!r} (mapped to {role}) is not a column of the samples")
+        raise DataError(f"{source}: {expression!r} (mapped to {role}) is not a column of the samples")
     return values
 
 
@@ -161,19 +162,19 @@ def select_samples(series: Series, spec: ReduceSpec) -> pd.DataFrame:
     source, frame = str(series.path), series.frame
     if spec.runs is not None:
         if "run" not in frame.columns:
-            raise ValueError(f"{source}: `runs` selects thermo sections of a LAMMPS log; this {series.format} file "
+            raise DataError(f"{source}: `runs` selects thermo sections of a LAMMPS log; this {series.format} file "
                              f"has none (use `where`)")
         frame = frame[frame["run"].isin(spec.runs)]
         if frame.empty:
-            raise ValueError(f"{source}: no samples in runs {list(spec.runs)}; the log has runs "
+            raise DataError(f"{source}: no samples in runs {list(spec.runs)}; the log has runs "
                              f"{sorted(series.frame['run'].unique().tolist())}")
     if spec.where:
         try:
             frame = frame.query(spec.where, engine="python")
         except Exception as exc:
-            raise ValueError(f"{source}: where = {spec.where!r} cannot be applied: {exc}") from None
+            raise DataError(f"{source}: where = {spec.where!r} cannot be applied: {exc}") from None
         if frame.empty:
-            raise ValueError(f"{source}: where = {spec.where!r} leaves no sample")
+            raise DataError(f"{source}: where = {spec.where!r} leaves no sample")
     return frame.reset_index(drop=True)
 
 
@@ -204,11 +205,11 @@ def mapped_samples(frame: pd.DataFrame, spec: ReduceSpec, conditions: RunConditi
     for role in samples.columns:
         finite = np.isfinite(samples[role].to_numpy())
         if not finite.all():
-            raise ValueError(f"{source}: {role} ({spec.columns.get(role, 'from time')}) is not a finite number at "
+            raise DataError(f"{source}: {role} ({spec.columns.get(role, 'from time')}) is not a finite number at "
                              f"sample {int(np.argmin(finite))} of the selection")
     steps = np.diff(samples["strain"].to_numpy())
     if (steps <= 0).any():
-        raise ValueError(f"{source}: the strain does not increase at sample {int(np.argmax(steps <= 0)) + 1} of the "
+        raise DataError(f"{source}: the strain does not increase at sample {int(np.argmax(steps <= 0)) + 1} of the "
                          f"selection (several runs or a restart: select one with `runs` or `where`)")
     return samples
 
@@ -235,7 +236,7 @@ def reduce_samples(samples: pd.DataFrame, conditions: RunConditions, *, min_wind
     n = len(samples)
     span = float(samples["strain"].iloc[-1] - samples["strain"].iloc[0]) if n else 0.0
     if n < MIN_SAMPLES or span < min_window:
-        raise ValueError(f"{source}: the series is too short for a steady window: {n} samples over strain {span:.3g}; "
+        raise DataError(f"{source}: the series is too short for a steady window: {n} samples over strain {span:.3g}; "
                          f"at least {MIN_SAMPLES} samples and min_window = {min_window:g} strain are needed (run "
                          f"longer, or pass a smaller min_window)")
     P0 = conditions.pressure
@@ -249,10 +250,10 @@ def reduce_samples(samples: pd.DataFrame, conditions: RunConditions, *, min_wind
     averages.update({role: block_mean(part[role].to_numpy()) for role in samples.columns if role != "strain"})
     P = averages["P"]
     if P.mean <= 0:
-        raise ValueError(f"{source}: the mean P over the window is {P.mean:.3g} <= 0: P must be the normal stress, "
+        raise DataError(f"{source}: the mean P over the window is {P.mean:.3g} <= 0: P must be the normal stress, "
                          f"compression positive (map P = \"-name\" if the code counts tension positive)")
     if P0 is not None and not 1 / PRESSURE_MISMATCH <= P.mean / P0 <= PRESSURE_MISMATCH:
-        raise ValueError(f"{source}: units that do not fit: the measured <P> = {P.mean:.4g} is {P.mean / P0:.3g} times "
+        raise DataError(f"{source}: units that do not fit: the measured <P> = {P.mean:.4g} is {P.mean / P0:.3g} times "
                          f"the imposed pressure = {conditions.given.get('pressure')!r}; give the stress columns' "
                          f"units ([column_units] P, tau) or the pressure in the columns' units")
     I, C, K = _numbers(conditions, P.mean)
@@ -314,12 +315,12 @@ def reduce_file(path, spec: ReduceSpec) -> tuple[Reduction, dict]:
     if "shear_rate" not in spec.run and len(erates) == 1:  # the log's own `fix deform ... xy erate R`
         defaults["shear_rate"] = erates[0]
     elif "shear_rate" not in spec.run and len(erates) > 1:
-        raise ValueError(f"{source}: the log's fix deform commands set several shear rates {erates}; give "
+        raise DataError(f"{source}: the log's fix deform commands set several shear rates {erates}; give "
                          f"shear_rate (the map, --set or a manifest)")
     conditions = spec.conditions(series.meta.get("units"), series.meta.get("dimension"), source=source,
                                  lookup=file_value(series, frame), defaults=defaults)
     if series.format == "lammps-log" and "units" not in series.meta and conditions.units != "lj":
-        raise ValueError(f"{source}: units that do not fit: the log echoes no `units` command (LAMMPS's default is "
+        raise DataError(f"{source}: units that do not fit: the log echoes no `units` command (LAMMPS's default is "
                          f"lj) and the map says units = {conditions.units!r}")
     samples = mapped_samples(frame, spec, conditions, source)
     denser = tuple(str(Path(path).parent / name) for name in series.meta.get("ave_time_files", ()))
@@ -350,7 +351,7 @@ def reduce_files(paths, spec: ReduceSpec, *, on_run=None) -> tuple[pd.DataFrame,
     if spec.manifest:
         missing = [str(p) for p in paths if str(Path(p).resolve()) not in spec.manifest]
         if missing:
-            raise ValueError(f"the manifest has no row for {', '.join(missing)}; give every file a row "
+            raise DataError(f"the manifest has no row for {', '.join(missing)}; give every file a row "
                              f"(its column 'file')")
     for path in paths:
         reduction, record = reduce_file(path, spec)
@@ -359,7 +360,7 @@ def reduce_files(paths, spec: ReduceSpec, *, on_run=None) -> tuple[pd.DataFrame,
         if on_run is not None:
             on_run(reduction)
     if not rows:
-        raise ValueError("no time series given to reduce")
+        raise DataError("no time series given to reduce")
     table = validate_table(pd.DataFrame(rows), source="the reduced rows")
     return table, records
 

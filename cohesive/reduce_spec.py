@@ -64,6 +64,7 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from rheology.domain import DataError
 from rheology.numbers import CONTACT_LAWS, contact_modulus
 
 TOP_KEYS = ("format", "runs", "where", "min_window", "assume_homogeneous", "manifest")
@@ -336,7 +337,7 @@ def resolve_references(run: dict, lookup, source="") -> dict:
             continue
         number = lookup(m.group(1))
         if number is None:
-            raise ValueError(f"{source}: {key} = {value!r}: the file has no value '{m.group(1)}' (a LAMMPS "
+            raise DataError(f"{source}: {key} = {value!r}: the file has no value '{m.group(1)}' (a LAMMPS "
                              f"variable defined or substituted in the log, or a column constant over the samples); "
                              f"give it per file in a manifest (--manifest) or for all files (--set {key}=VALUE)")
         out[key] = f"{number!r} {m.group(2)}" if m.group(2) else number

@@ -5,6 +5,12 @@ from __future__ import annotations
 import numpy as np
 
 
+class DataError(ValueError):
+    """Data that cannot be used: a table, a time series or a fit file whose content is wrong (as opposed to
+    a bad argument).  A ValueError, so callers that catch ValueError keep working; the command line exits
+    with status 1 for it and 2 for bad usage (cohesive.cli.EXIT_STATUS)."""
+
+
 def _as_array(name, value):
     try:
         arr = np.asarray(value, dtype=float)

@@ -24,7 +24,7 @@ import numpy as np
 import pandas as pd
 
 from . import __version__
-from .domain import check_nonnegative, check_positive
+from .domain import DataError, check_nonnegative, check_positive
 from .law_registry import Law
 from .numbers import reduced_viscosity
 
@@ -177,9 +177,9 @@ def load_law_record(record) -> tuple[Law, dict]:
         try:
             record = json.loads(path.read_text())
         except json.JSONDecodeError as exc:
-            raise ValueError(f"{path}: not valid JSON ({exc.msg}, line {exc.lineno})") from None
+            raise DataError(f"{path}: not valid JSON ({exc.msg}, line {exc.lineno})") from None
         if not isinstance(record, Mapping):
-            raise ValueError(f"{path}: not a friction-law record (a JSON object with 'format')")
+            raise DataError(f"{path}: not a friction-law record (a JSON object with 'format')")
     if record.get("format") != FORMAT:
         raise ValueError(f"not a friction-law record: format = {record.get('format')!r}; expected {FORMAT!r}")
     version = record.get("format_version")

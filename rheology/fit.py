@@ -245,13 +245,15 @@ def load_fit(path) -> FitResult:
     import json
     from pathlib import Path
 
+    from .domain import DataError
+
     path = Path(path)
     try:
         data = json.loads(path.read_text())
     except json.JSONDecodeError as exc:
-        raise ValueError(f"{path}: not valid JSON ({exc.msg}, line {exc.lineno})") from None
+        raise DataError(f"{path}: not valid JSON ({exc.msg}, line {exc.lineno})") from None
     if not isinstance(data, dict) or "law" not in data or "params" not in data:
-        raise ValueError(f"{path}: holds no fit result (keys 'law' and 'params', as FitResult.save writes)")
+        raise DataError(f"{path}: holds no fit result (keys 'law' and 'params', as FitResult.save writes)")
     return FitResult.from_dict(data)
 
 

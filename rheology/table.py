@@ -56,6 +56,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from .domain import DataError
 from .numbers import ADHESIONS, CONTACTS, DEFAULT_MODEL, dissipation_coefficient
 
 REQUIRED = ("I", "C", "K", "mu")
@@ -101,12 +102,12 @@ def validate_table(table: pd.DataFrame, source: str = "table") -> pd.DataFrame:
         missing required column, a non-numeric value, NaN in a schema column, or a value out of range.
     """
     if not isinstance(table, pd.DataFrame):
-        raise ValueError(f"{source}: expected a pandas DataFrame, got {type(table).__name__}")
+        raise DataError(f"{source}: expected a pandas DataFrame, got {type(table).__name__}")
     if len(table) == 0:
-        raise ValueError(f"{source}: the table is empty; it needs at least one row with columns {REQUIRED}")
+        raise DataError(f"{source}: the table is empty; it needs at least one row with columns {REQUIRED}")
     missing = [c for c in REQUIRED if c not in table.columns]
     if missing:
-        raise ValueError(
+        raise DataError(
             f"{source}: missing required column(s) {missing}; required: {list(REQUIRED)}, "
             f"found: {list(table.columns)}"
         )
@@ -118,15 +119,15 @@ def validate_table(table: pd.DataFrame, source: str = "table") -> pd.DataFrame:
         bad_type = values.isna() & out[column].notna()
         if bad_type.any():
             row = int(np.flatnonzero(bad_type)[0])
-            raise ValueError(f"{source}: column '{column}' row {row}: {out[column][row]!r} is not a number")
+            raise DataError(f"{source}: column '{column}' row {row}: {out[column][row]!r} is not a number")
         if values.isna().any():
             row = int(np.flatnonzero(values.isna())[0])
-            raise ValueError(f"{source}: column '{column}' row {row} is NaN (empty); every value must be given")
+            raise DataError(f"{source}: column '{column}' row {row} is NaN (empty); every value must be given")
         test, allowed = _DOMAINS[column]
         ok = test(values.to_numpy(dtype=float))
         if not np.all(ok):
             row = int(np.flatnonzero(~ok)[0])
-            raise ValueError(
+            raise DataError(
                 f"{source}: column '{column}' row {row}: {float(values[row])!r} is out of range; allowed: {allowed}"
             )
         out[column] = values.astype(float)
@@ -143,7 +144,7 @@ def _check_models(table: pd.DataFrame, source: str) -> None:
             bad = ~table[column].isin(allowed)
             if bad.any():
                 row = int(np.flatnonzero(bad)[0])
-                raise ValueError(f"{source}: column '{column}' row {row}: {table[column][row]!r} is not allowed; "
+                raise DataError(f"{source}: column '{column}' row {row}: {table[column][row]!r} is not allowed; "
                                  f"allowed: {', '.join(allowed)}")
     if "rupture" in table.columns or ("adhesion" in table.columns and (table["adhesion"] == "capillary").any()):
         models = contact_models(table)
@@ -152,7 +153,7 @@ def _check_models(table: pd.DataFrame, source: str) -> None:
         bad = (capillary & ~((rupture > 0) & (rupture < 1))) | (~capillary & (rupture != 0))
         if bad.any():
             row = int(np.flatnonzero(bad)[0])
-            raise ValueError(f"{source}: column 'rupture' row {row}: {float(rupture[row])!r} is out of range; allowed: "
+            raise DataError(f"{source}: column 'rupture' row {row}: {float(rupture[row])!r} is out of range; allowed: "
                              f"0 < rupture < 1 on capillary rows, empty or 0 on the others")
 
 
@@ -203,11 +204,11 @@ def load_table(path) -> pd.DataFrame:
         elif suffix in (".parquet", ".pq"):
             table = pd.read_parquet(path)
         else:
-            raise ValueError(f"{path}: unknown table format '{suffix}'; allowed: .csv, .parquet")
+            raise DataError(f"{path}: unknown table format '{suffix}'; allowed: .csv, .parquet")
     except ValueError:
         raise
     except Exception as exc:  # a corrupt file: say which and why, in one line
-        raise ValueError(f"{path}: cannot be read as {suffix[1:]}: {exc}") from exc
+        raise DataError(f"{path}: cannot be read as {suffix[1:]}: {exc}") from exc
     return validate_table(table, source=str(path))
 
 
@@ -217,6 +218,6 @@ def law_inputs(table: pd.DataFrame, extra_inputs) -> dict:
     for name in extra_inputs:
         if name not in table.columns:
             hint = " (or e, from which alpha is derived)" if name == "alpha" else ""
-            raise ValueError(f"the table has no column '{name}'{hint}, which this law needs")
+            raise DataError(f"the table has no column '{name}'{hint}, which this law needs")
         out[name] = table[name].to_numpy(dtype=float)
     return out

@@ -49,8 +49,8 @@ CASES = [
      "cannot connect"),  # was 30 s, then an OSError traceback
     (["sweep", "spec.toml", "--out", "c", "--allow-dirty", "--scheduler", "tcp://nohost"], "expected tcp://HOST:PORT"),
     # cohesive fit and compare
-    (["fit", "t.csv", "--law", "macaulay", "--out", "foreign"], "is a folder; give a file name"),  # IsADirectoryError
-    (["fit", "t.csv", "--law", "macaulay", "--out", "no/such/fit.json"], "its folder no/such does not exist"),
+    (["fit", "t.csv", "--law", "macaulay", "--save", "foreign"], "is a folder; give a file name"),  # IsADirectoryError
+    (["fit", "t.csv", "--law", "macaulay", "--save", "no/such/fit.json"], "its folder no/such does not exist"),
     (["fit", "t.csv", "--law", "macaulay", "--fix", "mu_s=99"], "mu_s = 99 is out of range; allowed: mu_s in [0, 2]"),
     (["fit", "t.csv", "--law", "macaulay", "--initial", "b=nan"], "b = nan is not finite"),
     (["fit", "t.csv", "--law", "nosuchlaw"], "invalid choice"),

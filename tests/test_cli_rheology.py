@@ -76,4 +76,4 @@ def test_bad_file_content(tmp_path):
     bad.write_text("I,C,K,mu\n0.1,0,1e-3,0.3\n-1,0,1e-3,0.3\n")
     proc = subprocess.run([sys.executable, "-m", "cohesive.cli", "fit", str(bad), "--law", "roy"],
                           capture_output=True, text=True)
-    assert proc.returncode == 2 and "column 'I' row 1: -1.0 is out of range" in proc.stderr
+    assert proc.returncode == 1 and "column 'I' row 1: -1.0 is out of range" in proc.stderr  # bad data: 1

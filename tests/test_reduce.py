@@ -1,5 +1,6 @@
 """`cohesive reduce`: the readers on committed files, the unit conversions against hand values, the round
-trip through our own DEM's files, and every bad input as a one-line error with exit status 2."""
+trip through our own DEM's files, and every bad input as a one-line error with exit status 1 (a file whose
+content cannot be used) or 2 (a bad map or option)."""
 import math
 from pathlib import Path
 
@@ -156,7 +157,7 @@ def test_several_runs_reduce_into_one_table_that_fits(tmp_path):
     assert len(logs) == 4
     table = tmp_path / "lammps.csv"
     assert main(["reduce", *map(str, logs), "--map", str(EXAMPLE / "map.toml"), "--assume-homogeneous",
-                 "--out", str(table)]) == 0
+                 "--save", str(table)]) == 0
     rows = pd.read_csv(table)
     assert len(rows) == len(logs) and rows["homogeneity"].str.startswith("assumed").all()
     assert (rows["homogeneous"] == rows["steady"]).all()
@@ -166,16 +167,29 @@ def test_several_runs_reduce_into_one_table_that_fits(tmp_path):
     assert (tmp_path / "lammps.provenance.json").exists()
     steady = tmp_path / "steady.csv"
     assert main(["reduce", *map(str, logs), "--map", str(EXAMPLE / "map.toml"), "--steady-only",
-                 "--out", str(steady)]) == 0
+                 "--save", str(steady)]) == 0
     assert len(pd.read_csv(steady)) == int(rows["steady"].sum())
     # three steady rows: the two free parameters of the C = 0 flow rule, weighted by the rows' own errors
     assert main(["fit", str(table), "--law", "rognon", "--fix", "mu_minC=0", "--fix", "bC=0",
                  "--error-model", "none"]) == 0
 
 
-# ---- bad inputs: one line on stderr, exit status 2 ------------------------------------------------------
+# ---- bad inputs: one line on stderr, exit status 1 (bad data) or 2 (bad usage) -------------------------
+
+DATA_ERRORS = ("missing column", "too short for a steady window", "times the imposed pressure", "has none (use",
+               "does not increase", "has no value", "cannot tell the format")
+
 
 def _one_line_error(capsys, argv):
+    status = main(argv)
+    err = capsys.readouterr().err.strip()
+    expected = 1 if any(kind in err for kind in DATA_ERRORS) else 2
+    assert status == expected, err
+    assert len(err.splitlines()) == 1 and err.startswith("cohesive reduce: error:")
+    return err
+
+
+def _unused(capsys, argv):
     assert main(argv) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and err.startswith("cohesive reduce: error:")
@@ -190,89 +204,89 @@ def _map(tmp_path, text):
 
 def test_missing_column_is_named(capsys, tmp_path):
     err = _one_line_error(capsys, ["reduce", str(LOG), "--map", str(EXAMPLE / "map.toml"), "--col", "P=v_Pyy",
-                                   "--out", str(tmp_path / "t.csv")])
+                                   "--save", str(tmp_path / "t.csv")])
     assert "missing column 'v_Pyy' (mapped to P)" in err and "Pyy" in err
 
 
 def test_unmapped_role_is_named(capsys, tmp_path):
     err = _one_line_error(capsys, ["reduce", str(DATA / "dimensional_2d.csv"), "--col", "strain=t_ms",
-                                   "--col", "P=sigma_yy_mN_per_m", "--out", str(tmp_path / "t.csv")])
+                                   "--col", "P=sigma_yy_mN_per_m", "--save", str(tmp_path / "t.csv")])
     assert "no column for 'tau'" in err
 
 
 def test_series_too_short_for_a_steady_window(capsys, tmp_path):
     err = _one_line_error(capsys, ["reduce", str(LOG), "--map", str(EXAMPLE / "map.toml"), "--set", "runs=0",
-                                   "--out", str(tmp_path / "t.csv")])
+                                   "--save", str(tmp_path / "t.csv")])
     assert "too short for a steady window" in err and "min_window" in err
 
 
 def test_stiffness_in_pascal_does_not_fit(capsys, tmp_path):
     err = _one_line_error(capsys, ["reduce", str(DATA / "dimensional_2d.csv"), "--map",
                                    str(DATA / "dimensional_2d.toml"), "--set", "k=1e4 Pa",
-                                   "--out", str(tmp_path / "t.csv")])
+                                   "--save", str(tmp_path / "t.csv")])
     assert "units that do not fit" in err and "force per length" in err
 
 
 def test_stress_columns_in_other_units_than_the_pressure_do_not_fit(capsys, tmp_path):
     text = (DATA / "dimensional_2d.toml").read_text().replace('P = "mN/m"', 'P = "N/m"')
     err = _one_line_error(capsys, ["reduce", str(DATA / "dimensional_2d.csv"), "--map", _map(tmp_path, text),
-                                   "--out", str(tmp_path / "t.csv")])
+                                   "--save", str(tmp_path / "t.csv")])
     assert "units that do not fit" in err and "1.02e+03 times the imposed pressure" in err
 
 
 def test_map_units_against_the_logs_units(capsys, tmp_path):
     err = _one_line_error(capsys, ["reduce", str(LOG), "--map", str(EXAMPLE / "map.toml"), "--set", "units=si",
-                                   "--out", str(tmp_path / "t.csv")])
+                                   "--save", str(tmp_path / "t.csv")])
     assert "units that do not fit" in err and "units lj" in err
 
 
 def test_dimension_against_the_logs_dimension(capsys, tmp_path):
     err = _one_line_error(capsys, ["reduce", str(LOG), "--map", str(EXAMPLE / "map.toml"), "--set", "dimension=3",
-                                   "--out", str(tmp_path / "t.csv")])
+                                   "--save", str(tmp_path / "t.csv")])
     assert "dimension 2" in err
 
 
 def test_runs_of_a_file_without_runs(capsys, tmp_path):
     err = _one_line_error(capsys, ["reduce", str(AVE), "--map", str(EXAMPLE / "map_avetime.toml"),
-                                   "--set", "runs=2", "--out", str(tmp_path / "t.csv")])
+                                   "--set", "runs=2", "--save", str(tmp_path / "t.csv")])
     assert "has none (use `where`)" in err
 
 
 def test_strain_that_restarts_is_refused(capsys, tmp_path):
     err = _one_line_error(capsys, ["reduce", str(LOG), "--map", str(EXAMPLE / "map.toml"), "--set", "runs=1,2",
-                                   "--col", "strain=Strain % 5", "--out", str(tmp_path / "t.csv")])
+                                   "--col", "strain=Strain % 5", "--save", str(tmp_path / "t.csv")])
     assert "does not increase" in err
 
 
 def test_unknown_map_key_and_bad_toml(capsys, tmp_path):
     err = _one_line_error(capsys, ["reduce", str(LOG), "--map", _map(tmp_path, "[run]\nshear = 1\n"),
-                                   "--out", str(tmp_path / "t.csv")])
+                                   "--save", str(tmp_path / "t.csv")])
     assert "unknown run key(s) ['shear']" in err
     err = _one_line_error(capsys, ["reduce", str(LOG), "--map", _map(tmp_path, "[run\n"),
-                                   "--out", str(tmp_path / "t.csv")])
+                                   "--save", str(tmp_path / "t.csv")])
     assert "not valid TOML" in err
 
 
 def test_a_reference_the_file_lacks(capsys, tmp_path):
     err = _one_line_error(capsys, ["reduce", str(LOG), "--map", str(EXAMPLE / "map.toml"),
-                                   "--set", "shear_rate=${gdot}", "--out", str(tmp_path / "t.csv")])
+                                   "--set", "shear_rate=${gdot}", "--save", str(tmp_path / "t.csv")])
     assert "has no value 'gdot'" in err
 
 
 def test_hertz_without_a_modulus(capsys, tmp_path):
     err = _one_line_error(capsys, ["reduce", str(LOG), "--map", str(EXAMPLE / "map.toml"),
-                                   "--set", "contact_law=hertz", "--out", str(tmp_path / "t.csv")])
+                                   "--set", "contact_law=hertz", "--save", str(tmp_path / "t.csv")])
     assert "not a stiffness k" in err
 
 
 def test_missing_file_and_unknown_format(capsys, tmp_path):
     err = _one_line_error(capsys, ["reduce", str(tmp_path / "nope.log"), "--map", str(EXAMPLE / "map.toml"),
-                                   "--out", str(tmp_path / "t.csv")])
+                                   "--save", str(tmp_path / "t.csv")])
     assert "not found" in err
     odd = tmp_path / "series.txt"
     odd.write_text("a b c\n1 2 3\n")
     err = _one_line_error(capsys, ["reduce", str(odd), "--map", str(EXAMPLE / "map.toml"),
-                                   "--out", str(tmp_path / "t.csv")])
+                                   "--save", str(tmp_path / "t.csv")])
     assert "cannot tell the format" in err
 
 

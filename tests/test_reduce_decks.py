@@ -100,7 +100,7 @@ def test_the_verdict_on_mu_does_not_depend_on_mapping_h_and_a_failure_is_said_in
     assert without_h.row["steady"] and not with_h.row["steady"]  # the joint window waits for the slow H
     verdict = with_h.row["steady_verdict"]
     assert verdict.startswith("NOT steady: the window is too short") and "steady_mu = True" in verdict
-    assert "H" in with_h.row["steady_decided_by"] and "tau" not in with_h.row["steady_decided_by"]
+    assert with_h.row["steady_H"] is False and with_h.row["steady_decided_by"] == "length"
 
 
 def test_cli_reduces_the_manifest_and_the_old_format_option_still_works(tmp_path, capsys):

@@ -27,11 +27,12 @@ def parse_assignments(items, option: str) -> dict[str, float]:
     return out
 
 
-def deprecated(value, old: str, new: str):
+def deprecated(value, old: str, new: str, why: str = ""):
     """`value` of an option given under its old name `old`: a deprecation message on stderr (the old
-    spelling keeps working); None passes through."""
+    spelling keeps working, with the same meaning); None passes through."""
     if value is not None and value is not False:
-        print(f"cohesive: warning: {old} is deprecated here, use {new} (same meaning)", file=sys.stderr)
+        print(f"cohesive: warning: {old} is deprecated here, use {new}" + (f" ({why})" if why else ""),
+              file=sys.stderr)
     return value
 
 
@@ -83,7 +84,9 @@ def selected_rows(table, args, *, stream=None):
     kept, dropped = select_rows(table)
     print(describe_dropped(dropped, len(table)) + ("; --all-rows keeps them" if len(dropped) else ""), file=stream)
     if kept.empty:
-        raise ValueError("no steady homogeneous row is left to fit; --all-rows fits every row")
+        from rheology.domain import DataError
+
+        raise DataError("no steady homogeneous row is left to fit; --all-rows fits every row")
     return kept
 
 

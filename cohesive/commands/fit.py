@@ -45,7 +45,7 @@ def run(args) -> int:
     law = LAWS[args.law]
     check_law_values(law, {k: v for k, v in fixed.items() if k in law.bounds}, option="--fix")
     check_law_values(law, {k: v for k, v in initial.items() if k in law.bounds}, option="--initial")
-    args.save = args.save or deprecated(args.out_old, "--out", "--save (--out names a folder in other commands)")
+    args.save = args.save or deprecated(args.out_old, "--out", "--save", "--out names a folder in the other commands")
     if args.save:
         output_file(args.save, option="--save")
     table = load_table(args.table)

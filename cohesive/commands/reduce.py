@@ -1,4 +1,4 @@
-"""`cohesive reduce FILE... --map MAP --out TABLE`: reduce time series of other codes (LAMMPS logs, fix
+"""`cohesive reduce FILE... --map MAP --save TABLE`: reduce time series of other codes (LAMMPS logs, fix
 ave/time files, CSV or Parquet) to rows of the table schema, with the same steady-state analysis as this
 project's DEM rows, ready for `cohesive fit`, `compare` and `verify`.
 
@@ -51,11 +51,11 @@ def run(args) -> int:
 
     from cohesive.cli import UsageError
 
-    save = args.save or deprecated(args.out_old, "--out", "--save (--out names a folder in other commands)")
+    save = args.save or deprecated(args.out_old, "--out", "--save", "--out names a folder in the other commands")
     if not save:
         raise UsageError("the table to write is missing: --save TABLE (.csv or .parquet)")
     settings = list(args.set or [])
-    input_format = args.input_format or deprecated(args.input_format_old, "--format", "--input-format")
+    input_format = args.input_format or deprecated(args.input_format_old, "--format", "--input-format", "--format names figure formats in the other commands")
     if input_format:
         settings.append(f"format={input_format}")
     if args.min_window is not None:
