@@ -9,7 +9,7 @@ dem.result.analyse:
 1. the steady window (dem.stationarity.steady_window) is searched in tau and, if mapped, H, with the DEM's
    tests and thresholds: converged block errors on both halves, no trend, drifts below
    dem.result.DRIFT_TOLERANCES negligible, a span of at least `min_window` strain, and, given the imposed
-   pressure, the barostat identity |<P> - P0| <= dem.result.Z_PRESSURE sigma_P;
+   pressure, the barostat identity abs(<P> - P0) <= dem.result.Z_PRESSURE sigma_P;
 2. over the window: mu = <tau>/<P> with its delta-method block error (dem.stationarity.ratio_mean), block means
    of P, tau, phi, H, Z;
 3. I, C, K at the measured <P> (rheology.numbers.dimensional_numbers, with the contact law named) and at

@@ -5,7 +5,7 @@
     chunk = advance(state, params, 1000)     # ChunkAverages: pressure, shear_stress, friction, ...
 
 See dem.plane_shear for the order of sub-steps and dem.state for what a state holds.  A whole run with
-its steady-state measurement, files and checkpoints:
+its steady-state measurement, files and checkpoints::
 
     result = run_shear(0.07, 0.0, 1e-3, N=2000, strain=10, out="runs/x")    # dem.run, dem.result
 """

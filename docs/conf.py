@@ -15,8 +15,12 @@ author = "the cohesive-rheology authors"
 copyright = "2026, the cohesive-rheology authors (MIT)"
 release = version = __version__
 
-extensions = ["sphinx.ext.autodoc", "sphinx.ext.mathjax", "sphinx.ext.viewcode", "numpydoc"]
+extensions = ["sphinx.ext.autodoc", "sphinx.ext.mathjax", "sphinx.ext.viewcode", "numpydoc", "sphinxarg.ext",
+              "myst_parser"]
+source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
 exclude_patterns = ["_build"]
+smartquotes = False  # a command or call copied from a page must run: straight quotes only
+myst_heading_anchors = 3
 autodoc_member_order = "bysource"
 autodoc_typehints = "none"  # the signatures show them; numpydoc's sections give the prose
 autodoc_default_options = {"members": True, "undoc-members": False, "show-inheritance": False}
