@@ -11,6 +11,8 @@ ROOT = Path(__file__).resolve().parents[1]
 def test_the_api_reference_builds_without_warnings(tmp_path):
     pytest.importorskip("sphinx")
     pytest.importorskip("numpydoc")
+    pytest.importorskip("sphinxarg")
+    pytest.importorskip("myst_parser")
     out = subprocess.run([sys.executable, "-m", "sphinx", "-W", "--keep-going", "-q", "-b", "html", str(ROOT / "docs"),
                           str(tmp_path / "html")], capture_output=True, text=True, cwd=ROOT, timeout=600)
     assert out.returncode == 0, out.stderr[-4000:]
@@ -20,6 +22,22 @@ def test_the_api_reference_builds_without_warnings(tmp_path):
     assert "Parameters" in page and "Returns" in page
     equations = (tmp_path / "html" / "equations.html").read_text()
     assert "C3. Linear stability" in equations
+    # the command-line reference is generated from the parser: every command and a recent option
+    cli = (tmp_path / "html" / "cli.html").read_text()
+    from cohesive.cli import build_parser
+
+    commands = next(a for a in build_parser()._actions if a.dest == "command").choices
+    for command in commands:
+        assert f"cohesive {command}" in cli, command
+    assert "--input-format" in cli and "--no-progress" in cli and "--manifest" in cli
+    # the table guide is part of the built docs, and the cohesive package has its API page
+    assert "manifest" in (tmp_path / "html" / "table.html").read_text()
+    api = (tmp_path / "html" / "api" / "cohesive.html").read_text()
+    for name in ("cohesive.reduce.reduce_files", "cohesive.verify.verify", "cohesive.dataset.dataset_report",
+                 "cohesive.sweep.sweep", "cohesive.data.path"):
+        assert f'id="{name}"' in api, name
+    # a call copied from a page runs: straight quotes, never curly ones
+    assert "\u201c" not in (tmp_path / "html" / "api" / "dem.html").read_text()
 
 
 def test_no_docstring_cites_files_a_user_of_the_package_lacks():

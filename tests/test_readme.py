@@ -1,4 +1,5 @@
-"""The README's Python snippets run as written (from the repository root, as a new user would)."""
+"""The README's Python snippets run as written, from a folder that is not the repository (the shipped data
+are found through `cohesive.data.path`)."""
 import os
 import re
 from pathlib import Path
@@ -15,13 +16,13 @@ def test_the_readme_has_runnable_snippets():
 
 
 @pytest.mark.parametrize("index", range(len(RUNNABLE)))
-def test_readme_snippet_runs(index, monkeypatch, capsys):
+def test_readme_snippet_runs(index, monkeypatch, capsys, tmp_path):
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    monkeypatch.chdir(ROOT)
+    monkeypatch.chdir(tmp_path)  # any folder: no path of the snippet may be relative to the repository
     exec(compile(RUNNABLE[index], f"README.md python block {index}", "exec"), {"__name__": "readme"})
     plt.close("all")
     assert capsys.readouterr().out.strip()  # each snippet prints what it computed
