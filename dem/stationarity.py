@@ -15,7 +15,13 @@ The first level k for which
 
     M_k = sum_{j >= k} n_j (gamma_j / s_j^2)^2  <  chi^2_{0.99}(number of levels j >= k)
 
-is uncorrelated enough, and the standard error of the mean is sqrt(s_k^2/(n_k - 1)).  When no level
+is uncorrelated enough, and its standard error of the mean is sqrt(s_k^2/(n_k - 1)).  The error reported
+is the larger of that and the statistical-inefficiency error sqrt(g s^2/n): checked against pymbar
+(statistical inefficiency) and pyblock (the blocking plateau of Lee et al.) on AR(1) series and on DEM and
+LAMMPS shear-stress series (tests/test_stationarity_references.py), Jonsson's first passing level alone is
+a block of about g samples, too short for the correlation to have died out, and its error was 12-25 % below
+the spread of the mean over independent realisations and below both references; sqrt(g s^2/n) (our g
+agrees with pymbar's within 1 %) matches that spread within 5 %.  When no level
 passes, or the series holds fewer than MIN_EFFECTIVE_SAMPLES effectively independent samples
 (n/g < 20, where Jonsson's test has too little power to be trusted), the series is too short for its
 correlation time and the error is marked `converged=False`.
@@ -151,8 +157,11 @@ def block_mean(x) -> "BlockMean":
     dof = np.arange(len(levels), 0, -1)
     passing = np.flatnonzero(tail < chi2.ppf(0.99, dof))
     k = int(passing[0]) if passing.size else len(levels) - 1
-    converged = passing.size > 0 and x.size / statistical_inefficiency(x) >= MIN_EFFECTIVE_SAMPLES
-    error = float(np.sqrt(var_k[k] / (n_k[k] - 1)))
+    g = statistical_inefficiency(x)
+    converged = passing.size > 0 and x.size / g >= MIN_EFFECTIVE_SAMPLES
+    # Jonsson's level alone understates the error of a correlated series (module docstring): not below
+    # the statistical-inefficiency error sqrt(g s^2/n) (pymbar's)
+    error = max(float(np.sqrt(var_k[k] / (n_k[k] - 1))), math.sqrt(g * float(np.var(x, ddof=1)) / x.size))
     return BlockMean(mean, error, 2**k, int(n_k[k]), converged)
 
 
