@@ -28,6 +28,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 DECK = ROOT / "examples" / "lammps" / "in.plane_shear"
 MAP = ROOT / "examples" / "lammps" / "map.toml"
+MAP_2021 = ROOT / "examples" / "lammps" / "map_2021.toml"  # thermo columns f_means[j] (no colname)
 Z = 2.0
 MU_TOLERANCE = 0.005
 PHI_TOLERANCE = 0.001
@@ -47,6 +48,74 @@ def lammps_executable():
     return lmp if "GRANULAR" in help_text else None
 
 
+def lammps_version(lmp) -> str:
+    """The version line of `lmp -h` (e.g. "29 Sep 2021 - Update 2")."""
+    try:
+        text = subprocess.run([lmp, "-h"], capture_output=True, text=True, timeout=60).stdout
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+    for line in text.splitlines():
+        if "Massively Parallel Simulator" in line and " - " in line:
+            return line.split(" - ", 1)[1].strip()
+    return "unknown"
+
+
+TSUJI = (1.2728, -4.2783, 11.087, -22.348, 27.467, -18.022, 4.8218)  # LAMMPS pair granular, damping tsuji
+
+
+def tsuji_input(e: float) -> float:
+    """The input of LAMMPS's `damping tsuji` that gives the dashpot of `damping coeff_restitution` at
+    restitution e: tsuji's eta_n = a(e_in) (m_ij k)^(1/2) with a(x) = sum_j TSUJI[j] x^j (LAMMPS pair
+    granular, after Tsuji et al., Powder Technol. 71, 239 (1992)) equal to 2 alpha(e) (m_ij k)^(1/2), alpha(e)
+    = -ln e/(pi^2 + ln^2 e)^(1/2) (rheology.numbers.dissipation_coefficient); the root in (0, 1)."""
+    from scipy.optimize import brentq
+
+    from rheology.numbers import dissipation_coefficient
+
+    target = 2.0 * dissipation_coefficient(e)
+    return float(brentq(lambda x: sum(c * x**j for j, c in enumerate(TSUJI)) - target, 1e-6, 1.0, xtol=1e-12))
+
+
+PROBE = ("units lj\ndimension 2\natom_style sphere\nboundary f f p\nregion box block 0 10 0 10 -0.5 0.5\n"
+         "create_box 1 box\npair_style granular\n")
+
+
+def accepts(lmp, lines: str) -> bool:
+    """Whether `lmp` runs `lines` after a minimal 2D granular set-up (a probe of a version's commands)."""
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as scratch:
+        Path(scratch, "in.probe").write_text(PROBE + lines + "\n")
+        try:
+            probe = subprocess.run([lmp, "-in", "in.probe", "-log", "none", "-screen", "none"], cwd=scratch,
+                                   capture_output=True, timeout=60)
+        except (OSError, subprocess.SubprocessError):
+            return False
+    return probe.returncode == 0
+
+
+def damping_variables(lmp, e=0.5):
+    """The -var options that give the deck a damping this `lmp` accepts: none for coeff_restitution (LAMMPS
+    2022 and later), `damping tsuji` with tsuji_input(e) before; None when it takes neither."""
+    coeff = "pair_coeff * * hooke 1000 0.5 damping {} tangential linear_history 500 0.0 0.5"
+    if accepts(lmp, coeff.format("coeff_restitution")):
+        return []
+    if accepts(lmp, coeff.format("tsuji")):
+        return ["-var", "damping", "tsuji", "-var", "e_in", repr(tsuji_input(e))]
+    return None
+
+
+def deck_variables(lmp, e=0.5):
+    """All the -var options the example deck needs on this `lmp` (damping_variables, and `colnames no`
+    where thermo_modify has no colname), and the map that reads its log; None when it cannot run there."""
+    damping = damping_variables(lmp, e)
+    if damping is None:
+        return None, None
+    if accepts(lmp, "thermo_modify colname step Step"):
+        return damping, MAP
+    return damping + ["-var", "colnames", "no"], MAP_2021
+
+
 def run_lammps(out, *, I, K, N, strain, seed=0, lmp=None):
     """Run the example deck at (I, C = 0, K) for N grains; returns (row, production throughput, wall s)."""
     sys.path.insert(0, str(ROOT / "examples" / "lammps"))
@@ -59,12 +128,15 @@ def run_lammps(out, *, I, K, N, strain, seed=0, lmp=None):
     out.mkdir(parents=True, exist_ok=True)
     (out / "grains.data").write_text(data_file(*grains(N, seed), f"N = {N}, seed = {seed}"))
     lmp = lmp or lammps_executable()
+    damping, deck_map = deck_variables(lmp)
+    if damping is None:
+        raise RuntimeError(f"LAMMPS {lammps_version(lmp)} ({lmp}) takes neither damping coeff_restitution nor tsuji")
     clock = time.perf_counter()
     subprocess.run([lmp, "-in", str(DECK), "-var", "data", "grains.data", "-var", "I", repr(I), "-var", "K", repr(K),
-                    "-var", "strain", repr(strain), "-log", "log.plane_shear", "-screen", "none"],
+                    "-var", "strain", repr(strain), *damping, "-log", "log.plane_shear", "-screen", "none"],
                    cwd=out, check=True, env={**os.environ, "OMP_NUM_THREADS": "1"})
     wall = time.perf_counter() - clock
-    reduction, record = reduce_file(out / "log.plane_shear", load_spec(MAP, settings=[f"N={N}"]))
+    reduction, record = reduce_file(out / "log.plane_shear", load_spec(deck_map, settings=[f"N={N}"]))
     production = record["file"]["loops"][-1]
     return reduction.row, production["particle_steps_per_s"], wall
 

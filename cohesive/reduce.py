@@ -125,10 +125,13 @@ def sparse_warning(samples, window, mu, names, denser=()) -> str | None:
     (MIN_EFFECTIVE_SAMPLES effectively independent samples each): the series is sparse; names the denser
     file the log writes, if any."""
     part = samples.iloc[window.start:]
-    g = {q: statistical_inefficiency(part[q].to_numpy()) for q in names}
+    test = window.tests.get("converged", {"passed": True, "detail": ""})
+    # tau's error is mu's; another series counts only where its drift mattered (the converged test lists it)
+    counted = ["tau"] + [q for q in names if q != "tau" and not test["passed"] and f"{q} (" in test["detail"]]
+    g = {q: statistical_inefficiency(part[q].to_numpy()) for q in counted}
     worst = max(g, key=g.get)
     needed = int(np.ceil(2 * MIN_EFFECTIVE_SAMPLES * g[worst]))
-    if mu.converged and len(part) >= needed:
+    if mu.converged and len(part) >= needed and test["passed"]:
         return None
     advice = (f"reduce the denser file this run wrote instead (its fix ave/time): {', '.join(denser)}" if denser else
               "write the series more often (a smaller thermo interval, or a fix ave/time file) or run longer")
