@@ -313,7 +313,7 @@ def reduce_file(path, spec: ReduceSpec) -> tuple[Reduction, dict]:
     series = read_series(path, spec.format)
     source = str(path)
     frame = select_samples(series, spec)
-    defaults, notes = {}, []
+    defaults = {}
     erates = sorted(set(series.meta.get("erates", [])))
     if "shear_rate" not in spec.run and len(erates) == 1:  # the log's own `fix deform ... xy erate R`
         defaults["shear_rate"] = erates[0]
