@@ -9,6 +9,7 @@ command; `--version` prints the toolkit's version.
 from __future__ import annotations
 
 import argparse
+import errno
 import importlib
 import logging
 import sys
@@ -63,6 +64,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="cohesive", description=DESCRIPTION)
     parser.add_argument("--version", action="version", version=f"cohesive-rheology {version()}")
     parser.add_argument("-v", "--verbose", action="count", default=0, help=VERBOSE_HELP)
+    _add_law_module_argument(parser)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
     for name in COMMANDS:
@@ -77,6 +79,19 @@ def build_parser() -> argparse.ArgumentParser:
 
 # Errors about files and folders the user named: one line, like a UsageError.
 PATH_ERRORS = (FileNotFoundError, FileExistsError, IsADirectoryError, NotADirectoryError, PermissionError)
+
+
+# OSErrors of the environment while writing (read-only file system, full disk, quota, I/O): exit status 1,
+# one line naming the file, and what to do.
+WRITE_ERRNOS = (errno.EROFS, errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EIO)
+DEFAULT_WRITE_HINT = "nothing already written was replaced; free space or choose another output, then run the same command again"
+
+
+def write_failure(exc: OSError, hint: str | None = None) -> str:
+    """'cannot write PATH: reason; HINT' for an OSError of the environment (`hint`: what is kept, what to run)."""
+    where = exc.filename or "the output"
+    reason = exc.strerror or " ".join(str(exc).split()) or type(exc).__name__
+    return f"cannot write {where}: {reason}; {hint or DEFAULT_WRITE_HINT}"
 
 
 def _one_line(exc) -> str:
@@ -102,28 +117,89 @@ def configure(verbose: int = 0) -> None:
     for name in ("rheology", "dem", "continuum", "cohesive"):
         log = logging.getLogger(name)
         log.setLevel(level)
-        if not any(getattr(h, "_cohesive", False) for h in log.handlers):
-            handler._cohesive = True
-            log.addHandler(handler)
+        for old in [h for h in log.handlers if getattr(h, "_cohesive", False)]:
+            log.removeHandler(old)  # main() called again in one process (tests, a notebook): today's stderr
+        handler._cohesive = True
+        log.addHandler(handler)
+
+
+def _add_law_module_argument(parser):
+    parser.add_argument("--law-module", action="append", metavar="FILE.py", default=[],
+                        help="a Python file that registers friction laws of its own with "
+                             "rheology.law_registry.register_law (repeatable; before the command)")
+
+
+def load_law_modules(paths) -> list[str]:
+    """Run each Python file of `paths` once (it registers its laws with `register_law`); the names of the
+    laws it added.  A file that is missing, fails or registers nothing is a UsageError."""
+    import importlib.util
+    from pathlib import Path
+
+    from rheology.laws import LAWS
+
+    added = []
+    for path in paths:
+        file = Path(path)
+        if not file.is_file():
+            raise UsageError(f"--law-module {path}: no such file")
+        key = str(file.resolve())
+        if key in _LAW_MODULES and all(name in LAWS for name in _LAW_MODULES[key]):  # main() called again
+            added.extend(_LAW_MODULES[key])
+            continue
+        before = set(LAWS)
+        name = f"cohesive_law_module_{len(sys.modules)}_{file.stem}"
+        spec = importlib.util.spec_from_file_location(name, file)
+        module = importlib.util.module_from_spec(spec)
+        try:
+            spec.loader.exec_module(module)
+        except Exception as exc:  # the user's file: any failure is theirs, reported in one line
+            raise UsageError(f"--law-module {path}: {type(exc).__name__}: {_one_line(exc)}") from None
+        sys.modules[name] = module
+        new = sorted(set(LAWS) - before)
+        if not new:
+            raise UsageError(f"--law-module {path}: registers no law (call rheology.law_registry.register_law)")
+        _LAW_MODULES[key] = new
+        added.extend(new)
+    return added
+
+
+_LAW_MODULES: dict[str, list[str]] = {}  # law files loaded in this process -> the laws each registered
 
 
 def main(argv=None) -> int:
-    argv = list(sys.argv[1:] if argv is None else argv)
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    args.argv = argv
-    args.verbose += getattr(args, "verbose_after", 0)
-    configure(args.verbose)
+    """Run one command; every failure ends in one line on stderr and an exit status (EXIT_STATUS; Ctrl-C at
+    any moment, the imports included: 130)."""
+    command, args = "cohesive", None
     try:
+        argv = list(sys.argv[1:] if argv is None else argv)
+        # the law modules first: the commands' --law choices see them
+        early = argparse.ArgumentParser(add_help=False, allow_abbrev=False)
+        _add_law_module_argument(early)
+        load_law_modules(early.parse_known_args(argv)[0].law_module)
+        parser = build_parser()
+        args = parser.parse_args(argv)
+        args.argv = argv
+        args.verbose += getattr(args, "verbose_after", 0)
+        command = f"cohesive {args.command}"
+        configure(args.verbose)
         return int(args.func(args) or 0)
     except BrokenPipeError:  # output piped into `head` and cut: not an error of ours
         sys.stderr.close()
         return 0
     except (UsageError, ValueError, KeyError, *PATH_ERRORS) as exc:
-        print(f"cohesive {args.command}: error: {_one_line(exc)}", file=sys.stderr)
+        print(f"{command}: error: {_one_line(exc)}", file=sys.stderr)
         return exit_status(exc)
+    except OSError as exc:
+        if exc.errno not in WRITE_ERRNOS:
+            raise
+        hint = getattr(args, "write_hint", None)
+        print(f"{command}: error: {write_failure(exc, hint)}", file=sys.stderr)
+        return 1
+    except MemoryError:
+        print(f"{command}: error: out of memory; the input asks for more than this machine has", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
-        print(f"cohesive {args.command}: interrupted", file=sys.stderr)
+        print(f"{command}: interrupted", file=sys.stderr)
         return 130
 
 

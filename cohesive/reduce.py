@@ -6,10 +6,10 @@ For each file (cohesive.readers) the map (cohesive.reduce_spec) selects the samp
 query), takes the run's conditions (its own values where the map says "${name}") and maps its columns to the roles strain (or time), P, tau and optionally phi, H, Z.  Then, as in
 dem.result.analyse:
 
-1. the steady window (dem.stationarity.steady_window) is searched in tau and, if mapped, H, with the DEM's
-   tests and thresholds: converged block errors on both halves, no trend, drifts below
-   dem.result.DRIFT_TOLERANCES negligible, a span of at least `min_window` strain, and, given the imposed
-   pressure, the barostat identity abs(<P> - P0) <= dem.result.Z_PRESSURE sigma_P;
+1. the steady window (dem.stationarity.steady_window) is searched in mu (dem.result.monitored_series) and,
+   if mapped, phi and H, each tested on its own with the DEM's tests and thresholds: converged block
+   errors on both halves, no trend beyond dem.result.DRIFT_TOLERANCES per dem.result.TOLERANCE_STRAIN, a
+   span of at least `min_window` strain; the row says which are steady (steady_mu, steady_phi, steady_H);
 2. over the window: mu = <tau>/<P> with its delta-method block error (dem.stationarity.ratio_mean), block means
    of P, tau, phi, H, Z;
 3. I, C, K at the measured <P> (rheology.numbers.dimensional_numbers, with the contact law named) and at
@@ -18,11 +18,12 @@ dem.result.analyse:
    time series does not hold; a user who knows the flows are homogeneous says so (`assume_homogeneous`),
    and the row records it (`homogeneity`).
 
-Beside the verdict of the window (tau and, when mapped, H tested together: `steady`,
-`steady_decided_by`), each quantity has its own (`steady_mu`: tau alone; `steady_H`: H and the barostat
-identity), so the verdict on mu does not depend on whether H is mapped; `steady_verdict` says in plain
-words which test failed and why, and a window whose block errors did not converge says that the series
-is too sparse and names the denser file the log writes (a `fix ave/time ... file`), if any.
+The window starts where mu's transient ends (start_from mu), so the verdict on mu does not depend on
+whether phi or H is mapped; `steady` is every quantity's verdict together and `steady_decided_by` names
+the failed tests per quantity; `steady_verdict` says in plain words which test failed and why (H's trend
+with <P> against the imposed pressure, the barostat's mirror of it), and a window whose block errors did
+not converge says that the series is too sparse and names the denser file the log writes (a
+`fix ave/time ... file`), if any.
 
 A series too short for a steady window (fewer than MIN_SAMPLES samples, or less than `min_window`
 strain) raises; a long enough one that is not steady gives a row with steady = False and the tests that
@@ -31,18 +32,19 @@ failed (steady_decided_by), as the DEM's own rows do.
 from __future__ import annotations
 
 import hashlib
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from dem.result import DRIFT_TOLERANCES, MONITORED, Z_PRESSURE
+from dem.result import DRIFT_TOLERANCES, MONITORED, TOLERANCE_STRAIN, monitored_series
 from dem.stationarity import MIN_EFFECTIVE_SAMPLES, block_mean, ratio_mean, statistical_inefficiency, steady_window
 from rheology.domain import DataError
 from rheology.numbers import cohesion_energy_number, dimensional_numbers, dissipation_coefficient
 from rheology.provenance import atomic_write_csv, atomic_write_json, atomic_write_parquet, provenance
-from rheology.table import validate_table
+from rheology.table import check_unique_rows, validate_table
 
 from .readers import Series, read_series
 from .reduce_spec import ReduceSpec, RunConditions, to_system
@@ -71,67 +73,70 @@ class Reduction:
                 f"K = {r['K']:.3g}; {r['steady_verdict']}; window strain {r['window_strain']:.3g}")
 
 
-WHAT = {"tau": "tau", "H": "the cell height H", "P": "P"}
+WHAT = {"mu": "mu (tau/P)", "phi": "the packing fraction phi", "H": "the cell height H"}
 
 
-def plain_verdict(window, names) -> list[str]:
-    """The failed tests of a dem.stationarity.SteadyWindow in plain words, one phrase each."""
+def _and(items) -> str:
+    items = list(items)
+    return ", ".join(items[:-1]) + " and " + items[-1] if len(items) > 1 else "".join(items)
+
+
+def plain_verdict(window) -> list[str]:
+    """The failed tests of a dem.stationarity.SteadyWindow in plain words, one phrase each (the test keys
+    "length" and "<kind>:<quantity>"; H's trend carries <P> against P0, the barostat's mirror of it)."""
     n = window.stop - window.start
     words = []
     for test, result in window.tests.items():
         if result["passed"]:
             continue
         kind, _, name = test.partition(":")
+        what = WHAT.get(name, name)
         if kind == "converged":
-            late = [q for q in names if f"{q} (" in result["detail"]]
-            for q in late:
-                halves = [h for h in ("first", "second") if f"{q} ({h} half)" in result["detail"]]
-                words.append(f"{WHAT.get(q, q)}'s block error did not converge on the {' and '.join(halves)} "
-                             f"half{'s' if len(halves) > 1 else ''}: {n} samples in the window, too few for its "
-                             f"correlation time")
+            found = re.search(r"not converged on the (.+?) half", result["detail"])
+            halves = found.group(1) if found else "first or second"
+            words.append(f"{what}'s block error did not converge on the {halves} "
+                         f"{'halves' if ' and ' in halves else 'half'}: {n} samples in the window, too few for its "
+                         f"correlation time")
         elif kind == "length":
             words.append(f"the window is too short: {result['detail']}")
         elif kind == "halves":
-            words.append(f"{WHAT.get(name, name)}'s two half-means differ: {result['detail']}")
+            words.append(f"{what}'s two half-means differ: {result['detail']}")
         elif kind == "trend":
-            words.append(f"{WHAT.get(name, name)} still drifts: {result['detail']}")
-        elif kind == "pressure":
-            words.append(f"the mean pressure misses the imposed one: {result['detail']}")
+            words.append(f"{what} still drifts: {result['detail']}")
         else:
             words.append(f"{test}: {result['detail']}")
     return words
 
 
-def _failed(window, name) -> list[str]:
-    return [t.partition(":")[0] for t, r in window.tests.items() if not r["passed"]]
+def steady_verdict(window) -> str:
+    """The verdict of a dem.stationarity.SteadyWindow in plain words: steady, or which tests failed and why,
+    and which quantities are steady on their own tests even so (their steady_<q> columns)."""
+    tested = _and(WHAT.get(q, q) for q in window.quantities)
+    if window.steady:
+        return f"steady (all tests passed on {tested})"
+    text = f"NOT steady: {'; '.join(plain_verdict(window))}"
+    own = [q for q in window.quantities if window.steady_for(q)]
+    if own:
+        text += (f" ({', '.join(f'steady_{q} = True' for q in own)}: {_and(WHAT.get(q, q) for q in own)} "
+                 f"pass{'es' if len(own) == 1 else ''} {'its' if len(own) == 1 else 'their'} own tests over the "
+                 f"window)")
+    return text
 
 
-def verdicts(samples, P0, min_window) -> dict:
-    """Each monitored quantity's own window: tau alone (steady_mu) and H with the barostat identity
-    (steady_H), as dem.result's per-quantity verdicts."""
-    out = {}
-    for role, column in (("tau", "steady_mu"), ("H", "steady_H")):
-        if role not in samples:
-            continue
-        barostat = role == "H" and P0 is not None
-        out[column] = steady_window(samples, names=(role,), tolerances=DRIFT_TOLERANCES, strain="strain",
-                                    min_strain=min_window, pressure="P" if barostat else None,
-                                    target_pressure=P0 if barostat else None, z_pressure=Z_PRESSURE)
-    return out
-
-
-def sparse_warning(samples, window, mu, names, denser=()) -> str | None:
+def sparse_warning(series, window, mu, denser=()) -> str | None:
     """A line when the window holds too few samples for converged block errors on both of its halves
     (MIN_EFFECTIVE_SAMPLES effectively independent samples each): the series is sparse; names the denser
-    file the log writes, if any."""
-    part = samples.iloc[window.start:]
-    test = window.tests.get("converged", {"passed": True, "detail": ""})
-    # tau's error is mu's; another series counts only where its drift mattered (the converged test lists it)
-    counted = ["tau"] + [q for q in names if q != "tau" and not test["passed"] and f"{q} (" in test["detail"]]
+    file the log writes, if any.  `series`: the monitored series (dem.result.monitored_series)."""
+    part = series.iloc[window.start:]
+    # mu's error is the one reported; another series counts only where its drift mattered (its converged
+    # test failed: a negligible drift passes it)
+    unconverged = [q for q in window.quantities
+                   if not window.tests.get(f"converged:{q}", {"passed": True})["passed"]]
+    counted = ["mu"] + [q for q in unconverged if q != "mu"]
     g = {q: statistical_inefficiency(part[q].to_numpy()) for q in counted}
     worst = max(g, key=g.get)
     needed = int(np.ceil(2 * MIN_EFFECTIVE_SAMPLES * g[worst]))
-    if mu.converged and len(part) >= needed and test["passed"]:
+    if mu.converged and len(part) >= needed and not unconverged:
         return None
     advice = (f"reduce the denser file this run wrote instead (its fix ave/time): {', '.join(denser)}" if denser else
               "write the series more often (a smaller thermo interval, or a fix ave/time file) or run longer")
@@ -173,9 +178,18 @@ def select_samples(series: Series, spec: ReduceSpec) -> pd.DataFrame:
                              f"{sorted(series.frame['run'].unique().tolist())}")
     if spec.where:
         try:
-            frame = frame.query(spec.where, engine="python")
-        except Exception as exc:
-            raise DataError(f"{source}: where = {spec.where!r} cannot be applied: {exc}") from None
+            mask = frame.eval(spec.where, engine="python")
+        except Exception as exc:  # the reason in one short line (pandas may print a whole column into it)
+            reason = " ".join(str(exc).split()) or type(exc).__name__
+            reason = reason if len(reason) <= 160 else reason[:157] + "..."
+            columns = ", ".join(map(str, frame.columns[:12])) + (", ..." if len(frame.columns) > 12 else "")
+            raise DataError(f"{source}: where = {spec.where!r} cannot be applied ({type(exc).__name__}: "
+                            f"{reason}); it must be a condition on the columns {columns}") from None
+        if not (isinstance(mask, pd.Series) and pd.api.types.is_bool_dtype(mask.dtype)):
+            got = mask.dtype if isinstance(mask, pd.Series) else type(mask).__name__
+            raise DataError(f"{source}: where = {spec.where!r} is not a condition: it gives {got} values, not "
+                            f"True or False per sample (e.g. where = \"Strain >= 3\")")
+        frame = frame[mask.to_numpy()]
         if frame.empty:
             raise DataError(f"{source}: where = {spec.where!r} leaves no sample")
     return frame.reset_index(drop=True)
@@ -243,11 +257,12 @@ def reduce_samples(samples: pd.DataFrame, conditions: RunConditions, *, min_wind
                          f"at least {MIN_SAMPLES} samples and min_window = {min_window:g} strain are needed (run "
                          f"longer, or pass a smaller min_window)")
     P0 = conditions.pressure
-    names = tuple(m for m in MONITORED if m in samples)
-    window = steady_window(samples, names=names, tolerances=DRIFT_TOLERANCES,
-                           strain="strain", min_strain=min_window, pressure="P" if P0 is not None else None,
-                           target_pressure=P0, z_pressure=Z_PRESSURE)
-    own = verdicts(samples, P0, min_window)
+    series = monitored_series(samples)
+    names = tuple(m for m in MONITORED if m in samples or m == "mu")
+    window = steady_window(series, names=names, tolerances=DRIFT_TOLERANCES, tolerance_strain=TOLERANCE_STRAIN,
+                           strain="strain", min_strain=min_window,
+                           pressure="P" if P0 is not None and "H" in samples else None, target_pressure=P0,
+                           start_from=("mu",))
     part = samples.iloc[window.start:]
     averages = {"mu": ratio_mean(part["tau"].to_numpy(), part["P"].to_numpy())}
     averages.update({role: block_mean(part[role].to_numpy()) for role in samples.columns if role != "strain"})
@@ -278,33 +293,20 @@ def reduce_samples(samples: pd.DataFrame, conditions: RunConditions, *, min_wind
     row.update({
         "W": float(cohesion_energy_number(*imposed)),
         "banding_class": "homogeneous" if homogeneous else "unresolved",
-        "homogeneous": bool(homogeneous and window.steady),
+        "homogeneous": bool(homogeneous and window.steady_for("mu")),
         "homogeneity": "assumed by the user (assume_homogeneous): no velocity profile" if homogeneous else
                        "unresolved: a time series holds no velocity profile, which the seed's Delta v needs",
-        "steady": bool(window.steady),
-        **{column: bool(w.steady) for column, w in own.items()},
-        "steady_decided_by": window.decided_by,
-        "steady_verdict": _verdict_text(window, names, own),
+        "steady": bool(window.steady), "steady_decided_by": window.decided_by,
+        **{f"steady_{q}": window.steady_for(q) for q in window.quantities},
+        "steady_verdict": steady_verdict(window),
         "strain": float(ts.iloc[-1]), "strain_start": float(ts.iloc[window.start]),
         "window_strain": float(ts.iloc[-1] - ts.iloc[window.start]),
         "contact_law": conditions.contact_law, "conversion": conversion_text(conditions, P.mean), "source": source,
     })
     if conditions.N is not None:
         row["N"] = conditions.N
-    notes = [w for w in (sparse_warning(samples, window, averages["mu"], names, denser),) if w]
+    notes = [w for w in (sparse_warning(series, window, averages["mu"], denser),) if w]
     return Reduction(source, samples, window, averages, conditions, row, tuple(notes))
-
-
-def _verdict_text(window, names, own) -> str:
-    tested = " and ".join(WHAT.get(q, q) for q in names)
-    if window.steady:
-        return f"steady (all tests passed on {tested})"
-    text = f"NOT steady: {'; '.join(plain_verdict(window, names))}"
-    mu_window = own.get("steady_mu")
-    if mu_window is not None and mu_window.steady and "H" in names:
-        text += (f" (tau tested alone passes, steady_mu = True: its own window starts at sample "
-                 f"{mu_window.start}, the joint window with H, which is mapped, at {window.start})")
-    return text
 
 
 def reduce_file(path, spec: ReduceSpec) -> tuple[Reduction, dict]:
@@ -350,13 +352,17 @@ def reduce_file(path, spec: ReduceSpec) -> tuple[Reduction, dict]:
 def reduce_files(paths, spec: ReduceSpec, *, on_run=None) -> tuple[pd.DataFrame, list]:
     """Reduce every file of `paths` into one validated table (rheology.table schema) and their records;
     `on_run(reduction)` is called after each file (progress)."""
-    rows, records = [], []
+    rows, records, seen = [], [], {}
     if spec.manifest:
         missing = [str(p) for p in paths if str(Path(p).resolve()) not in spec.manifest]
         if missing:
             raise DataError(f"the manifest has no row for {', '.join(missing)}; give every file a row "
-                             f"(its column 'file')")
+                            f"(its column 'file')")
     for path in paths:
+        digest = hashlib.sha256(Path(path).read_bytes()).hexdigest() if Path(path).is_file() else path
+        if digest in seen:  # the same log twice (two names, or a copy) would count its run twice
+            raise DataError(f"{path}: the same time series as {seen[digest]}; each run must be given once")
+        seen[digest] = path
         reduction, record = reduce_file(path, spec)
         rows.append(reduction.row)
         records.append(record)
@@ -364,7 +370,7 @@ def reduce_files(paths, spec: ReduceSpec, *, on_run=None) -> tuple[pd.DataFrame,
             on_run(reduction)
     if not rows:
         raise DataError("no time series given to reduce")
-    table = validate_table(pd.DataFrame(rows), source="the reduced rows")
+    table = check_unique_rows(validate_table(pd.DataFrame(rows), source="the reduced rows"), "the reduced rows")
     return table, records
 
 

@@ -56,7 +56,7 @@ from .inputs import (I_MAX, K_MAX, N_MAX, STOP_TARGETS, RunInputs, check_samplin
 from .params import DEFAULT_MU_P, DEFAULT_N, DEFAULT_POLYDISPERSITY, DEFAULT_RESTITUTION, ShearParams
 from .plane_shear import SERIAL_BELOW, advance, prepare
 from .profile import bin_momentum
-from .result import ShearResult
+from .result import BINS, FlowFailed, GroupedBins, ShearResult, sample_group
 from .run_folder import (CHECKPOINT, check_new_run_folder, check_not_in_use, check_output_paths, claimed,
                          write_output_set)
 from .session import open_session, past_sessions
@@ -185,7 +185,12 @@ class ShearRun:
         if expect is not None:
             check_compatible(path, saved.params, expect.identity())
         _check_saved_progress(path, saved, inputs)
-        return cls(inputs, saved.state, saved.accumulators, saved.progress, out, exclude=exclude)
+        run = cls(inputs, saved.state, saved.accumulators, saved.progress, out, exclude=exclude)
+        if strain is not None and run.progress["samples"] > run.total_samples:
+            raise CheckpointError(f"checkpoint {path}: the run already holds {run.progress['samples']} samples "
+                                  f"(strain {saved.state.strain:.4g} reached); a resume to strain {strain:g} "
+                                  f"would extend nothing and mislabel the run; ask a larger strain")
+        return run
 
     @property
     def steps_per_sample(self):
@@ -200,17 +205,19 @@ class ShearRun:
         return self.progress["samples"] >= self.total_samples or bool(self.progress.get("measured"))
 
     def measured(self):
-        """(measured, why): with a target error, the run is measured when its steady window passes every test
-        of dem.stationarity (a span of min_window strain included), the relative block error of mu is converged and
-        at most target_error, and the flow's banding class is resolved (dem.shear_bands)."""
+        """(measured, why): with a target error, the run is measured when mu is steady over its window (its
+        own tests of dem.stationarity, a span of min_window strain included: phi and H may still creep, and
+        the row says so), the relative block error of mu is converged and at most target_error, and the
+        flow's banding class is resolved (dem.shear_bands)."""
         try:
             result = self.result()
         except ValueError as exc:
             return False, str(exc)
         mu = result.averages["mu"]
         missing = []
-        if not result.steady:
-            missing.append(f"steady window ({result.window.decided_by})")
+        if not result.steady_mu:
+            failed = result.window.quantities["mu"]["failed"]
+            missing.append("mu not steady (" + (", ".join(failed) if failed else result.window.decided_by) + ")")
         relative = mu.error / abs(mu.mean) if mu.mean else math.inf
         if not mu.converged:
             missing.append(f"mu error not converged ({relative:.2%})")
@@ -221,8 +228,9 @@ class ShearRun:
         if missing:
             return False, "; ".join(missing)
         window = float(result.table_row()["window_strain"].iloc[0])
-        return True, (f"measured at strain {self.state.strain:.3g}: steady over strain {window:.3g}, mu error "
-                      f"{relative:.2%} <= {self.inputs.target_error:.2%}, flow {result.classification}")
+        others = "" if result.steady else f" (not yet steady: {result.window.decided_by})"
+        return True, (f"measured at strain {self.state.strain:.3g}: mu steady over strain {window:.3g}, mu error "
+                      f"{relative:.2%} <= {self.inputs.target_error:.2%}, flow {result.classification}{others}")
 
     def wall_time(self):
         return self.progress["wall_time_s"] + time.monotonic() - self._clock
@@ -397,6 +405,24 @@ def _stamp_provenance(record, run):
     return record
 
 
+def _write_failed(run, reason):
+    """result.json with status "failed" and the reason, beside the samples and bin sums it came from."""
+    run._update_session()
+    acc = run.accumulators()
+    bins = GroupedBins.from_samples(acc["profile_mass"], acc["profile_momentum"], acc["H"],
+                                    sample_group(run.inputs.sample_strain))
+    record = {"status": "failed", "reason": reason, "inputs": dataclasses.asdict(run.inputs),
+              "physical": ShearResult.physical_of(run),
+              "run": {"samples": run.progress["samples"], "steps": run.state.step, "wall_time_s": run.wall_time(),
+                      "sessions": run.progress["sessions"], "stop_reason": run.progress.get("stop_reason", ""),
+                      "rebuilds": run.state.rebuilds, "lost_contacts": run.state.lost_contacts},
+              "provenance": _stamp_provenance(provenance(seed=run.inputs.seed, threads=run.threads(),
+                                                         wall_time_s=run.wall_time()), run)}
+    write_output_set(run.out, {"timeseries.parquet": parquet_bytes(run.timeseries()), BINS: bins.to_bytes(),
+                               "result.json": json_text(record)},
+                     remove=("profile.parquet", "table_row.csv", "banding.parquet"))
+
+
 def _finish(run, checkpoint_every_s, on_sample, stop=None):
     try:
         run.run(checkpoint_every_s=checkpoint_every_s, on_sample=on_sample, stop=stop)
@@ -412,7 +438,12 @@ def _finish(run, checkpoint_every_s, on_sample, stop=None):
                                        "result.json": json_text(record)},
                              remove=("profile.parquet", "table_row.csv"))
         raise
-    result = run.result()
+    try:
+        result = run.result()
+    except FlowFailed as exc:  # a failure with its reason, never a row; the files stay for a re-analysis
+        if run.out is not None:
+            _write_failed(run, str(exc))
+        raise
     _stamp_provenance(result.provenance, run)
     if run.out is not None:
         result.write(run.out)
@@ -423,7 +454,7 @@ def run_shear(I, C, K, *, N=DEFAULT_N, strain=10.0, e=DEFAULT_RESTITUTION, mu_p=
               polydispersity=DEFAULT_POLYDISPERSITY,
               sample_strain=0.01, n_bins=0, compaction_eta_b=1.0, target_error=0.0, min_window=5.0,
               contact="hookean", adhesion="constant", rupture=0.0, checkpoint_every_s=180.0, on_sample=None,
-              exclude=()):
+              exclude=(), force=False):
     """Shear N grains at (I, C, K) to `strain`; return the :class:`~dem.result.ShearResult`.
 
     The inputs are those of :class:`~dem.inputs.RunInputs` (N grains, total `strain`, restitution `e`,
@@ -441,7 +472,7 @@ def run_shear(I, C, K, *, N=DEFAULT_N, strain=10.0, e=DEFAULT_RESTITUTION, mu_p=
     compaction stage, every `checkpoint_every_s` seconds of wall time, at the end and on SIGINT/SIGTERM
     (dem.stop; then RunInterrupted), and writes result.json, timeseries.parquet, profile.parquet,
     table_row.csv as one set.  A folder holding a checkpoint or anything but a run of the same inputs is
-    refused.  Changes under `out` and the folders in `exclude` (a campaign folder) do not make the source
+    refused, and so is one holding a result run to a larger strain, unless `force`.  Changes under `out` and the folders in `exclude` (a campaign folder) do not make the source
     tree dirty (dem.session).  `on_sample(run, row)` is called after every sample (the progress bar).
     Raises ValueError for bad inputs or folders, RunAborted when the run blows up.
     """
@@ -453,7 +484,7 @@ def run_shear(I, C, K, *, N=DEFAULT_N, strain=10.0, e=DEFAULT_RESTITUTION, mu_p=
     check_sampling(inputs, engine_params(inputs))
     if out is None:
         return _finish(ShearRun.start(inputs), checkpoint_every_s, on_sample)
-    check_new_run_folder(out, inputs.identity())
+    check_new_run_folder(out, inputs.identity(), strain=inputs.strain, force=force)
     with StopOnSignal() as stop, claimed(out) as folder:
         return _finish(ShearRun.start(inputs, folder, exclude=exclude), checkpoint_every_s, on_sample, stop)
 

@@ -26,6 +26,12 @@ adhesion   no        constant (f0 while in contact; DMT with hertz) or capillary
 rupture    no        d_rup/d of a capillary bridge, in (0, 1) on capillary rows (empty or 0 elsewhere)
 =========  ========  =====================================================================
 
+:func:`load_table` is the one gate for table files: schema columns must hold numbers (dates, durations,
+flags and text are refused, never converted), the flag columns (``BOOLEAN``) True or False, and no row or
+run may appear twice (:func:`check_unique_rows`).  A campaign's gathered table carries
+``attrs["gathered_from"]`` (the spec's hash, each row's result.json digest) and is refused once a run
+folder beside it has changed (:func:`check_gathered`).
+
 A table without ``contact`` and ``adhesion`` holds the seed's model (Hookean, constant f0), the one the
 six laws were written for; :func:`contact_models` gives every row's model with that default, and
 rheology.numbers.energy_number the cohesion-energy number of each (W, W^DMT or W^cap).
@@ -35,14 +41,25 @@ flow felt: I = gdot d (rho/<P>)^(1/2), C = f0/(<P> d^2), K = <P> d/k) and the im
 and also carry (kept untouched, not checked here):
 
 =====================  ============================================================================
-steady                 the steady window passed every test of dem.stationarity (steady_decided_by: which
-                       failed)
+steady_mu/phi/H        each quantity passed its own tests of dem.stationarity over the window (drift
+                       tolerances of dem.result.DRIFT_TOLERANCES; the barostat identity is the H test)
+steady_banding         the banded fraction is stationary and the class resolved (dem.shear_bands)
+steady                 steady_mu and steady_phi and steady_H (steady_decided_by: per quantity, which
+                       tests failed, e.g. "phi: trend; H: trend")
 banding_class          homogeneous, banded, intermittent or unresolved (dem.shear_bands)
-homogeneous            steady and banding_class == "homogeneous": the rows a local law is fitted to
+homogeneous            steady_mu and banding_class == "homogeneous": the rows a local law is fitted to
+                       (rheology.selection.select_rows)
 delta_v, delta_v2      the seed's Delta v (ESI eq. 1) of the window's mean profile, raw
 delta_v_corrected      the same less its noise floor from the scatter between blocks
 banded_fraction        share of short blocks whose noise-corrected Delta v exceeds 0.15
-mu_err_converged       whether mu's block error converged (otherwise a lower bound)
+mu_err_converged       whether mu's block error converged (otherwise a lower bound); phi_err_converged
+                       the same for phi
+mu_err_blocks          standard error of mu from the scatter of ~2-strain block means; mu_err_understated
+                       when the block-averaging error is significantly below it (mu_err then raised to it)
+banded_fraction_err    errors of banded_fraction and band_width (FWHM of the banded blocks' shear rate, d)
+band_width_err         (jackknife)
+band_wander            rms band-centre displacement between banded blocks, d per unit strain
+delta_v_block(_err)    Delta v of the short blocks, (mean corrected block Delta v^2)^(1/2), and its error
 eta, eta_reduced       viscosity mu <P>/gdot (P0 t_i) and eta/(d (rho <P>)^(1/2)) = mu/I
                        (rheology.numbers.viscosity, reduced_viscosity)
 P, Z, W, N, seed, ...  mean pressure, coordination number, C K^(1/2)/I, grains, placement seed
@@ -61,6 +78,9 @@ from .numbers import ADHESIONS, CONTACTS, DEFAULT_MODEL, dissipation_coefficient
 
 REQUIRED = ("I", "C", "K", "mu")
 OPTIONAL = ("mu_err", "phi", "phi_err", "e", "alpha", "I_imposed", "C_imposed", "K_imposed", "H")
+# Flag columns: True or False (empty allowed); text such as "yes" is refused, never read as False.
+BOOLEAN = ("steady", "homogeneous", "mu_err_converged", "phi_err_converged", "steady_mu", "steady_phi", "steady_H",
+           "steady_banding", "mu_err_understated")
 
 # column -> (test, description of the allowed range)
 _DOMAINS = {
@@ -115,6 +135,7 @@ def validate_table(table: pd.DataFrame, source: str = "table") -> pd.DataFrame:
     for column in REQUIRED + OPTIONAL:
         if column not in out.columns:
             continue
+        _check_number_type(out[column], column, source)
         values = pd.to_numeric(out[column], errors="coerce")
         bad_type = values.isna() & out[column].notna()
         if bad_type.any():
@@ -133,8 +154,62 @@ def validate_table(table: pd.DataFrame, source: str = "table") -> pd.DataFrame:
         out[column] = values.astype(float)
     if "alpha" not in out.columns and "e" in out.columns:
         out["alpha"] = [dissipation_coefficient(e) for e in out["e"]]
+    _check_flags(out, source)
     _check_models(out, source)
     return out
+
+
+def _check_number_type(column: pd.Series, name: str, source: str) -> None:
+    """A schema column holds numbers: dates, durations, flags and text are refused, never converted (a
+    datetime would become nanoseconds, the text '0.1' a number nobody wrote)."""
+    kind = column.dtype
+    if (pd.api.types.is_datetime64_any_dtype(kind) or pd.api.types.is_timedelta64_dtype(kind)
+            or pd.api.types.is_bool_dtype(kind)):
+        raise DataError(f"{source}: column '{name}' holds {kind} values (row 0: {column.iloc[0]!r}); "
+                         f"allowed: numbers")
+    if kind == object or pd.api.types.is_string_dtype(kind):
+        text = [(row, v) for row, v in enumerate(column) if isinstance(v, (str, bytes, bool, np.bool_))]
+        for row, value in text:
+            try:
+                float(value)
+            except (TypeError, ValueError):
+                raise DataError(f"{source}: column '{name}' row {row}: {value!r} is not a number") from None
+        if text:
+            row, value = text[0]
+            raise DataError(f"{source}: column '{name}' row {row}: {value!r} is {type(value).__name__}, not a "
+                             f"number; allowed: numbers (store the column as numbers, not text)")
+
+
+def _check_flags(table: pd.DataFrame, source: str) -> None:
+    """The flag columns (BOOLEAN) hold True or False, or nothing."""
+    for name in BOOLEAN:
+        if name not in table.columns or pd.api.types.is_bool_dtype(table[name].dtype):
+            continue
+        for row, value in enumerate(table[name]):
+            if isinstance(value, (bool, np.bool_)) or value is None or (isinstance(value, float) and np.isnan(value)):
+                continue
+            raise DataError(f"{source}: column '{name}' row {row}: {value!r} is not a flag; allowed: True or "
+                             f"False (or empty)")
+
+
+def check_unique_rows(table: pd.DataFrame, source: str = "table") -> pd.DataFrame:
+    """Refuse a table in which a row appears twice, or a run (column ``run``) has two rows: each would count
+    twice in a fit and shrink its standard errors by 2^(1/2).  Returns `table`."""
+    keys = pd.Series([repr(tuple(row)) for row in table.itertuples(index=False)])  # NaN equals NaN here
+    twice = keys.duplicated(keep="first").to_numpy()
+    if twice.any():
+        row = int(np.flatnonzero(twice)[0])
+        first = int(np.flatnonzero((keys == keys.iloc[row]).to_numpy())[0])
+        raise DataError(f"{source}: rows {first} and {row} are the same ({int(twice.sum())} duplicate row(s)); "
+                         f"each flow must appear once: drop the duplicates")
+    if "run" in table.columns:
+        runs = table["run"].astype(str)
+        again = runs.duplicated(keep="first").to_numpy()
+        if again.any():
+            row = int(np.flatnonzero(again)[0])
+            raise DataError(f"{source}: column 'run' row {row}: run {runs.iloc[row]!r} has more than one row; "
+                             f"allowed: one row per run")
+    return table
 
 
 def _check_models(table: pd.DataFrame, source: str) -> None:
@@ -174,6 +249,34 @@ def contact_models(table: pd.DataFrame) -> pd.DataFrame:
     return out
 
 
+GATHERED = "gathered_from"  # table.attrs key of a campaign's gathered table: spec hash and result digests
+
+
+def result_digest(folder) -> str:
+    """SHA-256 of a run folder's result.json ('' when it has none)."""
+    import hashlib
+
+    path = Path(folder) / "result.json"
+    return hashlib.sha256(path.read_bytes()).hexdigest() if path.is_file() else ""
+
+
+def check_gathered(table: pd.DataFrame, path) -> None:
+    """A campaign's gathered table (``table.attrs["gathered_from"]``) whose run folders lie beside it must
+    agree with them: a folder whose result.json changed (a rerun, a swap, a re-analysis) since the table
+    was gathered makes the table stale, refused with the folder named.  A table moved away from its
+    folders cannot be checked and is taken as it is."""
+    mark = table.attrs.get(GATHERED)
+    if not isinstance(mark, dict) or not isinstance(mark.get("results"), dict):
+        return
+    here = Path(path).parent
+    present = {run: digest for run, digest in mark["results"].items() if (here / run).is_dir()}
+    changed = [run for run, digest in present.items() if result_digest(here / run) != digest]
+    if changed:
+        shown = ", ".join(changed[:3]) + (f" and {len(changed) - 3} more" if len(changed) > 3 else "")
+        raise DataError(f"{path}: stale: the result.json of {shown} changed after the table was gathered; "
+                         f"gather it again (cohesive sweep or cohesive reanalyse with its spec)")
+
+
 def load_table(path) -> pd.DataFrame:
     """Read a CSV or Parquet table and validate it (see :func:`validate_table`).
 
@@ -191,25 +294,25 @@ def load_table(path) -> pd.DataFrame:
     ------
     FileNotFoundError
         When the file does not exist.
-    ValueError
-        For an unknown suffix, an unreadable file, or a table that fails :func:`validate_table`.
+    DataError (a ValueError)
+        For an unknown suffix, an unreadable file, a table that fails :func:`validate_table`, or one with a
+        row or a run twice (:func:`check_unique_rows`).
     """
     path = Path(path)
     if not path.exists():
         raise FileNotFoundError(f"table file not found: {path}")
     suffix = path.suffix.lower()
+    if suffix not in (".csv", ".parquet", ".pq"):
+        raise DataError(f"{path}: unknown table format '{suffix}'; allowed: .csv, .parquet")
     try:
-        if suffix == ".csv":
-            table = pd.read_csv(path)
-        elif suffix in (".parquet", ".pq"):
-            table = pd.read_parquet(path)
-        else:
-            raise DataError(f"{path}: unknown table format '{suffix}'; allowed: .csv, .parquet")
-    except ValueError:
-        raise
+        table = pd.read_csv(path) if suffix == ".csv" else pd.read_parquet(path)
+    except pd.errors.EmptyDataError:
+        raise DataError(f"{path}: the file is empty; a table needs a header line with columns "
+                        f"{', '.join(REQUIRED)} and a row") from None
     except Exception as exc:  # a corrupt file: say which and why, in one line
-        raise DataError(f"{path}: cannot be read as {suffix[1:]}: {exc}") from exc
-    return validate_table(table, source=str(path))
+        raise DataError(f"{path}: cannot be read as {suffix[1:]}: {' '.join(str(exc).split())}") from exc
+    check_gathered(table, path)
+    return check_unique_rows(validate_table(table, source=str(path)), source=str(path))
 
 
 def law_inputs(table: pd.DataFrame, extra_inputs) -> dict:

@@ -50,6 +50,10 @@ def test_the_docs_show_many_commands():
 @pytest.mark.parametrize("source, line", COMMANDS, ids=[f"{s}: {l[:60]}" for s, l in COMMANDS])
 def test_a_documented_command_parses_under_the_current_names(source, line, capsys):
     argv = shlex.split(line)[1:]
+    if "--law-module" in argv:  # its laws exist once the file runs (cohesive.cli.main): check the rest
+        from rheology.laws import LAWS
+
+        argv = [a if k == 0 or argv[k - 1] != "--law" or a in LAWS else "macaulay" for k, a in enumerate(argv)]
     try:
         args = build_parser().parse_args(argv)
     except SystemExit as exc:

@@ -1,5 +1,7 @@
 """A tiny real campaign through sweep -> table -> fit -> continuum predictions -> report."""
 import json
+import os
+import signal
 
 import numpy as np
 
@@ -10,6 +12,7 @@ from cohesive.campaign import parse_campaign
 from cohesive.sweep import sweep
 from cohesive.verify import verify
 from dem.run import run_shear
+from dem.stop import RunInterrupted
 
 SPEC = """
 [run]
@@ -28,10 +31,17 @@ K = [1e-3]
 def test_tiny_campaign_end_to_end(tmp_path):
     campaign = parse_campaign(SPEC)
     runs = tmp_path / "runs"
-    # one point was interrupted in an earlier session: its folder holds a checkpoint and no result
+    # one point was interrupted in an earlier session (SIGTERM, as a batch system sends at its walltime):
+    # its folder holds a checkpoint and no result
     first = campaign.points[0]
-    with pytest.raises(ValueError, match="run too short to analyse"):
-        run_shear(first.I, first.C, first.K, N=first.N, seed=first.seed, strain=0.5, out=runs / first.folder)
+
+    def terminate_after_30_samples(run, row):
+        if run.progress["samples"] == 30:
+            os.kill(os.getpid(), signal.SIGTERM)
+
+    with pytest.raises(RunInterrupted):
+        run_shear(first.I, first.C, first.K, N=first.N, seed=first.seed, strain=0.5, out=runs / first.folder,
+                  on_sample=terminate_after_30_samples)
     assert (runs / first.folder / "checkpoint.npz").exists() and not (runs / first.folder / "result.json").exists()
 
     report = sweep(campaign, runs, n_workers=2, progress=False)
@@ -52,10 +62,10 @@ def test_tiny_campaign_end_to_end(tmp_path):
     # every row says why it is (not) steady and how its flow is classified
     assert table["steady_decided_by"].str.len().gt(0).all()
     assert set(table["banding_class"]) <= {"homogeneous", "banded", "intermittent", "unresolved"}
-    assert (table["homogeneous"] <= table["steady"]).all()  # homogeneous implies steady
+    assert (table["homogeneous"] <= table["steady_mu"]).all()  # homogeneous implies mu steady
     # N = 300 runs of a few strain units rarely pass every steady test (converged errors, no trend, the
     # barostat identity): the rest of the loop is exercised on all rows, marked as the fits require
-    table = table.assign(steady=True, homogeneous=True, banding_class="homogeneous")
+    table = table.assign(steady=True, steady_mu=True, homogeneous=True, banding_class="homogeneous")
     out = tmp_path / "verify"
     result = verify(table, out, laws=["macaulay", "rognon"], folds=4, progress=False)
     assert set(result.comparison["law"]) == {"macaulay", "rognon"}

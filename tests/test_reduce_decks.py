@@ -97,10 +97,14 @@ def test_the_verdict_on_mu_does_not_depend_on_mapping_h_and_a_failure_is_said_in
     without_h, _ = reduce_file(DECKS / "log.comments", spec(LOG_COLUMNS, settings))
     with_h, _ = reduce_file(DECKS / "log.comments", spec(LOG_COLUMNS + ["H=Ly"], settings))
     assert without_h.row["steady_mu"] == with_h.row["steady_mu"] is True
-    assert without_h.row["steady"] and not with_h.row["steady"]  # the joint window waits for the slow H
+    # the window starts where mu's transient ends, whether H is mapped or not; the slow H fails its own tests
+    assert without_h.window.start == with_h.window.start
+    assert without_h.row["steady"] and not with_h.row["steady"]
+    assert with_h.row["steady_H"] is False and with_h.row["steady_decided_by"].startswith("H: ")
     verdict = with_h.row["steady_verdict"]
-    assert verdict.startswith("NOT steady: the window is too short") and "steady_mu = True" in verdict
-    assert with_h.row["steady_H"] is False and with_h.row["steady_decided_by"] == "length"
+    assert verdict.startswith("NOT steady: the cell height H") and "still drifts" in verdict
+    assert "against P0 = 1" in verdict  # the barostat's mirror of H's drift, in the H test
+    assert "steady_mu = True" in verdict and "steady_H" not in verdict
 
 
 def test_cli_reduces_the_manifest_and_the_old_format_option_still_works(tmp_path, capsys):

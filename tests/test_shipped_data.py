@@ -1,8 +1,8 @@
 """The shipped DEM dataset (data/dem): provenance, the physics it shows, and the form of its verdicts.
 
 These tests assert only what is decisive on these data: physics facts far from any threshold, and the
-structure and statistics of the verdicts (every "holds" has a bootstrap fraction >= 0.95 and survives
-every robustness variant, every "fails" <= 0.05 likewise).  They never pin which claims hold, nor which law
+structure and statistics of the verdicts (every verdict follows from its statistic's interval; a holds or
+fails that a robustness variant changes is fragile).  They never pin which claims hold, nor which law
 ranks first: with one seed per point and a partly finished campaign those move with the noise, and the report says so.
 """
 import json
@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from cohesive.campaign import load_campaign
-from cohesive.claims import CLAIMS
+from cohesive.claims import claims_for
 from cohesive.decide import decide_claims
 from rheology.error_model import ErrorModel
 from rheology.fit import fit_law
@@ -61,15 +61,53 @@ def test_rows_say_what_was_measured(table):
     np.testing.assert_allclose(table["K"] / table["P"], table["K_imposed"], rtol=1e-9)
     np.testing.assert_allclose(table["I"] * np.sqrt(table["P"]), table["I_imposed"], rtol=1e-9)
     assert (table["H"] > 90).all()  # the cell of 10^4 grains is about 100 d tall
-    steady = table[table["steady"]]
-    assert (steady["window_strain"] >= 5.0 - 1e-9).all() and steady["mu_err_converged"].all()
+    steady = table[table["steady_mu"]]
+    assert (steady["window_strain"] >= 5.0 - 1e-9).all()
     assert set(table["banding_class"]) <= {"homogeneous", "banded", "intermittent", "unresolved"}
-    assert (table["homogeneous"] <= table["steady"]).all()
+    assert (table["homogeneous"] <= table["steady_mu"]).all()
+    # steady = every quantity steady; an understated block error was raised to the short blocks' scatter
+    assert (table["steady"] == (table["steady_mu"] & table["steady_phi"] & table["steady_H"])).all()
+    raised = table[table["mu_err_understated"]]
+    np.testing.assert_allclose(raised["mu_err"], raised["mu_err_blocks"], rtol=1e-12)
+
+
+def test_the_creeping_cohesive_runs_are_steady_in_mu_while_phi_and_H_creep(table):
+    """Issue 19: the homogeneous runs at K = 1e-3, C >= 20, I >= 0.07 creep in phi and H (the cohesive
+    packing still dilates after 40-80 strain), not in mu: their rows serve the friction laws."""
+    creeping = table[np.isclose(table["K_imposed"], 1e-3) & (table["C_imposed"] >= 20)
+                     & (table["I_imposed"] >= 0.07) & (table["banding_class"] == "homogeneous")]
+    assert len(creeping) >= 8
+    assert creeping["steady_mu"].all()
+    still = creeping[~creeping["steady_phi"]]
+    assert len(still) >= len(creeping) - 2 and not still["steady_H"].any()  # phi = grain area/(L_x H)
+    assert still["steady_decided_by"].str.contains("phi: ").all()
+    assert not creeping["steady_decided_by"].str.contains("mu: ").any()
+
+
+def test_runs_that_lost_their_pressure_are_failures_not_rows(table):
+    failures = json.loads((DATA / "failures.json").read_text())
+    lost = {run for run, why in failures.items() if "lost its pressure" in why}
+    assert {"I0.3_C63.2_K0.0001_N10000_seed1", "I0.1_C63.2_K0.0001_N10000_seed1"} <= lost
+    assert not lost & set(table["run"])
+    for run in lost:
+        record = json.loads((DATA / run / "result.json").read_text())
+        assert record["status"] == "failed" and not (DATA / run / "table_row.csv").exists()
+
+
+def test_banded_rows_carry_their_band_with_errors(table):
+    banded = table[table["banding_class"] == "banded"]
+    assert len(banded) >= 10
+    assert ((banded["banded_fraction"] >= 0.75) & (banded["banded_fraction_err"] > 0)).all()
+    assert ((banded["band_width"] > 0) & (banded["band_width"] < banded["H"])).all()
+    assert (banded["band_width_err"] < banded["band_width"]).all()
+    assert (banded["band_wander"] > 0).all()
+    # a band's short blocks have Delta v above the homogeneity threshold, their mean well resolved
+    assert ((banded["delta_v_block"] > 0.15) & (banded["delta_v_block_err"] < 0.5 * banded["delta_v_block"])).all()
 
 
 def dry_series(table, K=1e-3):
     """The steady C = 0 rows at softness K, one per imposed I (the first seed where a point has two)."""
-    dry = table[(table["C_imposed"] == 0) & np.isclose(table["K_imposed"], K) & table["steady"]]
+    dry = table[(table["C_imposed"] == 0) & np.isclose(table["K_imposed"], K) & table["steady_mu"]]
     return dry.sort_values(["I_imposed", "seed"]).drop_duplicates("I_imposed").sort_values("I")
 
 
@@ -87,11 +125,11 @@ def test_cohesionless_flow_curve_is_the_2d_one(table):
     if dry["I"].min() <= 0.02:
         assert 0.80 < dry["phi"].iloc[0] < 0.82 and 0.25 < dry["mu"].iloc[0] < 0.30
     # without cohesion every steady flow is homogeneous: the baseline of the banding classes
-    assert (table[(table["C_imposed"] == 0) & table["steady"]]["banding_class"] == "homogeneous").all()
+    assert (table[(table["C_imposed"] == 0) & table["steady_mu"]]["banding_class"] == "homogeneous").all()
 
 
 def test_cohesion_raises_friction_and_softer_grains_feel_it_more(table):
-    steady = table[table["steady"]]
+    steady = table[table["steady_mu"]]
     decisive = 0
     for (I, K), series in steady.groupby(["I_imposed", "K_imposed"]):
         series = series.sort_values("C_imposed")
@@ -127,20 +165,28 @@ def test_the_stat_errors_alone_do_not_explain_the_scatter(decided):
     assert d.data.fits["macaulay"].intervals["floor"][0] > 0.02
 
 
-def test_every_verdict_is_decided_by_its_bootstrap_fraction_and_survives_every_variant(decided):
+def test_every_verdict_follows_from_its_interval_and_a_variant_that_changes_it_makes_it_fragile(decided):
     rows, d = decided
-    assert [v.name for v in d.verdicts] == [c.name for c in CLAIMS]  # every claim of the seed is reported
+    assert [v.name for v in d.verdicts] == [c.name for c in claims_for(set(LAWS))]  # every claim is reported
     for v in d.verdicts:
-        assert v.B == B and 0 <= v.evaluated <= B
-        if v.decision == "holds":
-            assert v.p >= 0.95 and all(x is not False for x in v.robustness.values()), v
-        elif v.decision == "fails":
-            assert v.p <= 0.05 and all(x is not True for x in v.robustness.values()), v
-        else:
-            assert v.decision == "undecided"
-            assert v.flipped_by or v.p is None or 0.05 < v.p < 0.95 or v.evaluated < B / 2
+        assert v.B == B and 0 <= v.evaluated <= B and v.quote and v.statement
+        assert v.verdict in ("holds", "fails", "undecided", "fragile")
+        if v.verdict == "fragile":
+            assert v.decided in ("holds", "fails") and v.fragile_by
+            assert all(v.sensitivity[label] != v.decided for label in v.fragile_by)
+        elif v.verdict in ("holds", "fails"):
+            assert all(x in (v.verdict, "n/a") for x in v.sensitivity.values()), v.sensitivity
+        for name, value in v.estimates.items():
+            low, high = v.intervals[name]
+            assert value is None or not np.isfinite(low) or low <= high
     n_series = len(set(series_keys(rows)))
     assert len(d.robustness.ranking) == 1 + 3 + n_series
+
+
+def test_the_softness_exponent_is_measured_with_an_interval(decided):
+    _, d = decided
+    low, high = d.data.softness.intervals["beta"]
+    assert low < d.data.beta < high and high - low < 0.3
 
 
 def test_the_headline_names_a_law_only_when_every_variant_agrees(decided):

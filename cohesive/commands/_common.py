@@ -3,6 +3,8 @@
 (`--format`); and tqdm bars for the library's progress callbacks."""
 from __future__ import annotations
 
+import argparse
+import math
 import sys
 
 from rheology.error_model import KINDS, ErrorModel
@@ -36,6 +38,35 @@ def deprecated(value, old: str, new: str, why: str = ""):
     return value
 
 
+def integer(minimum: int, maximum: int | None = None):
+    """An argparse type: an integer in [minimum, maximum], refused while the options are parsed (before
+    any work), with the value and the allowed range."""
+    def parse(text):
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+        if value < minimum or (maximum is not None and value > maximum):
+            allowed = f">= {minimum}" if maximum is None else f"{minimum} to {maximum}"
+            raise argparse.ArgumentTypeError(f"{value} is out of range; allowed: {allowed}")
+        return value
+    return parse
+
+
+def positive_number(text):
+    """An argparse type: a finite number > 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"{value:g} is out of range; allowed: a finite number > 0")
+    return value
+
+
+SEED_MAX = 2**32 - 1  # numpy's seeds
+
+
 FORMATS = ("png", "pdf", "svg")
 
 
@@ -45,17 +76,19 @@ def add_format_argument(parser):
                         help="figure formats to write: png (default), pdf, svg; several may be given")
 
 
-def add_model_arguments(parser, *, bootstrap: int):
-    """--all-rows, --error-model, --floor, --bootstrap B and --seed."""
+def add_model_arguments(parser, *, bootstrap: int, min_bootstrap: int = 0):
+    """--all-rows, --error-model, --floor, --bootstrap B (at least `min_bootstrap`) and --seed."""
     parser.add_argument("--all-rows", action="store_true",
                         help="fit every row; by default rows with steady = False or homogeneous = False are dropped")
     parser.add_argument("--error-model", choices=KINDS, default="relative",
                         help="sigma^2 = mu_err^2 + (f mu)^2 (relative, default), + s^2 (absolute), or mu_err only (none)")
     parser.add_argument("--floor", default="fit", metavar="fit|VALUE",
                         help="the error floor f (or s): 'fit' (maximum likelihood, default) or a fixed value, e.g. 0.02")
-    parser.add_argument("--bootstrap", type=int, default=bootstrap, metavar="B",
-                        help=f"bootstrap resamples of the runs for parameter intervals (default {bootstrap}; 0: none)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the bootstrap and of the folds (default 0)")
+    least = "0: none" if min_bootstrap == 0 else f"at least {min_bootstrap}: the claims are decided by bootstrap"
+    parser.add_argument("--bootstrap", type=integer(min_bootstrap), default=bootstrap, metavar="B",
+                        help=f"bootstrap resamples of the runs for parameter intervals (default {bootstrap}; {least})")
+    parser.add_argument("--seed", type=integer(0, SEED_MAX), default=0,
+                        help=f"seed of the bootstrap and of the folds, 0 to {SEED_MAX} (default 0)")
 
 
 def error_model(args) -> ErrorModel:
@@ -128,3 +161,29 @@ class Bars:
     def stage(self, stage):
         """A progress(done, total) callback for one stage."""
         return lambda done, total: self(stage, done, total)
+
+
+def add_extrapolate_argument(parser):
+    """--extrapolate: use a fitted law outside the range of I, C and K it was fitted to (with a warning)."""
+    parser.add_argument("--extrapolate", action="store_true",
+                        help="use the fitted law outside its data range (I, C, K of the rows fitted) or where "
+                             "the law is singular; without it such points are refused")
+
+
+def check_fit_domain(fit, points, *, extrapolate: bool, what: str) -> None:
+    """Refuse (UsageError) the points (a DataFrame of I, C, K and the law's extra inputs) where the fitted
+    law is undefined or outside its data range (`FitResult.domain_problems`); with `extrapolate`, print a
+    warning instead.  A fit without a recorded range is used with a warning that the range is unknown."""
+    from cohesive.cli import UsageError
+    from rheology.fit_result import RANGE_UNKNOWN
+
+    if not fit.data_range:
+        print(f"cohesive: {RANGE_UNKNOWN}", file=sys.stderr)
+    reasons = [part for r in fit.domain_problems(points) if r for part in r.split("; ")]
+    if not reasons:
+        return
+    unique = list(dict.fromkeys(reasons))
+    text = "; ".join(unique[:3]) + (f"; and {len(unique) - 3} more" if len(unique) > 3 else "")
+    if not extrapolate:
+        raise UsageError(f"{what} lies outside the fit of {fit.law}: {text} (pass --extrapolate to use the law there)")
+    print(f"cohesive: WARNING: {what} extrapolates the fit of {fit.law}: {text}", file=sys.stderr)
