@@ -2,9 +2,11 @@
 
 A mistake gives a one-line error on stderr, never a traceback, and one exit status per kind (EXIT_STATUS):
 1 for bad data (a table, a time series or a fit file whose content cannot be used: DataError), 2 for bad
-usage (an unknown option, a malformed or out-of-range option value, a folder that cannot be written:
-UsageError, any other ValueError, and argparse's own errors).  `-v` may stand anywhere on the line, before or after the
-command; `--version` prints the toolkit's version.
+usage (an unknown option, a malformed or out-of-range option value, a path that cannot be used:
+UsageError, any other ValueError, PATH_ERRORS and argparse's own errors); 1 also when the environment
+refuses a write (WRITE_ERRNOS: read-only file system, full disk) or memory runs out; 130 for Ctrl-C.
+`-v` may stand anywhere on the line, before or after the command; `--version` prints the toolkit's
+version.
 """
 from __future__ import annotations
 
@@ -19,7 +21,7 @@ DESCRIPTION = ("cohesive-rheology: simulate plane shear of cohesive grains (DEM)
 
 # Sub-command modules, in the order `cohesive --help` lists them.
 COMMANDS = ("laws", "fit", "compare", "export", "shear", "sweep", "reanalyse", "reduce", "dataset", "predict",
-            "bandmap", "verify", "adhesion")
+            "bandmap", "verify", "adhesion", "profiles")
 
 
 class UsageError(ValueError):
