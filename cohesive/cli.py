@@ -1,6 +1,12 @@
 """`cohesive`: the command line.  Each sub-command lives in `cohesive.commands.<name>`.
 
-A bad argument or file gives a one-line error on stderr and exit status 2, never a traceback.
+A mistake gives a one-line error on stderr, never a traceback, and one exit status per kind (EXIT_STATUS):
+1 for bad data (a table, a time series or a fit file whose content cannot be used: DataError), 2 for bad
+usage (an unknown option, a malformed or out-of-range option value, a path that cannot be used:
+UsageError, any other ValueError, PATH_ERRORS and argparse's own errors); 1 also when the environment
+refuses a write (WRITE_ERRNOS: read-only file system, full disk) or memory runs out; 130 for Ctrl-C.
+`-v` may stand anywhere on the line, before or after the command; `--version` prints the toolkit's
+version.
 """
 from __future__ import annotations
 
@@ -18,8 +24,24 @@ COMMANDS = ("laws", "fit", "compare", "export", "shear", "sweep", "reanalyse", "
             "bandmap", "verify", "adhesion", "profiles")
 
 
-class UsageError(Exception):
-    """A user mistake: printed as one line, exit status 2."""
+class UsageError(ValueError):
+    """A mistake in the command line (an option, its value, an output path): one line, exit status 2."""
+
+
+# Data that cannot be used (a table, a log, a fit file): rheology.domain.DataError, a ValueError that the
+# library raises where the content of a file is wrong.  Any other ValueError is a bad argument value.
+from rheology.domain import DataError  # noqa: E402
+
+# exception type -> exit status, the first match wins (one mapping for every command)
+EXIT_STATUS = ((UsageError, 2), (DataError, 1), (ValueError, 2), (KeyError, 2))
+
+
+def exit_status(exc) -> int:
+    """The exit status of an exception that reached the command line (EXIT_STATUS; 2 for path errors)."""
+    for kind, status in EXIT_STATUS:
+        if isinstance(exc, kind):
+            return status
+    return 2
 
 
 class _Parser(argparse.ArgumentParser):
@@ -27,15 +49,33 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
+VERBOSE_HELP = "log what the library does: -v fallbacks and failed solves (INFO), -vv details (DEBUG)"
+
+
+def version() -> str:
+    """The installed toolkit's version (pyproject.toml's, through the package metadata)."""
+    from importlib.metadata import PackageNotFoundError, version as _version
+
+    try:
+        return _version("cohesive-rheology")
+    except PackageNotFoundError:  # run from a source tree that is not installed
+        return "unknown (not installed)"
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="cohesive", description=DESCRIPTION)
-    parser.add_argument("-v", "--verbose", action="count", default=0,
-                        help="log what the library does: -v fallbacks and failed solves (INFO), -vv details (DEBUG)")
+    parser.add_argument("--version", action="version", version=f"cohesive-rheology {version()}")
+    parser.add_argument("-v", "--verbose", action="count", default=0, help=VERBOSE_HELP)
     _add_law_module_argument(parser)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
     for name in COMMANDS:
         importlib.import_module(f"cohesive.commands.{name}").register(sub)
+    # -v after the command too: every sub-command takes it, counted with the one before (SUPPRESS keeps
+    # a sub-command's default from overwriting the top-level count)
+    for command in sub.choices.values():
+        command.add_argument("-v", "--verbose", action="count", default=argparse.SUPPRESS, dest="verbose_after",
+                             help=VERBOSE_HELP)
     return parser
 
 
@@ -79,9 +119,10 @@ def configure(verbose: int = 0) -> None:
     for name in ("rheology", "dem", "continuum", "cohesive"):
         log = logging.getLogger(name)
         log.setLevel(level)
-        if not any(getattr(h, "_cohesive", False) for h in log.handlers):
-            handler._cohesive = True
-            log.addHandler(handler)
+        for old in [h for h in log.handlers if getattr(h, "_cohesive", False)]:
+            log.removeHandler(old)  # main() called again in one process (tests, a notebook): today's stderr
+        handler._cohesive = True
+        log.addHandler(handler)
 
 
 def _add_law_module_argument(parser):
@@ -128,8 +169,8 @@ _LAW_MODULES: dict[str, list[str]] = {}  # law files loaded in this process -> t
 
 
 def main(argv=None) -> int:
-    """Run one command; every failure ends in one line on stderr and an exit status (Ctrl-C at any
-    moment, the imports included: 130)."""
+    """Run one command; every failure ends in one line on stderr and an exit status (EXIT_STATUS; Ctrl-C at
+    any moment, the imports included: 130)."""
     command, args = "cohesive", None
     try:
         argv = list(sys.argv[1:] if argv is None else argv)
@@ -140,6 +181,7 @@ def main(argv=None) -> int:
         parser = build_parser()
         args = parser.parse_args(argv)
         args.argv = argv
+        args.verbose += getattr(args, "verbose_after", 0)
         command = f"cohesive {args.command}"
         configure(args.verbose)
         return int(args.func(args) or 0)
@@ -148,7 +190,7 @@ def main(argv=None) -> int:
         return 0
     except (UsageError, ValueError, KeyError, *PATH_ERRORS) as exc:
         print(f"{command}: error: {_one_line(exc)}", file=sys.stderr)
-        return 2
+        return exit_status(exc)
     except OSError as exc:
         if exc.errno not in WRITE_ERRNOS:
             raise

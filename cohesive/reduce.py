@@ -18,6 +18,13 @@ dem.result.analyse:
    time series does not hold; a user who knows the flows are homogeneous says so (`assume_homogeneous`),
    and the row records it (`homogeneity`).
 
+The window starts where mu's transient ends (start_from mu), so the verdict on mu does not depend on
+whether phi or H is mapped; `steady` is every quantity's verdict together and `steady_decided_by` names
+the failed tests per quantity; `steady_verdict` says in plain words which test failed and why (H's trend
+with <P> against the imposed pressure, the barostat's mirror of it), and a window whose block errors did
+not converge says that the series is too sparse and names the denser file the log writes (a
+`fix ave/time ... file`), if any.
+
 A series too short for a steady window (fewer than MIN_SAMPLES samples, or less than `min_window`
 strain) raises; a long enough one that is not steady gives a row with steady = False and the tests that
 failed (steady_decided_by), as the DEM's own rows do.
@@ -25,6 +32,7 @@ failed (steady_decided_by), as the DEM's own rows do.
 from __future__ import annotations
 
 import hashlib
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -32,7 +40,8 @@ import numpy as np
 import pandas as pd
 
 from dem.result import DRIFT_TOLERANCES, MONITORED, TOLERANCE_STRAIN, monitored_series
-from dem.stationarity import block_mean, ratio_mean, steady_window
+from dem.stationarity import MIN_EFFECTIVE_SAMPLES, block_mean, ratio_mean, statistical_inefficiency, steady_window
+from rheology.domain import DataError
 from rheology.numbers import cohesion_energy_number, dimensional_numbers, dissipation_coefficient
 from rheology.provenance import atomic_write_csv, atomic_write_json, atomic_write_parquet, provenance
 from rheology.table import check_unique_rows, validate_table
@@ -55,13 +64,85 @@ class Reduction:
     averages: dict  # role -> dem.stationarity.BlockMean over the window; "mu" = <tau>/<P>
     conditions: RunConditions
     row: dict
+    warnings: tuple = ()  # one line each: a sparse series (and the denser file to use), a guessed condition
 
     def summary(self) -> str:
         mu, r = self.averages["mu"], self.row
         phi = f", phi = {r['phi']:.4f} +- {r['phi_err']:.4f}" if "phi" in r else ""
         return (f"{self.source}: mu = {mu.mean:.4f} +- {mu.error:.4f}{phi}, I = {r['I']:.4g}, C = {r['C']:.4g}, "
-                f"K = {r['K']:.3g}; {'steady' if self.window.steady else 'NOT steady'} ({self.window.decided_by}), "
-                f"window strain {r['window_strain']:.3g}")
+                f"K = {r['K']:.3g}; {r['steady_verdict']}; window strain {r['window_strain']:.3g}")
+
+
+WHAT = {"mu": "mu (tau/P)", "phi": "the packing fraction phi", "H": "the cell height H"}
+
+
+def _and(items) -> str:
+    items = list(items)
+    return ", ".join(items[:-1]) + " and " + items[-1] if len(items) > 1 else "".join(items)
+
+
+def plain_verdict(window) -> list[str]:
+    """The failed tests of a dem.stationarity.SteadyWindow in plain words, one phrase each (the test keys
+    "length" and "<kind>:<quantity>"; H's trend carries <P> against P0, the barostat's mirror of it)."""
+    n = window.stop - window.start
+    words = []
+    for test, result in window.tests.items():
+        if result["passed"]:
+            continue
+        kind, _, name = test.partition(":")
+        what = WHAT.get(name, name)
+        if kind == "converged":
+            found = re.search(r"not converged on the (.+?) half", result["detail"])
+            halves = found.group(1) if found else "first or second"
+            words.append(f"{what}'s block error did not converge on the {halves} "
+                         f"{'halves' if ' and ' in halves else 'half'}: {n} samples in the window, too few for its "
+                         f"correlation time")
+        elif kind == "length":
+            words.append(f"the window is too short: {result['detail']}")
+        elif kind == "halves":
+            words.append(f"{what}'s two half-means differ: {result['detail']}")
+        elif kind == "trend":
+            words.append(f"{what} still drifts: {result['detail']}")
+        else:
+            words.append(f"{test}: {result['detail']}")
+    return words
+
+
+def steady_verdict(window) -> str:
+    """The verdict of a dem.stationarity.SteadyWindow in plain words: steady, or which tests failed and why,
+    and which quantities are steady on their own tests even so (their steady_<q> columns)."""
+    tested = _and(WHAT.get(q, q) for q in window.quantities)
+    if window.steady:
+        return f"steady (all tests passed on {tested})"
+    text = f"NOT steady: {'; '.join(plain_verdict(window))}"
+    own = [q for q in window.quantities if window.steady_for(q)]
+    if own:
+        text += (f" ({', '.join(f'steady_{q} = True' for q in own)}: {_and(WHAT.get(q, q) for q in own)} "
+                 f"pass{'es' if len(own) == 1 else ''} {'its' if len(own) == 1 else 'their'} own tests over the "
+                 f"window)")
+    return text
+
+
+def sparse_warning(series, window, mu, denser=()) -> str | None:
+    """A line when the window holds too few samples for converged block errors on both of its halves
+    (MIN_EFFECTIVE_SAMPLES effectively independent samples each): the series is sparse; names the denser
+    file the log writes, if any.  `series`: the monitored series (dem.result.monitored_series)."""
+    part = series.iloc[window.start:]
+    # mu's error is the one reported; another series counts only where its drift mattered (its converged
+    # test failed: a negligible drift passes it)
+    unconverged = [q for q in window.quantities
+                   if not window.tests.get(f"converged:{q}", {"passed": True})["passed"]]
+    counted = ["mu"] + [q for q in unconverged if q != "mu"]
+    g = {q: statistical_inefficiency(part[q].to_numpy()) for q in counted}
+    worst = max(g, key=g.get)
+    needed = int(np.ceil(2 * MIN_EFFECTIVE_SAMPLES * g[worst]))
+    if mu.converged and len(part) >= needed and not unconverged:
+        return None
+    advice = (f"reduce the denser file this run wrote instead (its fix ave/time): {', '.join(denser)}" if denser else
+              "write the series more often (a smaller thermo interval, or a fix ave/time file) or run longer")
+    return (f"sparse series: {len(part)} samples in the steady window, {len(part) / g[worst]:.0f} of them "
+            f"independent (statistical inefficiency g = {g[worst]:.1f} for {worst}); converged block errors on "
+            f"both halves need about {needed} ({MIN_EFFECTIVE_SAMPLES} independent per half): {advice}")
 
 
 def evaluate(frame: pd.DataFrame, expression: str, role: str, source: str) -> np.ndarray:
@@ -75,12 +156,12 @@ def evaluate(frame: pd.DataFrame, expression: str, role: str, source: str) -> np
             values = frame.eval(expression, engine="python")
         except Exception as exc:
             if type(exc).__name__ == "UndefinedVariableError" or isinstance(exc, KeyError):
-                raise ValueError(f"{source}: missing column {expression!r} (mapped to {role}); the file has: "
+                raise DataError(f"{source}: missing column {expression!r} (mapped to {role}); the file has: "
                                  f"{list(frame.columns)}") from None
-            raise ValueError(f"{source}: cannot evaluate {expression!r} (mapped to {role}): {exc}") from None
+            raise DataError(f"{source}: cannot evaluate {expression!r} (mapped to {role}): {exc}") from None
     values = pd.to_numeric(pd.Series(values), errors="coerce").to_numpy(dtype=float)
     if values.shape != (len(frame),):
-        raise ValueError(f"{source}: {expression!r} (mapped to {role}) is not a column of the samples")
+        raise DataError(f"{source}: {expression!r} (mapped to {role}) is not a column of the samples")
     return values
 
 
@@ -89,11 +170,11 @@ def select_samples(series: Series, spec: ReduceSpec) -> pd.DataFrame:
     source, frame = str(series.path), series.frame
     if spec.runs is not None:
         if "run" not in frame.columns:
-            raise ValueError(f"{source}: `runs` selects thermo sections of a LAMMPS log; this {series.format} file "
+            raise DataError(f"{source}: `runs` selects thermo sections of a LAMMPS log; this {series.format} file "
                              f"has none (use `where`)")
         frame = frame[frame["run"].isin(spec.runs)]
         if frame.empty:
-            raise ValueError(f"{source}: no samples in runs {list(spec.runs)}; the log has runs "
+            raise DataError(f"{source}: no samples in runs {list(spec.runs)}; the log has runs "
                              f"{sorted(series.frame['run'].unique().tolist())}")
     if spec.where:
         try:
@@ -102,15 +183,15 @@ def select_samples(series: Series, spec: ReduceSpec) -> pd.DataFrame:
             reason = " ".join(str(exc).split()) or type(exc).__name__
             reason = reason if len(reason) <= 160 else reason[:157] + "..."
             columns = ", ".join(map(str, frame.columns[:12])) + (", ..." if len(frame.columns) > 12 else "")
-            raise ValueError(f"{source}: where = {spec.where!r} cannot be applied ({type(exc).__name__}: "
-                             f"{reason}); it must be a condition on the columns {columns}") from None
+            raise DataError(f"{source}: where = {spec.where!r} cannot be applied ({type(exc).__name__}: "
+                            f"{reason}); it must be a condition on the columns {columns}") from None
         if not (isinstance(mask, pd.Series) and pd.api.types.is_bool_dtype(mask.dtype)):
             got = mask.dtype if isinstance(mask, pd.Series) else type(mask).__name__
-            raise ValueError(f"{source}: where = {spec.where!r} is not a condition: it gives {got} values, not "
-                             f"True or False per sample (e.g. where = \"Strain >= 3\")")
+            raise DataError(f"{source}: where = {spec.where!r} is not a condition: it gives {got} values, not "
+                            f"True or False per sample (e.g. where = \"Strain >= 3\")")
         frame = frame[mask.to_numpy()]
         if frame.empty:
-            raise ValueError(f"{source}: where = {spec.where!r} leaves no sample")
+            raise DataError(f"{source}: where = {spec.where!r} leaves no sample")
     return frame.reset_index(drop=True)
 
 
@@ -141,11 +222,11 @@ def mapped_samples(frame: pd.DataFrame, spec: ReduceSpec, conditions: RunConditi
     for role in samples.columns:
         finite = np.isfinite(samples[role].to_numpy())
         if not finite.all():
-            raise ValueError(f"{source}: {role} ({spec.columns.get(role, 'from time')}) is not a finite number at "
+            raise DataError(f"{source}: {role} ({spec.columns.get(role, 'from time')}) is not a finite number at "
                              f"sample {int(np.argmin(finite))} of the selection")
     steps = np.diff(samples["strain"].to_numpy())
     if (steps <= 0).any():
-        raise ValueError(f"{source}: the strain does not increase at sample {int(np.argmax(steps <= 0)) + 1} of the "
+        raise DataError(f"{source}: the strain does not increase at sample {int(np.argmax(steps <= 0)) + 1} of the "
                          f"selection (several runs or a restart: select one with `runs` or `where`)")
     return samples
 
@@ -167,28 +248,30 @@ def _numbers(c: RunConditions, P):
 
 
 def reduce_samples(samples: pd.DataFrame, conditions: RunConditions, *, min_window=5.0, assume_homogeneous=False,
-                   source="series") -> Reduction:
+                   source="series", denser=()) -> Reduction:
     """Steps 1-4 of the module docstring on mapped samples (strain, P, tau and optional phi, H, Z)."""
     n = len(samples)
     span = float(samples["strain"].iloc[-1] - samples["strain"].iloc[0]) if n else 0.0
     if n < MIN_SAMPLES or span < min_window:
-        raise ValueError(f"{source}: the series is too short for a steady window: {n} samples over strain {span:.3g}; "
+        raise DataError(f"{source}: the series is too short for a steady window: {n} samples over strain {span:.3g}; "
                          f"at least {MIN_SAMPLES} samples and min_window = {min_window:g} strain are needed (run "
                          f"longer, or pass a smaller min_window)")
     P0 = conditions.pressure
-    window = steady_window(monitored_series(samples), names=tuple(m for m in MONITORED if m in samples or m == "mu"),
-                           tolerances=DRIFT_TOLERANCES, tolerance_strain=TOLERANCE_STRAIN, strain="strain",
-                           min_strain=min_window, pressure="P" if P0 is not None and "H" in samples else None,
-                           target_pressure=P0, start_from=("mu",))
+    series = monitored_series(samples)
+    names = tuple(m for m in MONITORED if m in samples or m == "mu")
+    window = steady_window(series, names=names, tolerances=DRIFT_TOLERANCES, tolerance_strain=TOLERANCE_STRAIN,
+                           strain="strain", min_strain=min_window,
+                           pressure="P" if P0 is not None and "H" in samples else None, target_pressure=P0,
+                           start_from=("mu",))
     part = samples.iloc[window.start:]
     averages = {"mu": ratio_mean(part["tau"].to_numpy(), part["P"].to_numpy())}
     averages.update({role: block_mean(part[role].to_numpy()) for role in samples.columns if role != "strain"})
     P = averages["P"]
     if P.mean <= 0:
-        raise ValueError(f"{source}: the mean P over the window is {P.mean:.3g} <= 0: P must be the normal stress, "
+        raise DataError(f"{source}: the mean P over the window is {P.mean:.3g} <= 0: P must be the normal stress, "
                          f"compression positive (map P = \"-name\" if the code counts tension positive)")
     if P0 is not None and not 1 / PRESSURE_MISMATCH <= P.mean / P0 <= PRESSURE_MISMATCH:
-        raise ValueError(f"{source}: units that do not fit: the measured <P> = {P.mean:.4g} is {P.mean / P0:.3g} times "
+        raise DataError(f"{source}: units that do not fit: the measured <P> = {P.mean:.4g} is {P.mean / P0:.3g} times "
                          f"the imposed pressure = {conditions.given.get('pressure')!r}; give the stress columns' "
                          f"units ([column_units] P, tau) or the pressure in the columns' units")
     I, C, K = _numbers(conditions, P.mean)
@@ -215,28 +298,41 @@ def reduce_samples(samples: pd.DataFrame, conditions: RunConditions, *, min_wind
                        "unresolved: a time series holds no velocity profile, which the seed's Delta v needs",
         "steady": bool(window.steady), "steady_decided_by": window.decided_by,
         **{f"steady_{q}": window.steady_for(q) for q in window.quantities},
+        "steady_verdict": steady_verdict(window),
         "strain": float(ts.iloc[-1]), "strain_start": float(ts.iloc[window.start]),
         "window_strain": float(ts.iloc[-1] - ts.iloc[window.start]),
         "contact_law": conditions.contact_law, "conversion": conversion_text(conditions, P.mean), "source": source,
     })
     if conditions.N is not None:
         row["N"] = conditions.N
-    return Reduction(source, samples, window, averages, conditions, row)
+    notes = [w for w in (sparse_warning(series, window, averages["mu"], denser),) if w]
+    return Reduction(source, samples, window, averages, conditions, row, tuple(notes))
 
 
 def reduce_file(path, spec: ReduceSpec) -> tuple[Reduction, dict]:
     """Read, map and reduce one file; returns the reduction and its provenance record."""
+    spec = spec.for_file(path)
     series = read_series(path, spec.format)
     source = str(path)
     frame = select_samples(series, spec)
+    defaults = {}
+    erates = sorted(set(series.meta.get("erates", [])))
+    if "shear_rate" not in spec.run and len(erates) == 1:  # the log's own `fix deform ... xy erate R`
+        defaults["shear_rate"] = erates[0]
+    elif "shear_rate" not in spec.run and len(erates) > 1:
+        raise DataError(f"{source}: the log's fix deform commands set several shear rates {erates}; give "
+                         f"shear_rate (the map, --set or a manifest)")
     conditions = spec.conditions(series.meta.get("units"), series.meta.get("dimension"), source=source,
-                                 lookup=file_value(series, frame))
+                                 lookup=file_value(series, frame), defaults=defaults)
     if series.format == "lammps-log" and "units" not in series.meta and conditions.units != "lj":
-        raise ValueError(f"{source}: units that do not fit: the log echoes no `units` command (LAMMPS's default is "
+        raise DataError(f"{source}: units that do not fit: the log echoes no `units` command (LAMMPS's default is "
                          f"lj) and the map says units = {conditions.units!r}")
     samples = mapped_samples(frame, spec, conditions, source)
+    denser = tuple(str(Path(path).parent / name) for name in series.meta.get("ave_time_files", ()))
     reduction = reduce_samples(samples, conditions, min_window=spec.min_window,
-                               assume_homogeneous=spec.assume_homogeneous, source=source)
+                               assume_homogeneous=spec.assume_homogeneous, source=source, denser=denser)
+    if defaults:
+        reduction.row["conversion"] += f"; shear_rate from the log's fix deform erate {defaults['shear_rate']:g}"
     if "lammps_version" in series.meta:
         reduction.row["code"] = f"LAMMPS ({series.meta['lammps_version']})"
     w = reduction.window
@@ -247,8 +343,9 @@ def reduce_file(path, spec: ReduceSpec) -> tuple[Reduction, dict]:
                       "assume_homogeneous": spec.assume_homogeneous},
               "run": conditions.given, "conversion": reduction.row["conversion"],
               "steady_window": {"steady": w.steady, "reason": w.reason, "decided_by": w.decided_by, "tests": w.tests,
-                                "start_sample": w.start, "stop_sample": w.stop},
-              "samples": len(samples)}
+                                "start_sample": w.start, "stop_sample": w.stop,
+                                "verdict": reduction.row["steady_verdict"]},
+              "warnings": list(reduction.warnings), "samples": len(samples)}
     return reduction, record
 
 
@@ -256,10 +353,15 @@ def reduce_files(paths, spec: ReduceSpec, *, on_run=None) -> tuple[pd.DataFrame,
     """Reduce every file of `paths` into one validated table (rheology.table schema) and their records;
     `on_run(reduction)` is called after each file (progress)."""
     rows, records, seen = [], [], {}
+    if spec.manifest:
+        missing = [str(p) for p in paths if str(Path(p).resolve()) not in spec.manifest]
+        if missing:
+            raise DataError(f"the manifest has no row for {', '.join(missing)}; give every file a row "
+                            f"(its column 'file')")
     for path in paths:
         digest = hashlib.sha256(Path(path).read_bytes()).hexdigest() if Path(path).is_file() else path
         if digest in seen:  # the same log twice (two names, or a copy) would count its run twice
-            raise ValueError(f"{path}: the same time series as {seen[digest]}; each run must be given once")
+            raise DataError(f"{path}: the same time series as {seen[digest]}; each run must be given once")
         seen[digest] = path
         reduction, record = reduce_file(path, spec)
         rows.append(reduction.row)
@@ -267,7 +369,7 @@ def reduce_files(paths, spec: ReduceSpec, *, on_run=None) -> tuple[pd.DataFrame,
         if on_run is not None:
             on_run(reduction)
     if not rows:
-        raise ValueError("no time series given to reduce")
+        raise DataError("no time series given to reduce")
     table = check_unique_rows(validate_table(pd.DataFrame(rows), source="the reduced rows"), "the reduced rows")
     return table, records
 
@@ -278,7 +380,7 @@ def write_table(table: pd.DataFrame, records: list, out) -> tuple[Path, Path]:
     out = Path(out)
     suffix = out.suffix.lower()
     if suffix not in (".csv", ".parquet", ".pq"):
-        raise ValueError(f"--out {out}: unknown table format {suffix!r}; allowed: .csv, .parquet")
+        raise ValueError(f"--save {out}: unknown table format {suffix!r}; allowed: .csv, .parquet")
     (atomic_write_csv if suffix == ".csv" else atomic_write_parquet)(out, table)
     sidecar = out.with_suffix(".provenance.json")
     atomic_write_json(sidecar, {"table": out.name, "provenance": provenance(), "rows": records})

@@ -57,6 +57,29 @@ def _finite_or_none(value):
     return None if value is None or not math.isfinite(value) else float(value)
 
 
+def load_fit(path) -> FitResult:
+    """The FitResult that :meth:`FitResult.save` (or ``cohesive fit --save`` / ``--json``) wrote to `path`.
+
+    Raises
+    ------
+    DataError
+        (a ValueError) A file that is not JSON or holds no fit (keys 'law' and 'params').
+    """
+    import json
+    from pathlib import Path
+
+    from .domain import DataError
+
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text())
+    except json.JSONDecodeError as exc:
+        raise DataError(f"{path}: not valid JSON ({exc.msg}, line {exc.lineno})") from None
+    if not isinstance(data, dict) or "law" not in data or "params" not in data:
+        raise DataError(f"{path}: holds no fit result (keys 'law' and 'params', as FitResult.save writes)")
+    return FitResult.from_dict(data)
+
+
 def guess(table: pd.DataFrame, name: str | Law) -> dict[str, float]:
     """Starting values for law `name` (or a Law) on `table`: :meth:`Law.guess <rheology.law_registry.Law.guess>`,
     the law's defaults refined from its non-cohesive rows (lmfit's ``guess()`` habit)."""

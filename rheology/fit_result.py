@@ -10,6 +10,7 @@ from __future__ import annotations
 import logging
 import math
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -212,6 +213,13 @@ class FitResult:
             "data_range": {k: [float(lo), float(hi)] for k, (lo, hi) in self.data_range.items()},
             "starts": [dict(s) for s in self.starts], "domain_notes": list(self.domain_notes),
         }
+
+    def save(self, path) -> Path:
+        """Write :meth:`to_dict` as JSON to `path` (atomically); :func:`rheology.fit.load_fit` reads it back,
+        as lmfit's ``save_modelresult`` / ``load_modelresult``."""
+        from .provenance import atomic_write_json
+
+        return atomic_write_json(path, self.to_dict())
 
     @classmethod
     def from_dict(cls, d: dict) -> "FitResult":

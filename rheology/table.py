@@ -73,6 +73,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from .domain import DataError
 from .numbers import ADHESIONS, CONTACTS, DEFAULT_MODEL, dissipation_coefficient
 
 REQUIRED = ("I", "C", "K", "mu")
@@ -121,12 +122,12 @@ def validate_table(table: pd.DataFrame, source: str = "table") -> pd.DataFrame:
         missing required column, a non-numeric value, NaN in a schema column, or a value out of range.
     """
     if not isinstance(table, pd.DataFrame):
-        raise ValueError(f"{source}: expected a pandas DataFrame, got {type(table).__name__}")
+        raise DataError(f"{source}: expected a pandas DataFrame, got {type(table).__name__}")
     if len(table) == 0:
-        raise ValueError(f"{source}: the table is empty; it needs at least one row with columns {REQUIRED}")
+        raise DataError(f"{source}: the table is empty; it needs at least one row with columns {REQUIRED}")
     missing = [c for c in REQUIRED if c not in table.columns]
     if missing:
-        raise ValueError(
+        raise DataError(
             f"{source}: missing required column(s) {missing}; required: {list(REQUIRED)}, "
             f"found: {list(table.columns)}"
         )
@@ -139,15 +140,15 @@ def validate_table(table: pd.DataFrame, source: str = "table") -> pd.DataFrame:
         bad_type = values.isna() & out[column].notna()
         if bad_type.any():
             row = int(np.flatnonzero(bad_type)[0])
-            raise ValueError(f"{source}: column '{column}' row {row}: {out[column][row]!r} is not a number")
+            raise DataError(f"{source}: column '{column}' row {row}: {out[column][row]!r} is not a number")
         if values.isna().any():
             row = int(np.flatnonzero(values.isna())[0])
-            raise ValueError(f"{source}: column '{column}' row {row} is NaN (empty); every value must be given")
+            raise DataError(f"{source}: column '{column}' row {row} is NaN (empty); every value must be given")
         test, allowed = _DOMAINS[column]
         ok = test(values.to_numpy(dtype=float))
         if not np.all(ok):
             row = int(np.flatnonzero(~ok)[0])
-            raise ValueError(
+            raise DataError(
                 f"{source}: column '{column}' row {row}: {float(values[row])!r} is out of range; allowed: {allowed}"
             )
         out[column] = values.astype(float)
@@ -164,7 +165,7 @@ def _check_number_type(column: pd.Series, name: str, source: str) -> None:
     kind = column.dtype
     if (pd.api.types.is_datetime64_any_dtype(kind) or pd.api.types.is_timedelta64_dtype(kind)
             or pd.api.types.is_bool_dtype(kind)):
-        raise ValueError(f"{source}: column '{name}' holds {kind} values (row 0: {column.iloc[0]!r}); "
+        raise DataError(f"{source}: column '{name}' holds {kind} values (row 0: {column.iloc[0]!r}); "
                          f"allowed: numbers")
     if kind == object or pd.api.types.is_string_dtype(kind):
         text = [(row, v) for row, v in enumerate(column) if isinstance(v, (str, bytes, bool, np.bool_))]
@@ -172,10 +173,10 @@ def _check_number_type(column: pd.Series, name: str, source: str) -> None:
             try:
                 float(value)
             except (TypeError, ValueError):
-                raise ValueError(f"{source}: column '{name}' row {row}: {value!r} is not a number") from None
+                raise DataError(f"{source}: column '{name}' row {row}: {value!r} is not a number") from None
         if text:
             row, value = text[0]
-            raise ValueError(f"{source}: column '{name}' row {row}: {value!r} is {type(value).__name__}, not a "
+            raise DataError(f"{source}: column '{name}' row {row}: {value!r} is {type(value).__name__}, not a "
                              f"number; allowed: numbers (store the column as numbers, not text)")
 
 
@@ -187,7 +188,7 @@ def _check_flags(table: pd.DataFrame, source: str) -> None:
         for row, value in enumerate(table[name]):
             if isinstance(value, (bool, np.bool_)) or value is None or (isinstance(value, float) and np.isnan(value)):
                 continue
-            raise ValueError(f"{source}: column '{name}' row {row}: {value!r} is not a flag; allowed: True or "
+            raise DataError(f"{source}: column '{name}' row {row}: {value!r} is not a flag; allowed: True or "
                              f"False (or empty)")
 
 
@@ -199,14 +200,14 @@ def check_unique_rows(table: pd.DataFrame, source: str = "table") -> pd.DataFram
     if twice.any():
         row = int(np.flatnonzero(twice)[0])
         first = int(np.flatnonzero((keys == keys.iloc[row]).to_numpy())[0])
-        raise ValueError(f"{source}: rows {first} and {row} are the same ({int(twice.sum())} duplicate row(s)); "
+        raise DataError(f"{source}: rows {first} and {row} are the same ({int(twice.sum())} duplicate row(s)); "
                          f"each flow must appear once: drop the duplicates")
     if "run" in table.columns:
         runs = table["run"].astype(str)
         again = runs.duplicated(keep="first").to_numpy()
         if again.any():
             row = int(np.flatnonzero(again)[0])
-            raise ValueError(f"{source}: column 'run' row {row}: run {runs.iloc[row]!r} has more than one row; "
+            raise DataError(f"{source}: column 'run' row {row}: run {runs.iloc[row]!r} has more than one row; "
                              f"allowed: one row per run")
     return table
 
@@ -218,7 +219,7 @@ def _check_models(table: pd.DataFrame, source: str) -> None:
             bad = ~table[column].isin(allowed)
             if bad.any():
                 row = int(np.flatnonzero(bad)[0])
-                raise ValueError(f"{source}: column '{column}' row {row}: {table[column][row]!r} is not allowed; "
+                raise DataError(f"{source}: column '{column}' row {row}: {table[column][row]!r} is not allowed; "
                                  f"allowed: {', '.join(allowed)}")
     if "rupture" in table.columns or ("adhesion" in table.columns and (table["adhesion"] == "capillary").any()):
         models = contact_models(table)
@@ -227,7 +228,7 @@ def _check_models(table: pd.DataFrame, source: str) -> None:
         bad = (capillary & ~((rupture > 0) & (rupture < 1))) | (~capillary & (rupture != 0))
         if bad.any():
             row = int(np.flatnonzero(bad)[0])
-            raise ValueError(f"{source}: column 'rupture' row {row}: {float(rupture[row])!r} is out of range; allowed: "
+            raise DataError(f"{source}: column 'rupture' row {row}: {float(rupture[row])!r} is out of range; allowed: "
                              f"0 < rupture < 1 on capillary rows, empty or 0 on the others")
 
 
@@ -272,7 +273,7 @@ def check_gathered(table: pd.DataFrame, path) -> None:
     changed = [run for run, digest in present.items() if result_digest(here / run) != digest]
     if changed:
         shown = ", ".join(changed[:3]) + (f" and {len(changed) - 3} more" if len(changed) > 3 else "")
-        raise ValueError(f"{path}: stale: the result.json of {shown} changed after the table was gathered; "
+        raise DataError(f"{path}: stale: the result.json of {shown} changed after the table was gathered; "
                          f"gather it again (cohesive sweep or cohesive reanalyse with its spec)")
 
 
@@ -293,7 +294,7 @@ def load_table(path) -> pd.DataFrame:
     ------
     FileNotFoundError
         When the file does not exist.
-    ValueError
+    DataError (a ValueError)
         For an unknown suffix, an unreadable file, a table that fails :func:`validate_table`, or one with a
         row or a run twice (:func:`check_unique_rows`).
     """
@@ -302,14 +303,14 @@ def load_table(path) -> pd.DataFrame:
         raise FileNotFoundError(f"table file not found: {path}")
     suffix = path.suffix.lower()
     if suffix not in (".csv", ".parquet", ".pq"):
-        raise ValueError(f"{path}: unknown table format '{suffix}'; allowed: .csv, .parquet")
+        raise DataError(f"{path}: unknown table format '{suffix}'; allowed: .csv, .parquet")
     try:
         table = pd.read_csv(path) if suffix == ".csv" else pd.read_parquet(path)
     except pd.errors.EmptyDataError:
-        raise ValueError(f"{path}: the file is empty; a table needs a header line with columns "
-                         f"{', '.join(REQUIRED)} and a row") from None
+        raise DataError(f"{path}: the file is empty; a table needs a header line with columns "
+                        f"{', '.join(REQUIRED)} and a row") from None
     except Exception as exc:  # a corrupt file: say which and why, in one line
-        raise ValueError(f"{path}: cannot be read as {suffix[1:]}: {' '.join(str(exc).split())}") from exc
+        raise DataError(f"{path}: cannot be read as {suffix[1:]}: {' '.join(str(exc).split())}") from exc
     check_gathered(table, path)
     return check_unique_rows(validate_table(table, source=str(path)), source=str(path))
 
@@ -320,6 +321,6 @@ def law_inputs(table: pd.DataFrame, extra_inputs) -> dict:
     for name in extra_inputs:
         if name not in table.columns:
             hint = " (or e, from which alpha is derived)" if name == "alpha" else ""
-            raise ValueError(f"the table has no column '{name}'{hint}, which this law needs")
+            raise DataError(f"the table has no column '{name}'{hint}, which this law needs")
         out[name] = table[name].to_numpy(dtype=float)
     return out

@@ -65,7 +65,7 @@ def test_export_and_predict_refuse_outside_the_fitted_range(tmp_path, capsys):
     path = tmp_path / "table.csv"
     table.to_csv(path, index=False)
     fit = tmp_path / "fit.json"
-    assert main(["fit", str(path), "--law", "macaulay", "--bootstrap", "0", "--out", str(fit)]) == 0
+    assert main(["fit", str(path), "--law", "macaulay", "--bootstrap", "0", "--save", str(fit)]) == 0
     capsys.readouterr()
     assert main(["predict", "--params", str(fit), "--I", "0.001", "--C", "200", "--K", "1e-2"]) == 2
     err = capsys.readouterr().err

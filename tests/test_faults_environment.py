@@ -61,7 +61,7 @@ def table_file(tmp_path_factory):
                             C=[0.0, 5.0, 20.0, 40.0], K=[1e-3], noise=0.01, seed=1)
     path = tmp_path_factory.mktemp("table") / "t.csv"
     table.to_csv(path, index=False)
-    assert main(["fit", str(path), "--law", "macaulay", "--bootstrap", "0", "--out",
+    assert main(["fit", str(path), "--law", "macaulay", "--bootstrap", "0", "--save",
                  str(path.with_name("fit.json"))]) == 0
     return path
 
@@ -75,7 +75,7 @@ def _one_line(capsys, argv, status=1):
 
 def test_a_read_only_file_system_is_one_line(table_file, tmp_path, capsys, read_only):
     err = _one_line(capsys, ["fit", str(table_file), "--law", "macaulay", "--bootstrap", "0",
-                             "--out", str(tmp_path / "fit.json")])
+                             "--save", str(tmp_path / "fit.json")])
     assert f"cannot write {tmp_path / 'fit.json'}: Read-only file system; nothing already written" in err
     err = _one_line(capsys, ["dataset", str(table_file), "--out", str(tmp_path / "d")])
     assert f"cohesive dataset: error: cannot write {tmp_path / 'd'}" in err and "Read-only file system" in err
@@ -86,7 +86,7 @@ def test_reduce_on_a_read_only_file_system_is_one_line(tmp_path, capsys, read_on
 
     log = sorted((LAMMPS / "runs").glob("*/log.plane_shear"))[0]
     err = _one_line(capsys, ["reduce", str(log), "--map", str(LAMMPS / "map.toml"), "--assume-homogeneous",
-                             "--out", str(tmp_path / "t.csv")])
+                             "--save", str(tmp_path / "t.csv")])
     assert f"cannot write {tmp_path / 't.csv'}: Read-only file system" in err
 
 

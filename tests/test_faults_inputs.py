@@ -33,6 +33,8 @@ def fit_file(table, tmp_path_factory):
 
 
 def _error(capsys, argv, status=2):
+    """One line on stderr and exit status `status`: 1 for a file whose content cannot be used
+    (rheology.domain.DataError), 2 for a bad option (cohesive.cli.EXIT_STATUS)."""
     try:
         code = main(argv)
     except SystemExit as exc:  # argparse's own one-line errors
@@ -89,26 +91,26 @@ def test_verify_help_says_what_bootstrap_allows(capsys):
 def test_a_datetime_or_text_column_is_refused_not_converted(table, tmp_path, capsys):
     dated = table.assign(I=pd.Timestamp("2026-01-01") + pd.to_timedelta(table["I"] * 1e3, unit="s"))
     dated.to_parquet(tmp_path / "dated.parquet")
-    err = _error(capsys, ["fit", str(tmp_path / "dated.parquet"), "--law", "macaulay", "--bootstrap", "0"])
+    err = _error(capsys, ["fit", str(tmp_path / "dated.parquet"), "--law", "macaulay", "--bootstrap", "0"], status=1)
     assert "dated.parquet: column 'I' holds datetime64" in err and "allowed: numbers" in err
     table.assign(mu=table["mu"].map(repr)).to_parquet(tmp_path / "text.parquet")
-    err = _error(capsys, ["fit", str(tmp_path / "text.parquet"), "--law", "macaulay", "--bootstrap", "0"])
+    err = _error(capsys, ["fit", str(tmp_path / "text.parquet"), "--law", "macaulay", "--bootstrap", "0"], status=1)
     assert "column 'mu' row 0:" in err and "not a number" in err
 
 
 def test_a_flag_holding_text_is_refused_not_read_as_false(table, tmp_path, capsys):
     flagged = table.assign(steady=["yes"] * len(table), homogeneous=True)
     flagged.to_csv(tmp_path / "flags.csv", index=False)
-    err = _error(capsys, ["fit", str(tmp_path / "flags.csv"), "--law", "macaulay", "--bootstrap", "0"])
+    err = _error(capsys, ["fit", str(tmp_path / "flags.csv"), "--law", "macaulay", "--bootstrap", "0"], status=1)
     assert "column 'steady' row 0: 'yes' is not a flag; allowed: True or False" in err
 
 
 def test_a_table_with_every_row_twice_is_refused(table, tmp_path, capsys):
     pd.concat([table, table]).to_csv(tmp_path / "twice.csv", index=False)
-    err = _error(capsys, ["fit", str(tmp_path / "twice.csv"), "--law", "macaulay", "--bootstrap", "0"])
+    err = _error(capsys, ["fit", str(tmp_path / "twice.csv"), "--law", "macaulay", "--bootstrap", "0"], status=1)
     assert f"twice.csv: rows 0 and {len(table)} are the same" in err
     table.assign(run="a").to_csv(tmp_path / "runs.csv", index=False)
-    err = _error(capsys, ["fit", str(tmp_path / "runs.csv"), "--law", "macaulay", "--bootstrap", "0"])
+    err = _error(capsys, ["fit", str(tmp_path / "runs.csv"), "--law", "macaulay", "--bootstrap", "0"], status=1)
     assert "column 'run' row 1: run 'a' has more than one row" in err
 
 
@@ -116,13 +118,13 @@ def test_one_log_given_twice_to_reduce_is_refused(tmp_path, capsys):
     log = sorted((LAMMPS / "runs").glob("*/log.plane_shear"))[0]
     shutil.copy(log, tmp_path / "copy.log")
     err = _error(capsys, ["reduce", str(log), str(tmp_path / "copy.log"), "--map", str(LAMMPS / "map.toml"),
-                          "--assume-homogeneous", "--out", str(tmp_path / "t.csv")])
+                          "--assume-homogeneous", "--save", str(tmp_path / "t.csv")], status=1)
     assert "copy.log: the same time series as" in err and not (tmp_path / "t.csv").exists()
 
 
 def test_an_empty_csv_is_named(tmp_path, capsys):
     (tmp_path / "empty.csv").write_text("")
-    err = _error(capsys, ["fit", str(tmp_path / "empty.csv"), "--law", "macaulay"])
+    err = _error(capsys, ["fit", str(tmp_path / "empty.csv"), "--law", "macaulay"], status=1)
     assert f"{tmp_path / 'empty.csv'}: the file is empty" in err
 
 
@@ -130,11 +132,11 @@ def test_a_where_that_is_no_condition_gives_a_short_line(tmp_path, capsys):
     text = (REDUCE / "dimensional_2d.toml").read_text()
     (tmp_path / "map.toml").write_text('where = "t_ms"\n' + text)
     err = _error(capsys, ["reduce", str(REDUCE / "dimensional_2d.csv"), "--map", str(tmp_path / "map.toml"),
-                          "--out", str(tmp_path / "t.csv")])
+                          "--save", str(tmp_path / "t.csv")], status=1)
     assert "where = 't_ms' is not a condition" in err and len(err) < 400
     (tmp_path / "map.toml").write_text('where = "t_ms +"\n' + text)
     err = _error(capsys, ["reduce", str(REDUCE / "dimensional_2d.csv"), "--map", str(tmp_path / "map.toml"),
-                          "--out", str(tmp_path / "t.csv")])
+                          "--save", str(tmp_path / "t.csv")], status=1)
     assert "cannot be applied (SyntaxError" in err and len(err) < 500
 
 
@@ -145,5 +147,5 @@ def test_a_toml_that_is_not_utf8_is_named(tmp_path, capsys):
     assert f"{spec}: not UTF-8 text" in err
     (tmp_path / "map.toml").write_bytes("# Kohäsion\n".encode("latin-1"))
     err = _error(capsys, ["reduce", str(REDUCE / "dimensional_2d.csv"), "--map", str(tmp_path / "map.toml"),
-                          "--out", str(tmp_path / "t.csv")])
+                          "--save", str(tmp_path / "t.csv")])
     assert "map.toml: not UTF-8 text" in err

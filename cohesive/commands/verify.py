@@ -14,7 +14,8 @@ from pathlib import Path
 
 from continuum.steady import DEFAULT_LENGTH
 
-from ._common import Bars, add_format_argument, add_model_arguments, error_model, integer, positive_number
+from ._common import (Bars, add_format_argument, add_model_arguments, add_progress_argument, error_model, integer,
+                      positive_number, progress_wanted)
 
 DEFAULT_NAME = "data/dem/table.parquet"  # how reports name the default table: never this machine's path
 DEFAULT_TABLE = Path(__file__).resolve().parents[2] / DEFAULT_NAME
@@ -48,6 +49,7 @@ def register(subparsers):
     p.add_argument("--laws", nargs="+", metavar="LAW", help="laws to compare (default: every registered law the table can evaluate)")
     add_model_arguments(p, bootstrap=200, min_bootstrap=1)
     add_format_argument(p)
+    add_progress_argument(p)
     p.set_defaults(func=run)
 
 
@@ -68,8 +70,9 @@ def run(args) -> int:
     with output_folder(args.out) as out:
         report = verify(table, out, source=source, laws=args.laws, folds=args.folds, length=args.length,
                         seed=args.seed, bootstrap=args.bootstrap, error_model=error_model(args),
-                        homogeneous_only=not args.all_rows, steady_only=not args.all_rows, progress=Bars(),
-                        formats=args.format, banded_table=banded, height_table=height)
+                        homogeneous_only=not args.all_rows, steady_only=not args.all_rows,
+                        progress=Bars(progress_wanted(args)), formats=args.format, banded_table=banded,
+                        height_table=height)
     dropped = len(report.left_out) + len(report.banded)
     print(f"{len(table) - dropped} of {len(table)} rows fitted; dropped {len(report.left_out)} unsteady and "
           f"{len(report.banded)} banded" + ("" if args.all_rows else " (--all-rows keeps them)"))
