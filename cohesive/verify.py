@@ -104,10 +104,37 @@ def _stage(progress, stage):
     return lambda done, total: progress(stage, done, total)
 
 
+DEFAULT_BANDING_LAWS = ("macaulay",)  # besides the best-predicting law and the DEM's own flow curve
+
+
+def banding_sources(fits: dict, ranking: Sequence[str], banding_laws: Sequence[str] | None = None) -> list[str]:
+    """The fitted laws whose continuum the banding comparison runs, in report order.
+
+    Each law costs a continuum solve per DEM row (most of `verify`'s time), so by default the comparison
+    runs the law that predicts best (first of `ranking`) and Macaulay's (the seed's model) beside the DEM's
+    own flow curve, which banding_study always adds; ``banding_laws=["all"]`` runs every fitted law, and a
+    list of names runs those.  A name that was not fitted is a ValueError naming the fitted ones.
+    """
+    if banding_laws is not None and list(banding_laws) == ["all"]:
+        wanted = list(ranking) + [law for law in fits if law not in ranking]
+    elif banding_laws is not None:
+        unknown = [law for law in banding_laws if law not in fits]
+        if unknown:
+            raise ValueError(f"banding_laws: {', '.join(unknown)} not fitted; allowed: all, {', '.join(fits)}")
+        wanted = list(banding_laws)
+    else:
+        wanted = list(ranking[:1]) + list(DEFAULT_BANDING_LAWS)
+    chosen = []
+    for law in wanted:
+        if law in fits and fits[law] is not None and law not in chosen:
+            chosen.append(law)
+    return chosen
+
+
 def verify(table: pd.DataFrame, out, *, source="table", laws=None, folds=None, seed=0, length=None,
            homogeneous_only=True, steady_only=True, progress=True, bootstrap=DEFAULT_BOOTSTRAP, error_model=None,
            floors=FLOORS, formats: Sequence[str] = ("png",), banded_table: pd.DataFrame | None = None,
-           height_table: pd.DataFrame | None = None) -> VerifyReport:
+           height_table: pd.DataFrame | None = None, banding_laws: Sequence[str] | None = None) -> VerifyReport:
     """Run the whole verification on `table` and write its outputs and report.md into `out`.
 
     The laws (default: every law the table has inputs for; Macaulay's law is always fitted, for I_1) are
@@ -192,11 +219,9 @@ def verify(table: pd.DataFrame, out, *, source="table", laws=None, folds=None, s
                         "comparison is not done; re-analyse the campaign (`cohesive reanalyse`) to add it.")
         logger.warning("verify: %s", banding_note.replace("`", ""))
     elif has_class:
-        first = prediction.ranking()[0] if prediction is not None else None
-        ordered = [first] if first else []
-        ordered += [law for law in comparison["law"] if law not in ordered]
-        ordered += [law for law in fits if law not in ordered]
-        study = banding_study(table, {law: fits[law] for law in ordered if law in fits},
+        chosen = banding_sources(fits, prediction.ranking() if prediction is not None else list(comparison["law"]),
+                                 banding_laws)
+        study = banding_study(table, {law: fits[law] for law in chosen},
                               banded_table=banded_table, height_table=height_table, length=length, seed=seed,
                               progress=_stage(progress, "continuum"))
         calibration, banding = study.length, study.predictions

@@ -77,3 +77,15 @@ def test_verify_without_cell_heights_says_why_there_is_no_banding_comparison(mac
     assert report.banding is None and "no cell height `H`" in report.banding_note
     assert "cohesive reanalyse" in (tmp_path / "report.md").read_text()
     assert (tmp_path / "flow_curves.pdf").read_bytes().startswith(b"%PDF")
+
+
+def test_banding_runs_the_best_law_and_macaulay_by_default_and_every_fit_on_request():
+    from cohesive.verify import banding_sources
+
+    fits = {"macaulay": object(), "mandal": object(), "gu": object(), "berger": None}
+    ranking = ["mandal", "berger", "macaulay", "gu"]
+    assert banding_sources(fits, ranking) == ["mandal", "macaulay"]
+    assert banding_sources(fits, ranking, ["all"]) == ["mandal", "macaulay", "gu"]  # a failed fit is skipped
+    assert banding_sources(fits, ranking, ["gu"]) == ["gu"]
+    with pytest.raises(ValueError, match="roy not fitted; allowed: all, macaulay"):
+        banding_sources(fits, ranking, ["roy"])

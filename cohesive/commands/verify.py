@@ -47,6 +47,10 @@ def register(subparsers):
     p.add_argument("--height-table", default=None, metavar="TABLE",
                    help=f"the cell-height runs (default with the shipped table: {HEIGHT_NAME} when present)")
     p.add_argument("--laws", nargs="+", metavar="LAW", help="laws to compare (default: every registered law the table can evaluate)")
+    p.add_argument("--banding-laws", nargs="+", metavar="LAW", default=None,
+                   help="the laws whose continuum the banding comparison runs beside the DEM's own flow curve "
+                        "(default: the best-predicting law and macaulay; 'all': every fitted law; each costs a "
+                        "continuum solve per DEM row)")
     add_model_arguments(p, bootstrap=200, min_bootstrap=1)
     add_format_argument(p)
     add_progress_argument(p)
@@ -72,7 +76,7 @@ def run(args) -> int:
                         seed=args.seed, bootstrap=args.bootstrap, error_model=error_model(args),
                         homogeneous_only=not args.all_rows, steady_only=not args.all_rows,
                         progress=Bars(progress_wanted(args)), formats=args.format, banded_table=banded,
-                        height_table=height)
+                        height_table=height, banding_laws=args.banding_laws)
     dropped = len(report.left_out) + len(report.banded)
     print(f"{len(table) - dropped} of {len(table)} rows fitted; dropped {len(report.left_out)} unsteady and "
           f"{len(report.banded)} banded" + ("" if args.all_rows else " (--all-rows keeps them)"))
