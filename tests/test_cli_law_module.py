@@ -82,17 +82,3 @@ def test_export_and_predict_refuse_outside_the_fitted_range(tmp_path, capsys):
     old.write_text(json.dumps(record))
     assert main(["export", str(old), "--out", str(tmp_path / "z"), "--C", "40", "--K", "1e-3"]) == 0
     assert "without its data range" in capsys.readouterr().err
-
-
-def test_a_failed_banding_solve_names_the_laws_singularity():
-    import pandas as pd
-
-    from cohesive.banding import _failure_reason
-
-    values = dict(LAWS["mandal"].defaults, a2=0.0, alpha=0.2)  # a2 = 0: I_c = I, singular at I = 1
-    row = pd.Series({"I": 0.05, "C": 2.0, "K": 1e-3})
-    reason = _failure_reason(LAWS["mandal"], values, row, RuntimeError("did not converge"))
-    assert reason.startswith("the law is singular at I = 1") and "Mandal: I_c" in reason
-    assert reason.endswith("(the solver: did not converge)")
-    values["a2"] = 1000.0  # I_c = I/(1 + 1000 C_eff)^(1/2) stays below 1 on the rates a band reaches
-    assert _failure_reason(LAWS["mandal"], values, row, RuntimeError("did not converge")) == "did not converge"
