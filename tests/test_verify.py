@@ -21,7 +21,8 @@ def test_verify_writes_the_report(macaulay_table, tmp_path):
     table = macaulay_table.assign(delta_v=np.where((macaulay_table["C"] >= 20) & (macaulay_table["I"] < 0.02), 0.5, 0.05),
                                   N=2000, steady=True, H=100.0)
     table.loc[0, "steady"] = False  # a run without a steady window (homogeneous row): reported, not fitted
-    report = verify(table, tmp_path, folds=None, progress=False, bootstrap=20, laws=["macaulay", "rognon", "berger"])
+    report = verify(table, tmp_path, folds=None, progress=False, bootstrap=20, laws=["macaulay", "rognon", "berger"],
+                    banding_laws=["all"])
     text = (tmp_path / "report.md").read_text()
     assert report.comparison["law"].iloc[0] == "macaulay"
     for name in ("prediction.csv", "comparison.csv", "per_softness.csv", "ranking_robustness.csv", "claims.csv",
@@ -45,7 +46,7 @@ def test_verify_writes_the_report(macaulay_table, tmp_path):
     assert len(report.left_out) == 1 and len(report.banded) == banded > 0
     assert report.fits["macaulay"].ndata == len(table) - 1 - banded  # fitted: steady and homogeneous rows
     # every row whose mu and class are measured is compared for banding (the unsteady one too), by every law
-    # fitted and by the DEM's own flow curve; the banded runs are split in two halves for l
+    # fitted (banding_laws all) and by the DEM's own flow curve; the banded runs are split in two halves for l
     study = report.banding_study
     assert len(study.rows) == len(table) and len(report.banding) == len(table) * len(study.sources)
     assert study.sources[-1] == "DEM flow curve" and set(report.fits) <= set(study.sources)
