@@ -112,7 +112,9 @@ def comparison_rows(table: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame, st
     reason = pd.Series("", index=table.index, dtype=object)
     has_H = "H" in table
     H = table["H"].to_numpy(float) if has_H else np.full(len(table), np.nan)
-    force = table["body_force"].to_numpy(float) if "body_force" in table else np.zeros(len(table))
+    # a row without a body force (NaN: a table gathered before the column, concatenated with a newer one) is plane shear
+    force = (np.nan_to_num(table["body_force"].to_numpy(float), nan=0.0) if "body_force" in table
+             else np.zeros(len(table)))
     reason[~np.isfinite(H)] = "no cell height H (re-analyse: cohesive reanalyse)"
     reason[force != 0] = "a body force (Kolmogorov flow), not plane shear"
     reason[(reason == "") & ~dem_class.isin(DEM_CLASSES)] = "banding class " + dem_class + " (not measured)"

@@ -157,3 +157,15 @@ def test_the_law_source_takes_the_law_at_the_rows_own_c_and_k():
     flow = law_source(fit).flow(row)
     expected = flow_curve_from_law(LAWS["macaulay"], 40.0, 1e-3, fit.params)
     assert float(flow.mu(0.02)) == pytest.approx(float(expected.mu(0.02)))
+
+
+def test_a_table_without_body_force_combined_with_a_newer_one_keeps_its_plane_shear_rows():
+    """Rows of a table gathered before the body_force column (NaN after concatenation) are plane shear."""
+    from cohesive.banding import combine_tables, comparison_rows
+
+    old = pd.DataFrame({"I": [0.01, 0.1], "C": [5.0, 5.0], "K": [1e-3, 1e-3], "mu": [0.6, 0.7], "mu_err": [0.01, 0.01],
+                        "H": [100.0, 100.0], "delta_v": [0.5, 0.05], "banding_class": ["banded", "homogeneous"],
+                        "steady_mu": [True, True], "run": ["a", "b"]})
+    newer = old.iloc[:1].assign(body_force=0.0, mu=0.61)
+    rows, dropped, _ = comparison_rows(combine_tables(old, newer))
+    assert len(rows) == 2 and dropped.empty
