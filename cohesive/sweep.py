@@ -170,9 +170,16 @@ def _client(scheduler, n_workers):
             return Client(scheduler, timeout=CONNECT_TIMEOUT), None
         except (OSError, TimeoutError) as exc:
             raise ValueError(f"cannot connect to the Dask scheduler at {scheduler} ({exc})") from None
-    # silence_logs: a failing point is reported once, in one line, not as the workers' tracebacks
-    cluster = LocalCluster(n_workers=n_workers or os.cpu_count() or 1, threads_per_worker=1,
-                           processes=True, dashboard_address=":0", silence_logs=logging.CRITICAL)
+    # silence_logs: a failing point is reported once, in one line, not as the workers' tracebacks.
+    # worker-ttl off: a Numba kernel (its compilation, or a long call) holds the worker's GIL, so its heartbeat
+    # stops; with Dask's default TTL (5 minutes) the scheduler then drops a worker that is busy computing, and
+    # the sweep, left without workers, stopped as if SIGTERM had ended them.  A local worker that really dies
+    # closes its connection, which the scheduler sees without a TTL.
+    import dask
+
+    with dask.config.set({"distributed.scheduler.worker-ttl": None}):
+        cluster = LocalCluster(n_workers=n_workers or os.cpu_count() or 1, threads_per_worker=1,
+                               processes=True, dashboard_address=":0", silence_logs=logging.CRITICAL)
     for nanny in cluster.workers.values():  # a worker that dies (SIGTERM, SIGKILL) is not restarted to
         with contextlib.suppress(AttributeError):  # retake the freed locks and start its runs again
             nanny.close_gracefully(reason="cohesive sweep: workers are never restarted")

@@ -184,3 +184,36 @@ def test_the_command_line_says_which_points_finished_when_interrupted(tmp_path, 
     err = capsys.readouterr().err
     assert err == ("cohesive sweep: interrupted; 1 run(s) finished in this sweep (I0.1_C0), 1 not; run the same "
                    "command to continue them\n")
+
+
+def _hold_the_gil(seconds):
+    """One compiled call that keeps the GIL for about `seconds` (as a DEM kernel or its compilation does)."""
+    import numba
+
+    @numba.njit(cache=False)
+    def spin(n):
+        s = 0.0
+        for i in range(n):
+            s += (i % 7) * 1e-9
+        return s
+
+    spin(10)
+    start = time.monotonic()
+    spin(10_000_000)
+    rate = 10_000_000 / max(time.monotonic() - start, 1e-6)
+    spin(int(seconds * rate))
+
+
+def test_a_worker_busy_in_compiled_code_longer_than_dasks_heartbeat_ttl_is_not_dropped(tmp_path):
+    # the reproduction: with worker-ttl at its default, a point whose kernel held the GIL past the TTL lost its
+    # worker, and the sweep stopped "interrupted ... SIGTERM" with nothing run; a 2 s TTL makes it quick
+    import dask
+
+    def runner(point, folder):
+        _hold_the_gil(12.0)
+        return _fake_dem()(point, folder)
+
+    campaign = parse_campaign("[run]\nN=300\n[[grid]]\nI=[0.1]\nC=[0]\nK=[1e-3]")
+    with dask.config.set({"distributed.scheduler.worker-ttl": "2s"}):
+        report = sweep(campaign, tmp_path, runner=runner, n_workers=1, progress=False)
+    assert report.finished == [campaign.points[0].folder] and not report.interrupted
