@@ -69,19 +69,21 @@ def mode_amplitude(y, vx, mass, height) -> float:
 
 @njit(cache=True)
 def _split(s_lo, s_hi, weight, n_bins, out, row, a):
-    """Add a * weight * (fraction of [s_lo, s_hi] in bin b) to out[row, b], s periodic in [0, 1)."""
-    span = s_hi - s_lo
-    if span <= 0.0:
-        b = int(math.floor((s_lo - math.floor(s_lo)) * n_bins)) % n_bins
-        out[row, b] += a * weight
+    """Add a * weight * (fraction of [s_lo, s_hi] in bin b) to out[row, b], s periodic in [0, 1).
+
+    The bins are walked by their integer index b = floor(s n_bins), from that of s_lo to that of s_hi, each
+    taking the overlap of [s_lo, s_hi] n_bins with [b, b + 1]: a loop that always ends (stepping s from edge to
+    edge did not where (b + 1)/n_bins * n_bins rounds below b + 1, e.g. b = 28 of 50 bins)."""
+    u_lo, u_hi = s_lo * n_bins, s_hi * n_bins
+    span = u_hi - u_lo
+    first, last = math.floor(u_lo), math.floor(u_hi)
+    if span <= 0.0 or first == last:
+        out[row, int(first) % n_bins] += a * weight
         return
-    s = s_lo
-    while s < s_hi:
-        k = math.floor(s * n_bins)
-        edge = min((k + 1.0) / n_bins, s_hi)
-        b = int(k) % n_bins
-        out[row, b] += a * weight * (edge - s) / span
-        s = edge
+    for b in range(int(first), int(last) + 1):
+        overlap = min(u_hi, b + 1.0) - max(u_lo, float(b))
+        if overlap > 0.0:
+            out[row, b % n_bins] += a * weight * overlap / span
 
 
 @njit(cache=True)

@@ -178,3 +178,34 @@ def test_a_body_force_on_top_of_the_mean_shear(one_thread):
     assert profile["tau"].mean() > 0.1 and forced.balance_rms < 0.15 * forced.tau_0
     mode = 2 * np.mean(profile["tau"] * np.cos(2 * np.pi * profile["s"])) / np.sinc(1 / len(profile))
     assert mode > 0.5 * forced.tau_0
+
+
+SPLIT_CHECK = """
+import numpy as np
+from dem.kolmogorov import _split
+rng = np.random.default_rng(3)
+for n_bins in (50, 100, 108, 37):
+    out = np.zeros((1, n_bins))
+    edges = [(b + 1.0) / n_bins for b in range(n_bins)]
+    starts = list(edges) + list(rng.uniform(-0.2, 1.0, 400))
+    total = 0.0
+    for s_lo in starts:
+        s_hi = s_lo + rng.uniform(0.0, 3.0 / n_bins)
+        _split(s_lo, s_hi, 0.5, n_bins, out, 0, 2.0)
+        total += 1.0
+    print(repr(float(out.sum())), repr(total))
+"""
+
+
+def test_a_pair_split_over_the_bins_ends_and_keeps_its_whole_weight():
+    # the reproduction: with 50 bins (N = 10^4) a pair whose span ran through s = 29/50 looped forever, since
+    # floor(29/50 * 50) = 28; run apart so that such a hang fails the test instead of stopping the suite
+    import subprocess
+    import sys
+
+    done = subprocess.run([sys.executable, "-c", SPLIT_CHECK], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    for line in done.stdout.split("\n"):
+        if line:
+            added, pairs = map(float, line.split())
+            assert added == pytest.approx(pairs, rel=1e-12)  # a * weight = 1 per pair, split or not
