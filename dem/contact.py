@@ -26,22 +26,29 @@ until delta returns to 0, and a binary collision restitutes exactly e (alpha is 
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 
 from numba import njit
 
 APART, TOUCHING, BRIDGED = 0, 1, 2  # the bond of a pair (dem.state.State.pair_touching)
+
+# contact_law's three arguments.  The kernel reads them by these slots (module globals: Numba folds them
+# into constants, so a slot costs what a bare index costs), which also read a plain tuple in the same order.
+PairInputs = namedtuple("PairInputs", "dx dy dvx dvy w_i w_j r_i r_j m_i m_j spring bond")
+(PAIR_DX, PAIR_DY, PAIR_DVX, PAIR_DVY, PAIR_W_I, PAIR_W_J, PAIR_R_I, PAIR_R_J, PAIR_M_I, PAIR_M_J, PAIR_SPRING,
+ PAIR_BOND) = range(len(PairInputs._fields))
+ContactLaw = namedtuple("ContactLaw", "dt k kt alpha f0 mu_p")
+LAW_DT, LAW_K, LAW_KT, LAW_ALPHA, LAW_F0, LAW_MU_P = range(len(ContactLaw._fields))
+ContactFamily = namedtuple("ContactFamily", "hertz inv_rupture")   # dem.params.ShearParams.family
+FAMILY_HERTZ, FAMILY_INV_RUPTURE = range(len(ContactFamily._fields))
+# the seed's family: Hookean elasticity, constant adhesion f0 in contact
+HOOKEAN_CONSTANT = ContactFamily(hertz=0.0, inv_rupture=0.0)
 
 
 @njit(cache=True, inline="always")
 def normal_damping(m_i, m_j, k, alpha):
     """xi = 2 (m_ij k)^(1/2) alpha with the reduced mass m_ij = m_i m_j/(m_i + m_j) (the seed's m/2)."""
     return 2.0 * math.sqrt(m_i * m_j / (m_i + m_j) * k) * alpha
-
-
-@njit(cache=True, inline="always")
-def normal_force(overlap, overlap_rate, k, damping, f0):
-    """F_N = k delta + xi d(delta)/dt - f0: elastic repulsion, viscous dissipation, constant cohesion."""
-    return k * overlap + damping * overlap_rate - f0
 
 
 @njit(cache=True, inline="always")
@@ -59,17 +66,24 @@ def capped_spring(spring, slip, overlap, k, kt, mu_p):
 
 
 @njit(cache=True, inline="always")
-def contact_law(dx, dy, dvx, dvy, w_i, w_j, r_i, r_j, m_i, m_j, spring, bond, dt, k, kt, alpha, f0, mu_p, hertz,
-                inv_rupture):
+def contact_law(pair, law, family):
     """Force on i (fx, fy), tangential force F_T, lever arms, updated spring and bond of one pair, in the
     family (hertz: 0 Hookean, 1 Hertz; inv_rupture: 0 constant adhesion, 1/s_rup a capillary bridge).
 
-    (dx, dy) = r_i - r_j and (dvx, dvy) = v_i - v_j at the Lees-Edwards minimum image; w = angular
-    velocities; r = radii; m = masses; bond = the pair's bond after the last step (APART, TOUCHING,
-    BRIDGED).  Returns (bond, fx, fy, ft, l_i, l_j, spring); a pair not touching drops its spring.
-    With hertz = 0 and inv_rupture = 0 every operation is that of :func:`pair_contact` (the factors 1.0
-    are exact), so the seed's law keeps its bits.
+    pair = :class:`PairInputs`: (dx, dy) = r_i - r_j and (dvx, dvy) = v_i - v_j at the Lees-Edwards minimum
+    image, w = angular velocities, r = radii, m = masses, the tangential spring and the pair's bond after
+    the last step (APART, TOUCHING, BRIDGED); law = :class:`ContactLaw` (dt, k, kt, alpha, f0, mu_p);
+    family = :class:`ContactFamily` (hertz, inv_rupture).  Plain tuples in the same order are read alike
+    (by the slots PAIR_*, LAW_*, FAMILY_*).  Returns (bond, fx, fy, ft, l_i, l_j, spring); a pair not
+    touching drops its spring.  With hertz = 0 and inv_rupture = 0 the factors the other families add are
+    exactly 1.0, so the seed's law (Hookean, constant f0 in contact) keeps its bits.
     """
+    dx, dy, dvx, dvy = pair[PAIR_DX], pair[PAIR_DY], pair[PAIR_DVX], pair[PAIR_DVY]
+    w_i, w_j, r_i, r_j = pair[PAIR_W_I], pair[PAIR_W_J], pair[PAIR_R_I], pair[PAIR_R_J]
+    m_i, m_j, spring, bond = pair[PAIR_M_I], pair[PAIR_M_J], pair[PAIR_SPRING], pair[PAIR_BOND]
+    dt, k, kt, alpha = law[LAW_DT], law[LAW_K], law[LAW_KT], law[LAW_ALPHA]
+    f0, mu_p = law[LAW_F0], law[LAW_MU_P]
+    hertz, inv_rupture = family[FAMILY_HERTZ], family[FAMILY_INV_RUPTURE]
     rr = dx * dx + dy * dy
     reach = r_i + r_j
     touching = rr < reach * reach
@@ -98,37 +112,3 @@ def contact_law(dx, dy, dvx, dvy, w_i, w_j, r_i, r_j, m_i, m_j, spring, bond, dt
         return BRIDGED, fn * nx, fn * ny, 0.0, r_i - 0.5 * overlap, r_j - 0.5 * overlap, 0.0
     return APART, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
 
-
-@njit(cache=True, inline="always")
-def pair_contact(dx, dy, dvx, dvy, w_i, w_j, r_i, r_j, m_i, m_j, spring, dt, k, kt, alpha, f0, mu_p):
-    """The seed's law (Hookean, constant f0 in contact): force on i (fx, fy), tangential force F_T, lever
-    arms and the updated spring of one pair.
-
-    (dx, dy) = r_i - r_j and (dvx, dvy) = v_i - v_j at the Lees-Edwards minimum image; w = angular
-    velocities; r = radii; m = masses.  Returns (touching, fx, fy, ft, l_i, l_j, spring); a pair not in
-    contact returns zeros and drops its history (spring = 0).
-    """
-    return damped_contact(dx, dy, dvx, dvy, w_i, w_j, r_i, r_j, normal_damping(m_i, m_j, k, alpha), spring, dt, k,
-                          kt, f0, mu_p)
-
-
-@njit(cache=True, inline="always")
-def damped_contact(dx, dy, dvx, dvy, w_i, w_j, r_i, r_j, damping, spring, dt, k, kt, f0, mu_p):
-    """pair_contact with the pair's damping coefficient xi = normal_damping(m_i, m_j, k, alpha) given,
-    so that a caller that meets the same pair many times computes its square root once."""
-    rr = dx * dx + dy * dy
-    reach = r_i + r_j
-    if rr >= reach * reach:
-        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-    dist = math.sqrt(rr)
-    inverse = 1.0 / dist        # one division for both components
-    nx = dx * inverse
-    ny = dy * inverse
-    overlap = reach - dist
-    overlap_rate = -(dvx * nx + dvy * ny)
-    l_i = r_i - 0.5 * overlap
-    l_j = r_j - 0.5 * overlap
-    slip_rate = -dvx * ny + dvy * nx - (l_i * w_i + l_j * w_j)
-    fn = normal_force(overlap, overlap_rate, k, damping, f0)
-    spring, ft = capped_spring(spring, slip_rate * dt, overlap, k, kt, mu_p)
-    return True, fn * nx - ft * ny, fn * ny + ft * nx, ft, l_i, l_j, spring

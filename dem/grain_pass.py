@@ -4,33 +4,67 @@ During a call the kernel keeps the Gear values in its own structure of arrays, `
 r0..r4 of x, of y and of the rotation), so that the corrector and predictor loops run in SIMD lanes; the
 state's (N, 5, 2) and (N, 5) arrays are read at the set-up and written back at the end of the call.
 
-Grain pass of grains lo:hi (sub-steps 4-5 and the next step's 2, dem.plane_shear):
+Grain pass of grains lo:hi, the sub-steps (dem.substeps)
 
- 1. the forces of the pairs where a grain is second (force_second, in partner-CSR order) are subtracted
-    from the sums of those where it is first (force_first): the same order as a gather through the CSR;
-    then, only when the body force amplitude F is not 0 (a Kolmogorov flow: :func:`forced_grain_chunk`),
-    m_i F sin(2 pi y_i/H) is added to the x force at the predicted, dilated y_i (plane shear, F = 0, runs
-    :func:`grain_chunk`, the same code without that pass);
- 2. (vector) affine dilation of y; corrector of x, y and the rotation;
- 3. (scalar) seam remap (y -= n H, x -= n delta, r1_x -= n U dt), x wrap, non-affine displacement since the
-    build (its bounding box is the rebuild criterion) and kinetic stress about the mean shear, summed in
-    grain order;
- 4. (vector) the next step's predictor, and the packed kinematics rows the pair pass reads.
+{SUBSTEPS}
+
+in four loops:
+
+ - CORRECT's gather: the forces of the pairs where a grain is second (force_second, in partner-CSR order)
+   are subtracted from the sums of those where it is first (force_first): the same order as a gather
+   through the CSR; then, only when the body force amplitude F is not 0 (a Kolmogorov flow:
+   :func:`forced_grain_chunk`), m_i F sin(2 pi y_i/H) is added to the x force at the predicted, dilated
+   y_i (plane shear, F = 0, runs :func:`grain_chunk`, the same code without that pass);
+ - (vector) DILATE of the stored y; CORRECT's corrector of x, y and the rotation;
+ - (scalar) REMAP: seam remap (y -= n H, x -= n delta, r1_x -= n U dt), x wrap, non-affine displacement
+   since the build (its bounding box is the rebuild criterion) and kinetic stress about the mean shear,
+   summed in grain order;
+ - (vector) the next step's PREDICT, and the packed kinematics rows the pair pass reads.
 """
 from __future__ import annotations
+
+from collections import namedtuple
 
 import numpy as np
 from numba import njit
 
 from .boundary import nearest_image, wrap_into
 from .gear import correct, predict
-from .pair_pass import KERNEL, KIN_MASS, KIN_RADIUS, KIN_SPIN, KIN_VX, KIN_VY, KIN_X, KIN_Y, grains_of
+from .pair_pass import (KERNEL, KIN_MASS, KIN_RADIUS, KIN_SPIN, KIN_VX, KIN_VY, KIN_X, KIN_Y, PAIRS_PARTNER_FIRST,
+                        PAIRS_PARTNER_PAIRS, grains_of)
+from .substeps import CORRECT, DILATE, PREDICT, REMAP, substep_list
+
+if __doc__:
+    __doc__ = __doc__.replace("{SUBSTEPS}", substep_list(DILATE, CORRECT, REMAP, PREDICT))
 
 # rows of the kernel's Gear arrays: r0..r4 of x, then of y, then of the rotation
 GEAR_X, GEAR_Y, GEAR_ANGLE = 0, 5, 10
 GEAR_ROWS = 15
 # rows of the kernel's per-grain constants: 1/mass, moment of inertia, y/H at the build
 SCALE_INVERSE_MASS, SCALE_INERTIA, SCALE_BUILD = range(3)
+
+# The tuples the grain pass reads, by slot (module globals: Numba folds them into constants, so a slot
+# costs what a bare index costs; a plain tuple in the same order is read alike).
+# The grains of dem.state.State: the Gear arrays (N, 5, 2) and (N, 5), radius, mass, moment of inertia and
+# the positions at the pair list's build.
+Grains = namedtuple("Grains", "gear_pos gear_rot radius mass inertia build_position")
+(GRAINS_GEAR_POS, GRAINS_GEAR_ROT, GRAINS_RADIUS, GRAINS_MASS, GRAINS_INERTIA,
+ GRAINS_BUILD_POSITION) = range(len(Grains._fields))
+# The kernel's per-pair arrays: each pair's slot in the partner CSR, its second grain, and the force on
+# that grain (f_x, f_y, torque) the pair pass writes into the slot.
+PairSlots = namedtuple("PairSlots", "slot partner_grain force_second")
+SLOTS_SLOT, SLOTS_PARTNER_GRAIN, SLOTS_FORCE_SECOND = range(len(PairSlots._fields))
+# The cell as the grain pass sees it: L_x, the new height H', the Lees-Edwards offset delta, the dilation
+# H'/H, the velocity jump U = gdot H', dt, gdot, the shear offset since the pair list's build, and the body
+# force amplitude F (0: plane shear).
+GrainCell = namedtuple("GrainCell", "width height shift dilation velocity_jump dt shear_rate build_shift body_force")
+(GRAIN_CELL_WIDTH, GRAIN_CELL_HEIGHT, GRAIN_CELL_SHIFT, GRAIN_CELL_DILATION, GRAIN_CELL_VELOCITY_JUMP, GRAIN_CELL_DT,
+ GRAIN_CELL_SHEAR_RATE, GRAIN_CELL_BUILD_SHIFT, GRAIN_CELL_BODY_FORCE) = range(len(GrainCell._fields))
+# A chunk's row of grain sums: the kinetic stress sums xx, xy, yy, the seam momentum, the crossings, and the
+# bounding box (x lo, x hi, y lo, y hi) of the non-affine displacements since the build.
+GRAIN_SUM_FIELDS = ("kxx", "kxy", "kyy", "seam_momentum", "crossings", "ux_lo", "ux_hi", "uy_lo", "uy_hi")
+(GRAIN_KXX, GRAIN_KXY, GRAIN_KYY, GRAIN_MOMENTUM, GRAIN_CROSSINGS, GRAIN_UX_LO, GRAIN_UX_HI, GRAIN_UY_LO,
+ GRAIN_UY_HI) = range(len(GRAIN_SUM_FIELDS))
 
 
 @njit(**KERNEL)
@@ -52,13 +86,15 @@ def _predict_chunk(lo, hi, gear):
 
 
 @njit(**KERNEL)
-def set_up_chunk(lo, hi, grains, pairs, gear, kinematics, scales, pair_data, build_height, predict_first):
+def set_up_chunk(lo, hi, grains, pairs, gear, kinematics, scales, pair_slots, build_height, predict_first):
     """The kernel's copies for grains lo:hi and their pairs: Gear rows (predicted if asked), kinematics
     rows, per-grain constants; the pairs' partner-CSR slots and second grains, and zeroed force_second
-    slots.  pair_data = (slot, partner_grain, force_second)."""
-    gp, gr, radius, mass, inertia, build_pos = grains
-    _pair_i, _pair_j, _pair_first, partner_first, partner_pairs, _hist, _touch = pairs
-    slot, partner_grain, force_second = pair_data
+    slots.  grains = :class:`Grains`, pairs = dem.pair_pass.PairList, pair_slots = :class:`PairSlots`."""
+    gp, gr, radius = grains[GRAINS_GEAR_POS], grains[GRAINS_GEAR_ROT], grains[GRAINS_RADIUS]
+    mass, inertia, build_pos = grains[GRAINS_MASS], grains[GRAINS_INERTIA], grains[GRAINS_BUILD_POSITION]
+    partner_first, partner_pairs = pairs[PAIRS_PARTNER_FIRST], pairs[PAIRS_PARTNER_PAIRS]
+    slot, partner_grain = pair_slots[SLOTS_SLOT], pair_slots[SLOTS_PARTNER_GRAIN]
+    force_second = pair_slots[SLOTS_FORCE_SECOND]
     for i in grains_of(lo, hi):
         for order in range(5):
             gear[GEAR_X + order, i] = gp[i, order, 0]
@@ -85,7 +121,7 @@ def set_up_chunk(lo, hi, grains, pairs, gear, kinematics, scales, pair_data, bui
 @njit(**KERNEL)
 def store_chunk(lo, hi, gear, grains):
     """The kernel's Gear rows of grains lo:hi back into the state's arrays."""
-    gp, gr = grains[0], grains[1]
+    gp, gr = grains[GRAINS_GEAR_POS], grains[GRAINS_GEAR_ROT]
     for i in range(lo, hi):
         for order in range(5):
             gp[i, order, 0] = gear[GEAR_X + order, i]
@@ -126,10 +162,12 @@ def _add_body_force(lo, hi, force, gear, mass, dilation, height, body_force):
 
 
 @njit(**KERNEL)
-def _remap_chunk(lo, hi, grains, gear, scales, cell, partial):
-    """Seam remap, x wrap, non-affine displacement and kinetic stress of grains lo:hi (sub-step 3)."""
-    _gp, _gr, _radius, mass, _inertia, build_pos = grains
-    width, height, shift, dilation, velocity_jump, dt, gdot, build_shift, _body_force = cell
+def _remap_chunk(lo, hi, grains, gear, scales, grain_cell, partial):
+    """Seam remap, x wrap, non-affine displacement and kinetic stress of grains lo:hi (sub-step REMAP)."""
+    mass, build_pos = grains[GRAINS_MASS], grains[GRAINS_BUILD_POSITION]
+    width, height, shift = grain_cell[GRAIN_CELL_WIDTH], grain_cell[GRAIN_CELL_HEIGHT], grain_cell[GRAIN_CELL_SHIFT]
+    velocity_jump, dt = grain_cell[GRAIN_CELL_VELOCITY_JUMP], grain_cell[GRAIN_CELL_DT]
+    gdot, build_shift = grain_cell[GRAIN_CELL_SHEAR_RATE], grain_cell[GRAIN_CELL_BUILD_SHIFT]
     inv_dt = 1.0 / dt
     kxx = kxy = kyy = 0.0
     ux_lo = uy_lo = np.inf
@@ -157,26 +195,26 @@ def _remap_chunk(lo, hi, grains, gear, scales, cell, partial):
         kxx += mass[i] * vx * vx
         kxy += mass[i] * vx * vy
         kyy += mass[i] * vy * vy
-    partial[0] = kxx
-    partial[1] = kxy
-    partial[2] = kyy
-    partial[3] = momentum
-    partial[4] = crossed
-    partial[5] = ux_lo
-    partial[6] = ux_hi
-    partial[7] = uy_lo
-    partial[8] = uy_hi
+    partial[GRAIN_KXX] = kxx
+    partial[GRAIN_KXY] = kxy
+    partial[GRAIN_KYY] = kyy
+    partial[GRAIN_MOMENTUM] = momentum
+    partial[GRAIN_CROSSINGS] = crossed
+    partial[GRAIN_UX_LO] = ux_lo
+    partial[GRAIN_UX_HI] = ux_hi
+    partial[GRAIN_UY_LO] = uy_lo
+    partial[GRAIN_UY_HI] = uy_hi
 
 
 @njit(**KERNEL)
-def grain_chunk(lo, hi, grains, gear, kinematics, scales, force, partner_first, partner_grain, force_second, cell,
-                predict_next, partial):
-    """Sub-steps 1-4 of the module docstring for grains lo:hi.  cell = (L_x, H, delta, dilation, U, dt, gdot,
-    shear offset since the build, body force amplitude F).  partial receives the kinetic stress sums xx, xy, yy, the seam momentum,
-    the crossings and the bounding box (x lo, x hi, y lo, y hi) of the non-affine displacements."""
+def grain_chunk(lo, hi, grains, gear, kinematics, scales, force, partner_first, partner_grain, force_second,
+                grain_cell, predict_next, partial):
+    """The grain pass of the module docstring for grains lo:hi, without a body force.  grain_cell =
+    :class:`GrainCell`; partial, the chunk's row of GRAIN_SUM_FIELDS, receives its grain sums."""
+    dt = grain_cell[GRAIN_CELL_DT]
     _add_second(lo, hi, force, partner_first, partner_grain, force_second)
-    _correct_chunk(lo, hi, gear, scales, force, cell[3], 0.5 * cell[5] * cell[5])
-    _remap_chunk(lo, hi, grains, gear, scales, cell, partial)
+    _correct_chunk(lo, hi, gear, scales, force, grain_cell[GRAIN_CELL_DILATION], 0.5 * dt * dt)
+    _remap_chunk(lo, hi, grains, gear, scales, grain_cell, partial)
     if predict_next:
         _predict_chunk(lo, hi, gear)
         _fill_kinematics(lo, hi, gear, kinematics)
@@ -184,13 +222,16 @@ def grain_chunk(lo, hi, grains, gear, kinematics, scales, force, partner_first, 
 
 @njit(**KERNEL)
 def forced_grain_chunk(lo, hi, grains, gear, kinematics, scales, force, partner_first, partner_grain, force_second,
-                       cell, predict_next, partial):
-    """:func:`grain_chunk` with the Kolmogorov body force added to the x force before the corrector (cell[8] =
-    F); dem.timestep calls it only when F != 0, so that plane shear runs grain_chunk's code unchanged."""
+                       grain_cell, predict_next, partial):
+    """:func:`grain_chunk` with the Kolmogorov body force added to the x force before the corrector
+    (grain_cell's body_force F); dem.timestep calls it only when F != 0, so that plane shear runs
+    grain_chunk's code unchanged."""
+    dt, dilation = grain_cell[GRAIN_CELL_DT], grain_cell[GRAIN_CELL_DILATION]
     _add_second(lo, hi, force, partner_first, partner_grain, force_second)
-    _add_body_force(lo, hi, force, gear, grains[3], cell[3], cell[1], cell[8])
-    _correct_chunk(lo, hi, gear, scales, force, cell[3], 0.5 * cell[5] * cell[5])
-    _remap_chunk(lo, hi, grains, gear, scales, cell, partial)
+    _add_body_force(lo, hi, force, gear, grains[GRAINS_MASS], dilation, grain_cell[GRAIN_CELL_HEIGHT],
+                    grain_cell[GRAIN_CELL_BODY_FORCE])
+    _correct_chunk(lo, hi, gear, scales, force, dilation, 0.5 * dt * dt)
+    _remap_chunk(lo, hi, grains, gear, scales, grain_cell, partial)
     if predict_next:
         _predict_chunk(lo, hi, gear)
         _fill_kinematics(lo, hi, gear, kinematics)

@@ -10,7 +10,7 @@ import numpy as np
 from numba import njit
 
 from .boundary import minimum_image
-from .contact import BRIDGED, TOUCHING, contact_law
+from .contact import BRIDGED, TOUCHING, ContactFamily, ContactLaw, PairInputs, contact_law
 
 if TYPE_CHECKING:  # pragma: no cover
     from .params import ShearParams
@@ -75,6 +75,9 @@ def kinetic_energy(state: "State", params: "ShearParams", *, about_mean_shear: b
 def _pair_forces(gp, gr, radius, mass, pair_i, pair_j, hist, bond, box, consts):
     width, height, shift = box
     dt, k, kt, alpha, f0, mu_p, gdot, hertz, inv_rupture = consts
+    # the springs are not advanced (dt = 0 in the law)
+    law = ContactLaw(dt=0.0, k=k, kt=kt, alpha=alpha, f0=f0, mu_p=mu_p)
+    family = ContactFamily(hertz=hertz, inv_rupture=inv_rupture)
     n = radius.size
     force = np.zeros((n, 3))
     elastic = 0.0
@@ -84,9 +87,9 @@ def _pair_forces(gp, gr, radius, mass, pair_i, pair_j, hist, bond, box, consts):
         dx, dy, img = minimum_image(gp[i, 0, 0] - gp[j, 0, 0], gp[i, 0, 1] - gp[j, 0, 1], width, height, shift)
         dvx = (gp[i, 1, 0] - gp[j, 1, 0]) / dt - img * jump
         dvy = (gp[i, 1, 1] - gp[j, 1, 1]) / dt
-        on, fx, fy, ft, li, lj, spring = contact_law(dx, dy, dvx, dvy, gr[i, 1] / dt, gr[j, 1] / dt, radius[i],
-                                                     radius[j], mass[i], mass[j], hist[p], bond[p], 0.0, k, kt,
-                                                     alpha, f0, mu_p, hertz, inv_rupture)
+        pair = PairInputs(dx=dx, dy=dy, dvx=dvx, dvy=dvy, w_i=gr[i, 1] / dt, w_j=gr[j, 1] / dt, r_i=radius[i],
+                          r_j=radius[j], m_i=mass[i], m_j=mass[j], spring=hist[p], bond=bond[p])
+        on, fx, fy, ft, li, lj, spring = contact_law(pair, law, family)
         if on == TOUCHING:
             overlap = radius[i] + radius[j] - np.sqrt(dx * dx + dy * dy)
             if hertz != 0.0:    # U = (2/5) F^e delta and k_t = kt a

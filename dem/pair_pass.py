@@ -9,7 +9,7 @@ For the pairs whose first grain is in the chunk, in list order:
     is dropped without a branch (its lane is overwritten), and it adds nothing anywhere: its
     force_second slot and its history hold zeros already.  When the block is full, or the chunk ends, the
     kept lanes receive the rest of the law's inputs (relative velocity, spins, radii, masses, spring);
- 2. contact law (vector): dem.contact.pair_contact on every kept lane of the block, a loop with no
+ 2. contact law (vector): dem.contact.contact_law on every kept lane of the block, a loop with no
     memory access but the block's rows, which LLVM's loop vectorizer turns into 4-wide SIMD code;
  3. scatter (scalar, in list order): springs and touching flags back to the pairs, the force on the
     second grain to its slot of the partner CSR (``force_second``), the force and torque on the first grain
@@ -21,11 +21,13 @@ scalar function in every lane, so the bits do not depend on where a pair falls i
 """
 from __future__ import annotations
 
+from collections import namedtuple
+
 import numpy as np
 from numba import njit
 
 from .boundary import nearest_image
-from .contact import TOUCHING, contact_law
+from .contact import FAMILY_HERTZ, FAMILY_INV_RUPTURE, HOOKEAN_CONSTANT, TOUCHING, contact_law
 
 # No fastmath: with contraction into fused multiply-adds (or reciprocals for divisions) allowed, LLVM
 # makes different choices for the same expression in different compilations (a function compiled afresh
@@ -43,8 +45,22 @@ KIN_WIDTH = 8
  LANE_FX, LANE_FY, LANE_TI, LANE_TJ, LANE_ON) = range(16)
 LANE_ROWS = 16
 LANES = 128     # lanes per block: the block's rows stay in the level-1 cache
-# the contact family (hertz, inv_rupture) of dem.contact.contact_law: the seed's Hookean law with constant f0
-HOOKEAN_CONSTANT = (0.0, 0.0)
+
+# The tuples the pair pass reads, by slot (module globals: Numba folds them into constants, so a slot
+# costs what a bare index costs; a plain tuple in the same order is read alike).
+# The pair list of dem.state.State: pair_i, pair_j, the CSR of pairs by first grain, the partner CSR (the
+# pairs where a grain is second), the tangential springs and the bonds.
+PairList = namedtuple("PairList", "pair_i pair_j pair_first partner_first partner_pairs history touching")
+(PAIRS_I, PAIRS_J, PAIRS_FIRST, PAIRS_PARTNER_FIRST, PAIRS_PARTNER_PAIRS, PAIRS_HISTORY,
+ PAIRS_TOUCHING) = range(len(PairList._fields))
+# The cell as the pair pass sees it: L_x, the new height H', the Lees-Edwards offset delta, the dilation
+# H'/H, the velocity jump U = gdot H' across the seam, 1/dt.
+PairCell = namedtuple("PairCell", "width height shift dilation velocity_jump inv_dt")
+(PAIR_CELL_WIDTH, PAIR_CELL_HEIGHT, PAIR_CELL_SHIFT, PAIR_CELL_DILATION, PAIR_CELL_VELOCITY_JUMP,
+ PAIR_CELL_INV_DT) = range(len(PairCell._fields))
+# A chunk's row of contact sums: the contact stress sums xx, xy, yx, yy and the number of contacts.
+CONTACT_SUM_FIELDS = ("sxx", "sxy", "syx", "syy", "contacts")
+CONTACT_SXX, CONTACT_SXY, CONTACT_SYX, CONTACT_SYY, CONTACT_COUNT = range(len(CONTACT_SUM_FIELDS))
 
 
 @njit(cache=True, inline="always")
@@ -55,13 +71,12 @@ def grains_of(lo, hi):
 
 
 @njit(**KERNEL, inline="always")
-def _law_on_lanes(count, lanes, law, hertz, inv_rupture):
-    dt, k, kt, alpha, f0, mu_p = law
+def _law_on_lanes(count, lanes, law, family):
     for c in grains_of(0, count):
-        bond, fx, fy, ft, li, lj, spring = contact_law(
-            lanes[LANE_DX, c], lanes[LANE_DY, c], lanes[LANE_DVX, c], lanes[LANE_DVY, c], lanes[LANE_WI, c],
-            lanes[LANE_WJ, c], lanes[LANE_RI, c], lanes[LANE_RJ, c], lanes[LANE_MI, c], lanes[LANE_MJ, c],
-            lanes[LANE_SPRING, c], lanes[LANE_ON, c], dt, k, kt, alpha, f0, mu_p, hertz, inv_rupture)
+        pair = (lanes[LANE_DX, c], lanes[LANE_DY, c], lanes[LANE_DVX, c], lanes[LANE_DVY, c], lanes[LANE_WI, c],
+                lanes[LANE_WJ, c], lanes[LANE_RI, c], lanes[LANE_RJ, c], lanes[LANE_MI, c], lanes[LANE_MJ, c],
+                lanes[LANE_SPRING, c], lanes[LANE_ON, c])    # dem.contact.PairInputs: the lane rows' order
+        bond, fx, fy, ft, li, lj, spring = contact_law(pair, law, family)
         lanes[LANE_FX, c] = fx
         lanes[LANE_FY, c] = fy
         lanes[LANE_TI, c] = -li * ft
@@ -74,21 +89,21 @@ def _law_on_lanes(count, lanes, law, hertz, inv_rupture):
 def _contact_lanes(count, lanes, law, family=HOOKEAN_CONSTANT):
     """The contact law on lanes 0:count (vectorized by LLVM: no branch survives if-conversion).
 
-    law = (dt, k, kt, alpha, f0, mu_p); family = (hertz, inv_rupture) of dem.contact.contact_law.  LANE_ON
-    holds each pair's bond of the last step on entry and its new bond on return.  The seed's family is
-    passed on as constants, so that its loop is compiled without the other families' branches (the same
-    law, the same bits: the families' extra factors are exactly 1.0 there)."""
-    hertz, inv_rupture = family
-    if hertz == 0.0 and inv_rupture == 0.0:
-        _law_on_lanes(count, lanes, law, 0.0, 0.0)
+    law = dem.contact.ContactLaw (dt, k, kt, alpha, f0, mu_p); family = dem.contact.ContactFamily (hertz,
+    inv_rupture).  LANE_ON holds each pair's bond of the last step on entry and its new bond on return.
+    The seed's family is passed on as constants, so that its loop is compiled without the other families'
+    branches (the same law, the same bits: the families' extra factors are exactly 1.0 there)."""
+    if family[FAMILY_HERTZ] == 0.0 and family[FAMILY_INV_RUPTURE] == 0.0:
+        _law_on_lanes(count, lanes, law, (0.0, 0.0))
     else:
-        _law_on_lanes(count, lanes, law, hertz, inv_rupture)
+        _law_on_lanes(count, lanes, law, family)
 
 
 @njit(**KERNEL)
 def _scatter_lanes(count, lanes, lane_pair, pairs, slot, force_first, force_second, sums):
-    """Lanes 0:count back to their pairs and grains, in list order; returns the updated contact sums."""
-    pair_i, _pair_j, _pair_first, _partner_first, _partner_pairs, hist, touch = pairs
+    """Lanes 0:count back to their pairs and grains, in list order; returns the updated contact sums
+    (in the order of CONTACT_SUM_FIELDS)."""
+    pair_i, hist, touch = pairs[PAIRS_I], pairs[PAIRS_HISTORY], pairs[PAIRS_TOUCHING]
     sxx, sxy, syx, syy, contacts = sums
     for c in grains_of(0, count):
         p = np.uint64(lane_pair[c])
@@ -119,7 +134,7 @@ def _scatter_lanes(count, lanes, lane_pair, pairs, slot, force_first, force_seco
 @njit(**KERNEL)
 def _gather_lanes(count, lanes, lane_pair, pairs, kinematics, velocity_jump, inv_dt):
     """The rest of the law's inputs for the kept lanes 0:count (their image number waits in LANE_DVX)."""
-    pair_i, pair_j, _pair_first, _partner_first, _partner_pairs, hist, touch = pairs
+    pair_i, pair_j, hist, touch = pairs[PAIRS_I], pairs[PAIRS_J], pairs[PAIRS_HISTORY], pairs[PAIRS_TOUCHING]
     for c in grains_of(0, count):
         p = np.uint64(lane_pair[c])
         i = np.uint64(pair_i[p])
@@ -138,22 +153,23 @@ def _gather_lanes(count, lanes, lane_pair, pairs, kinematics, velocity_jump, inv
 
 
 @njit(**KERNEL)
-def pair_chunk(lo, hi, pairs, kinematics, slot, lanes, lane_pair, force_first, force_second, cell, law, partial,
-               family=HOOKEAN_CONSTANT):
+def pair_chunk(lo, hi, pairs, kinematics, slot, lanes, lane_pair, force_first, force_second, pair_cell, law,
+               partial, family=HOOKEAN_CONSTANT):
     """Contact forces of the pairs whose first grain is in lo:hi; springs and bonds advanced once.
 
-    cell = (L_x, H, delta, dilation H'/H, U = gdot H, 1/dt); law = (dt, k, kt, alpha, f0, mu_p); family =
-    (hertz, inv_rupture) of dem.contact.contact_law.  force_first
-    (3 x N: f_x, f_y, torque) columns lo:hi are overwritten; partial receives the contact stress sums
-    xx, xy, yx, yy and the number of contacts.
+    pairs = :class:`PairList`; pair_cell = :class:`PairCell`; law = dem.contact.ContactLaw; family =
+    dem.contact.ContactFamily.  force_first (3 x N: f_x, f_y, torque) columns lo:hi are overwritten;
+    partial, the chunk's row of CONTACT_SUM_FIELDS, receives its contact stress sums and contacts.
     """
-    pair_i, pair_j, pair_first, _partner_first, _partner_pairs, hist, touch = pairs
-    width, height, shift, dilation, velocity_jump, inv_dt = cell
+    pair_i, pair_j, pair_first, touch = pairs[PAIRS_I], pairs[PAIRS_J], pairs[PAIRS_FIRST], pairs[PAIRS_TOUCHING]
+    width, height, shift = pair_cell[PAIR_CELL_WIDTH], pair_cell[PAIR_CELL_HEIGHT], pair_cell[PAIR_CELL_SHIFT]
+    dilation, velocity_jump = pair_cell[PAIR_CELL_DILATION], pair_cell[PAIR_CELL_VELOCITY_JUMP]
+    inv_dt = pair_cell[PAIR_CELL_INV_DT]
     for i in grains_of(lo, hi):
         force_first[0, i] = 0.0
         force_first[1, i] = 0.0
         force_first[2, i] = 0.0
-    sums = (0.0, 0.0, 0.0, 0.0, 0.0)
+    sums = (0.0, 0.0, 0.0, 0.0, 0.0)     # CONTACT_SUM_FIELDS
     kept = 0
     for p in grains_of(pair_first[lo], pair_first[hi]):
         i = np.uint64(pair_i[p])
@@ -175,5 +191,5 @@ def pair_chunk(lo, hi, pairs, kinematics, slot, lanes, lane_pair, force_first, f
     _gather_lanes(kept, lanes, lane_pair, pairs, kinematics, velocity_jump, inv_dt)
     _contact_lanes(kept, lanes, law, family)
     sums = _scatter_lanes(kept, lanes, lane_pair, pairs, slot, force_first, force_second, sums)
-    for q in range(5):
+    for q in range(len(CONTACT_SUM_FIELDS)):
         partial[q] = sums[q]

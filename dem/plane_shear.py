@@ -1,26 +1,14 @@
 """Plane shear of cohesive disks under imposed pressure: ``prepare`` a state, ``advance`` it in chunks.
 
-Order of the sub-steps of one time step (dem.timestep.run_steps), after Macaulay & Rognon 2021, ESI
-"Method details":
+Order of the sub-steps of one time step (dem.timestep.run_steps; numbered and worded in dem.substeps),
+after Macaulay & Rognon 2021, ESI "Method details":
 
- 1. cell height: H' = H + dt (P - P0)/eta_b with P = sigma_yy measured in the previous step;
-    Lees-Edwards offset delta += gdot H' dt (wrapped into [0, L_x));
- 2. predict (Gear, 5 values) the position, velocity, ... and rotation of every grain;
- 3. affine dilation of the predicted positions, y -> y H'/H;
- 4. contact forces at the predicted positions and velocities through the pair list, Lees-Edwards minimum
-    image (relative x velocity - n gdot H' for an image n cells up); the tangential springs advance once;
-    the contact part of the Love-Weber stress is summed in the same pass;
- 5. with a body force (ShearParams.body_force F != 0, a Kolmogorov flow, dem.kolmogorov) add
-    m_i F sin(2 pi y_i/H') to each grain's x force (docs/equations.rst, D11); correct (Gear) every grain; seam remap of a grain that left [0, H'): y -= n H', x -= n delta,
-    v_x -= n gdot H' (in the scaled r1 = dt v); x wrapped into [0, L_x); the kinetic stress (about
-    v_x = gdot (y - H'/2)) summed in the same pass; non-affine displacement since the list was built;
- 6. stress of the step and its pressure P; rebuild criterion (dem.neighbours).  When it fires the pair list
-    is rebuilt, carrying the contact history, before the next step.
+{SUBSTEPS}
 
-Steps 5 and 2 of the next step run in one pass over the grains (the predictor is fused into the
-corrector's pass; the dilation is applied on the fly in the pair pass and to the stored y in the grain
-pass), so one step costs two parallel regions, each over fixed chunks of grains that the threads take
-dynamically (dem.chunks, dem.timestep).  Between ``advance`` calls the state is always corrected.
+Sub-steps CORRECT and REMAP and the next step's PREDICT run in one pass over the grains (the predictor is
+fused into the corrector's pass; DILATE is applied on the fly in the pair pass and to the stored y in the
+grain pass), so one step costs two parallel regions, each over fixed chunks of grains that the threads
+take dynamically (dem.chunks, dem.timestep).  Between ``advance`` calls the state is always corrected.
 
 Threads: ``advance(threads=None)`` runs in segments and chooses, by measuring, between one thread and
 numba.get_num_threads() (dem.threads); the bits are the same on any number.
@@ -41,15 +29,22 @@ import numba
 import numpy as np
 
 from .chunks import chunk_bounds, seconds_per_tick
+from .contact import ContactFamily
+from .grain_pass import Grains
 from .neighbours import build_pair_list
+from .pair_pass import PairList
 from .params import ShearParams
 from .placement import lattice_placement, random_diameters
 from .state import State, new_state
+from .substeps import substep_list
 from .threads import ThreadChoice, thread_choice
 from .timestep import (BOX_BUILD_SHIFT, BOX_CROSSINGS, BOX_FIELDS, BOX_HEIGHT, BOX_HEIGHT_RATE, BOX_NEEDS_REBUILD,
                        BOX_PREDICTED, BOX_PRESSURE, BOX_SEAM_MOMENTUM, BOX_SHIFT, BOX_STRAIN, SUM_CONTACTS,
                        SUM_FIELDS, SUM_HEIGHT, SUM_STEPS, SUM_SXX, SUM_SXY, SUM_SYX, SUM_SYY,
-                       TIMER_FIELDS as KERNEL_TIMERS, run_steps)
+                       TIMER_FIELDS as KERNEL_TIMERS, Schedule, StepConstants, StepResults, run_steps)
+
+if __doc__:
+    __doc__ = __doc__.replace("{SUBSTEPS}", substep_list())
 
 # Below this many grains one thread is faster than two (a parallel region per sub-step costs ~10 us).
 SERIAL_BELOW = 2000
@@ -92,12 +87,14 @@ class ChunkAverages:
         return self.shear_stress / self.pressure
 
 
-def kernel_constants(params: ShearParams, state: State):
+def kernel_constants(params: ShearParams, state: State) -> StepConstants:
     """The scalar tuple the time-step kernel sees (its contact family goes apart: ``params.family``)."""
     r_list = float(state.diameter.max()) + params.skin
-    return (float(params.dt), float(params.k), float(params.kt), float(params.dashpot_alpha), float(params.f0),
-            float(params.mu_p), float(params.shear_rate), float(params.inverse_eta_b), float(params.P0),
-            float(params.skin), r_list, float(params.body_force))
+    return StepConstants(dt=float(params.dt), k=float(params.k), kt=float(params.kt),
+                         alpha=float(params.dashpot_alpha), f0=float(params.f0), mu_p=float(params.mu_p),
+                         shear_rate=float(params.shear_rate), inverse_eta_b=float(params.inverse_eta_b),
+                         P0=float(params.P0), skin=float(params.skin), r_list=r_list,
+                         body_force=float(params.body_force))
 
 
 def advance(state: State, params: ShearParams, nsteps: int, *, threads=None, timers=None) -> ChunkAverages:
@@ -136,7 +133,7 @@ def _advance(state, params, nsteps, threads, timers):
     """The steps in segments: between two pair-list rebuilds, and of about dem.threads.SEGMENT_SECONDS when
     the engine chooses the thread count (``threads`` a ThreadChoice, else a count)."""
     consts = kernel_constants(params, state)
-    family = tuple(float(v) for v in params.family)
+    family = ContactFamily(*(float(v) for v in params.family))
     sums = np.zeros(len(SUM_FIELDS))
     ticks = np.zeros(len(KERNEL_TIMERS), dtype=np.int64)
     bounds = chunk_bounds(state.n_grains)
@@ -157,13 +154,15 @@ def _advance(state, params, nsteps, threads, timers):
             count, segment = threads, remaining
         # in the order of BOX_FIELDS (a state's attributes by the same names, and the two flags of a call)
         box = np.array([float(getattr(state, name)) for name in BOX_FIELDS[:BOX_NEEDS_REBUILD]] + [0.0, predicted])
-        grains = (state.gear_pos, state.gear_rot, radius, state.mass, state.inertia, state.build_position)
-        pairs = (state.pair_i, state.pair_j, state.pair_first, state.partner_first, state.partner_pairs,
-                 state.pair_history, state.pair_touching)
+        grains = Grains(gear_pos=state.gear_pos, gear_rot=state.gear_rot, radius=radius, mass=state.mass,
+                        inertia=state.inertia, build_position=state.build_position)
+        pairs = PairList(pair_i=state.pair_i, pair_j=state.pair_j, pair_first=state.pair_first,
+                         partner_first=state.partner_first, partner_pairs=state.partner_pairs,
+                         history=state.pair_history, touching=state.pair_touching)
         numba.set_num_threads(count)
         start = time.perf_counter()
-        done = run_steps(segment, grains, pairs, (bounds, count), box, consts, (state.stress, sums, ticks),
-                         family)
+        done = run_steps(segment, grains, pairs, Schedule(bounds=bounds, threads=count), box, consts,
+                         StepResults(stress=state.stress, sums=sums, timers=ticks), family)
         if isinstance(threads, ThreadChoice):
             threads.record(count, time.perf_counter() - start, done * state.n_grains)
         state.height, state.height_rate = float(box[BOX_HEIGHT]), float(box[BOX_HEIGHT_RATE])

@@ -1,5 +1,9 @@
 """The time-step kernel: cell height, forces, correct, seam remap, predict, repeated until a rebuild is due.
 
+The sub-steps (numbered in dem.substeps), by the part of a step that runs them:
+
+{PASSES}
+
 A call (``run_steps``) has three kinds of parallel region:
 
  - set-up, once: the kernel's own copies of the state for the call (dem.grain_pass.set_up_chunk): the
@@ -29,23 +33,50 @@ where it is the second (partner_first/partner_pairs, in list order).  The pair p
 it goes (``force_first``) and writes each pair's force on its second grain into that grain's slot of the
 partner CSR (``force_second``); the grain pass subtracts those slots in order: no scatter, no race.
 
-Arrays of the box (in/out, float64): see BOX_FIELDS.  Scalars reach the kernel as one tuple, ``consts``:
-(dt, k, kt, alpha, f0, mu_p, shear_rate, inverse_eta_b, P0, skin, r_list, body_force), the last the
-amplitude F of the Kolmogorov body force f_x = F sin(2 pi y/H) per unit mass (0: plane shear), and the contact family as a
-tuple of its own (dem.pair_pass.HOOKEAN_CONSTANT by default).  ``timers`` accumulates the
-time-stamp-counter ticks of TIMER_FIELDS (dem.chunks.seconds_per_tick converts them).
+Arrays of the box (in/out, float64): see BOX_FIELDS.  Scalars reach the kernel as one tuple, ``consts``
+(:class:`StepConstants`, dem.plane_shear.kernel_constants), body_force the amplitude F of the Kolmogorov
+body force f_x = F sin(2 pi y/H) per unit mass (0: plane shear), and the contact family as a tuple of its
+own (dem.contact.ContactFamily; dem.contact.HOOKEAN_CONSTANT by default).  ``timers`` accumulates the
+time-stamp-counter ticks of TIMER_FIELDS (dem.chunks.seconds_per_tick converts them).  Every tuple is read
+by named slots (module globals that Numba folds into constants), so a plain tuple in the same order is
+read alike.
 """
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 
 import numpy as np
 from numba import njit, prange
 
 from .boundary import wrap_into
 from .chunks import cycle_count, run_end, start_runs, take_chunk
-from .grain_pass import GEAR_ROWS, forced_grain_chunk, grain_chunk, set_up_chunk, store_chunk
-from .pair_pass import HOOKEAN_CONSTANT, KERNEL, KIN_WIDTH, LANE_ROWS, LANES, pair_chunk
+from .contact import HOOKEAN_CONSTANT, ContactLaw
+from .grain_pass import (GEAR_ROWS, GRAIN_CROSSINGS, GRAIN_KXX, GRAIN_KXY, GRAIN_KYY, GRAIN_MOMENTUM,
+                         GRAIN_SUM_FIELDS, GRAIN_UX_HI, GRAIN_UX_LO, GRAIN_UY_HI, GRAIN_UY_LO, GRAINS_RADIUS,
+                         GrainCell, PairSlots, forced_grain_chunk, grain_chunk, set_up_chunk, store_chunk)
+from .pair_pass import (CONTACT_COUNT, CONTACT_SUM_FIELDS, CONTACT_SXX, CONTACT_SXY, CONTACT_SYX, CONTACT_SYY,
+                        KERNEL, KIN_WIDTH, LANE_ROWS, LANES, PAIRS_J, PAIRS_PARTNER_FIRST, PairCell, pair_chunk)
+from .substeps import CELL, CORRECT, DILATE, FORCES, PREDICT, REMAP, STRESS, substep_list
+
+if __doc__:
+    __doc__ = __doc__.replace("{PASSES}", "\n".join(
+        f" {part}:\n" + substep_list(*numbers, indent=3) for part, numbers in
+        (("pair pass", (DILATE, FORCES)), ("grain pass", (DILATE, CORRECT, REMAP, PREDICT)),
+         ("step bookkeeping, serial", (STRESS, CELL)))))
+
+# The scalars of a call (dem.plane_shear.kernel_constants): the contact law's (dem.contact.ContactLaw),
+# then gdot, 1/eta_b, P0, the skin, the list radius r_list (max d + skin) and the body force amplitude F.
+StepConstants = namedtuple("StepConstants", ContactLaw._fields + ("shear_rate", "inverse_eta_b", "P0", "skin",
+                                                                  "r_list", "body_force"))
+(CONST_DT, CONST_K, CONST_KT, CONST_ALPHA, CONST_F0, CONST_MU_P, CONST_SHEAR_RATE, CONST_INVERSE_ETA_B, CONST_P0,
+ CONST_SKIN, CONST_R_LIST, CONST_BODY_FORCE) = range(len(StepConstants._fields))
+# schedule: the chunks' grain bounds (dem.chunks.chunk_bounds) and the number of threads that take them
+Schedule = namedtuple("Schedule", "bounds threads")
+SCHEDULE_BOUNDS, SCHEDULE_THREADS = range(len(Schedule._fields))
+# results: the last step's stress tensor (2, 2), the sums over the call (SUM_FIELDS), the timers (TIMER_FIELDS)
+StepResults = namedtuple("StepResults", "stress sums timers")
+RESULTS_STRESS, RESULTS_SUMS, RESULTS_TIMERS = range(len(StepResults._fields))
 BOX_FIELDS = ("width", "height", "height_rate", "shift", "pressure", "build_height", "build_shift", "strain",
               "seam_momentum", "crossings", "needs_rebuild", "predicted")
 # the slots of box, by name (module globals: Numba folds them into constants, free at run time)
@@ -56,6 +87,7 @@ SUM_FIELDS = ("sxx", "sxy", "syx", "syy", "height", "contacts", "steps")
 SUM_SXX, SUM_SXY, SUM_SYX, SUM_SYY, SUM_HEIGHT, SUM_CONTACTS, SUM_STEPS = range(len(SUM_FIELDS))
 # time-stamp-counter ticks accumulated per sub-step (the serial step bookkeeping is in "reduction")
 TIMER_FIELDS = ("set-up and hand-back", "pair pass", "grain pass", "step bookkeeping")
+TIMER_SET_UP, TIMER_PAIR_PASS, TIMER_GRAIN_PASS, TIMER_BOOKKEEPING = range(len(TIMER_FIELDS))
 
 
 @njit(parallel=True, **KERNEL)
@@ -65,22 +97,23 @@ def run_steps(nsteps, grains, pairs, schedule, box, consts, results, family=HOOK
     If box[BOX_PREDICTED] is 1 on entry the Gear arrays already hold the first step's prediction; on
     return it says whether they hold the next step's (a rebuild stopped the call before its last step).
 
-    grains = (gear_pos (N,5,2), gear_rot (N,5), radius, mass, inertia, build_position (N,2));
-    pairs = (pair_i, pair_j, pair_first, partner_first, partner_pairs, history, touching) of dem.state.State;
-    schedule = (bounds, threads): the chunks' grain bounds (dem.chunks.chunk_bounds) and the number of
-    threads that take them (the caller's numba.get_num_threads(): it changes the speed, never a bit);
-    results = (stress (2,2), which receives the last step's tensor, sums (SUM_FIELDS), timers
-    (TIMER_FIELDS)); family = (hertz, inv_rupture), the contact family of dem.contact.contact_law (default:
-    the seed's Hookean law with constant f0).  Returns the number of steps taken.
+    grains = dem.grain_pass.Grains (gear_pos (N,5,2), gear_rot (N,5), radius, mass, inertia, build_position
+    (N,2)); pairs = dem.pair_pass.PairList of dem.state.State; schedule = :class:`Schedule` (the number of
+    threads is the caller's numba.get_num_threads(): it changes the speed, never a bit); consts =
+    :class:`StepConstants`; results = :class:`StepResults` (stress receives the last step's tensor);
+    family = dem.contact.ContactFamily (default: the seed's Hookean law with constant f0).  Returns the
+    number of steps taken.
     """
-    radius = grains[2]
-    pair_j, partner_first = pairs[1], pairs[3]
-    stress, sums, timers = results
-    dt, k, kt, alpha, f0, mu_p, gdot, inv_eta, p0, skin, r_list, body_force = consts
-    law = (dt, k, kt, alpha, f0, mu_p)
+    radius = grains[GRAINS_RADIUS]
+    pair_j, partner_first = pairs[PAIRS_J], pairs[PAIRS_PARTNER_FIRST]
+    stress, sums, timers = results[RESULTS_STRESS], results[RESULTS_SUMS], results[RESULTS_TIMERS]
+    dt, gdot, inv_eta, p0 = consts[CONST_DT], consts[CONST_SHEAR_RATE], consts[CONST_INVERSE_ETA_B], consts[CONST_P0]
+    skin, r_list, body_force = consts[CONST_SKIN], consts[CONST_R_LIST], consts[CONST_BODY_FORCE]
+    law = ContactLaw(dt=dt, k=consts[CONST_K], kt=consts[CONST_KT], alpha=consts[CONST_ALPHA], f0=consts[CONST_F0],
+                     mu_p=consts[CONST_MU_P])
     forced = body_force != 0.0   # a Kolmogorov flow: the grain pass with the body force (dem.grain_pass)
     n = radius.size
-    bounds, threads = schedule
+    bounds, threads = schedule[SCHEDULE_BOUNDS], schedule[SCHEDULE_THREADS]
     nchunk = bounds.size - 1
     workers = max(1, min(threads, nchunk))
     inv_dt = 1.0 / dt
@@ -88,8 +121,8 @@ def run_steps(nsteps, grains, pairs, schedule, box, consts, results, family=HOOK
     queue = np.empty(workers, dtype=np.int64)    # each run's next chunk
     start_runs(queue, nchunk, workers)
     t_start = cycle_count(queue)
-    chunk_contact = np.empty((nchunk, 5))   # sxx, sxy, syx, syy, contacts
-    chunk_grain = np.empty((nchunk, 9))     # kinetic sxx, sxy, syy; seam momentum; crossings; u bounding box
+    chunk_contact = np.empty((nchunk, len(CONTACT_SUM_FIELDS)))   # a row per chunk, by CONTACT_*
+    chunk_grain = np.empty((nchunk, len(GRAIN_SUM_FIELDS)))       # a row per chunk, by GRAIN_*
     gear = np.empty((GEAR_ROWS, n))
     kinematics = np.empty((n, KIN_WIDTH))
     scales = np.empty((3, n))
@@ -97,7 +130,7 @@ def run_steps(nsteps, grains, pairs, schedule, box, consts, results, family=HOOK
     slot = np.empty(pair_j.size, dtype=np.int64)
     partner_grain = np.empty(pair_j.size, dtype=np.int64)
     force_second = np.empty((pair_j.size, 3))
-    pair_data = (slot, partner_grain, force_second)
+    pair_slots = PairSlots(slot=slot, partner_grain=partner_grain, force_second=force_second)
     lanes = np.empty((workers, LANE_ROWS, LANES))
     lane_pair = np.empty((workers, LANES), dtype=np.int64)
     width = box[BOX_WIDTH]
@@ -115,15 +148,15 @@ def run_steps(nsteps, grains, pairs, schedule, box, consts, results, family=HOOK
             run = (worker + turn) % workers
             c = take_chunk(queue, run)
             while c < run_end(run, nchunk, workers):
-                set_up_chunk(bounds[c], bounds[c + 1], grains, pairs, gear, kinematics, scales, pair_data,
+                set_up_chunk(bounds[c], bounds[c + 1], grains, pairs, gear, kinematics, scales, pair_slots,
                              build_height, predict_first)
                 c = take_chunk(queue, run)
     t_pair = cycle_count(queue)
-    timers[0] += t_pair - t_start
+    timers[TIMER_SET_UP] += t_pair - t_start
     done = 0
     for step in range(nsteps):
         predict_next = step + 1 < nsteps
-        # cell height from the last measured pressure, then the Lees-Edwards offset of the new cell
+        # CELL: the height from the last measured pressure, then the Lees-Edwards offset of the new cell
         height_rate = (pressure - p0) * inv_eta
         new_height = height + height_rate * dt
         dilation = new_height / height
@@ -131,8 +164,9 @@ def run_steps(nsteps, grains, pairs, schedule, box, consts, results, family=HOOK
         velocity_jump = gdot * height
         shift, _turns = wrap_into(shift + velocity_jump * dt, width)
         build_shift += velocity_jump * dt
-        # 3. contact forces at the predicted state, y dilated affinely on the fly; history advanced once
-        pair_cell = (width, height, shift, dilation, velocity_jump, inv_dt)
+        # the pair pass: FORCES at the predicted state, y dilated (DILATE) on the fly; history advanced once
+        pair_cell = PairCell(width=width, height=height, shift=shift, dilation=dilation, velocity_jump=velocity_jump,
+                             inv_dt=inv_dt)
         start_runs(queue, nchunk, workers)
         for worker in prange(workers):
             for turn in range(workers):
@@ -143,9 +177,11 @@ def run_steps(nsteps, grains, pairs, schedule, box, consts, results, family=HOOK
                                force_first, force_second, pair_cell, law, chunk_contact[c], family)
                     c = take_chunk(queue, run)
         t_grain = cycle_count(queue)
-        # 4. dilation, gather, correct, seam remap, x wrap, non-affine displacement, kinetic stress,
-        #    and the next step's predictor
-        grain_cell = (width, height, shift, dilation, velocity_jump, dt, gdot, build_shift, body_force)
+        # the grain pass: DILATE, CORRECT (gather, body force, corrector), REMAP (seam remap, x wrap,
+        # non-affine displacement, kinetic stress), and the next step's PREDICT
+        grain_cell = GrainCell(width=width, height=height, shift=shift, dilation=dilation,
+                               velocity_jump=velocity_jump, dt=dt, shear_rate=gdot, build_shift=build_shift,
+                               body_force=body_force)
         start_runs(queue, nchunk, workers)
         for worker in prange(workers):
             for turn in range(workers):
@@ -161,27 +197,27 @@ def run_steps(nsteps, grains, pairs, schedule, box, consts, results, family=HOOK
                                     partner_first, partner_grain, force_second, grain_cell, predict_next, chunk_grain[c])
                     c = take_chunk(queue, run)
         t_sum = cycle_count(queue)
-        # 5. stress of the step (chunk order fixed), pressure for the next step, rebuild criterion
+        # STRESS: the step's tensor (chunk order fixed), the pressure for the next step, rebuild criterion
         area = width * height
         s_xx = s_xy = s_yx = s_yy = contacts = 0.0
         k_xx = k_xy = k_yy = momentum = crossed = 0.0
         ux_lo = uy_lo = np.inf
         ux_hi = uy_hi = -np.inf
         for c in range(nchunk):
-            s_xx += chunk_contact[c, 0]
-            s_xy += chunk_contact[c, 1]
-            s_yx += chunk_contact[c, 2]
-            s_yy += chunk_contact[c, 3]
-            contacts += chunk_contact[c, 4]
-            k_xx += chunk_grain[c, 0]
-            k_xy += chunk_grain[c, 1]
-            k_yy += chunk_grain[c, 2]
-            momentum += chunk_grain[c, 3]
-            crossed += chunk_grain[c, 4]
-            ux_lo = min(ux_lo, chunk_grain[c, 5])
-            ux_hi = max(ux_hi, chunk_grain[c, 6])
-            uy_lo = min(uy_lo, chunk_grain[c, 7])
-            uy_hi = max(uy_hi, chunk_grain[c, 8])
+            s_xx += chunk_contact[c, CONTACT_SXX]
+            s_xy += chunk_contact[c, CONTACT_SXY]
+            s_yx += chunk_contact[c, CONTACT_SYX]
+            s_yy += chunk_contact[c, CONTACT_SYY]
+            contacts += chunk_contact[c, CONTACT_COUNT]
+            k_xx += chunk_grain[c, GRAIN_KXX]
+            k_xy += chunk_grain[c, GRAIN_KXY]
+            k_yy += chunk_grain[c, GRAIN_KYY]
+            momentum += chunk_grain[c, GRAIN_MOMENTUM]
+            crossed += chunk_grain[c, GRAIN_CROSSINGS]
+            ux_lo = min(ux_lo, chunk_grain[c, GRAIN_UX_LO])
+            ux_hi = max(ux_hi, chunk_grain[c, GRAIN_UX_HI])
+            uy_lo = min(uy_lo, chunk_grain[c, GRAIN_UY_LO])
+            uy_hi = max(uy_hi, chunk_grain[c, GRAIN_UY_HI])
         stress[0, 0] = (s_xx + k_xx) / area
         stress[0, 1] = (s_xy + k_xy) / area
         stress[1, 0] = (s_yx + k_xy) / area
@@ -202,9 +238,9 @@ def run_steps(nsteps, grains, pairs, schedule, box, consts, results, family=HOOK
         strain_since_build = abs(build_shift) / build_height + abs(height / build_height - 1.0)
         spread = math.sqrt((ux_hi - ux_lo) ** 2 + (uy_hi - uy_lo) ** 2)
         t_end = cycle_count(queue)
-        timers[1] += t_grain - t_pair
-        timers[2] += t_sum - t_grain
-        timers[3] += t_end - t_sum
+        timers[TIMER_PAIR_PASS] += t_grain - t_pair
+        timers[TIMER_GRAIN_PASS] += t_sum - t_grain
+        timers[TIMER_BOOKKEEPING] += t_end - t_sum
         t_pair = t_end
         if spread + strain_since_build * r_list >= skin:
             box[BOX_NEEDS_REBUILD] = 1.0
@@ -218,7 +254,7 @@ def run_steps(nsteps, grains, pairs, schedule, box, consts, results, family=HOOK
             while c < run_end(run, nchunk, workers):
                 store_chunk(bounds[c], bounds[c + 1], gear, grains)
                 c = take_chunk(queue, run)
-    timers[0] += cycle_count(queue) - t_pair
+    timers[TIMER_SET_UP] += cycle_count(queue) - t_pair
     box[BOX_PREDICTED] = 1.0 if done < nsteps else 0.0
     box[BOX_HEIGHT] = height
     box[BOX_SHIFT] = shift

@@ -11,7 +11,7 @@ import pytest
 import dem
 from dem import ShearParams, advance, build_pair_list, new_state
 from dem.checkpoint import load_checkpoint, save_checkpoint
-from dem.contact import APART, BRIDGED, TOUCHING, contact_law
+from dem.contact import APART, BRIDGED, TOUCHING, ContactFamily, ContactLaw, PairInputs, contact_law
 from dem.observables import bridge_count, contact_forces
 
 F0, RUPTURE, E_STAR = 2.0, 0.1, 1000.0
@@ -21,8 +21,8 @@ K_H = 4.0 / 3.0 * E_STAR * math.sqrt(0.25)
 
 def law(gap, bond, hertz=1.0, inv_rupture=1.0 / RUPTURE, f0=F0):
     """contact_law of two grains of radius 1/2 at surface gap `gap` along x, at rest."""
-    return contact_law(1.0 + gap, 0.0, 0.0, 0.0, 0.0, 0.0, 0.5, 0.5, 1.0, 1.0, 0.0, bond, 1e-3, 4.0 / 3.0 * E_STAR,
-                       E_STAR, 0.2, f0, 0.5, hertz, inv_rupture)
+    return contact_law(PairInputs(1.0 + gap, 0.0, 0.0, 0.0, 0.0, 0.0, 0.5, 0.5, 1.0, 1.0, 0.0, bond),
+                       ContactLaw(1e-3, 4.0 / 3.0 * E_STAR, E_STAR, 0.2, f0, 0.5), ContactFamily(hertz, inv_rupture))
 
 
 @pytest.mark.parametrize("hertz", [0.0, 1.0])

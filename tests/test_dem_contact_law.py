@@ -1,16 +1,19 @@
-"""The pair contact law (dem.contact) against hand values: sliding cap, action = reaction, elastic loops."""
+"""The seed's pair contact law (dem.contact.contact_law, Hookean with constant f0: the family the kernel calls
+by default) against hand values: sliding cap, action = reaction, elastic loops."""
 import math
 
 import numpy as np
 import pytest
 
-from dem.contact import capped_spring, pair_contact
+from dem.contact import APART, HOOKEAN_CONSTANT, ContactLaw, PairInputs, capped_spring, contact_law
 
 K, KT, ALPHA, F0, MU = 1000.0, 500.0, 0.2, 0.0, 0.5
 
 
 def contact(dx, dy, dvx=0.0, dvy=0.0, w_i=0.0, w_j=0.0, r_i=0.5, r_j=0.45, spring=0.0, dt=1e-3, f0=F0, mu=MU):
-    return pair_contact(dx, dy, dvx, dvy, w_i, w_j, r_i, r_j, 0.7, 0.6, spring, dt, K, KT, ALPHA, f0, mu)
+    pair = PairInputs(dx=dx, dy=dy, dvx=dvx, dvy=dvy, w_i=w_i, w_j=w_j, r_i=r_i, r_j=r_j, m_i=0.7, m_j=0.6,
+                      spring=spring, bond=APART)
+    return contact_law(pair, ContactLaw(dt=dt, k=K, kt=KT, alpha=ALPHA, f0=f0, mu_p=mu), HOOKEAN_CONSTANT)
 
 
 def test_normal_force_by_hand():

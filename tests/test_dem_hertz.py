@@ -23,7 +23,7 @@ from scipy.special import beta
 
 import dem
 from dem import ShearParams, advance, build_pair_list, new_state
-from dem.contact import contact_law
+from dem.contact import ContactFamily, ContactLaw, PairInputs, contact_law
 from dem.observables import elastic_energy, momentum, velocities
 from rheology.numbers import dissipation_coefficient
 
@@ -123,12 +123,12 @@ def test_tangential_spring_is_half_the_normal_stiffness_and_capped_at_mu_f_elast
     f_elastic = k * a * overlap                       # (4/3) E* R*^(1/2) delta^(3/2)
     s_n = 2.0 * E_STAR * a                            # dF^e/ddelta
     args = (0.0, 0.0, r_i, r_j, 1.0, 0.8)
-    bond, fx, fy, ft, li, lj, s = contact_law(reach - overlap, 0.0, 0.0, 0.0, *args, 1e-6, 1, 0.0, k, kt, 0.0, 0.0,
-                                              mu, 1.0, 0.0)
+    bond, fx, fy, ft, li, lj, s = contact_law(PairInputs(reach - overlap, 0.0, 0.0, 0.0, *args, 1e-6, 1),
+                                              ContactLaw(0.0, k, kt, 0.0, 0.0, mu), ContactFamily(1.0, 0.0))
     assert bond == 1 and fx == pytest.approx(f_elastic, rel=1e-12)
     assert ft == pytest.approx(-0.5 * s_n * 1e-6, rel=1e-12)      # k_t = S_n/2 below the cap
-    bond, fx, fy, ft, li, lj, s = contact_law(reach - overlap, 0.0, 0.0, 0.0, *args, 1.0, 1, 0.0, k, kt, 0.0, 0.0,
-                                              mu, 1.0, 0.0)
+    bond, fx, fy, ft, li, lj, s = contact_law(PairInputs(reach - overlap, 0.0, 0.0, 0.0, *args, 1.0, 1),
+                                              ContactLaw(0.0, k, kt, 0.0, 0.0, mu), ContactFamily(1.0, 0.0))
     assert abs(ft) == pytest.approx(mu * f_elastic, rel=1e-12)    # sliding at mu_p F^e
 
 
@@ -138,8 +138,8 @@ def test_elastic_force_is_minus_gradient_of_hertz_energy():
     k_h = 4.0 / 3.0 * E_STAR * math.sqrt(r_i * r_j / (r_i + r_j))
     def energy(x):
         return 0.4 * k_h * (r_i + r_j - math.hypot(x, 0.3)) ** 2.5
-    out = contact_law(0.85, 0.3, 0.0, 0.0, 0.0, 0.0, r_i, r_j, 1.0, 1.0, 0.0, 0, 0.0, 4.0 / 3.0 * E_STAR, E_STAR,
-                      0.0, 0.0, 0.5, 1.0, 0.0)
+    out = contact_law(PairInputs(0.85, 0.3, 0.0, 0.0, 0.0, 0.0, r_i, r_j, 1.0, 1.0, 0.0, 0),
+                      ContactLaw(0.0, 4.0 / 3.0 * E_STAR, E_STAR, 0.0, 0.0, 0.5), ContactFamily(1.0, 0.0))
     assert out[1] == pytest.approx(-(energy(0.85 + h) - energy(0.85 - h)) / (2 * h), rel=1e-6)
 
 
@@ -233,7 +233,7 @@ def test_the_contact_lanes_give_the_scalar_law_bit_for_bit_in_every_family(famil
         alone[:, 0] = inputs[:, c]
         _contact_lanes(1, alone, law, family)
         assert np.array_equal(alone[LANE_SPRING:, 0], lanes[LANE_SPRING:, c]), c
-        out = contact_law(*inputs[:LANE_SPRING + 1, c], inputs[LANE_ON, c], *law, *family)
+        out = contact_law(PairInputs(*inputs[:LANE_SPRING + 1, c], inputs[LANE_ON, c]), law, family)
         assert out[0] == lanes[LANE_ON, c] and out[1] == lanes[LANE_SPRING + 1, c], c
     bonds = set(lanes[LANE_ON, :count])
     assert bonds == ({0.0, 1.0, 2.0} if family[1] else {0.0, 1.0})
