@@ -12,12 +12,10 @@ the result, is the same on any number of threads (docs/equations.rst, D6).
 
     start_runs(queue, nchunk, workers)
     for worker in prange(workers):
-        for turn in range(workers):
-            run = (worker + turn) % workers
-            c = take_chunk(queue, run)
-            while c < run_end(run, nchunk, workers):
-                ... work on grains bounds[c]:bounds[c + 1], write row c ...
-                c = take_chunk(queue, run)
+        for c in chunks_taken(queue, worker, nchunk, workers):
+            ... work on grains bounds[c]:bounds[c + 1], write row c ...
+
+(:func:`chunks_taken` is the one place where the order of the runs and the stealing are written.)
 
 OpenMP's own schedule (and Numba's parallel chunk size on the OpenMP layer) is static: it hands each
 thread a fixed share up front, which is what stalled a step when one core was busy with another process.
@@ -74,6 +72,25 @@ def start_runs(queue, nchunk, workers):
     """Every run's counter to its first chunk (before each parallel region)."""
     for run in range(workers):
         queue[run] = run * nchunk // workers
+
+
+# Not cached, on purpose: with Numba 0.68 a parallel kernel compiled in a process that loaded this generator
+# from the cache fails to lower (KeyError in get_generator_impl); compiled afresh with its caller each time,
+# it is cached inside the caller's code (dem.timestep.run_steps) all the same.
+@njit
+def chunks_taken(queue, worker, nchunk, workers):
+    """The chunks worker ``worker`` takes, in order: those of its own run, then what is left of the others'.
+
+    Each chunk is taken from its run's counter in ``queue`` (set by :func:`start_runs` before the region),
+    so every chunk goes to exactly one worker, whichever thread gets there first.  About 50 ns more per
+    chunk than the loop written out in place (a chunk is ~256 grains of ~100 ns each).
+    """
+    for turn in range(workers):
+        run = (worker + turn) % workers
+        c = take_chunk(queue, run)
+        while c < run_end(run, nchunk, workers):
+            yield c
+            c = take_chunk(queue, run)
 
 
 @intrinsic

@@ -21,8 +21,9 @@ the next cell height and offset, and tests the rebuild criterion (dem.neighbours
 
 Threads: the grains are cut into fixed chunks whose bounds depend on N only (dem.chunks); a pair belongs
 to the chunk of its first grain.  In each region a worker takes the chunks of its own run of chunks from
-the run's counter and then what is left of the other runs, so a thread stopped by the operating system
-leaves its chunks to the others, while on a free machine each thread keeps working on the same grains.
+the run's counter and then what is left of the other runs (dem.chunks.chunks_taken, the one loop of all
+four regions), so a thread stopped by the operating system leaves its chunks to the others, while on a
+free machine each thread keeps working on the same grains.
 Each chunk writes only its own rows of the partial-sum arrays, which are then added in chunk order, so the
 arithmetic is the same on any number of threads and 1, 2, ... threads agree bit for bit (docs/equations.rst, D6).
 
@@ -50,7 +51,7 @@ import numpy as np
 from numba import njit, prange
 
 from .boundary import wrap_into
-from .chunks import cycle_count, run_end, start_runs, take_chunk
+from .chunks import chunks_taken, cycle_count, start_runs
 from .contact import HOOKEAN_CONSTANT, ContactLaw
 from .grain_pass import (GEAR_ROWS, GRAIN_CROSSINGS, GRAIN_KXX, GRAIN_KXY, GRAIN_KYY, GRAIN_MOMENTUM,
                          GRAIN_SUM_FIELDS, GRAIN_UX_HI, GRAIN_UX_LO, GRAIN_UY_HI, GRAIN_UY_LO, GRAINS_RADIUS,
@@ -85,7 +86,7 @@ BOX_FIELDS = ("width", "height", "height_rate", "shift", "pressure", "build_heig
 # accumulated over the steps of a call: stress xx, xy, yx, yy (compression positive), height, contacts, steps
 SUM_FIELDS = ("sxx", "sxy", "syx", "syy", "height", "contacts", "steps")
 SUM_SXX, SUM_SXY, SUM_SYX, SUM_SYY, SUM_HEIGHT, SUM_CONTACTS, SUM_STEPS = range(len(SUM_FIELDS))
-# time-stamp-counter ticks accumulated per sub-step (the serial step bookkeeping is in "reduction")
+# time-stamp-counter ticks accumulated per part of a call (the serial STRESS and CELL are "step bookkeeping")
 TIMER_FIELDS = ("set-up and hand-back", "pair pass", "grain pass", "step bookkeeping")
 TIMER_SET_UP, TIMER_PAIR_PASS, TIMER_GRAIN_PASS, TIMER_BOOKKEEPING = range(len(TIMER_FIELDS))
 
@@ -144,13 +145,9 @@ def run_steps(nsteps, grains, pairs, schedule, box, consts, results, family=HOOK
     predict_first = box[BOX_PREDICTED] == 0.0
     start_runs(queue, nchunk, workers)
     for worker in prange(workers):
-        for turn in range(workers):
-            run = (worker + turn) % workers
-            c = take_chunk(queue, run)
-            while c < run_end(run, nchunk, workers):
-                set_up_chunk(bounds[c], bounds[c + 1], grains, pairs, gear, kinematics, scales, pair_slots,
-                             build_height, predict_first)
-                c = take_chunk(queue, run)
+        for c in chunks_taken(queue, worker, nchunk, workers):
+            set_up_chunk(bounds[c], bounds[c + 1], grains, pairs, gear, kinematics, scales, pair_slots,
+                         build_height, predict_first)
     t_pair = cycle_count(queue)
     timers[TIMER_SET_UP] += t_pair - t_start
     done = 0
@@ -169,13 +166,9 @@ def run_steps(nsteps, grains, pairs, schedule, box, consts, results, family=HOOK
                              inv_dt=inv_dt)
         start_runs(queue, nchunk, workers)
         for worker in prange(workers):
-            for turn in range(workers):
-                run = (worker + turn) % workers
-                c = take_chunk(queue, run)
-                while c < run_end(run, nchunk, workers):
-                    pair_chunk(bounds[c], bounds[c + 1], pairs, kinematics, slot, lanes[worker], lane_pair[worker],
-                               force_first, force_second, pair_cell, law, chunk_contact[c], family)
-                    c = take_chunk(queue, run)
+            for c in chunks_taken(queue, worker, nchunk, workers):
+                pair_chunk(bounds[c], bounds[c + 1], pairs, kinematics, slot, lanes[worker], lane_pair[worker],
+                           force_first, force_second, pair_cell, law, chunk_contact[c], family)
         t_grain = cycle_count(queue)
         # the grain pass: DILATE, CORRECT (gather, body force, corrector), REMAP (seam remap, x wrap,
         # non-affine displacement, kinetic stress), and the next step's PREDICT
@@ -184,18 +177,14 @@ def run_steps(nsteps, grains, pairs, schedule, box, consts, results, family=HOOK
                                body_force=body_force)
         start_runs(queue, nchunk, workers)
         for worker in prange(workers):
-            for turn in range(workers):
-                run = (worker + turn) % workers
-                c = take_chunk(queue, run)
-                while c < run_end(run, nchunk, workers):
-                    if forced:
-                        forced_grain_chunk(bounds[c], bounds[c + 1], grains, gear, kinematics, scales, force_first,
-                                           partner_first, partner_grain, force_second, grain_cell, predict_next,
-                                           chunk_grain[c])
-                    else:
-                        grain_chunk(bounds[c], bounds[c + 1], grains, gear, kinematics, scales, force_first,
-                                    partner_first, partner_grain, force_second, grain_cell, predict_next, chunk_grain[c])
-                    c = take_chunk(queue, run)
+            for c in chunks_taken(queue, worker, nchunk, workers):
+                if forced:
+                    forced_grain_chunk(bounds[c], bounds[c + 1], grains, gear, kinematics, scales, force_first,
+                                       partner_first, partner_grain, force_second, grain_cell, predict_next,
+                                       chunk_grain[c])
+                else:
+                    grain_chunk(bounds[c], bounds[c + 1], grains, gear, kinematics, scales, force_first,
+                                partner_first, partner_grain, force_second, grain_cell, predict_next, chunk_grain[c])
         t_sum = cycle_count(queue)
         # STRESS: the step's tensor (chunk order fixed), the pressure for the next step, rebuild criterion
         area = width * height
@@ -248,12 +237,8 @@ def run_steps(nsteps, grains, pairs, schedule, box, consts, results, family=HOOK
     # the state's Gear arrays from the kernel's
     start_runs(queue, nchunk, workers)
     for worker in prange(workers):
-        for turn in range(workers):
-            run = (worker + turn) % workers
-            c = take_chunk(queue, run)
-            while c < run_end(run, nchunk, workers):
-                store_chunk(bounds[c], bounds[c + 1], gear, grains)
-                c = take_chunk(queue, run)
+        for c in chunks_taken(queue, worker, nchunk, workers):
+            store_chunk(bounds[c], bounds[c + 1], gear, grains)
     timers[TIMER_SET_UP] += cycle_count(queue) - t_pair
     box[BOX_PREDICTED] = 1.0 if done < nsteps else 0.0
     box[BOX_HEIGHT] = height
