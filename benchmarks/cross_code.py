@@ -145,11 +145,12 @@ def run_dem(out, *, I, K, N, strain, seed=0):
     """Run our DEM at (I, C = 0, K) on one thread; returns (row, throughput, wall s)."""
     import numba
 
+    from dem.inputs import RunInputs
     from dem.run import run_shear
 
     numba.set_num_threads(1)
     clock = time.perf_counter()
-    result = run_shear(I, 0.0, K, N=N, strain=strain, seed=seed, out=out)
+    result = run_shear(RunInputs(I=I, C=0.0, K=K, N=N, strain=strain, seed=seed), out=out)
     wall = time.perf_counter() - clock
     return result.table_row().iloc[0].to_dict(), result.run["steps"] * N / result.run["wall_time_s"], wall
 

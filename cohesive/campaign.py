@@ -32,68 +32,70 @@ seed's: I0.1_C1_K0.01_N2000_seed0_hertz, ..._hertz_capillary0.1), so that a camp
 whose folder holds a result is done, one whose folder holds a checkpoint resumes from it.  Every point's
 values pass the same checks as `cohesive shear` (dem.run.RunInputs), with the spec's name and the point
 in the message.  A forced point (body_force > 0) adds _F<F> to its folder name.
+
+A point is a :class:`RunPoint`: the run's :class:`dem.inputs.RunInputs`, built (and so checked) once, as
+the spec is read, with what only a campaign adds (its folder name and the settings a spec may give).
 """
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import tomllib
-from dataclasses import asdict, dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 
-from dem.inputs import MODEL_DEFAULTS
-from dem.params import DEFAULT_MU_P, DEFAULT_RESTITUTION
+from dem.inputs import MODEL_DEFAULTS, RunInputs
 
-# A campaign's own default N (2000, the shipped dataset's) is smaller than a single run's (dem.params.DEFAULT_N).
-SAMPLING_DEFAULTS = {"sample_strain": 0.01}  # dem.inputs.RunInputs's; left out of a point's identity there
-RUN_DEFAULTS = dict(N=2000, strain=10.0, seed=0, e=DEFAULT_RESTITUTION, mu_p=DEFAULT_MU_P, target_error=0.0,
-                    min_window=5.0, **MODEL_DEFAULTS, **SAMPLING_DEFAULTS)
 _POINT_KEYS = ("I", "C", "K")
-_INTEGER = ("N", "seed")
-_NAMES = ("contact", "adhesion")  # keys whose values are names, not numbers
+NOT_IN_SPEC = ("polydispersity", "n_bins", "compaction_eta_b")  # RunInputs fields every point takes the default of
+_FIELDS = {f.name: f for f in dataclasses.fields(RunInputs)}
+# The settings a spec gives in [run], [[grid]] or [[points]], with RunInputs's defaults but for N: a
+# campaign's own default N (2000, the shipped dataset's) is smaller than a single run's (dem.params.DEFAULT_N).
+RUN_DEFAULTS = {name: f.default for name, f in _FIELDS.items() if name not in _POINT_KEYS + NOT_IN_SPEC} | {"N": 2000}
+_INTEGER = tuple(name for name, f in _FIELDS.items() if f.type == "int")  # keys whose values are whole numbers
+_NAMES = tuple(name for name, f in _FIELDS.items() if f.type == "str")  # keys whose values are names, not numbers
+
+
+def folder_name(values) -> str:
+    """A folder name that identifies the run of `values` (a mapping of RunInputs fields):
+    I0.01_C20_K0.0001_N2000_seed0, and the contact model where it is not the seed's: ..._hertz (constant
+    adhesion: DMT), ..._hertz_capillary0.1 (d_rup/d); a forced run adds _F<F>."""
+    name = f"I{values['I']:.6g}_C{values['C']:.6g}_K{values['K']:.6g}_N{values['N']}_seed{values['seed']}"
+    if values["contact"] != MODEL_DEFAULTS["contact"]:
+        name += f"_{values['contact']}"
+    if values["adhesion"] != MODEL_DEFAULTS["adhesion"]:
+        name += f"_{values['adhesion']}{values['rupture']:.6g}"
+    if values["body_force"] != 0:
+        name += f"_F{values['body_force']:.6g}"
+    return name
 
 
 @dataclass(frozen=True)
 class RunPoint:
-    """One DEM run of a campaign."""
+    """One DEM run of a campaign: its inputs, and the folder it runs in.
 
-    I: float
-    C: float
-    K: float
-    N: int
-    strain: float
-    seed: int
-    e: float
-    mu_p: float
-    target_error: float = 0.0  # > 0: stop once measured (dem.run.RunInputs); `strain` is then the largest
-    min_window: float = 5.0  # strain the steady window must span
-    contact: str = "hookean"  # the contact model (dem.inputs.RunInputs)
-    adhesion: str = "constant"
-    rupture: float = 0.0
-    body_force: float = 0.0  # F of the Kolmogorov body force (dem.kolmogorov); 0: plane shear
-    sample_strain: float = 0.01  # strain (I = 0: time in t_i) between samples
+    The inputs' fields read through the point (``point.I``, ``point.strain``, ...)."""
+
+    inputs: RunInputs
+
+    def __getattr__(self, name):
+        if name in _FIELDS:  # only asked when `name` is not the point's own: a field of its inputs
+            return getattr(self.inputs, name)
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
 
     @property
     def folder(self) -> str:
-        """A folder name that identifies the run: I0.01_C20_K0.0001_N2000_seed0, and the contact model
-        where it is not the seed's: ..._hertz (constant adhesion: DMT), ..._hertz_capillary0.1 (d_rup/d)."""
-        name = f"I{self.I:.6g}_C{self.C:.6g}_K{self.K:.6g}_N{self.N}_seed{self.seed}"
-        if self.contact != MODEL_DEFAULTS["contact"]:
-            name += f"_{self.contact}"
-        if self.adhesion != MODEL_DEFAULTS["adhesion"]:
-            name += f"_{self.adhesion}{self.rupture:.6g}"
-        if self.body_force != 0:
-            name += f"_F{self.body_force:.6g}"
-        return name
+        """The run's folder name (:func:`folder_name`)."""
+        return folder_name(self.as_dict())
 
     def as_dict(self) -> dict:
-        return asdict(self)
+        """The point in the spec's terms: I, C, K and the settings a spec gives (RUN_DEFAULTS); what the
+        spec's hash, sweep.json and a Dask worker see."""
+        return {name: getattr(self.inputs, name) for name in _POINT_KEYS + tuple(RUN_DEFAULTS)}
 
     def identity(self) -> dict:
-        """The inputs a run folder's result must match (all but the targets of when to stop; the contact
-        model only where it is not the seed's, as dem.inputs.RunInputs.identity)."""
-        return {k: v for k, v in asdict(self).items() if k not in ("strain", "target_error", "min_window")
-                and not (k in MODEL_DEFAULTS and v == MODEL_DEFAULTS[k])
-                and not (k in SAMPLING_DEFAULTS and v == SAMPLING_DEFAULTS[k])}
+        """The inputs a run folder's result must match (dem.inputs.RunInputs.identity)."""
+        return self.inputs.identity()
 
 
 @dataclass(frozen=True)
@@ -162,37 +164,34 @@ def parse_campaign(text: str, source: str = "spec") -> Campaign:
                 raise ValueError(f"{where}: {key} is an empty list")
             axes.append([_number(where, key, v) for v in values])
         for I, C, K in itertools.product(*axes):
-            points.append(RunPoint(I=I, C=C, K=K, **settings))
+            points.append(run_point(source, dict(I=I, C=C, K=K, **settings)))
     for n, point in enumerate(spec.get("points", [])):
         where = f"{source} [[points]] #{n + 1}"
         missing = [k for k in _POINT_KEYS if k not in point]
         if missing:
             raise ValueError(f"{where}: missing {missing}")
         settings = _settings(where, point, base)
-        points.append(RunPoint(**{k: _number(where, k, point[k]) for k in _POINT_KEYS}, **settings))
+        points.append(run_point(source, {**{k: _number(where, k, point[k]) for k in _POINT_KEYS}, **settings}))
     if not points:
         raise ValueError(f"{source}: the campaign has no points; add a [[grid]] or [[points]] table")
     unique = tuple(dict.fromkeys(points))
     by_folder = {}
     for p in unique:
-        _check_point(source, p)
         other = by_folder.setdefault(p.folder, p)
         if other is not p:  # same run folder, other settings: the two would overwrite each other
-            diff = {k: (v, getattr(p, k)) for k, v in other.as_dict().items() if getattr(p, k) != v}
+            diff = {k: (v, p.as_dict()[k]) for k, v in other.as_dict().items() if p.as_dict()[k] != v}
             raise ValueError(f"{source}: point {p.folder} is given twice with different settings {diff}; "
                              f"give it once")
     return Campaign(points=unique, source=source, allow_dirty=allow_dirty)
 
 
-def _check_point(source, p: RunPoint):
-    """The checks of `cohesive shear` (dem.run.RunInputs), named after the spec and the point."""
-    from dem.run import RunInputs, check_sampling, engine_params
-
+def run_point(source: str, values: dict) -> RunPoint:
+    """The point of `values` (I, C, K and settings), its inputs checked as those of `cohesive shear`
+    (dem.inputs.RunInputs, on construction); a ValueError names the spec and the point."""
     try:
-        inputs = RunInputs(**p.as_dict())
-        check_sampling(inputs, engine_params(inputs))
+        return RunPoint(RunInputs(**values))
     except ValueError as exc:
-        raise ValueError(f"{source}: point {p.folder}: {exc}") from None
+        raise ValueError(f"{source}: point {folder_name({**RUN_DEFAULTS, **values})}: {exc}") from None
 
 
 def load_campaign(path) -> Campaign:
@@ -209,9 +208,7 @@ def load_campaign(path) -> Campaign:
 
 def with_settings(campaign: Campaign, **settings) -> Campaign:
     """The same points with some run settings replaced (e.g. a smaller N for a quick look)."""
-    points = tuple(replace(p, **settings) for p in campaign.points)
-    for p in points:
-        _check_point(campaign.source, p)
+    points = tuple(run_point(campaign.source, {**p.as_dict(), **settings}) for p in campaign.points)
     return Campaign(points=points, source=campaign.source, allow_dirty=campaign.allow_dirty)
 
 

@@ -28,7 +28,9 @@ from typing import Callable
 
 import pandas as pd
 
-from dem.run_folder import FINISHED_STATUSES, FolderLock, RunFolderError, read_result, remove_stale_temporaries
+from dem.inputs import RunInputs
+from dem.run_folder import (FINISHED_STATUSES, FolderLock, RunFolderError, differing_inputs, read_result,
+                            remove_stale_temporaries)
 from rheology.provenance import atomic_write_json, atomic_write_parquet, provenance
 from rheology.table import validate_table
 
@@ -72,21 +74,21 @@ def not_done(point: RunPoint, folder) -> str | None:
         return f"the run measured no point: {record.get('reason', 'no reason given')}"
     if status not in FINISHED_STATUSES:
         return f"{folder / RESULT} has status {status!r}, not a finished run"
-    inputs = record["inputs"]
-    differ = {k: (inputs.get(k), v) for k, v in point.identity().items() if inputs.get(k) != v}
+    saved, asked = record["inputs"], point.inputs
+    differ = differing_inputs(saved, asked.identity())
     if differ:
         shown = ", ".join(f"{k} = {a!r}, the spec asks {b!r}" for k, (a, b) in differ.items())
         return f"{folder / RESULT} is the result of other inputs ({shown})"
-    strain = inputs.get("strain")
-    if not isinstance(strain, (int, float)) or strain < point.strain:
-        return f"run to strain {strain!r}, the spec asks {point.strain:g}"
+    strain = saved.get("strain")
+    if not isinstance(strain, (int, float)) or strain < asked.strain:
+        return f"run to strain {strain!r}, the spec asks {asked.strain:g}"
     stop = str(record.get("run", {}).get("stop_reason", ""))
     if stop.startswith("measured"):  # stopped early: only as good as the targets it was measured to
-        error, window = inputs.get("target_error", 0.0), inputs.get("min_window", 0.0)
-        if point.target_error == 0 or error > point.target_error or window < point.min_window:
+        error, window = saved.get("target_error", 0.0), saved.get("min_window", 0.0)
+        if asked.target_error == 0 or error > asked.target_error or window < asked.min_window:
             return (f"measured to target_error {error:g}, min_window {window:g}; the spec asks "
-                    + ("the full strain" if point.target_error == 0 else
-                       f"target_error {point.target_error:g}, min_window {point.min_window:g}"))
+                    + ("the full strain" if asked.target_error == 0 else
+                       f"target_error {asked.target_error:g}, min_window {asked.min_window:g}"))
     try:
         read_row(folder)
     except ValueError as exc:
@@ -100,25 +102,25 @@ def is_done(point: RunPoint, folder) -> bool:
 
 
 def run_point(point: dict, folder: str, threads: int = 1) -> str:
-    """Run (or resume) one DEM point in `folder`; returns the folder.  Executed on a Dask worker.
+    """Run (or resume) one DEM point (``RunPoint.as_dict()``) in `folder`; returns the folder.  Executed on a
+    Dask worker.
 
     Raises when the run fails, or when it returns without the point being done (the reason named)."""
     import numba
 
-    from dem.run import CHECKPOINT, RunInputs, resume_shear, run_shear
+    from dem.run import CHECKPOINT, resume_shear, run_shear
 
     numba.set_num_threads(threads)
-    folder, p = Path(folder), RunPoint(**point)
+    folder, p = Path(folder), RunPoint(RunInputs(**point))
     if is_done(p, folder):
         return str(folder)
     campaign = (folder.parent,)  # other points' files do not make this run's source tree dirty
-    targets = {"target_error": p.target_error, "min_window": p.min_window}
+    inputs = p.inputs
     if (folder / CHECKPOINT).exists():
-        resume_shear(folder, strain=p.strain, expect=RunInputs(**p.as_dict()), exclude=campaign, **targets)
+        resume_shear(folder, strain=inputs.strain, target_error=inputs.target_error, min_window=inputs.min_window,
+                     expect=inputs, exclude=campaign)
     else:
-        run_shear(p.I, p.C, p.K, N=p.N, strain=p.strain, e=p.e, mu_p=p.mu_p, seed=p.seed, out=folder,
-                  contact=p.contact, adhesion=p.adhesion, rupture=p.rupture, body_force=p.body_force,
-                  sample_strain=p.sample_strain, exclude=campaign, **targets)
+        run_shear(inputs, out=folder, exclude=campaign)
     reason = not_done(p, folder)
     if reason is not None:
         raise RuntimeError(f"the run ended, but the point is not done: {reason}")

@@ -7,14 +7,15 @@
 See dem.plane_shear for the order of sub-steps and dem.state for what a state holds.  A whole run with
 its steady-state measurement, files and checkpoints::
 
-    result = run_shear(0.07, 0.0, 1e-3, N=2000, strain=10, out="runs/x")    # dem.run, dem.result
+    result = run_shear(RunInputs(I=0.07, C=0.0, K=1e-3, N=2000, strain=10), out="runs/x")  # dem.run, dem.result
 """
 from .params import ShearParams
 from .plane_shear import ChunkAverages, advance, prepare
 from .state import State, new_state
 from .neighbours import build_pair_list
 from . import observables
+from .inputs import RunInputs
 from .run import resume_shear, run_shear
 
 __all__ = ["ShearParams", "State", "ChunkAverages", "prepare", "advance", "new_state", "build_pair_list",
-           "observables", "run_shear", "resume_shear"]
+           "observables", "RunInputs", "run_shear", "resume_shear"]

@@ -1,7 +1,10 @@
 """What a user chooses for a plane-shear run (`RunInputs`) and the limits it is held to.
 
 Every limit is checked on construction, before any work, with the one-line message of rheology.domain
-(parameter, value, allowed range).  `dem.run` re-exports these names.
+(parameter, value, allowed range); the sampling too, against the time step of the engine parameters the
+inputs give (:attr:`RunInputs.params`, built once there).  `RunInputs` is the one list of a run's inputs:
+`dem.run.run_shear` takes it whole, `cohesive shear` builds it from its options and a campaign's
+`RunPoint` wraps one.  `dem.run` re-exports these names.
 """
 from __future__ import annotations
 
@@ -12,7 +15,8 @@ from dataclasses import dataclass
 from rheology.domain import check_in_interval, check_nonnegative, check_positive
 from rheology.numbers import DEFAULT_MODEL, check_model
 
-from .params import DEFAULT_MU_P, DEFAULT_N, DEFAULT_POLYDISPERSITY, DEFAULT_RESTITUTION, DEFAULT_SKIN
+from .params import (DEFAULT_MU_P, DEFAULT_N, DEFAULT_POLYDISPERSITY, DEFAULT_RESTITUTION, DEFAULT_SKIN,
+                     ShearParams)
 from .profile import default_bins
 
 K_MAX = 0.1  # softness above which grains are too soft for the seed's rigid-grain rheology
@@ -35,7 +39,11 @@ def minimum_grains(polydispersity: float = DEFAULT_POLYDISPERSITY, skin: float =
 
 @dataclass(frozen=True)
 class RunInputs:
-    """What the user chooses; checked on construction (ValueError naming the parameter and range)."""
+    """What the user chooses; checked on construction (ValueError naming the parameter and range).
+
+    The engine parameters these inputs give are :attr:`params` (built once, on construction, where the
+    sampling is checked against their time step).
+    """
 
     I: float  # imposed inertial number, > 0 (0 allowed with a body force: the pure Kolmogorov flow)
     C: float  # cohesion number, >= 0
@@ -89,6 +97,16 @@ class RunInputs:
         object.__setattr__(self, "n_bins", int(self.n_bins) or default_bins(self.N))
         object.__setattr__(self, "rupture", float(self.rupture))
         object.__setattr__(self, "body_force", float(self.body_force))
+        params = ShearParams.from_numbers(self.I, self.C, self.K, N=self.N, e=self.e, mu_p=self.mu_p, seed=self.seed,
+                                          polydispersity=self.polydispersity, contact=self.contact,
+                                          adhesion=self.adhesion, rupture=self.rupture, body_force=self.body_force)
+        check_sampling(self, params)
+        object.__setattr__(self, "_params", params)  # not a field: equality, asdict and identity leave it out
+
+    @property
+    def params(self) -> ShearParams:
+        """The engine's ShearParams of these inputs (the seed's barostat; dt = t_k/20; their contact family)."""
+        return self._params
 
     @property
     def forced(self) -> bool:
@@ -102,10 +120,15 @@ class RunInputs:
         return float(self.I) if self.I > 0 else 1.0
 
     def identity(self) -> dict:
-        """The inputs that define the trajectory (all but the targets of when to stop): a resume must match
-        them.  The contact model's inputs are left out where they hold the seed's model (MODEL_DEFAULTS)."""
-        return {k: v for k, v in dataclasses.asdict(self).items()
-                if k not in STOP_TARGETS and not (k in MODEL_DEFAULTS and v == MODEL_DEFAULTS[k])}
+        """The inputs that define the trajectory (TRAJECTORY: all but the targets of when to stop): a resume
+        must match them.  The contact model's inputs are left out where they hold the seed's model
+        (MODEL_DEFAULTS)."""
+        return {k: getattr(self, k) for k in TRAJECTORY
+                if not (k in MODEL_DEFAULTS and getattr(self, k) == MODEL_DEFAULTS[k])}
+
+
+# the inputs that define a trajectory, in field order (what a resume may not change)
+TRAJECTORY = tuple(f.name for f in dataclasses.fields(RunInputs) if f.name not in STOP_TARGETS)
 
 
 def _whole(value):
@@ -118,8 +141,9 @@ def _whole(value):
         return False
 
 
-def check_sampling(inputs: RunInputs, params) -> None:
-    """A sample must span at least one time step: sample_strain >= gdot dt."""
+def check_sampling(inputs: RunInputs, params: ShearParams) -> None:
+    """A sample must span at least one time step: sample_strain >= gdot dt (RunInputs checks it on
+    construction)."""
     per_step = inputs.clock_rate * params.dt
     if inputs.sample_strain < per_step:
         raise ValueError(f"sample_strain = {inputs.sample_strain:g} is out of range; allowed: sample_strain >= "

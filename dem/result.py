@@ -1,5 +1,6 @@
-"""The measured steady state of a plane-shear run (`ShearResult`), from a live `dem.run.ShearRun` or from the
-files of a run folder (re-analysis without new steps).
+"""The measured steady state of a plane-shear run (`ShearResult`), from a live run's samples
+(:func:`analyse`, which `dem.run.ShearRun.result` calls) or from the files of a run folder (re-analysis
+without new steps, :meth:`ShearResult.from_folder`).
 
 1. the samples before the end of the compaction and settling stages are left out;
 2. the steady window (dem.stationarity.steady_window) is searched in mu (the linearised ratio series of
@@ -44,9 +45,11 @@ from rheology.numbers import (capillary_energy_number, cohesion_energy_number, d
                               dmt_energy_number, hertz_softness, reduced_viscosity, viscosity)
 from rheology.provenance import csv_text, json_text, parquet_bytes, provenance
 
+from .checkpoint import load_checkpoint
+from .inputs import RunInputs
 from .kolmogorov import FORCED_FIELDS, ForcedSummary, forced_profile
 from .profile import Homogeneity, window_profile
-from .run_folder import write_output_set
+from .run_folder import CHECKPOINT, write_output_set
 from .shear_bands import Banding, banding, group_sums
 from .stationarity import (SteadyWindow, block_mean, block_scatter_error, error_understated, ratio_mean,
                            ratio_series, steady_window)
@@ -136,15 +139,15 @@ class GroupedBins:
 class ShearResult:
     """The measured steady state of a run and where it came from."""
 
-    inputs: object  # dem.run.RunInputs: what was asked for
+    inputs: RunInputs  # what was asked for
     physical: dict  # derived parameters: shear_rate, f0, k, dt, eta_b, alpha, width, collision_time
     timeseries: pd.DataFrame  # one row per sample (dem.run.COLUMNS)
-    window: object  # dem.stationarity.SteadyWindow, indices into `timeseries`
+    window: SteadyWindow  # the steady window, indices into `timeseries`
     averages: dict  # name -> dem.stationarity.BlockMean over the window (AVERAGED and mu)
     numbers: dict  # I, C, K at the measured <P> (with I's error) and the imposed ones
     W: float  # cohesion-energy number C K^(1/2)/I (independent of P, so the imposed numbers give it exactly)
     profile: pd.DataFrame  # dem.profile.window_profile over the window
-    homogeneity: object  # dem.profile.Homogeneity of the window's mean profile (the seed's Delta v)
+    homogeneity: Homogeneity  # of the window's mean profile (the seed's Delta v, dem.profile)
     banding: Banding | None  # dem.shear_bands.banding over the window; None without stored bin sums
     bins: GroupedBins | None
     run: dict  # steps, samples, rebuilds, lost_contacts, wall time, checkpoints, sessions, stop reason
@@ -216,44 +219,11 @@ class ShearResult:
             "unresolved: the run stored no per-sample bin sums (bins.npz), so banding over time is unknown"
 
     @classmethod
-    def from_run(cls, run) -> "ShearResult":
-        acc = run.accumulators()
-        bins = GroupedBins.from_samples(acc["profile_mass"], acc["profile_momentum"], acc["H"],
-                                        sample_group(run.inputs.sample_strain),
-                                        {f: acc[f"profile_{f}"] for f in FORCED_FIELDS} if run.inputs.forced else None)
-        wall = run.wall_time()
-        record = {"steps": run.state.step, "samples": int(acc["H"].size), "steps_per_sample": run.steps_per_sample,
-                  "rebuilds": run.state.rebuilds, "lost_contacts": run.state.lost_contacts, "wall_time_s": wall,
-                  "steps_per_s": run.state.step / wall if wall > 0 else None,
-                  "checkpoints": run.progress["checkpoints"], "sessions": run.progress["sessions"],
-                  "stop_reason": run.progress.get("stop_reason", "")}
-        physical = cls.physical_of(run)
-        return analyse(run.inputs, physical, run.timeseries(), bins, record,
-                       provenance(seed=run.inputs.seed, threads=run.threads(), wall_time_s=wall))
-
-    @staticmethod
-    def physical_of(run) -> dict:
-        """The derived parameters of a live run (what result.json stores under "physical")."""
-        params = run.params
-        physical = {"shear_rate": params.shear_rate, "f0": params.f0, "k": params.k, "dt": params.dt,
-                    "eta_b": params.eta_b, "compaction_eta_b": run.inputs.compaction_eta_b, "alpha": params.alpha,
-                    "width": params.width, "collision_time": params.collision_time, "P0": params.P0,
-                    "contact": params.contact, "adhesion": params.adhesion, "rupture": params.rupture,
-                    "kt": params.kt, "dashpot_alpha": params.dashpot_alpha, "skin": params.skin,
-                    "reference_stiffness": params.reference_stiffness, "body_force": params.body_force}
-        if params.contact == "hertz":
-            physical["E_star"] = params.modulus
-        return physical
-
-    @classmethod
     def from_folder(cls, folder, *, exclude=()) -> "ShearResult":
         """Re-analyse the run saved in `folder` from its files (result.json, timeseries.parquet, and
         bins.npz, or the per-sample sums of its checkpoint): no step is taken.  The provenance of the run
         is kept; the analysis's own is added under provenance["reanalysis"] (changes under the folders of
         `exclude`, the campaign being re-analysed, do not make its source tree dirty)."""
-        from .checkpoint import load_checkpoint
-        from .run import CHECKPOINT, RunInputs
-
         folder = Path(folder)
         record = json.loads((folder / "result.json").read_text())
         if record.get("status") == "aborted":

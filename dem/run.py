@@ -1,4 +1,5 @@
-"""A plane-shear run as a product: `run_shear(I, C, K, ...)` -> steady averages with errors, profile, files.
+"""A plane-shear run as a product: `run_shear(RunInputs(I, C, K, ...))` -> steady averages with errors,
+profile, files.
 
 Run loop (one iteration per sample, `sample_strain` of shear):
 
@@ -51,13 +52,11 @@ from rheology.provenance import json_text, parquet_bytes, provenance
 from . import observables
 from .boundary import minimum_image
 from .checkpoint import CheckpointError, check_compatible, load_checkpoint, save_checkpoint
-from .inputs import (I_MAX, K_MAX, N_MAX, STOP_TARGETS, RunInputs, check_sampling,  # noqa: F401 (re-exported)
-                     minimum_grains)
-from .params import DEFAULT_MU_P, DEFAULT_N, DEFAULT_POLYDISPERSITY, DEFAULT_RESTITUTION, ShearParams
+from .inputs import I_MAX, K_MAX, N_MAX, STOP_TARGETS, RunInputs, minimum_grains  # noqa: F401 (re-exported)
 from .plane_shear import SERIAL_BELOW, advance, prepare
 from .kolmogorov import FORCED_FIELDS, mode_amplitude, sample_bins
 from .profile import bin_momentum
-from .result import BINS, FlowFailed, GroupedBins, ShearResult, sample_group
+from .result import BINS, FlowFailed, GroupedBins, ShearResult, analyse, sample_group
 from .run_folder import (CHECKPOINT, check_new_run_folder, check_not_in_use, check_output_paths, claimed,
                          write_output_set)
 from .session import open_session, past_sessions
@@ -85,13 +84,6 @@ def columns(inputs):
 
 class RunAborted(RuntimeError):
     """The run blew up; the message names what was seen and its likely cause."""
-
-
-def engine_params(inputs):
-    """The engine's ShearParams of a run (the seed's barostat; dt = t_k/20; its contact family)."""
-    return ShearParams.from_numbers(inputs.I, inputs.C, inputs.K, N=inputs.N, e=inputs.e, mu_p=inputs.mu_p,
-                                    seed=inputs.seed, polydispersity=inputs.polydispersity, contact=inputs.contact,
-                                    adhesion=inputs.adhesion, rupture=inputs.rupture, body_force=inputs.body_force)
 
 
 def engine_threads(inputs):
@@ -147,7 +139,7 @@ class ShearRun:
         """`progress["sessions"]` lists the past sessions; this one is appended (dem.session), its diff
         written into `out` when the source tree is dirty outside `out` and the folders in `exclude`."""
         self.inputs = inputs
-        self.params = engine_params(inputs)
+        self.params = inputs.params
         self.compaction = dataclasses.replace(self.params, eta_b=inputs.compaction_eta_b)
         self.state = state
         self.rows = {c: list(accumulators.get(c, ())) for c in columns(inputs)}
@@ -164,16 +156,11 @@ class ShearRun:
         self._last_checkpoint = self._clock
 
     @classmethod
-    def start(cls, inputs, out=None, *, exclude=()):
-        """A fresh run (dem.prepare); `out` is the folder for checkpoints and results (None: in memory).
-        A folder that holds a checkpoint or anything but a run of the same inputs is refused
-        (dem.run_folder.check_new_run_folder)."""
-        if out is not None:
-            check_new_run_folder(out, inputs.identity())
-        params = engine_params(inputs)
-        check_sampling(inputs, params)
+    def start(cls, inputs: RunInputs, out=None, *, exclude=()) -> "ShearRun":
+        """A fresh run (dem.prepare); `out` is the folder for checkpoints and results (None: in memory),
+        which :func:`run_shear` has checked (dem.run_folder.check_new_run_folder) and holds the lock of."""
         progress = {"samples": 0, "stage": "compaction", "wall_time_s": 0.0, "checkpoints": 0, "sessions": []}
-        return cls(inputs, prepare(params), {}, progress, out, exclude=exclude)
+        return cls(inputs, prepare(inputs.params), {}, progress, out, exclude=exclude)
 
     @classmethod
     def resume(cls, out, *, strain=None, target_error=None, min_window=None, expect=None, exclude=()):
@@ -399,9 +386,33 @@ class ShearRun:
         """Threads the engine uses for this run."""
         return engine_threads(self.inputs)
 
-    def result(self):
-        """Analyse the samples: steady window, averages with errors, profile, homogeneity."""
-        return ShearResult.from_run(self)
+    def physical(self) -> dict:
+        """The derived parameters of the run (what result.json stores under "physical")."""
+        params = self.params
+        physical = {"shear_rate": params.shear_rate, "f0": params.f0, "k": params.k, "dt": params.dt,
+                    "eta_b": params.eta_b, "compaction_eta_b": self.inputs.compaction_eta_b, "alpha": params.alpha,
+                    "width": params.width, "collision_time": params.collision_time, "P0": params.P0,
+                    "contact": params.contact, "adhesion": params.adhesion, "rupture": params.rupture,
+                    "kt": params.kt, "dashpot_alpha": params.dashpot_alpha, "skin": params.skin,
+                    "reference_stiffness": params.reference_stiffness, "body_force": params.body_force}
+        if params.contact == "hertz":
+            physical["E_star"] = params.modulus
+        return physical
+
+    def result(self) -> ShearResult:
+        """Analyse the samples (dem.result.analyse): steady window, averages with errors, profile, homogeneity."""
+        acc = self.accumulators()
+        bins = GroupedBins.from_samples(acc["profile_mass"], acc["profile_momentum"], acc["H"],
+                                        sample_group(self.inputs.sample_strain),
+                                        {f: acc[f"profile_{f}"] for f in FORCED_FIELDS} if self.inputs.forced else None)
+        wall = self.wall_time()
+        record = {"steps": self.state.step, "samples": int(acc["H"].size), "steps_per_sample": self.steps_per_sample,
+                  "rebuilds": self.state.rebuilds, "lost_contacts": self.state.lost_contacts, "wall_time_s": wall,
+                  "steps_per_s": self.state.step / wall if wall > 0 else None,
+                  "checkpoints": self.progress["checkpoints"], "sessions": self.progress["sessions"],
+                  "stop_reason": self.progress.get("stop_reason", "")}
+        return analyse(self.inputs, self.physical(), self.timeseries(), bins, record,
+                       provenance(seed=self.inputs.seed, threads=self.threads(), wall_time_s=wall))
 
 
 def _check_saved_progress(path, saved, inputs):
@@ -450,7 +461,7 @@ def _write_failed(run, reason):
     bins = GroupedBins.from_samples(acc["profile_mass"], acc["profile_momentum"], acc["H"],
                                     sample_group(run.inputs.sample_strain))
     record = {"status": "failed", "reason": reason, "inputs": dataclasses.asdict(run.inputs),
-              "physical": ShearResult.physical_of(run),
+              "physical": run.physical(),
               "run": {"samples": run.progress["samples"], "steps": run.state.step, "wall_time_s": run.wall_time(),
                       "sessions": run.progress["sessions"], "stop_reason": run.progress.get("stop_reason", ""),
                       "rebuilds": run.state.rebuilds, "lost_contacts": run.state.lost_contacts},
@@ -488,39 +499,54 @@ def _finish(run, checkpoint_every_s, on_sample, stop=None):
     return result
 
 
-def run_shear(I, C, K, *, N=DEFAULT_N, strain=10.0, e=DEFAULT_RESTITUTION, mu_p=DEFAULT_MU_P, seed=0, out=None,
-              polydispersity=DEFAULT_POLYDISPERSITY,
-              sample_strain=0.01, n_bins=0, compaction_eta_b=1.0, target_error=0.0, min_window=5.0,
-              contact="hookean", adhesion="constant", rupture=0.0, body_force=0.0, checkpoint_every_s=180.0,
-              on_sample=None, exclude=(), force=False):
-    """Shear N grains at (I, C, K) to `strain`; return the :class:`~dem.result.ShearResult`.
+def run_shear(inputs: RunInputs, *, out=None, checkpoint_every_s: float = 180.0, on_sample=None, exclude=(),
+              force: bool = False) -> ShearResult:
+    """Shear the grains of `inputs` to their strain; return the measured steady state.
 
-    The inputs are those of :class:`~dem.inputs.RunInputs` (N grains, total `strain`, restitution `e`,
-    grain friction `mu_p`, placement `seed`, `polydispersity`, `sample_strain` between samples, `n_bins`
-    of the velocity profile, `compaction_eta_b`, `target_error`, `min_window`, the contact family
-    `contact`, `adhesion` and `rupture`: dem.contact; `body_force` F, the Kolmogorov flow of dem.kolmogorov,
-    where I may be 0 and the run's strain counts t/t_i), checked before any work; their defaults are the
-    seed's (:mod:`dem.params`).  The result's ``summary()`` says what was
-    measured and ``table_row()`` gives the run's row of the fitting table.
+    Parameters
+    ----------
+    inputs : RunInputs
+        The run's inputs (N grains at (I, C, K), the target `strain`, the contact family, the body force of
+        a Kolmogorov flow, ...), checked on their construction, sampling included.  With
+        ``target_error`` > 0 the run stops as soon as it is measured (:meth:`ShearRun.measured`: a steady
+        window of at least ``min_window`` strain, mu's relative error at most ``target_error``, a resolved
+        banding class), and at ``strain`` at the latest; result.json says why it stopped
+        (run.stop_reason).
+    out : path-like, optional
+        The run folder (created if needed; None: the run stays in memory).  The run holds its lock,
+        checkpoints there after the compaction stage, every `checkpoint_every_s` seconds of wall time, at
+        the end and on SIGINT/SIGTERM (dem.stop; then RunInterrupted), and writes result.json,
+        timeseries.parquet, profile.parquet, banding.parquet, bins.npz and table_row.csv as one set.  A
+        folder holding a checkpoint or anything but a run of the same inputs is refused, and so is one
+        holding a result run to a larger strain, unless `force` (dem.run_folder.check_new_run_folder,
+        checked here, before any work).
+    checkpoint_every_s : float
+        Wall time between checkpoints.
+    on_sample : callable, optional
+        ``on_sample(run, row)`` after every sample (a progress bar).
+    exclude : sequence of path-like
+        Folders (a campaign's) whose changes, like those under `out`, do not make the source tree dirty
+        (dem.session).
+    force : bool
+        Let the run replace a result of the same inputs run to a larger strain.
 
-    With `target_error` > 0 the run stops as soon as it is measured (:meth:`ShearRun.measured`: a steady
-    window of at least `min_window` strain, mu's relative error at most `target_error`, a resolved banding
-    class), and at `strain` at the latest; result.json says why it stopped (run.stop_reason).
+    Returns
+    -------
+    ShearResult
+        The measured steady state: ``summary()`` says what was measured, ``table_row()`` gives the run's row
+        of the fitting table.
 
-    With `out` (a folder, created if needed) the run holds the folder's lock, checkpoints there after the
-    compaction stage, every `checkpoint_every_s` seconds of wall time, at the end and on SIGINT/SIGTERM
-    (dem.stop; then RunInterrupted), and writes result.json, timeseries.parquet, profile.parquet,
-    table_row.csv as one set.  A folder holding a checkpoint or anything but a run of the same inputs is
-    refused, and so is one holding a result run to a larger strain, unless `force`.  Changes under `out` and the folders in `exclude` (a campaign folder) do not make the source
-    tree dirty (dem.session).  `on_sample(run, row)` is called after every sample (the progress bar).
-    Raises ValueError for bad inputs or folders, RunAborted when the run blows up.
+    Raises
+    ------
+    ValueError
+        For a bad `checkpoint_every_s` or folder (RunFolderError).
+    RunAborted
+        When the run blows up.
     """
-    inputs = RunInputs(I=I, C=C, K=K, N=N, strain=strain, e=e, mu_p=mu_p, seed=seed,
-                       polydispersity=polydispersity, sample_strain=sample_strain, n_bins=n_bins,
-                       compaction_eta_b=compaction_eta_b, target_error=target_error, min_window=min_window,
-                       contact=contact, adhesion=adhesion, rupture=rupture, body_force=body_force)
+    if not isinstance(inputs, RunInputs):
+        raise TypeError(f"run_shear takes a RunInputs, not {type(inputs).__name__}: "
+                        f"run_shear(RunInputs(I=..., C=..., K=..., N=...), out=...)")
     check_nonnegative("checkpoint_every_s", checkpoint_every_s)
-    check_sampling(inputs, engine_params(inputs))
     if out is None:
         return _finish(ShearRun.start(inputs), checkpoint_every_s, on_sample)
     check_new_run_folder(out, inputs.identity(), strain=inputs.strain, force=force)

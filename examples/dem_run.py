@@ -7,12 +7,12 @@ columns eta = mu <P>/gdot and eta_reduced = mu/I.
 
     python examples/dem_run.py
 """
-from dem import run_shear
+from dem import RunInputs, run_shear
 
 
 def main(I=0.1, C=2.0, K=1e-3, N=150, strain=3.5, out=None):
     """(ShearResult, its table row) of a short run; `out` keeps the run's files in a folder."""
-    result = run_shear(I, C, K, N=N, strain=strain, out=out, min_window=1.0, seed=0)
+    result = run_shear(RunInputs(I=I, C=C, K=K, N=N, strain=strain, min_window=1.0, seed=0), out=out)
     return result, result.table_row()
 
 

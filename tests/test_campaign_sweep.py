@@ -71,10 +71,13 @@ def _fake_dem(fail_C=None):
 
     Built as a closure so that Dask ships it to its worker processes by value."""
     def runner(point, folder):
+        import dataclasses
         import json
         from pathlib import Path
 
         import pandas as pd
+
+        from dem.inputs import RunInputs
 
         if point["C"] == fail_C:
             raise RuntimeError(f"overlap blew up at C = {point['C']}")
@@ -83,7 +86,8 @@ def _fake_dem(fail_C=None):
         (folder / "calls").open("a").write("x")
         pd.DataFrame([{"I": point["I"], "C": point["C"], "K": point["K"], "mu": 0.3 + 0.01 * point["C"]}]).to_csv(
             folder / "table_row.csv", index=False)
-        (folder / "result.json").write_text(json.dumps({"status": "steady", "inputs": point}))
+        inputs = dataclasses.asdict(RunInputs(**point))  # every input, as a run's result.json holds them
+        (folder / "result.json").write_text(json.dumps({"status": "steady", "inputs": inputs}))
         return str(folder)
     return runner
 

@@ -10,6 +10,7 @@ import pytest
 
 from cohesive.campaign import Campaign, RunPoint
 from cohesive.reanalysis import reanalyse
+from dem.inputs import RunInputs
 from dem.result import PRESSURE_LOST, FlowFailed, ShearResult
 
 RUN = Path(__file__).resolve().parents[1] / "data" / "dem-n2000" / "I0.07_C0_K0.001_N2000_seed1"
@@ -35,10 +36,10 @@ def test_a_run_that_lost_its_pressure_is_a_failure_with_its_reason_never_a_row(t
     with pytest.raises(FlowFailed, match="lost its pressure"):
         ShearResult.from_folder(folder)
     inputs = json.loads((folder / "result.json").read_text())["inputs"]
-    point = RunPoint(**{k: inputs[k] for k in ("I", "C", "K", "N", "seed", "strain", "e", "mu_p")})
+    point = RunPoint(RunInputs(**{k: inputs[k] for k in ("I", "C", "K", "N", "seed", "strain", "e", "mu_p")}))
     assert point.folder == RUN.name
     # a second, healthy run (the same files under another seed's folder) keeps the table non-empty
-    ok_point = RunPoint(**{k: inputs[k] for k in ("I", "C", "K", "N", "strain", "e", "mu_p")}, seed=2)
+    ok_point = RunPoint(RunInputs(**{k: inputs[k] for k in ("I", "C", "K", "N", "strain", "e", "mu_p")}, seed=2))
     shutil.copytree(RUN, out / ok_point.folder)
     record = json.loads((out / ok_point.folder / "result.json").read_text())
     record["inputs"]["seed"] = 2  # its own result.json names its point (reanalyse gathers no foreign folder)

@@ -72,7 +72,7 @@ def test_blow_up_names_what_and_the_likely_cause(values, cause):
 def test_a_blow_up_stops_the_run_and_keeps_the_last_good_checkpoint(tmp_path):
     # C K = 5: a bond pulls two grains 5 d into each other, far past MAX_OVERLAP
     with pytest.raises(run.RunAborted, match=r"overlap .* likely cause: .*C K = 5") as info:
-        run.run_shear(0.1, 50.0, 0.1, N=100, strain=5.0, out=tmp_path, checkpoint_every_s=0.0)
+        run.run_shear(run.RunInputs(I=0.1, C=50.0, K=0.1, N=100, strain=5.0), out=tmp_path, checkpoint_every_s=0.0)
     assert "last good checkpoint is kept" in str(info.value)
     kept = checkpoint.load_checkpoint(tmp_path / run.CHECKPOINT)
     assert run.max_overlap(kept.state) <= run.MAX_OVERLAP
@@ -82,7 +82,7 @@ def test_a_blow_up_stops_the_run_and_keeps_the_last_good_checkpoint(tmp_path):
 def test_out_folder_of_another_run_is_refused(tmp_path):
     (tmp_path / run.CHECKPOINT).write_bytes(b"")
     with pytest.raises(ValueError, match="already holds a run"):
-        run.run_shear(0.1, 0.0, 1e-3, N=100, strain=0.1, out=tmp_path)
+        run.run_shear(run.RunInputs(I=0.1, C=0.0, K=1e-3, N=100, strain=0.1), out=tmp_path)
 
 
 def short_inputs(strain):
@@ -115,7 +115,7 @@ def test_resume_to_a_larger_strain_continues_the_same_trajectory(tmp_path):
 
 
 def test_run_writes_the_files_and_a_table_row_the_fitter_reads(tmp_path):
-    result = run.run_shear(0.1, 0.0, 1e-3, N=150, strain=3.5, out=tmp_path, checkpoint_every_s=1e9)
+    result = run.run_shear(run.RunInputs(I=0.1, C=0.0, K=1e-3, N=150, strain=3.5), out=tmp_path, checkpoint_every_s=1e9)
     for name in ("result.json", "timeseries.parquet", "profile.parquet", "table_row.csv", run.CHECKPOINT):
         assert (tmp_path / name).exists(), name
     ts = pd.read_parquet(tmp_path / "timeseries.parquet")
@@ -161,7 +161,8 @@ def test_max_overlap_sees_contacts_across_the_lees_edwards_seam():
 def test_a_run_folder_reanalysed_from_its_files_gives_the_same_row(tmp_path):
     from dem.result import BINS, ShearResult
 
-    live = run.run_shear(0.1, 2.0, 1e-3, N=150, strain=3.5, out=tmp_path, checkpoint_every_s=1e9, min_window=1.0)
+    live = run.run_shear(run.RunInputs(I=0.1, C=2.0, K=1e-3, N=150, strain=3.5, min_window=1.0), out=tmp_path,
+                         checkpoint_every_s=1e9)
     (tmp_path / run.CHECKPOINT).unlink()  # the grouped bin sums of bins.npz are enough
     assert (tmp_path / BINS).exists() and (tmp_path / "banding.parquet").exists()
     again = ShearResult.from_folder(tmp_path)
@@ -175,13 +176,14 @@ def test_a_run_folder_reanalysed_from_its_files_gives_the_same_row(tmp_path):
 
 
 def test_a_run_with_a_target_error_stops_once_measured_and_says_why(tmp_path):
-    inputs = dict(N=150, out=tmp_path, checkpoint_every_s=1e9, min_window=1.0)
-    result = run.run_shear(0.3, 0.0, 1e-3, strain=30.0, target_error=0.2, **inputs)  # a loose target: met early
+    inputs = dict(I=0.3, C=0.0, K=1e-3, N=150, min_window=1.0)
+    result = run.run_shear(run.RunInputs(strain=30.0, target_error=0.2, **inputs), out=tmp_path,  # a loose target:
+                           checkpoint_every_s=1e9)                                                # met early
     stop = json.loads((tmp_path / "result.json").read_text())["run"]["stop_reason"]
     assert stop.startswith("measured at strain") and result.steady_mu
     assert float(result.timeseries["strain"].iloc[-1]) < 30.0
     assert result.averages["mu"].error / result.averages["mu"].mean <= 0.2
     other = tmp_path / "strict"
-    strict = run.run_shear(0.3, 0.0, 1e-3, strain=8.0, target_error=1e-6, **{**inputs, "out": other})
+    strict = run.run_shear(run.RunInputs(strain=8.0, target_error=1e-6, **inputs), out=other, checkpoint_every_s=1e9)
     reason = json.loads((other / "result.json").read_text())["run"]["stop_reason"]
     assert reason.startswith("strain 8 reached: not converged") and strict.table_row()["stop_reason"][0] == reason

@@ -11,6 +11,7 @@ the banding test also plots its velocity profile there (banding_profile.png).
 import numpy as np
 import pytest
 
+from dem.inputs import RunInputs
 from dem.run import run_shear
 
 pytestmark = pytest.mark.slow
@@ -20,7 +21,8 @@ N = 2000
 
 def steady_run(tmp_path, I, C, strain, K=1e-3):
     """A run whose mu is steady (what the friction laws use: phi or H may still creep, the row says so)."""
-    result = run_shear(I, C, K, N=N, strain=strain, out=tmp_path / f"I{I:g}_C{C:g}", checkpoint_every_s=600)
+    result = run_shear(RunInputs(I=I, C=C, K=K, N=N, strain=strain), out=tmp_path / f"I{I:g}_C{C:g}",
+                       checkpoint_every_s=600)
     assert result.steady_mu, result.window.reason
     assert result.run["lost_contacts"] == 0
     return result
@@ -49,7 +51,7 @@ def test_friction_rises_with_cohesion(tmp_path):
 
 
 def test_banding_at_high_cohesion_and_low_inertial_number(tmp_path):
-    result = run_shear(0.01, 50.0, 1e-3, N=N, strain=20.0, out=tmp_path / "band", checkpoint_every_s=600)
+    result = run_shear(RunInputs(I=0.01, C=50.0, K=1e-3, N=N, strain=20.0), out=tmp_path / "band", checkpoint_every_s=600)
     h = result.homogeneity
     print(tmp_path, "Delta v", h.delta_v, "noise floor of Delta v^2", h.delta_v2_noise)
     import matplotlib

@@ -1,4 +1,5 @@
 """A tiny real campaign through sweep -> table -> fit -> continuum predictions -> report."""
+import dataclasses
 import json
 import os
 import signal
@@ -40,7 +41,7 @@ def test_tiny_campaign_end_to_end(tmp_path):
             os.kill(os.getpid(), signal.SIGTERM)
 
     with pytest.raises(RunInterrupted):
-        run_shear(first.I, first.C, first.K, N=first.N, seed=first.seed, strain=0.5, out=runs / first.folder,
+        run_shear(dataclasses.replace(first.inputs, strain=0.5), out=runs / first.folder,
                   on_sample=terminate_after_30_samples)
     assert (runs / first.folder / "checkpoint.npz").exists() and not (runs / first.folder / "result.json").exists()
 

@@ -131,7 +131,7 @@ def test_a_resume_whose_result_cannot_be_replaced_is_refused_before_any_work(tmp
 def test_an_output_folder_under_a_file_is_refused_before_any_work(tmp_path):
     (tmp_path / "file").write_text("")
     with pytest.raises(run_folder.RunFolderError, match="file is a file, not a folder"):
-        run.run_shear(0.1, 0.0, 1e-3, N=120, strain=0.1, out=tmp_path / "file" / "run")
+        run.run_shear(run.RunInputs(I=0.1, C=0.0, K=1e-3, N=120, strain=0.1), out=tmp_path / "file" / "run")
 
 
 @pytest.mark.skipif(hasattr(os, "geteuid") and os.geteuid() == 0,
@@ -142,7 +142,7 @@ def test_a_read_only_folder_is_refused_before_any_work(tmp_path):
     folder.chmod(0o555)
     try:
         with pytest.raises(run_folder.RunFolderError, match="cannot write into"):
-            run.run_shear(0.1, 0.0, 1e-3, N=120, strain=0.1, out=folder)
+            run.run_shear(run.RunInputs(I=0.1, C=0.0, K=1e-3, N=120, strain=0.1), out=folder)
     finally:
         folder.chmod(0o755)
 

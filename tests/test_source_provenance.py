@@ -110,7 +110,7 @@ def test_each_session_records_its_commit_and_stores_the_diff(dirty_tree, tmp_pat
 
 
 def test_a_result_carries_its_sessions_and_the_git_state_they_ran_on(dirty_tree, tmp_path):
-    result = run.run_shear(0.1, 0.0, 1e-3, N=150, strain=3.5, out=tmp_path, checkpoint_every_s=1e9)
+    result = run.run_shear(run.RunInputs(I=0.1, C=0.0, K=1e-3, N=150, strain=3.5), out=tmp_path, checkpoint_every_s=1e9)
     record = json.loads((tmp_path / "result.json").read_text())
     assert record["run"]["sessions"][0]["diff"] == "session-1.diff" and (tmp_path / "session-1.diff").exists()
     assert record["provenance"]["git_commit"] == DIRTY.commit and record["provenance"]["git_dirty"] is True

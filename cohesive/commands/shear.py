@@ -20,6 +20,7 @@ refuses to start from a source tree with uncommitted changes unless given --allo
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import shlex
 import signal
@@ -31,11 +32,15 @@ from pathlib import Path
 from cohesive.cli import UsageError
 from cohesive.commands._common import add_progress_argument, progress_wanted
 from cohesive.preflight import require_clean_tree
+from dem.inputs import TRAJECTORY, RunInputs
 from dem.params import DEFAULT_MU_P, DEFAULT_N, DEFAULT_POLYDISPERSITY, DEFAULT_RESTITUTION
 from rheology.numbers import ADHESIONS, CONTACTS
 
-FRESH_ONLY = ("I", "C", "K", "N", "e", "mu_p", "seed", "polydispersity", "sample_strain", "bins", "contact",
-              "adhesion", "rupture", "body_force")
+# The options are RunInputs's fields under their own names, but for these; a field without an option
+# (compaction_eta_b) keeps RunInputs's default.
+OPTION = {"n_bins": "bins"}
+# the options of a trajectory (dem.inputs.TRAJECTORY), which a resume takes from its checkpoint
+FRESH_ONLY = tuple(OPTION.get(name, name) for name in TRAJECTORY)
 
 
 def register(subparsers):
@@ -122,11 +127,18 @@ def _raise_interrupt(signum, _frame):
     raise KeyboardInterrupt(signal.Signals(signum).name)
 
 
+def _given(args, names) -> list:
+    """The RunInputs fields among `names` that the command line gives (its option not left out)."""
+    return [name for name in names if getattr(args, OPTION.get(name, name), None) is not None]
+
+
 def _check(args):
-    """Every argument checked before any work: returns (folder, inputs or None for a resume)."""
-    from dem.run import RunInputs, check_sampling, engine_params
+    """Every argument checked before any work: returns (folder, inputs or None for a resume).
+
+    A new run's inputs are checked on their construction (RunInputs: every limit and the sampling), its
+    folder by run_shear before it is touched; a resume's targets and checkpoint here."""
     from dem.checkpoint import load_checkpoint
-    from dem.run_folder import CHECKPOINT, check_new_run_folder, check_not_in_use
+    from dem.run_folder import CHECKPOINT, check_not_in_use
     from rheology.domain import check_in_interval, check_nonnegative, check_positive
 
     check_nonnegative("--checkpoint-every", args.checkpoint_every)
@@ -136,7 +148,7 @@ def _check(args):
             raise UsageError(f"--threads {args.threads} is out of range; allowed: 1 to "
                              f"{numba.config.NUMBA_NUM_THREADS}")
     if args.resume:
-        given = [f"--{name.replace('_', '-')}" for name in FRESH_ONLY if getattr(args, name) is not None]
+        given = [f"--{OPTION.get(name, name).replace('_', '-')}" for name in _given(args, TRAJECTORY)]
         if given or args.out:
             raise UsageError(f"--resume takes its inputs from the checkpoint; drop {given or ['--out']}")
         if args.strain is not None:
@@ -152,14 +164,8 @@ def _check(args):
     if missing or not args.out:
         raise UsageError(f"a new run needs {missing + ([] if args.out else ['--out'])} "
                          f"(or --resume DIR to continue one)")
-    chosen = {name: getattr(args, name) for name in FRESH_ONLY[3:] if getattr(args, name) is not None}
-    if "bins" in chosen:
-        chosen["n_bins"] = chosen.pop("bins")
-    chosen.update({name: getattr(args, name) for name in ("target_error", "min_window")
-                   if getattr(args, name) is not None})
-    inputs = RunInputs(args.I, args.C, args.K, strain=10.0 if args.strain is None else args.strain, **chosen)
-    check_sampling(inputs, engine_params(inputs))
-    check_new_run_folder(args.out, inputs.identity(), strain=inputs.strain, force=args.force)
+    fields = [f.name for f in dataclasses.fields(RunInputs)]
+    inputs = RunInputs(**{name: getattr(args, OPTION.get(name, name)) for name in _given(args, fields)})
     return args.out, inputs
 
 
@@ -191,13 +197,7 @@ def run(args) -> int:
                                   min_window=args.min_window, checkpoint_every_s=args.checkpoint_every,
                                   on_sample=bar)
         else:
-            result = run_shear(inputs.I, inputs.C, inputs.K, N=inputs.N, strain=inputs.strain, e=inputs.e,
-                               mu_p=inputs.mu_p, seed=inputs.seed, polydispersity=inputs.polydispersity,
-                               sample_strain=inputs.sample_strain, n_bins=inputs.n_bins,
-                               target_error=inputs.target_error, min_window=inputs.min_window,
-                               contact=inputs.contact, adhesion=inputs.adhesion, rupture=inputs.rupture,
-                               body_force=inputs.body_force, out=folder,
-                               checkpoint_every_s=args.checkpoint_every, on_sample=bar,
+            result = run_shear(inputs, out=folder, checkpoint_every_s=args.checkpoint_every, on_sample=bar,
                                force=args.force)
     except OSError as exc:  # read-only, full disk, quota: the last checkpoint written is intact
         bar.close()
