@@ -94,8 +94,13 @@ class RunPoint:
         return {name: getattr(self.inputs, name) for name in _POINT_KEYS + tuple(RUN_DEFAULTS)}
 
     def identity(self) -> dict:
-        """The inputs a run folder's result must match (dem.inputs.RunInputs.identity)."""
-        return self.inputs.identity()
+        """The inputs a run folder's result must match: the run's (dem.inputs.RunInputs.identity), but for a
+        sample_strain at its default, which a run of any sampling matches (specs written before the key
+        existed name none)."""
+        identity = self.inputs.identity()
+        if identity["sample_strain"] == RUN_DEFAULTS["sample_strain"]:
+            del identity["sample_strain"]
+        return identity
 
 
 @dataclass(frozen=True)

@@ -75,7 +75,7 @@ def not_done(point: RunPoint, folder) -> str | None:
     if status not in FINISHED_STATUSES:
         return f"{folder / RESULT} has status {status!r}, not a finished run"
     saved, asked = record["inputs"], point.inputs
-    differ = differing_inputs(saved, asked.identity())
+    differ = differing_inputs(saved, point.identity())
     if differ:
         shown = ", ".join(f"{k} = {a!r}, the spec asks {b!r}" for k, (a, b) in differ.items())
         return f"{folder / RESULT} is the result of other inputs ({shown})"
