@@ -30,7 +30,7 @@
 Every point has its own folder, named from its parameters (with the contact model where it is not the
 seed's: I0.1_C1_K0.01_N2000_seed0_hertz, ..._hertz_capillary0.1), so that a campaign is idempotent: a point
 whose folder holds a result is done, one whose folder holds a checkpoint resumes from it.  Every point's
-values pass the same checks as `cohesive shear` (dem.run.RunInputs), with the spec's name and the point
+values pass the same checks as `cohesive shear` (dem.inputs.RunInputs), with the spec's name and the point
 in the message.  A forced point (body_force > 0) adds _F<F> to its folder name.
 
 A point is a :class:`RunPoint`: the run's :class:`dem.inputs.RunInputs`, built (and so checked) once, as

@@ -1,11 +1,16 @@
 """Campaign specs, and the Dask sweep: skipping, resuming, retrying, reporting failures, gathering."""
 import json
+from pathlib import Path
 
 import pandas as pd
 import pytest
 
-from cohesive.campaign import RUN_DEFAULTS, parse_campaign, with_settings
+from cohesive.campaign import RUN_DEFAULTS, load_campaign, parse_campaign, spec_hash, with_settings
 from cohesive.sweep import gather_table, sweep
+from dem.inputs import RunInputs
+from rheology.table import GATHERED
+
+DATA = Path(__file__).resolve().parents[1] / "data"
 
 SPEC = """
 [run]
@@ -53,6 +58,8 @@ def test_parse_grid_points_and_defaults():
     ("[run]\nN=50\n[[grid]]\nI=[0.1]\nC=[0]\nK=[1e-3]", r"N = 50 is out of range; allowed: an integer N >= 100"),
     ("[run]\nseed=-2\n[[grid]]\nI=[0.1]\nC=[0]\nK=[1e-3]", r"seed = -2 is out of range"),
     ("[[grid]]\nI=[5.0]\nC=[0]\nK=[1e-3]", r"I = 5.0 is out of range"),
+    ("[run]\nsample_strain=1e-9\n[[grid]]\nI=[0.1]\nC=[0]\nK=[1e-3]",
+     r"point I0.1_C0_K0.001_N2000_seed0: sample_strain = 1e-09 is out of range; allowed: sample_strain >= gdot dt"),
     ("allow_dirty = 1\n[[grid]]\nI=[0.1]\nC=[0]\nK=[1e-3]", r"allow_dirty = 1 is not allowed; allowed: true or false"),
     ("[run]\nN=2.5\n[[grid]]\nI=[0.1]\nC=[0]\nK=[1e-3]", r"N = 2.5 must be a whole number"),
     ("[run]\nN=100", r"the campaign has no points"),
@@ -64,6 +71,22 @@ def test_parse_grid_points_and_defaults():
 def test_spec_errors_name_table_and_key(text, match):
     with pytest.raises(ValueError, match=match):
         parse_campaign(text, source="spec.toml")
+
+
+def test_a_point_is_its_run_inputs_and_the_shipped_tables_still_name_their_specs():
+    """A point wraps the RunInputs of `cohesive shear`; what a gathered table's mark hashes is the point in
+    the spec's terms (RunPoint.as_dict), so the marks of the shipped tables still name their specs (another
+    hash would set each of them aside as stale at the next sweep)."""
+    point = parse_campaign("[run]\nN=300\nsample_strain=0.02\n[[grid]]\nI=[0.1]\nC=[2]\nK=[1e-3]").points[0]
+    assert point.inputs == RunInputs(I=0.1, C=2.0, K=1e-3, N=300, sample_strain=0.02)
+    assert (point.I, point.N, point.n_bins) == (0.1, 300, point.inputs.n_bins)
+    marked = 0
+    for table in sorted(DATA.glob("*/table.parquet")):
+        mark = pd.read_parquet(table).attrs.get(GATHERED, {})
+        if isinstance(mark, dict) and "spec_sha256" in mark:
+            assert mark["spec_sha256"] == spec_hash(load_campaign(table.parent / "campaign.toml")), table
+            marked += 1
+    assert marked > 0
 
 
 def _fake_dem(fail_C=None):

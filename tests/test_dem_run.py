@@ -32,12 +32,25 @@ pytestmark = pytest.mark.usefixtures("one_thread")
     (dict(seed=1.5), r"seed = 1.5 is out of range"),
     (dict(n_bins=1), r"n_bins = 1 is out of range; allowed: 0 \(the default, 8 bins\) or an integer in \[2, N = 200\]"),
     (dict(n_bins=10**6), r"n_bins = 1000000 is out of range"),
+    (dict(sample_strain=1e-9), r"sample_strain = 1e-09 is out of range; allowed: sample_strain >= gdot dt"),
 ])
 def test_invalid_inputs_are_one_line_errors(kwargs, match):
     base = dict(I=0.1, C=0.0, K=1e-3, N=200)
     with pytest.raises(ValueError, match=match) as info:
         run.RunInputs(**{**base, **kwargs})
     assert "\n" not in str(info.value)
+
+
+def test_the_inputs_carry_the_engine_parameters_of_their_numbers():
+    from dem.params import ShearParams
+
+    hertz = run.RunInputs(I=0.1, C=1.0, K=1e-2, N=200, contact="hertz", seed=4)
+    assert hertz.params == ShearParams.from_numbers(0.1, 1.0, 1e-2, N=200, seed=4, contact="hertz")
+    # Hookean grains: dt = t_k/20 with t_k = (m/k)^(1/2) and k = P0 d/K, so dt grows as K^(1/2)
+    soft, stiff = (run.RunInputs(I=0.1, C=1.0, K=K, N=200).params.dt for K in (1e-2, 1e-3))
+    assert soft / stiff == pytest.approx(10**0.5, rel=1e-12)
+    with pytest.raises(TypeError, match="run_shear takes a RunInputs"):
+        run.run_shear({"I": 0.1, "C": 0.0, "K": 1e-3})
 
 
 def test_minimum_grains_fills_the_pair_list_grid():

@@ -51,7 +51,8 @@ def test_friction_rises_with_cohesion(tmp_path):
 
 
 def test_banding_at_high_cohesion_and_low_inertial_number(tmp_path):
-    result = run_shear(RunInputs(I=0.01, C=50.0, K=1e-3, N=N, strain=20.0), out=tmp_path / "band", checkpoint_every_s=600)
+    result = run_shear(RunInputs(I=0.01, C=50.0, K=1e-3, N=N, strain=20.0), out=tmp_path / "band",
+                       checkpoint_every_s=600)
     h = result.homogeneity
     print(tmp_path, "Delta v", h.delta_v, "noise floor of Delta v^2", h.delta_v2_noise)
     import matplotlib
