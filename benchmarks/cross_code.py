@@ -121,8 +121,8 @@ def run_lammps(out, *, I, K, N, strain, seed=0, lmp=None):
     sys.path.insert(0, str(ROOT / "examples" / "lammps"))
     from write_grains import data_file, grains
 
-    from cohesive.reduce import reduce_file
-    from cohesive.reduce_spec import load_spec
+    from cohesive.reduce.reduce import reduce_file
+    from cohesive.reduce.reduce_spec import load_spec
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)

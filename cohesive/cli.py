@@ -11,7 +11,6 @@ version.
 from __future__ import annotations
 
 import argparse
-import errno
 import importlib
 import logging
 import sys
@@ -24,13 +23,12 @@ COMMANDS = ("laws", "fit", "compare", "export", "shear", "sweep", "reanalyse", "
             "bandmap", "verify", "adhesion", "profiles")
 
 
-class UsageError(ValueError):
-    """A mistake in the command line (an option, its value, an output path): one line, exit status 2."""
-
-
 # Data that cannot be used (a table, a log, a fit file): rheology.domain.DataError, a ValueError that the
 # library raises where the content of a file is wrong.  Any other ValueError is a bad argument value.
+# A UsageError (cohesive.errors) is a mistake of the command line's own.
 from rheology.domain import DataError  # noqa: E402
+
+from cohesive.errors import WRITE_ERRNOS, UsageError, write_failure  # noqa: E402
 
 # exception type -> exit status, the first match wins (one mapping for every command)
 EXIT_STATUS = ((UsageError, 2), (DataError, 1), (ValueError, 2), (KeyError, 2))
@@ -81,19 +79,6 @@ def build_parser() -> argparse.ArgumentParser:
 
 # Errors about files and folders the user named: one line, like a UsageError.
 PATH_ERRORS = (FileNotFoundError, FileExistsError, IsADirectoryError, NotADirectoryError, PermissionError)
-
-
-# OSErrors of the environment while writing (read-only file system, full disk, quota, I/O): exit status 1,
-# one line naming the file, and what to do.
-WRITE_ERRNOS = (errno.EROFS, errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EIO)
-DEFAULT_WRITE_HINT = "nothing already written was replaced; free space or choose another output, then run the same command again"
-
-
-def write_failure(exc: OSError, hint: str | None = None) -> str:
-    """'cannot write PATH: reason; HINT' for an OSError of the environment (`hint`: what is kept, what to run)."""
-    where = exc.filename or "the output"
-    reason = exc.strerror or " ".join(str(exc).split()) or type(exc).__name__
-    return f"cannot write {where}: {reason}; {hint or DEFAULT_WRITE_HINT}"
 
 
 def _one_line(exc) -> str:
@@ -205,7 +190,5 @@ def main(argv=None) -> int:
         return 130
 
 
-if __name__ == "__main__":  # python -m cohesive.cli: run the imported module, whose UsageError the commands raise
-    from cohesive.cli import main as _main
-
-    sys.exit(_main())
+if __name__ == "__main__":  # python -m cohesive.cli
+    sys.exit(main())

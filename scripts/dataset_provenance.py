@@ -12,7 +12,7 @@ import argparse
 import json
 from pathlib import Path
 
-from cohesive.campaign import load_campaign
+from cohesive.campaign.spec import load_campaign
 from rheology.provenance import atomic_write_text
 
 

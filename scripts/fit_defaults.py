@@ -17,7 +17,7 @@ from rheology.fit import fit_law
 from rheology.laws import FITTED_DEFAULTS, LAWS
 from rheology.provenance import atomic_write_json, git_commit
 from rheology.table import load_table
-from cohesive.verify import split_rows
+from cohesive.verification.verify import split_rows
 
 
 def main(argv=None):

@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from cohesive.campaign import parse_campaign
+from cohesive.campaign.spec import parse_campaign
 from cohesive.cli import main
 from dem import ShearParams
 from dem.inputs import RunInputs

@@ -1,12 +1,12 @@
-"""The adhesion report (cohesive.adhesion) on synthetic tables with a known answer, built on the points of the
+"""The adhesion report (cohesive.reports.energy_collapse) on synthetic tables with a known answer, built on the points of the
 shipped experiment (data/adhesion/campaign.toml), so that the test also says the design can tell the
 numbers apart."""
 import numpy as np
 import pandas as pd
 import pytest
 
-from cohesive.adhesion import analyse, enhancement_rows, matched_sets
-from cohesive.campaign import load_campaign
+from cohesive.reports.energy_collapse import analyse, enhancement_rows, matched_sets
+from cohesive.campaign.spec import load_campaign
 from cohesive.cli import main
 from rheology.numbers import capillary_energy_number, cohesion_energy_number, dmt_energy_number
 

@@ -1,10 +1,10 @@
-"""The continuum's banding prediction against the DEM (cohesive.banding): rows compared, the DEM's own flow
+"""The continuum's banding prediction against the DEM (cohesive.verification.banding): rows compared, the DEM's own flow
 curve, the held-out split, the calibration of l, domain reasons and the confusion matrix."""
 import numpy as np
 import pandas as pd
 import pytest
 
-from cohesive.banding import (DATA_SOURCE, NO_PREDICTION, FlowSource, SolveCache, calibrate_length,
+from cohesive.verification.banding import (DATA_SOURCE, NO_PREDICTION, FlowSource, SolveCache, calibrate_length,
                               comparison_rows, confusion_matrix, continuum_state, data_source, dem_flow_curves,
                               law_source, predict, scores, split_banded)
 from continuum import example_flow_curve, flow_curve_from_law, flow_curve_from_points
@@ -161,7 +161,7 @@ def test_the_law_source_takes_the_law_at_the_rows_own_c_and_k():
 
 def test_a_table_without_body_force_combined_with_a_newer_one_keeps_its_plane_shear_rows():
     """Rows of a table gathered before the body_force column (NaN after concatenation) are plane shear."""
-    from cohesive.banding import combine_tables, comparison_rows
+    from cohesive.verification.banding import combine_tables, comparison_rows
 
     old = pd.DataFrame({"I": [0.01, 0.1], "C": [5.0, 5.0], "K": [1e-3, 1e-3], "mu": [0.6, 0.7], "mu_err": [0.01, 0.01],
                         "H": [100.0, 100.0], "delta_v": [0.5, 0.05], "banding_class": ["banded", "homogeneous"],

@@ -4,8 +4,8 @@ import json
 import pandas as pd
 import pytest
 
-from cohesive.campaign import RUN_DEFAULTS, parse_campaign, with_settings
-from cohesive.sweep import gather_table, sweep
+from cohesive.campaign.spec import RUN_DEFAULTS, parse_campaign, with_settings
+from cohesive.campaign.sweep import gather_table, sweep
 
 SPEC = """
 [run]

@@ -5,8 +5,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from cohesive.claims import Claim, Context, evaluate
-from cohesive.decide import decide_claims
+from cohesive.verification.claims import Claim, Context, evaluate
+from cohesive.verification.decide import decide_claims
 from rheology.regimes import softness_law
 from rheology.synthetic import synthetic_table
 from rheology.table import validate_table

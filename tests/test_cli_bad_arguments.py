@@ -122,7 +122,7 @@ def test_bad_arguments_give_one_line_status_2_and_leave_nothing(workplace, capsy
 
 
 def test_verify_names_the_default_table_as_given_not_by_this_machines_path(workplace, monkeypatch):
-    import cohesive.verify
+    import cohesive.verification.verify
 
     seen = {}
 
@@ -130,7 +130,7 @@ def test_verify_names_the_default_table_as_given_not_by_this_machines_path(workp
         seen["source"], seen["rows"] = source, len(table)
         raise ValueError("stop here")
 
-    monkeypatch.setattr(cohesive.verify, "verify", fake_verify)
+    monkeypatch.setattr(cohesive.verification.verify, "verify", fake_verify)
     assert _main(["verify", "--out", "v"]) == 2
     assert seen["source"] == "data/dem/table.parquet" and seen["rows"] > 0  # the shipped table, named relatively
     assert not (workplace / "v").exists()  # and the failed verify left no empty folder

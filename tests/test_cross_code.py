@@ -72,7 +72,7 @@ def test_two_grains_rebound_with_the_restitution_of_the_deck(tmp_path):
     (tmp_path / "in.collision").write_text(COLLISION)
     subprocess.run([LMP, "-in", "in.collision", *DAMPING, "-log", "log.collision", "-screen", "none"], cwd=tmp_path,
                    check=True, timeout=120)
-    from cohesive.readers import read_series
+    from cohesive.reduce.readers import read_series
 
     last = read_series(tmp_path / "log.collision").frame.iloc[-1]
     e = (last["v_v2"] - last["v_v1"]) / (0.1 - (-0.1))

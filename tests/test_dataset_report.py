@@ -1,11 +1,11 @@
-"""The dataset report (cohesive.dataset) on small synthetic campaign tables with known answers."""
+"""The dataset report (cohesive.reports.dataset) on small synthetic campaign tables with known answers."""
 import re
 
 import numpy as np
 import pandas as pd
 import pytest
 
-from cohesive.dataset import dataset_report, enhancement, finite_size, replica_scatter
+from cohesive.reports.dataset import dataset_report, enhancement, finite_size, replica_scatter
 
 
 def table(N=10000, shift=0.0, seeds=(1,)):

@@ -8,8 +8,8 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from cohesive.campaign import Campaign, RunPoint
-from cohesive.reanalysis import reanalyse
+from cohesive.campaign.spec import Campaign, RunPoint
+from cohesive.campaign.reanalysis import reanalyse
 from dem.result import PRESSURE_LOST, FlowFailed, ShearResult
 
 RUN = Path(__file__).resolve().parents[1] / "data" / "dem-n2000" / "I0.07_C0_K0.001_N2000_seed1"

@@ -33,8 +33,8 @@ def test_the_api_reference_builds_without_warnings(tmp_path):
     # the table guide is part of the built docs, and the cohesive package has its API page
     assert "manifest" in (tmp_path / "html" / "table.html").read_text()
     api = (tmp_path / "html" / "api" / "cohesive.html").read_text()
-    for name in ("cohesive.reduce.reduce_files", "cohesive.verify.verify", "cohesive.dataset.dataset_report",
-                 "cohesive.sweep.sweep", "cohesive.data.path"):
+    for name in ("cohesive.reduce.reduce.reduce_files", "cohesive.verification.verify.verify",
+                 "cohesive.reports.dataset.dataset_report", "cohesive.campaign.sweep.sweep", "cohesive.data.path"):
         assert f'id="{name}"' in api, name
     # a call copied from a page runs: straight quotes, never curly ones
     assert "\u201c" not in (tmp_path / "html" / "api" / "dem.html").read_text()
@@ -57,7 +57,7 @@ def test_no_docstring_cites_files_a_user_of_the_package_lacks():
 @pytest.mark.parametrize("module", ["rheology.laws", "rheology.numbers", "rheology.export", "rheology.fit",
                                     "rheology.law_registry", "rheology.laws_softness", "rheology.error_model",
                                     "continuum.selection", "continuum.steady", "continuum.stability",
-                                    "continuum.flow_curve", "cohesive.height_test", "dem.params"])
+                                    "continuum.flow_curve", "cohesive.verification.height_test", "dem.params"])
 def test_docstring_examples_run(module):
     """One doctest per law and per number: the examples in the docstrings are what the code returns."""
     import doctest

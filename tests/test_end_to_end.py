@@ -8,9 +8,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from cohesive.campaign import parse_campaign
-from cohesive.sweep import sweep
-from cohesive.verify import verify
+from cohesive.campaign.spec import parse_campaign
+from cohesive.campaign.sweep import sweep
+from cohesive.verification.verify import verify
 from dem.run import run_shear
 from dem.stop import RunInterrupted
 

@@ -7,9 +7,9 @@ import shutil
 import pandas as pd
 import pytest
 
-from cohesive.campaign import parse_campaign, spec_hash
+from cohesive.campaign.spec import parse_campaign, spec_hash
 from cohesive.cli import main
-from cohesive.sweep import gather_table, sweep
+from cohesive.campaign.sweep import gather_table, sweep
 from dem.run_folder import OUTPUTS, RunFolderError, check_new_run_folder, claimed
 from rheology.table import load_table
 

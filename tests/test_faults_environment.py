@@ -13,11 +13,11 @@ import pandas as pd
 import pytest
 
 import cohesive.cli
-import cohesive.preflight
+import cohesive.commands.preflight
 import dem.run_folder
 import rheology.provenance
 from cohesive.cli import UsageError, main
-from cohesive.preflight import check_scheduler
+from cohesive.commands.preflight import check_scheduler
 from dem.checkpoint import load_checkpoint, save_checkpoint
 from dem.state_check import check_state
 from rheology.synthetic import synthetic_table
@@ -51,7 +51,7 @@ def full_disk(monkeypatch):
 @pytest.fixture()
 def read_only(monkeypatch):
     """Every new file fails with EROFS (a read-only file system)."""
-    for module in (rheology.provenance, dem.run_folder, cohesive.preflight):
+    for module in (rheology.provenance, dem.run_folder, cohesive.commands.preflight):
         monkeypatch.setattr(module, "tempfile", _Failing(tempfile, "mkstemp", errno.EROFS))
 
 
@@ -189,7 +189,7 @@ def test_the_adhesion_figure_takes_any_number_of_inertial_numbers():
     import matplotlib
 
     matplotlib.use("Agg")
-    from cohesive.adhesion import NUMBERS, plot_collapse
+    from cohesive.reports.energy_collapse import NUMBERS, plot_collapse
 
     rows = pd.DataFrame([{"contact": "hookean", "adhesion": "constant", "series": f"K={K:g}", "I": I, "C": C,
                           "homogeneous": True, "g": 1 + 0.1 * C, "g_err": 0.01,

@@ -1,12 +1,12 @@
-"""The critical period L_c = 2 pi l / (-I mu')^(1/2) and the cell-height test (cohesive.height_test)."""
+"""The critical period L_c = 2 pi l / (-I mu')^(1/2) and the cell-height test (cohesive.verification.height_test)."""
 import math
 
 import numpy as np
 import pandas as pd
 import pytest
 
-from cohesive.banding import FlowSource, SolveCache
-from cohesive.height_test import critical_period, critical_period_or_reason, height_test, spec_points
+from cohesive.verification.banding import FlowSource, SolveCache
+from cohesive.verification.height_test import critical_period, critical_period_or_reason, height_test, spec_points
 from continuum import example_flow_curve, solve_steady
 from continuum.stability import growth_rate
 from rheology.fit import FitResult

@@ -6,7 +6,7 @@ import pandas as pd
 import pytest
 
 from cohesive.cli import main
-from cohesive.profiles import creep_length, flowing_width, load_forced_run
+from cohesive.verification.forced_profiles import creep_length, flowing_width, load_forced_run
 
 pytestmark = pytest.mark.usefixtures("one_thread")
 
@@ -73,7 +73,7 @@ def test_flowing_width_and_creep_length_on_a_known_profile():
     rate = np.cos(2 * np.pi * y / 40)       # two zones of |rate| > 1/2, each H/3 wide
     assert flowing_width(y, rate, 40.0) == pytest.approx(40 / 3, rel=0.02)
     # a DEM-like frame whose I decays as exp(-y/lambda) into a zone below mu_s
-    from cohesive.profiles import ForcedRun
+    from cohesive.verification.forced_profiles import ForcedRun
     s = (np.arange(20) + 0.5) / 20
     mu = 0.6 * np.cos(2 * np.pi * s)
     lam = 1.5
@@ -91,7 +91,7 @@ def test_the_kolmogorov_campaign_asks_peak_stresses_above_each_cohesions_yield()
     import math
     from pathlib import Path
 
-    from cohesive.campaign import load_campaign
+    from cohesive.campaign.spec import load_campaign
     from continuum import flow_curve_from_law
     from rheology.laws import LAWS
 

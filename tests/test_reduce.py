@@ -10,9 +10,9 @@ import pandas as pd
 import pytest
 
 from cohesive.cli import main
-from cohesive.readers import detect_format, read_series
-from cohesive.reduce import reduce_file, reduce_files, reduce_samples
-from cohesive.reduce_spec import load_spec, run_conditions, to_system
+from cohesive.reduce.readers import detect_format, read_series
+from cohesive.reduce.reduce import reduce_file, reduce_files, reduce_samples
+from cohesive.reduce.reduce_spec import load_spec, run_conditions, to_system
 from dem.result import ShearResult
 from rheology.numbers import contact_modulus, dimensional_numbers, hertz_softness
 

@@ -8,9 +8,9 @@ import pandas as pd
 import pytest
 
 from cohesive.cli import main
-from cohesive.readers import read_series
-from cohesive.reduce import reduce_file, reduce_files
-from cohesive.reduce_spec import load_spec
+from cohesive.reduce.readers import read_series
+from cohesive.reduce.reduce import reduce_file, reduce_files
+from cohesive.reduce.reduce_spec import load_spec
 
 DECKS = Path(__file__).resolve().parent / "data" / "lammps_decks"
 LOG_COLUMNS = ["time=Time", "P=Pyy", "tau=-Pxy"]

@@ -11,9 +11,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cohesive.campaign import load_campaign
-from cohesive.claims import claims_for
-from cohesive.decide import decide_claims
+from cohesive.campaign.spec import load_campaign
+from cohesive.verification.claims import claims_for
+from cohesive.verification.decide import decide_claims
 from rheology.error_model import ErrorModel
 from rheology.fit import fit_law
 from rheology.laws import LAWS

@@ -72,7 +72,7 @@ DIRTY = prov.SourceTree("c0ffee" * 6 + "c0ff", True, (" M dem/run.py",), "diff -
 
 @pytest.fixture()
 def dirty_tree(monkeypatch):
-    from cohesive import preflight
+    from cohesive.commands import preflight
 
     for module in (preflight, session):  # where the command line and the run ask
         monkeypatch.setattr(module, "source_tree", lambda *a, **k: DIRTY)

@@ -26,7 +26,7 @@ def ar1(rng, n, phi):
 
 
 def real_series():
-    from cohesive.readers import read_series
+    from cohesive.reduce.readers import read_series
 
     out = {}
     ts = pd.read_parquet(ROOT / "data" / "dem" / "I0.07_C0_K0.001_N10000_seed1" / "timeseries.parquet")

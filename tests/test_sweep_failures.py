@@ -1,5 +1,5 @@
 """A sweep counts a point done only when it is: aborted, corrupt and partial points are retried and reported,
-never counted as finished (cohesive.sweep.not_done), and Ctrl-C stops the workers and says what finished."""
+never counted as finished (cohesive.campaign.sweep.not_done), and Ctrl-C stops the workers and says what finished."""
 import json
 import os
 import signal
@@ -8,9 +8,9 @@ from pathlib import Path
 
 import pytest
 
-from cohesive.campaign import parse_campaign
+from cohesive.campaign.spec import parse_campaign
 from cohesive.cli import main
-from cohesive.sweep import SweepInterrupted, not_done, sweep
+from cohesive.campaign.sweep import SweepInterrupted, not_done, sweep
 
 from test_campaign_sweep import _fake_dem
 
@@ -170,14 +170,14 @@ def test_a_worker_stopped_by_sigterm_is_not_restarted_to_run_its_point_again(tmp
 @pytest.mark.parametrize("stopped_by, status", [("SIGINT", 130), ("SIGTERM", 143)])
 def test_the_command_line_says_which_points_finished_when_interrupted(tmp_path, monkeypatch, capsys,
                                                                       stopped_by, status):
-    import cohesive.sweep
-    from cohesive.sweep import SweepReport
+    import cohesive.campaign.sweep
+    from cohesive.campaign.sweep import SweepReport
 
     def interrupted(campaign, out, **kwargs):
         raise SweepInterrupted(SweepReport(finished=["I0.1_C0"], unfinished=["I0.1_C1"], interrupted=True,
                                            stopped_by=stopped_by))
 
-    monkeypatch.setattr(cohesive.sweep, "sweep", interrupted)
+    monkeypatch.setattr(cohesive.campaign.sweep, "sweep", interrupted)
     spec = tmp_path / "spec.toml"
     spec.write_text("[run]\nN=300\n[[grid]]\nI=[0.1]\nC=[0, 1]\nK=[1e-3]\n")
     assert main(["sweep", str(spec), "--out", str(tmp_path / "c"), "--allow-dirty"]) == status

@@ -3,7 +3,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from cohesive.verify import verify
+from cohesive.verification.verify import verify
 from rheology.fit import fit_law
 from rheology.laws import LAWS
 from rheology.synthetic import synthetic_table
@@ -81,7 +81,7 @@ def test_verify_without_cell_heights_says_why_there_is_no_banding_comparison(mac
 
 
 def test_banding_runs_the_best_law_and_macaulay_by_default_and_every_fit_on_request():
-    from cohesive.verify import banding_sources
+    from cohesive.verification.verify import banding_sources
 
     fits = {"macaulay": object(), "mandal": object(), "gu": object(), "berger": None}
     ranking = ["mandal", "berger", "macaulay", "gu"]

@@ -14,7 +14,7 @@ from rheology.selection import describe_dropped, select_rows
 def parse_assignments(items, option: str) -> dict[str, float]:
     """{NAME: VALUE} from repeated NAME=VALUE options (`--fix`, `--initial`, `--set`); a malformed item
     raises UsageError naming the option (one line, exit status 2)."""
-    from cohesive.cli import UsageError
+    from cohesive.errors import UsageError
 
     out = {}
     for item in items or ():
@@ -93,7 +93,7 @@ def add_model_arguments(parser, *, bootstrap: int, min_bootstrap: int = 0):
 
 def error_model(args) -> ErrorModel:
     """The ErrorModel of --error-model and --floor (a bad floor raises UsageError: one line, status 2)."""
-    from cohesive.cli import UsageError
+    from cohesive.errors import UsageError
 
     if args.floor == "fit":
         return ErrorModel(args.error_model, None)
@@ -174,7 +174,7 @@ def check_fit_domain(fit, points, *, extrapolate: bool, what: str) -> None:
     """Refuse (UsageError) the points (a DataFrame of I, C, K and the law's extra inputs) where the fitted
     law is undefined or outside its data range (`FitResult.domain_problems`); with `extrapolate`, print a
     warning instead.  A fit without a recorded range is used with a warning that the range is unknown."""
-    from cohesive.cli import UsageError
+    from cohesive.errors import UsageError
     from rheology.fit_result import RANGE_UNKNOWN
 
     if not fit.data_range:

@@ -34,7 +34,7 @@ def run(args) -> int:
     from rheology.bootstrap import aicc_of, bootstrap_laws, win_shares
     from rheology.compare import compare
     from rheology.selection import select_rows
-    from cohesive.preflight import check_output_folder, output_folder
+    from cohesive.commands.preflight import check_output_folder, output_folder
     from rheology.table import load_table
 
     if args.out:

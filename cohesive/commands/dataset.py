@@ -16,7 +16,7 @@ def register(subparsers):
 
 
 def run(args) -> int:
-    from cohesive.dataset import dataset_report
+    from cohesive.reports.dataset import dataset_report
     from rheology.table import load_table
 
     table = load_table(args.table)

@@ -12,7 +12,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from cohesive.cli import UsageError
+from cohesive.errors import UsageError
 
 from ._common import add_extrapolate_argument, check_fit_domain, parse_assignments
 
@@ -36,8 +36,8 @@ def register(subparsers):
 
 def load_fit(path, law=None):
     """The FitResult in `path`: a single fit's JSON, or one of the fits of a fits.json; its parameters
-    complete and within the law's bounds (cohesive.limits.check_fit_record)."""
-    from cohesive.limits import check_fit_record
+    complete and within the law's bounds (cohesive.commands.limits.check_fit_record)."""
+    from cohesive.commands.limits import check_fit_record
     from rheology.fit import FitResult
     from rheology.laws import LAWS
 
@@ -64,8 +64,8 @@ def load_fit(path, law=None):
 
 
 def run(args) -> int:
-    from cohesive.limits import check_numbers
-    from cohesive.preflight import check_output_folder, output_folder
+    from cohesive.commands.limits import check_numbers
+    from cohesive.commands.preflight import check_output_folder, output_folder
     from rheology.export import tabulate
     from rheology.provenance import atomic_write_csv, atomic_write_json
 

@@ -38,8 +38,8 @@ def register(subparsers):
 
 
 def run(args) -> int:
-    from cohesive.limits import check_law_values
-    from cohesive.preflight import output_file
+    from cohesive.commands.limits import check_law_values
+    from cohesive.commands.preflight import output_file
 
     fixed, initial = parse_assignments(args.fix, "--fix"), parse_assignments(args.initial, "--initial")
     law = LAWS[args.law]

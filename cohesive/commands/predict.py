@@ -14,12 +14,12 @@ from pathlib import Path
 
 import numpy as np
 
-from cohesive.cli import UsageError
+from cohesive.errors import UsageError
 from cohesive.commands._common import add_extrapolate_argument, add_format_argument, check_fit_domain, \
     parse_assignments
-from cohesive.limits import check_fit_record, check_law_values, check_mesh, check_numbers
-from cohesive.preflight import check_output_folder
-from cohesive.preflight import output_folder as _output_folder
+from cohesive.commands.limits import check_fit_record, check_law_values, check_mesh, check_numbers
+from cohesive.commands.preflight import check_output_folder
+from cohesive.commands.preflight import output_folder as _output_folder
 from continuum import ConvergenceError
 from continuum.flow_curve import DEFAULT_I_FLOOR
 from continuum.plots import plot_profile, plot_transient
@@ -57,7 +57,7 @@ def fitted_domain(args, law, values, I, C, K, what) -> None:
 
 
 def output_folder(out):
-    """The --out folder (cohesive.preflight.output_folder): created, and removed again if the command fails."""
+    """The --out folder (cohesive.commands.preflight.output_folder): created, and removed again if the command fails."""
     return _output_folder(out)
 
 

@@ -1,4 +1,4 @@
-"""`cohesive profiles RUN_OR_CAMPAIGN ... --out DIR`: the Kolmogorov comparison (cohesive.profiles).
+"""`cohesive profiles RUN_OR_CAMPAIGN ... --out DIR`: the Kolmogorov comparison (cohesive.verification.forced_profiles).
 
     cohesive profiles data/dem-kolmogorov --out out/profiles
     cohesive profiles runs/k1 runs/k2 --fits out/compare/fits.json --table data/dem/table.parquet --out out/p
@@ -10,7 +10,7 @@ fitted l, per run the flowing-zone widths and the creep decay lengths against th
 scaling), runs.csv, errors.csv, fitted_l.csv, ranking.csv and one figure per run (profile_<run>.png: DEM and
 continuum v(y), and mu(y)).  The laws take their shipped defaults, or with --fits a fits.json of
 `cohesive compare` or `verify`; with --fits and --table (a plane-shear table) the l that the plane-shear
-band widths give (cohesive.banding.calibrate_length, for the best-ranked law) is set beside the fitted l.
+band widths give (cohesive.verification.banding.calibrate_length, for the best-ranked law) is set beside the fitted l.
 """
 from __future__ import annotations
 
@@ -18,7 +18,7 @@ import json
 import math
 from pathlib import Path
 
-from cohesive.cli import UsageError
+from cohesive.errors import UsageError
 
 from ._common import add_format_argument
 
@@ -58,8 +58,8 @@ def _laws(args):
 
 
 def run(args) -> int:
-    from cohesive.preflight import check_output_folder
-    from cohesive.profiles import (DEFAULT_L_GRID, compare_profiles, find_forced_runs, load_forced_run,
+    from cohesive.commands.preflight import check_output_folder
+    from cohesive.verification.forced_profiles import (DEFAULT_L_GRID, compare_profiles, find_forced_runs, load_forced_run,
                                    plot_run, report_text)
     from rheology.domain import check_positive
     from rheology.provenance import atomic_write_csv, atomic_write_text, save_figure
@@ -80,7 +80,7 @@ def run(args) -> int:
     runs = [load_forced_run(f) for f in folders]
     report = compare_profiles(runs, laws, l_grid)
     if args.table:
-        from cohesive.banding import calibrate_length
+        from cohesive.verification.banding import calibrate_length
         from rheology.fit import FitResult
         from rheology.table import load_table
 

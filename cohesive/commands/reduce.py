@@ -7,7 +7,7 @@ project's DEM rows, ready for `cohesive fit`, `compare` and `verify`.
     cohesive reduce run.csv --col strain=gamma --col P=p --col tau=s --set shear_rate=0.07 --set k=1000 \\
         --set d=1 --set rho=1 --set dimension=2 --save table.csv
 
-The map (TOML) is documented in cohesive/reduce_spec.py and docs/table.md; --col and --set override it.
+The map (TOML) is documented in cohesive/reduce/reduce_spec.py and docs/table.md; --col and --set override it.
 """
 from __future__ import annotations
 
@@ -44,12 +44,12 @@ def register(subparsers):
 
 
 def run(args) -> int:
-    from cohesive.reduce import reduce_files, write_table
-    from cohesive.reduce_spec import load_spec
+    from cohesive.reduce.reduce import reduce_files, write_table
+    from cohesive.reduce.reduce_spec import load_spec
 
     from cohesive.commands._common import deprecated
 
-    from cohesive.cli import UsageError
+    from cohesive.errors import UsageError
 
     save = args.save or deprecated(args.out_old, "--out", "--save", "--out names a folder in the other commands")
     if not save:

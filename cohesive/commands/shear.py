@@ -28,9 +28,9 @@ import threading
 import time
 from pathlib import Path
 
-from cohesive.cli import UsageError
+from cohesive.errors import UsageError
 from cohesive.commands._common import add_progress_argument, progress_wanted
-from cohesive.preflight import require_clean_tree
+from cohesive.commands.preflight import require_clean_tree
 from dem.params import DEFAULT_MU_P, DEFAULT_N, DEFAULT_POLYDISPERSITY, DEFAULT_RESTITUTION
 from rheology.numbers import ADHESIONS, CONTACTS
 
@@ -173,7 +173,7 @@ def _again(args, folder):
 
 
 def run(args) -> int:
-    from cohesive.cli import WRITE_ERRNOS, write_failure
+    from cohesive.errors import WRITE_ERRNOS, write_failure
     from dem.run import RunAborted, RunInterrupted, resume_shear, run_shear
 
     folder, inputs = _check(args)

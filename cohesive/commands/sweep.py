@@ -12,8 +12,8 @@ import sys
 import threading
 from pathlib import Path
 
-from cohesive.campaign import load_campaign, with_settings
-from cohesive.preflight import check_output_folder, check_scheduler, output_folder, require_clean_tree
+from cohesive.campaign.spec import load_campaign, with_settings
+from cohesive.commands.preflight import check_output_folder, check_scheduler, output_folder, require_clean_tree
 
 from ._common import Bars, add_progress_argument, progress_wanted
 
@@ -35,7 +35,7 @@ def register(subparsers):
 
 
 def _dry_run(campaign, out):
-    from cohesive.sweep import not_done
+    from cohesive.campaign.sweep import not_done
     from dem.run import CHECKPOINT
 
     for p in campaign.points:
@@ -52,7 +52,7 @@ def _raise_interrupt(signum, _frame):
 
 
 def run(args) -> int:
-    from cohesive.sweep import SweepInterrupted, sweep
+    from cohesive.campaign.sweep import SweepInterrupted, sweep
 
     campaign = load_campaign(args.spec)
     overrides = {k: v for k, v in (("N", args.N), ("strain", args.strain)) if v is not None}

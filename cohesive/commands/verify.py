@@ -60,8 +60,8 @@ def register(subparsers):
 def run(args) -> int:
     import pandas as pd
 
-    from cohesive.preflight import check_output_folder, output_folder
-    from cohesive.verify import verify
+    from cohesive.commands.preflight import check_output_folder, output_folder
+    from cohesive.verification.verify import verify
     from rheology.table import load_table
 
     check_output_folder(args.out)

@@ -6,7 +6,7 @@ judged at fixed K and across K), fits Roy's law with its published a = 1.47 besi
 computes the model-free quantities on the stat errors (times the replica check's factor): figure 1, its
 energy exponent, the softness exponent beta, and the shear-weakening slope.  It runs on the data, on each
 bootstrap resample and on each robustness variant, so that a claim is the same statistic computed on
-each (`cohesive.claims`).  The fixed-K fits are made once, on the data: a resample or a floor variant
+each (`cohesive.verification.claims`).  The fixed-K fits are made once, on the data: a resample or a floor variant
 reuses them on its own rows at that softness (refitting them, Gu's law above all, would cost more than
 the rest of the verification), so their intervals carry the rows' scatter, not the fits'.  Nothing here
 raises for a quantity the table cannot give: it is None, with

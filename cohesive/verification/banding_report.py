@@ -1,8 +1,8 @@
 """The banding section of `cohesive verify`: the continuum's banding prediction tested against the DEM.
 
-:func:`banding_study` runs the comparison of :mod:`cohesive.banding` on a table and the fitted laws (the
+:func:`banding_study` runs the comparison of :mod:`cohesive.verification.banding` on a table and the fitted laws (the
 held-out l, the confusion matrices of every law and of the DEM's own flow curve, band widths against the
-lever rule) and the cell-height test of :mod:`cohesive.height_test`; :func:`plot_banding_study` draws its
+lever rule) and the cell-height test of :mod:`cohesive.verification.height_test`; :func:`plot_banding_study` draws its
 figure and :func:`banding_section` writes its part of report.md.  Every count in the figure and the text
 is computed from the study's prediction table (banding.csv).
 """
@@ -23,7 +23,7 @@ from .banding import (DATA_SOURCE, DEM_CLASSES, INTERMITTENT_RULE, LengthCalibra
                       calibrate_length, combine_tables, comparison_rows, confusion_matrix, data_source,
                       dem_flow_curves, law_source, predict, scores, split_banded)
 from .height_test import critical_periods, height_test, spec_points
-from .verdict_report import markdown
+from cohesive.markdown import markdown_table
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
@@ -45,7 +45,7 @@ class BandingStudy:
     length: LengthCalibration
     calibration_runs: list
     test_runs: list
-    predictions: pd.DataFrame  # cohesive.banding.predict, with a column `half` (calibration / test / other)
+    predictions: pd.DataFrame  # cohesive.verification.banding.predict, with a column `half` (calibration / test / other)
     widths: pd.DataFrame
     critical: pd.DataFrame  # L_c at the height points, per source
     height: pd.DataFrame | None  # the height test, None when the height runs are absent
@@ -56,7 +56,7 @@ class BandingStudy:
     seconds: float = 0.0
     map_H: float = math.nan
     notes: list = field(default_factory=list)
-    flow_sources: dict = field(default_factory=dict, repr=False)  # name -> cohesive.banding.FlowSource
+    flow_sources: dict = field(default_factory=dict, repr=False)  # name -> cohesive.verification.banding.FlowSource
     solve_cpu_s: float = 0.0  # CPU time of the continuum solves
 
     def matrix(self, source: str, half: str = "test") -> pd.DataFrame:
@@ -326,7 +326,7 @@ def banding_section(study: BandingStudy | None, note: str = "") -> str:
         f"({_runs(study.calibration_runs)}) and a test half ({_runs(study.test_runs)}). "
         f"{study.length.source}.\n")
     if len(study.length.objective):
-        parts.append(markdown(study.length.objective.rename(columns={
+        parts.append(markdown_table(study.length.objective.rename(columns={
             "l": "l (d)", "objective": "sum of squared mismatches", "continuum_banded": "calibration rows banded"})))
     for note in study.notes:
         parts.append(f"\n{note}")
@@ -342,11 +342,11 @@ def banding_section(study: BandingStudy | None, note: str = "") -> str:
                  "or missed); non-calibration: every row not of a calibration run (the test half and every "
                  "homogeneous and intermittent row: false bands too). Full matrices (DEM class x continuum "
                  "class) are in banding_confusion.csv.\n")
-    parts.append(markdown(pd.DataFrame(summary), ".3g"))
+    parts.append(markdown_table(pd.DataFrame(summary), ".3g"))
     for source in (study.sources[0], DATA_SOURCE) if len(study.sources) > 1 else (DATA_SOURCE,):
         m = study.matrix(source, "non-calibration")
         parts.append(f"\n{source}, non-calibration rows:\n")
-        parts.append(markdown(m.reset_index().rename(columns={"index": ""}), ".0f"))
+        parts.append(markdown_table(m.reset_index().rename(columns={"index": ""}), ".0f"))
     missing = p[p["class_continuum"] == "no prediction"]
     if len(missing):
         kinds = missing.assign(kind=missing["reason"].map(_reason_kind))
@@ -355,7 +355,7 @@ def banding_section(study: BandingStudy | None, note: str = "") -> str:
                      "outside its domain at the row, or left by the continuum's band (the flowing plateau where "
                      "the law is not defined), a DEM series too short for a flow curve, or a solve that did not "
                      "converge:\n")
-        parts.append(markdown(grouped.reset_index().assign(example=lambda f: f["example"].str.slice(0, 150)), ".0f"))
+        parts.append(markdown_table(grouped.reset_index().assign(example=lambda f: f["example"].str.slice(0, 150)), ".0f"))
     notes = p[(p["note"] != "") & (p["class_continuum"] != "no prediction")].groupby("source").size()
     if len(notes):
         parts.append("\nRows predicted outside a fit's data range (FitResult.domain_problems): "
@@ -369,7 +369,7 @@ def banding_section(study: BandingStudy | None, note: str = "") -> str:
                      f"banding_widths.csv.\n")
         shown = w[["run_id", "I", "C", "K", "H", "width_dem", "width_err_dem", "lever_fraction", "width_continuum",
                    "banded_fraction_dem", "delta_v_dem", "delta_v_continuum", "class_continuum"]]
-        parts.append(markdown(shown, ".3g"))
+        parts.append(markdown_table(shown, ".3g"))
         med = {}
         for source in study.sources:
             s = study.widths[(study.widths["source"] == source) & (study.widths["width_continuum"] > 0)]
@@ -380,7 +380,7 @@ def banding_section(study: BandingStudy | None, note: str = "") -> str:
     if len(study.critical):
         c = study.critical.assign(L_c=lambda f: f["L_c"].map(lambda v: "" if not np.isfinite(v) else f"{v:.3g}"),
                                   reason=lambda f: f["reason"].str.slice(0, 90))
-        parts.append(markdown(c, ".3g"))
+        parts.append(markdown_table(c, ".3g"))
     if study.height is None:
         spec = study.height_spec
         listed = "; ".join(f"I = {q.I:g}, C = {q.C:g}, K = {q.K:g}, N = {int(q.N)}" for q in spec.itertuples())
@@ -390,7 +390,7 @@ def banding_section(study: BandingStudy | None, note: str = "") -> str:
         h = study.height
         parts.append("\nCell-height test: the DEM's class and Delta v at each H beside the continuum's at the same "
                      "H:\n")
-        parts.append(markdown(h.assign(reason=h["reason"].str.slice(0, 80)), ".3g"))
+        parts.append(markdown_table(h.assign(reason=h["reason"].str.slice(0, 80)), ".3g"))
     parts.append("\n![banding](banding.png)\n")
     parts.append(f"*Top left: confusion counts on the non-calibration rows per source. Top right: DEM classes in (I, C) at "
                  f"K = 1e-3 (markers, counts in the legend) and each source's continuum boundary, where L_c = H "

@@ -45,6 +45,8 @@ from rheology.plots import log_axis_labels
 from rheology.provenance import atomic_write_csv, atomic_write_text, save_figure
 from rheology.table import contact_models
 
+from cohesive.markdown import markdown_table
+
 NUMBERS = {"W": "W = C K^(1/2)/I", "W_dmt": "W^DMT = 1.024 C^(5/6) K^(1/3)/I", "W_cap": "W^cap = (C d_rup/d)^(1/2)/I"}
 SEED_NUMBER = {("hookean", "constant"): "W", ("hertz", "constant"): "W_dmt", ("hookean", "capillary"): "W_cap",
                ("hertz", "capillary"): "W_cap"}
@@ -278,12 +280,8 @@ def plot_collapse(rows: pd.DataFrame, contact: str, adhesion: str, ax=None):
     return fig
 
 
-def _markdown(frame: pd.DataFrame, floatfmt=".3g") -> str:
-    if frame.empty:
-        return "(none)\n"
-    cells = [[format(v, floatfmt) if isinstance(v, float) else str(v) for v in row] for row in frame.itertuples(index=False)]
-    lines = ["| " + " | ".join(map(str, frame.columns)) + " |", "|" + "---|" * len(frame.columns)]
-    return "\n".join(lines + ["| " + " | ".join(c) + " |" for c in cells]) + "\n"
+def _table(frame: pd.DataFrame, floatfmt=".3g") -> str:
+    return markdown_table(frame, floatfmt, empty="(none)") + "\n"
 
 
 @dataclass
@@ -343,19 +341,19 @@ def adhesion_report(table: pd.DataFrame, out, *, source: str = "table", homogene
             "## Verdicts\n", "```", report.summary(), "```\n",
             f"A number collapses a family's data at one I when its chi2/n at matched number is at most "
             f"{COLLAPSE_CHI2:g} and every other number's is at least {SEPARATION:g} times larger "
-            "(cohesive/adhesion.py).\n",
+            "(cohesive/reports/energy_collapse.py).\n",
             "## Collapse at matched number\n",
             "`compared`: rows set against another series' curve g(X) (piecewise linear through (0, 1)) at their "
             "own X; `chi2_n` = mean (D/sigma)^2, `rms_D` the rms difference in g, `rms_sigma` its expected size; "
             "`max_set_z`: the largest spread/error of the matched sets below; `b_I`, `fit_chi2`: the fit "
-            "g = 1 + b_I X (Macaulay's law at fixed I).\n", _markdown(scores),
-            "## Matched sets (numbers within 3 %)\n", _markdown(report.sets, ".3g"),
+            "g = 1 + b_I X (Macaulay's law at fixed I).\n", _table(scores),
+            "## Matched sets (numbers within 3 %)\n", _table(report.sets, ".3g"),
             "## The exponent of K the data ask for\n",
             "g = 1 + A (C K^beta R)^q fitted to each family at each I (R = d_rup/d on capillary rows); errors "
             "scaled by the fit's reduced chi2.  The seed's numbers: beta = 1/2 (W), 2/5 (W^DMT), 0 (W^cap).\n",
-            _markdown(report.verdicts[[c for c in ("contact", "adhesion", "I", "seed_number", "beta", "beta_err", "q",
+            _table(report.verdicts[[c for c in ("contact", "adhesion", "I", "seed_number", "beta", "beta_err", "q",
                                                    "q_err", "fit_chi2_red", "dof") if c in report.verdicts]]),
-            "## Rows\n", _markdown(shown, ".4g"),
+            "## Rows\n", _table(shown, ".4g"),
             "## Figures\n", *[f"![{f}]({f}.png)\n" for f in figures]]
     atomic_write_text(out / "report.md", "\n".join(text))
     return report

@@ -32,7 +32,7 @@ from dem.run_folder import FINISHED_STATUSES, FolderLock, RunFolderError, read_r
 from rheology.provenance import atomic_write_json, atomic_write_parquet, provenance
 from rheology.table import validate_table
 
-from .campaign import Campaign, RunPoint, set_aside_stale_table, stamp_gathered
+from .spec import Campaign, RunPoint, set_aside_stale_table, stamp_gathered
 
 logger = logging.getLogger(__name__)
 
@@ -217,7 +217,7 @@ def sweep(campaign: Campaign, out, *, scheduler: str | None = None, n_workers: i
     Parameters
     ----------
     campaign : Campaign
-        The points and their settings (:func:`cohesive.campaign.load_campaign`).
+        The points and their settings (:func:`cohesive.campaign.spec.load_campaign`).
     out : path-like
         The campaign folder: one sub-folder per point, then ``table.parquet``.
     scheduler : str, optional

@@ -27,7 +27,7 @@ from rheology.fit import FitResult
 from .banding import FlowSource, SolveCache, comparison_rows, continuum_class, series_key
 
 HEIGHT_SPEC = "data/dem-height/campaign.toml"  # relative to the repository (how reports name it)
-_REPOSITORY = Path(__file__).resolve().parents[1]
+_REPOSITORY = Path(__file__).resolve().parents[2]
 
 
 def critical_period(flow: "FlowCurve | FitResult", I: float, C: float | None = None, K: float | None = None,
@@ -92,7 +92,7 @@ def spec_points(path=None) -> pd.DataFrame:
     path = _REPOSITORY / HEIGHT_SPEC if path is None else Path(path)
     if not path.exists():
         return pd.DataFrame(columns=["I", "C", "K", "N", "seed", "strain"])
-    from .campaign import load_campaign
+    from cohesive.campaign.spec import load_campaign
 
     campaign = load_campaign(path)
     return pd.DataFrame([{"I": p.I, "C": p.C, "K": p.K, "N": p.N, "seed": p.seed, "strain": p.strain}

@@ -11,7 +11,7 @@ claims.csv (each claim's statistic, interval, verdict and every variant's verdic
 fit_reports.txt, flow_curves.png, residuals.png, enhancement.png (the seed's figure 1), banding.csv
 (every law's and the DEM flow curve's continuum prediction per DEM row), banding_widths.csv,
 banding_confusion.csv, banding_height.csv (when the height runs are given), banding.png
-(cohesive.banding_report), and report.md, which leads with the prediction ranking, the
+(cohesive.verification.banding_report), and report.md, which leads with the prediction ranking, the
 softness exponent beta and the claims.
 """
 from __future__ import annotations
@@ -42,7 +42,7 @@ from .banding_report import BandingStudy, banding_section, banding_study, plot_b
 from .claims import Claim, Context, Verdict
 from .decide import decide_claims
 from .robustness import FLOORS, Robustness
-from .verdict_report import (claims_detail_section, claims_section, figure1_section, markdown, per_softness_section,
+from .report import (claims_detail_section, claims_section, figure1_section, per_softness_section,
                              prediction_section, ranking_section, softness_line, warnings_section)
 
 logger = logging.getLogger(__name__)
@@ -78,7 +78,7 @@ class VerifyReport:
     per_softness: pd.DataFrame | None = None  # each law fitted to each K alone
     context: Context | None = None  # the regime split
     aicc_headline: str = ""  # the in-sample ranking's sentence (AICc, robustness variants, win shares)
-    banding_study: BandingStudy | None = None  # the whole banding comparison (cohesive.banding_report)
+    banding_study: BandingStudy | None = None  # the whole banding comparison (cohesive.verification.banding_report)
 
 
 def split_rows(table: pd.DataFrame, *, homogeneous_only=True):

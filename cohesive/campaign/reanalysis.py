@@ -27,7 +27,7 @@ from dem.shear_bands import baseline_check
 from rheology.provenance import atomic_write_json, atomic_write_parquet, json_text, provenance
 from rheology.table import validate_table
 
-from .campaign import Campaign, set_aside_stale_table, stamp_gathered
+from .spec import Campaign, set_aside_stale_table, stamp_gathered
 
 
 def reanalyse(campaign: Campaign, out, *, on_run=None) -> pd.DataFrame:

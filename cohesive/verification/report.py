@@ -1,23 +1,17 @@
 """The Markdown sections of the verification report that state the verdicts: the prediction ranking (the
 headline), the softness exponent, the claims (quoted sentence, statistic with its interval, verdict) and
 their sensitivity table, the in-sample ranking with its error model and robustness, each softness fitted
-alone, the fit warnings, figure 1 and its reconciliation.  `cohesive.verify.render_report` puts them
+alone, the fit warnings, figure 1 and its reconciliation.  `cohesive.verification.verify.render_report` puts them
 together."""
 from __future__ import annotations
 
 import numpy as np
 import pandas as pd
 
+from cohesive.markdown import markdown_table
+
 from .claims import CAPTURE_TOLERANCE
 from .robustness import FLOORS, floor_label
-
-
-def markdown(frame: pd.DataFrame, floatfmt=".4g") -> str:
-    cols = list(frame.columns)
-    lines = ["| " + " | ".join(map(str, cols)) + " |", "|" + "---|" * len(cols)]
-    for row in frame.itertuples(index=False):
-        lines.append("| " + " | ".join(format(v, floatfmt) if isinstance(v, float) else str(v) for v in row) + " |")
-    return "\n".join(lines)
 
 
 def _interval(fit, name, digits=3):
@@ -44,9 +38,9 @@ def ranking_section(r) -> str:
         "it. AIC = -2 ln L + 2k, AICc = AIC + 2k(k+1)/(n-k-1), Akaike weights from AICc. Cross-validation: "
         f"{c.attrs.get('folds', '')}, scored by held-out rmse and -2 ln L. Bootstrap: {r.bootstrap.describe()}; "
         "win share = how often the law has the lowest AICc.\n",
-        markdown(table), f"\n{r.aicc_headline}.\n",
+        markdown_table(table), f"\n{r.aicc_headline}.\n",
         "### The ranking under each robustness variant\n",
-        markdown(r.robustness.ranking.rename(columns={"weight": "Akaike weight of best",
+        markdown_table(r.robustness.ranking.rename(columns={"weight": "Akaike weight of best",
                                                         "delta_aicc": "AICc gap to second"})),
     ]
     if r.robustness.errors:
@@ -81,7 +75,7 @@ def figure1_text(s, iv=lambda name: "") -> str:
     curved = s.slopes.dropna(subset=["n_C"])
     if len(curved):
         head += (" g(C) at fixed I is not a line where its reduced chi-square is far above 1; g - 1 = A C^n per "
-                 "inertial number gives the curvature (n = 1: a line):\n\n" + markdown(
+                 "inertial number gives the curvature (n = 1: a line):\n\n" + markdown_table(
                      s.slopes[["I", "a", "a_err", "n", "line_redchi", "n_C", "n_C_err"]].rename(
                          columns={"n": "cohesive rows", "line_redchi": "line reduced chi2", "n_C": "n",
                                   "n_C_err": "n err"})))
@@ -151,7 +145,7 @@ def prediction_section(r) -> str:
                                               zip(at["error_pct"], at["error_pct_low"], at["error_pct_high"])]
         overall[f"{scheme} out: stat units"] = [_pct(a, b, c) for a, b, c in
                                                 zip(at["error_stat"], at["error_stat_low"], at["error_stat_high"])]
-    parts.append(markdown(overall))
+    parts.append(markdown_table(overall))
     failed = p.scores[p.scores["failed_groups"] != ""]
     if len(failed):
         parts.append("\nFits that failed on a training set (their rows are left out for every law): "
@@ -181,7 +175,7 @@ def claims_section(r) -> str:
     ctx = r.context
     parts = ["## The seed's section-3 claims\n",
              "Each claim quotes the sentence it tests and is decided by a statistic's 95 % interval under a rule "
-             "fixed in advance (`cohesive/claims.py`): **holds**, **fails**, **undecided** (the interval does not "
+             "fixed in advance (`cohesive/verification/claims.py`): **holds**, **fails**, **undecided** (the interval does not "
              "decide), or **fragile** (a holds or fails that some robustness variant changes; the variants are in "
              "the sensitivity table below). Regime claims are judged at the main softness alone and across "
              f"softness separately; a law captures a regime when f_R, its extra relative scatter there beyond the "
@@ -198,7 +192,7 @@ def claims_section(r) -> str:
         "why": [v.reason + (f" (fragile: {', '.join(v.fragile_by)})" if v.fragile_by else "") for v in r.claims],
         "the seed (quoted)": [f"{v.where}: \"{v.quote}\"" for v in r.claims],
     })
-    parts.append(markdown(table))
+    parts.append(markdown_table(table))
     parts.append("")
     return "\n".join(parts)
 
@@ -215,7 +209,7 @@ def per_softness_section(r) -> str:
         table[f"K = {k:g}: floor"] = floors[k]
     parts = ["### Each softness fitted alone (in sample)\n",
              "A law that fits each K alone but predicts a left-out K badly describes the softnesses one by one, "
-             "not how friction depends on softness.\n", markdown(table.reset_index())]
+             "not how friction depends on softness.\n", markdown_table(table.reset_index())]
     notes = f[f["note"] != ""]
     if len(notes):
         parts.append("\n" + "; ".join(f"{row.law} at K = {row.K:g}: {row.note}" for row in notes.itertuples()))
@@ -244,7 +238,7 @@ def claims_detail_section(r) -> str:
         row["leave one series out: holds/fails/undecided/n.a."] = "/".join(
             str(sum(x == name for x in loso)) for name in ("holds", "fails", "undecided", "n/a"))
         rows.append(row)
-    parts.append(markdown(pd.DataFrame(rows)))
+    parts.append(markdown_table(pd.DataFrame(rows)))
     parts.append("")
     return "\n".join(parts)
 

@@ -17,7 +17,7 @@ from pathlib import Path
 
 from rheology.provenance import source_tree
 
-from .cli import UsageError
+from cohesive.errors import UsageError
 
 CONNECT_TIMEOUT_S = 5.0
 

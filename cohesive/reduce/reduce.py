@@ -2,7 +2,7 @@
 
     table, records = reduce_files(["runs/a/log.lammps", "runs/b/log.lammps"], load_spec("map.toml"))
 
-For each file (cohesive.readers) the map (cohesive.reduce_spec) selects the samples (LAMMPS runs, a
+For each file (cohesive.reduce.readers) the map (cohesive.reduce.reduce_spec) selects the samples (LAMMPS runs, a
 query), takes the run's conditions (its own values where the map says "${name}") and maps its columns to the roles strain (or time), P, tau and optionally phi, H, Z.  Then, as in
 dem.result.analyse:
 

@@ -34,7 +34,8 @@ from rheology.plots import log_axis_labels, plot_enhancement
 from rheology.provenance import atomic_write_csv, atomic_write_text, save_figure
 from rheology.selection import select_rows
 
-from .verdict_report import figure1_text
+from cohesive.markdown import markdown_table
+from cohesive.verification.report import figure1_text
 
 KEYS = ("I_imposed", "C_imposed", "K_imposed")
 CLASS_MARKERS = {"homogeneous": "o", "banded": "s", "intermittent": "^", "unresolved": "x"}
@@ -219,14 +220,6 @@ def _err(value) -> str:
     return "n/a" if value is None or not np.isfinite(value) else f"{value:.2g}"
 
 
-def _markdown(frame: pd.DataFrame, floatfmt=".4g") -> str:
-    cols = list(frame.columns)
-    lines = ["| " + " | ".join(map(str, cols)) + " |", "|" + "---|" * len(cols)]
-    for row in frame.itertuples(index=False):
-        lines.append("| " + " | ".join(format(v, floatfmt) if isinstance(v, float) else str(v) for v in row) + " |")
-    return "\n".join(lines)
-
-
 def dataset_report(table: pd.DataFrame, out, *, other=None, source="table", other_source="other",
                    formats=("png",)) -> DatasetReport:
     """Write the figures (in `formats`), tables and report.md of a dataset (module docstring) into `out`."""
@@ -253,7 +246,7 @@ def dataset_report(table: pd.DataFrame, out, *, other=None, source="table", othe
     counts = t.groupby([_flag(t, "steady").map({True: "steady", False: "not steady"}),
                         t.get("banding_class", pd.Series("unresolved", index=t.index))]).size()
     parts = [f"# Dataset: `{source}`\n", f"{len(t)} runs, N = {sorted(t['N'].unique().tolist()) if 'N' in t else '?'}; "
-             "rows by steady test and banding class:\n", _markdown(counts.rename("runs").reset_index()), "",
+             "rows by steady test and banding class:\n", markdown_table(counts.rename("runs").reset_index()), "",
              "## Flow curve without cohesion\n", "![flow curve](flow_curve.png)\n"]
     dry = t[(t["C_imposed"] == 0) & _flag(t, "steady")].sort_values("I")
     if len(dry) >= 2:
@@ -274,7 +267,7 @@ def dataset_report(table: pd.DataFrame, out, *, other=None, source="table", othe
                   "The same method and rows as `cohesive verify` (which adds bootstrap intervals of b and I_1).\n"]
     parts += ["## Where banding appears\n", "![banding map](banding_map.png)\n", "## Seed-to-seed scatter\n"]
     if len(replicas):
-        parts.append(_markdown(replicas))
+        parts.append(markdown_table(replicas))
         parts.append(f"\nrms z of mu between seeds: {np.sqrt(np.nanmean(replicas['mu_z'] ** 2)):.2f} (1 if the block "
                      f"errors describe the seed-to-seed scatter).\n")
         if "phi_z" in replicas:
@@ -288,7 +281,7 @@ def dataset_report(table: pd.DataFrame, out, *, other=None, source="table", othe
         parts.append("No point was run with two seeds.\n")
     if sizes is not None:
         parts.append(f"## Finite size: against `{other_source}`\n")
-        parts.append(_markdown(sizes) if len(sizes) else "No imposed point is in both datasets.")
+        parts.append(markdown_table(sizes) if len(sizes) else "No imposed point is in both datasets.")
         if len(sizes):
             parts.append(f"\nrms z of mu: {np.sqrt(np.nanmean(sizes['mu_z'] ** 2)):.2f}, of phi: "
                          f"{np.sqrt(np.nanmean(sizes['phi_z'] ** 2)):.2f} over {len(sizes)} shared points.\n")

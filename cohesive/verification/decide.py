@@ -24,7 +24,7 @@ class Decision:
     data: Analysis  # the analysis of the data (fitted floor)
     runs: BootstrapRuns  # values: the Analysis of each resample (None: failed)
     robustness: Robustness
-    verdicts: list  # cohesive.claims.Verdict, one per claim
+    verdicts: list  # cohesive.verification.claims.Verdict, one per claim
     context: Context  # the regime split (I_1's interval)
     win_shares: dict  # law -> share of resamples where it has the lowest AICc
     best: str | None  # the best law when the ranking is decided, else None

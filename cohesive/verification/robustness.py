@@ -8,7 +8,7 @@ The variants are point estimates (no bootstrap inside each, to stay fast):
 
 The leave-one-series-out variants skip the fixed-K fits and Roy's published a (their claims read n/a
 there).  A claim whose holds or fails a variant changes is reported fragile, naming the variant
-(:func:`cohesive.claims.evaluate`); the in-sample ranking under each variant is a table, and its
+(:func:`cohesive.verification.claims.evaluate`); the in-sample ranking under each variant is a table, and its
 sentence names a best law by AICc only when every variant agrees with the data and the bootstrap
 (:func:`headline`).  The headline ranking of `cohesive verify` is by prediction (:mod:`rheology.holdout`).
 """

@@ -236,7 +236,7 @@ def read_ave_time(path) -> Series:
     bad = [c for c in names if not pd.api.types.is_numeric_dtype(frame[c])]
     if bad:
         raise DataError(f"{path}: column(s) {bad} of the fix ave/time file hold non-numbers")
-    return Series(frame, "ave-time", Path(path), {"reader": "cohesive.readers.read_ave_time"})
+    return Series(frame, "ave-time", Path(path), {"reader": "cohesive.reduce.readers.read_ave_time"})
 
 
 def _package_version(name):

@@ -35,6 +35,8 @@ from continuum.kolmogorov import local_forced, solve_forced
 from rheology.fit import get_law
 from rheology.numbers import dissipation_coefficient
 
+from cohesive.markdown import markdown_table
+
 logger = logging.getLogger(__name__)
 
 DEFAULT_L_GRID = (0.1, 0.2, 0.35, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0)
@@ -280,15 +282,13 @@ def plot_run(run: ForcedRun, report: ProfilesReport, ax=None):
 
 def report_text(report: ProfilesReport, sources) -> str:
     """report.md: what was compared, the ranking, the fitted l, and per run its numbers."""
-    from cohesive.verdict_report import markdown as table
-
     lines = ["# Kolmogorov flow: DEM profiles against the fluidity model", "",
              f"Runs: {len(report.runs)} forced DEM runs from {', '.join(map(str, sources))}.  The stress is the "
              "momentum balance's, mu(y) = mu_m + mu_0 cos(2 pi y/H); each law's steady fluidity profile under it "
              "(continuum.kolmogorov) at each l of the grid, and its local law (l -> 0).  Error: rms over the DEM "
              "bins of (v_continuum - v_DEM)/v_peak, both with their mean removed.", "",
-             "## Laws ranked on this flow (none was fitted to it)", "", table(report.ranking), "",
-             "## l fitted per law and C", "", table(report.fitted_l), "",
+             "## Laws ranked on this flow (none was fitted to it)", "", markdown_table(report.ranking), "",
+             "## l fitted per law and C", "", markdown_table(report.fitted_l), "",
              f"l from the band widths of plane shear: {report.band_l:.3g} d ({report.band_l_source})"
              if math.isfinite(report.band_l) else
              f"l from the band widths of plane shear: not computed ({report.band_l_source or 'give --fits and --table'})",
@@ -296,5 +296,5 @@ def report_text(report: ProfilesReport, sources) -> str:
              "width: one flowing zone's width where abs(dv/dy) > max/2 (d); creep_A: lambda = A (mu_s - abs(mu))^(-1/2) "
              "fitted to the DEM's creep decay lengths (Bouzid et al. 2013), creep_exponent the free exponent "
              "(-1/2 in that scaling).", "",
-             table(report.runs), ""]
+             markdown_table(report.runs), ""]
     return "\n".join(lines)
