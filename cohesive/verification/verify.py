@@ -38,7 +38,7 @@ from rheology.table import validate_table
 
 from .analysis import Analysis
 from .banding import LengthCalibration, scores
-from .banding_report import BandingStudy, banding_section, banding_study, plot_banding_study
+from .banding_study import BandingStudy, banding_section, banding_study, plot_banding_study
 from .claims import Claim, Context, Verdict
 from .decide import decide_claims
 from .robustness import FLOORS, Robustness
