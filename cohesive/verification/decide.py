@@ -32,12 +32,13 @@ class Decision:
 
 
 def decide_claims(table: pd.DataFrame, laws, *, error_model=None, B=200, seed=0, floors=FLOORS, leave_out=True,
-                  fits=None, cv_fits=None, progress=None) -> Decision:
+                  fits=None, cv_fits=None, series=None, progress=None) -> Decision:
     """Decide the claims and the ranking on a validated table of the rows to fit.
 
     `fits` (law -> FitResult on `table`, e.g. from `rheology.compare.compare`) are reused for the data;
     `cv_fits` (series label -> {law: FitResult}) from a leave-one-series-out cross-validation are reused
-    for the leave-one-out variants.  Each fit of `fits` gets its bootstrap `intervals`, and the figure-1
+    for the leave-one-out variants; `series` (rheology.selection.series_keys of `table`), where given, names
+    the series they leave out.  Each fit of `fits` gets its bootstrap `intervals`, and the figure-1
     fit its intervals of b and I_1.  `progress(stage, done, total)` for the stages 'bootstrap' and
     'robustness'."""
     stage = (lambda name: None) if progress is None else (lambda name: lambda d, t: progress(name, d, t))
@@ -60,7 +61,7 @@ def decide_claims(table: pd.DataFrame, laws, *, error_model=None, B=200, seed=0,
             name: percentile_interval([getattr(a.slope_fit, name) for a in runs.ok if a.slope_fit is not None],
                                       estimate=getattr(data.slope_fit, name)) for name in ("b", "I_1")}
     shares = win_shares([None if a is None else a.aicc for a in runs.values])
-    robust = robustness(table, laws, data, floors=floors, leave_out=leave_out, cv_fits=cv_fits,
+    robust = robustness(table, laws, data, floors=floors, leave_out=leave_out, cv_fits=cv_fits, series=series,
                         progress=stage("robustness"))
     context = regime_split(data, runs.values)
     verdicts = evaluate_claims(data, runs.values, robust.variants, laws=set(data.fits), context=context)

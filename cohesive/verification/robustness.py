@@ -55,13 +55,14 @@ def ranking_row(label, a: Analysis | None) -> dict:
 
 
 def robustness(table: pd.DataFrame, laws, data: Analysis, *, floors=FLOORS, leave_out=True, cv_fits=None,
-               progress=None) -> Robustness:
+               series=None, progress=None) -> Robustness:
     """The variants of `data` (the analysis of `table` with the fitted floor): fixed relative floors and
     leave-one-series-out.  `cv_fits` (fold label -> {law: FitResult}) from a leave-one-series-out
-    cross-validation supplies the laws' fits of those variants.  `progress(done, total)` after each."""
+    cross-validation supplies the laws' fits of those variants; `series` (rheology.selection.series_keys of
+    `table`, computed here when None) names the series left out.  `progress(done, total)` after each."""
     plan = [(floor_label(f), table, ErrorModel("relative", f), None) for f in floors]
     if leave_out:
-        keys = series_keys(table)
+        keys = series_keys(table) if series is None else np.asarray(series)
         names = sorted(set(keys))
         if len(names) >= 2:
             for name in names:

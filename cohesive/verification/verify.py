@@ -11,7 +11,7 @@ claims.csv (each claim's statistic, interval, verdict and every variant's verdic
 fit_reports.txt, flow_curves.png, residuals.png, enhancement.png (the seed's figure 1), banding.csv
 (every law's and the DEM flow curve's continuum prediction per DEM row), banding_widths.csv,
 banding_confusion.csv, banding_height.csv (when the height runs are given), banding.png
-(cohesive.verification.banding_report), and report.md, which leads with the prediction ranking, the
+(cohesive.verification.banding_study), and report.md (cohesive.verification.report), which leads with the prediction ranking, the
 softness exponent beta and the claims.
 """
 from __future__ import annotations
@@ -25,7 +25,6 @@ from typing import Sequence
 import numpy as np
 import pandas as pd
 
-from rheology.bootstrap import BootstrapRuns
 from rheology.compare import compare
 from rheology.enhancement import Reconciliation, SlopeFit, reconcile
 from rheology.error_model import DEFAULT_ERROR_MODEL, ErrorModel
@@ -33,62 +32,143 @@ from rheology.holdout import PredictionRanking, fits_per_softness, rank_by_predi
 from rheology.laws import LAWS
 from rheology.plots import plot_enhancement, plot_flow_curves, plot_residuals
 from rheology.provenance import atomic_write_csv, atomic_write_json, atomic_write_text, provenance, save_figure
-from rheology.selection import UNSTEADY, UNSTEADY_MU, select_rows
+from rheology.selection import UNSTEADY, UNSTEADY_MU, select_rows, series_keys
 from rheology.table import validate_table
 
-from .analysis import Analysis
-from .banding import LengthCalibration, scores
-from .banding_study import BandingStudy, banding_section, banding_study, plot_banding_study
-from .claims import Claim, Context, Verdict
-from .decide import decide_claims
-from .robustness import FLOORS, Robustness
-from .report import (claims_detail_section, claims_section, figure1_section, per_softness_section,
-                             prediction_section, ranking_section, softness_line, warnings_section)
+from .banding import scores
+from .banding_study import BandingStudy, banding_study
+from .claims import Claim, Verdict
+from .decide import Decision, decide_claims
+from .robustness import FLOORS
+from .report import plot_banding_study, render_report
 
 logger = logging.getLogger(__name__)
 
 DEFAULT_BOOTSTRAP = 200
 
 
-@dataclass
-class VerifyReport:
-    comparison: pd.DataFrame
-    fits: dict
-    slope_fit: SlopeFit | None
-    slope_error: str
-    claims: list  # Verdicts
-    banding: pd.DataFrame | None
-    confusion: pd.DataFrame | None
-    agreement: float | None
-    folder: Path
-    left_out: pd.DataFrame  # rows without a steady window, not fitted
-    banded: pd.DataFrame  # steady banded rows (not homogeneous), left out of the fits
-    analysis: Analysis | None = None  # of the fitted rows
-    bootstrap: BootstrapRuns | None = None
-    robustness: Robustness | None = None
-    reconciliation: Reconciliation | None = None
-    win_shares: dict = field(default_factory=dict)
-    best: str | None = None  # the best law, only when the ranking is decided
-    headline: str = ""
-    error_model: ErrorModel = DEFAULT_ERROR_MODEL
-    seconds: dict = field(default_factory=dict)  # wall time of each stage
-    length: LengthCalibration | None = None  # the continuum's regularisation length and its source
-    banding_note: str = ""  # why the banding comparison was not done, when it was not
-    prediction: PredictionRanking | None = None  # the headline ranking, by held-out prediction
-    per_softness: pd.DataFrame | None = None  # each law fitted to each K alone
-    context: Context | None = None  # the regime split
-    aicc_headline: str = ""  # the in-sample ranking's sentence (AICc, robustness variants, win shares)
-    banding_study: BandingStudy | None = None  # the whole banding comparison (cohesive.verification.banding_report)
-
-
-def split_rows(table: pd.DataFrame, *, homogeneous_only=True):
+def split_rows(table: pd.DataFrame, *, homogeneous_only=True, steady_only=True):
     """(fitted, banded, unsteady): the rows a local law is fitted to, and the two kinds left out of the fit
-    (:func:`rheology.selection.select_rows`).  Banded rows still enter the banding comparison."""
-    kept, dropped = select_rows(table, steady=True, homogeneous=homogeneous_only)
+    (:func:`rheology.selection.select_rows`; `steady_only` / `homogeneous_only` False keep the unsteady /
+    banded rows in the fit).  Banded rows still enter the banding comparison."""
+    kept, dropped = select_rows(table, steady=steady_only, homogeneous=homogeneous_only)
     is_unsteady = dropped["reason"].isin((UNSTEADY, UNSTEADY_MU)).to_numpy()
     unsteady = dropped[is_unsteady].drop(columns="reason").reset_index(drop=True)
     banded = dropped[~is_unsteady].drop(columns="reason").reset_index(drop=True)
     return kept, banded, unsteady
+
+
+@dataclass(frozen=True)
+class VerifyRows:
+    """The table of one verification, validated once and split once: what every stage of `verify` is given
+    (each trusts that the rows are validated and passes them on as they are)."""
+
+    source: str  # how messages and the report name the table
+    table: pd.DataFrame  # every row, validated (rheology.table.validate_table): the banding comparison's
+    fitted: pd.DataFrame  # the rows the laws are fitted to (split_rows)
+    banded: pd.DataFrame  # steady banded rows, left out of the fits
+    unsteady: pd.DataFrame  # rows whose run found no steady window, left out of the fits
+    series: np.ndarray  # rheology.selection.series_keys of the fitted rows, one label per row
+
+    @classmethod
+    def of(cls, table: pd.DataFrame, *, source="table", steady_only=True, homogeneous_only=True) -> "VerifyRows":
+        """Validate `table` and split it (:func:`split_rows`); no row to fit is a ValueError."""
+        table = validate_table(table, source=source)
+        fitted, banded, unsteady = split_rows(table, homogeneous_only=homogeneous_only, steady_only=steady_only)
+        if fitted.empty:
+            raise ValueError(f"{source}: no steady{' homogeneous' if homogeneous_only else ''} row to fit")
+        return cls(source, table, fitted, banded, unsteady, series_keys(fitted))
+
+    @property
+    def not_fitted(self) -> pd.DataFrame:
+        """The banded and the unsteady rows (the flow-curve figure's open symbols)."""
+        return pd.concat([self.banded, self.unsteady], ignore_index=True)
+
+
+@dataclass
+class Ranking:
+    """The laws fitted to the rows and ranked: in sample by AICc, and by held-out prediction."""
+
+    comparison: pd.DataFrame  # rheology.compare.compare, with each law's bootstrap win share
+    fits: dict  # law -> FitResult on the fitted rows (Macaulay's included), with bootstrap intervals
+    prediction: PredictionRanking | None  # the headline ranking; None when nothing can be held out
+    per_softness: pd.DataFrame  # each law fitted to each K alone
+    error_model: ErrorModel
+
+
+@dataclass
+class FigureOne:
+    """The seed's figure 1 on the fitted rows and its reconciliation with the full Macaulay fit."""
+
+    slope_fit: SlopeFit | None
+    error: str  # why there is no slope fit, when there is none
+    reconciliation: Reconciliation | None
+
+
+@dataclass
+class Banding:
+    """The banding comparison (cohesive.verification.banding_study), or why it was not done."""
+
+    study: BandingStudy | None = None
+    note: str = ""  # why the comparison was not done, when it was not
+    confusion: pd.DataFrame | None = None  # the first source's matrix on the non-calibration rows
+    agreement: float | None = None  # its agreement, when decided
+
+
+@dataclass
+class VerifyReport:
+    """What `verify` found, in its named parts; the attributes below read them (report.md's sections use
+    them)."""
+
+    rows: VerifyRows
+    ranking: Ranking
+    decision: Decision  # cohesive.verification.decide: the analyses, bootstrap, robustness and claims
+    figure_one: FigureOne
+    banding_comparison: Banding
+    folder: Path
+    seconds: dict = field(default_factory=dict)  # wall time of each stage
+
+    # the rows
+    left_out = property(lambda self: self.rows.unsteady, doc="rows without a steady window, not fitted")
+    banded = property(lambda self: self.rows.banded, doc="steady banded rows (not homogeneous), not fitted")
+    # the ranking
+    comparison = property(lambda self: self.ranking.comparison)
+    fits = property(lambda self: self.ranking.fits)
+    prediction = property(lambda self: self.ranking.prediction, doc="the headline ranking, by held-out prediction")
+    per_softness = property(lambda self: self.ranking.per_softness)
+    error_model = property(lambda self: self.ranking.error_model)
+    # the decision
+    analysis = property(lambda self: self.decision.data, doc="the analysis of the fitted rows")
+    bootstrap = property(lambda self: self.decision.runs)
+    robustness = property(lambda self: self.decision.robustness)
+    claims = property(lambda self: self.decision.verdicts, doc="one Verdict per claim")
+    context = property(lambda self: self.decision.context, doc="the regime split")
+    win_shares = property(lambda self: self.decision.win_shares)
+    aicc_headline = property(lambda self: self.decision.headline,
+                             doc="the in-sample ranking's sentence (AICc, robustness variants, win shares)")
+    # figure 1
+    slope_fit = property(lambda self: self.figure_one.slope_fit)
+    slope_error = property(lambda self: self.figure_one.error)
+    reconciliation = property(lambda self: self.figure_one.reconciliation)
+    # the banding comparison
+    banding_study = property(lambda self: self.banding_comparison.study)
+    banding_note = property(lambda self: self.banding_comparison.note)
+    confusion = property(lambda self: self.banding_comparison.confusion)
+    agreement = property(lambda self: self.banding_comparison.agreement)
+    banding = property(lambda self: None if self.banding_study is None else self.banding_study.predictions,
+                       doc="every source's continuum prediction per DEM row (banding.csv)")
+    length = property(lambda self: None if self.banding_study is None else self.banding_study.length,
+                      doc="the continuum's regularisation length and its source")
+
+    @property
+    def best(self) -> str | None:
+        """The best law by prediction, only when that ranking is decided."""
+        return None if self.prediction is None else self.prediction.best
+
+    @property
+    def headline(self) -> str:
+        """The report's headline: the prediction ranking's verdict (the AICc sentence without one)."""
+        return self.aicc_headline if self.prediction is None else self.prediction.verdict
 
 
 def _laws_for(table, laws):
@@ -147,135 +227,118 @@ def verify(table: pd.DataFrame, out, *, source="table", laws=None, folds=None, s
     cross-validation, bootstrap, robustness and continuum (anything else reports nothing; the command
     line draws bars from it).  `formats`: the figure formats written (png, pdf, svg)."""
     clock = {"start": time.perf_counter()}
-    table = validate_table(table, source=source)
+    rows = VerifyRows.of(table, source=source, steady_only=steady_only, homogeneous_only=homogeneous_only)
     model = DEFAULT_ERROR_MODEL if error_model is None else error_model
-    kept, dropped = select_rows(table, steady=steady_only, homogeneous=homogeneous_only)
-    is_unsteady = dropped["reason"].isin((UNSTEADY, UNSTEADY_MU)).to_numpy()
-    left_out = dropped[is_unsteady].reset_index(drop=True)
-    banded = dropped[~is_unsteady].reset_index(drop=True)
-    if kept.empty:
-        raise ValueError(f"{source}: no steady{' homogeneous' if homogeneous_only else ''} row to fit")
-    steady_rows = pd.concat([kept, banded.drop(columns="reason")], ignore_index=True)
-    fitted = kept
-    laws = _laws_for(fitted, laws)
+    laws = _laws_for(rows.fitted, laws)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
 
     details = {}
-    comparison = compare(fitted, laws, folds=folds, seed=seed, error_model=model, details=details,
+    comparison = compare(rows.fitted, laws, folds=folds, seed=seed, error_model=model, details=details,
                          progress=_stage(progress, "cross-validation"))
-    fits, cv = details["fits"], details["cross_validation"]
+    cv = details["cross_validation"]
+    cv_fits = cv.fits if folds is None and cv is not None else None  # leave one series out: reused below
     clock["ranking"] = time.perf_counter()
-    loso = folds is None and cv is not None
-    starts = {law: fit.starting_point() for law, fit in fits.items()}
+    starts = {law: fit.starting_point() for law, fit in details["fits"].items()}
     try:
-        prediction = rank_by_prediction(fitted, laws, error_model=model, initial=starts, seed=seed,
-                                        fold_fits={"series": cv.fits} if loso else None,
+        prediction = rank_by_prediction(rows.fitted, laws, error_model=model, initial=starts, seed=seed,
+                                        fold_fits=None if cv_fits is None else {"series": cv_fits},
                                         progress=_stage(progress, "prediction"))
     except ValueError as exc:  # one softness, one I and one series: nothing to hold out
         prediction = None
         logger.warning("verify: no ranking by prediction: %s", exc)
-    per_softness = fits_per_softness(fitted, laws, error_model=model, initial=starts)
+    per_softness = fits_per_softness(rows.fitted, laws, error_model=model, initial=starts)
     clock["prediction"] = time.perf_counter()
-    decision = decide_claims(fitted, laws, error_model=model, B=bootstrap, seed=seed, floors=floors, fits=fits,
-                             cv_fits=cv.fits if loso else None, progress=progress if callable(progress) else None)
-    data, runs, robust, verdicts = decision.data, decision.runs, decision.robustness, decision.verdicts
-    shares, head = decision.win_shares, decision.headline
-    fits = {law: fit for law, fit in data.fits.items() if fit is not None}  # Macaulay's included
-    slope_fit = data.slope_fit
+    decision = decide_claims(rows.fitted, laws, error_model=model, B=bootstrap, seed=seed, floors=floors,
+                             fits=details["fits"], cv_fits=cv_fits, series=rows.series,
+                             progress=progress if callable(progress) else None)
+    fits = {law: fit for law, fit in decision.data.fits.items() if fit is not None}  # Macaulay's included
+    ranking = Ranking(comparison=comparison.assign(win_share=[decision.win_shares.get(law, np.nan)
+                                                              for law in comparison["law"]]),
+                      fits=fits, prediction=prediction, per_softness=per_softness, error_model=model)
     clock["verdicts"] = time.perf_counter()
-    reconciliation = None
-    if slope_fit is not None and fits.get("macaulay") is not None:
-        reconciliation = reconcile(slope_fit, fits["macaulay"], fitted, error_model=model)
+    slope_fit = decision.data.slope_fit
+    figure_one = FigureOne(slope_fit=slope_fit, error=decision.data.errors.get("figure 1", ""),
+                           reconciliation=None if slope_fit is None or fits.get("macaulay") is None
+                           else reconcile(slope_fit, fits["macaulay"], rows.fitted, error_model=model))
 
-    comparison = comparison.assign(win_share=[shares.get(law, np.nan) for law in comparison["law"]])
-    if prediction is not None:
-        atomic_write_csv(out / "prediction.csv", prediction.scores)
-    atomic_write_csv(out / "comparison.csv", comparison)
-    atomic_write_csv(out / "per_softness.csv", per_softness)
-    atomic_write_csv(out / "ranking_robustness.csv", robust.ranking)
-    atomic_write_csv(out / "claims.csv", pd.DataFrame([
+    _write_fits(out, rows, ranking, decision, seed=seed)
+    _draw_fits(out, rows, ranking, figure_one, formats)
+    order = prediction.ranking() if prediction is not None else list(comparison["law"])
+    banding = _banding(out, rows, {law: fits[law] for law in banding_sources(fits, order, banding_laws)},
+                       banded_table=banded_table, height_table=height_table, length=length, seed=seed,
+                       progress=_stage(progress, "continuum"), formats=formats)
+    clock["end"] = time.perf_counter()
+    seconds = {"ranking": clock["ranking"] - clock["start"], "prediction": clock["prediction"] - clock["ranking"],
+               "verdicts": clock["verdicts"] - clock["prediction"],
+               "figures and banding": clock["end"] - clock["verdicts"], "total": clock["end"] - clock["start"]}
+    report = VerifyReport(rows=rows, ranking=ranking, decision=decision, figure_one=figure_one,
+                          banding_comparison=banding, folder=out, seconds=seconds)
+    atomic_write_text(out / "report.md", render_report(report, source=source))
+    return report
+
+
+def _claims_table(verdicts) -> pd.DataFrame:
+    """claims.csv: each claim's verdict, statistic, interval, reason, quote and every variant's verdict."""
+    return pd.DataFrame([
         {"claim": v.name, "verdict": v.verdict, "before sensitivity": v.decided, "statistic": v.statistic_text(),
          **{f"{k}": x for k, x in v.estimates.items()},
          **{f"{k} low": iv[0] for k, iv in v.intervals.items()}, **{f"{k} high": iv[1] for k, iv in v.intervals.items()},
          "reason": v.reason, "evaluated": v.evaluated, "B": v.B, "fragile by": "; ".join(v.fragile_by),
          "where": v.where, "quote": v.quote, "statement": v.statement,
-         **{f"variant: {k}": x for k, x in v.sensitivity.items()}} for v in verdicts]))
-    atomic_write_json(out / "fits.json", {"table": source, "provenance": provenance(seed=seed),
-                                          "error_model": model.label(), "bootstrap": runs.describe(),
-                                          "fits": {k: v.to_dict() for k, v in fits.items()}})
-    atomic_write_text(out / "fit_reports.txt", "\n\n".join(fit.report() for fit in fits.values()) + "\n")
-    save_figure(plot_flow_curves(fitted, fits, left_out=dropped.drop(columns="reason")), out / "flow_curves.png",
+         **{f"variant: {k}": x for k, x in v.sensitivity.items()}} for v in verdicts])
+
+
+def _write_fits(out: Path, rows: VerifyRows, ranking: Ranking, decision: Decision, *, seed) -> None:
+    """The rankings, the claims and the fits: prediction.csv, comparison.csv, per_softness.csv,
+    ranking_robustness.csv, claims.csv, fits.json and fit_reports.txt."""
+    if ranking.prediction is not None:
+        atomic_write_csv(out / "prediction.csv", ranking.prediction.scores)
+    atomic_write_csv(out / "comparison.csv", ranking.comparison)
+    atomic_write_csv(out / "per_softness.csv", ranking.per_softness)
+    atomic_write_csv(out / "ranking_robustness.csv", decision.robustness.ranking)
+    atomic_write_csv(out / "claims.csv", _claims_table(decision.verdicts))
+    atomic_write_json(out / "fits.json", {"table": rows.source, "provenance": provenance(seed=seed),
+                                          "error_model": ranking.error_model.label(),
+                                          "bootstrap": decision.runs.describe(),
+                                          "fits": {k: v.to_dict() for k, v in ranking.fits.items()}})
+    atomic_write_text(out / "fit_reports.txt", "\n\n".join(fit.report() for fit in ranking.fits.values()) + "\n")
+
+
+def _draw_fits(out: Path, rows: VerifyRows, ranking: Ranking, figure_one: FigureOne, formats) -> None:
+    """flow_curves.png, residuals.png and, with a slope fit, enhancement.png (the seed's figure 1)."""
+    save_figure(plot_flow_curves(rows.fitted, ranking.fits, left_out=rows.not_fitted), out / "flow_curves.png",
                 formats)
-    save_figure(plot_residuals(fitted, fits), out / "residuals.png", formats)
-    slope_error = data.errors.get("figure 1", "")
-    if slope_fit is not None:
-        save_figure(plot_enhancement(fitted, slope_fit), out / "enhancement.png", formats)
-    banding = confusion = share = calibration = study = None
-    banding_note = ""
-    has_class = "banding_class" in table.columns or "delta_v" in table.columns
-    if has_class and not ("H" in table and np.isfinite(table["H"].to_numpy(float)).any()):
-        banding_note = ("The table has no cell height `H` for every row (the continuum's period), so the banding "
-                        "comparison is not done; re-analyse the campaign (`cohesive reanalyse`) to add it.")
-        logger.warning("verify: %s", banding_note.replace("`", ""))
-    elif has_class:
-        chosen = banding_sources(fits, prediction.ranking() if prediction is not None else list(comparison["law"]),
-                                 banding_laws)
-        study = banding_study(table, {law: fits[law] for law in chosen},
-                              banded_table=banded_table, height_table=height_table, length=length, seed=seed,
-                              progress=_stage(progress, "continuum"))
-        calibration, banding = study.length, study.predictions
-        atomic_write_csv(out / "banding.csv", banding)
-        atomic_write_csv(out / "banding_widths.csv", study.widths)
-        atomic_write_csv(out / "banding_confusion.csv", pd.concat(
-            [study.matrix(name, half).reset_index().rename(columns={"index": "DEM"}).assign(source=name, rows=half)
-             for name in study.sources for half in ("test", "non-calibration")], ignore_index=True))
-        if study.height is not None:
-            atomic_write_csv(out / "banding_height.csv", study.height)
-        save_figure(plot_banding_study(study), out / "banding.png", formats)
-        confusion = study.matrix(study.sources[0], "non-calibration")
-        sc = scores(confusion)
-        share = sc["agreement"] if sc["decided"] else None
-    clock["end"] = time.perf_counter()
-    seconds = {"ranking": clock["ranking"] - clock["start"], "prediction": clock["prediction"] - clock["ranking"],
-               "verdicts": clock["verdicts"] - clock["prediction"],
-               "figures and banding": clock["end"] - clock["verdicts"], "total": clock["end"] - clock["start"]}
-    report = VerifyReport(comparison, fits, slope_fit, slope_error, verdicts, banding, confusion, share, out,
-                          left_out, banded, data, runs, robust, reconciliation, shares,
-                          None if prediction is None else prediction.best,
-                          head if prediction is None else prediction.verdict, model, seconds,
-                          calibration, banding_note, prediction, per_softness, decision.context, head, study)
-    atomic_write_text(out / "report.md", render_report(report, source=source))
-    return report
+    save_figure(plot_residuals(rows.fitted, ranking.fits), out / "residuals.png", formats)
+    if figure_one.slope_fit is not None:
+        save_figure(plot_enhancement(rows.fitted, figure_one.slope_fit), out / "enhancement.png", formats)
 
 
-def _points(rows) -> str:
-    return ", ".join(f"(I={row.I:.3g}, C={row.C:g}, K={row.K:g})" for row in rows.itertuples())
+def _banding(out: Path, rows: VerifyRows, fits: dict, *, formats, **options) -> Banding:
+    """The banding comparison of every row of the table with the laws of `fits` (banding_study's
+    `options`), its tables (banding.csv, banding_widths.csv, banding_confusion.csv, banding_height.csv) and
+    banding.png; or why it is not done (no banding class, or no cell height H)."""
+    table = rows.table
+    if "banding_class" not in table.columns and "delta_v" not in table.columns:
+        return Banding()
+    if not ("H" in table and np.isfinite(table["H"].to_numpy(float)).any()):
+        note = ("The table has no cell height `H` for every row (the continuum's period), so the banding "
+                "comparison is not done; re-analyse the campaign (`cohesive reanalyse`) to add it.")
+        logger.warning("verify: %s", note.replace("`", ""))
+        return Banding(note=note)
+    study = banding_study(table, fits, **options)
+    atomic_write_csv(out / "banding.csv", study.predictions)
+    atomic_write_csv(out / "banding_widths.csv", study.widths)
+    atomic_write_csv(out / "banding_confusion.csv", pd.concat(
+        [study.matrix(name, half).reset_index().rename(columns={"index": "DEM"}).assign(source=name, rows=half)
+         for name in study.sources for half in ("test", "non-calibration")], ignore_index=True))
+    if study.height is not None:
+        atomic_write_csv(out / "banding_height.csv", study.height)
+    save_figure(plot_banding_study(study), out / "banding.png", formats)
+    confusion = study.matrix(study.sources[0], "non-calibration")
+    sc = scores(confusion)
+    return Banding(study=study, confusion=confusion, agreement=sc["agreement"] if sc["decided"] else None)
 
 
-def render_report(r: VerifyReport, *, source) -> str:
-    best = r.prediction.ranking()[0] if r.prediction is not None else (r.best or r.comparison["law"].iloc[0])
-    n_fitted = r.fits[r.comparison["law"].iloc[0]].ndata
-    parts = [f"# Verification report\n\nTable: `{source}`. Generated by `cohesive verify` in "
-             f"{r.seconds.get('total', float('nan')):.0f} s ("
-             + ", ".join(f"{k} {v:.0f} s" for k, v in r.seconds.items() if k != "total")
-             + "); provenance in `fits.json`.\n",
-             prediction_section(r), softness_line(r), claims_section(r),
-             f"{n_fitted} rows fitted (steady, homogeneous)"
-             + (f"; {len(r.banded)} banded rows left out of the fits: " + _points(r.banded) if len(r.banded) else "")
-             + (f"; {len(r.left_out)} left out because their run found no steady window: " + _points(r.left_out)
-                if len(r.left_out) else "") + ".\n",
-             ranking_section(r), per_softness_section(r),
-             "![flow curves](flow_curves.png)\n",
-             "*Each law fitted to the steady homogeneous rows (filled symbols, one colour per C), drawn at every C "
-             "over the whole range of I; the banded and unsteady rows left out of the fits are the open faint "
-             "symbols.*\n",
-             "![residuals](residuals.png)\n",
-             "*Weighted residuals (mu_law - mu)/sigma with the fit's own sigma (the DEM error bar and the fitted "
-             "floor), coloured by C; the grey band is |z| < 2.*\n",
-             warnings_section(r), figure1_section(r), claims_detail_section(r)]
-    parts.append(banding_section(r.banding_study, r.banding_note))
-    return "\n".join(parts) + "\n"
-
-
-__all__ = ["verify", "VerifyReport", "Claim", "Verdict", "render_report", "split_rows"]
+__all__ = ["verify", "VerifyReport", "VerifyRows", "Ranking", "FigureOne", "Banding", "Claim", "Verdict", "render_report",
+           "split_rows", "banding_sources"]
