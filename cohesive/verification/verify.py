@@ -11,8 +11,11 @@ claims.csv (each claim's statistic, interval, verdict and every variant's verdic
 fit_reports.txt, flow_curves.png, residuals.png, enhancement.png (the seed's figure 1), banding.csv
 (every law's and the DEM flow curve's continuum prediction per DEM row), banding_widths.csv,
 banding_confusion.csv, banding_height.csv (when the height runs are given), banding.png
-(cohesive.verification.banding_study), and report.md (cohesive.verification.report), which leads with the prediction ranking, the
-softness exponent beta and the claims.
+(cohesive.verification.banding_study), and report.md (cohesive.verification.report), which leads with
+the prediction ranking, the softness exponent beta and the claims.
+
+The table is validated and split once (:class:`VerifyRows`); each stage is given those rows, and the
+report is built from the named parts of :class:`VerifyReport`.
 """
 from __future__ import annotations
 
@@ -340,5 +343,5 @@ def _banding(out: Path, rows: VerifyRows, fits: dict, *, formats, **options) -> 
     return Banding(study=study, confusion=confusion, agreement=sc["agreement"] if sc["decided"] else None)
 
 
-__all__ = ["verify", "VerifyReport", "VerifyRows", "Ranking", "FigureOne", "Banding", "Claim", "Verdict", "render_report",
-           "split_rows", "banding_sources"]
+__all__ = ["verify", "VerifyReport", "VerifyRows", "Ranking", "FigureOne", "Banding", "Claim", "Verdict",
+           "render_report", "split_rows", "banding_sources"]
