@@ -5,8 +5,8 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from cohesive.campaign import RUN_DEFAULTS, load_campaign, parse_campaign, spec_hash, with_settings
-from cohesive.sweep import gather_table, sweep
+from cohesive.campaign.spec import RUN_DEFAULTS, load_campaign, parse_campaign, spec_hash, with_settings
+from cohesive.campaign.sweep import gather_table, sweep
 from dem.inputs import RunInputs
 from rheology.table import GATHERED
 

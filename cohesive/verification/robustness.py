@@ -8,7 +8,7 @@ The variants are point estimates (no bootstrap inside each, to stay fast):
 
 The leave-one-series-out variants skip the fixed-K fits and Roy's published a (their claims read n/a
 there).  A claim whose holds or fails a variant changes is reported fragile, naming the variant
-(:func:`cohesive.claims.evaluate`); the in-sample ranking under each variant is a table, and its
+(:func:`cohesive.verification.claims.evaluate`); the in-sample ranking under each variant is a table, and its
 sentence names a best law by AICc only when every variant agrees with the data and the bootstrap
 (:func:`headline`).  The headline ranking of `cohesive verify` is by prediction (:mod:`rheology.holdout`).
 """
@@ -55,13 +55,14 @@ def ranking_row(label, a: Analysis | None) -> dict:
 
 
 def robustness(table: pd.DataFrame, laws, data: Analysis, *, floors=FLOORS, leave_out=True, cv_fits=None,
-               progress=None) -> Robustness:
+               series=None, progress=None) -> Robustness:
     """The variants of `data` (the analysis of `table` with the fitted floor): fixed relative floors and
     leave-one-series-out.  `cv_fits` (fold label -> {law: FitResult}) from a leave-one-series-out
-    cross-validation supplies the laws' fits of those variants.  `progress(done, total)` after each."""
+    cross-validation supplies the laws' fits of those variants; `series` (rheology.selection.series_keys of
+    `table`, computed here when None) names the series left out.  `progress(done, total)` after each."""
     plan = [(floor_label(f), table, ErrorModel("relative", f), None) for f in floors]
     if leave_out:
-        keys = series_keys(table)
+        keys = series_keys(table) if series is None else np.asarray(series)
         names = sorted(set(keys))
         if len(names) >= 2:
             for name in names:
