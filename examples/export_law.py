@@ -10,7 +10,7 @@ import json
 import sys
 from pathlib import Path
 
-from rheology.export import load_law_record
+from rheology.export import law_record, load_law_record, tabulate
 from rheology.fit import fit_law
 from rheology.table import load_table
 
@@ -20,8 +20,8 @@ TABLE = Path(__file__).resolve().parents[1] / "data" / "synthetic_macaulay.csv"
 def main(out=None, C=10.0, K=1e-3):
     """(table mu(I), JSON record) of the Macaulay fit; with `out`, both are written there."""
     fit = fit_law(load_table(TABLE), "macaulay")
-    table = fit.tabulate(C, K)
-    record = fit.law_record()
+    table = tabulate(fit, C, K)
+    record = law_record(fit)
     if out is not None:
         out = Path(out)
         out.mkdir(parents=True, exist_ok=True)

@@ -25,7 +25,8 @@ import lmfit
 import numpy as np
 import pandas as pd
 
-from .fit import FitResult, fit_law
+from .fit import fit_law
+from .fit_result import FitResult
 from .laws import LAWS, mu_d
 from .selection import imposed, main_softness
 from .table import validate_table

@@ -29,7 +29,7 @@ from .law_registry import Law
 from .numbers import reduced_viscosity
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .fit import FitResult
+    from .fit_result import FitResult
 
 __all__ = ["FORMAT", "FORMAT_VERSION", "tabulate", "law_record", "load_law_record"]
 
@@ -40,7 +40,7 @@ DEFAULT_I_RANGE = (1e-4, 1.0)
 
 def _law_and_values(source) -> tuple[Law, dict]:
     """(Law, parameter values) of a FitResult, a (Law, values) pair, or a Law (its defaults)."""
-    from .fit import FitResult
+    from .fit_result import FitResult
 
     if isinstance(source, FitResult):
         return source._law(), dict(source.params)

@@ -1,7 +1,10 @@
 """`FitResult`: a fitted law with its statistics, what it reports, and its JSON form.
 
 Written by :func:`rheology.fit.fit_law`; :meth:`FitResult.to_dict` and :meth:`FitResult.from_dict` are the
-JSON that `cohesive fit --json` prints and `predict`, `map` and `export` read.  The fit's data range
+JSON that `cohesive fit --json` prints and `predict`, `map` and `export` read.  What is made from a fit
+takes it as an argument: its figure :func:`rheology.plots.plot_fit`, its table mu(I)
+:func:`rheology.export.tabulate` and its record for another solver :func:`rheology.export.law_record`
+(those modules import this one, never the other way, so the fit has no import circle).  The fit's data range
 (I, C, K of the rows fitted) travels with it: a fit written before the range was recorded loads with the
 range unknown and a warning (:data:`RANGE_UNKNOWN`), and then nothing can be checked against it.
 """
@@ -170,25 +173,6 @@ class FitResult:
 
     def _repr_pretty_(self, printer, cycle):  # IPython and Jupyter show the report
         printer.text(f"FitResult({self.law!r})" if cycle else self.report())
-
-    def plot(self, table: pd.DataFrame, *, left_out: pd.DataFrame | None = None, K: float | None = None, ax=None):
-        """The data of `table` and this law's curve at each C (:func:`rheology.plots.plot_flow_curves`,
-        one panel); returns the matplotlib Figure."""
-        from .plots import plot_flow_curves
-
-        return plot_flow_curves(table, {self.law: self}, left_out=left_out, K=K, ax=ax)
-
-    def tabulate(self, C: float, K: float, I=None, **options) -> pd.DataFrame:
-        """mu(I), dmu/dI and mu/I of the fitted law at fixed C and K (:func:`rheology.export.tabulate`)."""
-        from .export import tabulate
-
-        return tabulate(self, C, K, I, **options)
-
-    def law_record(self) -> dict:
-        """The versioned JSON record of the fitted law for another solver (:func:`rheology.export.law_record`)."""
-        from .export import law_record
-
-        return law_record(self)
 
     def to_dict(self) -> dict:
         """A JSON-safe summary (no arrays, no NaN): what `cohesive fit --json` prints."""

@@ -1,7 +1,7 @@
 """Figures of the rheology toolkit, drawn into the caller's axes.
 
 - :func:`plot_flow_curves`: mu(I) for each C, the data and every fitted law over the whole I range, with
-  the rows left out of the fits shown faintly;
+  the rows left out of the fits shown faintly; :func:`plot_fit` the same for one fit;
 - :func:`plot_residuals`: the weighted residuals (mu_law - mu)/sigma of each law against I;
 - :func:`plot_enhancement`: g = mu/mu_d against C with the lines g = 1 + a C, and a(I) with its fit
   (the seed's figure 1 and its inset).
@@ -25,9 +25,9 @@ if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
-    from .fit import FitResult
+    from .fit_result import FitResult
 
-__all__ = ["plot_flow_curves", "plot_residuals", "plot_enhancement", "law_curve"]
+__all__ = ["plot_fit", "plot_flow_curves", "plot_residuals", "plot_enhancement", "law_curve"]
 
 #: Inches per panel of the multi-panel figures (a journal's full width is about 7 in).
 PANEL = (2.6, 2.2)
@@ -207,6 +207,31 @@ def plot_flow_curves(table: pd.DataFrame, fits: Mapping[str, "FitResult"], *, le
     if ax is None:
         fig.suptitle(f"Flow curves at K = {K:g}: data (symbols) and fitted laws (lines)", fontsize=10)
     return fig
+
+
+def plot_fit(fit: "FitResult", table: pd.DataFrame, *, left_out: pd.DataFrame | None = None,
+             K: float | None = None, ax: "Axes | None" = None) -> "Figure":
+    """The rows of `table` and the curve of one fitted law at each C: :func:`plot_flow_curves` with one panel.
+
+    Parameters
+    ----------
+    fit : FitResult
+        The fitted law (from :func:`rheology.fit.fit_law`, or reloaded with ``FitResult.from_dict``).
+    table : pandas.DataFrame
+        The fitted rows (columns I, C, K, mu, and optionally mu_err, C_imposed, K_imposed, phi, alpha).
+    left_out : pandas.DataFrame, optional
+        Rows not fitted, drawn faintly for context.
+    K : float, optional
+        The softness shown (default: the most common one among the fitted rows).
+    ax : matplotlib Axes, optional
+        The axes to draw into; default a new figure.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure holding the panel.
+    """
+    return plot_flow_curves(table, {fit.law: fit}, left_out=left_out, K=K, ax=ax)
 
 
 def _flow_curve_legend(fig, axes, colours, *, has_left_out, inside):

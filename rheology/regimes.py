@@ -21,7 +21,8 @@ import numpy as np
 import pandas as pd
 
 from .error_model import regime_floor
-from .fit import FitResult, fit_law
+from .fit import fit_law
+from .fit_result import FitResult
 from .law_registry import Law, Parameter
 from .laws import LAWS, guess_base, mu_d
 from .selection import distinct_runs, imposed, main_softness

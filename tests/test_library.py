@@ -77,7 +77,7 @@ def test_plots_return_figures_and_fit_plots_itself(table, fits):
     from continuum import example_flow_curve, solve_steady
     from continuum.plots import plot_profile
     from rheology.enhancement import fit_cohesion_slopes
-    from rheology.plots import plot_enhancement
+    from rheology.plots import plot_enhancement, plot_fit
 
     fig = plot_enhancement(table, fit_cohesion_slopes(table))
     assert len(fig.axes) == 2 and fig.axes[1].get_ylabel()
@@ -85,7 +85,7 @@ def test_plots_return_figures_and_fit_plots_itself(table, fits):
     fig2 = plot_profile(profile, title="example")
     assert "Delta v" in fig2._suptitle.get_text() and fig2.axes[1].get_legend() is not None
     fig3, ax = plt.subplots()
-    assert fits["macaulay"].plot(table, ax=ax) is fig3
+    assert plot_fit(fits["macaulay"], table, ax=ax) is fig3
     for f in (fig, fig2, fig3):
         plt.close(f)
 
@@ -127,7 +127,7 @@ def test_each_law_owns_its_guess(table):
 
 
 def test_tabulated_law_and_its_record(fits):
-    from rheology.export import FORMAT_VERSION, load_law_record, tabulate
+    from rheology.export import FORMAT_VERSION, law_record, load_law_record, tabulate
 
     fit = fits["macaulay"]
     t = tabulate(fit, C=5.0, K=1e-3, n=50)
@@ -137,7 +137,7 @@ def test_tabulated_law_and_its_record(fits):
     numeric = (LAWS["macaulay"].mu(0.05 + step, 5.0, 1e-3, **fit.params)
                - LAWS["macaulay"].mu(0.05 - step, 5.0, 1e-3, **fit.params)) / (2 * step)
     assert tabulate(fit, 5.0, 1e-3, I=[0.05])["dmu_dI"].iloc[0] == pytest.approx(numeric, rel=1e-6)
-    record = json.loads(json.dumps(fit.law_record()))
+    record = json.loads(json.dumps(law_record(fit)))
     assert record["format_version"] == FORMAT_VERSION and record["equation"] == LAWS["macaulay"].equation
     law, values = load_law_record(record)
     assert values == pytest.approx(fit.params)

@@ -66,7 +66,7 @@ def load_fit(path, law=None):
 def run(args) -> int:
     from cohesive.limits import check_numbers
     from cohesive.preflight import check_output_folder, output_folder
-    from rheology.export import tabulate
+    from rheology.export import law_record, tabulate
     from rheology.provenance import atomic_write_csv, atomic_write_json
 
     fit = load_fit(args.fit, args.law)
@@ -93,7 +93,7 @@ def run(args) -> int:
                              what=f"the tables over I {I_ends[0]:g}-{I_ends[1]:g} at C = "
                                   f"{', '.join(f'{c:g}' for c in args.C)}, K = {args.K:g}")
     check_output_folder(args.out)
-    record = fit.law_record()
+    record = law_record(fit)
     with output_folder(args.out) as out:
         written = [atomic_write_json(out / "law.json", record)]
         for C in args.C:
