@@ -110,11 +110,35 @@ def test_the_pair_list_is_the_same_when_grains_overflow_its_rows(sheared, monkey
         assert np.array_equal(getattr(state, name), getattr(crowded, name)), name
 
 
+@numba.njit
+def _cycles(queue):
+    return chunks.cycle_count(queue)
+
+
 def test_timers_add_up_the_parts_of_the_work(sheared):
-    state = sheared.copy()
-    timers = np.zeros(len(TIMER_FIELDS))
-    advance(state, PARAMS, 200, threads=1, timers=timers)
-    assert np.all(timers >= 0) and timers[TIMER_FIELDS.index("pair pass")] > 0
+    """The kernel's parts (TIMER_FIELDS but the last) tile the time of its calls and the rebuilds are the
+    rest of the work, so the parts together are at most the whole call and most of it.  Each part is taken
+    as a share of the call measured on its own clock (the kernel's ticks, the rebuilds' perf_counter), so
+    no clock is converted into another and no time is compared with a threshold; the best of three calls
+    is taken, as another process may hold the core through one call's Python part."""
+    import time
+
+    kernel, rebuild = slice(0, len(TIMER_FIELDS) - 1), TIMER_FIELDS.index("pair-list rebuilds")
+    seconds_per_tick = chunks.seconds_per_tick()  # the factor advance() turned the ticks into seconds with
+    queue = np.zeros(1, dtype=np.int64)
+    _cycles(queue)
+    shares = []
+    for _ in range(3):
+        state = sheared.copy()
+        timers = np.zeros(len(TIMER_FIELDS))
+        start, start_ticks = time.perf_counter(), _cycles(queue)
+        advance(state, PARAMS, 200, threads=1, timers=timers)
+        end_ticks, end = _cycles(queue), time.perf_counter()
+        assert state.rebuilds > sheared.rebuilds and np.all(timers > 0), dict(zip(TIMER_FIELDS, timers))
+        share = timers[kernel].sum() / seconds_per_tick / (end_ticks - start_ticks) + timers[rebuild] / (end - start)
+        assert share <= 1 + 1e-9, dict(zip(TIMER_FIELDS, timers))
+        shares.append(share)
+    assert max(shares) > 0.5, shares
     with pytest.raises(ValueError, match="timers must be"):
         advance(state, PARAMS, 1, timers=np.zeros(2))
 
