@@ -30,3 +30,18 @@ def finished_run(tmp_path_factory):
     finally:
         numba.set_num_threads(before)
     return folder
+
+
+def _assert_same_state(a, b):
+    """Every field of two dem States equal bit for bit; the first field that differs is named."""
+    import numpy as np
+
+    theirs = b.to_dict()
+    for name, value in a.to_dict().items():
+        assert np.array_equal(np.asarray(value), np.asarray(theirs[name])), name
+
+
+@pytest.fixture(scope="session")
+def same_state():
+    """The check that two dem States are the same bit for bit (every field; the first that differs is named)."""
+    return _assert_same_state

@@ -143,18 +143,6 @@ def test_bridges_and_springs_survive_a_checkpoint(one_thread, tmp_path):
     assert np.array_equal(state.gear_pos, again.gear_pos)
 
 
-def test_the_trajectory_does_not_depend_on_the_skin(one_thread):
-    """Pairs neither touching nor bridged add nothing: a wider list changes no bit (rebuild independence)."""
-    state, params = capillary_cell()
-    wide = dataclasses.replace(params, skin=0.6)
-    other = state.copy()
-    build_pair_list(other, wide)
-    advance(state, params, 1500, threads=1)
-    advance(other, wide, 1500, threads=1)
-    assert other.rebuilds - 1 < state.rebuilds
-    assert np.array_equal(state.gear_pos, other.gear_pos) and np.array_equal(state.gear_rot, other.gear_rot)
-
-
 def bridged_across(y_bottom, shear_rate=0.2, height=10.0, steps=300):
     """Grains a (below) and b (above, a gap 0.03 d: bridged) drifting up, b sliding past a and pulling away
     until the bridge holds it back (then the two touch, part, and are bridged again)."""

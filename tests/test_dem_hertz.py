@@ -15,7 +15,6 @@ the kinetic energy (3/5) f0 delta_eq (the depth of its potential well) to come a
 import dataclasses
 import math
 
-import numba
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
@@ -191,19 +190,6 @@ def test_momentum_is_conserved_without_shear(one_thread, model):
     advance(state, still, 1500, threads=1)
     scale = np.sum(state.mass * np.abs(state.gear_pos[:, 1, 0])) / still.dt
     assert np.abs(momentum(state, still) - p0).max() < 1e-12 * scale
-
-
-@pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs 2 Numba threads")
-@pytest.mark.parametrize("model", [{}, {"adhesion": "capillary", "rupture": 0.1}])
-def test_one_and_two_threads_agree_bit_for_bit(model):
-    base, params = dense_cell(**model)
-    one, two = base.copy(), base.copy()
-    c1 = advance(one, params, 300, threads=1)
-    c2 = advance(two, params, 300, threads=2)
-    assert c1.rebuilds >= 1 and np.count_nonzero(one.pair_touching == 1) > 100
-    for name, value in one.to_dict().items():
-        assert np.array_equal(np.asarray(value), np.asarray(two.to_dict()[name])), name
-    assert np.array_equal(c1.stress, c2.stress)
 
 
 @pytest.mark.parametrize("family", [(0.0, 0.0), (1.0, 0.0), (1.0, 10.0), (0.0, 10.0)])

@@ -1,5 +1,6 @@
 """The Kolmogorov flow of the DEM (dem.kolmogorov): the body force F sin(2 pi y/H) in the kernel, momentum,
-the binned stress against the momentum balance, bit-identity on 1 and 2 threads and through kill-and-resume."""
+the binned stress against the momentum balance, bit-identity through kill-and-resume (on 1 and 2 threads:
+tests/test_dem_determinism.py)."""
 import dataclasses
 import math
 
@@ -118,20 +119,6 @@ def test_x_momentum_changes_only_by_the_net_body_force(small, one_thread):
     assert abs(impulse) < 0.05 * one_sided
     drift = abs(p1) / mass.sum()
     assert drift < 0.1 * small.result().forced.v_peak
-
-
-@pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs 2 Numba threads")
-def test_one_and_two_threads_agree_bit_for_bit_with_a_body_force(small):
-    one, two = small.state.copy(), small.state.copy()
-    c1 = advance(one, small.params, 300, threads=1)
-    c2 = advance(two, small.params, 300, threads=2)
-    assert np.count_nonzero(one.pair_touching) > 100
-    for name, value in one.to_dict().items():
-        assert np.array_equal(np.asarray(getattr(two, name)), np.asarray(value)), name
-    assert np.array_equal(c1.stress, c2.stress)
-    unforced = small.state.copy()
-    advance(unforced, dataclasses.replace(small.params, body_force=0.0), 300, threads=1)
-    assert not np.array_equal(unforced.gear_pos, one.gear_pos)
 
 
 def forced_inputs(strain):
