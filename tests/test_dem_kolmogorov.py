@@ -1,6 +1,6 @@
 """The Kolmogorov flow of the DEM (dem.kolmogorov): the body force F sin(2 pi y/H) in the kernel, momentum,
-the binned stress against the momentum balance, bit-identity through kill-and-resume (on 1 and 2 threads:
-tests/test_dem_determinism.py)."""
+the binned stress against the momentum balance (its bit-identity on 1 and 2 threads is tested in
+tests/test_dem_determinism.py, through kill-and-resume in tests/test_dem_run.py)."""
 import dataclasses
 import math
 
@@ -119,27 +119,6 @@ def test_x_momentum_changes_only_by_the_net_body_force(small, one_thread):
     assert abs(impulse) < 0.05 * one_sided
     drift = abs(p1) / mass.sum()
     assert drift < 0.1 * small.result().forced.v_peak
-
-
-def forced_inputs(strain):
-    return run.RunInputs(I=0.0, C=0.5, K=1e-3, N=120, strain=strain, seed=3, sample_strain=0.2, body_force=0.2)
-
-
-def test_killed_and_resumed_forced_run_is_bit_identical(tmp_path, one_thread):
-    whole = run.ShearRun.start(forced_inputs(4.0)).run()
-    first = run.ShearRun.start(forced_inputs(4.0), out=tmp_path)
-    first.run(max_samples=12)
-    del first
-    second = run.ShearRun.resume(tmp_path)
-    assert second.progress["samples"] == 12
-    second.run()
-    assert whole.progress["samples"] == second.progress["samples"] == whole.total_samples
-    for name, value in whole.state.to_dict().items():
-        assert np.array_equal(getattr(second.state, name), value), name
-    a, b = whole.accumulators(), second.accumulators()
-    assert "profile_contact_xy" in a and "amplitude" in a
-    for name in a:
-        assert np.array_equal(a[name], b[name], equal_nan=True), name
 
 
 def test_mode_amplitude_reads_a_sine_profile():

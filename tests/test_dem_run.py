@@ -1,4 +1,5 @@
-"""Runs as a product (dem.run): inputs, files, the fitting-table row, blow-ups, kill and resume."""
+"""Runs as a product (dem.run): inputs, files, the fitting-table row, blow-ups, kill and resume (of a plane
+shear and of a Kolmogorov flow)."""
 import json
 
 import numpy as np
@@ -89,18 +90,23 @@ def short_inputs(strain):
     return run.RunInputs(I=0.1, C=0.5, K=1e-3, N=120, strain=strain, seed=3, sample_strain=0.02)
 
 
-def test_killed_and_resumed_run_is_bit_identical(tmp_path):
-    whole = run.ShearRun.start(short_inputs(0.3)).run()
-    first = run.ShearRun.start(short_inputs(0.3), out=tmp_path)
-    first.run(max_samples=6)  # ... then the process dies; only the checkpoint survives
+@pytest.mark.parametrize("inputs, killed_after", [
+    (short_inputs(0.3), 6),
+    (run.RunInputs(I=0.0, C=0.5, K=1e-3, N=120, strain=4.0, seed=3, sample_strain=0.2, body_force=0.2), 12),
+], ids=["plane shear", "body force"])
+def test_killed_and_resumed_run_is_bit_identical(tmp_path, same_state, inputs, killed_after):
+    whole = run.ShearRun.start(inputs).run()
+    first = run.ShearRun.start(inputs, out=tmp_path)
+    first.run(max_samples=killed_after)  # ... then the process dies; only the checkpoint survives
     del first
     second = run.ShearRun.resume(tmp_path)
-    assert second.progress["samples"] == 6 and [s["session"] for s in second.progress["sessions"]] == [1, 2]
+    assert second.progress["samples"] == killed_after
+    assert [s["session"] for s in second.progress["sessions"]] == [1, 2]
     second.run()
     assert whole.progress["samples"] == second.progress["samples"] == whole.total_samples
-    for name, value in whole.state.to_dict().items():
-        assert np.array_equal(getattr(second.state, name), value), name
+    same_state(whole.state, second.state)
     a, b = whole.accumulators(), second.accumulators()
+    assert set(a) == set(b) and ("amplitude" in a) == (inputs.body_force > 0)  # a forced run's own sums
     for name in a:
         assert np.array_equal(a[name], b[name], equal_nan=True), name
 
