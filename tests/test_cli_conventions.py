@@ -66,6 +66,7 @@ def test_no_carriage_return_reaches_a_log_file(tmp_path):
                           "--bootstrap", "5"], capture_output=True, text=True, cwd=tmp_path,
                          env={**__import__("os").environ, "PYTHONPATH": str(ROOT)})
     assert run.returncode == 0, run.stderr
+    assert "bootstrap          = 5 resamples of runs" in run.stdout  # the resampling ran, without its bars
     assert "\r" not in run.stderr and "resample" not in run.stderr
 
 

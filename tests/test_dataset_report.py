@@ -67,12 +67,18 @@ def macaulay_table(b=0.6, I_1=0.05, noise=0.0, seed=0):
 
 
 def test_figure_one_recovers_the_law_it_was_made_with(tmp_path):
-    report = dataset_report(macaulay_table(noise=1.0), tmp_path)
+    rows = macaulay_table(noise=1.0)
+    report = dataset_report(rows, tmp_path)
     text = (tmp_path / "report.md").read_text()
     assert (tmp_path / "enhancement.png").exists() and "a(I) = b K^(1/2)/(I + I_1)" in text
     b, I_1 = (float(v) for v in re.search(r"b = ([\d.]+) \+- [\d.e-]+, I_1 = ([\d.]+)", text).groups())
     assert b == pytest.approx(0.6, rel=0.1) and I_1 == pytest.approx(0.05, rel=0.2)
-    assert report.table is not None
+    # g of each cohesive row is its mu over the mu of the dry row at its I
+    dry = rows[rows["C"] == 0].set_index("I")["mu"]
+    enhancement = report.enhancement.sort_values(["I", "C"])
+    expected = rows[rows["C"] > 0].sort_values(["I", "C"])
+    assert len(enhancement) == len(expected) == 12
+    assert np.allclose(enhancement["g"], expected["mu"].to_numpy() / dry[expected["I"]].to_numpy(), rtol=1e-12)
 
 
 def test_figure_one_says_why_when_the_rows_cannot_carry_it(tmp_path):

@@ -55,10 +55,12 @@ def test_tables_round_trip_bit_for_bit(tmp_path, writer, reader, name):
 
 
 def test_provenance_record(tmp_path):
+    import numba
+
     record = prov.provenance(seed=3, threads=2, wall_time_s=1.5)
     assert record["version"] == rheology.__version__
     assert record["seed"] == 3 and record["threads"] == 2 and record["wall_time_s"] == 1.5
-    assert record["numba"] is not None
+    assert record["numba"] == numba.__version__ and record["numpy"] == np.__version__
     json.dumps(record)  # plain JSON
 
 
@@ -119,6 +121,8 @@ def test_atomic_writes_honour_the_umask(tmp_path):
 
 
 def test_provenance_lists_every_package_that_shapes_a_result():
+    from importlib.metadata import version
+
     record = prov.provenance()
     for name in ("numpy", "numba", "scipy", "lmfit", "scikit-fem", "pandas", "pyarrow", "matplotlib"):
-        assert record[name], name
+        assert record[name] == version(name), name

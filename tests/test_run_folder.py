@@ -166,4 +166,6 @@ def test_a_run_of_the_same_inputs_may_start_again_in_its_folder(tmp_path):
     record = {"status": "aborted", "reason": "blew up", "inputs": {**inputs.identity(), "strain": 0.1}}
     (tmp_path / "result.json").write_text(json.dumps(record))
     (tmp_path / "timeseries.parquet").write_text("x")
-    run_folder.check_new_run_folder(tmp_path, inputs.identity())  # no error
+    before = {path.name: path.read_bytes() for path in tmp_path.iterdir()}
+    run_folder.check_new_run_folder(tmp_path, inputs.identity())  # no error, and the folder as it was
+    assert {path.name: path.read_bytes() for path in tmp_path.iterdir()} == before
