@@ -1,6 +1,6 @@
 """Capillary bridges (dem.contact, docs/equations.rst D9): formed at contact, F_N = -f0 (1 - s/d_rup) across a
 gap s, broken beyond d_rup and not formed again before the next contact; kept in the contact history
-across rebuilds, checkpoints and the Lees-Edwards seam.
+across checkpoints and the Lees-Edwards seam (across rebuilds: tests/test_dem_lees_edwards.py).
 """
 import dataclasses
 import math
@@ -109,22 +109,6 @@ def capillary_cell(n=300, seed=2, C=0.5, rupture=RUPTURE):
     state = dem.prepare(quick)
     advance(state, quick, 3000, threads=1)
     return state, quick
-
-
-def test_no_bridge_is_lost_over_many_rebuilds(one_thread):
-    state, params = capillary_cell()
-    rebuilds = state.rebuilds
-    advance(state, params, 3000, threads=1)
-    assert state.rebuilds - rebuilds >= 10 and bridge_count(state) > 20
-    assert state.lost_contacts == 0
-
-
-def test_a_bridge_missing_from_a_rebuilt_list_is_counted_lost(one_thread):
-    state, params = capillary_cell()
-    p = int(np.flatnonzero(state.pair_touching == BRIDGED)[0])
-    j = state.pair_j[p]
-    state.gear_pos[j, 0, 0] = (state.gear_pos[j, 0, 0] + state.width / 2) % state.width
-    assert build_pair_list(state, params) >= 1
 
 
 def test_the_skin_must_cover_the_rupture_distance():

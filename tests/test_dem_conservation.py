@@ -1,11 +1,13 @@
-"""Energy conservation of an elastic, frictionless, cohesionless gas in a fixed periodic cell."""
+"""Energy conservation of an elastic, frictionless, cohesionless gas in a fixed periodic cell; momentum
+conservation of a dense cell without shear in every contact family."""
 import dataclasses
 import math
 
 import numpy as np
+import pytest
 
 from dem import ShearParams, advance, build_pair_list, new_state
-from dem.observables import elastic_energy, kinetic_energy
+from dem.observables import elastic_energy, kinetic_energy, momentum
 from dem.placement import lattice_placement, random_diameters
 
 
@@ -35,3 +37,16 @@ def test_energy_drift_is_bounded_and_shrinks_with_dt():
     assert state.rebuilds > 50                    # many collisions and list rebuilds happened
     assert worst < 2e-3                           # ~5e-4 over ~10 t_i at dt = t_k/20
     assert half < worst / 2                       # and it converges as dt shrinks
+
+
+@pytest.mark.parametrize("kind", ["hookean", "hertz", "capillary"])
+def test_momentum_is_conserved_without_shear(sheared_cell, kind):
+    """With the shear and the barostat stopped, the contact forces are pairwise opposite (the seam moves
+    nothing), so the total momentum stays at its value to round-off."""
+    state, params = sheared_cell(kind)
+    still = dataclasses.replace(params, shear_rate=0.0, eta_b=math.inf)
+    p0 = momentum(state, still)
+    advance(state, still, 1500, threads=1)
+    assert np.count_nonzero(state.pair_touching) > 100
+    scale = np.sum(state.mass * np.abs(state.gear_pos[:, 1, 0])) / still.dt
+    assert np.abs(momentum(state, still) - p0).max() < 1e-12 * scale

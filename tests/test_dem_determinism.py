@@ -11,13 +11,7 @@ import dem
 from dem import ShearParams, advance, build_pair_list, chunks
 from dem.contact import BRIDGED, TOUCHING
 
-# (I, C, keywords of ShearParams.from_numbers, steps of compaction and shear before the checks): 300 grains
-CELLS = {
-    "hookean": (0.1, 0.5, dict(seed=5), 4000),
-    "hertz": (0.1, 0.5, dict(seed=2, contact="hertz"), 2500),
-    "capillary": (0.1, 0.5, dict(seed=2, contact="hertz", adhesion="capillary", rupture=0.1), 3000),
-    "body force": (0.0, 5.0, dict(seed=3, body_force=0.25), 3000),   # a pure Kolmogorov flow
-}
+CELLS = ["hookean", "hertz", "capillary", "body force"]   # tests/conftest.py: SHEARED_CELLS
 CHUNK_GRAINS = {"default chunks": None, "18 chunks": 16}   # grains per chunk
 
 
@@ -28,14 +22,10 @@ def run(seed, steps=1500, threads=None):
     return state, chunk
 
 
-@pytest.fixture(scope="module", params=list(CELLS))
-def cell(request):
-    """(state, params) of a dense sheared cell of each kind (copy the state before advancing it)."""
-    I, C, model, steps = CELLS[request.param]
-    params = dataclasses.replace(ShearParams.from_numbers(I, C, 1e-3, N=300, **model), eta_b=0.5)
-    state = dem.prepare(params)
-    advance(state, params, steps, threads=1)
-    return state, params
+@pytest.fixture(params=CELLS)
+def cell(request, sheared_cell):
+    """(state, params) of a dense sheared cell of each kind (a copy: advance it freely)."""
+    return sheared_cell(request.param)
 
 
 @pytest.fixture(params=list(CHUNK_GRAINS))

@@ -20,10 +20,9 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.special import beta
 
-import dem
 from dem import ShearParams, advance, build_pair_list, new_state
 from dem.contact import contact_law
-from dem.observables import elastic_energy, momentum, velocities
+from dem.observables import elastic_energy, velocities
 from rheology.numbers import dissipation_coefficient
 
 E_STAR = 1000.0
@@ -172,24 +171,6 @@ def test_dmt_pair_needs_the_work_three_fifths_f0_delta_eq_to_come_apart(one_thre
     state.gear_pos[0, 1, 0], state.gear_pos[1, 1, 0] = -0.5 * v * params.dt, 0.5 * v * params.dt
     advance(state, params, 3000)
     assert (state.gear_pos[1, 0, 0] - state.gear_pos[0, 0, 0] > 1.0) == apart
-
-
-def dense_cell(**model):
-    params = ShearParams.from_numbers(0.1, 0.5, 1e-3, N=300, seed=2, contact="hertz", **model)
-    quick = dataclasses.replace(params, eta_b=0.5)
-    state = dem.prepare(quick)
-    advance(state, quick, 2500, threads=1)
-    return state, quick
-
-
-@pytest.mark.parametrize("model", [{}, {"adhesion": "capillary", "rupture": 0.1}])
-def test_momentum_is_conserved_without_shear(one_thread, model):
-    state, params = dense_cell(**model)
-    still = dataclasses.replace(params, shear_rate=0.0, eta_b=math.inf)
-    p0 = momentum(state, still)
-    advance(state, still, 1500, threads=1)
-    scale = np.sum(state.mass * np.abs(state.gear_pos[:, 1, 0])) / still.dt
-    assert np.abs(momentum(state, still) - p0).max() < 1e-12 * scale
 
 
 @pytest.mark.parametrize("family", [(0.0, 0.0), (1.0, 0.0), (1.0, 10.0), (0.0, 10.0)])

@@ -11,6 +11,7 @@ import pytest
 
 import dem
 from dem import ShearParams, advance, build_pair_list, new_state
+from dem.contact import BRIDGED, TOUCHING
 from dem.observables import contact_forces, momentum
 
 
@@ -137,18 +138,24 @@ def test_list_is_complete_and_has_no_duplicates(sheared):
     assert np.array_equal(np.diff(state.pair_first), np.bincount(state.pair_i, minlength=state.n_grains))
 
 
-def test_no_contact_is_lost_over_many_rebuilds(sheared):
-    state, params = sheared[0].copy(), sheared[1]
-    rebuilds = state.rebuilds
-    advance(state, params, 4000)
-    assert state.rebuilds - rebuilds >= 10
+BONDS = [("hookean", TOUCHING), ("capillary", BRIDGED)]   # a contact's spring, a capillary bridge
+
+
+@pytest.mark.parametrize("kind, bond", BONDS, ids=["contact", "bridge"])
+def test_no_contact_is_lost_over_many_rebuilds(sheared_cell, kind, bond):
+    """The contact history (springs, bridges) is carried into every rebuilt list, the seam crossed."""
+    state, params = sheared_cell(kind)
+    rebuilds, crossings = state.rebuilds, state.crossings
+    advance(state, params, 3000, threads=1)
+    assert state.rebuilds - rebuilds >= 10 and state.crossings > crossings
+    assert np.count_nonzero(state.pair_touching == bond) > 20
     assert state.lost_contacts == 0
-    assert state.crossings > 0
 
 
-def test_the_lost_contact_counter_sees_a_missing_pair(sheared):
-    state, params = sheared[0].copy(), sheared[1]
-    p = int(np.flatnonzero(state.pair_touching)[0])
+@pytest.mark.parametrize("kind, bond", BONDS, ids=["contact", "bridge"])
+def test_the_lost_contact_counter_sees_a_missing_pair(sheared_cell, kind, bond):
+    state, params = sheared_cell(kind)
+    p = int(np.flatnonzero(state.pair_touching == bond)[0])
     j = state.pair_j[p]
     state.gear_pos[j, 0, 0] = (state.gear_pos[j, 0, 0] + state.width / 2) % state.width   # teleport j away
     state.gear_pos[j, 0, 1] = (state.gear_pos[j, 0, 1] + state.height / 2) % state.height
@@ -183,15 +190,6 @@ def test_contact_across_the_seam_is_continuous_when_a_grain_wraps():
     assert all(len(s) == 1 for s in s_seam + s_bulk)    # one contact throughout
     assert np.abs(f_seam - f_bulk).max() < 1e-9 * np.abs(f_bulk).max()
     assert np.abs(np.concatenate(s_seam) - np.concatenate(s_bulk)).max() < 1e-9 * np.abs(np.concatenate(s_bulk)).max()
-
-
-def test_momentum_is_conserved_without_shear(sheared):
-    state = sheared[0].copy()
-    params = dataclasses.replace(sheared[1], shear_rate=0.0, eta_b=math.inf)
-    p0 = momentum(state, params)
-    advance(state, params, 2000)
-    scale = np.sum(state.mass * np.abs(state.gear_pos[:, 1, 0])) / params.dt
-    assert np.abs(momentum(state, params) - p0).max() < 1e-12 * scale
 
 
 def test_momentum_change_under_shear_equals_seam_crossings(sheared):
