@@ -114,7 +114,8 @@ def test_timers_add_up_the_parts_of_the_work(sheared):
         advance(state, PARAMS, 200, threads=1, timers=timers)
         end_ticks, end = _cycles(queue), time.perf_counter()
         assert state.rebuilds > sheared.rebuilds and np.all(timers > 0), dict(zip(TIMER_FIELDS, timers))
-        share = timers[kernel].sum() / seconds_per_tick / (end_ticks - start_ticks) + timers[rebuild] / (end - start)
+        kernel_share = timers[kernel].sum() / seconds_per_tick / (end_ticks - start_ticks)
+        share = kernel_share + timers[rebuild] / (end - start)
         assert share <= 1 + 1e-9, dict(zip(TIMER_FIELDS, timers))
         shares.append(share)
     assert max(shares) > 0.5, shares

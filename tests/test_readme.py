@@ -44,9 +44,11 @@ def reported_fit(text):
     """(parameters, floor, chi^2, ln L, AICc, n, k) as the first fit report in `text` printed them."""
     variables = text.split("[[Variables]]")[1].split("[[")[0]
     params = {name: float(value) for name, value in re.findall(rf"^\s+(\w+):\s+{NUMBER} ", variables, flags=re.M)}
-    return (params, printed(rf"\[\[Error floor\]\]\n\s+f = {NUMBER}", text), printed(rf"chi-square\s+= {NUMBER}", text),
-            printed(rf"log-likelihood\s+= {NUMBER}", text), printed(rf"AIC / AICc / BIC\s+= \S+ / {NUMBER}", text),
-            int(printed(rf"# data points\s+= {NUMBER}", text)), int(printed(rf"# variables\s+= {NUMBER}", text)))
+    floor = printed(rf"\[\[Error floor\]\]\n\s+f = {NUMBER}", text)
+    patterns = (r"chi-square\s+= ", r"log-likelihood\s+= ", r"AIC / AICc / BIC\s+= \S+ / ")
+    statistics = [printed(pattern + NUMBER, text) for pattern in patterns]
+    counts = [int(printed(rf"# {name}\s+= {NUMBER}", text)) for name in ("data points", "variables")]
+    return (params, floor, *statistics, *counts)
 
 
 def check_report(text, table):
