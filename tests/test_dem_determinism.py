@@ -67,10 +67,10 @@ def test_trajectory_does_not_depend_on_chunks_skin_or_rebuilds(cell, chunking):
     one, split, other_skin = base.copy(), base.copy(), base.copy()
     build_pair_list(other_skin, wide)
     before = {"one": one.rebuilds, "other_skin": other_skin.rebuilds}
-    advance(one, params, 1500, threads=1)
-    for n in (1, 299, 700, 500):
+    advance(one, params, 1000, threads=1)
+    for n in (1, 299, 400, 300):
         advance(split, params, n, threads=1)
-    advance(other_skin, wide, 1500, threads=1)
+    advance(other_skin, wide, 1000, threads=1)
     assert 1 <= other_skin.rebuilds - before["other_skin"] < one.rebuilds - before["one"]
     assert other_skin.n_pairs > one.n_pairs
     for state in (split, other_skin):

@@ -100,9 +100,9 @@ def check_bootstrap(out, names):
         return -2 * statistics(table, values, 0.02)[1]
 
     best = minimize(neg2, [params[p] for p in order], method="Nelder-Mead",
-                    options={"xatol": 1e-9, "fatol": 1e-9, "maxiter": 20000, "maxfev": 20000})
+                    options={"xatol": 1e-7, "fatol": 1e-5, "maxfev": 5000})
     fixed_floor = float(re.findall(rf"^{NUMBER}$", out, flags=re.M)[0])
-    assert fixed_floor == pytest.approx(aicc(-0.5 * best.fun, 5, len(table)), abs=1e-2)
+    assert fixed_floor == pytest.approx(aicc(-0.5 * best.fun, 5, len(table)), abs=1e-3)
     rows = {line.split()[1]: line.split() for line in out.splitlines() if re.match(r"^\d+\s+\w+\s+\d+\s", line)}
     assert list(rows) == ["macaulay", "rognon", "roy"]
     assert float(rows["macaulay"][3]) == pytest.approx(f, rel=1e-4)
