@@ -1,5 +1,6 @@
 """The Kolmogorov flow of the DEM (dem.kolmogorov): the body force F sin(2 pi y/H) in the kernel, momentum,
-the binned stress against the momentum balance, bit-identity on 1 and 2 threads and through kill-and-resume."""
+the binned stress against the momentum balance (its bit-identity on 1 and 2 threads is tested in
+tests/test_dem_determinism.py, through kill-and-resume in tests/test_dem_run.py)."""
 import dataclasses
 import math
 
@@ -118,41 +119,6 @@ def test_x_momentum_changes_only_by_the_net_body_force(small, one_thread):
     assert abs(impulse) < 0.05 * one_sided
     drift = abs(p1) / mass.sum()
     assert drift < 0.1 * small.result().forced.v_peak
-
-
-@pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs 2 Numba threads")
-def test_one_and_two_threads_agree_bit_for_bit_with_a_body_force(small):
-    one, two = small.state.copy(), small.state.copy()
-    c1 = advance(one, small.params, 300, threads=1)
-    c2 = advance(two, small.params, 300, threads=2)
-    assert np.count_nonzero(one.pair_touching) > 100
-    for name, value in one.to_dict().items():
-        assert np.array_equal(np.asarray(getattr(two, name)), np.asarray(value)), name
-    assert np.array_equal(c1.stress, c2.stress)
-    unforced = small.state.copy()
-    advance(unforced, dataclasses.replace(small.params, body_force=0.0), 300, threads=1)
-    assert not np.array_equal(unforced.gear_pos, one.gear_pos)
-
-
-def forced_inputs(strain):
-    return run.RunInputs(I=0.0, C=0.5, K=1e-3, N=120, strain=strain, seed=3, sample_strain=0.2, body_force=0.2)
-
-
-def test_killed_and_resumed_forced_run_is_bit_identical(tmp_path, one_thread):
-    whole = run.ShearRun.start(forced_inputs(4.0)).run()
-    first = run.ShearRun.start(forced_inputs(4.0), out=tmp_path)
-    first.run(max_samples=12)
-    del first
-    second = run.ShearRun.resume(tmp_path)
-    assert second.progress["samples"] == 12
-    second.run()
-    assert whole.progress["samples"] == second.progress["samples"] == whole.total_samples
-    for name, value in whole.state.to_dict().items():
-        assert np.array_equal(getattr(second.state, name), value), name
-    a, b = whole.accumulators(), second.accumulators()
-    assert "profile_contact_xy" in a and "amplitude" in a
-    for name in a:
-        assert np.array_equal(a[name], b[name], equal_nan=True), name
 
 
 def test_mode_amplitude_reads_a_sine_profile():
