@@ -34,10 +34,10 @@ def parse():
 
 def old_split(dem, np, state, params, steps=300):
     """Seconds per particle-step of rebuilds, grain passes and pair pass of an engine without timers."""
+    import numba
+
     from dem.plane_shear import kernel_constants
     from dem.timestep import run_steps
-
-    import numba
 
     numba.set_num_threads(1)
     work = state.copy()

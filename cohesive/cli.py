@@ -26,9 +26,8 @@ COMMANDS = ("laws", "fit", "compare", "export", "shear", "sweep", "reanalyse", "
 # Data that cannot be used (a table, a log, a fit file): rheology.domain.DataError, a ValueError that the
 # library raises where the content of a file is wrong.  Any other ValueError is a bad argument value.
 # A UsageError (cohesive.errors) is a mistake of the command line's own.
-from rheology.domain import DataError  # noqa: E402
-
 from cohesive.errors import WRITE_ERRNOS, UsageError, write_failure  # noqa: E402
+from rheology.domain import DataError  # noqa: E402
 
 # exception type -> exit status, the first match wins (one mapping for every command)
 EXIT_STATUS = ((UsageError, 2), (DataError, 1), (ValueError, 2), (KeyError, 2))
@@ -52,7 +51,8 @@ VERBOSE_HELP = "log what the library does: -v fallbacks and failed solves (INFO)
 
 def version() -> str:
     """The installed toolkit's version (pyproject.toml's, through the package metadata)."""
-    from importlib.metadata import PackageNotFoundError, version as _version
+    from importlib.metadata import PackageNotFoundError
+    from importlib.metadata import version as _version
 
     try:
         return _version("cohesive-rheology")

@@ -23,8 +23,8 @@ from typing import TYPE_CHECKING, Mapping
 from rheology.law_registry import Law
 from rheology.numbers import reduced_viscosity
 
-from .profile import ShearProfile
 from .flow_curve import DEFAULT_I_FLOOR, FlowCurve, flow_curve_from_law
+from .profile import ShearProfile
 from .selection import Binodal, equal_area_stress, lever_rule_delta_v
 from .stability import instability_drive
 from .steady import DEFAULT_LENGTH, SteadyState, element_count, solve_steady

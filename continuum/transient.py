@@ -28,8 +28,15 @@ from rheology.homogeneity import delta_v, is_homogeneous
 from .cell import LeesEdwardsCell
 from .convergence import ConvergenceError
 from .flow_curve import FlowCurve
-from .forms import (fluidity_source, gradient_penalty, kinematic_mismatch, mass, stress_divergence,
-                    velocity_gradient, weighted_mass)
+from .forms import (
+    fluidity_source,
+    gradient_penalty,
+    kinematic_mismatch,
+    mass,
+    stress_divergence,
+    velocity_gradient,
+    weighted_mass,
+)
 from .profile import ShearProfile, bands_at_half_maximum, shear_profile
 from .stability import inertial_growth_rate, instability_drive
 from .steady import noise_seed

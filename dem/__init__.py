@@ -9,13 +9,13 @@ its steady-state measurement, files and checkpoints::
 
     result = run_shear(RunInputs(I=0.07, C=0.0, K=1e-3, N=2000, strain=10), out="runs/x")  # dem.run, dem.result
 """
-from .params import ShearParams
-from .plane_shear import ChunkAverages, advance, prepare
-from .state import State, new_state
-from .neighbours import build_pair_list
 from . import observables
 from .inputs import RunInputs
+from .neighbours import build_pair_list
+from .params import ShearParams
+from .plane_shear import ChunkAverages, advance, prepare
 from .run import resume_shear, run_shear
+from .state import State, new_state
 
 __all__ = ["ShearParams", "State", "ChunkAverages", "prepare", "advance", "new_state", "build_pair_list",
            "observables", "RunInputs", "run_shear", "resume_shear"]

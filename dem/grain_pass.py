@@ -30,8 +30,19 @@ from numba import njit
 
 from .boundary import nearest_image, wrap_into
 from .gear import correct, predict
-from .pair_pass import (KERNEL, KIN_MASS, KIN_RADIUS, KIN_SPIN, KIN_VX, KIN_VY, KIN_X, KIN_Y, PAIRS_PARTNER_FIRST,
-                        PAIRS_PARTNER_PAIRS, grains_of)
+from .pair_pass import (
+    KERNEL,
+    KIN_MASS,
+    KIN_RADIUS,
+    KIN_SPIN,
+    KIN_VX,
+    KIN_VY,
+    KIN_X,
+    KIN_Y,
+    PAIRS_PARTNER_FIRST,
+    PAIRS_PARTNER_PAIRS,
+    grains_of,
+)
 from .substeps import CORRECT, DILATE, PREDICT, REMAP, substep_list
 
 if __doc__:

@@ -15,8 +15,7 @@ from dataclasses import dataclass
 from rheology.domain import check_in_interval, check_nonnegative, check_positive
 from rheology.numbers import DEFAULT_MODEL, check_model
 
-from .params import (DEFAULT_MU_P, DEFAULT_N, DEFAULT_POLYDISPERSITY, DEFAULT_RESTITUTION, DEFAULT_SKIN,
-                     ShearParams)
+from .params import DEFAULT_MU_P, DEFAULT_N, DEFAULT_POLYDISPERSITY, DEFAULT_RESTITUTION, DEFAULT_SKIN, ShearParams
 from .profile import default_bins
 
 K_MAX = 0.1  # softness above which grains are too soft for the seed's rigid-grain rheology

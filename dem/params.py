@@ -29,8 +29,7 @@ import math
 from dataclasses import dataclass
 
 from rheology.domain import check_in_interval, check_nonnegative, check_positive
-from rheology.numbers import (check_model, collision_time, dissipation_coefficient, inertial_time,
-                              physical_parameters)
+from rheology.numbers import check_model, collision_time, dissipation_coefficient, inertial_time, physical_parameters
 
 # The seed's cell: 10^4 grains in a cell 100 d wide, about as tall as wide: width = this * sqrt(N) d.
 WIDTH_PER_ROOT_N = 1.0

@@ -38,10 +38,32 @@ from .placement import lattice_placement, random_diameters
 from .state import State, new_state
 from .substeps import substep_list
 from .threads import ThreadChoice, thread_choice
-from .timestep import (BOX_BUILD_SHIFT, BOX_CROSSINGS, BOX_FIELDS, BOX_HEIGHT, BOX_HEIGHT_RATE, BOX_NEEDS_REBUILD,
-                       BOX_PREDICTED, BOX_PRESSURE, BOX_SEAM_MOMENTUM, BOX_SHIFT, BOX_STRAIN, SUM_CONTACTS,
-                       SUM_FIELDS, SUM_HEIGHT, SUM_STEPS, SUM_SXX, SUM_SXY, SUM_SYX, SUM_SYY,
-                       TIMER_FIELDS as KERNEL_TIMERS, Schedule, StepConstants, StepResults, run_steps)
+from .timestep import (
+    BOX_BUILD_SHIFT,
+    BOX_CROSSINGS,
+    BOX_FIELDS,
+    BOX_HEIGHT,
+    BOX_HEIGHT_RATE,
+    BOX_NEEDS_REBUILD,
+    BOX_PREDICTED,
+    BOX_PRESSURE,
+    BOX_SEAM_MOMENTUM,
+    BOX_SHIFT,
+    BOX_STRAIN,
+    SUM_CONTACTS,
+    SUM_FIELDS,
+    SUM_HEIGHT,
+    SUM_STEPS,
+    SUM_SXX,
+    SUM_SXY,
+    SUM_SYX,
+    SUM_SYY,
+    Schedule,
+    StepConstants,
+    StepResults,
+    run_steps,
+)
+from .timestep import TIMER_FIELDS as KERNEL_TIMERS
 
 if __doc__:
     __doc__ = __doc__.replace("{SUBSTEPS}", substep_list())

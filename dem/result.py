@@ -41,8 +41,15 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from rheology.numbers import (capillary_energy_number, cohesion_energy_number, dimensionless_numbers,
-                              dmt_energy_number, hertz_softness, reduced_viscosity, viscosity)
+from rheology.numbers import (
+    capillary_energy_number,
+    cohesion_energy_number,
+    dimensionless_numbers,
+    dmt_energy_number,
+    hertz_softness,
+    reduced_viscosity,
+    viscosity,
+)
 from rheology.provenance import csv_text, json_text, parquet_bytes, provenance
 
 from .checkpoint import load_checkpoint
@@ -51,8 +58,15 @@ from .kolmogorov import FORCED_FIELDS, ForcedSummary, forced_profile
 from .profile import Homogeneity, window_profile
 from .run_folder import CHECKPOINT, write_output_set
 from .shear_bands import Banding, banding, group_sums
-from .stationarity import (SteadyWindow, block_mean, block_scatter_error, error_understated, ratio_mean,
-                           ratio_series, steady_window)
+from .stationarity import (
+    SteadyWindow,
+    block_mean,
+    block_scatter_error,
+    error_understated,
+    ratio_mean,
+    ratio_series,
+    steady_window,
+)
 
 MONITORED = ("mu", "phi", "H")  # steady-window series; mu as dem.stationarity.ratio_series of tau and P
 # Drifts below these fractions of the mean per TOLERANCE_STRAIN of strain are negligible.  mu: 1 % per 10

@@ -41,8 +41,8 @@ import math
 import time
 from pathlib import Path
 
-import numpy as np
 import numba
+import numpy as np
 import pandas as pd
 from numba import njit
 
@@ -53,12 +53,18 @@ from . import observables
 from .boundary import minimum_image
 from .checkpoint import CheckpointError, check_compatible, load_checkpoint, save_checkpoint
 from .inputs import I_MAX, K_MAX, N_MAX, STOP_TARGETS, RunInputs, minimum_grains  # noqa: F401 (re-exported)
-from .plane_shear import SERIAL_BELOW, advance, prepare
 from .kolmogorov import FORCED_FIELDS, mode_amplitude, sample_bins
+from .plane_shear import SERIAL_BELOW, advance, prepare
 from .profile import bin_momentum
 from .result import BINS, FlowFailed, GroupedBins, ShearResult, analyse, sample_group
-from .run_folder import (CHECKPOINT, check_new_run_folder, check_not_in_use, check_output_paths, claimed,
-                         write_output_set)
+from .run_folder import (
+    CHECKPOINT,
+    check_new_run_folder,
+    check_not_in_use,
+    check_output_paths,
+    claimed,
+    write_output_set,
+)
 from .session import open_session, past_sessions
 from .stop import RunInterrupted, StopOnSignal
 from .streaming import restore_affine_profile

@@ -53,11 +53,42 @@ from numba import njit, prange
 from .boundary import wrap_into
 from .chunks import chunks_taken, cycle_count, start_runs
 from .contact import HOOKEAN_CONSTANT, ContactLaw
-from .grain_pass import (GEAR_ROWS, GRAIN_CROSSINGS, GRAIN_KXX, GRAIN_KXY, GRAIN_KYY, GRAIN_MOMENTUM,
-                         GRAIN_SUM_FIELDS, GRAIN_UX_HI, GRAIN_UX_LO, GRAIN_UY_HI, GRAIN_UY_LO, GRAINS_RADIUS,
-                         GrainCell, PairSlots, forced_grain_chunk, grain_chunk, set_up_chunk, store_chunk)
-from .pair_pass import (CONTACT_COUNT, CONTACT_SUM_FIELDS, CONTACT_SXX, CONTACT_SXY, CONTACT_SYX, CONTACT_SYY,
-                        KERNEL, KIN_WIDTH, LANE_ROWS, LANES, PAIRS_J, PAIRS_PARTNER_FIRST, PairCell, pair_chunk)
+from .grain_pass import (
+    GEAR_ROWS,
+    GRAIN_CROSSINGS,
+    GRAIN_KXX,
+    GRAIN_KXY,
+    GRAIN_KYY,
+    GRAIN_MOMENTUM,
+    GRAIN_SUM_FIELDS,
+    GRAIN_UX_HI,
+    GRAIN_UX_LO,
+    GRAIN_UY_HI,
+    GRAIN_UY_LO,
+    GRAINS_RADIUS,
+    GrainCell,
+    PairSlots,
+    forced_grain_chunk,
+    grain_chunk,
+    set_up_chunk,
+    store_chunk,
+)
+from .pair_pass import (
+    CONTACT_COUNT,
+    CONTACT_SUM_FIELDS,
+    CONTACT_SXX,
+    CONTACT_SXY,
+    CONTACT_SYX,
+    CONTACT_SYY,
+    KERNEL,
+    KIN_WIDTH,
+    LANE_ROWS,
+    LANES,
+    PAIRS_J,
+    PAIRS_PARTNER_FIRST,
+    PairCell,
+    pair_chunk,
+)
 from .substeps import CELL, CORRECT, DILATE, FORCES, PREDICT, REMAP, STRESS, substep_list
 
 if __doc__:

@@ -2,7 +2,8 @@
 
 This package knows nothing of the DEM (`dem`) or the continuum solver (`continuum`); both import it.
 """
-from importlib.metadata import PackageNotFoundError, version as _version
+from importlib.metadata import PackageNotFoundError
+from importlib.metadata import version as _version
 
 try:
     __version__ = _version("cohesive-rheology")

@@ -91,8 +91,8 @@ class ErrorModel:
         if self.kind == "none":
             self.variance(None, np.zeros(1), 0.0)
         if self.floor == 0:
-            raise ValueError(f"a floor of 0 on a table without mu_err gives zero error bars; "
-                             f"fit the floor (floor=None) or give floor > 0")
+            raise ValueError("a floor of 0 on a table without mu_err gives zero error bars; "
+                             "fit the floor (floor=None) or give floor > 0")
 
     def describe(self, floor=None, *, fitted=None) -> str:
         """One line, e.g. 'sigma^2 = mu_err^2 + (f mu)^2, f = 0.031 (fitted)'; `fitted` overrides how the

@@ -32,8 +32,15 @@ import lmfit
 import numpy as np
 import pandas as pd
 
-from .error_model import DEFAULT_ERROR_MODEL, FLOOR_MAX, FLOOR_START, ErrorModel, information_criteria, \
-    neg2_log_likelihood, variance_floor
+from .error_model import (
+    DEFAULT_ERROR_MODEL,
+    FLOOR_MAX,
+    FLOOR_START,
+    ErrorModel,
+    information_criteria,
+    neg2_log_likelihood,
+    variance_floor,
+)
 from .fit_result import FLOOR, FitResult, get_law
 from .law_registry import Law
 from .laws import LAWS

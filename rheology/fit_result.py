@@ -18,8 +18,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .error_model import ErrorModel
 from . import laws as _laws  # noqa: F401  (registers the laws in LAWS)
+from .error_model import ErrorModel
 from .law_registry import LAWS, Law
 from .table import law_inputs, validate_table
 

@@ -25,8 +25,9 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .domain import check_in_interval, check_nonnegative, check_positive
-from .dry_friction import BASE_PARAMETERS, BASE_SPECS as _BASE, START as _START, dmu_d_dI, guess_base, guess_linear, \
-    mu_d
+from .dry_friction import BASE_PARAMETERS, dmu_d_dI, guess_base, guess_linear, mu_d
+from .dry_friction import BASE_SPECS as _BASE
+from .dry_friction import START as _START
 from .law_registry import LAWS, Law, Parameter, register_law
 
 

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .domain import check_positive, check_nonnegative, check_in_interval
+from .domain import check_in_interval, check_nonnegative, check_positive
 
 
 def inertial_number(shear_rate: ArrayLike, P: float = 1.0, d: float = 1.0, rho: float = 1.0) -> np.ndarray:

@@ -9,8 +9,8 @@ import itertools
 import numpy as np
 import pandas as pd
 
-from .fit import get_law
 from .domain import check_nonnegative
+from .fit import get_law
 from .numbers import dissipation_coefficient
 
 

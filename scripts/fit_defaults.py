@@ -13,11 +13,11 @@ import sys
 from pathlib import Path
 
 import rheology
+from cohesive.verification.verify import split_rows
 from rheology.fit import fit_law
 from rheology.laws import FITTED_DEFAULTS, LAWS
 from rheology.provenance import atomic_write_json, git_commit
 from rheology.table import load_table
-from cohesive.verification.verify import split_rows
 
 
 def main(argv=None):

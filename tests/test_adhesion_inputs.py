@@ -15,8 +15,7 @@ from dem.inputs import RunInputs
 from dem.params import mean_grain_mass
 from rheology.adhesion import macaulay_energy, macaulay_for_model
 from rheology.laws import macaulay
-from rheology.numbers import (capillary_energy_number, cohesion_energy_number, dmt_energy_number,
-                              energy_number)
+from rheology.numbers import capillary_energy_number, cohesion_energy_number, dmt_energy_number, energy_number
 from rheology.table import contact_models, validate_table
 
 

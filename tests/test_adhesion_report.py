@@ -5,9 +5,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from cohesive.reports.energy_collapse import analyse, enhancement_rows, matched_sets
 from cohesive.campaign.spec import load_campaign
 from cohesive.cli import main
+from cohesive.reports.energy_collapse import analyse, enhancement_rows, matched_sets
 from rheology.numbers import capillary_energy_number, cohesion_energy_number, dmt_energy_number
 
 NUMBER = {"W": lambda p: cohesion_energy_number(p.I, p.C, p.K), "W_dmt": lambda p: dmt_energy_number(p.I, p.C, p.K),

@@ -4,9 +4,22 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from cohesive.verification.banding import (DATA_SOURCE, NO_PREDICTION, FlowSource, SolveCache, calibrate_length,
-                              comparison_rows, confusion_matrix, continuum_state, data_source, dem_flow_curves,
-                              law_source, predict, scores, split_banded)
+from cohesive.verification.banding import (
+    DATA_SOURCE,
+    NO_PREDICTION,
+    FlowSource,
+    SolveCache,
+    calibrate_length,
+    comparison_rows,
+    confusion_matrix,
+    continuum_state,
+    data_source,
+    dem_flow_curves,
+    law_source,
+    predict,
+    scores,
+    split_banded,
+)
 from continuum import example_flow_curve, flow_curve_from_law, flow_curve_from_points
 from rheology.fit import FitResult
 from rheology.laws import LAWS

@@ -5,8 +5,14 @@ import pytest
 
 from continuum import example_flow_curve
 from continuum.flow_curve import FlowCurve
-from continuum.kolmogorov import (forced_stress, local_forced, local_profile, solve_forced,
-                                  solve_forced_transient, stress_amplitude)
+from continuum.kolmogorov import (
+    forced_stress,
+    local_forced,
+    local_profile,
+    solve_forced,
+    solve_forced_transient,
+    stress_amplitude,
+)
 
 MU_S = 0.26
 LINEAR = FlowCurve(lambda I: MU_S + I, lambda I: np.ones_like(I), label="mu_s + I")

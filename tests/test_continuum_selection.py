@@ -6,8 +6,15 @@ import pytest
 from scipy.integrate import quad
 from scipy.optimize import brentq
 
-from continuum import (banding_map, critical_period, equal_area_stress, example_flow_curve, flow_curve_from_law,
-                       is_unstable, lever_rule_delta_v)
+from continuum import (
+    banding_map,
+    critical_period,
+    equal_area_stress,
+    example_flow_curve,
+    flow_curve_from_law,
+    is_unstable,
+    lever_rule_delta_v,
+)
 from continuum.selection import spinodal
 from continuum.stability import growth_rate
 from rheology.laws import LAWS

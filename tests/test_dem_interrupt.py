@@ -6,11 +6,10 @@ import signal
 import numpy as np
 import pandas as pd
 import pytest
+from test_run_folder import cohesive, wait_for
 
 from cohesive.cli import main
 from dem import checkpoint, run, run_folder
-
-from test_run_folder import cohesive, wait_for
 
 pytestmark = pytest.mark.usefixtures("one_thread")
 

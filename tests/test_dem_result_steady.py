@@ -8,8 +8,8 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from cohesive.campaign.spec import Campaign, RunPoint
 from cohesive.campaign.reanalysis import reanalyse
+from cohesive.campaign.spec import Campaign, RunPoint
 from dem.inputs import RunInputs
 from dem.result import PRESSURE_LOST, FlowFailed, ShearResult
 

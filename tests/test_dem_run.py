@@ -10,7 +10,6 @@ from dem import checkpoint, run
 from rheology.numbers import inertial_number
 from rheology.table import load_table
 
-
 pytestmark = pytest.mark.usefixtures("one_thread")
 
 

@@ -12,7 +12,6 @@ import pytest
 from cohesive.cli import main
 from dem import checkpoint, run
 
-
 pytestmark = pytest.mark.usefixtures("one_thread")
 
 ARGS = ["--I", "0.1", "--C", "0", "--K", "1e-3", "--N", "300", "--strain", "3.5", "--sample-strain", "0.02",

@@ -7,7 +7,6 @@ from dem.profile import bin_momentum
 from dem.run import RunInputs, ShearRun
 from dem.streaming import restore_affine_profile
 
-
 pytestmark = pytest.mark.usefixtures("one_thread")
 
 

@@ -5,7 +5,6 @@ import os
 import signal
 
 import numpy as np
-
 import pandas as pd
 import pytest
 

@@ -6,14 +6,13 @@ import shutil
 
 import pandas as pd
 import pytest
+from test_campaign_sweep import _fake_dem
 
 from cohesive.campaign.spec import parse_campaign, spec_hash
-from cohesive.cli import main
 from cohesive.campaign.sweep import gather_table, sweep
+from cohesive.cli import main
 from dem.run_folder import OUTPUTS, RunFolderError, check_new_run_folder, claimed
 from rheology.table import load_table
-
-from test_campaign_sweep import _fake_dem
 
 pytestmark = pytest.mark.usefixtures("one_thread")
 

@@ -11,6 +11,7 @@ import threading
 import numpy as np
 import pandas as pd
 import pytest
+from test_faults_campaign import _copy
 
 import cohesive.cli
 import cohesive.commands.preflight
@@ -21,8 +22,6 @@ from cohesive.commands.preflight import check_scheduler
 from dem.checkpoint import load_checkpoint, save_checkpoint
 from dem.state_check import check_state
 from rheology.synthetic import synthetic_table
-
-from test_faults_campaign import _copy
 
 pytestmark = pytest.mark.usefixtures("one_thread")
 

@@ -6,7 +6,7 @@ import pandas as pd
 import pytest
 
 from cohesive.cli import main
-from cohesive.verification.forced_profiles import creep_length, flowing_width, load_forced_run
+from cohesive.verification.forced_profiles import creep_length, flowing_width
 
 pytestmark = pytest.mark.usefixtures("one_thread")
 

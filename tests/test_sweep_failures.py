@@ -7,12 +7,11 @@ import time
 from pathlib import Path
 
 import pytest
+from test_campaign_sweep import _fake_dem
 
 from cohesive.campaign.spec import parse_campaign
-from cohesive.cli import main
 from cohesive.campaign.sweep import SweepInterrupted, not_done, sweep
-
-from test_campaign_sweep import _fake_dem
+from cohesive.cli import main
 
 # the reproduction of issue 12: once "2 run(s) finished, 0 failed", exit 0
 ABORTING = """

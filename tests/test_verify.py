@@ -1,11 +1,8 @@
 """The verification harness on synthetic tables: banding predictions, confusion table, the report and its verdicts."""
 import numpy as np
-import pandas as pd
 import pytest
 
 from cohesive.verification.verify import verify
-from rheology.fit import fit_law
-from rheology.laws import LAWS
 from rheology.synthetic import synthetic_table
 
 WEAKENING = dict(mu_s=0.27, mu_2=0.75, I_0=0.4, b=0.05, I_1=0.03)

@@ -29,8 +29,14 @@ from typing import Callable
 import pandas as pd
 
 from dem.inputs import RunInputs
-from dem.run_folder import (FINISHED_STATUSES, FolderLock, RunFolderError, differing_inputs, read_result,
-                            remove_stale_temporaries)
+from dem.run_folder import (
+    FINISHED_STATUSES,
+    FolderLock,
+    RunFolderError,
+    differing_inputs,
+    read_result,
+    remove_stale_temporaries,
+)
 from rheology.provenance import atomic_write_json, atomic_write_parquet, provenance
 from rheology.table import validate_table
 

@@ -17,8 +17,8 @@ def register(subparsers):
 
 
 def run(args) -> int:
-    from cohesive.reports.energy_collapse import adhesion_report
     from cohesive.commands.preflight import check_output_folder, output_folder
+    from cohesive.reports.energy_collapse import adhesion_report
     from rheology.table import load_table
 
     check_output_folder(args.out)

@@ -10,10 +10,10 @@ import time
 
 import numpy as np
 
-from cohesive.errors import UsageError
-from cohesive.commands.predict import add_law_arguments, fitted_domain, law_and_values, output_folder
 from cohesive.commands.limits import check_numbers
+from cohesive.commands.predict import add_law_arguments, fitted_domain, law_and_values, output_folder
 from cohesive.commands.preflight import check_output_folder
+from cohesive.errors import UsageError
 from continuum import banding_map
 from continuum.plots import plot_banding_map
 from rheology.provenance import atomic_write_json, provenance, save_figure

@@ -7,12 +7,18 @@ each law wins (lowest AICc) over B resamples of the runs.
 """
 from __future__ import annotations
 
-from pathlib import Path
-
 from rheology.laws import LAWS
 
-from ._common import (Bars, add_format_argument, add_model_arguments, add_progress_argument, error_model, integer,
-                      progress_wanted, selected_rows)
+from ._common import (
+    Bars,
+    add_format_argument,
+    add_model_arguments,
+    add_progress_argument,
+    error_model,
+    integer,
+    progress_wanted,
+    selected_rows,
+)
 
 
 def register(subparsers):
@@ -31,10 +37,10 @@ def register(subparsers):
 def run(args) -> int:
     import pandas as pd
 
+    from cohesive.commands.preflight import check_output_folder, output_folder
     from rheology.bootstrap import aicc_of, bootstrap_laws, win_shares
     from rheology.compare import compare
     from rheology.selection import select_rows
-    from cohesive.commands.preflight import check_output_folder, output_folder
     from rheology.table import load_table
 
     if args.out:

@@ -17,8 +17,16 @@ from rheology.laws import LAWS
 from rheology.provenance import atomic_write_json
 from rheology.table import load_table
 
-from ._common import (Bars, add_model_arguments, add_progress_argument, deprecated, error_model, parse_assignments,
-                      progress_wanted, selected_rows)
+from ._common import (
+    Bars,
+    add_model_arguments,
+    add_progress_argument,
+    deprecated,
+    error_model,
+    parse_assignments,
+    progress_wanted,
+    selected_rows,
+)
 
 
 def register(subparsers):

@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import math
 
+from cohesive.errors import UsageError
 from continuum.steady import MAX_ELEMENTS
 from rheology.law_registry import Law
-
-from cohesive.errors import UsageError
 
 MIN_CELL_ELEMENTS = 8  # continuum.cell.PeriodicCell needs at least this many
 ELEMENTS_PER_LENGTH = 5  # continuum.steady.mesh_spacing_bound: h <= l/5 at the very least

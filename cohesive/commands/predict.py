@@ -14,12 +14,11 @@ from pathlib import Path
 
 import numpy as np
 
-from cohesive.errors import UsageError
-from cohesive.commands._common import add_extrapolate_argument, add_format_argument, check_fit_domain, \
-    parse_assignments
+from cohesive.commands._common import add_extrapolate_argument, add_format_argument, check_fit_domain, parse_assignments
 from cohesive.commands.limits import check_fit_record, check_law_values, check_mesh, check_numbers
 from cohesive.commands.preflight import check_output_folder
 from cohesive.commands.preflight import output_folder as _output_folder
+from cohesive.errors import UsageError
 from continuum import ConvergenceError
 from continuum.flow_curve import DEFAULT_I_FLOOR
 from continuum.plots import plot_profile, plot_transient
@@ -27,7 +26,6 @@ from continuum.prediction import predict
 from continuum.steady import DEFAULT_LENGTH, MAX_ELEMENTS, STARTS
 from rheology.laws import LAWS
 from rheology.provenance import atomic_write_json, atomic_write_text, provenance, save_figure
-
 
 
 def add_law_arguments(parser):

@@ -15,9 +15,8 @@ import socket
 import tempfile
 from pathlib import Path
 
-from rheology.provenance import source_tree
-
 from cohesive.errors import UsageError
+from rheology.provenance import source_tree
 
 CONNECT_TIMEOUT_S = 5.0
 

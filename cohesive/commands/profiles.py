@@ -59,8 +59,14 @@ def _laws(args):
 
 def run(args) -> int:
     from cohesive.commands.preflight import check_output_folder
-    from cohesive.verification.forced_profiles import (DEFAULT_L_GRID, compare_profiles, find_forced_runs, load_forced_run,
-                                   plot_run, report_text)
+    from cohesive.verification.forced_profiles import (
+        DEFAULT_L_GRID,
+        compare_profiles,
+        find_forced_runs,
+        load_forced_run,
+        plot_run,
+        report_text,
+    )
     from rheology.domain import check_positive
     from rheology.provenance import atomic_write_csv, atomic_write_text, save_figure
 

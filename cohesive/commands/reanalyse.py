@@ -13,8 +13,8 @@ def register(subparsers):
 
 
 def run(args) -> int:
-    from cohesive.campaign.spec import load_campaign
     from cohesive.campaign.reanalysis import class_counts, reanalyse
+    from cohesive.campaign.spec import load_campaign
 
     def report(folder, outcome):
         if isinstance(outcome, str):

@@ -44,12 +44,10 @@ def register(subparsers):
 
 
 def run(args) -> int:
+    from cohesive.commands._common import deprecated
+    from cohesive.errors import UsageError
     from cohesive.reduce.reduce import reduce_files, write_table
     from cohesive.reduce.reduce_spec import load_spec
-
-    from cohesive.commands._common import deprecated
-
-    from cohesive.errors import UsageError
 
     save = args.save or deprecated(args.out_old, "--out", "--save", "--out names a folder in the other commands")
     if not save:

@@ -29,9 +29,9 @@ import threading
 import time
 from pathlib import Path
 
-from cohesive.errors import UsageError
 from cohesive.commands._common import add_progress_argument, progress_wanted
 from cohesive.commands.preflight import require_clean_tree
+from cohesive.errors import UsageError
 from dem.inputs import TRAJECTORY, RunInputs
 from dem.params import DEFAULT_MU_P, DEFAULT_N, DEFAULT_POLYDISPERSITY, DEFAULT_RESTITUTION
 from rheology.numbers import ADHESIONS, CONTACTS

@@ -14,8 +14,16 @@ from pathlib import Path
 
 from continuum.steady import DEFAULT_LENGTH
 
-from ._common import (Bars, add_format_argument, add_model_arguments, add_progress_argument, error_model, integer,
-                      positive_number, progress_wanted)
+from ._common import (
+    Bars,
+    add_format_argument,
+    add_model_arguments,
+    add_progress_argument,
+    error_model,
+    integer,
+    positive_number,
+    progress_wanted,
+)
 
 DEFAULT_NAME = "data/dem/table.parquet"  # how reports name the default table: never this machine's path
 DEFAULT_TABLE = Path(__file__).resolve().parents[2] / DEFAULT_NAME

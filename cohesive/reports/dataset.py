@@ -29,13 +29,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from cohesive.markdown import markdown_table
+from cohesive.verification.report import figure1_text
 from rheology.enhancement import figure_one
 from rheology.plots import log_axis_labels, plot_enhancement
 from rheology.provenance import atomic_write_csv, atomic_write_text, save_figure
 from rheology.selection import select_rows
-
-from cohesive.markdown import markdown_table
-from cohesive.verification.report import figure1_text
 
 KEYS = ("I_imposed", "C_imposed", "K_imposed")
 CLASS_MARKERS = {"homogeneous": "o", "banded": "s", "intermittent": "^", "unresolved": "x"}

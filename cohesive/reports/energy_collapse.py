@@ -40,12 +40,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from cohesive.markdown import markdown_table
 from rheology.numbers import capillary_energy_number, cohesion_energy_number, dmt_energy_number
 from rheology.plots import log_axis_labels
 from rheology.provenance import atomic_write_csv, atomic_write_text, save_figure
 from rheology.table import contact_models
-
-from cohesive.markdown import markdown_table
 
 NUMBERS = {"W": "W = C K^(1/2)/I", "W_dmt": "W^DMT = 1.024 C^(5/6) K^(1/3)/I", "W_cap": "W^cap = (C d_rup/d)^(1/2)/I"}
 SEED_NUMBER = {("hookean", "constant"): "W", ("hertz", "constant"): "W_dmt", ("hookean", "capillary"): "W_cap",
@@ -334,7 +333,7 @@ def adhesion_report(table: pd.DataFrame, out, *, source: str = "table", homogene
                          "banding_class"]]
     scores = report.scores[["contact", "adhesion", "I", "number", "rows", "compared", "chi2_n", "rms_D", "rms_sigma",
                             "matched_sets", "sets_across_K", "max_set_z", "b_I", "b_I_err", "fit_chi2"]]
-    text = [f"# Adhesion models: which cohesion-energy number collapses g = mu/mu_d\n",
+    text = ["# Adhesion models: which cohesion-energy number collapses g = mu/mu_d\n",
             f"Table: `{source}`; {len(report.rows)} steady cohesive rows"
             + (" (homogeneous only)" if homogeneous_only else "") + ". Numbers (rheology.numbers): "
             + "; ".join(NUMBERS.values()) + ".\n",

@@ -16,8 +16,20 @@ from typing import Callable
 import numpy as np
 import pandas as pd
 
-from .banding import (LengthCalibration, SolveCache, band_widths, calibrate_length, combine_tables, comparison_rows,
-                      confusion_matrix, data_source, dem_flow_curves, law_source, predict, split_banded)
+from .banding import (
+    LengthCalibration,
+    SolveCache,
+    band_widths,
+    calibrate_length,
+    combine_tables,
+    comparison_rows,
+    confusion_matrix,
+    data_source,
+    dem_flow_curves,
+    law_source,
+    predict,
+    split_banded,
+)
 from .height_test import critical_periods, height_test, spec_points
 
 logger = logging.getLogger(__name__)

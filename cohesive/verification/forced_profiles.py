@@ -30,12 +30,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from cohesive.markdown import markdown_table
 from continuum import ConvergenceError, flow_curve_from_law
 from continuum.kolmogorov import local_forced, solve_forced
 from rheology.fit import get_law
 from rheology.numbers import dissipation_coefficient
-
-from cohesive.markdown import markdown_table
 
 logger = logging.getLogger(__name__)
 

@@ -24,7 +24,7 @@ from continuum import FlowCurve, flow_curve_from_law
 from rheology.domain import check_positive
 from rheology.fit import FitResult
 
-from .banding import FlowSource, SolveCache, comparison_rows, continuum_class, series_key
+from .banding import SolveCache, comparison_rows, continuum_class, series_key
 
 HEIGHT_SPEC = "data/dem-height/campaign.toml"  # relative to the repository (how reports name it)
 _REPOSITORY = Path(__file__).resolve().parents[2]

@@ -16,9 +16,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pandas as pd
 
-from rheology.homogeneity import HOMOGENEOUS_DELTA_V
-
 from cohesive.markdown import markdown_table
+from rheology.homogeneity import HOMOGENEOUS_DELTA_V
 
 from .banding import DATA_SOURCE, DEM_CLASSES, INTERMITTENT_RULE, scores
 from .banding_study import BandingStudy

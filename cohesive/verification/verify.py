@@ -42,8 +42,8 @@ from .banding import scores
 from .banding_study import BandingStudy, banding_study
 from .claims import Claim, Verdict
 from .decide import Decision, decide_claims
-from .robustness import FLOORS
 from .report import plot_banding_study, render_report
+from .robustness import FLOORS
 
 logger = logging.getLogger(__name__)
 
