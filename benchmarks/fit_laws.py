@@ -34,7 +34,7 @@ def main():
     print(f"{len(table)} points, {os.cpu_count()} cores")
     total = 0.0
     for name in LAWS:
-        best = min(_timed(lambda: fit_law(table, name)) for _ in range(args.repeat))
+        best = min(_timed(lambda name=name: fit_law(table, name)) for _ in range(args.repeat))
         total += best
         print(f"  {name:>9}: {best * 1e3:8.1f} ms")
     print(f"  all six : {total * 1e3:8.1f} ms")

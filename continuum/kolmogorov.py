@@ -166,7 +166,8 @@ class _ForcedProblem:
 
     def residual(self, g, g_old, dt):
         gq, Iq = self._fields(g)
-        R = self.diffusion @ g + friction_excess.assemble(self.cell.basis, mu_loc=self.flow.mu(Iq), mu=self.size_mu, I=gq)
+        excess = friction_excess.assemble(self.cell.basis, mu_loc=self.flow.mu(Iq), mu=self.size_mu, I=gq)
+        R = self.diffusion @ g + excess
         if math.isfinite(dt):
             R = R + (self.t0 / dt) * (self.mass @ (g - g_old))
         return R

@@ -141,7 +141,8 @@ def plot_transient(run: "TransientRun", I_mean: float, *, title: str = "", ax: "
         fig, ax = plt.subplots(figsize=(4.8, 3.2), layout="constrained")
     fig = ax.figure
     ax.plot(I_mean * run.times, run.delta_v, color="C0", lw=1.4, label="continuum")
-    ax.axhline(HOMOGENEOUS_DELTA_V, color="0.5", ls="--", lw=1, label=rf"$\Delta v$ = {HOMOGENEOUS_DELTA_V:g} (banded above)")
+    ax.axhline(HOMOGENEOUS_DELTA_V, color="0.5", ls="--", lw=1,
+               label=rf"$\Delta v$ = {HOMOGENEOUS_DELTA_V:g} (banded above)")
     values = np.asarray(run.delta_v, dtype=float)
     if values.size and np.all(values > 0) and values.max() / values.min() > 100:
         ax.set_yscale("log")  # the growth of the seeded perturbation spans decades before a band forms

@@ -171,8 +171,8 @@ class Prediction:
         printer.text("Prediction(...)" if cycle else self.summary())
 
 
-def predict(law: "Law | FitResult", I: float, C: float, K: float, *, values: Mapping[str, float] | None = None, L: float = 100.0,
-            l: float = DEFAULT_LENGTH, elements: int | None = None, I_floor: float = DEFAULT_I_FLOOR,
+def predict(law: "Law | FitResult", I: float, C: float, K: float, *, values: Mapping[str, float] | None = None,
+            L: float = 100.0, l: float = DEFAULT_LENGTH, elements: int | None = None, I_floor: float = DEFAULT_I_FLOOR,
             start: str = "auto", t0: float = 1.0, transient: float | None = None, rho_b: float = 0.8) -> Prediction:
     """The steady plane-shear prediction of `law` at imposed I, C and K in a cell of period L.
 

@@ -110,7 +110,8 @@ class _TransientProblem:
     def jacobian(self, x, dt):
         """Blocks (I = g tau):  [rho_b/dt M,  int dtau v',  0]
                                 [int dw' chi, -int g dtau chi, -int tau dg chi]
-                                [0, -int (1 - mu_loc' g) g dtau phi, t0/dt M + l^2 K - int ((tau - mu_loc) - mu_loc' tau g) dg phi]"""
+                                [0, -int (1 - mu_loc' g) g dtau phi, t0/dt M + l^2 K - int ((tau - mu_loc) - mu_loc' tau
+                                g) dg phi]"""
         w, tau, g = self.split(x)
         _, tq, gq, mu_loc, dmu = self._fields(w, tau, g)
         b, b0 = self.cell.basis, self.cell.basis_p0

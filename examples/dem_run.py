@@ -22,4 +22,5 @@ if __name__ == "__main__":
     numba.set_num_threads(1)
     result, row = main()
     print(result.summary())
-    print(row[["I", "C", "K", "mu", "mu_err", "phi", "eta", "eta_reduced", "steady", "banding_class"]].to_string(index=False))
+    columns = ["I", "C", "K", "mu", "mu_err", "phi", "eta", "eta_reduced", "steady", "banding_class"]
+    print(row[columns].to_string(index=False))

@@ -29,9 +29,9 @@ from scipy.stats import norm
 from .error_model import akaike_weights
 from .fit import FLOOR, fit_law
 from .selection import series_keys
+from .table import validate_table
 
 logger = logging.getLogger(__name__)
-from .table import validate_table
 
 UNITS = ("run", "series")
 REFIT_TOL = 1e-6  # solver tolerance of the refits from a warm start (see rheology.fit.fit_law)

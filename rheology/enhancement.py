@@ -59,7 +59,8 @@ def _base_fit(table: pd.DataFrame, floor: float, error_scale: float = 1.0):
     params = lmfit.Parameters()
     for p in LAWS["macaulay"].parameter_specs[:3]:
         lo, hi = p.bounds
-        params.add(p.name, value=float(np.clip(p.default, lo + 1e-3 * (hi - lo), hi - 1e-3 * (hi - lo))), min=lo, max=hi)
+        inside = float(np.clip(p.default, lo + 1e-3 * (hi - lo), hi - 1e-3 * (hi - lo)))
+        params.add(p.name, value=inside, min=lo, max=hi)
     I, mu, sigma = dry["I"].to_numpy(float), dry["mu"].to_numpy(float), _sigma(dry, floor, error_scale)
     with np.errstate(invalid="ignore", divide="ignore"):  # lmfit's correlations of a singular covariance
         out = lmfit.minimize(lambda q: (mu_d(I, **q.valuesdict()) - mu) / sigma, params, method="least_squares",

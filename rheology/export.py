@@ -128,7 +128,8 @@ def law_record(fit: "FitResult") -> dict:
     for name, value in fit.params.items():
         low, high = fit.bounds.get(name, law.bounds.get(name, (None, None)))
         err = fit.stderr.get(name)
-        parameters[name] = {"value": float(value), "stderr": None if err is None or not np.isfinite(err) else float(err),
+        stderr = None if err is None or not np.isfinite(err) else float(err)
+        parameters[name] = {"value": float(value), "stderr": stderr,
                             "bounds": [low, high], "fixed": name in fit.fixed}
         if name in fit.intervals:
             parameters[name]["interval"] = [float(v) for v in fit.intervals[name]]

@@ -17,7 +17,8 @@ the floor free, one with the floor held at each of :data:`DEFAULT_FLOORS` (0 fir
 floor from the best of those, and the free-floor solve of largest ln L is the fit.  Every refit (the
 bootstrap, the cross-validation, the verification's variants) goes through :func:`fit_law` and so
 through the same multi-start; a refit warm-started from the full fit holds the floor at 0 only
-(:data:`WARM_FLOORS`), from its start and from the law's guess, which is what escapes a trapped start.  ``FitResult.starts`` lists the solves and the report prints them.
+(:data:`WARM_FLOORS`), from its start and from the law's guess, which is what escapes a trapped start.
+``FitResult.starts`` lists the solves and the report prints them.
 
 The statistics (chisqr = sum r^2/sigma^2, ln L, AIC, AICc, BIC) come from one code path,
 :func:`rheology.error_model.information_criteria`.  lmfit's nan_policy is 'raise'.

@@ -160,7 +160,8 @@ def fit_report(result, *, min_correl=0.1) -> str:
         lines.append("[[Domain]]")
         lines.extend(f"    {n}" for n in notes)
     if result.data_range:
-        lines.append("[[Data range]] " + ", ".join(f"{k} {lo:.3g}-{hi:.3g}" for k, (lo, hi) in result.data_range.items()))
+        ranges = ", ".join(f"{k} {lo:.3g}-{hi:.3g}" for k, (lo, hi) in result.data_range.items())
+        lines.append("[[Data range]] " + ranges)
     if result.warnings:
         lines.append("[[Warnings]]")
         lines.extend(f"    {w}" for w in result.warnings)

@@ -492,5 +492,6 @@ def with_fitted_defaults(laws: dict, path) -> dict:
 FITTED_DEFAULTS = "fitted_defaults.json"
 LAWS.update(with_fitted_defaults(dict(LAWS), resources.files("rheology") / FITTED_DEFAULTS))
 
-__all__ = ["LAWS", "SEED_LAWS", "SOFTNESS_LAWS", "register_law", "roy_published", "ROY_A", "Law", "Parameter", "mu_d", "guess_base", "guess_linear", "BASE_PARAMETERS", "dmu_d_dI", "macaulay", "rognon", "roy", "berger",
+__all__ = ["LAWS", "SEED_LAWS", "SOFTNESS_LAWS", "register_law", "roy_published", "ROY_A", "Law", "Parameter", "mu_d",
+           "guess_base", "guess_linear", "BASE_PARAMETERS", "dmu_d_dI", "macaulay", "rognon", "roy", "berger",
            "mandal", "gu", "effective_cohesion_number"]

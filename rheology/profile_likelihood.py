@@ -87,7 +87,8 @@ def profile_intervals(table: pd.DataFrame, fit, *, level: float = 0.95, names=No
     if unknown:
         raise ValueError(f"names {unknown} are not free parameters of the fit; allowed: {free}")
     threshold = chi2.ppf(level, 1)
-    model = ErrorModel(fit.error_model, None if fit.floor_fitted else (None if fit.error_model == "none" else fit.floor))
+    floor = None if fit.floor_fitted or fit.error_model == "none" else fit.floor
+    model = ErrorModel(fit.error_model, floor)
     held = {k: fit.params[k] for k in fit.fixed}
     law = fit.law_object if fit.law_object is not None else fit.law
     count = [0]
@@ -116,8 +117,8 @@ def profile_intervals(table: pd.DataFrame, fit, *, level: float = 0.95, names=No
                     trial = bound
                 d = deviance(name, trial)
                 if math.isfinite(d) and d >= threshold:
-                    end = brentq(lambda x: deviance(name, x) - threshold, min(inner, trial), max(inner, trial),
-                                 xtol=1e-6 * max(abs(best), step), maxiter=50)
+                    end = brentq(lambda x, name=name: deviance(name, x) - threshold,
+                                 min(inner, trial), max(inner, trial), xtol=1e-6 * max(abs(best), step), maxiter=50)
                     break
                 if at_bound:
                     end = bound
@@ -137,7 +138,8 @@ def deviance_at(table: pd.DataFrame, fit, name: str, value: float) -> float:
     """D(value) = 2 [ln L_max - ln L_p(value)] of parameter `name` (the quantity the intervals bound)."""
     from .fit import fit_law
 
-    model = ErrorModel(fit.error_model, None if fit.floor_fitted else (None if fit.error_model == "none" else fit.floor))
+    floor = None if fit.floor_fitted or fit.error_model == "none" else fit.floor
+    model = ErrorModel(fit.error_model, floor)
     held = {k: fit.params[k] for k in fit.fixed}
     start = {k: v for k, v in fit.params.items() if k not in fit.fixed and k != name}
     refit = fit_law(table, fit.law, fixed={**held, name: value}, initial=start, error_model=model, check=False)

@@ -5,7 +5,8 @@ steady window measures nothing, and a banded flow (ESI section 1: Delta v > 0.15
 measurement of mu(I).  :func:`select_rows` keeps the rows that are both, from the table's `steady_mu`
 column (mu's own stationarity: a row whose phi or H still creeps measures mu all the same; a table
 without it falls back on `steady`) and its `homogeneous` column (falling back on `delta_v` <= 0.15 where
-there is no `homogeneous` column), and returns the others with the reason each was dropped.  The command line (`cohesive fit`, `compare`, `verify`) calls it by
+there is no `homogeneous` column), and returns the others with the reason each was dropped.  The command line (`cohesive
+fit`, `compare`, `verify`) calls it by
 default; the library functions take the table as given.  Rows of a Kolmogorov flow (a column `body_force`
 not 0: a stress that varies across the cell, dem.kolmogorov) are never fitted: they test a law, they do not
 measure it.

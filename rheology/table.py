@@ -167,7 +167,7 @@ def _check_number_type(column: pd.Series, name: str, source: str) -> None:
             or pd.api.types.is_bool_dtype(kind)):
         raise DataError(f"{source}: column '{name}' holds {kind} values (row 0: {column.iloc[0]!r}); "
                          f"allowed: numbers")
-    if kind == object or pd.api.types.is_string_dtype(kind):
+    if pd.api.types.is_object_dtype(kind) or pd.api.types.is_string_dtype(kind):
         text = [(row, v) for row, v in enumerate(column) if isinstance(v, (str, bytes, bool, np.bool_))]
         for row, value in text:
             try:

@@ -80,9 +80,10 @@ def main(argv=None):
         wall += run.get("wall_time_s") or 0.0
         hours += core_hours(sessions)
         particle_steps += r["inputs"]["N"] * run["steps"]
+        session_count = len(sessions) if isinstance(run.get("sessions"), list) else run.get("sessions")
         rows.append(f"| {point.folder} | {p.get('version')} | {commits_text(sessions)} | {r['inputs']['seed']} | "
                     f"{', '.join(map(str, threads))} | {run['steps']} | {run.get('wall_time_s') or 0.0:.0f} | "
-                    f"{core_hours(sessions):.3f} | {len(sessions) if isinstance(run.get('sessions'), list) else run.get('sessions')} | "
+                    f"{core_hours(sessions):.3f} | {session_count} | "
                     f"{r['steady_window']['steady'] if 'steady_window' in r else 'failed: ' + r.get('reason', '')} | "
                     f"{r.get('classification', '')} |")
     text = "\n".join([
@@ -107,8 +108,8 @@ def main(argv=None):
         f"{hours:.2f} core-hours (wall time x threads, over every session), {particle_steps:.4g} particle-steps "
         "(N x steps).",
         "",
-        "| run | version | commits (sessions) | seed | threads | steps | wall time (s) | core-hours | sessions | steady "
-        "| flow |",
+        "| run | version | commits (sessions) | seed | threads | steps | wall time (s) | core-hours | sessions "
+        "| steady | flow |",
         "|---|---|---|---|---|---|---|---|---|---|---|",
         *rows,
         "",

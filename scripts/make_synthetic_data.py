@@ -27,7 +27,10 @@ GRIDS = [
 ]
 
 
-def main(folder=Path(__file__).resolve().parents[1] / "data"):
+DATA = Path(__file__).resolve().parents[1] / "data"
+
+
+def main(folder=DATA):
     parts = [synthetic_table(LAW, PARAMS, **grid, noise=NOISE, seed=SEED + i) for i, grid in enumerate(GRIDS)]
     table = pd.concat(parts, ignore_index=True)
     atomic_write_csv(folder / "synthetic_macaulay.csv", table)

@@ -88,7 +88,8 @@ def test_hertz_parameters_from_the_numbers():
     assert p.dt == pytest.approx(math.sqrt(mean_grain_mass(0.2) / s_n) / 20.0, rel=1e-12)
     assert p.family == (1.0, 0.0)
     cap = ShearParams.from_numbers(0.1, 2.0, 1e-3, N=400, adhesion="capillary", rupture=0.1)
-    assert cap.family == (0.0, 10.0) and cap.skin == 0.3 and cap.dt == ShearParams.from_numbers(0.1, 2.0, 1e-3, N=400).dt
+    assert cap.family == (0.0, 10.0) and cap.skin == 0.3
+    assert cap.dt == ShearParams.from_numbers(0.1, 2.0, 1e-3, N=400).dt
 
 
 def test_the_identity_of_a_seed_model_run_is_unchanged():

@@ -1,5 +1,5 @@
-"""The adhesion report (cohesive.reports.energy_collapse) on synthetic tables with a known answer, built on the points of the
-shipped experiment (data/adhesion/campaign.toml), so that the test also says the design can tell the
+"""The adhesion report (cohesive.reports.energy_collapse) on synthetic tables with a known answer, built on the
+points of the shipped experiment (data/adhesion/campaign.toml), so that the test also says the design can tell the
 numbers apart."""
 import numpy as np
 import pandas as pd
@@ -50,7 +50,8 @@ def test_the_report_finds_the_number_the_data_were_made_with(truth):
             assert v["collapses_on"] == "W_cap" and v["seed_right"], v["why"]
         else:
             assert v["collapses_on"] in (truth["capillary"], ""), v["why"]
-    wrong = scores.loc[("capillary", 0.1, "W_cap"), "chi2_n"] / scores.loc[("capillary", 0.1, truth["capillary"]), "chi2_n"]
+    right = scores.loc[("capillary", 0.1, truth["capillary"]), "chi2_n"]
+    wrong = scores.loc[("capillary", 0.1, "W_cap"), "chi2_n"] / right
     assert truth["capillary"] == "W_cap" or wrong > 2.0             # the same C at three K rejects W^cap
     right = scores.loc[("constant", 0.1, truth["constant"])]
     assert right["chi2_n"] < 5.0 and right["compared"] >= 8 and right["matched_sets"] >= 2

@@ -40,7 +40,8 @@ def test_parse_grid_points_and_defaults():
     campaign = parse_campaign(SPEC)
     assert len(campaign.points) == 5
     first, last = campaign.points[0], campaign.points[-1]
-    assert (first.I, first.C, first.K, first.N, first.strain, first.e, first.mu_p) == (0.1, 0.0, 1e-3, 300, 2.0, 0.5, 0.5)
+    got = (first.I, first.C, first.K, first.N, first.strain, first.e, first.mu_p)
+    assert got == (0.1, 0.0, 1e-3, 300, 2.0, 0.5, 0.5)
     assert (last.strain, last.seed, last.N) == (4.0, 3, 300)
     assert last.folder == "I0.05_C20_K0.0001_N300_seed3"
     assert len({p.folder for p in campaign.points}) == 5
@@ -52,7 +53,8 @@ def test_parse_grid_points_and_defaults():
     ("[[grid]]\nI=[0.1]\nC=[0]", r"\[\[grid\]\] #1: missing K"),
     ("[run]\nNN=3\n[[grid]]\nI=[0.1]\nC=[0]\nK=[1e-3]", r"\[run\]: unknown key\(s\) \['NN'\]"),
     ("[[grid]]\nI=[0.1]\nC=['x']\nK=[1e-3]", r"C = 'x' is not a number"),
-    ("[[grid]]\nI=[-0.1]\nC=[0]\nK=[1e-3]", r"point I-0.1_C0_K0.001_N2000_seed0: I = -0.1 is out of range; allowed: I in"),
+    ("[[grid]]\nI=[-0.1]\nC=[0]\nK=[1e-3]",
+     r"point I-0.1_C0_K0.001_N2000_seed0: I = -0.1 is out of range; allowed: I in"),
     # the spec's values pass the checks of `cohesive shear` (dem.run.RunInputs), not weaker ones of its own
     ("[[grid]]\nI=[0.1]\nC=[0]\nK=[0.5]", r"K = 0.5 is out of range; allowed: K in \(0.0, 0.1\]"),
     ("[run]\nN=50\n[[grid]]\nI=[0.1]\nC=[0]\nK=[1e-3]", r"N = 50 is out of range; allowed: an integer N >= 100"),

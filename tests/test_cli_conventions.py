@@ -54,7 +54,7 @@ def test_progress_bars_follow_the_terminal_unless_told(monkeypatch):
 
     parser = build_parser()
     for tty in (True, False):
-        monkeypatch.setattr(sys.stderr, "isatty", lambda: tty)
+        monkeypatch.setattr(sys.stderr, "isatty", lambda tty=tty: tty)
         assert progress_wanted(parser.parse_args(["fit", "t.csv", "--law", "macaulay"])) is tty
         assert progress_wanted(parser.parse_args(["fit", "t.csv", "--law", "macaulay", "--no-progress"])) is False
         assert progress_wanted(parser.parse_args(["fit", "t.csv", "--law", "macaulay", "--progress"])) is True

@@ -111,7 +111,8 @@ def test_predict_reads_what_cohesive_fit_writes(tmp_path, monkeypatch, capsys):
 
 
 def test_predict_transient_ends_on_the_steady_state(tmp_path, capsys):
-    argv = _predict("--law", "macaulay", *WEAKENING, "--L", "20", "--transient", "3000", "--out", str(tmp_path), "--json")
+    argv = _predict("--law", "macaulay", *WEAKENING, "--L", "20", "--transient", "3000", "--out", str(tmp_path),
+                    "--json")
     assert cli.main(argv) == 0
     summary = json.loads(capsys.readouterr().out)
     tr = summary["transient"]

@@ -101,7 +101,8 @@ def test_linear_growth_follows_the_inertial_dispersion_relation():
     expected = inertial_growth_rate(flow, 0.04, 1.0, k, rho_b=0.8)
     assert measured == pytest.approx(expected, rel=5e-3)
     assert expected < 0.5 * growth_rate(flow, 0.04, 1.0, k)  # inertia matters here
-    assert inertial_growth_rate(flow, 0.04, 1.0, k, rho_b=1e-9) == pytest.approx(growth_rate(flow, 0.04, 1.0, k), rel=1e-6)
+    quasistatic = growth_rate(flow, 0.04, 1.0, k)
+    assert inertial_growth_rate(flow, 0.04, 1.0, k, rho_b=1e-9) == pytest.approx(quasistatic, rel=1e-6)
 
 
 def test_band_onset_time_converges_with_the_step_control():

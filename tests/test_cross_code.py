@@ -15,7 +15,8 @@ cross_code = importlib.util.module_from_spec(_SPEC)
 _SPEC.loader.exec_module(cross_code)
 
 LMP = cross_code.lammps_executable()
-NO_LAMMPS = "no LAMMPS with the GRANULAR package is importable or on PATH (pip install -e '.[lammps]', or apt-get install lammps)"
+NO_LAMMPS = ("no LAMMPS with the GRANULAR package is importable or on PATH (pip install -e '.[lammps]', "
+             "or apt-get install lammps)")
 DAMPING = cross_code.damping_variables(LMP) if LMP else None
 
 
@@ -23,7 +24,8 @@ def needs_lammps():
     if LMP is None:
         pytest.skip(NO_LAMMPS)
     if DAMPING is None:
-        pytest.skip(f"LAMMPS {cross_code.lammps_version(LMP)} ({LMP}) takes neither damping coeff_restitution nor tsuji")
+        version = cross_code.lammps_version(LMP)
+        pytest.skip(f"LAMMPS {version} ({LMP}) takes neither damping coeff_restitution nor tsuji")
 
 
 def test_the_tsuji_input_gives_the_dashpot_of_coeff_restitution():
@@ -76,7 +78,8 @@ def test_two_grains_rebound_with_the_restitution_of_the_deck(tmp_path):
 
     last = read_series(tmp_path / "log.collision").frame.iloc[-1]
     e = (last["v_v2"] - last["v_v1"]) / (0.1 - (-0.1))
-    assert e == pytest.approx(0.5, rel=0.01), f"LAMMPS {cross_code.lammps_version(LMP)}, damping {DAMPING or 'coeff_restitution'}"
+    damping = DAMPING or "coeff_restitution"
+    assert e == pytest.approx(0.5, rel=0.01), f"LAMMPS {cross_code.lammps_version(LMP)}, damping {damping}"
 
 
 @pytest.mark.slow

@@ -151,5 +151,6 @@ def test_accumulators_that_disagree_with_the_progress_are_refused(tmp_path):
     inputs = run.RunInputs(I=0.1, C=0.5, K=1e-3, N=120, strain=0.1, seed=3, sample_strain=0.02)
     run.ShearRun.start(inputs, out=tmp_path).run(max_samples=3)
     _rewrite(tmp_path / "checkpoint.npz", **{"acc/P": np.zeros(2)})
-    with pytest.raises(checkpoint.CheckpointError, match=r"inconsistent: accumulator P has shape \[2\], expected \[3\]"):
+    expected = r"inconsistent: accumulator P has shape \[2\], expected \[3\]"
+    with pytest.raises(checkpoint.CheckpointError, match=expected):
         run.ShearRun.resume(tmp_path)

@@ -63,7 +63,8 @@ def test_error_bar_matches_the_grain_scatter():
                                       noise=sigma)
     frame, _ = profile.window_profile(masses, momenta, heights, 0.1)
     per_bin = n_grains / 20 * n_samples
-    # mass-weighted mean of independent velocities: sigma^2 sum m^2/(sum m)^2; <m^2>/<m>^2 = <d^4>/<d^2>^2 = 1.0521 for d in U[0.8, 1.2]
+    # mass-weighted mean of independent velocities: sigma^2 sum m^2/(sum m)^2; <m^2>/<m>^2 = <d^4>/<d^2>^2 = 1.0521 for
+    # d in U[0.8, 1.2]
     expected = sigma * np.sqrt(1.0521 / per_bin)
     assert np.median(frame["vx_err"]) == pytest.approx(expected, rel=0.2)
     assert np.std(frame["vx"]) == pytest.approx(expected, rel=0.35)

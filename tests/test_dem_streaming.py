@@ -32,7 +32,8 @@ def test_a_sawtooth_left_by_compaction_is_removed_and_the_rest_is_kept():
     state.gear_pos[:, 1, 0] += params.dt * 0.2 * params.shear_rate * (y - 0.5 * state.height)
     before_momentum = observables.momentum(state, params)
     before = binned_departure(state, params, n_bins)[0]
-    fluctuation = observables.velocities(state, params)[:, 0] - before[np.minimum((y / state.height * n_bins).astype(int), n_bins - 1)]
+    bins = np.minimum((y / state.height * n_bins).astype(int), n_bins - 1)
+    fluctuation = observables.velocities(state, params)[:, 0] - before[bins]
     removed = restore_affine_profile(state, params.shear_rate, params.dt, n_bins)
     after, mass = binned_departure(state, params, n_bins)
     assert removed > 0.1  # the sawtooth's Delta v is ~0.2/sqrt(3)

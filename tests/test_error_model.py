@@ -17,7 +17,8 @@ def test_likelihood_and_criteria_against_hand_values():
     r, var = np.array([0.1, -0.2, 0.05]), np.array([0.01, 0.04, 0.02])
     assert neg2_log_likelihood(r, var) == pytest.approx(-2 * norm.logpdf(r, scale=np.sqrt(var)).sum(), rel=1e-12)
     c = information_criteria(10.0, k=3, n=20)
-    assert c["aic"] == 16.0 and c["aicc"] == pytest.approx(16.0 + 24 / 16) and c["bic"] == pytest.approx(10 + 3 * np.log(20))
+    assert c["aic"] == 16.0 and c["aicc"] == pytest.approx(16.0 + 24 / 16)
+    assert c["bic"] == pytest.approx(10 + 3 * np.log(20))
     assert information_criteria(10.0, k=3, n=4)["aicc"] == np.inf  # n <= k + 1: no finite AICc
     assert akaike_weights([1.0, np.inf]).tolist() == [1.0, 0.0]
 
@@ -28,7 +29,8 @@ def test_error_model_forms_and_messages():
     np.testing.assert_allclose(ErrorModel("absolute").variance(err, mu, 0.1), err**2 + 0.01)
     np.testing.assert_allclose(ErrorModel("none").variance(err, mu, 0.0), err**2)
     assert ErrorModel().fitted and not ErrorModel("relative", 0.02).fitted and not ErrorModel("none").fitted
-    with pytest.raises(ValueError, match=r"error model kind 'x' is unknown; allowed: \['relative', 'absolute', 'none'\]"):
+    expected = r"error model kind 'x' is unknown; allowed: \['relative', 'absolute', 'none'\]"
+    with pytest.raises(ValueError, match=expected):
         ErrorModel("x")
     with pytest.raises(ValueError, match=r"error floor = -0.1 is out of range; allowed: floor >= 0"):
         ErrorModel("relative", -0.1)

@@ -134,7 +134,8 @@ def test_data_range_and_domain_problems():
     reasons = fit.domain_problems(points)
     assert list(reasons.index) == list(points.index) and reasons.iloc[0] == ""
     assert reasons.iloc[1] == "I = 0.001 below the fitted range 0.005-0.3"
-    assert reasons.iloc[2].startswith("Mandal: I_c = 1.2 >= 1 (log singular)") and "above the fitted range" in reasons.iloc[2]
+    assert reasons.iloc[2].startswith("Mandal: I_c = 1.2 >= 1 (log singular)")
+    assert "above the fitted range" in reasons.iloc[2]
     assert reasons.iloc[3] == "C = 80 above the fitted range 0-40"
 
 

@@ -18,7 +18,8 @@ def test_critical_period_is_where_the_longest_mode_of_the_linear_stability_is_ne
     for I, l in ((0.04, 1.0), (0.02, 0.5)):
         L_c = critical_period(flow, I, l=l)
         assert growth_rate(flow, I, l, 2 * math.pi / L_c) == pytest.approx(0.0, abs=1e-12)
-        assert growth_rate(flow, I, l, 2 * math.pi / (1.1 * L_c)) > 0 > growth_rate(flow, I, l, 2 * math.pi / (0.9 * L_c))
+        longer, shorter = 2 * math.pi / (1.1 * L_c), 2 * math.pi / (0.9 * L_c)
+        assert growth_rate(flow, I, l, longer) > 0 > growth_rate(flow, I, l, shorter)
     # and the steady solver agrees on both sides of it (docs: 0.9 L_c homogeneous, 1.15 L_c banded)
     L_c = critical_period(flow, 0.04, l=1.0)
     assert solve_steady(flow, 0.04, 0.9 * L_c, 1.0, n_elements=400).profile.delta_v < 1e-3
@@ -41,7 +42,8 @@ def test_critical_period_of_a_fit_is_the_laws_at_its_c_and_k():
                     ndata=1, nvarys=0, residuals=np.zeros(1))
     slope = float(LAWS["macaulay"].dmu_dI(0.005, 40.0, 1e-3, **params))
     assert slope < 0
-    assert critical_period(fit, 0.005, 40.0, 1e-3, l=0.3) == pytest.approx(2 * math.pi * 0.3 / math.sqrt(-0.005 * slope))
+    expected = 2 * math.pi * 0.3 / math.sqrt(-0.005 * slope)
+    assert critical_period(fit, 0.005, 40.0, 1e-3, l=0.3) == pytest.approx(expected)
     with pytest.raises(ValueError, match="C and K are required"):
         critical_period(fit, 0.005, l=0.3)
 
@@ -64,5 +66,6 @@ def test_height_test_sets_the_dem_beside_the_continuum_at_each_height():
 
 def test_the_spec_of_the_height_campaign_is_listed():
     spec = spec_points()
-    assert set(zip(spec["I"], spec["C"])) == {(0.1, 10.0), (0.02, 5.0)} and sorted(set(spec["N"])) == [2500, 10000, 40000]
+    assert set(zip(spec["I"], spec["C"])) == {(0.1, 10.0), (0.02, 5.0)}
+    assert sorted(set(spec["N"])) == [2500, 10000, 40000]
     assert spec_points("no/such/spec.toml").empty

@@ -38,7 +38,8 @@ def test_no_library_module_chooses_a_backend():
                  for p in (ROOT / package).rglob("*.py") if "matplotlib.use(" in p.read_text()
                  and p.relative_to(ROOT).as_posix() != "cohesive/cli.py"]
     assert offenders == []
-    code = "import matplotlib; import rheology.plots, continuum.plots, cohesive.verification.verify; print(matplotlib.get_backend())"
+    code = ("import matplotlib; import rheology.plots, continuum.plots, cohesive.verification.verify; "
+            "print(matplotlib.get_backend())")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT,
                          env={"MPLBACKEND": "svg", "PATH": "/usr/bin:/bin"})
     assert out.returncode == 0, out.stderr

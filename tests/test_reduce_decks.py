@@ -110,7 +110,8 @@ def test_the_verdict_on_mu_does_not_depend_on_mapping_h_and_a_failure_is_said_in
 def test_cli_reduces_the_manifest_and_the_old_format_option_still_works(tmp_path, capsys):
     out = tmp_path / "rates.csv"
     args = ["reduce", *[str(DECKS / f"rate_{x}.avetime") for x in "abc"], "--manifest", str(DECKS / "manifest.csv"),
-            *sum((["--col", c] for c in AVE_COLUMNS), []), *sum((["--set", s] for s in ["d=1", "rho=1", "dimension=2"]), []),
+            *sum((["--col", c] for c in AVE_COLUMNS), []),
+            *sum((["--set", s] for s in ["d=1", "rho=1", "dimension=2"]), []),
             "--format", "ave-time", "--out", str(out)]
     assert main(args) == 0
     captured = capsys.readouterr()

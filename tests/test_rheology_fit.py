@@ -37,7 +37,8 @@ def test_fit_recovers_generating_parameters_within_three_standard_errors(name):
     # weighted by mu_err = noise |mu|: the reduced chi-square is about 1
     assert 0.7 < result.redchi < 1.4
     np.testing.assert_allclose(result.predict(table) - table["mu"], result.residuals * result.sigma, atol=1e-12)
-    np.testing.assert_allclose(result.sigma, np.sqrt(table["mu_err"] ** 2 + (result.floor * result.predict(table)) ** 2))
+    expected = np.sqrt(table["mu_err"] ** 2 + (result.floor * result.predict(table)) ** 2)
+    np.testing.assert_allclose(result.sigma, expected)
 
 
 def test_fixed_and_initial_parameters():

@@ -49,7 +49,8 @@ def test_macaulay_limits():
     g = macaulay(I, C, K, **p) / mu_d(I, **BASE)
     # I << I_1: cohesive-strength regime, eq. 6, g -> 1 + b C K^1/2 / I_1
     small = 1e-6
-    assert macaulay(small, C, K, **p) / mu_d(small, **BASE) == pytest.approx(1 + 0.5 * C * math.sqrt(K) / 0.03, rel=1e-4)
+    expected = 1 + 0.5 * C * math.sqrt(K) / 0.03
+    assert macaulay(small, C, K, **p) / mu_d(small, **BASE) == pytest.approx(expected, rel=1e-4)
     # I >> I_1: cohesive-energy regime, eq. 7, g -> 1 + b W
     big = 1e3
     assert macaulay(big, C, K, **p) / mu_d(big, **BASE) == pytest.approx(1 + 0.5 * C * math.sqrt(K) / big, rel=1e-4)
@@ -67,7 +68,8 @@ def test_mandal_equals_berger_when_effective_cohesion_is_C():
 
 def test_roy_stiff_limit_and_gu_without_cohesion():
     I = np.array([0.01, 0.1])
-    np.testing.assert_allclose(roy(I, 3.0, 1e-14, **BASE, a=1.47, K_0=0.9), mu_d(I, **BASE) * (1 + 1.47 * 3.0), rtol=1e-6)
+    expected = mu_d(I, **BASE) * (1 + 1.47 * 3.0)
+    np.testing.assert_allclose(roy(I, 3.0, 1e-14, **BASE, a=1.47, K_0=0.9), expected, rtol=1e-6)
     gp = dict(**BASE, a0=0.05, a1=0.01, a2=0.4, a3=0.5, a4=2.0)
     K = 1e-3
     np.testing.assert_allclose(gu(I, 0.0, K, phi=0.8, **gp),

@@ -15,7 +15,8 @@ def macaulay_table():
 
 
 def test_verify_writes_the_report(macaulay_table, tmp_path):
-    table = macaulay_table.assign(delta_v=np.where((macaulay_table["C"] >= 20) & (macaulay_table["I"] < 0.02), 0.5, 0.05),
+    banded = (macaulay_table["C"] >= 20) & (macaulay_table["I"] < 0.02)
+    table = macaulay_table.assign(delta_v=np.where(banded, 0.5, 0.05),
                                   N=2000, steady=True, H=100.0)
     table.loc[0, "steady"] = False  # a run without a steady window (homogeneous row): reported, not fitted
     report = verify(table, tmp_path, folds=None, progress=False, bootstrap=20, laws=["macaulay", "rognon", "berger"],

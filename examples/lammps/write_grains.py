@@ -40,7 +40,8 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--N", type=int, default=2500, help="number of grains (default 2500)")
     parser.add_argument("--seed", type=int, default=0, help="placement seed, as `cohesive shear --seed` (default 0)")
-    parser.add_argument("--polydispersity", type=float, default=0.2, help="diameters uniform in [1-p, 1+p] (default 0.2)")
+    parser.add_argument("--polydispersity", type=float, default=0.2,
+                        help="diameters uniform in [1-p, 1+p] (default 0.2)")
     parser.add_argument("--out", default="grains.data", help="data file to write (default grains.data)")
     args = parser.parse_args(argv)
     diameter, position, width, height = grains(args.N, args.seed, args.polydispersity)
