@@ -18,17 +18,54 @@ if TYPE_CHECKING:  # pragma: no cover
 
 
 def positions(state: "State") -> np.ndarray:
-    """(N, 2) grain centres, x in [0, L_x), y in [0, H)."""
+    """(N, 2) grain centres, x in [0, L_x), y in [0, H).
+
+    Parameters
+    ----------
+    state : State
+        The state read (not changed).
+
+    Returns
+    -------
+    numpy.ndarray
+        (N, 2) a copy of the centres.
+    """
     return state.gear_pos[:, 0, :].copy()
 
 
 def velocities(state: "State", params: "ShearParams") -> np.ndarray:
-    """(N, 2) grain velocities (including the mean shear flow)."""
+    """(N, 2) grain velocities (including the mean shear flow).
+
+    Parameters
+    ----------
+    state : State
+        The state read (not changed).
+    params : ShearParams
+        The run's parameters (the time step dt converts the Gear velocity rows to velocities).
+
+    Returns
+    -------
+    numpy.ndarray
+        (N, 2) velocities (x, y).
+    """
     return state.gear_pos[:, 1, :] / params.dt
 
 
 def angular_velocities(state: "State", params: "ShearParams") -> np.ndarray:
-    """(N,) grain angular velocities omega."""
+    """(N,) grain angular velocities omega.
+
+    Parameters
+    ----------
+    state : State
+        The state read (not changed).
+    params : ShearParams
+        The run's parameters (the time step dt converts the Gear velocity rows to velocities).
+
+    Returns
+    -------
+    numpy.ndarray
+        (N,) omega.
+    """
     return state.gear_rot[:, 1] / params.dt
 
 
@@ -37,33 +74,104 @@ def stress(state: "State") -> np.ndarray:
 
     f is the contact force on i from j and l = r_i - r_j (Lees-Edwards branch vector); dv_i the velocity
     about the mean shear v_x = gdot (y - H/2).  sigma_yy = P; tau = -sigma_xy.
+
+    Parameters
+    ----------
+    state : State
+        The state read (not changed).
+
+    Returns
+    -------
+    numpy.ndarray
+        (2, 2) a copy of the stress tensor, in P0, compression positive.
     """
     return state.stress.copy()
 
 
 def solid_fraction(state: "State") -> float:
-    """phi = sum_i pi d_i^2/4 / (L_x H)."""
+    """phi = sum_i pi d_i^2/4 / (L_x H).
+
+    Parameters
+    ----------
+    state : State
+        The state read (not changed).
+
+    Returns
+    -------
+    float
+        The solid (area) fraction phi of the cell.
+    """
     return float(np.sum(np.pi * state.diameter**2 / 4.0) / (state.width * state.height))
 
 
 def coordination_number(state: "State") -> float:
-    """Z = 2 (contacts)/N, contacts = pairs that overlapped in the last force pass (not the bridges)."""
+    """Z = 2 (contacts)/N, contacts = pairs that overlapped in the last force pass (not the bridges).
+
+    Parameters
+    ----------
+    state : State
+        The state read (not changed).
+
+    Returns
+    -------
+    float
+        The coordination number Z.
+    """
     return 2.0 * float(np.count_nonzero(state.pair_touching == TOUCHING)) / state.n_grains
 
 
 def bridge_count(state: "State") -> int:
-    """Capillary bridges across a gap after the last force pass (dem.contact: bond BRIDGED)."""
+    """Capillary bridges across a gap after the last force pass (dem.contact: bond BRIDGED).
+
+    Parameters
+    ----------
+    state : State
+        The state read (not changed).
+
+    Returns
+    -------
+    int
+        The number of pairs bridged across a gap.
+    """
     return int(np.count_nonzero(state.pair_touching == BRIDGED))
 
 
 def momentum(state: "State", params: "ShearParams") -> np.ndarray:
-    """Total momentum sum_i m_i v_i (x, y)."""
+    """Total momentum sum_i m_i v_i (x, y).
+
+    Parameters
+    ----------
+    state : State
+        The state read (not changed).
+    params : ShearParams
+        The run's parameters (the time step dt converts the Gear velocity rows to velocities).
+
+    Returns
+    -------
+    numpy.ndarray
+        (2,) the momentum (x, y), mean shear flow included.
+    """
     return (state.mass[:, None] * velocities(state, params)).sum(axis=0)
 
 
 def kinetic_energy(state: "State", params: "ShearParams", *, about_mean_shear: bool = True) -> float:
     """1/2 sum_i m_i abs(v_i - gdot (y_i - H/2) e_x)^2 + 1/2 sum_i I_i omega_i^2 (the mean shear removed
-    unless about_mean_shear is False)."""
+    unless about_mean_shear is False).
+
+    Parameters
+    ----------
+    state : State
+        The state read (not changed).
+    params : ShearParams
+        The run's parameters (the time step dt converts the Gear velocity rows to velocities).
+    about_mean_shear : bool
+        Subtract the mean shear flow gdot (y_i - H/2) e_x from the velocities first (default True).
+
+    Returns
+    -------
+    float
+        The kinetic energy, translational plus rotational.
+    """
     v = velocities(state, params).copy()
     if about_mean_shear:
         v[:, 0] -= params.shear_rate * (state.gear_pos[:, 0, 1] - 0.5 * state.height)
@@ -110,14 +218,50 @@ def _pair_forces(gp, gr, radius, mass, pair_i, pair_j, hist, bond, box, consts):
 def contact_forces(state: "State", params: "ShearParams") -> np.ndarray:
     """(N, 3) force (x, y) and torque on every grain from the pair list at the current positions and
     velocities, with the stored tangential springs (not advanced) and bonds (capillary bridges).  A
-    diagnostic twin of the force pass."""
+    diagnostic twin of the force pass.
+
+    Parameters
+    ----------
+    state : State
+        The state read (not changed).
+    params : ShearParams
+        The run's parameters (contact law and time step).
+
+    Returns
+    -------
+    numpy.ndarray
+        (N, 3) per grain: force x, force y, torque.
+
+    Raises
+    ------
+    ValueError
+        The state has no pair list yet (neither prepare() nor advance() has built it).
+    """
     force, _ = _pair_forces(*_pair_arguments(state, params))
     return force
 
 
 def elastic_energy(state: "State", params: "ShearParams") -> float:
     """sum over contacts of k delta^2/2 + k_t s^2/2 (springs capped as the force pass would); for Hertz
-    (2/5) F^e delta + k_t s^2/2 with k_t = S_n/2.  Adhesion is not elastic energy and is left out."""
+    (2/5) F^e delta + k_t s^2/2 with k_t = S_n/2.  Adhesion is not elastic energy and is left out.
+
+    Parameters
+    ----------
+    state : State
+        The state read (not changed).
+    params : ShearParams
+        The run's parameters (contact law and time step).
+
+    Returns
+    -------
+    float
+        The elastic energy stored in the contacts.
+
+    Raises
+    ------
+    ValueError
+        The state has no pair list yet (neither prepare() nor advance() has built it).
+    """
     _, energy = _pair_forces(*_pair_arguments(state, params))
     return float(energy)
 
