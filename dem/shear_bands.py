@@ -37,8 +37,9 @@ banded fraction are reported beside the cohesive runs' (:func:`baseline_check`).
 Band position.  For each block the band centre is where the local shear rate, the smoothed derivative of
 the block's velocity profile (periodic in y), is largest; the track of these positions (in y/H) shows a
 band that wanders.  The width of the band is the full width at half maximum of the local shear rate of the
-banded blocks' profiles (crossings interpolated between bins), each rolled so that its band centre sits at y/H = 1/2, then averaged (above half
-way between its minimum and maximum, as continuum.profile measures the continuum's bands).
+banded blocks' profiles (crossings interpolated between bins), each rolled so that its band centre sits at
+y/H = 1/2, then averaged (above half way between its minimum and maximum, as continuum.profile measures the
+continuum's bands).
 
 A banded flow as a steady state.  A band wanders, but what it is does not: the banded fraction, the band
 width and the blocks' Delta v are stationary where the flow is, and are measured with errors:
@@ -81,7 +82,25 @@ Z_FRACTION = 3.0  # standard errors a banded-fraction drift may reach
 
 def group_sums(values: np.ndarray, group: int) -> np.ndarray:
     """Sums over consecutive groups of `group` rows of a (n_samples, ...) array; the incomplete tail is
-    dropped."""
+    dropped.
+
+    Parameters
+    ----------
+    values : array_like, shape (n_samples, ...)
+        The rows summed.
+    group : int
+        Rows per group, > 0.
+
+    Returns
+    -------
+    numpy.ndarray, shape (n_samples // group, ...)
+        The sum of each complete group.
+
+    Raises
+    ------
+    ValueError
+        `group` not positive.
+    """
     values = np.asarray(values, dtype=float)
     check_positive("group", group)
     n = values.shape[0] // int(group)
@@ -90,7 +109,19 @@ def group_sums(values: np.ndarray, group: int) -> np.ndarray:
 
 @dataclass(frozen=True)
 class BlockProfiles:
-    """Velocity profiles of consecutive blocks: departures u from the affine profile, one row per block."""
+    """Velocity profiles of consecutive blocks: departures u from the affine profile, one row per block.
+
+    Attributes
+    ----------
+    strain : numpy.ndarray, shape (n_blocks,)
+        Strain at the middle of each block, from the window's start.
+    height : numpy.ndarray, shape (n_blocks,)
+        Mean cell height H of each block (d).
+    u : numpy.ndarray, shape (n_blocks, n_bins)
+        v_x - gdot y of each bin, the mean over the bins removed.
+    delta_v2 : numpy.ndarray, shape (n_blocks,)
+        Delta v^2 of each block, not corrected for noise.
+    """
 
     strain: np.ndarray  # (n_blocks,) strain at the middle of each block, from the window's start
     height: np.ndarray  # (n_blocks,) mean cell height of each block
@@ -100,8 +131,34 @@ class BlockProfiles:
 
 def block_profiles(mass: np.ndarray, momentum: np.ndarray, height: np.ndarray, shear_rate: float, per_block: int,
                    group_strain: float) -> "BlockProfiles":
-    """Profiles of blocks of `per_block` groups from grouped bin sums (mass, momentum: (n_groups, n_bins);
-    height: (n_groups,) mean H of each group)."""
+    """Profiles of blocks of `per_block` groups from grouped bin sums.
+
+    The profile of block b is v_bj = sum p / sum m over its groups, and u_bj = v_bj - gdot y_j with the mean
+    over j removed (module docstring).
+
+    Parameters
+    ----------
+    mass, momentum : array_like, shape (n_groups, n_bins)
+        Bin sums of mass and x momentum of each group of samples.
+    height : array_like, shape (n_groups,)
+        Mean cell height H of each group.
+    shear_rate : float
+        Imposed shear rate gdot, > 0.
+    per_block : int
+        Groups per block; the incomplete tail is dropped.
+    group_strain : float
+        Strain spanned by one group.
+
+    Returns
+    -------
+    BlockProfiles
+        One row per complete block.
+
+    Raises
+    ------
+    ValueError
+        `shear_rate` not positive, or a block has a bin that no grain entered.
+    """
     check_positive("shear_rate", shear_rate)
     mass, momentum, height = (np.asarray(a, dtype=float) for a in (mass, momentum, height))
     n_blocks = mass.shape[0] // per_block
@@ -127,7 +184,24 @@ def _has_empty_bin(mass: np.ndarray, per_block: int) -> bool:
 
 def band_centre(u: np.ndarray, shear_rate: float, height: float, smooth: int = 2) -> float:
     """y/H of the largest local shear rate of one profile u (periodic central differences, smoothed by a
-    periodic running mean over 2 `smooth` + 1 bins)."""
+    periodic running mean over 2 `smooth` + 1 bins).
+
+    Parameters
+    ----------
+    u : numpy.ndarray, shape (n_bins,)
+        Departure of one block's profile from the affine one (:attr:`BlockProfiles.u`).
+    shear_rate : float
+        Imposed shear rate gdot.
+    height : float
+        Cell height H of the block (d).
+    smooth : int
+        Half-width of the running mean, in bins (0: no smoothing).
+
+    Returns
+    -------
+    float
+        The band centre in y/H, at a bin centre, in (0, 1).
+    """
     n = u.size
     rate = shear_rate + (np.roll(u, -1) - np.roll(u, 1)) / (2 * height / n)
     kernel = np.ones(2 * smooth + 1) / (2 * smooth + 1)
@@ -138,7 +212,23 @@ def band_centre(u: np.ndarray, shear_rate: float, height: float, smooth: int = 2
 
 def band_width(profiles: BlockProfiles, banded: np.ndarray, shear_rate: float) -> float:
     """Full width at half maximum (in d) of the local shear rate of the banded blocks, each rolled so that
-    its band centre sits in the middle, then averaged; NaN without banded blocks."""
+    its band centre sits in the middle, then averaged; NaN without banded blocks.
+
+    Parameters
+    ----------
+    profiles : BlockProfiles
+        The blocks' profiles.
+    banded : array_like of bool, shape (n_blocks,)
+        Which blocks are banded.
+    shear_rate : float
+        Imposed shear rate gdot.
+
+    Returns
+    -------
+    float
+        The band width (d), half-maximum crossings interpolated between bin centres; NaN without banded
+        blocks.
+    """
     rows = np.flatnonzero(banded)
     if rows.size == 0:
         return math.nan
@@ -171,7 +261,24 @@ def _width_of(profiles, rows, shear_rate):
 def band_width_error(profiles: BlockProfiles, banded: np.ndarray, shear_rate: float,
                      groups: int = JACKKNIFE_GROUPS) -> float:
     """Jackknife standard error of :func:`band_width` over `groups` consecutive groups of the banded
-    blocks (module docstring); NaN with fewer than 2 groups."""
+    blocks (module docstring); NaN with fewer than 2 groups.
+
+    Parameters
+    ----------
+    profiles : BlockProfiles
+        The blocks' profiles.
+    banded : array_like of bool, shape (n_blocks,)
+        Which blocks are banded.
+    shear_rate : float
+        Imposed shear rate gdot.
+    groups : int
+        Consecutive groups of banded blocks, each left out in turn (at most one per banded block).
+
+    Returns
+    -------
+    float
+        sigma = ((G-1)/G sum_g (w_(g) - w_(.))^2)^(1/2) (d); NaN with fewer than 2 banded blocks or groups.
+    """
     rows = np.flatnonzero(banded)
     if rows.size < 2:
         return math.nan
@@ -186,7 +293,29 @@ def band_width_error(profiles: BlockProfiles, banded: np.ndarray, shear_rate: fl
 def band_wander(centres: np.ndarray, banded: np.ndarray, height: np.ndarray, block_strain: float) -> float:
     """rms displacement (in d) of the band centre between consecutive banded blocks, per unit strain of a
     block: centres in y/H, the periodic minimum image of each step times the blocks' mean H; NaN with
-    fewer than 2 such pairs."""
+    fewer than 2 such pairs.
+
+    Parameters
+    ----------
+    centres : array_like, shape (n_blocks,)
+        Band centre of each block, in y/H (:func:`band_centre`).
+    banded : array_like of bool, shape (n_blocks,)
+        Which blocks are banded.
+    height : array_like, shape (n_blocks,)
+        Mean cell height H of each block (d).
+    block_strain : float
+        Strain of one block, > 0.
+
+    Returns
+    -------
+    float
+        The rms displacement, in d per unit strain; NaN with fewer than 2 pairs of consecutive banded blocks.
+
+    Raises
+    ------
+    ValueError
+        `block_strain` not positive.
+    """
     check_positive("block_strain", block_strain)
     centres, banded = np.asarray(centres, float), np.asarray(banded, bool)
     pairs = banded[1:] & banded[:-1]
@@ -200,7 +329,18 @@ def band_wander(centres: np.ndarray, banded: np.ndarray, height: np.ndarray, blo
 
 def banded_fraction_error(banded: np.ndarray) -> float:
     """Wilson's score half-width (one sigma) of the banded fraction with n/g effective blocks (module
-    docstring); NaN without blocks."""
+    docstring); NaN without blocks.
+
+    Parameters
+    ----------
+    banded : array_like of bool, shape (n_blocks,)
+        Which blocks are banded, in the order of the window.
+
+    Returns
+    -------
+    float
+        (f(1-f)/n_eff + 1/(4 n_eff^2))^(1/2) / (1 + 1/n_eff), n_eff = n/g; NaN without blocks.
+    """
     banded = np.asarray(banded, float)
     n = banded.size
     if n == 0:
@@ -213,7 +353,21 @@ def banded_fraction_error(banded: np.ndarray) -> float:
 
 def block_delta_v(corrected: np.ndarray) -> tuple[float, float]:
     """(Delta v of the blocks, its error): (mean corrected D_b)^(1/2), clipped at 0, and the delta-method
-    error from the block error of the mean of D_b (statistical inefficiency of the block series)."""
+    error from the block error of the mean of D_b (statistical inefficiency of the block series).
+
+    Parameters
+    ----------
+    corrected : array_like, shape (n_blocks,)
+        The noise-corrected block values D_b - nu (signed).
+
+    Returns
+    -------
+    delta_v : float
+        (mean D_b - nu)^(1/2), 0 where that mean is not positive; NaN with fewer than 2 blocks.
+    error : float
+        Its delta-method error (the square root of the mean's error where the value is 0); NaN with fewer
+        than 2 blocks.
+    """
     corrected = np.asarray(corrected, float)
     if corrected.size < 2:
         return math.nan, math.nan
@@ -226,7 +380,20 @@ def block_delta_v(corrected: np.ndarray) -> tuple[float, float]:
 
 def fraction_drift(banded: np.ndarray) -> tuple[bool, str]:
     """(steady, detail): the drift of the banded indicator over the window within Z_FRACTION standard
-    errors (dem.stationarity.linear_drift) or below FRACTION_TOLERANCE."""
+    errors (dem.stationarity.linear_drift) or below FRACTION_TOLERANCE.
+
+    Parameters
+    ----------
+    banded : array_like of bool, shape (n_blocks,)
+        Which blocks are banded, in the order of the window.
+
+    Returns
+    -------
+    steady : bool
+        The banded fraction is stationary; False with fewer than 8 blocks, True when every block is alike.
+    detail : str
+        One line: the drift, its error and the tolerance, or why none was measured.
+    """
     banded = np.asarray(banded, float)
     if banded.size < 8:
         return False, f"{banded.size} blocks, too few for a drift of the banded fraction"
@@ -241,7 +408,49 @@ def fraction_drift(banded: np.ndarray) -> tuple[bool, str]:
 
 @dataclass(frozen=True)
 class Banding:
-    """Banding of a run over its steady window (see the module docstring)."""
+    """Banding of a run over its steady window (see the module docstring).
+
+    Attributes
+    ----------
+    classification : str
+        One of :data:`CLASSES`.
+    reason : str
+        One line: why this class.
+    block_strain : float
+        Strain of each block (NaN when no block length resolved).
+    n_blocks : int
+        Number of blocks of that length.
+    block_noise : float
+        nu: Q of the non-persistent part of a block's profile.
+    banded_fraction : float
+        Share of blocks with corrected Delta v^2 > :data:`THRESHOLD` (NaN if unresolved).
+    block_delta_v_median : float
+        Square root of the median corrected block Delta v^2 (clipped at 0).
+    window_delta_v2 : float
+        The seed's Delta v^2 of the window's mean profile (raw).
+    window_noise : float
+        Its noise floor from the scatter between blocks.
+    window_delta_v2_corrected : float
+        window_delta_v2 - window_noise (signed).
+    band_width : float
+        FWHM of the banded blocks' local shear rate (d); NaN without banded blocks.
+    track : pandas.DataFrame
+        Per block: strain, delta_v2, and when resolved delta_v2_corrected, banded, centre (y/H).
+    banded_fraction_err : float
+        Wilson half-width of the banded fraction with n/g effective blocks.
+    band_width_err : float
+        Jackknife error of the band width over consecutive groups of banded blocks (d).
+    band_wander : float
+        rms band-centre displacement between consecutive banded blocks, d per unit strain.
+    delta_v_block : float
+        (mean corrected block Delta v^2)^(1/2).
+    delta_v_block_err : float
+        Its delta-method error.
+    steady : bool
+        The banded fraction is stationary (:func:`fraction_drift`); False when unresolved.
+    steady_detail : str
+        One line from :func:`fraction_drift`.
+    """
 
     classification: str  # one of CLASSES
     reason: str  # one line: why this class
@@ -272,7 +481,13 @@ class Banding:
         return math.sqrt(max(0.0, self.window_delta_v2_corrected))
 
     def summary(self) -> dict:
-        """The scalar fields (what result.json and the table row carry)."""
+        """The scalar fields (what result.json and the table row carry).
+
+        Returns
+        -------
+        dict
+            Field name -> value, every field but `track`.
+        """
         return {k: v for k, v in self.__dict__.items() if k != "track"}
 
 
@@ -321,7 +536,23 @@ def banding(mass: np.ndarray, momentum: np.ndarray, height: np.ndarray, shear_ra
     shear_rate : float
         Imposed shear rate gdot.
     group_strain : float
-        Strain spanned by one group.
+        Strain spanned by one group, > 0.
+    block_strains : sequence of float
+        Block lengths (strain) tried in this order; the first that resolves the class is used.
+    min_blocks : int
+        Blocks needed at a block length for a banded fraction and a noise estimate.
+
+    Returns
+    -------
+    Banding
+        The class, its reason, the noise-corrected block values and the band's measures; ``unresolved``
+        when no block length resolves the class.
+
+    Raises
+    ------
+    ValueError
+        `group_strain` not positive, arrays of inconsistent shapes, or a bin that no grain entered over the
+        window.
     """
     check_positive("group_strain", group_strain)
     mass, momentum, height = (np.asarray(a, dtype=float) for a in (mass, momentum, height))
@@ -397,7 +628,19 @@ def banding(mass: np.ndarray, momentum: np.ndarray, height: np.ndarray, shear_ra
 
 def baseline_check(table: pd.DataFrame) -> pd.DataFrame:
     """For each cohesive row, the class and banded fraction of the C = 0 run at the same N, K and imposed
-    I (columns baseline_class, baseline_banded_fraction; empty where the table has no such run)."""
+    I (columns baseline_class, baseline_banded_fraction; empty where the table has no such run).
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        Rows with N, K (or K_imposed), I_imposed, C (or C_imposed), banding_class and banded_fraction.
+
+    Returns
+    -------
+    pandas.DataFrame
+        A copy of `table` with the columns baseline_class ('' where no C = 0 run matches, or where the table
+        lacks banding_class or a key column) and baseline_banded_fraction (NaN there).
+    """
     keys = [k for k in ("N", "K_imposed" if "K_imposed" in table else "K", "I_imposed") if k in table]
     out = table.copy()
     out["baseline_class"] = ""
