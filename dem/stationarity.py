@@ -19,7 +19,7 @@ is uncorrelated enough, and its standard error of the mean is sqrt(s_k^2/(n_k - 
 is the larger of that and the statistical-inefficiency error sqrt(g s^2/n): checked against pymbar
 (statistical inefficiency) and pyblock (the blocking plateau of Lee et al.) on AR(1) series and on DEM and
 LAMMPS shear-stress series (tests/test_stationarity_references.py), Jonsson's first passing level alone is
-a block of about g samples, too short for the correlation to have died out, and its error was 12-25 % below
+a block of about g samples, too short for the correlation to have died out, and its error is 12-25 % below
 the spread of the mean over independent realisations and below both references; sqrt(g s^2/n) (our g
 agrees with pymbar's within 1 %) matches that spread within 5 %.  When no level
 passes, or the series holds fewer than MIN_EFFECTIVE_SAMPLES effectively independent samples
@@ -90,7 +90,23 @@ def _series(name, x, minimum=4):
 
 def autocorrelation(x) -> np.ndarray:
     """Normalised autocovariance C(t)/C(0), t = 0 .. n-1 (biased estimator, by FFT).  A constant series
-    has no fluctuations: its C(t)/C(0) is returned as 1 at t = 0 and 0 elsewhere."""
+    has no fluctuations: its C(t)/C(0) is returned as 1 at t = 0 and 0 elsewhere.
+
+    Parameters
+    ----------
+    x : array_like, shape (n,)
+        The series, n >= 2, finite.
+
+    Returns
+    -------
+    numpy.ndarray, shape (n,)
+        C(t)/C(0) for t = 0 .. n-1.
+
+    Raises
+    ------
+    ValueError
+        `x` not 1-D, shorter than 2 samples, or holding a non-finite value.
+    """
     x = _series("x", x, minimum=2)
     n = x.size
     dx = x - x.mean()
@@ -104,7 +120,23 @@ def autocorrelation(x) -> np.ndarray:
 
 
 def statistical_inefficiency(x) -> float:
-    """g = 1 + 2 sum_t (1 - t/n) C(t)/C(0), summed while C(t) > 0 (Chodera 2016, eq. 4); g >= 1."""
+    """g = 1 + 2 sum_t (1 - t/n) C(t)/C(0), summed while C(t) > 0 (Chodera 2016, eq. 4); g >= 1.
+
+    Parameters
+    ----------
+    x : array_like, shape (n,)
+        The series, n >= 2, finite.
+
+    Returns
+    -------
+    float
+        The statistical inefficiency g, clipped below at 1.
+
+    Raises
+    ------
+    ValueError
+        `x` not 1-D, shorter than 2 samples, or holding a non-finite value.
+    """
     x = _series("x", x, minimum=2)
     n = x.size
     rho = autocorrelation(x)[1:]
@@ -117,7 +149,21 @@ def statistical_inefficiency(x) -> float:
 
 @dataclass(frozen=True)
 class BlockMean:
-    """Mean of a correlated series and its standard error from block averaging."""
+    """Mean of a correlated series and its standard error from block averaging.
+
+    Attributes
+    ----------
+    mean : float
+        Sample mean.
+    error : float
+        Standard error of the mean.
+    block_length : int
+        Samples per block at the chosen blocking level.
+    n_blocks : int
+        Blocks at that level.
+    converged : bool
+        False: the series is too short for its correlation time, and the error is then a lower bound.
+    """
 
     mean: float  # sample mean
     error: float  # standard error of the mean
@@ -132,6 +178,21 @@ def ratio_mean(numerator, denominator) -> "BlockMean":
 
     The friction of a run is mu = <tau>/<P>: a mean of the ratios tau/P would be biased, and undefined
     wherever a sample's P reaches 0 (cohesive flows under tension).
+
+    Parameters
+    ----------
+    numerator, denominator : array_like, shape (n,)
+        The series a and b, of equal length n >= 4, finite.
+
+    Returns
+    -------
+    BlockMean
+        mean = <a>/<b>; error, blocking level and convergence those of :func:`block_mean` of (a - r b)/<b>.
+
+    Raises
+    ------
+    ValueError
+        A series not 1-D, shorter than 4 samples or non-finite; series of different lengths; or <b> = 0.
     """
     a = _series("numerator", numerator, minimum=4)
     b = _series("denominator", denominator, minimum=4)
@@ -147,7 +208,26 @@ def ratio_mean(numerator, denominator) -> "BlockMean":
 
 def block_mean(x) -> "BlockMean":
     """Mean and its block-averaging standard error (Flyvbjerg & Petersen 1989; level chosen by
-    Jonsson 2018: the first level k with M_k below the 99% chi-square quantile)."""
+    Jonsson 2018: the first level k with M_k below the 99% chi-square quantile).
+
+    The error is the larger of the chosen level's sqrt(s_k^2/(n_k - 1)) and sqrt(g s^2/n) (module docstring).
+
+    Parameters
+    ----------
+    x : array_like, shape (n,)
+        The series, n >= 4, finite.
+
+    Returns
+    -------
+    BlockMean
+        The mean, its error, the level's block length and block count, and whether the error converged
+        (a level passed Jonsson's test and n/g >= :data:`MIN_EFFECTIVE_SAMPLES`).
+
+    Raises
+    ------
+    ValueError
+        `x` not 1-D, shorter than 4 samples, or holding a non-finite value.
+    """
     x = _series("x", x, minimum=4)
     mean = float(x.mean())
     levels = []  # (n_k, s_k^2, gamma_k)
@@ -178,7 +258,32 @@ def block_mean(x) -> "BlockMean":
 
 def equilibration_start(x, *, max_start_fraction=0.75, n_candidates=100):
     """The start t0 that maximises N_eff(t0) = (n - t0)/g(x[t0:]) over a grid of candidate starts in
-    [0, max_start_fraction n] (Chodera 2016).  Returns (t0, g at t0, N_eff at t0)."""
+    [0, max_start_fraction n] (Chodera 2016).
+
+    Parameters
+    ----------
+    x : array_like, shape (n,)
+        The series, n >= 8, finite.
+    max_start_fraction : float
+        Starts are searched over this first share of the series, in [0, 1) (and no later than n - 4).
+    n_candidates : int
+        Points of the grid of candidate starts, > 0 (repeated integer starts counted once).
+
+    Returns
+    -------
+    t0 : int
+        The start that maximises N_eff.
+    g : float
+        The statistical inefficiency of x[t0:].
+    n_eff : float
+        N_eff(t0) = (n - t0)/g.
+
+    Raises
+    ------
+    ValueError
+        `x` not 1-D, shorter than 8 samples or non-finite; `max_start_fraction` outside [0, 1);
+        `n_candidates` not positive.
+    """
     x = _series("x", x, minimum=8)
     check_in_interval("max_start_fraction", max_start_fraction, 0.0, 1.0, high_open=True)
     check_positive("n_candidates", n_candidates)
@@ -196,7 +301,21 @@ def equilibration_start(x, *, max_start_fraction=0.75, n_candidates=100):
 
 @dataclass(frozen=True)
 class Drift:
-    """Linear drift of a series over its whole span, from a straight line through its block means."""
+    """Linear drift of a series over its whole span, from a straight line through its block means.
+
+    Attributes
+    ----------
+    drift : float
+        Fitted change over the span (last sample minus first), in the series' units.
+    error : float
+        Standard error of `drift` (inf with fewer than 3 blocks).
+    block_length : int
+        Samples per block (the blocking level of the detrended series).
+    n_blocks : int
+        Blocks the line is fitted to.
+    converged : bool
+        The detrended series' block error converged and there are at least :data:`MIN_TREND_BLOCKS` blocks.
+    """
 
     drift: float  # fitted change over the span (last sample minus first), in the series' units
     error: float  # standard error of `drift`
@@ -216,6 +335,22 @@ def linear_drift(x):
     like a long correlation and inflate the blocks, hiding the drift it is meant to find).  A line through
     the means of blocks of that length then has nearly independent residuals, and its slope's ordinary
     standard error (n_blocks - 2 degrees of freedom) is honest.  drift = slope x span.
+
+    Parameters
+    ----------
+    x : array_like, shape (n,)
+        The series, n >= 8, finite.
+
+    Returns
+    -------
+    Drift
+        The drift over the span, its error and the blocks it is measured on; with fewer than 3 blocks the
+        least-squares drift of the samples, error inf, not converged.
+
+    Raises
+    ------
+    ValueError
+        `x` not 1-D, shorter than 8 samples, or holding a non-finite value.
     """
     x = _series("x", x, minimum=8)
     n = x.size
@@ -239,7 +374,29 @@ def linear_drift(x):
 
 @dataclass(frozen=True)
 class SteadyWindow:
-    """The steady window [start, stop) of a run's time series, and why it is (not) steady."""
+    """The steady window [start, stop) of a run's time series, and why it is (not) steady.
+
+    Attributes
+    ----------
+    start : int
+        First sample of the window.
+    stop : int
+        One past the last sample (the series length).
+    steady : bool
+        True when every monitored quantity is steady.
+    reason : str
+        One line: the verdict and, if not steady, which tests failed and by how much.
+    starts : dict
+        Per series of `start_from`: its own start t0.
+    drift_sigma : dict
+        Per monitored series: abs(m1 - m2) / (e1^2 + e2^2)^(1/2) of the half-means.
+    tests : dict
+        Test name (``length``, ``halves:x``, ``trend:x``, ``converged:x``) -> {"passed": bool, "detail": str}.
+    decided_by : str
+        Per quantity, the tests that failed, e.g. "phi: trend; H: trend" ("all tests passed" when none).
+    quantities : dict
+        Series -> {"steady": bool, "failed": [test kinds]}.
+    """
 
     start: int  # first sample of the window
     stop: int  # one past the last sample (the series length)
@@ -252,7 +409,23 @@ class SteadyWindow:
     quantities: dict = field(default_factory=dict)  # series -> {"steady": bool, "failed": [test kinds]}
 
     def steady_for(self, name: str) -> bool:
-        """Whether the monitored series `name` is steady over the window (its own tests and the length)."""
+        """Whether the monitored series `name` is steady over the window (its own tests and the length).
+
+        Parameters
+        ----------
+        name : str
+            A monitored series (a key of `quantities`).
+
+        Returns
+        -------
+        bool
+            Its ``length`` test and its own three tests passed.
+
+        Raises
+        ------
+        ValueError
+            `name` is not a monitored series.
+        """
         if name not in self.quantities:
             raise ValueError(f"{name!r} is not a monitored series; monitored: {list(self.quantities)}")
         return bool(self.quantities[name]["steady"])
@@ -298,7 +471,8 @@ def steady_window(series, *, names=STEADY_SERIES, z: float = 3.0, min_samples: i
         A drift (trend or half-means) smaller than this fraction of the mean is too small to matter and
         does not fail the series, however many sigma it is.
     tolerance_strain : float, optional
-        The tolerances are rates, per this much strain; needs `strain`.  None: the tolerances apply to the drift over the whole window.
+        The tolerances are rates, per this much strain; needs `strain`.  None: the tolerances apply to the
+        drift over the whole window.
     strain : str, optional
         Key of the strain series in `series`; without it only `min_samples` applies.
     min_strain : float
@@ -404,7 +578,27 @@ def steady_window(series, *, names=STEADY_SERIES, z: float = 3.0, min_samples: i
 def block_scatter_error(x, block_length: int) -> tuple[float, int]:
     """(standard error of the mean, number of blocks) from the scatter of the means of consecutive blocks
     of `block_length` samples: s_b/n_b^(1/2), s_b the standard deviation of the n_b block means (the
-    batch-means error; the incomplete tail is dropped).  NaN with fewer than MIN_SCATTER_BLOCKS blocks."""
+    batch-means error; the incomplete tail is dropped).  NaN with fewer than MIN_SCATTER_BLOCKS blocks.
+
+    Parameters
+    ----------
+    x : array_like, shape (n,)
+        The series, n >= 2, finite.
+    block_length : int
+        Samples per block, > 0.
+
+    Returns
+    -------
+    error : float
+        s_b/n_b^(1/2); NaN with fewer than :data:`MIN_SCATTER_BLOCKS` blocks.
+    n_blocks : int
+        The number of complete blocks n_b.
+
+    Raises
+    ------
+    ValueError
+        `x` not 1-D, shorter than 2 samples or non-finite; `block_length` not positive.
+    """
     x = _series("x", x, minimum=2)
     check_positive("block_length", block_length)
     n_blocks = x.size // int(block_length)
@@ -428,6 +622,23 @@ def error_understated(error: float, scatter_error: float, n_blocks: int,
     is understated when that statistic exceeds its `confidence` quantile.  Block means of blocks shorter
     than the correlation time scatter *less* than independent ones, so a flag is never a false alarm of
     correlated blocks: it says the blocking level of `error` was chosen too short for the series.
+
+    Parameters
+    ----------
+    error : float
+        The standard error under test.
+    scatter_error : float
+        The error from the scatter of the block means (:func:`block_scatter_error`).
+    n_blocks : int
+        The number of block means behind `scatter_error`.
+    confidence : float
+        The chi-square quantile beyond which the error counts as understated.
+
+    Returns
+    -------
+    bool
+        True when `error` understates the scatter; False when `scatter_error` is not finite or there are
+        fewer than :data:`MIN_SCATTER_BLOCKS` blocks.  An `error` <= 0 is understated by any positive scatter.
     """
     if not (math.isfinite(scatter_error) and n_blocks >= MIN_SCATTER_BLOCKS):
         return False
@@ -440,7 +651,23 @@ def error_understated(error: float, scatter_error: float, n_blocks: int,
 def ratio_series(numerator, denominator) -> np.ndarray:
     """The linearised ratio series r + (a - r b)/<b>, r = <a>/<b>: its mean is r exactly, and its block
     error that of the delta method (:func:`ratio_mean`); its local means follow the ratio's drift, where
-    a sample's own a/b would be undefined (b = 0)."""
+    a sample's own a/b would be undefined (b = 0).
+
+    Parameters
+    ----------
+    numerator, denominator : array_like, shape (n,)
+        The series a and b, of equal length n >= 4, finite.
+
+    Returns
+    -------
+    numpy.ndarray, shape (n,)
+        The linearised ratio series.
+
+    Raises
+    ------
+    ValueError
+        A series not 1-D, shorter than 4 samples or non-finite; series of different lengths; or <b> = 0.
+    """
     a = _series("numerator", numerator, minimum=4)
     b = _series("denominator", denominator, minimum=4)
     if a.shape != b.shape:
