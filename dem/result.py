@@ -5,10 +5,11 @@ without new steps, :meth:`ShearResult.from_folder`).
 1. the samples before the end of the compaction and settling stages are left out;
 2. the steady window (dem.stationarity.steady_window) is searched in mu (the linearised ratio series of
    tau and P, dem.stationarity.ratio_series: a sample's own tau/P is undefined where P = 0), phi and the
-   height H, from the end of mu's transient, and each is tested on its own: converged block errors on both halves, no trend beyond its
-   tolerance (DRIFT_TOLERANCES, per TOLERANCE_STRAIN of strain), a span of at least `RunInputs.min_window`
-   strain; the barostat identity <P> - P0 = eta_b dH/dt is the H test.  The row says which quantities are
-   steady (steady_mu, steady_phi, steady_H; steady_banding from dem.shear_bands), and `steady` = all three;
+   height H, from the end of mu's transient, and each is tested on its own: converged block errors on both
+   halves, no trend beyond its tolerance (DRIFT_TOLERANCES, per TOLERANCE_STRAIN of strain), a span of at
+   least `RunInputs.min_window` strain; the barostat identity <P> - P0 = eta_b dH/dt is the H test.  The row
+   says which quantities are steady (steady_mu, steady_phi, steady_H; steady_banding from dem.shear_bands),
+   and `steady` = all three;
 3. over the window: mu = <tau>/<P> with its delta-method block error (dem.stationarity.ratio_mean), checked
    against the scatter of blocks of ERROR_BLOCK_STRAIN (dem.stationarity.error_understated: an understated
    error is raised to that scatter and flagged, mu_err_understated); block means of P, tau, phi, Z, H and
@@ -94,20 +95,54 @@ class FlowFailed(ValueError):
 
 def monitored_series(frame: pd.DataFrame) -> pd.DataFrame:
     """The frame with its column mu replaced by dem.stationarity.ratio_series(tau, P), the series whose
-    drift is mu's (a sample's own tau/P is undefined at P = 0); what steady_window tests."""
+    drift is mu's (a sample's own tau/P is undefined at P = 0); what steady_window tests.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        A run's time series with at least the columns tau and P (dem.run.COLUMNS).
+
+    Returns
+    -------
+    pandas.DataFrame
+        A copy of `frame` whose column mu is the linearised ratio series.
+    """
     out = frame.copy()
     out["mu"] = ratio_series(frame["tau"].to_numpy(), frame["P"].to_numpy())
     return out
 
 
 def sample_group(sample_strain: float) -> int:
-    """Samples per stored group of bin sums (BIN_GROUP_STRAIN of strain, at least 1)."""
+    """Samples per stored group of bin sums (BIN_GROUP_STRAIN of strain, at least 1).
+
+    Parameters
+    ----------
+    sample_strain : float
+        Strain between two samples of the run.
+
+    Returns
+    -------
+    int
+        round(BIN_GROUP_STRAIN / sample_strain), at least 1.
+    """
     return max(1, int(round(BIN_GROUP_STRAIN / sample_strain)))
 
 
 @dataclass(frozen=True)
 class GroupedBins:
-    """Bin sums of mass and x momentum over groups of `group` consecutive samples, from sample 0."""
+    """Bin sums of mass and x momentum over groups of `group` consecutive samples, from sample 0.
+
+    Attributes
+    ----------
+    group : int
+        Samples per group.
+    mass, momentum : numpy.ndarray, shape (n_groups, n_bins)
+        Sums of the mass and of the x momentum in each bin of y/H over each group.
+    height : numpy.ndarray, shape (n_groups,)
+        Mean cell height H over each group.
+    forced : dict
+        A forced run's sums of dem.kolmogorov.FORCED_FIELDS, name -> (n_groups, n_bins); empty for plane shear.
+    """
 
     group: int  # samples per group
     mass: np.ndarray  # (n_groups, n_bins)
@@ -117,6 +152,24 @@ class GroupedBins:
 
     @classmethod
     def from_samples(cls, mass, momentum, height, group, forced=None):
+        """Group per-sample bin sums, `group` samples a group; the incomplete tail is dropped.
+
+        Parameters
+        ----------
+        mass, momentum : array_like, shape (n_samples, n_bins)
+            Per-sample bin sums of mass and x momentum.
+        height : array_like, shape (n_samples,)
+            Cell height H of each sample.
+        group : int
+            Samples per group, > 0.
+        forced : dict, optional
+            A forced run's per-sample sums, name -> (n_samples, n_bins).
+
+        Returns
+        -------
+        GroupedBins
+            The group sums (heights averaged over each group).
+        """
         return cls(int(group), group_sums(mass, group), group_sums(momentum, group),
                    group_sums(np.asarray(height, dtype=float)[:, None], group)[:, 0] / group,
                    {k: group_sums(v, group) for k, v in (forced or {}).items()})
@@ -125,18 +178,52 @@ class GroupedBins:
         return slice(-(-int(start_sample) // self.group), int(stop_sample) // self.group)
 
     def window(self, start_sample, stop_sample):
-        """The groups lying wholly inside samples [start_sample, stop_sample)."""
+        """The groups lying wholly inside samples [start_sample, stop_sample).
+
+        Parameters
+        ----------
+        start_sample, stop_sample : int
+            The window's first sample and one past its last, indices into the run's samples.
+
+        Returns
+        -------
+        mass, momentum : numpy.ndarray, shape (n, n_bins)
+            The bin sums of those groups.
+        height : numpy.ndarray, shape (n,)
+            Their mean cell heights.
+        """
         g = self._groups(start_sample, stop_sample)
         return self.mass[g], self.momentum[g], self.height[g]
 
     def forced_window(self, start_sample, stop_sample):
-        """A forced run's group sums inside the window (dem.kolmogorov.forced_profile's `groups`)."""
+        """A forced run's group sums inside the window (dem.kolmogorov.forced_profile's `groups`).
+
+        Parameters
+        ----------
+        start_sample, stop_sample : int
+            The window's first sample and one past its last, indices into the run's samples.
+
+        Returns
+        -------
+        groups : dict
+            The forced sums of the groups lying wholly inside the window, with mass, momentum and samples
+            (the samples of each group).
+        height : numpy.ndarray, shape (n,)
+            Their mean cell heights.
+        """
         g = self._groups(start_sample, stop_sample)
         out = {k: v[g] for k, v in self.forced.items()}
         out.update(mass=self.mass[g], momentum=self.momentum[g], samples=np.full(self.mass[g].shape[0], self.group))
         return out, self.height[g]
 
     def to_bytes(self) -> bytes:
+        """The content of bins.npz (compressed npz; a forced run's sums under ``forced_<name>``).
+
+        Returns
+        -------
+        bytes
+            What :meth:`load` reads back.
+        """
         buffer = io.BytesIO()
         np.savez_compressed(buffer, group=np.array(self.group), mass=self.mass, momentum=self.momentum,
                             height=self.height, **{f"forced_{k}": v for k, v in self.forced.items()})
@@ -144,6 +231,18 @@ class GroupedBins:
 
     @classmethod
     def load(cls, path):
+        """Read the bins.npz that :meth:`to_bytes` wrote.
+
+        Parameters
+        ----------
+        path : str or pathlib.Path
+            The file.
+
+        Returns
+        -------
+        GroupedBins
+            The stored group sums.
+        """
         with np.load(path, allow_pickle=False) as data:
             forced = {k[len("forced_"):]: data[k] for k in data.files if k.startswith("forced_")}
             return cls(int(data["group"]), data["mass"], data["momentum"], data["height"], forced)
@@ -151,7 +250,41 @@ class GroupedBins:
 
 @dataclass
 class ShearResult:
-    """The measured steady state of a run and where it came from."""
+    """The measured steady state of a run and where it came from.
+
+    Attributes
+    ----------
+    inputs : RunInputs
+        What was asked for.
+    physical : dict
+        Derived parameters: shear_rate, f0, k, dt, eta_b, alpha, width, collision_time (and P0).
+    timeseries : pandas.DataFrame
+        One row per sample (dem.run.COLUMNS).
+    window : SteadyWindow
+        The steady window, indices into `timeseries`.
+    averages : dict
+        Name -> dem.stationarity.BlockMean over the window (AVERAGED and mu).
+    numbers : dict
+        I, C, K at the measured <P> (with I's error) and the imposed ones.
+    W : float
+        Cohesion-energy number C K^(1/2)/I from the imposed numbers (independent of P); NaN at I = 0.
+    profile : pandas.DataFrame
+        dem.profile.window_profile over the window.
+    homogeneity : Homogeneity
+        Of the window's mean profile (the seed's Delta v, dem.profile).
+    banding : Banding or None
+        dem.shear_bands.banding over the window; None without stored bin sums or for a forced run.
+    bins : GroupedBins or None
+        The grouped bin sums (what bins.npz holds); None when the run has none.
+    run : dict
+        Steps, samples, rebuilds, lost_contacts, wall time, checkpoints, sessions, stop reason.
+    provenance : dict
+        rheology.provenance.provenance of the run (and of a re-analysis under "reanalysis").
+    error_check : dict
+        mu's error against the scatter of blocks of ERROR_BLOCK_STRAIN.
+    forced : ForcedSummary or None
+        A Kolmogorov flow's profile in numbers (dem.kolmogorov); None for plane shear.
+    """
 
     inputs: RunInputs  # what was asked for
     physical: dict  # derived parameters: shear_rate, f0, k, dt, eta_b, alpha, width, collision_time
@@ -237,7 +370,27 @@ class ShearResult:
         """Re-analyse the run saved in `folder` from its files (result.json, timeseries.parquet, and
         bins.npz, or the per-sample sums of its checkpoint): no step is taken.  The provenance of the run
         is kept; the analysis's own is added under provenance["reanalysis"] (changes under the folders of
-        `exclude`, the campaign being re-analysed, do not make its source tree dirty)."""
+        `exclude`, the campaign being re-analysed, do not make its source tree dirty).
+
+        Parameters
+        ----------
+        folder : str or pathlib.Path
+            The run folder.
+        exclude : sequence of str or pathlib.Path
+            Folders whose changes do not count as a dirty source tree in the re-analysis's provenance.
+
+        Returns
+        -------
+        ShearResult
+            The result of :func:`analyse` on the stored samples.
+
+        Raises
+        ------
+        ValueError
+            The run was aborted (result.json's status), or :func:`analyse` finds it too short.
+        FlowFailed
+            The grains lost the imposed pressure over the window.
+        """
         folder = Path(folder)
         record = json.loads((folder / "result.json").read_text())
         if record.get("status") == "aborted":
@@ -266,7 +419,15 @@ class ShearResult:
         return analyse(inputs, physical, timeseries, bins, record["run"], prov, stored_profile=stored)
 
     def to_dict(self) -> dict:
-        """The content of result.json."""
+        """The content of result.json.
+
+        Returns
+        -------
+        dict
+            Status, class, inputs, physical parameters, the steady window and its tests, the averages, mu's
+            error check, the numbers, the homogeneity, the banding summary, the run record and the
+            provenance; non-finite floats of the nested records as None.
+        """
         ts, w = self.timeseries, self.window
         return {
             "status": "finished", "steady": bool(w.steady), "classification": self.classification,
@@ -340,7 +501,13 @@ class ShearResult:
 
     def summary(self) -> str:
         """A few lines for a person: the state measured, its viscosity, whether it is steady, and the
-        flow's class (what `cohesive shear` prints)."""
+        flow's class (what `cohesive shear` prints).
+
+        Returns
+        -------
+        str
+            The lines, joined by newlines.
+        """
         a, w = self.averages, self.window
         lines = [f"I = {self.I:.4g} +- {self.I_err:.2g} (imposed {self.inputs.I:g}), C = {self.numbers['C']:.4g}, "
                  f"K = {self.numbers['K']:.3g}, W = {self.W:.3g}" + _model_line(self.inputs),
@@ -371,7 +538,14 @@ class ShearResult:
 
     def write(self, out) -> None:
         """The run's result files in folder `out`, replaced as one set with result.json last
-        (dem.run_folder.write_output_set): a reader never sees a mix."""
+        (dem.run_folder.write_output_set): a reader never sees a mix.
+
+        Parameters
+        ----------
+        out : str or pathlib.Path
+            The run folder: timeseries.parquet, profile.parquet, banding.parquet and bins.npz (where there
+            are), table_row.csv, and result.json.
+        """
         files = {"timeseries.parquet": parquet_bytes(self.timeseries), "profile.parquet": parquet_bytes(self.profile)}
         if self.banding is not None:
             files["banding.parquet"] = parquet_bytes(self.banding.track)
@@ -419,9 +593,32 @@ def _checked_mu(mu, part, sample_strain):
 def analyse(inputs, physical, ts, bins, record, prov, stored_profile=None) -> ShearResult:
     """The analysis of steps 1-4 of the module docstring on a run's samples.
 
-    Without `bins` (a run written before bins.npz existed, whose checkpoint is gone) the profile and the
-    seed's Delta v of the old window are taken from `stored_profile` = (profile frame, Homogeneity) and
-    the flow is "unresolved": banding over time needs the bin sums.
+    Without `bins` (a run folder with neither bins.npz nor a checkpoint holding the per-sample sums) the
+    profile and the seed's Delta v of the stored window are taken from `stored_profile` = (profile frame,
+    Homogeneity) and the flow is "unresolved": banding over time needs the bin sums.
+
+    Parameters
+    ----------
+    inputs : RunInputs
+        What the run was asked for.
+    physical : dict
+        The derived parameters (shear_rate, f0, k, width, ...; P0 default 1).
+    ts : pandas.DataFrame
+        The run's samples, one row per sample (dem.run.COLUMNS).
+    bins : GroupedBins or None
+        The grouped bin sums of the velocity profile.
+    record : dict
+        The run's record (steps, samples, wall time, stop reason, ...), copied into the result.
+    prov : dict
+        The provenance record.
+    stored_profile : tuple of (pandas.DataFrame, Homogeneity), optional
+        The profile and its homogeneity from result.json and profile.parquet, used without `bins`.
+
+    Returns
+    -------
+    ShearResult
+        The measured state; a run too short for a steady window gives a result over its last samples,
+        marked unsteady.
 
     Raises
     ------
@@ -429,7 +626,8 @@ def analyse(inputs, physical, ts, bins, record, prov, stored_profile=None) -> Sh
         The grains lost the imposed pressure over the window (<P> < PRESSURE_LOST P0) or the cell is in
         tension (<P> <= 0).
     ValueError
-        A run with fewer than MIN_SAMPLES samples in all, or without bin sums nor a stored profile.
+        A run with fewer than max(MIN_SAMPLES, MIN_PROFILE_GROUPS group) samples in all, or without bin sums
+        nor a stored profile (a forced run: without its forced bin sums).
     """
     first = int(np.searchsorted(ts["stage"].to_numpy(), 1))
     strain_now = float(ts["strain"].iloc[-1]) if len(ts) else 0.0
