@@ -84,7 +84,18 @@ CHECK_TIME = 10.0  # ... and every this many t_i in a pure Kolmogorov flow (I = 
 
 
 def columns(inputs):
-    """The time-series columns of a run: COLUMNS, and FORCED_COLUMNS for a Kolmogorov flow."""
+    """The time-series columns of a run: COLUMNS, and FORCED_COLUMNS for a Kolmogorov flow.
+
+    Parameters
+    ----------
+    inputs : RunInputs
+        The run's inputs.
+
+    Returns
+    -------
+    tuple of str
+        The column names, in order.
+    """
     return COLUMNS + (FORCED_COLUMNS if inputs.forced else ())
 
 
@@ -93,7 +104,18 @@ class RunAborted(RuntimeError):
 
 
 def engine_threads(inputs):
-    """Threads the engine uses for this run (dem.plane_shear.advance: serial below SERIAL_BELOW grains)."""
+    """Threads the engine uses for this run (dem.plane_shear.advance: serial below SERIAL_BELOW grains).
+
+    Parameters
+    ----------
+    inputs : RunInputs
+        The run's inputs.
+
+    Returns
+    -------
+    int
+        1 below SERIAL_BELOW grains, else Numba's thread count.
+    """
     return 1 if inputs.N < SERIAL_BELOW else numba.get_num_threads()
 
 
@@ -110,13 +132,42 @@ def _max_overlap(gp, radius, pair_i, pair_j, touching, box):
 
 
 def max_overlap(state):
-    """Largest overlap delta = (d_i + d_j)/2 - r among the pairs touching in the last force pass (d)."""
+    """Largest overlap delta = (d_i + d_j)/2 - r among the pairs touching in the last force pass (d).
+
+    Parameters
+    ----------
+    state : State
+        The state read (not changed).
+
+    Returns
+    -------
+    float
+        The largest overlap in d; 0 without touching pairs.
+    """
     return float(_max_overlap(state.gear_pos, 0.5 * state.diameter, state.pair_i, state.pair_j,
                               state.pair_touching, (state.width, state.height, state.shift)))
 
 
 def blow_up(inputs, row, state):
-    """None if the sample is sane, else a one-line diagnosis naming the likely cause."""
+    """None if the sample is sane, else a one-line diagnosis naming the likely cause.
+
+    The checks, in order: a non-finite state or P, tau, H; an overlap above MAX_OVERLAP d; phi outside
+    PHI_RANGE.
+
+    Parameters
+    ----------
+    inputs : RunInputs
+        The run's inputs.
+    row : dict
+        The sample's row (the keys of COLUMNS: strain, step, P, tau, H, phi, max_overlap, ...).
+    state : State
+        The state after the sample's steps.
+
+    Returns
+    -------
+    str or None
+        The diagnosis, or None.
+    """
     where = f"at strain {row['strain']:.3g} (step {row['step']})"
     if inputs.contact == "hertz":
         soft = (f"K = {inputs.K:g} (Hertz overlaps ~ (3K/2)^(2/3) = {(1.5 * inputs.K) ** (2 / 3):.3g} d under P0), "
@@ -139,7 +190,27 @@ def blow_up(inputs, row, state):
 
 
 class ShearRun:
-    """A run in progress: inputs, engine params and state, accumulated samples, and its own progress."""
+    """A run in progress: inputs, engine params and state, accumulated samples, and its own progress.
+
+    Made by :meth:`start` (a fresh run) or :meth:`resume` (from a checkpoint); :meth:`run` is the run loop of
+    the module docstring.
+
+    Parameters
+    ----------
+    inputs : RunInputs
+        The run's inputs; the engine parameters are their ``params``.
+    state : State
+        The engine state (dem.state), advanced in place.
+    accumulators : dict
+        The samples so far: name -> array (the columns and the per-sample bin sums ``profile_mass``,
+        ``profile_momentum``, a forced run's ``profile_<field>``); empty for a fresh run.
+    progress : dict
+        samples, stage, wall_time_s, checkpoints, sessions (and settling_from, stop_reason, ... once set).
+    out : path-like, optional
+        The run folder for checkpoints and results (None: in memory).
+    exclude : sequence of path-like
+        Folders whose changes, like those under `out`, do not make the source tree dirty (dem.session).
+    """
 
     def __init__(self, inputs, state, accumulators, progress, out=None, *, exclude=()):
         """`progress["sessions"]` lists the past sessions; this one is appended (dem.session), its diff
@@ -164,7 +235,22 @@ class ShearRun:
     @classmethod
     def start(cls, inputs: RunInputs, out=None, *, exclude=()) -> "ShearRun":
         """A fresh run (dem.prepare); `out` is the folder for checkpoints and results (None: in memory),
-        which :func:`run_shear` has checked (dem.run_folder.check_new_run_folder) and holds the lock of."""
+        which :func:`run_shear` has checked (dem.run_folder.check_new_run_folder) and holds the lock of.
+
+        Parameters
+        ----------
+        inputs : RunInputs
+            The run's inputs.
+        out : path-like, optional
+            The run folder (None: in memory).
+        exclude : sequence of path-like
+            Folders whose changes do not make the source tree dirty (dem.session).
+
+        Returns
+        -------
+        ShearRun
+            The run at sample 0, in its compaction stage.
+        """
         progress = {"samples": 0, "stage": "compaction", "wall_time_s": 0.0, "checkpoints": 0, "sessions": []}
         return cls(inputs, prepare(inputs.params), {}, progress, out, exclude=exclude)
 
@@ -172,7 +258,34 @@ class ShearRun:
     def resume(cls, out, *, strain=None, target_error=None, min_window=None, expect=None, exclude=()):
         """Continue the run saved in folder `out`, optionally to new targets (`strain`, the largest strain;
         `target_error`, `min_window`: see RunInputs; each one not given keeps its saved value).  `expect`, a
-        RunInputs, must then define the same trajectory (CheckpointError otherwise)."""
+        RunInputs, must then define the same trajectory (CheckpointError otherwise).
+
+        Parameters
+        ----------
+        out : path-like
+            The run folder holding the checkpoint.
+        strain : float, optional
+            The new largest strain, > 0.
+        target_error, min_window : float, optional
+            New stop targets (RunInputs).
+        expect : RunInputs, optional
+            Inputs the checkpoint must match.
+        exclude : sequence of path-like
+            Folders whose changes do not make the source tree dirty (dem.session).
+
+        Returns
+        -------
+        ShearRun
+            The run at its checkpoint, with the new targets.
+
+        Raises
+        ------
+        ValueError
+            `strain` not positive.
+        CheckpointError
+            An unreadable or inconsistent checkpoint, saved inputs of another version or invalid with the new
+            targets, a mismatch with `expect`, or a `strain` the run has already passed.
+        """
         path = Path(out) / CHECKPOINT
         if strain is not None:
             check_positive("strain", strain)
@@ -211,7 +324,18 @@ class ShearRun:
         """(measured, why): with a target error, the run is measured when mu is steady over its window (its
         own tests of dem.stationarity, a span of min_window strain included: phi and H may still creep, and
         the row says so), the relative block error of mu is converged and at most target_error, and the
-        flow's banding class is resolved (dem.shear_bands)."""
+        flow's banding class is resolved (dem.shear_bands).
+
+        A forced (Kolmogorov) run is measured when its window is steady and its profile error is at most
+        target_error.
+
+        Returns
+        -------
+        measured : bool
+            Whether the run is measured.
+        why : str
+            One line: what was measured, or what is missing (or why the samples cannot be analysed yet).
+        """
         try:
             result = self.result()
         except ValueError as exc:
@@ -247,10 +371,28 @@ class ShearRun:
                       f"{relative:.2%} <= {self.inputs.target_error:.2%}, flow {result.classification}{others}")
 
     def wall_time(self):
+        """Wall time of the run over all its sessions.
+
+        Returns
+        -------
+        float
+            Seconds: the saved sessions' and this one's so far.
+        """
         return self.progress["wall_time_s"] + time.monotonic() - self._clock
 
     def run_sample(self):
-        """Steps 1-3 of the run loop; returns the sample's row."""
+        """Steps 1-3 of the run loop, then the stage transitions (compaction to settling to shear).
+
+        Returns
+        -------
+        dict
+            The sample's row: column name (:func:`columns`) -> value.
+
+        Raises
+        ------
+        RunAborted
+            The sample fails the blow-up check (:func:`blow_up`).
+        """
         shearing = self.progress["stage"] == "shear"
         chunk = advance(self.state, self.params if shearing else self.compaction, self.steps_per_sample)
         state = self.state
@@ -310,6 +452,14 @@ class ShearRun:
         return abs(last.mean() - before.mean()) < SETTLE_TOLERANCE * last.mean()
 
     def accumulators(self):
+        """The samples so far as arrays (what a checkpoint stores).
+
+        Returns
+        -------
+        dict
+            Column name -> (n_samples,) array; ``profile_mass``, ``profile_momentum`` (and a forced run's
+            ``profile_<field>``) -> (n_samples, n_bins).
+        """
         acc = {c: np.asarray(self.rows[c], dtype=float) for c in columns(self.inputs)}
         shape = (0, self.inputs.n_bins)
         for name, values in self.forced_bins.items():
@@ -326,7 +476,13 @@ class ShearRun:
         self.session["steps"] = int(self.state.step - self._session_step)
 
     def save_checkpoint(self):
-        """Write the checkpoint now (atomically) and restart the wall-clock trigger."""
+        """Write the checkpoint now (atomically) and restart the wall-clock trigger.
+
+        Raises
+        ------
+        ValueError
+            The run has no output folder.
+        """
         if self.out is None:
             raise ValueError("this run has no output folder (out=None); nothing to checkpoint into")
         self.progress["checkpoints"] += 1
@@ -341,7 +497,33 @@ class ShearRun:
         """Run the loop until the target strain (or `max_samples` more samples); checkpoint at the end.
 
         `stop` (a dem.stop.StopOnSignal) is checked before every sample and at the end: once it holds a
-        signal, the run checkpoints (with an output folder) and raises RunInterrupted."""
+        signal, the run checkpoints (with an output folder) and raises RunInterrupted.
+
+        Parameters
+        ----------
+        checkpoint_every_s : float
+            Wall time between checkpoints (s), >= 0.
+        on_sample : callable, optional
+            ``on_sample(run, row)`` after every sample.
+        max_samples : int, optional
+            The most samples this call takes (None: until done).
+        stop : dem.stop.StopOnSignal, optional
+            The stop request checked before every sample and at the end.
+
+        Returns
+        -------
+        ShearRun
+            This run.
+
+        Raises
+        ------
+        ValueError
+            `checkpoint_every_s` negative.
+        RunAborted
+            A sample fails the blow-up check.
+        RunInterrupted
+            A stop request was received.
+        """
         check_nonnegative("checkpoint_every_s", checkpoint_every_s)
         taken = 0
         check = max(1, round((CHECK_STRAIN if self.inputs.I > 0 else CHECK_TIME) / self.inputs.sample_strain))
@@ -383,17 +565,38 @@ class ShearRun:
         raise RunInterrupted(stop.signal, None if self.out is None else self.out / CHECKPOINT, self.state.strain)
 
     def timeseries(self):
+        """The samples so far as a frame.
+
+        Returns
+        -------
+        pandas.DataFrame
+            One row per sample, the columns of :func:`columns` (sample, step, stage, rebuilds, lost_contacts
+            as int64).
+        """
         frame = pd.DataFrame({c: np.asarray(self.rows[c]) for c in columns(self.inputs)})
         for c in ("sample", "step", "stage", "rebuilds", "lost_contacts"):
             frame[c] = frame[c].astype(np.int64)
         return frame
 
     def threads(self):
-        """Threads the engine uses for this run."""
+        """Threads the engine uses for this run.
+
+        Returns
+        -------
+        int
+            :func:`engine_threads` of the run's inputs.
+        """
         return engine_threads(self.inputs)
 
     def physical(self) -> dict:
-        """The derived parameters of the run (what result.json stores under "physical")."""
+        """The derived parameters of the run (what result.json stores under "physical").
+
+        Returns
+        -------
+        dict
+            shear_rate, f0, k, dt, eta_b, compaction_eta_b, alpha, width, collision_time, P0, the contact
+            family, kt, dashpot_alpha, skin, reference_stiffness, body_force (and E_star for Hertz contacts).
+        """
         params = self.params
         physical = {"shear_rate": params.shear_rate, "f0": params.f0, "k": params.k, "dt": params.dt,
                     "eta_b": params.eta_b, "compaction_eta_b": self.inputs.compaction_eta_b, "alpha": params.alpha,
@@ -406,7 +609,20 @@ class ShearRun:
         return physical
 
     def result(self) -> ShearResult:
-        """Analyse the samples (dem.result.analyse): steady window, averages with errors, profile, homogeneity."""
+        """Analyse the samples (dem.result.analyse): steady window, averages with errors, profile, homogeneity.
+
+        Returns
+        -------
+        ShearResult
+            The measured state of the samples so far.
+
+        Raises
+        ------
+        ValueError
+            Too few samples to analyse.
+        FlowFailed
+            The grains lost the imposed pressure over the window.
+        """
         acc = self.accumulators()
         bins = GroupedBins.from_samples(acc["profile_mass"], acc["profile_momentum"], acc["H"],
                                         sample_group(self.inputs.sample_strain),
@@ -449,7 +665,20 @@ def _check_saved_progress(path, saved, inputs):
 
 
 def row_strain(state, inputs):
-    """The run's clock: the strain of the mean shear, or t/t_i where there is none (I = 0, RunInputs.clock_rate)."""
+    """The run's clock: the strain of the mean shear, or t/t_i where there is none (I = 0, RunInputs.clock_rate).
+
+    Parameters
+    ----------
+    state : State
+        The engine state.
+    inputs : RunInputs
+        The run's inputs.
+
+    Returns
+    -------
+    float
+        The strain, or t/t_i for a pure Kolmogorov flow.
+    """
     return state.strain if inputs.I > 0 else state.time * inputs.clock_rate
 
 
@@ -546,8 +775,12 @@ def run_shear(inputs: RunInputs, *, out=None, checkpoint_every_s: float = 180.0,
     ------
     ValueError
         For a bad `checkpoint_every_s` or folder (RunFolderError).
+    TypeError
+        `inputs` is not a RunInputs.
     RunAborted
         When the run blows up.
+    FlowFailed
+        The grains lost the imposed pressure over the window (the folder keeps the samples and the reason).
     """
     if not isinstance(inputs, RunInputs):
         raise TypeError(f"run_shear takes a RunInputs, not {type(inputs).__name__}: "
