@@ -405,7 +405,8 @@ class ShearResult:
             if acc["profile_mass"].shape[0] == len(timeseries):
                 bins = GroupedBins.from_samples(acc["profile_mass"], acc["profile_momentum"], acc["H"],
                                                 sample_group(inputs.sample_strain),
-                                                {f: acc[f"profile_{f}"] for f in FORCED_FIELDS} if inputs.forced else None)
+                                                {f: acc[f"profile_{f}"] for f in FORCED_FIELDS}
+                                                if inputs.forced else None)
         stored = None
         if bins is None:
             old = record.get("homogeneity", {})
@@ -467,7 +468,8 @@ class ShearResult:
                "mu_err_understated": bool(self.error_check.get("understated", False)),
                "eta": self.eta, "eta_reduced": self.eta_reduced,
                "P": a["P"].mean, "P_err": a["P"].error, "H": a["H"].mean, "H_err": a["H"].error,
-               "phi": a["phi"].mean, "phi_err": a["phi"].error, "phi_err_converged": a["phi"].converged, "Z": a["Z"].mean, "Z_err": a["Z"].error,
+               "phi": a["phi"].mean, "phi_err": a["phi"].error, "phi_err_converged": a["phi"].converged,
+               "Z": a["Z"].mean, "Z_err": a["Z"].error,
                "e": i.e, "alpha": self.physical["alpha"], "mu_p": i.mu_p, "W": self.W,
                "contact": i.contact, "adhesion": i.adhesion, "rupture": i.rupture,
                "W_dmt": float(dmt_energy_number(i.I, i.C, i.K)) if i.contact == "hertz" and i.adhesion == "constant"
@@ -493,7 +495,8 @@ class ShearResult:
                "steady_banding": self.steady_banding, "steady_decided_by": self.steady_decided_by, "N": i.N,
                "strain": float(self.timeseries["strain"].iloc[-1]),
                "strain_start": float(self.timeseries["strain"].iloc[self.window.start]),
-               "window_strain": float(self.timeseries["strain"].iloc[-1] - self.timeseries["strain"].iloc[self.window.start]),
+               "window_strain": float(self.timeseries["strain"].iloc[-1]
+                                      - self.timeseries["strain"].iloc[self.window.start]),
                "stop_reason": self.run.get("stop_reason", ""), "seed": i.seed, "body_force": i.body_force}
         if self.forced is not None:
             row.update({name: value for name, value in dataclasses.asdict(self.forced).items()})
@@ -511,7 +514,8 @@ class ShearResult:
         a, w = self.averages, self.window
         lines = [f"I = {self.I:.4g} +- {self.I_err:.2g} (imposed {self.inputs.I:g}), C = {self.numbers['C']:.4g}, "
                  f"K = {self.numbers['K']:.3g}, W = {self.W:.3g}" + _model_line(self.inputs),
-                 f"mu = {a['mu'].mean:.4f} +- {a['mu'].error:.4f}" + ("" if a["mu"].converged else " (error not converged)")
+                 f"mu = {a['mu'].mean:.4f} +- {a['mu'].error:.4f}"
+                 + ("" if a["mu"].converged else " (error not converged)")
                  + (f" (raised to the scatter of {self.error_check['block_strain']:g}-strain blocks)"
                     if self.error_check.get("understated") else "")
                  + f", phi = {a['phi'].mean:.4f}, Z = {a['Z'].mean:.3f}, <P> = {a['P'].mean:.4f} +- {a['P'].error:.2g}",
@@ -519,7 +523,8 @@ class ShearResult:
                  f"{self.forced.v_peak:.4g} (profile error {self.forced.profile_error:.2%}), max mu = "
                  f"{self.forced.mu_max:.4g}, momentum balance rms {self.forced.balance_rms:.3g}"
                  if self.forced is not None else
-                 f"viscosity eta = mu <P>/gdot = {self.eta:.4g} P0 t_i, eta/(d (rho <P>)^1/2) = mu/I = {self.eta_reduced:.4g}",
+                 f"viscosity eta = mu <P>/gdot = {self.eta:.4g} P0 t_i, eta/(d (rho <P>)^1/2) = mu/I = "
+                 f"{self.eta_reduced:.4g}",
                  ("steady" if w.steady else "NOT steady") + f": {w.reason}",
                  "steady per quantity: " + ", ".join(f"{q} {'yes' if v['steady'] else 'no'}"
                                                       for q, v in w.quantities.items())
@@ -562,7 +567,8 @@ def _model_line(inputs) -> str:
     if inputs.adhesion == "capillary":
         return (f"; {inputs.contact} contacts, capillary bridges to d_rup = {inputs.rupture:g} d, "
                 f"W^cap = {float(capillary_energy_number(inputs.I, inputs.C, inputs.rupture)):.3g}")
-    return f"; hertz contacts, constant adhesion (DMT), W^DMT = {float(dmt_energy_number(inputs.I, inputs.C, inputs.K)):.3g}"
+    return (f"; hertz contacts, constant adhesion (DMT), W^DMT = "
+            f"{float(dmt_energy_number(inputs.I, inputs.C, inputs.K)):.3g}")
 
 
 def _finite_or_none(record):

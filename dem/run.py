@@ -171,7 +171,8 @@ def blow_up(inputs, row, state):
     where = f"at strain {row['strain']:.3g} (step {row['step']})"
     if inputs.contact == "hertz":
         soft = (f"K = {inputs.K:g} (Hertz overlaps ~ (3K/2)^(2/3) = {(1.5 * inputs.K) ** (2 / 3):.3g} d under P0), "
-                f"C K = {inputs.C * inputs.K:g} (bond overlap (3CK/2)^(2/3) = {(1.5 * inputs.C * inputs.K) ** (2 / 3):.3g} d)")
+                f"C K = {inputs.C * inputs.K:g} (bond overlap (3CK/2)^(2/3) = "
+                f"{(1.5 * inputs.C * inputs.K) ** (2 / 3):.3g} d)")
     else:
         soft = f"K = {inputs.K:g} (overlaps ~ K d under P0), C K = {inputs.C * inputs.K:g} (bond overlap in d)"
     if not (np.isfinite(state.gear_pos).all() and all(np.isfinite(row[c]) for c in ("P", "tau", "H"))):
