@@ -16,7 +16,23 @@ def minimum_image(dx, dy, width, height, shift):
     """Lees-Edwards minimum image of a separation (dx, dy) = r_i - r_j.
 
     n = rint(dy/H); dy -= n H; dx -= n delta; dx -= rint(dx/L) L   (y first, then the x wrap).
-    Returns (dx, dy, n); the image's x velocity is v_j + n U, so dv_x -= n U.
+    The image's x velocity is v_j + n U, so dv_x -= n U.
+
+    Parameters
+    ----------
+    dx, dy : float
+        The separation r_i - r_j, in d.
+    width, height : float
+        The cell's width L and height H, in d.
+    shift : float
+        The Lees-Edwards offset delta of the image above the top, in d.
+
+    Returns
+    -------
+    dx, dy : float
+        The separation to the nearest image of j, in d.
+    n : int
+        The number of cell heights crossed (the image is j's + n H in y).
     """
     n = math.floor(dy / height + 0.5)
     dy -= n * height
@@ -32,6 +48,22 @@ def nearest_image(dx, dy, width, height, shift):
     A wrap in y (x) is looked for only when abs(dy) > H/2 (abs(dx) > L/2), and then with minimum_image's own
     arithmetic, so the result is minimum_image's bit for bit except at abs(dy) = H/2 or abs(dx) = L/2, where the
     two images are equally near (and, the cell being >= 3 r_list wide, out of contact either way).
+
+    Parameters
+    ----------
+    dx, dy : float
+        The separation r_i - r_j, in d.
+    width, height : float
+        The cell's width L and height H, in d.
+    shift : float
+        The Lees-Edwards offset delta, in d.
+
+    Returns
+    -------
+    dx, dy : float
+        The separation to the nearest image of j, in d.
+    n : int
+        The number of cell heights crossed, as in minimum_image.
     """
     n = 0
     if abs(dy) > 0.5 * height:
@@ -45,7 +77,22 @@ def nearest_image(dx, dy, width, height, shift):
 
 @njit(cache=True, inline="always")
 def wrap_into(value, period):
-    """(value - m period, m) with the result in [0, period), robust to the rounding of value + period."""
+    """(value - m period, m) with the result in [0, period), robust to the rounding of value + period.
+
+    Parameters
+    ----------
+    value : float
+        A coordinate, in d.
+    period : float
+        The period (L or H), in d; positive.
+
+    Returns
+    -------
+    value : float
+        The coordinate wrapped into [0, period).
+    m : int
+        The number of periods subtracted.
+    """
     if 0.0 <= value < period:   # the grain did not leave: the arithmetic below would return (value, 0)
         return value, 0
     m = math.floor(value / period)

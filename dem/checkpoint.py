@@ -41,7 +41,21 @@ class CheckpointError(ValueError):
 
 @dataclass
 class Checkpoint:
-    """What a checkpoint restores."""
+    """What a checkpoint restores.
+
+    Attributes
+    ----------
+    state : State
+        The engine state, bit for bit.
+    params : dict
+        The run's parameters as saved (JSON types).
+    accumulators : dict
+        Name -> numpy array: the run's time-series columns and profile sums.
+    progress : dict
+        The run's own progress (steps done, strain, wall time, ...; JSON types).
+    version : str
+        The package version that wrote the file.
+    """
 
     state: State  # the engine state, bit for bit
     params: dict  # the run's parameters as saved (JSON types)
@@ -65,7 +79,28 @@ def _members(state, accumulators):
 def save_checkpoint(path, state, *, params, accumulators, progress):
     """Write `state`, `accumulators` (name -> array) and `progress` (JSON-able dict) to `path` atomically.
 
-    `params` is a JSON-able dict of the run's parameters; :func:`check_compatible` compares it on resume.
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The checkpoint file; its folder must exist.
+    state : State
+        The engine state.
+    params : dict
+        The run's parameters (JSON-able); :func:`check_compatible` compares them on resume.
+    accumulators : dict
+        Name -> numeric array (an object array raises ValueError).
+    progress : dict
+        The run's progress (JSON-able).
+
+    Returns
+    -------
+    pathlib.Path
+        The file written.
+
+    Raises
+    ------
+    ValueError
+        An accumulator that is not a numeric array.
     """
     members = _members(state, accumulators)
     header = {
@@ -82,7 +117,24 @@ def save_checkpoint(path, state, *, params, accumulators, progress):
 
 
 def load_checkpoint(path) -> "Checkpoint":
-    """Read a checkpoint written by :func:`save_checkpoint`; every failure is a CheckpointError."""
+    """Read a checkpoint written by :func:`save_checkpoint`; every failure is a CheckpointError.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The checkpoint file.
+
+    Returns
+    -------
+    Checkpoint
+        The state, parameters, accumulators, progress and writing version.
+
+    Raises
+    ------
+    CheckpointError
+        A missing, truncated, corrupted or inconsistent file, another format or version, or a State that
+        fails :func:`dem.state_check.check_state`.
+    """
     path = Path(path)
     if not path.is_file():
         raise CheckpointError(f"checkpoint {path} does not exist")
@@ -134,8 +186,23 @@ def load_checkpoint(path) -> "Checkpoint":
 
 
 def check_compatible(path, saved_params, params):
-    """Raise CheckpointError when the parameters a checkpoint was written with differ from `params`
-    (a dict of the run's parameters), naming each differing one."""
+    """Raise CheckpointError when the parameters a checkpoint was written with differ from `params`,
+    naming each differing one.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The checkpoint file, named in the message.
+    saved_params : dict
+        The parameters stored in the checkpoint (``Checkpoint.params``).
+    params : dict
+        The run's parameters, compared after :func:`rheology.provenance.json_safe`.
+
+    Raises
+    ------
+    CheckpointError
+        Any key whose value differs (or is present in one dict only).
+    """
     params = json_safe(params)
     keys = sorted(set(saved_params) | set(params))
     differing = [f"{key}: checkpoint {saved_params.get(key)!r}, requested {params.get(key)!r}"

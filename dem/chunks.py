@@ -18,11 +18,11 @@ the result, is the same on any number of threads (docs/equations.rst, D6).
 (:func:`chunks_taken` is the one place where the order of the runs and the stealing are written.)
 
 OpenMP's own schedule (and Numba's parallel chunk size on the OpenMP layer) is static: it hands each
-thread a fixed share up front, which is what stalled a step when one core was busy with another process.
+thread a fixed share up front, which stalls a step when one core is busy with another process.
 
 Waiting threads: GNU OpenMP lets a thread that reaches a barrier spin GOMP_SPINCOUNT times before it
 sleeps, 300,000 by default, i.e. milliseconds.  While another process is busy, that spinning thread keeps
-its core from the thread it waits for, and two threads ran many times slower than one.  This module sets
+its core from the thread it waits for, and two threads run many times slower than one.  This module sets
 GOMP_SPINCOUNT to SPIN_COUNT (tens of microseconds, longer than any wait between two regions of a step on
 a free machine) unless the environment already sets it; it must happen before Numba starts the OpenMP
 layer, i.e. at ``import dem``, and has no effect if another library loaded libgomp before.
@@ -45,31 +45,79 @@ os.environ.setdefault("GOMP_SPINCOUNT", str(SPIN_COUNT))
 # per-chunk cost (one atomic, one row of partial sums) stays far below 1 % of the chunk's work
 GRAINS_PER_CHUNK = 256
 MAX_CHUNKS = 256
-# at least this many chunks (as many as the engine's fixed chunks before), so that small cells can still
-# be shared between threads
+# at least this many chunks, so that small cells can still be shared between threads
 MIN_CHUNKS = 4
 
 
 def chunk_count(n_grains):
-    """Number of chunks for N grains: about N / GRAINS_PER_CHUNK, within [MIN_CHUNKS, MAX_CHUNKS], at most N."""
+    """Number of chunks for N grains: about N / GRAINS_PER_CHUNK, within [MIN_CHUNKS, MAX_CHUNKS], at most N.
+
+    Parameters
+    ----------
+    n_grains : int
+        The number of grains N.
+
+    Returns
+    -------
+    int
+        The number of chunks, at least 1.
+    """
     return int(max(1, min(n_grains, max(MIN_CHUNKS, min(MAX_CHUNKS, n_grains // GRAINS_PER_CHUNK)))))
 
 
 def chunk_bounds(n_grains, nchunk=None):
-    """(nchunk + 1,) int64 grain bounds of the chunks: chunk c holds grains bounds[c]:bounds[c + 1]."""
+    """(nchunk + 1,) int64 grain bounds of the chunks: chunk c holds grains bounds[c]:bounds[c + 1].
+
+    Parameters
+    ----------
+    n_grains : int
+        The number of grains N.
+    nchunk : int, optional
+        The number of chunks (default :func:`chunk_count` of N).
+
+    Returns
+    -------
+    numpy.ndarray
+        (nchunk + 1,) int64, from 0 to N.
+    """
     nchunk = chunk_count(n_grains) if nchunk is None else int(nchunk)
     return (np.arange(nchunk + 1, dtype=np.int64) * n_grains) // nchunk
 
 
 @njit(cache=True, inline="always")
 def run_end(run, nchunk, workers):
-    """One past the last chunk of run `run` of `workers` runs."""
+    """One past the last chunk of run `run` of `workers` runs.
+
+    Parameters
+    ----------
+    run : int
+        The run, in [0, workers).
+    nchunk : int
+        The number of chunks.
+    workers : int
+        The number of runs (workers of the parallel region).
+
+    Returns
+    -------
+    int
+        The index of the first chunk after the run.
+    """
     return (run + 1) * nchunk // workers
 
 
 @njit(cache=True, inline="always")
 def start_runs(queue, nchunk, workers):
-    """Every run's counter to its first chunk (before each parallel region)."""
+    """Every run's counter to its first chunk (before each parallel region).
+
+    Parameters
+    ----------
+    queue : numpy.ndarray
+        (>= workers,) int64 counters, one per run; written in place.
+    nchunk : int
+        The number of chunks.
+    workers : int
+        The number of runs.
+    """
     for run in range(workers):
         queue[run] = run * nchunk // workers
 
@@ -84,6 +132,22 @@ def chunks_taken(queue, worker, nchunk, workers):
     Each chunk is taken from its run's counter in ``queue`` (set by :func:`start_runs` before the region),
     so every chunk goes to exactly one worker, whichever thread gets there first.  About 50 ns more per
     chunk than the loop written out in place (a chunk is ~256 grains of ~100 ns each).
+
+    Parameters
+    ----------
+    queue : numpy.ndarray
+        (>= workers,) int64 run counters, advanced atomically.
+    worker : int
+        This worker, in [0, workers).
+    nchunk : int
+        The number of chunks.
+    workers : int
+        The number of workers (and runs).
+
+    Yields
+    ------
+    int
+        The index of each chunk this worker takes.
     """
     for turn in range(workers):
         run = (worker + turn) % workers
@@ -95,7 +159,24 @@ def chunks_taken(queue, worker, nchunk, workers):
 
 @intrinsic
 def take_chunk(typingctx, queue, run):
-    """queue[run] += 1 atomically; returns the value before the increment (the chunk taken)."""
+    """queue[run] += 1 atomically; returns the value before the increment (the chunk taken).
+
+    A Numba intrinsic: called in compiled code as ``take_chunk(queue, run)``.
+
+    Parameters
+    ----------
+    typingctx : numba typing context
+        Supplied by Numba.
+    queue : numpy.ndarray
+        int64 run counters.
+    run : int
+        The run whose counter is advanced.
+
+    Returns
+    -------
+    int
+        queue[run] before the increment (int64).
+    """
     if not (isinstance(queue, types.Array) and queue.dtype == types.int64 and isinstance(run, types.Integer)):
         return None
 
@@ -114,7 +195,20 @@ def cycle_count(typingctx, queue):
     """The processor's time-stamp counter (llvm.readcyclecounter): ticks at a constant rate.
 
     The argument, the queue the parallel regions use, only orders the call: Numba's parfor pass moves
-    statements that share no array with a region across it.
+    statements that share no array with a region across it.  A Numba intrinsic: called in compiled code as
+    ``cycle_count(queue)``.
+
+    Parameters
+    ----------
+    typingctx : numba typing context
+        Supplied by Numba.
+    queue : numpy.ndarray
+        The parallel regions' queue; only orders the call, not read.
+
+    Returns
+    -------
+    int
+        The counter's value, in ticks (int64).
     """
     if not isinstance(queue, types.Array):
         return None
@@ -136,7 +230,13 @@ _SECONDS_PER_TICK = []
 
 
 def seconds_per_tick():
-    """Seconds per tick of cycle_count, measured once against time.perf_counter over 20 ms."""
+    """Seconds per tick of cycle_count, measured once against time.perf_counter over 20 ms.
+
+    Returns
+    -------
+    float
+        Seconds per tick (the first measurement, kept for the process).
+    """
     if not _SECONDS_PER_TICK:
         queue = np.zeros(1, dtype=np.int64)
         _ticks(queue)

@@ -47,7 +47,22 @@ HOOKEAN_CONSTANT = ContactFamily(hertz=0.0, inv_rupture=0.0)
 
 @njit(cache=True, inline="always")
 def normal_damping(m_i, m_j, k, alpha):
-    """xi = 2 (m_ij k)^(1/2) alpha with the reduced mass m_ij = m_i m_j/(m_i + m_j) (the seed's m/2)."""
+    """xi = 2 (m_ij k)^(1/2) alpha with the reduced mass m_ij = m_i m_j/(m_i + m_j) (the seed's m/2).
+
+    Parameters
+    ----------
+    m_i, m_j : float
+        The masses of the two grains (rho d^2 units).
+    k : float
+        The normal stiffness, in P0.
+    alpha : float
+        The damping ratio (dimensionless).
+
+    Returns
+    -------
+    float
+        The normal damping coefficient xi.
+    """
     return 2.0 * math.sqrt(m_i * m_j / (m_i + m_j) * k) * alpha
 
 
@@ -57,6 +72,28 @@ def capped_spring(spring, slip, overlap, k, kt, mu_p):
 
     Returns ``(s, F_T)`` with ``F_T = -k_t s``.  At the cap the grains slide with ``|F_T| = mu_p F^e`` exactly.
     For Hertz the caller passes a delta for delta and kt a for kt (so that k delta is F^e, and k_t = S_n/2).
+
+    Parameters
+    ----------
+    spring : float
+        The tangential spring s after the last step, in d.
+    slip : float
+        The slip increment ds = (tangential slip velocity) dt, in d.
+    overlap : float
+        The overlap delta (a delta for Hertz), in d.
+    k : float
+        The normal stiffness, in P0.
+    kt : float
+        The tangential stiffness k_t (kt a for Hertz), in P0.
+    mu_p : float
+        The interparticle friction coefficient.
+
+    Returns
+    -------
+    spring : float
+        The capped spring s, in d.
+    ft : float
+        The tangential force F_T = -k_t s, in P0 d.
     """
     spring += slip
     cap = mu_p * k * overlap
@@ -70,13 +107,34 @@ def contact_law(pair, law, family):
     """Force on i (fx, fy), tangential force F_T, lever arms, updated spring and bond of one pair, in the
     family (hertz: 0 Hookean, 1 Hertz; inv_rupture: 0 constant adhesion, 1/s_rup a capillary bridge).
 
-    pair = :class:`PairInputs`: (dx, dy) = r_i - r_j and (dvx, dvy) = v_i - v_j at the Lees-Edwards minimum
-    image, w = angular velocities, r = radii, m = masses, the tangential spring and the pair's bond after
-    the last step (APART, TOUCHING, BRIDGED); law = :class:`ContactLaw` (dt, k, kt, alpha, f0, mu_p);
-    family = :class:`ContactFamily` (hertz, inv_rupture).  Plain tuples in the same order are read alike
-    (by the slots PAIR_*, LAW_*, FAMILY_*).  Returns (bond, fx, fy, ft, l_i, l_j, spring); a pair not
-    touching drops its spring.  With hertz = 0 and inv_rupture = 0 the factors the other families add are
-    exactly 1.0, so the seed's law (Hookean, constant f0 in contact) keeps its bits.
+    Plain tuples in the same order as the namedtuples are read alike (by the slots PAIR_*, LAW_*, FAMILY_*).
+    A pair not touching drops its spring.  With hertz = 0 and inv_rupture = 0 the factors the other families
+    add are exactly 1.0, so the seed's law (Hookean, constant f0 in contact) keeps its bits.
+
+    Parameters
+    ----------
+    pair : PairInputs
+        (dx, dy) = r_i - r_j and (dvx, dvy) = v_i - v_j at the Lees-Edwards minimum image, the angular
+        velocities w_i, w_j, radii r_i, r_j, masses m_i, m_j, the tangential spring and the pair's bond after
+        the last step (APART, TOUCHING, BRIDGED).
+    law : ContactLaw
+        (dt, k, kt, alpha, f0, mu_p): time step, normal and tangential stiffness, damping ratio, adhesion
+        force and interparticle friction.
+    family : ContactFamily
+        (hertz, inv_rupture): 0 Hookean or 1 Hertz; 0 constant adhesion or 1/s_rup a capillary bridge.
+
+    Returns
+    -------
+    bond : int
+        APART, TOUCHING or BRIDGED after this step.
+    fx, fy : float
+        The force on i (-(fx, fy) on j), in P0 d.
+    ft : float
+        The tangential force F_T.
+    l_i, l_j : float
+        The lever arms of the contact point, in d (0 apart).
+    spring : float
+        The updated tangential spring, in d (0 when not touching).
     """
     dx, dy, dvx, dvy = pair[PAIR_DX], pair[PAIR_DY], pair[PAIR_DVX], pair[PAIR_DVY]
     w_i, w_j, r_i, r_j = pair[PAIR_W_I], pair[PAIR_W_J], pair[PAIR_R_I], pair[PAIR_R_J]

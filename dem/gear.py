@@ -31,7 +31,17 @@ GEAR_C4 = 1.0 / 12.0
 
 @njit(cache=True, inline="always")
 def predict(g, first, i):
-    """Taylor predictor of one coordinate of grain i: rows first..first+4 of g (rows x N) hold r0..r4."""
+    """Taylor predictor of one coordinate of grain i: rows first..first+4 of g (rows x N) hold r0..r4.
+
+    Parameters
+    ----------
+    g : numpy.ndarray
+        (rows, N) float64 scaled derivatives; rows first..first+3 of column i are updated in place.
+    first : int
+        The row of r0 of the coordinate.
+    i : int
+        The grain.
+    """
     r0, r1, r2, r3, r4 = g[first, i], g[first + 1, i], g[first + 2, i], g[first + 3, i], g[first + 4, i]
     g[first, i] = r0 + r1 + r2 + r3 + r4
     g[first + 1, i] = r1 + 2.0 * r2 + 3.0 * r3 + 4.0 * r4
@@ -41,7 +51,19 @@ def predict(g, first, i):
 
 @njit(cache=True, inline="always")
 def correct(g, first, i, half_dt2_acceleration):
-    """Corrector r_k += c_k (dt^2/2 a - r2) of one coordinate of grain i (rows as in predict)."""
+    """Corrector r_k += c_k (dt^2/2 a - r2) of one coordinate of grain i (rows as in predict).
+
+    Parameters
+    ----------
+    g : numpy.ndarray
+        (rows, N) float64 scaled derivatives; rows first..first+4 of column i are updated in place.
+    first : int
+        The row of r0 of the coordinate.
+    i : int
+        The grain.
+    half_dt2_acceleration : float
+        dt^2/2 times the acceleration at the predicted state, in d.
+    """
     delta = half_dt2_acceleration - g[first + 2, i]
     g[first, i] += GEAR_C0 * delta
     g[first + 1, i] += GEAR_C1 * delta

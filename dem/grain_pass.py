@@ -100,7 +100,31 @@ def _predict_chunk(lo, hi, gear):
 def set_up_chunk(lo, hi, grains, pairs, gear, kinematics, scales, pair_slots, build_height, predict_first):
     """The kernel's copies for grains lo:hi and their pairs: Gear rows (predicted if asked), kinematics
     rows, per-grain constants; the pairs' partner-CSR slots and second grains, and zeroed force_second
-    slots.  grains = :class:`Grains`, pairs = dem.pair_pass.PairList, pair_slots = :class:`PairSlots`."""
+    slots.
+
+    Parameters
+    ----------
+    lo, hi : int
+        The chunk's grains lo:hi.
+    grains : Grains
+        The state's grain arrays (read).
+    pairs : dem.pair_pass.PairList
+        The pair list; its partner CSR is read.
+    gear : numpy.ndarray
+        (GEAR_ROWS, N) float64, the kernel's Gear rows; columns lo:hi written.
+    kinematics : numpy.ndarray
+        (N, KIN_WIDTH) float64, the packed kinematics rows the pair pass reads; rows lo:hi written.
+    scales : numpy.ndarray
+        (3, N) float64 per-grain constants (1/mass, moment of inertia, y/H at the build); columns lo:hi
+        written.
+    pair_slots : PairSlots
+        The per-pair arrays; the slots and second grains of the chunk's partner pairs are written and
+        their force_second rows zeroed.
+    build_height : float
+        The cell height H at the pair list's build, in d.
+    predict_first : bool
+        Apply the Gear predictor to the copied rows before filling the kinematics.
+    """
     gp, gr, radius = grains[GRAINS_GEAR_POS], grains[GRAINS_GEAR_ROT], grains[GRAINS_RADIUS]
     mass, inertia, build_pos = grains[GRAINS_MASS], grains[GRAINS_INERTIA], grains[GRAINS_BUILD_POSITION]
     partner_first, partner_pairs = pairs[PAIRS_PARTNER_FIRST], pairs[PAIRS_PARTNER_PAIRS]
@@ -131,7 +155,17 @@ def set_up_chunk(lo, hi, grains, pairs, gear, kinematics, scales, pair_slots, bu
 
 @njit(**KERNEL)
 def store_chunk(lo, hi, gear, grains):
-    """The kernel's Gear rows of grains lo:hi back into the state's arrays."""
+    """The kernel's Gear rows of grains lo:hi back into the state's arrays.
+
+    Parameters
+    ----------
+    lo, hi : int
+        The chunk's grains lo:hi.
+    gear : numpy.ndarray
+        (GEAR_ROWS, N) float64, the kernel's Gear rows (read).
+    grains : Grains
+        The state's grain arrays; gear_pos and gear_rot of grains lo:hi are written.
+    """
     gp, gr = grains[GRAINS_GEAR_POS], grains[GRAINS_GEAR_ROT]
     for i in range(lo, hi):
         for order in range(5):
@@ -220,8 +254,35 @@ def _remap_chunk(lo, hi, grains, gear, scales, grain_cell, partial):
 @njit(**KERNEL)
 def grain_chunk(lo, hi, grains, gear, kinematics, scales, force, partner_first, partner_grain, force_second,
                 grain_cell, predict_next, partial):
-    """The grain pass of the module docstring for grains lo:hi, without a body force.  grain_cell =
-    :class:`GrainCell`; partial, the chunk's row of GRAIN_SUM_FIELDS, receives its grain sums."""
+    """The grain pass of the module docstring for grains lo:hi, without a body force.
+
+    Parameters
+    ----------
+    lo, hi : int
+        The chunk's grains lo:hi.
+    grains : Grains
+        The state's grain arrays (mass and build positions read).
+    gear : numpy.ndarray
+        (GEAR_ROWS, N) float64, the kernel's Gear rows; columns lo:hi corrected, remapped (and predicted).
+    kinematics : numpy.ndarray
+        (N, KIN_WIDTH) float64 packed kinematics rows; rows lo:hi refilled when predict_next.
+    scales : numpy.ndarray
+        (3, N) float64 per-grain constants written by :func:`set_up_chunk`.
+    force : numpy.ndarray
+        (3, N) float64 force_first: x and y force and torque summed by the pair pass; columns lo:hi completed.
+    partner_first : numpy.ndarray
+        (N + 1,) partner-CSR offsets: the pairs where grain i is second are slots partner_first[i]:[i + 1].
+    partner_grain : numpy.ndarray
+        The second grain of each partner-CSR slot.
+    force_second : numpy.ndarray
+        (pairs, 3) float64, the force and torque on each pair's second grain, by partner-CSR slot.
+    grain_cell : GrainCell
+        The cell as the grain pass sees it (its body_force is not read).
+    predict_next : bool
+        Apply the next step's predictor and refill the kinematics rows.
+    partial : numpy.ndarray
+        The chunk's row of GRAIN_SUM_FIELDS, overwritten with its grain sums.
+    """
     dt = grain_cell[GRAIN_CELL_DT]
     _add_second(lo, hi, force, partner_first, partner_grain, force_second)
     _correct_chunk(lo, hi, gear, scales, force, grain_cell[GRAIN_CELL_DILATION], 0.5 * dt * dt)
@@ -236,7 +297,35 @@ def forced_grain_chunk(lo, hi, grains, gear, kinematics, scales, force, partner_
                        grain_cell, predict_next, partial):
     """:func:`grain_chunk` with the Kolmogorov body force added to the x force before the corrector
     (grain_cell's body_force F); dem.timestep calls it only when F != 0, so that plane shear runs
-    grain_chunk's code unchanged."""
+    grain_chunk's code unchanged.
+
+    Parameters
+    ----------
+    lo, hi : int
+        The chunk's grains lo:hi.
+    grains : Grains
+        The state's grain arrays (mass and build positions read).
+    gear : numpy.ndarray
+        (GEAR_ROWS, N) float64, the kernel's Gear rows; columns lo:hi corrected, remapped (and predicted).
+    kinematics : numpy.ndarray
+        (N, KIN_WIDTH) float64 packed kinematics rows; rows lo:hi refilled when predict_next.
+    scales : numpy.ndarray
+        (3, N) float64 per-grain constants written by :func:`set_up_chunk`.
+    force : numpy.ndarray
+        (3, N) float64 force_first: x and y force and torque summed by the pair pass; columns lo:hi completed.
+    partner_first : numpy.ndarray
+        (N + 1,) partner-CSR offsets: the pairs where grain i is second are slots partner_first[i]:[i + 1].
+    partner_grain : numpy.ndarray
+        The second grain of each partner-CSR slot.
+    force_second : numpy.ndarray
+        (pairs, 3) float64, the force and torque on each pair's second grain, by partner-CSR slot.
+    grain_cell : GrainCell
+        The cell as the grain pass sees it, with the body force amplitude F (an acceleration).
+    predict_next : bool
+        Apply the next step's predictor and refill the kinematics rows.
+    partial : numpy.ndarray
+        The chunk's row of GRAIN_SUM_FIELDS, overwritten with its grain sums.
+    """
     dt, dilation = grain_cell[GRAIN_CELL_DT], grain_cell[GRAIN_CELL_DILATION]
     _add_second(lo, hi, force, partner_first, partner_grain, force_second)
     _add_body_force(lo, hi, force, gear, grains[GRAINS_MASS], dilation, grain_cell[GRAIN_CELL_HEIGHT],
