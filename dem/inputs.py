@@ -23,14 +23,27 @@ I_MAX = 1.0  # inertial numbers above: no dense flow, a granular gas (the seed's
 N_MAX = 1_000_000  # grains: memory and time beyond what this engine is for
 SEED_MAX = 2**63 - 1  # seeds are stored as int64 in the table
 STOP_TARGETS = ("strain", "target_error", "min_window")  # when to stop: not part of a trajectory
-# the contact model's inputs and the seed's values of them, which a run's identity leaves out so that runs
-# (and checkpoints) written before the model was an input keep matching
+# the contact model's inputs and the seed's values of them, which a run's identity leaves out: a run of the
+# seed's model matches a run folder or checkpoint whose identity names no model
 MODEL_DEFAULTS = {"contact": DEFAULT_MODEL[0], "adhesion": DEFAULT_MODEL[1], "rupture": 0.0, "body_force": 0.0}
 
 
 def minimum_grains(polydispersity: float = DEFAULT_POLYDISPERSITY, skin: float = 0.3) -> int:
     """Smallest N whose cell (width N^(1/2) d, height at phi <= 0.9) is 3 pair-list ranges tall, so that
-    the neighbour grid holds 3 cells per side, and at least 100 (10 grains per side)."""
+    the neighbour grid holds 3 cells per side, and at least 100 (10 grains per side).
+
+    Parameters
+    ----------
+    polydispersity : float
+        p: diameters uniform in [1 - p, 1 + p] d.
+    skin : float
+        The pair list's skin, in d (the range is the largest diameter plus the skin).
+
+    Returns
+    -------
+    int
+        The smallest allowed number of grains.
+    """
     r_list = (1 + polydispersity) + skin  # largest diameter + skin
     grain_area = math.pi / 4 * (1 + polydispersity**2 / 3)
     return max(100, math.ceil((3 * r_list * 0.9 / grain_area) ** 2))
@@ -42,6 +55,50 @@ class RunInputs:
 
     The engine parameters these inputs give are :attr:`params` (built once, on construction, where the
     sampling is checked against their time step).
+
+    Attributes
+    ----------
+    I : float
+        Imposed inertial number, in (0, 1] (0 allowed with a body force: the pure Kolmogorov flow).
+    C : float
+        Cohesion number, >= 0.
+    K : float
+        Softness, in (0, 0.1] (K = P/E* for Hertz).
+    N : int
+        Number of grains, in [:func:`minimum_grains`, 1e6].
+    strain : float
+        Total shear strain to run (the largest, with a target error), > 0.
+    e : float
+        Restitution coefficient, in (0, 1].
+    mu_p : float
+        Grain friction coefficient, >= 0.
+    seed : int
+        Seed of the placement, in [0, 2^63 - 1].
+    polydispersity : float
+        p: diameters uniform in [1 - p, 1 + p], p in [0, 1).
+    sample_strain : float
+        Shear strain between samples, >= gdot dt (:func:`check_sampling`).
+    n_bins : int
+        Bins of the velocity profile: 0 (then dem.profile.default_bins(N)) or in [2, N].
+    compaction_eta_b : float
+        Barostat viscosity of the compaction stage, in P0 t_i/d; > 0.
+    target_error : float
+        In [0, 1): > 0 stops the run once measured to this error (dem.run.ShearRun.measured).
+    min_window : float
+        Strain the steady window must span (the "length" test of dem.stationarity), >= 0.
+    contact : str
+        Normal elasticity: ``hookean`` or ``hertz`` (dem.contact).
+    adhesion : str
+        ``constant`` (f0 in contact; DMT with Hertz) or ``capillary`` (a bridge to d_rup).
+    rupture : float
+        d_rup/d of a capillary bridge, in (0, 1); 0 with constant adhesion.
+    body_force : float
+        F >= 0: the Kolmogorov body force f_x = F sin(2 pi y/H) per unit mass; 0: plane shear.
+
+    Raises
+    ------
+    ValueError
+        Any input out of its range, naming the parameter, the value and the range.
     """
 
     I: float  # imposed inertial number, > 0 (0 allowed with a body force: the pure Kolmogorov flow)
@@ -121,7 +178,13 @@ class RunInputs:
     def identity(self) -> dict:
         """The inputs that define the trajectory (TRAJECTORY: all but the targets of when to stop): a resume
         must match them.  The contact model's inputs are left out where they hold the seed's model
-        (MODEL_DEFAULTS)."""
+        (MODEL_DEFAULTS).
+
+        Returns
+        -------
+        dict
+            Field name -> value, in field order.
+        """
         return {k: getattr(self, k) for k in TRAJECTORY
                 if not (k in MODEL_DEFAULTS and getattr(self, k) == MODEL_DEFAULTS[k])}
 
@@ -142,7 +205,20 @@ def _whole(value):
 
 def check_sampling(inputs: RunInputs, params: ShearParams) -> None:
     """A sample must span at least one time step: sample_strain >= gdot dt (RunInputs checks it on
-    construction)."""
+    construction).
+
+    Parameters
+    ----------
+    inputs : RunInputs
+        The run's inputs (sample_strain and the clock rate read).
+    params : ShearParams
+        The engine parameters (their time step dt read).
+
+    Raises
+    ------
+    ValueError
+        sample_strain below one time step's strain.
+    """
     per_step = inputs.clock_rate * params.dt
     if inputs.sample_strain < per_step:
         raise ValueError(f"sample_strain = {inputs.sample_strain:g} is out of range; allowed: sample_strain >= "

@@ -50,6 +50,25 @@ FORCED_FIELDS = ("area", "body", "vy_sum", "vxvy_sum", "vyvy_sum", "contact_xy",
 def kolmogorov_amplitude(F: float, bulk_density: float, height: float) -> float:
     """tau_0 = rho_b F H/(2 pi): the amplitude of tau(y) = tau_m + tau_0 cos(2 pi y/H) (docs/equations.rst D11).
 
+    Parameters
+    ----------
+    F : float
+        The body force amplitude per unit mass.
+    bulk_density : float
+        rho_b = phi rho.
+    height : float
+        The cell height H, in d; > 0.
+
+    Returns
+    -------
+    float
+        tau_0, in P0.
+
+    Raises
+    ------
+    ValueError
+        A height that is not positive.
+
     Examples
     --------
     >>> round(kolmogorov_amplitude(0.01, 0.8, 50.0), 6)
@@ -61,7 +80,24 @@ def kolmogorov_amplitude(F: float, bulk_density: float, height: float) -> float:
 
 def mode_amplitude(y, vx, mass, height) -> float:
     """A = 2 sum_i m_i v_x,i sin(2 pi y_i/H)/sum_i m_i: the amplitude of the flow's first sine mode, the
-    series a forced run's steady window is tested on."""
+    series a forced run's steady window is tested on.
+
+    Parameters
+    ----------
+    y : array_like
+        (N,) grain heights in the cell, in d.
+    vx : array_like
+        (N,) grain x velocities, in d/t_i.
+    mass : array_like
+        (N,) grain masses.
+    height : float
+        The cell height H, in d.
+
+    Returns
+    -------
+    float
+        The mode amplitude A, a velocity.
+    """
     y = np.asarray(y, dtype=float)
     mass = np.asarray(mass, dtype=float)
     return float(2.0 * np.sum(mass * np.asarray(vx, dtype=float) * np.sin(2.0 * np.pi * y / height)) / mass.sum())
@@ -73,7 +109,7 @@ def _split(s_lo, s_hi, weight, n_bins, out, row, a):
 
     The bins are walked by their integer index b = floor(s n_bins), from that of s_lo to that of s_hi, each
     taking the overlap of [s_lo, s_hi] n_bins with [b, b + 1]: a loop that always ends (stepping s from edge to
-    edge did not where (b + 1)/n_bins * n_bins rounds below b + 1, e.g. b = 28 of 50 bins)."""
+    edge would not where (b + 1)/n_bins * n_bins rounds below b + 1, e.g. b = 28 of 50 bins)."""
     u_lo, u_hi = s_lo * n_bins, s_hi * n_bins
     span = u_hi - u_lo
     first, last = math.floor(u_lo), math.floor(u_hi)
@@ -116,7 +152,22 @@ def _binned_contact_stress(gp, gr, radius, mass, pair_i, pair_j, hist, bond, box
 
 def sample_bins(state, params, n_bins: int) -> dict:
     """One sample of a forced run: name -> (n_bins,) for each of FORCED_FIELDS (stress-like sums divided by
-    the bin area L_x H/n; module docstring), from the corrected state between steps."""
+    the bin area L_x H/n; module docstring), from the corrected state between steps.
+
+    Parameters
+    ----------
+    state : State
+        The corrected state between two steps.
+    params : ShearParams
+        The engine parameters (dt, the body force F and the contact law's constants).
+    n_bins : int
+        The number n of bins of s = y/H.
+
+    Returns
+    -------
+    dict
+        Name of FORCED_FIELDS -> (n_bins,) float array.
+    """
     from .observables import _pair_arguments
 
     height = state.height
@@ -148,6 +199,18 @@ def balance_profile(body, height):
     In Fourier modes k = 1 .. n/2 - 1 of the n bins, with q = 2 pi k/H, tau_k = -b_k/(i q); bin averaging
     multiplies both tau_k and b_k by the same sinc(q H/(2n)), so the bin averages obey the same relation
     exactly for a profile without modes beyond n/2 (the mean and the Nyquist mode are set to 0).
+
+    Parameters
+    ----------
+    body : array_like
+        (n,) bin averages of the body force density b, in P0/d.
+    height : float
+        The cell height H, in d.
+
+    Returns
+    -------
+    numpy.ndarray
+        (n,) bin averages of tau(y) - <tau>, in P0.
     """
     body = np.asarray(body, dtype=float)
     n = body.size
@@ -162,7 +225,23 @@ def balance_profile(body, height):
 
 @dataclass(frozen=True)
 class ForcedSummary:
-    """What a forced run's profile gives in a few numbers."""
+    """What a forced run's profile gives in a few numbers.
+
+    Attributes
+    ----------
+    tau_0 : float
+        rho_b F <H>/(2 pi) with rho_b = <phi> rho (:func:`kolmogorov_amplitude`).
+    v_peak : float
+        max abs(v_x - <v_x>) over the bins.
+    profile_error : float
+        rms of the bins' v_x errors relative to v_peak (inf when v_peak = 0).
+    balance_rms : float
+        rms of tau - tau_balance over the bins.
+    balance_chi2 : float
+        Mean of ((tau - tau_balance)/tau_err)^2 over the bins.
+    mu_max : float
+        max abs(mu) over the bins.
+    """
 
     tau_0: float           # rho_b F <H>/(2 pi) with rho_b = <phi> rho
     v_peak: float          # max abs(v_x - <v_x>) over the bins
@@ -192,9 +271,19 @@ def forced_profile(groups: dict, heights: np.ndarray, width: float, body_force: 
         slope of each bin's momentum density over the window), so that it holds in a window where the
         flow still accelerates.
 
-    Returns (DataFrame, ForcedSummary): one row per bin with s, y, vx, vx_err, shear_rate, phi, phi_err, tau,
-    tau_err, P, P_err, mu, mu_err, I, body (the bin's body-force density rho_b f_x), acceleration (d(rho v_x)/dt,
-    0 without `times`), tau_balance (d tau/dy = -(body - acceleration)).
+    Returns
+    -------
+    profile : pandas.DataFrame
+        One row per bin with s, y, vx, vx_err, shear_rate, phi, phi_err, tau, tau_err, P, P_err, mu, mu_err,
+        I, body (the bin's body-force density rho_b f_x), acceleration (d(rho v_x)/dt, 0 without `times`),
+        tau_balance (d tau/dy = -(body - acceleration)) and mass (the bin's mean mass per sample).
+    summary : ForcedSummary
+        The profile in a few numbers.
+
+    Raises
+    ------
+    ValueError
+        Fewer than 4 groups, or a bin that received no grain over the window.
     """
     mass = np.asarray(groups["mass"], dtype=float)
     n_groups, n_bins = mass.shape
@@ -245,7 +334,8 @@ def forced_profile(groups: dict, heights: np.ndarray, width: float, body_force: 
     I = np.array([float(inertial_number(abs(g), p)) if p > 0 else math.nan for g, p in zip(gdot, P)])
     frame = pd.DataFrame({"s": s, "y": y, "vx": vx, "vx_err": vx_err, "shear_rate": gdot, "phi": phi,
                           "phi_err": phi_err, "tau": tau, "tau_err": tau_err, "P": P, "P_err": P_err, "mu": mu,
-                          "mu_err": mu_err, "I": I, "body": body, "acceleration": acceleration, "tau_balance": balance, "mass": mean_mass})
+                          "mu_err": mu_err, "I": I, "body": body, "acceleration": acceleration, "tau_balance": balance,
+                          "mass": mean_mass})
     v_peak = float(np.max(np.abs(vx - vx.mean())))
     residual = tau - balance
     summary = ForcedSummary(

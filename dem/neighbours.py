@@ -166,7 +166,25 @@ def _partners(pair_j, n):
 
 
 def grid_shape(width, height, r_list):
-    """Cells per direction, each side >= r_list; at least 3 each or the stencil would repeat a cell."""
+    """Cells per direction, each side >= r_list; at least 3 each or the stencil would repeat a cell.
+
+    Parameters
+    ----------
+    width, height : float
+        The cell's width L and height H, in d.
+    r_list : float
+        The pair-list range (largest diameter plus the skin), in d.
+
+    Returns
+    -------
+    ncx, ncy : int
+        The number of grid cells in x and in y, each >= 3.
+
+    Raises
+    ------
+    ValueError
+        A width or height below 3 r_list.
+    """
     ncx, ncy = int(width // r_list), int(height // r_list)
     if ncx < 3 or ncy < 3:
         raise ValueError(
@@ -181,6 +199,16 @@ def binning_positions(state):
 
     The state itself may hold positions a predictor step outside the cell (a rebuild in the middle of a
     call); the copy is only for the cells, distances use the minimum image either way.
+
+    Parameters
+    ----------
+    state : State
+        The state (positions, cell size and Lees-Edwards offset read).
+
+    Returns
+    -------
+    numpy.ndarray
+        (N, 2) float64 positions in [0, L) x [0, H).
     """
     x, y = state.gear_pos[:, 0, 0], state.gear_pos[:, 0, 1]
     turns = np.floor(y / state.height)
@@ -191,7 +219,25 @@ def binning_positions(state):
 
 
 def build_pair_list(state, params):
-    """Rebuild the pair list of ``state`` in place, carrying the contact history over by pair key."""
+    """Rebuild the pair list of ``state`` in place, carrying the contact history over by pair key.
+
+    Parameters
+    ----------
+    state : State
+        The state; its pair list, partner CSR, build positions and counters are replaced.
+    params : ShearParams
+        The engine parameters (the skin read).
+
+    Returns
+    -------
+    int
+        The contacts lost: touching or bridged pairs missing from the new list (must be 0).
+
+    Raises
+    ------
+    ValueError
+        Non-finite positions or velocities (the run blew up), or a cell too small for the grid.
+    """
     n = state.n_grains
     if not np.isfinite(state.gear_pos[:, :2, :]).all():
         raise ValueError(f"non-finite grain positions or velocities at step {state.step}: the run blew up "

@@ -31,7 +31,7 @@ from .contact import FAMILY_HERTZ, FAMILY_INV_RUPTURE, HOOKEAN_CONSTANT, TOUCHIN
 
 # No fastmath: with contraction into fused multiply-adds (or reciprocals for divisions) allowed, LLVM
 # makes different choices for the same expression in different compilations (a function compiled afresh
-# and the same function loaded from Numba's cache gave different bits), so the kernels keep IEEE
+# and the same function loaded from Numba's cache can give different bits), so the kernels keep IEEE
 # arithmetic as written; the reciprocals worth having are written out.  numpy's error model: a division
 # by zero gives inf or nan (caught by the run's blow-up checks) instead of a test and a branch before
 # every division.
@@ -66,7 +66,18 @@ CONTACT_SXX, CONTACT_SXY, CONTACT_SYX, CONTACT_SYY, CONTACT_COUNT = range(len(CO
 @njit(cache=True, inline="always")
 def grains_of(lo, hi):
     """range(lo, hi) with an unsigned index: Numba then omits the negative-index wrap on every access
-    (a test and a select each), and LLVM's vectorizer sees plain strided loops."""
+    (a test and a select each), and LLVM's vectorizer sees plain strided loops.
+
+    Parameters
+    ----------
+    lo, hi : int
+        The bounds, 0 <= lo <= hi.
+
+    Returns
+    -------
+    range
+        range(uint64(lo), uint64(hi)).
+    """
     return range(np.uint64(lo), np.uint64(hi))
 
 
@@ -157,9 +168,32 @@ def pair_chunk(lo, hi, pairs, kinematics, slot, lanes, lane_pair, force_first, f
                partial, family=HOOKEAN_CONSTANT):
     """Contact forces of the pairs whose first grain is in lo:hi; springs and bonds advanced once.
 
-    pairs = :class:`PairList`; pair_cell = :class:`PairCell`; law = dem.contact.ContactLaw; family =
-    dem.contact.ContactFamily.  force_first (3 x N: f_x, f_y, torque) columns lo:hi are overwritten;
-    partial, the chunk's row of CONTACT_SUM_FIELDS, receives its contact stress sums and contacts.
+    Parameters
+    ----------
+    lo, hi : int
+        The chunk's grains lo:hi.
+    pairs : PairList
+        The pair list; its springs (history) and bonds (touching) of the chunk's pairs are advanced.
+    kinematics : numpy.ndarray
+        (N, KIN_WIDTH) float64 packed predicted kinematics rows (dem.grain_pass).
+    slot : numpy.ndarray
+        Each pair's slot in the partner CSR.
+    lanes : numpy.ndarray
+        (LANE_ROWS, LANES) float64 scratch block of lanes.
+    lane_pair : numpy.ndarray
+        (LANES,) scratch: the pair of each lane.
+    force_first : numpy.ndarray
+        (3, N) float64 (f_x, f_y, torque); columns lo:hi overwritten with the forces on the first grains.
+    force_second : numpy.ndarray
+        (pairs, 3) float64; the force on each touching pair's second grain written to its partner-CSR slot.
+    pair_cell : PairCell
+        The cell as the pair pass sees it.
+    law : dem.contact.ContactLaw
+        The contact law's constants.
+    partial : numpy.ndarray
+        The chunk's row of CONTACT_SUM_FIELDS, overwritten with its contact stress sums and contacts.
+    family : dem.contact.ContactFamily
+        The contact family (default Hookean with constant adhesion).
     """
     pair_i, pair_j, pair_first, touch = pairs[PAIRS_I], pairs[PAIRS_J], pairs[PAIRS_FIRST], pairs[PAIRS_TOUCHING]
     width, height, shift = pair_cell[PAIR_CELL_WIDTH], pair_cell[PAIR_CELL_HEIGHT], pair_cell[PAIR_CELL_SHIFT]

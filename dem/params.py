@@ -48,12 +48,44 @@ def mean_grain_mass(polydispersity: float, rho: float = 1.0, d: float = 1.0) -> 
     """Mean mass of cylinders (height d) whose diameters are uniform in [d(1-p), d(1+p)].
 
     <m> = rho pi/4 <d_i^2> d with <d_i^2> = d^2 (1 + p^2/3) for the uniform distribution.
+
+    Parameters
+    ----------
+    polydispersity : float
+        p: diameters uniform in [d(1 - p), d(1 + p)].
+    rho : float
+        Grain density.
+    d : float
+        Mean diameter (and the cylinders' height).
+
+    Returns
+    -------
+    float
+        The mean grain mass <m>, in rho d^3.
     """
     return rho * math.pi / 4.0 * d**2 * (1.0 + polydispersity**2 / 3.0) * d
 
 
 def hertz_modulus(K: float, P0: float = 1.0) -> float:
-    """E* = P0/K: the contact modulus of Hertz grains of softness K (rheology.numbers.hertz_softness)."""
+    """E* = P0/K: the contact modulus of Hertz grains of softness K (rheology.numbers.hertz_softness).
+
+    Parameters
+    ----------
+    K : float
+        Softness, > 0.
+    P0 : float
+        The imposed pressure.
+
+    Returns
+    -------
+    float
+        E*, in the units of P0.
+
+    Raises
+    ------
+    ValueError
+        K not positive.
+    """
     check_positive("K", K)
     return P0 / K
 
@@ -63,6 +95,50 @@ class ShearParams:
     """Everything a run needs besides its state; built by :meth:`from_numbers` in normal use.
 
     Direct construction is for tests (e.g. shear_rate = 0, eta_b = inf for a fixed cell).
+
+    Attributes
+    ----------
+    n_grains : int
+        N, the number of disks, >= 1.
+    shear_rate : float
+        gdot, the imposed mean shear rate (1/t_i), >= 0; 0 means no Lees-Edwards shift.
+    f0 : float
+        Cohesion force, constant while in contact (P0 d), >= 0.
+    k : float
+        Normal elastic constant, > 0: stiffness (Hookean, P0), or (4/3) E* (Hertz, P0/d).
+    restitution : float
+        e, the normal restitution coefficient of a binary collision, in (0, 1].
+    mu_p : float
+        Grain friction coefficient, |F_T| <= mu_p F^e; >= 0.
+    polydispersity : float
+        p: diameters uniform in [1 - p, 1 + p] d, p in [0, 1).
+    seed : int
+        Seed of the placement (the dynamics has no randomness).
+    width : float
+        L_x, the periodic cell width (d), at least 3 :attr:`list_range`.
+    dt : float or None
+        Time step (t_i), > 0; None gives t_k/20 (:attr:`collision_time`).
+    eta_b : float
+        Barostat viscosity (P0 t_i/d), > 0; math.inf gives a fixed height.
+    P0 : float
+        Imposed normal stress sigma_yy, > 0.
+    skin : float
+        Verlet skin (d), > rupture.
+    I, C, K : float
+        Inertial number, cohesion number and softness the run was built from (provenance only).
+    contact : str
+        Normal elasticity: ``hookean`` (F^e = k delta) or ``hertz`` (F^e = k a delta).
+    adhesion : str
+        ``constant`` (f0 while in contact) or ``capillary`` (a bridge to d_rup).
+    rupture : float
+        d_rup (d), the reach of a capillary bridge; 0 for constant adhesion.
+    body_force : float
+        F >= 0: the Kolmogorov body force f_x = F sin(2 pi y/H) per unit mass (P0/(rho d)); 0: none.
+
+    Raises
+    ------
+    ValueError
+        A field out of its range, naming it, its value and the range.
     """
 
     n_grains: int                 # N, number of disks
@@ -84,7 +160,7 @@ class ShearParams:
     contact: str = "hookean"      # normal elasticity: "hookean" (F^e = k delta) or "hertz" (F^e = k a delta)
     adhesion: str = "constant"    # "constant" (f0 while in contact) or "capillary" (a bridge to d_rup)
     rupture: float = 0.0          # d_rup (d), the reach of a capillary bridge; 0 for constant adhesion
-    body_force: float = 0.0       # F: the Kolmogorov body force f_x = F sin(2 pi y/H) per unit mass (P0/(rho d)); 0: none
+    body_force: float = 0.0       # F: the Kolmogorov body force f_x = F sin(2 pi y/H) per unit mass; 0: none
 
     def __post_init__(self):
         if int(self.n_grains) != self.n_grains or self.n_grains < 1:

@@ -18,12 +18,49 @@ JITTER = 0.45        # displacement bound / (a - d_i)
 
 
 def random_diameters(rng: np.random.Generator, n: int, polydispersity: float) -> np.ndarray:
-    """Diameters uniform in [1 - p, 1 + p] (mean d = 1)."""
+    """Diameters uniform in [1 - p, 1 + p] (mean d = 1).
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+        The seeded generator.
+    n : int
+        The number of grains.
+    polydispersity : float
+        p, in [0, 1).
+
+    Returns
+    -------
+    numpy.ndarray
+        (n,) diameters, in d.
+    """
     return rng.uniform(1.0 - polydispersity, 1.0 + polydispersity, size=n)
 
 
 def lattice_placement(rng: np.random.Generator, diameter: np.ndarray, width: float) -> tuple[np.ndarray, float]:
-    """Positions (N, 2) and cell height H of a random non-overlapping placement in a cell of the given width."""
+    """Positions (N, 2) and cell height H of a random non-overlapping placement in a cell of the given width.
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+        The seeded generator.
+    diameter : numpy.ndarray
+        (N,) grain diameters, in d.
+    width : float
+        The cell width L, in d; at least 3 lattice sites of 1.02 d_max.
+
+    Returns
+    -------
+    position : numpy.ndarray
+        (N, 2) positions, x in [0, L), in d.
+    height : float
+        The cell height H (an even number of lattice rows), in d.
+
+    Raises
+    ------
+    ValueError
+        A width below 3 lattice sites.
+    """
     n = diameter.size
     a_min = LATTICE_GAP * diameter.max()
     columns = int(width // a_min)

@@ -79,6 +79,16 @@ def prepare(params: ShearParams) -> State:
 
     Then P0 and gdot act as soon as the state is advanced; the height starts at solid fraction ~0.5 and
     contracts at dH/dt = (P - P0)/eta_b.
+
+    Parameters
+    ----------
+    params : ShearParams
+        The engine parameters (N, polydispersity, seed, width, gdot, dt and skin read).
+
+    Returns
+    -------
+    State
+        The initial state, its pair list built.
     """
     rng = np.random.default_rng(params.seed)
     diameter = random_diameters(rng, params.n_grains, params.polydispersity)
@@ -92,7 +102,27 @@ def prepare(params: ShearParams) -> State:
 
 @dataclass(frozen=True)
 class ChunkAverages:
-    """Means over the steps of one ``advance`` call (stresses compression positive, per unit area)."""
+    """Means over the steps of one ``advance`` call (stresses compression positive, per unit area).
+
+    Attributes
+    ----------
+    steps : int
+        Steps averaged over.
+    pressure : float
+        <P> = <sigma_yy>, in P0.
+    shear_stress : float
+        <tau> = -(<sigma_xy> + <sigma_yx>)/2, > 0 as it resists the shear (mu = tau/P), in P0.
+    stress : numpy.ndarray
+        (2, 2) <sigma>, the contact + kinetic Love-Weber tensor, in P0.
+    height : float
+        <H>, in d.
+    coordination : float
+        <Z> = 2 <contacts>/N.
+    rebuilds : int
+        Pair-list builds during the call.
+    lost_contacts : int
+        Contacts lost at those builds (must be 0).
+    """
 
     steps: int                # steps averaged over
     pressure: float           # <P> = <sigma_yy>
@@ -110,7 +140,20 @@ class ChunkAverages:
 
 
 def kernel_constants(params: ShearParams, state: State) -> StepConstants:
-    """The scalar tuple the time-step kernel sees (its contact family goes apart: ``params.family``)."""
+    """The scalar tuple the time-step kernel sees (its contact family goes apart: ``params.family``).
+
+    Parameters
+    ----------
+    params : ShearParams
+        The engine parameters.
+    state : State
+        The state (its largest diameter gives r_list = d_max + skin).
+
+    Returns
+    -------
+    StepConstants
+        dt, k, kt, alpha, f0, mu_p, shear_rate, inverse_eta_b, P0, skin, r_list and body_force as floats.
+    """
     r_list = float(state.diameter.max()) + params.skin
     return StepConstants(dt=float(params.dt), k=float(params.k), kt=float(params.kt),
                          alpha=float(params.dashpot_alpha), f0=float(params.f0), mu_p=float(params.mu_p),
@@ -126,8 +169,30 @@ def advance(state: State, params: ShearParams, nsteps: int, *, threads=None, tim
     the trajectory (the list holds every pair within the skin), only the work.  ``threads``: Numba threads
     for this call; by default the engine chooses, segment by segment, between 1 and numba.get_num_threads()
     the count it measures faster (dem.threads), and uses 1 below SERIAL_BELOW grains, where thread start-up
-    costs more than it saves.  The result is bit-identical for any number of threads.  ``timers``: an
-    optional float64 array of len(TIMER_FIELDS) to which the seconds of each part of the work are added.
+    costs more than it saves.  The result is bit-identical for any number of threads.
+
+    Parameters
+    ----------
+    state : State
+        The state, advanced in place.
+    params : ShearParams
+        The engine parameters; N and dt must match the state's.
+    nsteps : int
+        Number of time steps, >= 1.
+    threads : int, optional
+        Numba threads for this call, in [1, NUMBA_NUM_THREADS] (default: the engine chooses).
+    timers : numpy.ndarray, optional
+        float64 array of shape (len(TIMER_FIELDS),) to which the seconds of each part of the work are added.
+
+    Returns
+    -------
+    ChunkAverages
+        Means over the steps of this call.
+
+    Raises
+    ------
+    ValueError
+        nsteps, threads or timers out of range, or a state whose N or dt differs from params'.
     """
     if isinstance(nsteps, bool) or int(nsteps) != nsteps or nsteps < 1:
         raise ValueError(f"nsteps = {nsteps!r} is out of range; allowed: an integer >= 1")

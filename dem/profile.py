@@ -36,7 +36,23 @@ BIN_WIDTH = 2.0  # default bin thickness (d), see default_bins
 
 def default_bins(n_grains: int) -> int:
     """Number of bins of y/H giving bins about BIN_WIDTH = 2 d thick in a cell about N^(1/2) d tall
-    (the seed's cell is as tall as wide); never fewer than 8."""
+    (the seed's cell is as tall as wide); never fewer than 8.
+
+    Parameters
+    ----------
+    n_grains : int
+        The number of grains N, > 0.
+
+    Returns
+    -------
+    int
+        The number of bins.
+
+    Raises
+    ------
+    ValueError
+        n_grains not positive.
+    """
     check_positive("n_grains", n_grains)
     return max(8, int(round(math.sqrt(n_grains) / BIN_WIDTH)))
 
@@ -45,6 +61,31 @@ def bin_momentum(y, vx, mass, height, n_bins):
     """One sample: (mass, x momentum) of each of `n_bins` equal bins of s = y/height in [0, 1).
 
     A y outside [0, height) is an error: the Lees-Edwards state keeps every grain inside the cell.
+
+    Parameters
+    ----------
+    y : array_like
+        (N,) grain heights, in [0, height), in d.
+    vx : array_like
+        (N,) grain x velocities.
+    mass : array_like
+        (N,) grain masses.
+    height : float
+        The cell height H, > 0.
+    n_bins : int
+        The number of bins.
+
+    Returns
+    -------
+    bin_mass : numpy.ndarray
+        (n_bins,) mass in each bin.
+    bin_momentum_x : numpy.ndarray
+        (n_bins,) x momentum in each bin.
+
+    Raises
+    ------
+    ValueError
+        A height that is not positive, or a y outside [0, height).
     """
     check_positive("height", height)
     y = np.asarray(y, dtype=float)
@@ -59,7 +100,19 @@ def bin_momentum(y, vx, mass, height, n_bins):
 
 @dataclass(frozen=True)
 class Homogeneity:
-    """Delta v^2 of a profile (seed eq. 1), its noise floor, and the seed's homogeneous flag."""
+    """Delta v^2 of a profile (seed eq. 1), its noise floor, and the seed's homogeneous flag.
+
+    Attributes
+    ----------
+    delta_v2 : float
+        Delta v^2 (dimensionless).
+    delta_v : float
+        Its square root.
+    delta_v2_noise : float
+        The part of delta_v2 that the profile's error bars alone would produce.
+    homogeneous : bool
+        delta_v <= 0.15 (rheology.homogeneity.HOMOGENEOUS_DELTA_V).
+    """
 
     delta_v2: float  # Delta v^2 (dimensionless)
     delta_v: float  # its square root
@@ -80,9 +133,20 @@ def window_profile(bin_mass: np.ndarray, bin_momentum_x: np.ndarray, heights: np
     shear_rate : float
         Imposed mean shear rate gdot.
 
-    Returns (DataFrame, Homogeneity).  The frame has one row per bin: s (bin centre, y/H), y (s <H>),
-    vx, vx_err (standard error), deviation (vx - gdot (y - <H>/2), the departure from the affine profile,
-    up to a constant), mass (mean mass per sample in the bin).
+    Returns
+    -------
+    profile : pandas.DataFrame
+        One row per bin: s (bin centre, y/H), y (s <H>), vx, vx_err (standard error), deviation
+        (vx - gdot (y - <H>/2), the departure from the affine profile, up to a constant), mass (mean mass per
+        sample in the bin).
+    homogeneity : Homogeneity
+        Delta v^2 of the profile, its noise floor and the homogeneous flag.
+
+    Raises
+    ------
+    ValueError
+        A shear rate that is not positive, arrays of mismatched shapes, fewer than 4 samples, or a bin that
+        received no grain over the window.
     """
     check_positive("shear_rate", shear_rate)
     bin_mass = np.asarray(bin_mass, dtype=float)

@@ -2,8 +2,9 @@
 files replaced as one set.
 
 - **The lock.**  A run holds ``run.lock`` (JSON: host, pid, start time; it appears whole, linked into place
-  once written and locked) with an exclusive ``flock`` for as long as it runs.  The kernel drops the flock when the process ends, however it ends (SIGKILL included),
-  so a lock file nobody holds is stale: the next run takes it over and says so (a logger warning).  Where
+  once written and locked) with an exclusive ``flock`` for as long as it runs.  The kernel drops the flock
+  when the process ends, however it ends (SIGKILL included), so a lock file nobody holds is stale: the next
+  run takes it over and says so (a logger warning).  Where
   the file system has no locks (some NFS mounts) the pid is checked instead on the same host; a lock of
   another host is then refused with the command that clears it.
 - **What a folder may hold.**  A new run starts in a folder that is new, empty, or holds a run of the
@@ -46,7 +47,23 @@ def _is_run_file(name: str) -> bool:
 
 
 def read_result(folder):
-    """The parsed result.json of `folder` (None when there is none); RunFolderError when unreadable."""
+    """The parsed result.json of `folder` (None when there is none); RunFolderError when unreadable.
+
+    Parameters
+    ----------
+    folder : str or pathlib.Path
+        The run folder.
+
+    Returns
+    -------
+    dict or None
+        The record (with an ``inputs`` dict), or None when the folder holds no result.json.
+
+    Raises
+    ------
+    RunFolderError
+        A result.json that cannot be read or parsed, or holds no ``inputs``.
+    """
     path = Path(folder) / RESULT
     if not path.exists():
         return None
@@ -60,13 +77,39 @@ def read_result(folder):
 
 
 def differing_inputs(saved: dict, identity: dict) -> dict:
-    """{name: (saved, requested)} of the inputs that differ (the target strain is not compared)."""
+    """{name: (saved, requested)} of the inputs that differ (the target strain is not compared).
+
+    Parameters
+    ----------
+    saved : dict
+        The inputs of a saved result.
+    identity : dict
+        The requested run's identity (RunInputs.identity()), compared after json_safe.
+
+    Returns
+    -------
+    dict
+        Name -> (saved value, requested value) for each key of `identity` whose value differs.
+    """
     identity = json_safe(identity)
     return {k: (saved.get(k), v) for k, v in identity.items() if saved.get(k) != v}
 
 
 def check_not_in_use(folder, name=LOCK) -> None:
-    """Raise RunFolderError when a live process holds the lock of `folder` (nothing is created)."""
+    """Raise RunFolderError when a live process holds the lock of `folder` (nothing is created).
+
+    Parameters
+    ----------
+    folder : str or pathlib.Path
+        The run folder.
+    name : str
+        The lock file's name in it.
+
+    Raises
+    ------
+    RunFolderError
+        Another process holds the lock (one held by this process is not refused).
+    """
     import fcntl
 
     try:
@@ -88,7 +131,18 @@ def check_not_in_use(folder, name=LOCK) -> None:
 
 def check_output_paths(folder) -> None:
     """Nobody else runs in `folder`, and every result file of a run can be replaced there: none of their
-    names is taken by a folder."""
+    names is taken by a folder.
+
+    Parameters
+    ----------
+    folder : str or pathlib.Path
+        The run folder.
+
+    Raises
+    ------
+    RunFolderError
+        The folder is in use, or a result file's or the checkpoint's name is taken by a folder.
+    """
     check_not_in_use(folder)
     for name in OUTPUTS + (CHECKPOINT,):
         path = Path(folder) / name
@@ -98,7 +152,20 @@ def check_output_paths(folder) -> None:
 
 def remove_stale_temporaries(folder) -> list:
     """Delete the ``.NAME.xxxx.tmp`` files an atomic write killed midway (SIGKILL, power loss) left in
-    `folder`; call it while holding the folder's lock (nobody else writes there).  Returns their names."""
+    `folder`; call it while holding the folder's lock (nobody else writes there).
+
+    The temporary files of a lock being created (``.run.lock.*``, ``.sweep.lock.*``) are kept.
+
+    Parameters
+    ----------
+    folder : str or pathlib.Path
+        The run folder.
+
+    Returns
+    -------
+    list of str
+        The names of the files removed.
+    """
     removed = []
     for path in Path(folder).glob(".*.tmp"):
         if path.is_file() and not path.name.startswith((f".{LOCK}.", ".sweep.lock.")):  # a starter's lock
@@ -115,7 +182,25 @@ def check_new_run_folder(folder, identity: dict, *, strain=None, force=False) ->
     """Raise RunFolderError unless a new run of inputs `identity` (RunInputs.identity()) may start in `folder`.
 
     A folder holding a result of the same inputs run to a larger strain than `strain` is refused unless
-    `force`: a rerun never replaces a longer result with a shorter one unasked."""
+    `force`: a rerun never replaces a longer result with a shorter one unasked.
+
+    Parameters
+    ----------
+    folder : str or pathlib.Path
+        The run folder (it may not exist yet).
+    identity : dict
+        The new run's identity, RunInputs.identity().
+    strain : float, optional
+        The new run's target strain (None: not compared).
+    force : bool
+        Allow replacing a result run to a larger strain.
+
+    Raises
+    ------
+    RunFolderError
+        A folder in use, not a folder, holding a checkpoint, foreign files, a result of other inputs or one
+        run further (without `force`), or result files without result.json.
+    """
     folder = Path(folder)
     if not folder.exists():
         parent = next((p for p in folder.parents if p.exists()), Path("."))
@@ -172,7 +257,17 @@ def _describe(holder: dict) -> str:
 
 
 class FolderLock:
-    """The exclusive claim of one process on a folder (``run.lock``); see the module docstring."""
+    """The exclusive claim of one process on a folder (``run.lock``); see the module docstring.
+
+    A context manager: ``with FolderLock(folder):`` acquires on entry and releases on exit.
+
+    Parameters
+    ----------
+    folder : str or pathlib.Path
+        The folder to claim; it must exist.
+    name : str
+        The lock file's name in it.
+    """
 
     def __init__(self, folder, name=LOCK):
         self.folder = Path(folder)
@@ -233,6 +328,20 @@ class FolderLock:
                 os.unlink(tmp)
 
     def acquire(self):
+        """Take the lock: create the lock file, or take over a stale one (logged as a warning).
+
+        Returns
+        -------
+        FolderLock
+            This lock, held.
+
+        Raises
+        ------
+        RunFolderError
+            The folder is in use by a live run, cannot be written, or its lock keeps being replaced; or,
+            on a file system without locks, a lock of another host (the message gives the command that
+            clears it).
+        """
         for _attempt in range(10):
             try:
                 fd = os.open(self.path, os.O_RDWR)
@@ -287,6 +396,7 @@ class FolderLock:
         os.fsync(self.fd)
 
     def release(self):
+        """Remove the lock file (if it still holds this lock's record) and drop the flock; nothing if not held."""
         if self.fd is None:
             return
         try:
@@ -309,7 +419,29 @@ class FolderLock:
 def claimed(folder, *, create=True, lock_name=LOCK):
     """Create `folder` (with `create`) and hold its lock inside the block.  If the block fails and the
     folder holds no run afterwards (no checkpoint, no result.json), the session diffs written meanwhile and
-    the folder itself, if this call created it, are removed: a run that saved nothing leaves nothing."""
+    the folder itself, if this call created it, are removed: a run that saved nothing leaves nothing.
+
+    Stale temporary files are removed once the lock is held (:func:`remove_stale_temporaries`).
+
+    Parameters
+    ----------
+    folder : str or pathlib.Path
+        The run folder.
+    create : bool
+        Create the folder (and its missing parents) if it does not exist.
+    lock_name : str
+        The lock file's name.
+
+    Yields
+    ------
+    pathlib.Path
+        The folder, locked.
+
+    Raises
+    ------
+    RunFolderError
+        The folder cannot be created, is not a folder, or is in use.
+    """
     folder = Path(folder)
     created = []
     if create and not folder.exists():
@@ -367,6 +499,24 @@ def write_output_set(folder, files: dict, *, remove=(), commit=RESULT) -> None:
     Every file is first written to a temporary file in `folder`; then the old `commit` file and the names in
     `remove` are deleted, the others renamed into place, and `commit` last.  A failure before the renames
     changes nothing; one during them leaves no `commit` file, which readers take as "no result".
+
+    Parameters
+    ----------
+    folder : str or pathlib.Path
+        The run folder.
+    files : dict
+        File name -> bytes or str (encoded as UTF-8).
+    remove : sequence of str
+        Names deleted with the old `commit` file.
+    commit : str
+        The file written last, the mark of a complete set (default result.json).
+
+    Raises
+    ------
+    RunFolderError
+        A name of `files` or `remove` taken by a folder.
+    OSError
+        A failed write or rename, named by the result file meant.
     """
     folder = Path(folder)
     order = sorted(files, key=lambda name: name == commit)

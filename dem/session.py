@@ -24,7 +24,25 @@ from rheology.provenance import atomic_write_text, source_tree
 
 
 def open_session(number: int, *, out=None, threads=1, exclude=()) -> dict:
-    """The entry of session `number` (1 for the start); writes its diff into `out` when the tree is dirty."""
+    """The entry of session `number` (1 for the start); writes its diff into `out` when the tree is dirty.
+
+    Parameters
+    ----------
+    number : int
+        The session's number, 1 for the start.
+    out : str or pathlib.Path, optional
+        The run folder: left out of the source tree's state, and where ``session-<n>.diff`` is written
+        (None: no diff is taken).
+    threads : int
+        The Numba threads of the session.
+    exclude : sequence of paths
+        Further paths left out of the source tree's state.
+
+    Returns
+    -------
+    dict
+        The session entry (module docstring), wall_time_s and steps at 0.
+    """
     tree = source_tree(exclude=(*([out] if out is not None else []), *exclude), with_diff=out is not None)
     entry = {"session": int(number), "commit": tree.commit, "dirty": tree.dirty, "diff": None,
              "version": rheology.__version__, "host": socket.gethostname(), "threads": int(threads),
@@ -39,8 +57,19 @@ def open_session(number: int, *, out=None, threads=1, exclude=()) -> dict:
 
 
 def past_sessions(saved) -> list:
-    """The session list of a checkpoint's progress; checkpoints written before sessions were recorded
-    hold only their number, and get one entry per session with what is unknown set to None."""
+    """The session list of a checkpoint's progress; a progress that holds only the number of sessions
+    gets one entry per session with what is unknown set to None.
+
+    Parameters
+    ----------
+    saved : list of dict, int or None
+        ``progress["sessions"]``: the entries, or a count of sessions.
+
+    Returns
+    -------
+    list of dict
+        One entry per past session (copies).
+    """
     if isinstance(saved, list):
         return [dict(entry) for entry in saved]
     count = int(saved or 0)

@@ -17,7 +17,72 @@ GEAR_ORDER = 5  # values stored per coordinate: r0..r4 (the "5-value" Gear schem
 
 @dataclass
 class State:
-    """Cell, grains, pair list and contact history of a run (reduced units d = rho = P0 = 1)."""
+    """Cell, grains, pair list and contact history of a run (reduced units d = rho = P0 = 1).
+
+    Attributes
+    ----------
+    step : int
+        Number of time steps taken.
+    dt : float
+        The time step the Gear arrays are scaled with (params.dt).
+    time : float
+        Simulated time (t_i), step * dt.
+    strain : float
+        Accumulated shear strain, sum of gdot dt.
+    width : float
+        L_x, cell width (periodic in x).
+    height : float
+        H, cell height (Lees-Edwards period in y).
+    height_rate : float
+        dH/dt = (P - P0)/eta_b used in the last step.
+    shift : float
+        Lees-Edwards offset delta in [0, L_x), integrated as delta += gdot H dt.
+    pressure : float
+        P = sigma_yy measured in the last step; drives the next height update.
+    stress : numpy.ndarray
+        (2, 2) Love-Weber stress of the last step, compression positive.
+    diameter : numpy.ndarray
+        (N,) grain diameters d_i.
+    mass : numpy.ndarray
+        (N,) m_i = rho pi d_i^2/4 d (cylinders of height d).
+    inertia : numpy.ndarray
+        (N,) moment of inertia m_i d_i^2/8.
+    gear_pos : numpy.ndarray
+        (N, 5, 2) scaled derivatives of (x, y); r0 = position, r1 = dt v, ...
+    gear_rot : numpy.ndarray
+        (N, 5) scaled derivatives of the rotation angle; r1 = dt omega, ...
+    pair_i : numpy.ndarray
+        (P,) int32 first grain of each listed pair (pair_i < pair_j).
+    pair_j : numpy.ndarray
+        (P,) int32 second grain; pairs sorted by key pair_i*N + pair_j, unique.
+    pair_history : numpy.ndarray
+        (P,) accumulated tangential spring displacement xi along t = (-n_y, n_x).
+    pair_touching : numpy.ndarray
+        (P,) uint8 bond after the last force pass: 1 overlapped, 2 a capillary bridge across a gap (formed at
+        an earlier contact), 0 apart.
+    pair_first : numpy.ndarray
+        (N+1,) int64: pairs with pair_i == i are pair_first[i]:pair_first[i+1].
+    partner_first : numpy.ndarray
+        (N+1,) int64: partner_pairs[partner_first[j]:partner_first[j+1]] are the pairs with pair_j == j.
+    partner_pairs : numpy.ndarray
+        (P,) int64 pairs by second grain (the partner CSR), in increasing order within a grain.
+    build_position : numpy.ndarray
+        (N, 2) positions when the list was built (rebuild reference).
+    build_height : float
+        H when the list was built.
+    build_shift : float
+        Shift accumulated since the build, not wrapped (affine shear offset).
+    needs_rebuild : bool
+        The rebuild criterion fired at the end of the last step.
+    rebuilds : int
+        Number of pair-list builds so far (the first one included).
+    lost_contacts : int
+        Touching or bridged pairs missing from a rebuilt list (must stay 0).
+    crossings : int
+        Number of grain crossings of y = 0 or y = H.
+    seam_momentum : float
+        x momentum added by the seam remaps, sum of -n m_i gdot H.
+    """
 
     step: int                      # number of time steps taken
     dt: float                      # the time step the Gear arrays are scaled with (params.dt)
@@ -60,13 +125,35 @@ class State:
         return self.pair_i.size
 
     def to_dict(self):
-        """Every field by name, arrays copied: what a checkpoint writes."""
+        """Every field by name, arrays copied: what a checkpoint writes.
+
+        Returns
+        -------
+        dict
+            Field name -> value (arrays copied).
+        """
         return {f.name: (np.array(v, copy=True) if isinstance(v, np.ndarray) else v)
                 for f in dataclasses.fields(self) for v in [getattr(self, f.name)]}
 
     @classmethod
     def from_dict(cls, fields):
-        """Inverse of :meth:`to_dict`; accepts the 0-d arrays that np.load returns for scalars."""
+        """Inverse of :meth:`to_dict`; accepts the 0-d arrays that np.load returns for scalars.
+
+        Parameters
+        ----------
+        fields : mapping
+            Field name -> value for every field (extra names are ignored).
+
+        Returns
+        -------
+        State
+            A state holding copies of the arrays.
+
+        Raises
+        ------
+        ValueError
+            A field missing.
+        """
         names = [f.name for f in dataclasses.fields(cls)]
         missing = [n for n in names if n not in fields]
         if missing:
@@ -81,14 +168,45 @@ class State:
         return cls(**values)
 
     def copy(self):
+        """A deep copy, through :meth:`to_dict` and :meth:`from_dict`.
+
+        Returns
+        -------
+        State
+            The copy.
+        """
         return State.from_dict(self.to_dict())
 
 
 def new_state(diameter, position, velocity, width, height, *, angular_velocity=None, dt):
     """A state with the given grains and no pair list yet (``needs_rebuild`` is set).
 
-    position (N, 2) is wrapped into [0, width) x [0, height); velocity (N, 2) in t_i units.
     Higher Gear derivatives start at zero.
+
+    Parameters
+    ----------
+    diameter : array_like
+        (N,) grain diameters, finite and > 0, in d.
+    position : array_like
+        (N, 2) grain positions, finite, in d; wrapped into [0, width) x [0, height).
+    velocity : array_like
+        (N, 2) grain velocities, finite, in d/t_i.
+    width, height : float
+        The cell's width L and height H, in d.
+    angular_velocity : array_like, optional
+        (N,) grain angular velocities, in 1/t_i (default 0).
+    dt : float
+        The time step the Gear arrays are scaled with.
+
+    Returns
+    -------
+    State
+        The state, with an empty pair list and ``needs_rebuild`` set.
+
+    Raises
+    ------
+    ValueError
+        Non-finite or non-positive diameters, or non-finite positions or velocities.
     """
     diameter = np.ascontiguousarray(diameter, dtype=np.float64)
     n = diameter.size
@@ -108,8 +226,9 @@ def new_state(diameter, position, velocity, width, height, *, angular_velocity=N
         gear_rot[:, 1] = np.asarray(angular_velocity, dtype=np.float64) * dt
     empty_i = np.zeros(0, dtype=np.int32)
     return State(
-        step=0, dt=float(dt), time=0.0, strain=0.0, width=float(width), height=float(height), height_rate=0.0, shift=0.0,
-        pressure=0.0, stress=np.zeros((2, 2)), diameter=diameter, mass=mass, inertia=mass * diameter**2 / 8.0,
+        step=0, dt=float(dt), time=0.0, strain=0.0, width=float(width), height=float(height), height_rate=0.0,
+        shift=0.0, pressure=0.0, stress=np.zeros((2, 2)), diameter=diameter, mass=mass,
+        inertia=mass * diameter**2 / 8.0,
         gear_pos=gear_pos, gear_rot=gear_rot, pair_i=empty_i, pair_j=empty_i.copy(),
         pair_history=np.zeros(0), pair_touching=np.zeros(0, dtype=np.uint8),
         pair_first=np.zeros(n + 1, dtype=np.int64), partner_first=np.zeros(n + 1, dtype=np.int64),

@@ -33,7 +33,18 @@ def _offsets(name, offsets, keys, n):
 
 
 def check_state(state: State) -> None:
-    """Raise ValueError unless `state` is a consistent plane-shear state (see the module docstring)."""
+    """Raise ValueError unless `state` is a consistent plane-shear state (see the module docstring).
+
+    Parameters
+    ----------
+    state : State
+        The state to check (a checkpoint's, or a user's).
+
+    Raises
+    ------
+    ValueError
+        The first inconsistency found, naming the field.
+    """
     n, p = state.diameter.size, state.pair_i.size
     if n < 1 or state.diameter.ndim != 1:
         raise ValueError(f"state field diameter has shape {list(state.diameter.shape)}; expected [N] with N >= 1")

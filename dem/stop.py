@@ -20,7 +20,17 @@ SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
 class RunInterrupted(Exception):
-    """A signal stopped the run at a sample boundary; `checkpoint` is the file written then (None: none)."""
+    """A signal stopped the run at a sample boundary; `checkpoint` is the file written then (None: none).
+
+    Parameters
+    ----------
+    signum : int
+        The signal received (SIGINT or SIGTERM).
+    checkpoint : str or pathlib.Path or None
+        The checkpoint written at the boundary, or None when the run has no folder.
+    strain : float
+        The strain at which the run stopped.
+    """
 
     def __init__(self, signum, checkpoint, strain):
         self.signum = signum

@@ -22,7 +22,29 @@ from rheology.domain import check_positive
 def restore_affine_profile(state, shear_rate, dt, n_bins) -> float:
     """Put the mean velocity profile of `state` back on v_x = gdot (y - H/2), in place; returns the
     departure removed, as the seed's Delta v of the binned profile before (ESI eq. 1, without noise
-    correction)."""
+    correction).
+
+    Parameters
+    ----------
+    state : State
+        The state; its x velocities (Gear r1) are changed in place.
+    shear_rate : float
+        gdot, > 0, in 1/t_i.
+    dt : float
+        The time step the Gear arrays are scaled with, > 0.
+    n_bins : int
+        Bins of y/H, > 0.
+
+    Returns
+    -------
+    float
+        Delta v of the binned profile before the correction.
+
+    Raises
+    ------
+    ValueError
+        shear_rate, dt or n_bins not positive.
+    """
     check_positive("shear_rate", shear_rate)
     check_positive("dt", dt)
     check_positive("n_bins", n_bins)

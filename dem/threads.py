@@ -25,7 +25,13 @@ SMOOTHING = 0.3            # weight of a new measurement in a count's cost
 
 
 class ThreadChoice:
-    """The measured choice between 1 and `most` threads for one size of system."""
+    """The measured choice between 1 and `most` threads for one size of system.
+
+    Parameters
+    ----------
+    most : int
+        The largest thread count allowed (the other candidate is 1).
+    """
 
     def __init__(self, most):
         self.most = int(most)
@@ -38,7 +44,13 @@ class ThreadChoice:
         return min(self.cost, key=self.cost.get)
 
     def pick(self):
-        """The thread count for the next segment."""
+        """The thread count for the next segment.
+
+        Returns
+        -------
+        int
+            1 or `most`: a count not measured yet, the probe's count when a probe is due, else the cheaper.
+        """
         if self.most == 1:
             return 1
         for threads in (self.most, 1):   # each count is measured once first
@@ -54,7 +66,22 @@ class ThreadChoice:
 
     def steps(self, threads, n_grains, remaining):
         """Steps of the next segment on `threads` threads: about SEGMENT_SECONDS at that count's last
-        cost (a probe on a count that was slow stays short), PROBE_STEPS while it is not known."""
+        cost (a probe on a count that was slow stays short), PROBE_STEPS while it is not known.
+
+        Parameters
+        ----------
+        threads : int
+            The segment's thread count (from :meth:`pick`).
+        n_grains : int
+            The number of grains N.
+        remaining : int
+            Steps left in the call.
+
+        Returns
+        -------
+        int
+            Steps of the segment, in [1, remaining] (all of them when `most` is 1).
+        """
         if self.most == 1:
             return remaining
         if threads not in self.cost:
@@ -66,7 +93,19 @@ class ThreadChoice:
         return int(max(1, min(remaining, steps)))
 
     def record(self, threads, seconds, particle_steps):
-        """Account for a segment of `particle_steps` that took `seconds` of wall time on `threads` threads."""
+        """Account for a segment of `particle_steps` that took `seconds` of wall time on `threads` threads.
+
+        The first segment (caches, maybe compilation) is not counted.
+
+        Parameters
+        ----------
+        threads : int
+            The segment's thread count.
+        seconds : float
+            Its wall time.
+        particle_steps : int
+            Steps times grains of the segment.
+        """
         if self.most == 1 or particle_steps <= 0:
             return
         if not self.warm:
@@ -94,7 +133,20 @@ _CHOICES = {}
 
 
 def thread_choice(n_grains, most):
-    """The process's ThreadChoice for systems of n_grains grains and up to `most` threads."""
+    """The process's ThreadChoice for systems of n_grains grains and up to `most` threads.
+
+    Parameters
+    ----------
+    n_grains : int
+        The number of grains N.
+    most : int
+        The largest thread count allowed.
+
+    Returns
+    -------
+    ThreadChoice
+        The same object for the same (n_grains, most) within a process.
+    """
     key = (int(n_grains), int(most))
     if key not in _CHOICES:
         _CHOICES[key] = ThreadChoice(most)

@@ -129,12 +129,32 @@ def run_steps(nsteps, grains, pairs, schedule, box, consts, results, family=HOOK
     If box[BOX_PREDICTED] is 1 on entry the Gear arrays already hold the first step's prediction; on
     return it says whether they hold the next step's (a rebuild stopped the call before its last step).
 
-    grains = dem.grain_pass.Grains (gear_pos (N,5,2), gear_rot (N,5), radius, mass, inertia, build_position
-    (N,2)); pairs = dem.pair_pass.PairList of dem.state.State; schedule = :class:`Schedule` (the number of
-    threads is the caller's numba.get_num_threads(): it changes the speed, never a bit); consts =
-    :class:`StepConstants`; results = :class:`StepResults` (stress receives the last step's tensor);
-    family = dem.contact.ContactFamily (default: the seed's Hookean law with constant f0).  Returns the
-    number of steps taken.
+    Parameters
+    ----------
+    nsteps : int
+        The most steps to take.
+    grains : dem.grain_pass.Grains
+        gear_pos (N, 5, 2), gear_rot (N, 5), radius, mass, inertia, build_position (N, 2); the Gear arrays
+        are advanced in place.
+    pairs : dem.pair_pass.PairList
+        The pair list of dem.state.State; springs and bonds advanced in place.
+    schedule : Schedule
+        The chunks' grain bounds and the number of threads (the caller's numba.get_num_threads(): it
+        changes the speed, never a bit).
+    box : numpy.ndarray
+        float64 array in the order of BOX_FIELDS: the cell and the call's flags, read and written in place.
+    consts : StepConstants
+        The scalars of the call.
+    results : StepResults
+        stress receives the last step's tensor; sums (SUM_FIELDS) and timers (TIMER_FIELDS, in ticks) are
+        added to.
+    family : dem.contact.ContactFamily
+        The contact family (default: the seed's Hookean law with constant f0).
+
+    Returns
+    -------
+    int
+        The number of steps taken.
     """
     radius = grains[GRAINS_RADIUS]
     pair_j, partner_first = pairs[PAIRS_J], pairs[PAIRS_PARTNER_FIRST]
