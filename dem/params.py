@@ -109,7 +109,7 @@ class ShearParams:
     restitution : float
         e, the normal restitution coefficient of a binary collision, in (0, 1].
     mu_p : float
-        Grain friction coefficient, |F_T| <= mu_p F^e; >= 0.
+        Grain friction coefficient, abs(F_T) <= mu_p F^e; >= 0.
     polydispersity : float
         p: diameters uniform in [1 - p, 1 + p] d, p in [0, 1).
     seed : int
