@@ -33,23 +33,58 @@ ROY_PUBLISHED_A = 1.47  # Roy et al. (2017), as the seed's ESI 3.2 quotes it
 
 @dataclass
 class Analysis:
-    """The fits and derived quantities of one table (see the module docstring)."""
+    """The fits and derived quantities of one table (see the module docstring).
 
-    fits: dict  # law -> FitResult, or None where the fit failed (all rows, all softnesses)
-    I_1: float | None  # from the Macaulay fit
-    slope_fit: SlopeFit | None  # figure 1 (stat errors)
-    energy_exponent: tuple | None  # (n, n_err) of a(I) = A (I + I_1)^-n, figure 1
-    softness: FitResult | None  # the fit with beta free (stat errors)
-    weakening: Slope | None  # stat errors
+    Attributes
+    ----------
+    fits : dict
+        Law name -> :class:`rheology.fit.FitResult` on all rows and softnesses, or None where the fit failed.
+    I_1 : float or None
+        The inertial number I_1 of the Macaulay fit.
+    slope_fit : rheology.enhancement.SlopeFit or None
+        Figure 1's fit, on the stat errors.
+    energy_exponent : tuple or None
+        (n, n_err) of a(I) = A (I + I_1)^-n, from figure 1.
+    softness : rheology.fit.FitResult or None
+        The fit with the softness exponent beta free, on the stat errors.
+    weakening : rheology.regimes.Slope or None
+        The shear-weakening slope, on the stat errors.
+    n_rows : int
+        The number of rows analysed.
+    I_min : float
+        The smallest measured I among the cohesive rows at figure 1's softness (among all cohesive rows when
+        figure 1 has no fit; NaN when no row is cohesive).
+    table : pandas.DataFrame or None
+        The rows analysed.
+    K_main : float or None
+        The softness of the fixed-K fits.
+    fixed_K : dict
+        Law name -> FitResult on the rows at `K_main` alone, or None.
+    roy_published : rheology.fit.FitResult or None
+        Roy's law with its published a = 1.47 held.
+    error_scale : float
+        The factor on mu_err of the model-free quantities (the replica check's).
+    replicas : rheology.replicas.ReplicaCheck or None
+        The replica check of the data.
+    errors : dict
+        Quantity -> why it could not be computed.
+    """
+
+    fits: dict
+    I_1: float | None
+    slope_fit: SlopeFit | None
+    energy_exponent: tuple | None
+    softness: FitResult | None
+    weakening: Slope | None
     n_rows: int
-    I_min: float  # the smallest measured I among cohesive rows at figure 1's softness (or all cohesive rows)
-    table: pd.DataFrame | None = field(default=None, repr=False)  # the rows analysed
-    K_main: float | None = None  # the softness of the fixed-K fits
-    fixed_K: dict = field(default_factory=dict)  # law -> FitResult on the rows at K_main alone (or None)
-    roy_published: FitResult | None = None  # Roy's law with a = 1.47 held
-    error_scale: float = 1.0  # the factor on mu_err of the model-free quantities
+    I_min: float
+    table: pd.DataFrame | None = field(default=None, repr=False)
+    K_main: float | None = None
+    fixed_K: dict = field(default_factory=dict)
+    roy_published: FitResult | None = None
+    error_scale: float = 1.0
     replicas: ReplicaCheck | None = None
-    errors: dict = field(default_factory=dict)  # what failed, and why
+    errors: dict = field(default_factory=dict)
 
     @property
     def aicc(self) -> dict:
@@ -57,7 +92,13 @@ class Analysis:
         return {law: (None if fit is None else fit.aicc) for law, fit in self.fits.items()}
 
     def ranking(self) -> list[str]:
-        """The laws with a fit, best (lowest AICc) first."""
+        """The laws with a fit, best (lowest AICc) first.
+
+        Returns
+        -------
+        list of str
+            The names of the laws whose AICc is finite, in increasing AICc.
+        """
         ok = {law: v for law, v in self.aicc.items() if v is not None and np.isfinite(v)}
         return sorted(ok, key=ok.get)
 
@@ -97,11 +138,31 @@ def _fit(errors, key, table, law, *, error_model, start, tol, fixed=None):
 
 def analyse(table: pd.DataFrame, laws, *, error_model=None, reference: Analysis | None = None,
             fits: dict | None = None, extras: bool = True) -> Analysis:
-    """The :class:`Analysis` of a validated table.  `reference` (the analysis of the full data) gives warm
-    starts, the solver tolerance of refits and the replica check's error scale (a resample's duplicated
-    runs are no replicas); `fits` (law -> FitResult), where given, are used as they are instead of
-    refitting (the cross-validation's fits of the same rows).  `extras` False skips the fixed-K fits and
-    Roy's published a (the leave-one-series-out variants)."""
+    """The :class:`Analysis` of a validated table.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        The validated rows to analyse.
+    laws : iterable of str
+        The laws to fit; the Macaulay law is added when absent (I_1 comes from it).
+    error_model : rheology.error_model.ErrorModel, optional
+        The error model of the laws' fits (None: the fitted law-misfit floor).
+    reference : Analysis, optional
+        The analysis of the full data: it gives warm starts, the solver tolerance of refits, the replica
+        check's error scale (a resample's duplicated runs are no replicas), the main softness and the fixed-K
+        fits, which are reused rather than refitted.
+    fits : dict, optional
+        Law name -> FitResult of the same rows (the cross-validation's), used as they are instead of refitting.
+    extras : bool
+        False skips the fixed-K fits and Roy's published a (the leave-one-series-out variants).
+
+    Returns
+    -------
+    Analysis
+        The fits and derived quantities; a quantity the table cannot give is None, with the reason in
+        ``errors``.
+    """
     laws = list(dict.fromkeys([*laws, MACAULAY]))
     errors = {}
     tol = None if reference is None else REFIT_TOL

@@ -19,15 +19,35 @@ from .robustness import FLOORS, Robustness, headline, robustness
 
 @dataclass
 class Decision:
-    """Everything decided on one table."""
+    """Everything decided on one table.
 
-    data: Analysis  # the analysis of the data (fitted floor)
-    runs: BootstrapRuns  # values: the Analysis of each resample (None: failed)
+    Attributes
+    ----------
+    data : Analysis
+        The analysis of the data (the floor fitted).
+    runs : rheology.bootstrap.BootstrapRuns
+        The bootstrap; its values are the Analysis of each resample (None where it failed).
+    robustness : Robustness
+        The robustness variants and the ranking under each.
+    verdicts : list of cohesive.verification.claims.Verdict
+        One per claim.
+    context : Context
+        The regime split (I_1's interval).
+    win_shares : dict
+        Law name -> the share of resamples in which it has the lowest AICc.
+    best : str or None
+        The best law when the ranking is decided, else None.
+    headline : str
+        The sentence of the ranking (:func:`cohesive.verification.robustness.headline`).
+    """
+
+    data: Analysis
+    runs: BootstrapRuns
     robustness: Robustness
-    verdicts: list  # cohesive.verification.claims.Verdict, one per claim
-    context: Context  # the regime split (I_1's interval)
-    win_shares: dict  # law -> share of resamples where it has the lowest AICc
-    best: str | None  # the best law when the ranking is decided, else None
+    verdicts: list
+    context: Context
+    win_shares: dict
+    best: str | None
     headline: str
 
 
@@ -35,12 +55,41 @@ def decide_claims(table: pd.DataFrame, laws, *, error_model=None, B=200, seed=0,
                   fits=None, cv_fits=None, series=None, progress=None) -> Decision:
     """Decide the claims and the ranking on a validated table of the rows to fit.
 
-    `fits` (law -> FitResult on `table`, e.g. from `rheology.compare.compare`) are reused for the data;
-    `cv_fits` (series label -> {law: FitResult}) from a leave-one-series-out cross-validation are reused
-    for the leave-one-out variants; `series` (rheology.selection.series_keys of `table`), where given, names
-    the series they leave out.  Each fit of `fits` gets its bootstrap `intervals`, and the figure-1
-    fit its intervals of b and I_1.  `progress(stage, done, total)` for the stages 'bootstrap' and
-    'robustness'."""
+    Each fit of `fits` gets its bootstrap ``intervals`` (and a ``bootstrap`` record of B, failures, unit and
+    seed), the softness fit its intervals, and the figure-1 fit its intervals of b and I_1.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        The validated rows to fit.
+    laws : iterable of str
+        The laws to fit and rank.
+    error_model : rheology.error_model.ErrorModel, optional
+        The error model of the laws' fits (None: the fitted law-misfit floor).
+    B : int
+        The number of bootstrap resamples.
+    seed : int
+        The seed of the bootstrap.
+    floors : tuple of float
+        The fixed relative floors of the robustness variants (fractions of mu).
+    leave_out : bool
+        Whether the robustness variants leave each (C, K) series out in turn.
+    fits : dict, optional
+        Law name -> FitResult on `table` (e.g. from `rheology.compare.compare`), reused for the data.
+    cv_fits : dict, optional
+        Series label -> {law: FitResult} from a leave-one-series-out cross-validation, reused for the
+        leave-one-out variants.
+    series : array_like, optional
+        The series key of each row (``rheology.selection.series_keys`` of `table`), naming the series the
+        variants leave out; computed when None.
+    progress : callable, optional
+        ``progress(stage, done, total)``, for the stages 'bootstrap' and 'robustness'.
+
+    Returns
+    -------
+    Decision
+        The analyses, verdicts, win shares and headline.
+    """
     stage = (lambda name: None) if progress is None else (lambda name: lambda d, t: progress(name, d, t))
     laws = list(laws)
     data = analyse(table, laws, error_model=error_model, fits=fits)

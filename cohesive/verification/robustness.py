@@ -30,19 +30,56 @@ WIN_SHARE = 0.95  # bootstrap share of wins the headline needs, as a claim needs
 
 @dataclass
 class Robustness:
-    """The analyses of the variants and the ranking under each."""
+    """The analyses of the variants and the ranking under each.
 
-    variants: dict  # label -> Analysis, or None where it could not be done
-    ranking: pd.DataFrame  # variant, best, delta_aicc (second minus best), ranking
-    errors: dict = field(default_factory=dict)  # label -> why a variant could not be done
+    Attributes
+    ----------
+    variants : dict
+        Variant label -> its Analysis, or None where it could not be done.
+    ranking : pandas.DataFrame
+        One row per variant (the data first): variant, best, weight (the best law's Akaike weight),
+        delta_aicc (second minus best) and ranking.
+    errors : dict
+        Variant label -> why it could not be done.
+    """
+
+    variants: dict
+    ranking: pd.DataFrame
+    errors: dict = field(default_factory=dict)
 
 
 def floor_label(f) -> str:
+    """The label of the variant with the relative floor fixed at `f`.
+
+    Parameters
+    ----------
+    f : float
+        The relative floor, a fraction of mu.
+
+    Returns
+    -------
+    str
+        'floor <100 f> %'.
+    """
     return f"floor {100 * f:g} %"
 
 
 def ranking_row(label, a: Analysis | None) -> dict:
-    """One row of the ranking table."""
+    """One row of the ranking table.
+
+    Parameters
+    ----------
+    label : str
+        The variant's label.
+    a : Analysis or None
+        The variant's analysis (None: it could not be done).
+
+    Returns
+    -------
+    dict
+        variant, best, weight (the Akaike weight of the best law), delta_aicc (second minus best) and ranking
+        (the laws joined by ' > ', the failed ones named); 'n/a' and NaN where no law has a fit.
+    """
     if a is None or not a.ranking():
         return {"variant": label, "best": "n/a", "weight": np.nan, "delta_aicc": np.nan, "ranking": ""}
     order = a.ranking()
@@ -56,10 +93,34 @@ def ranking_row(label, a: Analysis | None) -> dict:
 
 def robustness(table: pd.DataFrame, laws, data: Analysis, *, floors=FLOORS, leave_out=True, cv_fits=None,
                series=None, progress=None) -> Robustness:
-    """The variants of `data` (the analysis of `table` with the fitted floor): fixed relative floors and
-    leave-one-series-out.  `cv_fits` (fold label -> {law: FitResult}) from a leave-one-series-out
-    cross-validation supplies the laws' fits of those variants; `series` (rheology.selection.series_keys of
-    `table`, computed here when None) names the series left out.  `progress(done, total)` after each."""
+    """The variants of `data`: fixed relative floors and leave-one-series-out.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        The validated rows that `data` analysed.
+    laws : iterable of str
+        The laws to fit.
+    data : Analysis
+        The analysis of `table` with the fitted floor (the reference of every variant).
+    floors : tuple of float
+        The relative floors to fix, fractions of mu.
+    leave_out : bool
+        Whether to leave each series out in turn (done when the table has at least two series).
+    cv_fits : dict, optional
+        Fold label -> {law: FitResult} from a leave-one-series-out cross-validation: the laws' fits of those
+        variants.
+    series : array_like, optional
+        The series key of each row (``rheology.selection.series_keys`` of `table`), computed when None.
+    progress : callable, optional
+        ``progress(done, total)``, called after each variant.
+
+    Returns
+    -------
+    Robustness
+        The variants' analyses (None where a ValueError stopped one, the message in ``errors``) and the
+        ranking table.
+    """
     plan = [(floor_label(f), table, ErrorModel("relative", f), None) for f in floors]
     if leave_out:
         keys = series_keys(table) if series is None else np.asarray(series)
@@ -84,8 +145,27 @@ def robustness(table: pd.DataFrame, laws, data: Analysis, *, floors=FLOORS, leav
 
 
 def headline(data: Analysis, ranking: pd.DataFrame, shares: dict) -> tuple[str | None, str]:
-    """(best law or None, one sentence): a law is named best only if it is best by AICc under the fitted
-    floor, under every variant that could be done, and in >= WIN_SHARE of the bootstrap resamples."""
+    """The best law and the headline's sentence.
+
+    A law is named best only if it is best by AICc under the fitted floor, under every variant that could be
+    done, and in at least WIN_SHARE of the bootstrap resamples.
+
+    Parameters
+    ----------
+    data : Analysis
+        The analysis of the data.
+    ranking : pandas.DataFrame
+        The ranking table of :func:`robustness`.
+    shares : dict
+        Law name -> its bootstrap win share.
+
+    Returns
+    -------
+    best : str or None
+        The best law, or None when undecided.
+    sentence : str
+        One Markdown sentence: the best law, or the contenders and why it is undecided.
+    """
     best = data.best
     bests = [b for b in ranking["best"] if b != "n/a"]
     contenders = sorted(set(bests) | {law for law, s in shares.items() if s >= 0.05})
