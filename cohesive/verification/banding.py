@@ -58,14 +58,37 @@ MAX_ELEMENTS = 4000  # the study's cap on P1 elements per cell (h >= H/4000, abo
 # The rows compared
 # --------------------------------------------------------------------------------------------------
 def series_key(row) -> tuple[float, float]:
-    """(C, K) of a row's series: C_imposed and K_imposed, else C and K to 3 significant figures."""
+    """(C, K) of a row's series: C_imposed and K_imposed, else C and K to 3 significant figures.
+
+    Parameters
+    ----------
+    row : pandas.Series or mapping
+        One table row with C and K (and C_imposed, K_imposed where the table has them).
+
+    Returns
+    -------
+    tuple of float
+        (C, K), the series' key.
+    """
     C = row["C_imposed"] if "C_imposed" in row and pd.notna(row["C_imposed"]) else float(f"{float(row['C']):.3g}")
     K = row["K_imposed"] if "K_imposed" in row and pd.notna(row["K_imposed"]) else float(f"{float(row['K']):.3g}")
     return float(C), float(K)
 
 
 def run_identity(row) -> str:
-    """A run's identity: its `run` column, else its (I, C, K) and seed."""
+    """A run's identity: its `run` column, else its (I, C, K) and seed.
+
+    Parameters
+    ----------
+    row : pandas.Series or mapping
+        One table row.
+
+    Returns
+    -------
+    str
+        The non-empty `run` value, else 'I<I>_C<C>_K<K>_seed<seed>' (I_imposed, else I to 3 significant
+        figures; the series key of :func:`series_key`; seed 0 where the row has none).
+    """
     if "run" in row and isinstance(row["run"], str) and row["run"]:
         return row["run"]
     I = row["I_imposed"] if "I_imposed" in row and pd.notna(row["I_imposed"]) else float(f"{float(row['I']):.3g}")
@@ -76,7 +99,18 @@ def run_identity(row) -> str:
 
 def dem_target(table: pd.DataFrame) -> pd.Series:
     """The DEM's Delta v that the continuum's is compared with: the short-block value (delta_v_block, else
-    block_delta_v: a band that wanders is not averaged away), else the window's delta_v."""
+    block_delta_v: a band that wanders is not averaged away), else the window's delta_v.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        The DEM rows.
+
+    Returns
+    -------
+    pandas.Series
+        Delta v per row (dimensionless), NaN where none of the columns is measured.
+    """
     out = pd.Series(np.nan, index=table.index, dtype=float)
     for name in ("delta_v", "block_delta_v", "delta_v_block"):  # later names win where they are measured
         if name in table:
@@ -86,7 +120,20 @@ def dem_target(table: pd.DataFrame) -> pd.Series:
 
 
 def mu_measured(table: pd.DataFrame) -> tuple[pd.Series, str]:
-    """(mask, rule): which rows have a measured mu, and by which column (module docstring)."""
+    """Which rows have a measured mu, and by which column (module docstring).
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        The DEM rows.
+
+    Returns
+    -------
+    mask : pandas.Series of bool
+        True where mu is measured.
+    rule : str
+        The column or test used, as a phrase for the report.
+    """
     if "steady_mu" in table:
         return table["steady_mu"].fillna(False).astype(bool), "steady_mu (mu's own drift test)"
     if "mu_err_converged" in table:
@@ -95,10 +142,31 @@ def mu_measured(table: pd.DataFrame) -> tuple[pd.Series, str]:
 
 
 def comparison_rows(table: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame, str]:
-    """(rows, dropped, rule): the rows whose mu and banding class are measured, the others with a `reason`.
+    """The rows whose mu and banding class are measured, and the others with a `reason`.
 
-    `rows` gains class_dem, series (the (C, K) key), run_id and delta_v_dem (:func:`dem_target`).  Without
-    a banding_class column the class is Delta v > 0.15 (banded) or not (homogeneous).
+    Without a banding_class column the class is Delta v > 0.15 (banded) or not (homogeneous).  Rows without
+    a finite H, rows with a body force (Kolmogorov flow), rows whose class is not one of DEM_CLASSES and rows
+    whose mu is not measured (:func:`mu_measured`) are dropped.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        The DEM rows.
+
+    Returns
+    -------
+    rows : pandas.DataFrame
+        The rows compared, with the columns class_dem, series (the (C, K) key), run_id and delta_v_dem
+        (:func:`dem_target`) added.
+    dropped : pandas.DataFrame
+        The other rows, with a column `reason`.
+    rule : str
+        How mu was judged measured (:func:`mu_measured`).
+
+    Raises
+    ------
+    ValueError
+        If the table has neither banding_class nor delta_v.
     """
     table = table.reset_index(drop=True)
     measured, rule = mu_measured(table)
@@ -131,7 +199,21 @@ def comparison_rows(table: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame, st
 
 def combine_tables(base: pd.DataFrame, *newer: pd.DataFrame | None) -> pd.DataFrame:
     """`base` with every run of the `newer` tables (e.g. the same runs to a larger strain) replacing its own
-    rows of that run; runs only in a newer table are added."""
+    rows of that run; runs only in a newer table are added.
+
+    Parameters
+    ----------
+    base : pandas.DataFrame
+        The DEM rows.
+    *newer : pandas.DataFrame or None
+        Tables applied in order, a later one replacing the runs (by :func:`run_identity`) of the earlier;
+        None or empty ones are skipped.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The combined rows, with a fresh index.
+    """
     out = base
     for extra in newer:
         if extra is None or extra.empty:
@@ -151,6 +233,16 @@ def dem_flow_curves(rows: pd.DataFrame) -> dict:
     Replicas at one imposed I are averaged (weights 1/mu_err^2 where mu_err is known) at their mean I; the
     points are interpolated by :func:`continuum.flow_curve_from_points`.  Banded rows enter with their
     measured mu, the stress the cell selects: the DEM's flow curve at imposed mean I, as measured.
+
+    Parameters
+    ----------
+    rows : pandas.DataFrame
+        The compared rows (:func:`comparison_rows`), with I, mu and optionally series, I_imposed and mu_err.
+
+    Returns
+    -------
+    dict
+        (C, K) -> continuum.FlowCurve, or a str saying why there is none (a series with one inertial number).
     """
     curves = {}
     keys = rows["series"] if "series" in rows else pd.Series([series_key(r) for _, r in rows.iterrows()])
@@ -173,18 +265,44 @@ def dem_flow_curves(rows: pd.DataFrame) -> dict:
 
 @dataclass
 class FlowSource:
-    """A named way to get a row's local flow curve: `flow(row)` returns a FlowCurve or raises ValueError with
-    the reason (outside the law's domain, no series)."""
+    """A named way to get a row's local flow curve.
+
+    Attributes
+    ----------
+    name : str
+        The source's name: the law's, or DATA_SOURCE.
+    kind : str
+        "law" or "data".
+    flow : callable
+        ``flow(row)`` returns a continuum.FlowCurve, or raises ValueError with the reason (outside the law's
+        domain, no series).
+    fit : rheology.fit.FitResult or None
+        The fitted law of a "law" source.
+    notes : callable or None
+        ``notes(table)`` returns one str per row: where the row lies outside the fit's domain or data range.
+    """
 
     name: str
-    kind: str  # "law" or "data"
+    kind: str
     flow: Callable
     fit: FitResult | None = None
-    notes: Callable | None = None  # row -> str: where the row lies outside the fit's data range, etc.
+    notes: Callable | None = None
 
 
 def law_source(fit: FitResult) -> FlowSource:
-    """A fitted law at the row's C and K (its phi, alpha where the law needs them)."""
+    """A fitted law at the row's C and K (its phi, alpha where the law needs them).
+
+    Parameters
+    ----------
+    fit : rheology.fit.FitResult
+        The fitted law.
+
+    Returns
+    -------
+    FlowSource
+        Of kind "law"; its `flow` raises ValueError where the row lacks an input the law needs or lies
+        outside the law's domain.
+    """
     law = fit._law()
 
     def flow(row):
@@ -202,7 +320,7 @@ def law_source(fit: FitResult) -> FlowSource:
         return flow_curve_from_law(law, C, K, values)
 
     def notes(table):
-        if hasattr(fit, "domain_problems"):  # fit18: outside the law's domain or the fit's data range
+        if hasattr(fit, "domain_problems"):  # outside the law's domain or the fit's data range
             return fit.domain_problems(table).astype(str).to_numpy()
         return np.full(len(table), "")
 
@@ -210,7 +328,18 @@ def law_source(fit: FitResult) -> FlowSource:
 
 
 def data_source(curves: dict) -> FlowSource:
-    """The DEM's own flow curve of the row's series (:func:`dem_flow_curves`)."""
+    """The DEM's own flow curve of the row's series (:func:`dem_flow_curves`).
+
+    Parameters
+    ----------
+    curves : dict
+        (C, K) -> FlowCurve or the reason there is none, from :func:`dem_flow_curves`.
+
+    Returns
+    -------
+    FlowSource
+        Named DATA_SOURCE, of kind "data"; its `flow` raises ValueError where the row's series has no curve.
+    """
 
     def flow(row):
         key = series_key(row)
@@ -238,6 +367,35 @@ def continuum_state(flow: FlowCurve, I: float, H: float, l: float, *, max_elemen
     continuum.steady.element_count's, capped at `max_elements` (the cost of a solve grows with it; the cap
     binds only where the creep or interface length is far below l).  `lever` False skips the equal-area
     rule where the flow is linearly stable (it costs a scan of the whole curve).
+
+    Parameters
+    ----------
+    flow : continuum.FlowCurve
+        The local flow curve mu(I).
+    I : float
+        The mean inertial number imposed.
+    H : float
+        The cell's period (d).
+    l : float
+        The regularisation length (d).
+    max_elements : int
+        The cap on P1 elements of the mesh.
+    lever : bool
+        Whether to compute the equal-area rule where the flow is linearly stable.
+
+    Returns
+    -------
+    dict
+        drive, L_c, unstable, mu_star, I_lo, I_hi, lever_fraction, no_binodal (why there is no equal-area
+        stress, else ""), solved, delta_v, band_width (d; 0 when not banded), band_count, mu and cpu_s (the
+        solve's process time, s).
+
+    Raises
+    ------
+    continuum.ConvergenceError
+        If the steady solve does not converge.
+    ValueError
+        If the solve leaves the law's domain.
     """
     drive = float(instability_drive(flow, I))
     L_c = continuum_critical_period(flow, I, l)
@@ -266,15 +424,43 @@ def continuum_state(flow: FlowCurve, I: float, H: float, l: float, *, max_elemen
 
 @dataclass
 class SolveCache:
-    """Continuum states already computed, keyed by (source, series or row, I, H, l): no solve twice."""
+    """Continuum states already computed, keyed by (source, series or row, I, H, l): no solve twice.
+
+    Attributes
+    ----------
+    states : dict
+        Key -> the state of :func:`continuum_state`, or {"error": reason, "error_kind": "domain" or
+        "convergence"}.
+    solves : int
+        The number of steady solves made.
+    cpu_s : float
+        The CPU time of the solves (process time, s: the machine may be shared).
+    """
 
     states: dict = field(default_factory=dict)
     solves: int = 0
-    cpu_s: float = 0.0  # CPU time of the solves (process time: the machine may be shared)
+    cpu_s: float = 0.0
 
     def get(self, source: FlowSource, row, l: float, lever: bool | None = None) -> dict:
-        """The state of `row` under `source` at length l; {"error": reason} where there is none.  The
-        equal-area rule of a stable row is computed only where `lever` (default: the row is DEM-banded)."""
+        """The state of `row` under `source` at length l, solved once and then read from the cache.
+
+        Parameters
+        ----------
+        source : FlowSource
+            The flow source.
+        row : pandas.Series
+            A compared row, with I, H, C, K (and class_dem, the law's extra inputs where present).
+        l : float
+            The regularisation length (d).
+        lever : bool, optional
+            Whether the equal-area rule of a stable row is computed (None: where the row is DEM-banded).
+
+        Returns
+        -------
+        dict
+            The state of :func:`continuum_state`, or {"error": reason, "error_kind": "domain" or
+            "convergence"} where the flow source, the law's domain or the solve gives none.
+        """
         if lever is None:
             lever = "class_dem" in row and row["class_dem"] == "banded"
         I, H = float(row["I"]), float(row["H"])
@@ -302,7 +488,18 @@ class SolveCache:
 
 
 def continuum_class(state: dict) -> str:
-    """banded (Delta v > 0.15), homogeneous, or NO_PREDICTION where there is no state."""
+    """banded (Delta v > 0.15), homogeneous, or NO_PREDICTION where there is no state.
+
+    Parameters
+    ----------
+    state : dict
+        A state of :meth:`SolveCache.get`.
+
+    Returns
+    -------
+    str
+        "banded", "homogeneous" or NO_PREDICTION.
+    """
     if "error" in state:
         return NO_PREDICTION
     return "banded" if state["delta_v"] > HOMOGENEOUS_DELTA_V else "homogeneous"
@@ -312,10 +509,27 @@ def predict(rows: pd.DataFrame, sources, l: float, cache: SolveCache | None = No
             progress: Callable | None = None) -> pd.DataFrame:
     """One row per (source, compared row): the DEM's class and measurements beside the continuum's.
 
-    Columns: source, kind, row (index into `rows`), run_id, I, C, K, H, class_dem, delta_v_dem,
-    band_width_dem, banded_fraction_dem, and the continuum's class_continuum, delta_v, band_width, mu, mu_star,
-    lever_fraction, drive, L_c, unstable, solved, reason (why there is no prediction), note (fit18's
-    domain_problems where a fit has them: outside its data range).
+    Parameters
+    ----------
+    rows : pandas.DataFrame
+        The compared rows (:func:`comparison_rows`).
+    sources : sequence of FlowSource
+        The flow sources.
+    l : float
+        The regularisation length (d).
+    cache : SolveCache, optional
+        The states already computed (a new cache when None).
+    progress : callable, optional
+        ``progress(done, total)`` after each prediction.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns: source, kind, row (index into `rows`), run_id, I, C, K, C_series, K_series, H, class_dem,
+        delta_v_dem, band_width_dem, band_width_err_dem, banded_fraction_dem, mu_dem, and the continuum's
+        class_continuum, delta_v, band_width, mu, mu_star, lever_fraction, drive, L_c, unstable, solved,
+        I_lo, I_hi, reason (why there is no prediction), note (the fit's domain_problems where it has them:
+        outside its data range).
     """
     cache = cache if cache is not None else SolveCache()
     out = []
@@ -347,9 +561,30 @@ def predict(rows: pd.DataFrame, sources, l: float, cache: SolveCache | None = No
 # The held-out calibration of l
 # --------------------------------------------------------------------------------------------------
 def split_banded(rows: pd.DataFrame, seed: int = 0) -> tuple[list, list]:
-    """(calibration runs, test runs): the runs with a banded DEM row, shuffled with numpy's
-    default_rng(seed) and cut in two (the calibration half has n // 2 runs, at least one when n >= 2).
-    Whole runs are split, so no run is in both halves."""
+    """The runs with a banded DEM row, shuffled with numpy's default_rng(seed) and cut in two.
+
+    The calibration half has n // 2 runs, at least one when n >= 2.  Whole runs are split, so no run is in
+    both halves.
+
+    Parameters
+    ----------
+    rows : pandas.DataFrame
+        The compared rows, with class_dem and run_id.
+    seed : int
+        The seed of the shuffle.
+
+    Returns
+    -------
+    calibration : list of str
+        The calibration runs' identities, sorted.
+    test : list of str
+        The test runs' identities, sorted.
+
+    Raises
+    ------
+    ValueError
+        If fewer than 2 runs have a banded DEM row.
+    """
     runs = sorted(set(rows.loc[rows["class_dem"] == "banded", "run_id"]))
     if len(runs) < 2:
         raise ValueError(f"{len(runs)} banded DEM run(s): at least 2 are needed to calibrate l on one half "
@@ -363,14 +598,30 @@ def split_banded(rows: pd.DataFrame, seed: int = 0) -> tuple[list, list]:
 
 @dataclass(frozen=True)
 class LengthCalibration:
-    """The regularisation length l, how it was found, and the objective at each length tried."""
+    """The regularisation length l, how it was found, and the objective at each length tried.
+
+    Attributes
+    ----------
+    l : float
+        The regularisation length (d).
+    source : str
+        A sentence: "calibrated: ...", "set: ...", "assumed: ...".
+    target : str
+        The quantity matched, one of TARGETS.
+    calibration_runs, test_runs : tuple of str
+        The runs of the two halves (:func:`split_banded`).
+    objective : pandas.DataFrame
+        One row per length tried: l, objective and continuum_banded (the count of rows the continuum bands).
+    at_bound : bool
+        Whether l lies at an end of the range searched.
+    """
 
     l: float
-    source: str  # a sentence: "calibrated: ...", "set: ...", "assumed: ..."
+    source: str
     target: str = "delta_v"
     calibration_runs: tuple = ()
     test_runs: tuple = ()
-    objective: pd.DataFrame = field(default_factory=pd.DataFrame)  # l, objective, banded (continuum) count
+    objective: pd.DataFrame = field(default_factory=pd.DataFrame)
     at_bound: bool = False
 
 
@@ -392,6 +643,34 @@ def calibrate_length(rows: pd.DataFrame, source: FlowSource, *, target: str = "d
     bracket [l_{j-1}, l_{j+1}] by bounded Brent in ln l to a relative tolerance `rtol` (at most
     `max_refinements` more evaluations: each costs a solve per calibration row that bands).  Rows without a
     measured target, or whose continuum state fails, are left out of the sum.
+
+    Parameters
+    ----------
+    rows : pandas.DataFrame
+        The banded compared rows of the calibration half.
+    source : FlowSource
+        The flow source calibrated on.
+    target : str
+        "delta_v" or "band_width" (TARGETS).
+    cache : SolveCache, optional
+        The states already computed (a new cache when None).
+    grid : sequence of float
+        The coarse lengths searched first (d).
+    rtol : float
+        The relative tolerance of the refinement in l.
+    max_refinements : int
+        The most evaluations of the bounded refinement.
+
+    Returns
+    -------
+    LengthCalibration
+        The best l, its sentence, the target, the objective at each length tried and whether l is at an end
+        of the grid (its calibration_runs and test_runs left empty).
+
+    Raises
+    ------
+    ValueError
+        If `target` is not one of TARGETS, the rows have no column of the target, or no row has it measured.
     """
     if target not in TARGETS:
         raise ValueError(f"target = {target!r} is not allowed; allowed: {', '.join(TARGETS)}")
@@ -438,8 +717,19 @@ def calibrate_length(rows: pd.DataFrame, source: FlowSource, *, target: str = "d
 # Confusion matrices and widths
 # --------------------------------------------------------------------------------------------------
 def confusion_matrix(predictions: pd.DataFrame) -> pd.DataFrame:
-    """Counts of DEM class (rows: homogeneous, banded, intermittent) against the continuum's (columns:
-    banded, homogeneous, no prediction) over the given predictions of one source."""
+    """Counts of DEM class against the continuum's over the given predictions of one source.
+
+    Parameters
+    ----------
+    predictions : pandas.DataFrame
+        Rows of :func:`predict`, with class_dem and class_continuum.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Counts; index "DEM homogeneous", "DEM banded", "DEM intermittent"; columns "continuum banded",
+        "continuum homogeneous", NO_PREDICTION.
+    """
     table = pd.DataFrame(0, index=[f"DEM {c}" for c in DEM_CLASSES],
                          columns=[f"continuum {c}" for c in CONTINUUM_CLASSES] + [NO_PREDICTION])
     for dem, cont in zip(predictions["class_dem"], predictions["class_continuum"]):
@@ -448,7 +738,19 @@ def confusion_matrix(predictions: pd.DataFrame) -> pd.DataFrame:
 
 
 def scores(matrix: pd.DataFrame) -> dict:
-    """Agreement, false bands and missed bands of a confusion matrix (decided rows with a prediction)."""
+    """Agreement, false bands and missed bands of a confusion matrix (decided rows with a prediction).
+
+    Parameters
+    ----------
+    matrix : pandas.DataFrame
+        A matrix of :func:`confusion_matrix`.
+
+    Returns
+    -------
+    dict
+        decided, agree, false_bands, missed_bands, found_bands, dem_bands, intermittent, no_prediction
+        (counts), and agreement (agree / decided; NaN when nothing is decided).
+    """
     hit = int(matrix.loc["DEM banded", "continuum banded"])
     missed = int(matrix.loc["DEM banded", "continuum homogeneous"])
     false = int(matrix.loc["DEM homogeneous", "continuum banded"])
@@ -464,7 +766,19 @@ def scores(matrix: pd.DataFrame) -> dict:
 def band_widths(predictions: pd.DataFrame) -> pd.DataFrame:
     """The banded DEM rows, per source: the DEM's band width / H, the lever rule's flowing fraction f
     (the equal-area plateaus), and the continuum's band width / H at the same H; the DEM's banded fraction
-    (the share of its short blocks that band, a time fraction) beside the continuum's class."""
+    (the share of its short blocks that band, a time fraction) beside the continuum's class.
+
+    Parameters
+    ----------
+    predictions : pandas.DataFrame
+        Rows of :func:`predict`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per banded DEM row and source: source, run_id, I, C, K, H, width_dem, width_err_dem,
+        lever_fraction, width_continuum, banded_fraction_dem, delta_v_dem, delta_v_continuum, class_continuum.
+    """
     p = predictions[predictions["class_dem"] == "banded"]
     return pd.DataFrame({
         "source": p["source"], "run_id": p["run_id"], "I": p["I"], "C": p["C"], "K": p["K"], "H": p["H"],
