@@ -34,37 +34,98 @@ from .height_test import critical_periods, height_test, spec_points
 
 logger = logging.getLogger(__name__)
 
-HEIGHT_POINTS = ((0.1, 10.0, 1e-3), (0.02, 5.0, 1e-3))  # the two points of issue 19's height test
+HEIGHT_POINTS = ((0.1, 10.0, 1e-3), (0.02, 5.0, 1e-3))  # the (I, C, K) points of the cell-height test
 
 
 @dataclass
 class BandingStudy:
-    """Everything the banding section of the report shows (module docstring)."""
+    """Everything the banding section of the report shows (module docstring).
 
-    rows: pd.DataFrame  # the DEM rows compared
-    dropped: pd.DataFrame  # the others, with their reason
-    mu_rule: str  # which column says mu is measured
-    sources: list  # names: each law, then DATA_SOURCE
+    Attributes
+    ----------
+    rows : pandas.DataFrame
+        The DEM rows compared (:func:`cohesive.verification.banding.comparison_rows`).
+    dropped : pandas.DataFrame
+        The other rows, with their reason.
+    mu_rule : str
+        Which column says mu is measured.
+    sources : list of str
+        The flow sources' names: each law, then DATA_SOURCE.
+    length : cohesive.verification.banding.LengthCalibration
+        The regularisation length l and how it was found.
+    calibration_runs, test_runs : list of str
+        The banded runs of the two halves.
+    predictions : pandas.DataFrame
+        :func:`cohesive.verification.banding.predict`'s rows, with a column `half` (calibration / test /
+        other).
+    widths : pandas.DataFrame
+        :func:`cohesive.verification.banding.band_widths` of the predictions.
+    critical : pandas.DataFrame
+        L_c at the height points, per source (:func:`cohesive.verification.height_test.critical_periods`).
+    height : pandas.DataFrame or None
+        The height test, None when the height runs are absent.
+    height_note : str
+        Why there is no height test ("" when there is one).
+    height_spec : pandas.DataFrame
+        The height campaign's points (:func:`cohesive.verification.height_test.spec_points`, or the one given).
+    tables : list of str
+        Sentences: which tables entered.
+    solves : int
+        The number of continuum steady solves.
+    seconds : float
+        The wall time of the study (s).
+    map_H : float
+        The median cell height of the compared rows (d).
+    notes : list of str
+        Sentences for the report (e.g. why there is no held-out calibration).
+    flow_sources : dict
+        Name -> :class:`cohesive.verification.banding.FlowSource`.
+    solve_cpu_s : float
+        The CPU time of the continuum solves (s).
+    """
+
+    rows: pd.DataFrame
+    dropped: pd.DataFrame
+    mu_rule: str
+    sources: list
     length: LengthCalibration
     calibration_runs: list
     test_runs: list
-    predictions: pd.DataFrame  # cohesive.verification.banding.predict, with a column `half` (calibration / test / other)
+    predictions: pd.DataFrame
     widths: pd.DataFrame
-    critical: pd.DataFrame  # L_c at the height points, per source
-    height: pd.DataFrame | None  # the height test, None when the height runs are absent
+    critical: pd.DataFrame
+    height: pd.DataFrame | None
     height_note: str
     height_spec: pd.DataFrame
-    tables: list  # sentences: which tables entered
+    tables: list
     solves: int = 0
     seconds: float = 0.0
     map_H: float = math.nan
     notes: list = field(default_factory=list)
-    flow_sources: dict = field(default_factory=dict, repr=False)  # name -> cohesive.verification.banding.FlowSource
-    solve_cpu_s: float = 0.0  # CPU time of the continuum solves
+    flow_sources: dict = field(default_factory=dict, repr=False)
+    solve_cpu_s: float = 0.0
 
     def matrix(self, source: str, half: str = "test") -> pd.DataFrame:
-        """The confusion matrix of one source over `half`: "test" (the rows of the test half's banded runs),
-        "non-calibration" (every row not of a calibration run: the test half and all unbanded rows) or "all"."""
+        """The confusion matrix of one source over `half`.
+
+        Parameters
+        ----------
+        source : str
+            The flow source's name (one of `sources`).
+        half : str
+            "test" (the rows of the test half's banded runs), "non-calibration" (every row not of a calibration
+            run: the test half and all unbanded rows), "calibration" or "all".
+
+        Returns
+        -------
+        pandas.DataFrame
+            The counts of :func:`cohesive.verification.banding.confusion_matrix`.
+
+        Raises
+        ------
+        ValueError
+            If `half` is not one of those allowed.
+        """
         p = self.predictions[self.predictions["source"] == source]
         return confusion_matrix(p[_half_mask(p, half)])
 
@@ -91,7 +152,40 @@ def banding_study(table: pd.DataFrame, fits: dict, *, banded_table: pd.DataFrame
 
     The split of the banded runs is seeded by `seed`; each prediction's `half` is "calibration" (a row of a
     calibration run), "test" (a row of a test run) or "other" (every other row: homogeneous and
-    intermittent runs); "non-calibration" is test and other together.
+    intermittent runs); "non-calibration" is test and other together.  With fewer than two banded runs there
+    is no held-out calibration (a note says so) and l is continuum.steady.DEFAULT_LENGTH unless `length` is
+    given.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        The DEM rows.
+    fits : dict
+        Law name -> FitResult, or None (skipped).
+    banded_table : pandas.DataFrame, optional
+        Rows of the banded runs run further, replacing the main table's rows of the same runs.
+    height_table : pandas.DataFrame, optional
+        The rows of the cell-height runs.
+    height_spec : pandas.DataFrame, optional
+        The height campaign's points (default :func:`cohesive.verification.height_test.spec_points`).
+    length : float, optional
+        The regularisation length l (d), set instead of calibrated.
+    target : str
+        The quantity l is calibrated on: "delta_v" or "band_width".
+    seed : int
+        The seed of the split of the banded runs.
+    progress : callable, optional
+        ``progress(done, total)`` after each prediction.
+
+    Returns
+    -------
+    BandingStudy
+        The compared rows, l, the predictions, the widths and the height test.
+
+    Raises
+    ------
+    ValueError
+        If no DEM row has a measured mu and banding class.
     """
     started = time.perf_counter()
     tables = ["the main table"]

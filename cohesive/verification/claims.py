@@ -63,25 +63,56 @@ NA = "n/a"
 @dataclass(frozen=True)
 class Context:
     """What one verification's claims share: I_1 and its 95 % interval over the resamples, and how many
-    rows change regime between resamples."""
+    rows change regime between resamples.
 
-    split: tuple  # (I_1 low, I_1 high)
+    Attributes
+    ----------
+    split : tuple of float
+        (I_1 low, I_1 high), the 95 % interval of I_1 over the resamples.
+    I_1 : float
+        The data's I_1 (NaN where the Macaulay fit failed).
+    switching : int
+        The cohesive rows with I inside the interval: on both sides of some resample's I_1.
+    """
+
+    split: tuple
     I_1: float = math.nan
-    switching: int = 0  # cohesive rows on both sides of some resample's I_1
+    switching: int = 0
 
 
 @dataclass(frozen=True)
 class Claim:
-    """A sentence of the seed, the statistic that tests it and the rule on its interval."""
+    """A sentence of the seed, the statistic that tests it and the rule on its interval.
+
+    Attributes
+    ----------
+    name : str
+        The claim's short name.
+    quote : str
+        The seed's sentence, verbatim.
+    where : str
+        Its section of the seed.
+    statement : str
+        What is tested, and the rule.
+    statistics : callable
+        (Analysis, Context) -> {statistic name: value, or None where it cannot be evaluated}.
+    rule : callable
+        {statistic name: (low, high)} -> (verdict, reason).
+    own_errors : callable or None
+        Analysis -> {statistic name: standard error}, for a statistic with its own error (its interval is then
+        +- 1.96 of it instead of the bootstrap's).
+    laws : tuple of str
+        The laws the statistic needs.
+    """
 
     name: str
-    quote: str  # the seed's sentence, verbatim
-    where: str  # its section
-    statement: str  # what is tested, and the rule
-    statistics: Callable = field(repr=False)  # (Analysis, Context) -> {name: value or None}
-    rule: Callable = field(repr=False)  # {name: (low, high)} -> (verdict, reason)
-    own_errors: Callable | None = field(default=None, repr=False)  # Analysis -> {name: standard error}
-    laws: tuple = ()  # laws the statistic needs
+    quote: str
+    where: str
+    statement: str
+    statistics: Callable = field(repr=False)
+    rule: Callable = field(repr=False)
+    own_errors: Callable | None = field(default=None, repr=False)
+    laws: tuple = ()
 
 
 # ---------------------------------------------------------------- the statistics
@@ -256,7 +287,18 @@ def _macaulay_claim(fixed_K):
 
 
 def claims_for(laws) -> list[Claim]:
-    """The claims whose laws are among `laws`, in the report's order."""
+    """The claims whose laws are among `laws`, in the report's order.
+
+    Parameters
+    ----------
+    laws : collection of str
+        The laws fitted.
+
+    Returns
+    -------
+    list of Claim
+        The claims (module docstring) whose every needed law is in `laws`.
+    """
     out = [Claim("K-collapse", COLLAPSE, "ESI 3.4 (and eq. 5: W = C K^(1/2)/I)",
                  "the softness enters through C K^(1/2): beta of g - 1 ~ C K^beta has 1/2 inside its interval and "
                  "1/3 (Hertz/DMT, the seed's eq. 2) outside it", _beta, _beta_rule),
@@ -286,23 +328,55 @@ def claims_for(laws) -> list[Claim]:
 
 @dataclass
 class Verdict:
-    """A claim decided: its statistic with the interval, the verdict, and each variant's verdict."""
+    """A claim decided: its statistic with the interval, the verdict, and each variant's verdict.
+
+    Attributes
+    ----------
+    name, quote, where, statement : str
+        The claim's (:class:`Claim`).
+    estimates : dict
+        Statistic -> its value on the data (None: not evaluable).
+    intervals : dict
+        Statistic -> (low, high) at 95 % (NaN: not evaluable).
+    verdict : str
+        holds / fails / undecided / fragile.
+    decided : str
+        holds / fails / undecided, before the sensitivity check.
+    reason : str
+        Why, as a phrase.
+    evaluated : int
+        The resamples that evaluated every statistic (B for a statistic with its own error).
+    B : int
+        The number of resamples.
+    sensitivity : dict
+        Variant label -> holds / fails / undecided / n/a.
+    fragile_by : list of str
+        The variants whose verdict differs from a holds or fails.
+    """
 
     name: str
     quote: str
     where: str
     statement: str
-    estimates: dict  # statistic -> value on the data (None: not evaluable)
-    intervals: dict  # statistic -> (low, high) at 95 % (NaN: not evaluable)
-    verdict: str  # holds / fails / undecided / fragile
-    decided: str  # holds / fails / undecided, before the sensitivity check
+    estimates: dict
+    intervals: dict
+    verdict: str
+    decided: str
     reason: str
-    evaluated: int  # resamples that evaluated every statistic
+    evaluated: int
     B: int
-    sensitivity: dict = field(default_factory=dict)  # variant -> holds / fails / undecided / n/a
+    sensitivity: dict = field(default_factory=dict)
     fragile_by: list = field(default_factory=list)
 
     def statistic_text(self) -> str:
+        """The statistics as text.
+
+        Returns
+        -------
+        str
+            'name = value [low, high]' for each statistic, joined by '; ' (percentages for the regime floors
+            and the mean residual; n/a where not evaluable, no interval where it is not finite).
+        """
         parts = []
         for name, value in self.estimates.items():
             lo, hi = self.intervals.get(name, (math.nan, math.nan))
@@ -312,6 +386,14 @@ class Verdict:
         return "; ".join(parts)
 
     def report_line(self) -> str:
+        """The verdict as one Markdown line of the report.
+
+        Returns
+        -------
+        str
+            The verdict in bold (with the variants that make it fragile), the statement, the statistic with
+            its 95 % interval and the reason.
+        """
         fragile = f" (fragile: {', '.join(self.fragile_by)} give another verdict)" if self.fragile_by else ""
         return (f"**{self.verdict}**{fragile}: {self.statement}. Statistic (95 % interval): {self.statistic_text()}; "
                 f"{self.reason}.")
@@ -328,8 +410,29 @@ def _interval(values, level=LEVEL):
 
 
 def evaluate(claim: Claim, data: Analysis, resamples, variants: dict, ctx: Context) -> Verdict:
-    """Decide `claim` from the analyses of the data, of each bootstrap resample (None: failed), and of
-    each robustness variant (label -> Analysis or None)."""
+    """Decide `claim` from the analyses of the data, of each bootstrap resample and of each robustness variant.
+
+    The rule is applied to the 95 % interval when every statistic's interval is finite (a bootstrap interval
+    needs at least MIN_EVALUATED of the resamples to evaluate it); otherwise the claim is undecided.
+
+    Parameters
+    ----------
+    claim : Claim
+        The claim.
+    data : Analysis
+        The analysis of the data.
+    resamples : sequence of Analysis or None
+        The analysis of each bootstrap resample (None: failed).
+    variants : dict
+        Robustness variant label -> Analysis, or None.
+    ctx : Context
+        The regime split.
+
+    Returns
+    -------
+    Verdict
+        The estimates, intervals, verdict and each variant's verdict.
+    """
     estimates = claim.statistics(data, ctx)
     B = len(resamples)
     if claim.own_errors is not None:
@@ -368,8 +471,23 @@ def evaluate(claim: Claim, data: Analysis, resamples, variants: dict, ctx: Conte
 
 
 def regime_split(data: Analysis, resamples, level=LEVEL) -> Context:
-    """The Context of a verification: the regime split at the 95 % interval of I_1 over the resamples (the
-    data's I_1 on both sides when no resample has one)."""
+    """The Context of a verification: the regime split at the interval of I_1 over the resamples.
+
+    Parameters
+    ----------
+    data : Analysis
+        The analysis of the data.
+    resamples : sequence of Analysis or None
+        The analysis of each bootstrap resample (None: failed).
+    level : float
+        The level of the percentile interval.
+
+    Returns
+    -------
+    Context
+        The interval of I_1 (the data's I_1 at both ends when fewer than two resamples have one; NaN when the
+        data has none), the data's I_1 and the number of rows that switch regime.
+    """
     values = [a.I_1 for a in resamples if a is not None and a.I_1 is not None]
     if data.I_1 is None:
         return Context((math.nan, math.nan))
@@ -385,7 +503,26 @@ def regime_split(data: Analysis, resamples, level=LEVEL) -> Context:
 
 def evaluate_claims(data: Analysis, resamples, variants: dict, *, laws=None, context: Context | None = None
                     ) -> list[Verdict]:
-    """Every claim of :func:`claims_for` whose laws are among `laws` (default: those fitted)."""
+    """Every claim of :func:`claims_for` whose laws are among `laws`, decided by :func:`evaluate`.
+
+    Parameters
+    ----------
+    data : Analysis
+        The analysis of the data.
+    resamples : sequence of Analysis or None
+        The analysis of each bootstrap resample (None: failed).
+    variants : dict
+        Robustness variant label -> Analysis, or None.
+    laws : collection of str, optional
+        The laws whose claims are decided (default: those fitted in `data`).
+    context : Context, optional
+        The regime split (default: :func:`regime_split` of `data` and `resamples`).
+
+    Returns
+    -------
+    list of Verdict
+        One per claim, in the report's order.
+    """
     ctx = regime_split(data, resamples) if context is None else context
     laws = set(data.fits) if laws is None else set(laws)
     return [evaluate(c, data, resamples, variants, ctx) for c in claims_for(laws)]
