@@ -44,7 +44,33 @@ MIN_ELEMENTS, MAX_ELEMENTS = 400, 4000
 
 @dataclass(frozen=True)
 class ForcedRun:
-    """What the comparison reads of one forced DEM run."""
+    """What the comparison reads of one forced DEM run.
+
+    Attributes
+    ----------
+    name : str
+        The run folder's name.
+    C, K : float
+        The imposed cohesion number and softness.
+    F : float
+        The body force's amplitude (> 0).
+    H : float
+        The mean cell height (d).
+    phi : float
+        The mean packing fraction.
+    P : float
+        The mean pressure <P>.
+    e : float
+        The restitution coefficient.
+    mu_0 : float
+        tau_0/<P>, the amplitude of mu(y) from momentum balance.
+    mu_m : float
+        The run's mean tau/<P>.
+    profile : pandas.DataFrame
+        dem.kolmogorov.forced_profile's frame (profile.parquet).
+    record : dict
+        The run's result.json.
+    """
 
     name: str
     C: float
@@ -56,12 +82,28 @@ class ForcedRun:
     e: float
     mu_0: float
     mu_m: float
-    profile: pd.DataFrame  # dem.kolmogorov.forced_profile's frame (profile.parquet)
+    profile: pd.DataFrame
     record: dict = field(repr=False, default_factory=dict)
 
 
 def load_forced_run(folder) -> ForcedRun:
-    """A forced run from its folder (result.json and profile.parquet)."""
+    """A forced run from its folder (result.json and profile.parquet).
+
+    Parameters
+    ----------
+    folder : str or pathlib.Path
+        The run's folder.
+
+    Returns
+    -------
+    ForcedRun
+        What the comparison reads of the run.
+
+    Raises
+    ------
+    ValueError
+        If the run is not finished, or its body force is not > 0 (not a forced run).
+    """
     folder = Path(folder)
     record = json.loads((folder / "result.json").read_text())
     if record.get("status") != "finished":
@@ -79,7 +121,23 @@ def load_forced_run(folder) -> ForcedRun:
 
 
 def find_forced_runs(paths) -> list[Path]:
-    """The forced run folders among `paths` and their sub-folders (a campaign's output folder)."""
+    """The forced run folders among `paths` and their sub-folders (a campaign's output folder).
+
+    Parameters
+    ----------
+    paths : iterable of str or pathlib.Path
+        Run folders, or folders whose sub-folders are runs.
+
+    Returns
+    -------
+    list of pathlib.Path
+        The finished runs with a body force > 0; folders whose result.json cannot be read are skipped.
+
+    Raises
+    ------
+    FileNotFoundError
+        If a path does not exist.
+    """
     found = []
     for path in map(Path, paths):
         if not path.exists():
@@ -96,7 +154,23 @@ def find_forced_runs(paths) -> list[Path]:
 
 
 def flowing_width(y, shear_rate, period) -> float:
-    """Width of one flowing zone: the total width where abs(dv/dy) > max abs(dv/dy)/2, over the two zones of a period."""
+    """Width of one flowing zone: the total width where abs(dv/dy) > max abs(dv/dy)/2, over the two zones of a
+    period.
+
+    Parameters
+    ----------
+    y : array_like
+        The positions of equally spaced samples over one period (d).
+    shear_rate : array_like
+        dv/dy at `y`.
+    period : float
+        The period H (d).
+
+    Returns
+    -------
+    float
+        The width of one zone (d); 0 where the flow does not shear.
+    """
     rate = np.abs(np.asarray(shear_rate, dtype=float))
     if rate.max() <= 0:
         return 0.0
@@ -110,7 +184,24 @@ def _dem_rate(run):
 
 def creep_length(run: ForcedRun, mu_s: float) -> dict:
     """The DEM's creep decay lengths where abs(mu) < mu_s, and the fit lambda = A (mu_s - abs(mu))^(-1/2)
-    (module docstring); NaN where fewer than 2 creeping bins are resolved (I above 3 times its error)."""
+    (module docstring; Bouzid et al., PRL 111, 238301, 2013).
+
+    A creeping bin counts where its I is above 3 times its error.
+
+    Parameters
+    ----------
+    run : ForcedRun
+        The forced run.
+    mu_s : float
+        The yield friction mu_loc(0).
+
+    Returns
+    -------
+    dict
+        creep_bins (the count of decay lengths), creep_A (NaN without one), creep_exponent (the free exponent
+        of ln lambda against ln(mu_s - abs(mu)); NaN with fewer than 2) and creep_lengths (a frame of s, mu
+        and decay_length in d).
+    """
     p = run.profile
     n = len(p)
     dy = run.H / n
@@ -139,7 +230,22 @@ def creep_length(run: ForcedRun, mu_s: float) -> dict:
 
 
 def law_flow(name, run: ForcedRun, params=None):
-    """The flow curve of law `name` (its fitted parameters `params`, else its defaults) at the run's C, K."""
+    """The flow curve of law `name` (its fitted parameters `params`, else its defaults) at the run's C, K.
+
+    Parameters
+    ----------
+    name : str
+        The law's name.
+    run : ForcedRun
+        The run; its phi and the dissipation coefficient of its e are given where the law needs them.
+    params : dict, optional
+        The law's parameters.
+
+    Returns
+    -------
+    continuum.FlowCurve
+        mu(I) at the run's C and K.
+    """
     law = get_law(name)
     values = dict(params or {})
     if "phi" in law.extra_inputs:
@@ -164,19 +270,60 @@ def _error(run, profile):
 
 @dataclass
 class ProfilesReport:
-    """What `cohesive profiles` writes."""
+    """What `cohesive profiles` writes.
 
-    runs: pd.DataFrame      # one row per run: C, K, F, H, phi, mu_0, mu_m, v_peak, profile_error, widths, creep
-    errors: pd.DataFrame    # run x law x l (l = 0: the local law): rms profile error, continuum width
-    fitted_l: pd.DataFrame  # law x C: the fitted l and its summed error
-    ranking: pd.DataFrame   # law: mean error at its fitted l, mean error of its local law, rank
-    profiles: dict          # (run, law, l) -> continuum.kolmogorov.ForcedProfile (for the figures)
+    Attributes
+    ----------
+    runs : pandas.DataFrame
+        One row per run: C, K, body force, H, phi, mu_0, mu_m, mu_s, v_peak, the DEM's profile error, the best
+        law and its l_fit and error, the widths and the creep fit.
+    errors : pandas.DataFrame
+        Run x law x l (l = 0: the local law): the rms profile error, the continuum's width and why a solve failed.
+    fitted_l : pandas.DataFrame
+        Law x C: the fitted l (d), its summed error and the number of runs.
+    ranking : pandas.DataFrame
+        Per law: the mean error at its fitted l, the mean error of its local law, the runs solved and the rank.
+    profiles : dict
+        (run, law, l) -> continuum.kolmogorov.ForcedProfile (for the figures).
+    band_l : float
+        l from the band widths of plane shear (d), NaN when not computed.
+    band_l_source : str
+        Where `band_l` comes from, or why it is not computed.
+    """
+
+    runs: pd.DataFrame
+    errors: pd.DataFrame
+    fitted_l: pd.DataFrame
+    ranking: pd.DataFrame
+    profiles: dict
     band_l: float = math.nan
     band_l_source: str = ""
 
 
 def compare_profiles(runs, laws: dict, l_grid=DEFAULT_L_GRID, progress=None) -> ProfilesReport:
-    """The comparison of the module docstring; `laws` maps a law's name to its parameters (None: defaults)."""
+    """The comparison of the module docstring.
+
+    Parameters
+    ----------
+    runs : sequence of ForcedRun
+        The forced runs (at least one).
+    laws : dict
+        Law name -> its parameters (None: the law's defaults).
+    l_grid : sequence of float
+        The regularisation lengths solved for (d, each > 0).
+    progress : callable, optional
+        ``progress(done, total)`` after each solve.
+
+    Returns
+    -------
+    ProfilesReport
+        The per-run, per-solve, fitted-l and ranking tables and the continuum profiles (`band_l` not set).
+
+    Raises
+    ------
+    ValueError
+        If there is no run, or `l_grid` is empty or holds a length <= 0.
+    """
     if not runs:
         raise ValueError("no forced run to compare (runs with body_force > 0)")
     l_grid = tuple(float(l) for l in l_grid)
@@ -249,7 +396,22 @@ def compare_profiles(runs, laws: dict, l_grid=DEFAULT_L_GRID, progress=None) -> 
 
 
 def plot_run(run: ForcedRun, report: ProfilesReport, ax=None):
-    """DEM v(y) with its errors and the continuum's (best law at its fitted l, and its local law); mu(y)."""
+    """DEM v(y) with its errors and the continuum's (best law at its fitted l, and its local law); mu(y).
+
+    Parameters
+    ----------
+    run : ForcedRun
+        The run drawn.
+    report : ProfilesReport
+        The comparison that holds its continuum profiles.
+    ax : sequence of two matplotlib.axes.Axes, optional
+        The axes of v(y) and of mu(y) (a new figure when None).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure of the axes.
+    """
     import matplotlib.pyplot as plt
 
     if ax is None:
@@ -280,7 +442,20 @@ def plot_run(run: ForcedRun, report: ProfilesReport, ax=None):
 
 
 def report_text(report: ProfilesReport, sources) -> str:
-    """report.md: what was compared, the ranking, the fitted l, and per run its numbers."""
+    """report.md: what was compared, the ranking, the fitted l, and per run its numbers.
+
+    Parameters
+    ----------
+    report : ProfilesReport
+        The comparison.
+    sources : iterable
+        The paths the runs were found in, as named in the text.
+
+    Returns
+    -------
+    str
+        The Markdown text.
+    """
     lines = ["# Kolmogorov flow: DEM profiles against the fluidity model", "",
              f"Runs: {len(report.runs)} forced DEM runs from {', '.join(map(str, sources))}.  The stress is the "
              "momentum balance's, mu(y) = mu_m + mu_0 cos(2 pi y/H); each law's steady fluidity profile under it "

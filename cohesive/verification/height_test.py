@@ -1,4 +1,4 @@
-"""The cell-height test of the continuum's critical period (issue 19, item 4).
+"""The cell-height test of the continuum's critical period.
 
 Linear stability of homogeneous plane shear in the fluidity model (continuum.stability, docs/equations.rst
 C3) says that a shear-weakening flow (dmu/dI < 0) is unstable only in a cell taller than
@@ -79,7 +79,24 @@ def critical_period(flow: "FlowCurve | FitResult", I: float, C: float | None = N
 
 
 def critical_period_or_reason(flow: FlowCurve, I: float, l: float) -> tuple[float, str]:
-    """(L_c, "") or (nan, the reason there is none), for tables."""
+    """:func:`critical_period` for tables: the reason in place of the error.
+
+    Parameters
+    ----------
+    flow : continuum.FlowCurve
+        The flow curve mu(I).
+    I : float
+        Inertial number of the homogeneous flow (> 0).
+    l : float
+        Regularisation length in d (> 0).
+
+    Returns
+    -------
+    L_c : float
+        L_c in d, NaN where there is none.
+    reason : str
+        "" or why there is no L_c.
+    """
     try:
         return critical_period(flow, I, l=l), ""
     except ValueError as exc:
@@ -87,8 +104,18 @@ def critical_period_or_reason(flow: FlowCurve, I: float, l: float) -> tuple[floa
 
 
 def spec_points(path=None) -> pd.DataFrame:
-    """The points of the height campaign's spec (I, C, K, N, seed, strain), or an empty frame if it is absent
-    (default: the repository's data/dem-height/campaign.toml)."""
+    """The points of the height campaign's spec.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path, optional
+        The campaign's spec (default: the repository's data/dem-height/campaign.toml).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per point: I, C, K, N, seed, strain; empty if the spec is absent.
+    """
     path = _REPOSITORY / HEIGHT_SPEC if path is None else Path(path)
     if not path.exists():
         return pd.DataFrame(columns=["I", "C", "K", "N", "seed", "strain"])
@@ -106,6 +133,23 @@ def height_test(height_table: pd.DataFrame, sources, l: float, cache: SolveCache
     The DEM's own flow curve of a point is the series of the main table (the source carries it); the
     height runs themselves do not enter it.  Rows whose mu or class is not measured are kept with their
     reason in `dem_reason` and the DEM class they have.
+
+    Parameters
+    ----------
+    height_table : pandas.DataFrame
+        The DEM rows of the height runs.
+    sources : sequence of cohesive.verification.banding.FlowSource
+        The flow sources.
+    l : float
+        The regularisation length (d).
+    cache : cohesive.verification.banding.SolveCache, optional
+        The states already computed (a new cache when None).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns I_point, C_point, K_point, N, H, run_id, class_dem, delta_v_dem, dem_reason, source,
+        class_continuum, delta_v, L_c, reason; sorted by point, source and H.
     """
     cache = cache if cache is not None else SolveCache()
     rows, dropped, _ = comparison_rows(height_table)
@@ -150,8 +194,22 @@ def height_test(height_table: pd.DataFrame, sources, l: float, cache: SolveCache
 
 
 def critical_periods(sources, points, l: float) -> pd.DataFrame:
-    """L_c of each source at each point (rows with I, C, K and, for the data source, the series), with the
-    reason where there is none."""
+    """L_c of each source at each point, with the reason where there is none.
+
+    Parameters
+    ----------
+    sources : sequence of cohesive.verification.banding.FlowSource
+        The flow sources.
+    points : pandas.DataFrame
+        Rows with I, C, K and, for the data source, the series.
+    l : float
+        The regularisation length (d).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per (point, source): I, C, K, source, L_c (d; NaN where there is none) and reason.
+    """
     out = []
     for _, row in points.iterrows():
         for source in sources:
