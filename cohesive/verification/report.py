@@ -38,6 +38,18 @@ def _interval(fit, name, digits=3):
 
 
 def ranking_section(r) -> str:
+    """The in-sample ranking by AICc with the fitted error floor, and the ranking under each robustness variant.
+
+    Parameters
+    ----------
+    r : cohesive.verification.verify.VerifyReport
+        What `verify` found.
+
+    Returns
+    -------
+    str
+        The section's Markdown.
+    """
     c = r.comparison
     best_aicc = float(c["aicc"].min())
     table = pd.DataFrame({
@@ -66,6 +78,18 @@ def ranking_section(r) -> str:
 
 
 def warnings_section(r) -> str:
+    """The warnings of each fit (a parameter that did not move from its start, or ended on a bound).
+
+    Parameters
+    ----------
+    r : cohesive.verification.verify.VerifyReport
+        What `verify` found.
+
+    Returns
+    -------
+    str
+        The section's Markdown.
+    """
     lines = ["## Fit warnings\n"]
     any_warning = False
     for law, fit in r.fits.items():
@@ -81,7 +105,21 @@ def warnings_section(r) -> str:
 
 def figure1_text(s, iv=lambda name: "") -> str:
     """Figure 1's numbers, as both reports (`cohesive dataset`, `cohesive verify`) give them: the method,
-    b and I_1, the replica check behind the weights, and the curvature of g(C) per inertial number."""
+    b and I_1, the replica check behind the weights, and the curvature of g(C) per inertial number.
+
+    Parameters
+    ----------
+    s : rheology.enhancement.SlopeFit
+        Figure 1's fit.
+    iv : callable
+        ``iv(name)`` -> the text written after the value of b or I_1 (e.g. its bootstrap interval; default
+        nothing).
+
+    Returns
+    -------
+    str
+        A Markdown paragraph, with a table of the curvature of g(C) where it is measured.
+    """
     replicas = "" if s.replicas is None else f" ({s.replicas.describe()})"
     head = (f"At K = {s.K:g}, mu_d(I) from the C = 0 rows, one line g = 1 + a C per inertial number weighted by the "
             f"block errors alone (times {s.error_scale:.3g}{replicas}; no law-misfit floor), and a(I) = b K^(1/2)/"
@@ -103,6 +141,19 @@ def _err(value) -> str:
 
 
 def figure1_section(r) -> str:
+    """The seed's figure 1: its numbers with bootstrap intervals, the reconciliation with the full Macaulay fit,
+    and the figure (or why it is not drawn).
+
+    Parameters
+    ----------
+    r : cohesive.verification.verify.VerifyReport
+        What `verify` found.
+
+    Returns
+    -------
+    str
+        The section's Markdown.
+    """
     parts = ["## The seed's figure 1: g = mu/mu_d against C, and a(I)\n"]
     s = r.slope_fit
     if s is None:
@@ -135,7 +186,18 @@ def _pct(value, low, high) -> str:
 
 
 def prediction_section(r) -> str:
-    """The headline: the laws ranked by held-out prediction error, with intervals, and the verdict."""
+    """The headline: the laws ranked by held-out prediction error, with intervals, and the verdict.
+
+    Parameters
+    ----------
+    r : cohesive.verification.verify.VerifyReport
+        What `verify` found.
+
+    Returns
+    -------
+    str
+        The section's Markdown; a sentence saying why there is no ranking when nothing can be held out.
+    """
     p = r.prediction
     if p is None:
         return ("## Laws ranked by prediction (the headline)\n\nNot done: the rows have one softness, one inertial "
@@ -172,7 +234,18 @@ def prediction_section(r) -> str:
 
 
 def softness_line(r) -> str:
-    """The softness exponent beta with its interval, against 1/2 (Macaulay's W) and 1/3 (Hertz/DMT)."""
+    """The softness exponent beta with its interval, against 1/2 (Macaulay's W) and 1/3 (Hertz/DMT).
+
+    Parameters
+    ----------
+    r : cohesive.verification.verify.VerifyReport
+        What `verify` found.
+
+    Returns
+    -------
+    str
+        One Markdown line ("not measured" where the cohesive rows have one softness).
+    """
     a = r.analysis
     if a is None or a.softness is None:
         return "**Softness exponent beta**: not measured (the cohesive rows have one softness).\n"
@@ -187,7 +260,18 @@ def softness_line(r) -> str:
 
 
 def claims_section(r) -> str:
-    """The claims, leading the report: verdict, statistic with its interval, and the sentence tested."""
+    """The claims, leading the report: verdict, statistic with its interval, and the sentence tested.
+
+    Parameters
+    ----------
+    r : cohesive.verification.verify.VerifyReport
+        What `verify` found.
+
+    Returns
+    -------
+    str
+        The section's Markdown: the rules, the regime split and a table of the claims.
+    """
     ctx = r.context
     parts = ["## The seed's section-3 claims\n",
              "Each claim quotes the sentence it tests and is decided by a statistic's 95 % interval under a rule "
@@ -214,7 +298,18 @@ def claims_section(r) -> str:
 
 
 def per_softness_section(r) -> str:
-    """Secondary: each law fitted to each softness alone."""
+    """Secondary: each law fitted to each softness alone.
+
+    Parameters
+    ----------
+    r : cohesive.verification.verify.VerifyReport
+        What `verify` found.
+
+    Returns
+    -------
+    str
+        The section's Markdown ("" when there is no per-softness table).
+    """
     f = r.per_softness
     if f is None or f.empty:
         return ""
@@ -234,7 +329,18 @@ def per_softness_section(r) -> str:
 
 
 def claims_detail_section(r) -> str:
-    """Each claim in full, and the sensitivity table: every robustness variant's verdict."""
+    """Each claim in full, and the sensitivity table: every robustness variant's verdict.
+
+    Parameters
+    ----------
+    r : cohesive.verification.verify.VerifyReport
+        What `verify` found.
+
+    Returns
+    -------
+    str
+        The section's Markdown.
+    """
     parts = ["## The claims in detail, and their sensitivity\n"]
     for v in r.claims:
         parts.append(f"- **{v.name}** ({v.where}: \"{v.quote}\") {v.report_line()} ({v.evaluated} of {v.B} "
@@ -263,7 +369,7 @@ def claims_detail_section(r) -> str:
 # The figure
 # --------------------------------------------------------------------------------------------------
 def _draw_matrices(ax, study):
-    """One small confusion matrix per source, side by side (test half), as a table of counts."""
+    """One small confusion matrix per source, stacked (the non-calibration rows), as a table of counts."""
     ax.set_axis_off()
     sources = study.sources
     cell_text, row_labels = [], []
@@ -375,9 +481,21 @@ def _draw_height(ax, study):
 
 
 def plot_banding_study(study: BandingStudy) -> "Figure":
-    """Four panels: the test half's confusion matrices, the (I, C) banding map at K = 1e-3 (DEM classes as
-    markers, each source's continuum boundary L_c(I, C) = H as a line), band widths DEM against the
-    continuum and the lever rule, and the cell-height test (or the spec, while its runs are absent)."""
+    """Four panels: the confusion matrices on the non-calibration rows, the (I, C) banding map at K = 1e-3
+    (DEM classes as markers, each source's continuum boundary L_c(I, C) = H as a line), band widths DEM
+    against the continuum and the lever rule, and the cell-height test (or the spec, while its runs are
+    absent).
+
+    Parameters
+    ----------
+    study : BandingStudy
+        The banding study.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        A new figure of 2 x 2 panels; saving it is the caller's.
+    """
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(2, 2, figsize=(10, 8.5), layout="constrained")
@@ -407,7 +525,20 @@ def _reason_kind(reason: str) -> str:
 
 
 def banding_section(study: BandingStudy | None, note: str = "") -> str:
-    """The Markdown of the banding section (module docstring)."""
+    """The Markdown of the banding section (module docstring).
+
+    Parameters
+    ----------
+    study : BandingStudy or None
+        The banding study; None where it was not done.
+    note : str
+        Why the study was not done, shown when `study` is None.
+
+    Returns
+    -------
+    str
+        The section's Markdown.
+    """
     parts = ["## Banding: continuum prediction against the DEM\n"]
     if study is None:
         parts.append((note or "The table has no banding class or Delta v to compare the continuum with.") + "\n")
@@ -514,7 +645,20 @@ def _points(rows) -> str:
 
 
 def render_report(r, *, source) -> str:
-    """report.md of a VerifyReport `r` of the table `source`: every section in order, with its figures."""
+    """report.md of a VerifyReport `r` of the table `source`: every section in order, with its figures.
+
+    Parameters
+    ----------
+    r : cohesive.verification.verify.VerifyReport
+        What `verify` found.
+    source : str
+        How the report names the table.
+
+    Returns
+    -------
+    str
+        The Markdown of report.md.
+    """
     n_fitted = r.fits[r.comparison["law"].iloc[0]].ndata
     parts = [f"# Verification report\n\nTable: `{source}`. Generated by `cohesive verify` in "
              f"{r.seconds.get('total', float('nan')):.0f} s ("

@@ -51,9 +51,27 @@ DEFAULT_BOOTSTRAP = 200
 
 
 def split_rows(table: pd.DataFrame, *, homogeneous_only=True, steady_only=True):
-    """(fitted, banded, unsteady): the rows a local law is fitted to, and the two kinds left out of the fit
-    (:func:`rheology.selection.select_rows`; `steady_only` / `homogeneous_only` False keep the unsteady /
-    banded rows in the fit).  Banded rows still enter the banding comparison."""
+    """The rows a local law is fitted to, and the two kinds left out of the fit
+    (:func:`rheology.selection.select_rows`).  Banded rows still enter the banding comparison.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        The validated table.
+    homogeneous_only : bool
+        False keeps the banded rows in the fit.
+    steady_only : bool
+        False keeps the unsteady rows in the fit.
+
+    Returns
+    -------
+    fitted : pandas.DataFrame
+        The rows to fit.
+    banded : pandas.DataFrame
+        The rows left out as not homogeneous.
+    unsteady : pandas.DataFrame
+        The rows left out because their run found no steady window.
+    """
     kept, dropped = select_rows(table, steady=steady_only, homogeneous=homogeneous_only)
     is_unsteady = dropped["reason"].isin((UNSTEADY, UNSTEADY_MU)).to_numpy()
     unsteady = dropped[is_unsteady].drop(columns="reason").reset_index(drop=True)
@@ -64,18 +82,54 @@ def split_rows(table: pd.DataFrame, *, homogeneous_only=True, steady_only=True):
 @dataclass(frozen=True)
 class VerifyRows:
     """The table of one verification, validated once and split once: what every stage of `verify` is given
-    (each trusts that the rows are validated and passes them on as they are)."""
+    (each trusts that the rows are validated and passes them on as they are).
 
-    source: str  # how messages and the report name the table
-    table: pd.DataFrame  # every row, validated (rheology.table.validate_table): the banding comparison's
-    fitted: pd.DataFrame  # the rows the laws are fitted to (split_rows)
-    banded: pd.DataFrame  # steady banded rows, left out of the fits
-    unsteady: pd.DataFrame  # rows whose run found no steady window, left out of the fits
-    series: np.ndarray  # rheology.selection.series_keys of the fitted rows, one label per row
+    Attributes
+    ----------
+    source : str
+        How messages and the report name the table.
+    table : pandas.DataFrame
+        Every row, validated (:func:`rheology.table.validate_table`): the banding comparison's.
+    fitted : pandas.DataFrame
+        The rows the laws are fitted to (:func:`split_rows`).
+    banded : pandas.DataFrame
+        The steady banded rows, left out of the fits.
+    unsteady : pandas.DataFrame
+        The rows whose run found no steady window, left out of the fits.
+    series : numpy.ndarray
+        ``rheology.selection.series_keys`` of the fitted rows, one label per row.
+    """
+
+    source: str
+    table: pd.DataFrame
+    fitted: pd.DataFrame
+    banded: pd.DataFrame
+    unsteady: pd.DataFrame
+    series: np.ndarray
 
     @classmethod
     def of(cls, table: pd.DataFrame, *, source="table", steady_only=True, homogeneous_only=True) -> "VerifyRows":
-        """Validate `table` and split it (:func:`split_rows`); no row to fit is a ValueError."""
+        """Validate `table` and split it (:func:`split_rows`).
+
+        Parameters
+        ----------
+        table : pandas.DataFrame
+            The table of DEM rows.
+        source : str
+            How messages and the report name the table.
+        steady_only, homogeneous_only : bool
+            False keeps the unsteady / banded rows in the fit.
+
+        Returns
+        -------
+        VerifyRows
+            The validated rows, split.
+
+        Raises
+        ------
+        ValueError
+            If the table is not valid, or no row is left to fit.
+        """
         table = validate_table(table, source=source)
         fitted, banded, unsteady = split_rows(table, homogeneous_only=homogeneous_only, steady_only=steady_only)
         if fitted.empty:
@@ -90,46 +144,100 @@ class VerifyRows:
 
 @dataclass
 class Ranking:
-    """The laws fitted to the rows and ranked: in sample by AICc, and by held-out prediction."""
+    """The laws fitted to the rows and ranked: in sample by AICc, and by held-out prediction.
 
-    comparison: pd.DataFrame  # rheology.compare.compare, with each law's bootstrap win share
-    fits: dict  # law -> FitResult on the fitted rows (Macaulay's included), with bootstrap intervals
-    prediction: PredictionRanking | None  # the headline ranking; None when nothing can be held out
-    per_softness: pd.DataFrame  # each law fitted to each K alone
+    Attributes
+    ----------
+    comparison : pandas.DataFrame
+        :func:`rheology.compare.compare`'s table, with each law's bootstrap win share.
+    fits : dict
+        Law name -> FitResult on the fitted rows (Macaulay's included), with bootstrap intervals.
+    prediction : rheology.holdout.PredictionRanking or None
+        The headline ranking; None when nothing can be held out.
+    per_softness : pandas.DataFrame
+        Each law fitted to each K alone.
+    error_model : rheology.error_model.ErrorModel
+        The error model of the fits.
+    """
+
+    comparison: pd.DataFrame
+    fits: dict
+    prediction: PredictionRanking | None
+    per_softness: pd.DataFrame
     error_model: ErrorModel
 
 
 @dataclass
 class FigureOne:
-    """The seed's figure 1 on the fitted rows and its reconciliation with the full Macaulay fit."""
+    """The seed's figure 1 on the fitted rows and its reconciliation with the full Macaulay fit.
+
+    Attributes
+    ----------
+    slope_fit : rheology.enhancement.SlopeFit or None
+        Figure 1's fit.
+    error : str
+        Why there is no slope fit, when there is none.
+    reconciliation : rheology.enhancement.Reconciliation or None
+        The comparison of figure 1 with the full Macaulay fit (None without either).
+    """
 
     slope_fit: SlopeFit | None
-    error: str  # why there is no slope fit, when there is none
+    error: str
     reconciliation: Reconciliation | None
 
 
 @dataclass
 class Banding:
-    """The banding comparison (cohesive.verification.banding_study), or why it was not done."""
+    """The banding comparison (cohesive.verification.banding_study), or why it was not done.
+
+    Attributes
+    ----------
+    study : BandingStudy or None
+        The study; None when it was not done.
+    note : str
+        Why the comparison was not done, when it was not.
+    confusion : pandas.DataFrame or None
+        The first source's confusion matrix on the non-calibration rows.
+    agreement : float or None
+        Its agreement, when some row is decided.
+    """
 
     study: BandingStudy | None = None
-    note: str = ""  # why the comparison was not done, when it was not
-    confusion: pd.DataFrame | None = None  # the first source's matrix on the non-calibration rows
-    agreement: float | None = None  # its agreement, when decided
+    note: str = ""
+    confusion: pd.DataFrame | None = None
+    agreement: float | None = None
 
 
 @dataclass
 class VerifyReport:
-    """What `verify` found, in its named parts; the attributes below read them (report.md's sections use
-    them)."""
+    """What `verify` found, in its named parts; the read-only properties (left_out, banded, comparison, fits,
+    prediction, claims, banding, length, ...) read them for report.md's sections.
+
+    Attributes
+    ----------
+    rows : VerifyRows
+        The table, validated and split.
+    ranking : Ranking
+        The laws fitted and ranked.
+    decision : Decision
+        :func:`cohesive.verification.decide.decide_claims`'s analyses, bootstrap, robustness and claims.
+    figure_one : FigureOne
+        The seed's figure 1 and its reconciliation.
+    banding_comparison : Banding
+        The banding comparison, or why it was not done.
+    folder : pathlib.Path
+        The output folder.
+    seconds : dict
+        Stage -> its wall time (s), and the total.
+    """
 
     rows: VerifyRows
     ranking: Ranking
-    decision: Decision  # cohesive.verification.decide: the analyses, bootstrap, robustness and claims
+    decision: Decision
     figure_one: FigureOne
     banding_comparison: Banding
     folder: Path
-    seconds: dict = field(default_factory=dict)  # wall time of each stage
+    seconds: dict = field(default_factory=dict)
 
     # the rows
     left_out = property(lambda self: self.rows.unsteady, doc="rows without a steady window, not fitted")
@@ -196,7 +304,26 @@ def banding_sources(fits: dict, ranking: Sequence[str], banding_laws: Sequence[s
     Each law costs a continuum solve per DEM row (most of `verify`'s time), so by default the comparison
     runs the law that predicts best (first of `ranking`) and Macaulay's (the seed's model) beside the DEM's
     own flow curve, which banding_study always adds; ``banding_laws=["all"]`` runs every fitted law, and a
-    list of names runs those.  A name that was not fitted is a ValueError naming the fitted ones.
+    list of names runs those.
+
+    Parameters
+    ----------
+    fits : dict
+        Law name -> FitResult, or None (never chosen).
+    ranking : sequence of str
+        The laws, best first.
+    banding_laws : sequence of str, optional
+        ["all"], or the names of fitted laws (None: the best of `ranking` and DEFAULT_BANDING_LAWS).
+
+    Returns
+    -------
+    list of str
+        The chosen laws with a fit, without repeats.
+
+    Raises
+    ------
+    ValueError
+        If a name of `banding_laws` was not fitted (the message names the fitted ones).
     """
     if banding_laws is not None and list(banding_laws) == ["all"]:
         wanted = list(ranking) + [law for law in fits if law not in ranking]
@@ -226,9 +353,54 @@ def verify(table: pd.DataFrame, out, *, source="table", laws=None, folds=None, s
     with grouped cross-validation (`folds` of whole series; None: leave one series out), refitted on
     `bootstrap` resamples of the runs (seeded by `seed`) for intervals, win shares and the claims, and
     again under the robustness variants (fixed relative `floors`, and leave-one-series-out).  The banding
-    comparison takes every steady row.  `progress`: a callable(stage, done, total) for the stages
-    cross-validation, bootstrap, robustness and continuum (anything else reports nothing; the command
-    line draws bars from it).  `formats`: the figure formats written (png, pdf, svg)."""
+    comparison takes every row of the table.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        The DEM table.
+    out : str or pathlib.Path
+        The output folder (created).
+    source : str
+        How messages and the report name the table.
+    laws : sequence of str, optional
+        The laws to compare (default: every law whose extra inputs the table has).
+    folds : int, optional
+        The number of cross-validation folds of whole series (None: leave one series out).
+    seed : int
+        The seed of the cross-validation, the prediction ranking, the bootstrap and the banding split.
+    length : float, optional
+        The continuum's regularisation length l (d), set instead of calibrated.
+    homogeneous_only, steady_only : bool
+        False keeps the banded / unsteady rows in the fit.
+    progress : callable or bool
+        ``progress(stage, done, total)`` for the stages cross-validation, prediction, bootstrap, robustness and
+        continuum; anything not callable reports nothing (the command line draws bars from it).
+    bootstrap : int
+        The number of bootstrap resamples B.
+    error_model : rheology.error_model.ErrorModel, optional
+        The error model of the fits (default: mu_err plus a fitted relative floor).
+    floors : tuple of float
+        The fixed relative floors of the robustness variants.
+    formats : sequence of str
+        The figure formats written (png, pdf, svg).
+    banded_table : pandas.DataFrame, optional
+        Rows of the banded runs run further, replacing their rows in the banding comparison.
+    height_table : pandas.DataFrame, optional
+        The rows of the cell-height runs.
+    banding_laws : sequence of str, optional
+        The laws of the banding comparison (:func:`banding_sources`).
+
+    Returns
+    -------
+    VerifyReport
+        What the verification found; its files are written into `out`.
+
+    Raises
+    ------
+    ValueError
+        If the table is not valid, no row is left to fit, or a name of `banding_laws` was not fitted.
+    """
     clock = {"start": time.perf_counter()}
     rows = VerifyRows.of(table, source=source, steady_only=steady_only, homogeneous_only=homogeneous_only)
     model = DEFAULT_ERROR_MODEL if error_model is None else error_model
