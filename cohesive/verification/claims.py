@@ -454,7 +454,8 @@ def evaluate(claim: Claim, data: Analysis, resamples, variants: dict, ctx: Conte
     sensitivity = {}
     for label, a in variants.items():
         values = None if a is None else claim.statistics(a, ctx)
-        if values is None or any(v is None for v in values.values()) or decided == UNDECIDED and reason.startswith("not"):
+        if (values is None or any(v is None for v in values.values())
+                or decided == UNDECIDED and reason.startswith("not")):
             sensitivity[label] = NA
             continue
         if claim.own_errors is not None:

@@ -111,7 +111,8 @@ def load_forced_run(folder) -> ForcedRun:
     inputs = record["inputs"]
     F = float(inputs.get("body_force", 0.0))
     if F <= 0:
-        raise ValueError(f"{folder}: not a forced run (body_force = {F:g}); cohesive profiles compares Kolmogorov flows")
+        raise ValueError(f"{folder}: not a forced run (body_force = {F:g}); "
+                         "cohesive profiles compares Kolmogorov flows")
     profile = pd.read_parquet(folder / "profile.parquet")
     averages = record["averages"]
     P, H, phi = float(averages["P"]["mean"]), float(averages["H"]["mean"]), float(averages["phi"]["mean"])
@@ -142,7 +143,8 @@ def find_forced_runs(paths) -> list[Path]:
     for path in map(Path, paths):
         if not path.exists():
             raise FileNotFoundError(f"{path}: no such folder")
-        candidates = [path] if (path / "result.json").is_file() else sorted(p.parent for p in path.glob("*/result.json"))
+        candidates = ([path] if (path / "result.json").is_file()
+                      else sorted(p.parent for p in path.glob("*/result.json")))
         for folder in candidates:
             try:
                 record = json.loads((folder / "result.json").read_text())
@@ -465,9 +467,11 @@ def report_text(report: ProfilesReport, sources) -> str:
              "## l fitted per law and C", "", markdown_table(report.fitted_l), "",
              f"l from the band widths of plane shear: {report.band_l:.3g} d ({report.band_l_source})"
              if math.isfinite(report.band_l) else
-             f"l from the band widths of plane shear: not computed ({report.band_l_source or 'give --fits and --table'})",
+             "l from the band widths of plane shear: not computed "
+             f"({report.band_l_source or 'give --fits and --table'})",
              "", "## Runs", "",
-             "width: one flowing zone's width where abs(dv/dy) > max/2 (d); creep_A: lambda = A (mu_s - abs(mu))^(-1/2) "
+             "width: one flowing zone's width where abs(dv/dy) > max/2 (d); "
+             "creep_A: lambda = A (mu_s - abs(mu))^(-1/2) "
              "fitted to the DEM's creep decay lengths (Bouzid et al. 2013), creep_exponent the free exponent "
              "(-1/2 in that scaling).", "",
              markdown_table(report.runs), ""]

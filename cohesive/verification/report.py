@@ -54,7 +54,8 @@ def ranking_section(r) -> str:
     best_aicc = float(c["aicc"].min())
     table = pd.DataFrame({
         "law": c["law"], "k": c["nvarys"],
-        "floor f [95 % bootstrap]": [f"{f:.3g}{_interval(r.fits[law], 'floor')}" for law, f in zip(c["law"], c["floor"])],
+        "floor f [95 % bootstrap]": [f"{f:.3g}{_interval(r.fits[law], 'floor')}"
+                                     for law, f in zip(c["law"], c["floor"])],
         "redchi": c["redchi"], "ln L": c["loglike"], "AICc": c["aicc"], "Delta AICc": c["aicc"] - best_aicc,
         "Akaike weight": c["akaike_weight"], "bootstrap win share": [r.win_shares.get(law, np.nan) for law in c["law"]],
         "CV rmse": c["cv_rmse"], "CV -2 ln L": c["cv_nll"], "warnings": c["warnings"],
@@ -227,7 +228,8 @@ def prediction_section(r) -> str:
     failed = p.scores[p.scores["failed_groups"] != ""]
     if len(failed):
         parts.append("\nFits that failed on a training set (their rows are left out for every law): "
-                     + "; ".join(f"{row.law} without {row.failed_groups} ({row.scheme})" for row in failed.itertuples()))
+                     + "; ".join(f"{row.law} without {row.failed_groups} ({row.scheme})"
+                                 for row in failed.itertuples()))
     parts.append("\nIn-sample AICc, Akaike weights and each softness fitted alone are secondary tables below; "
                  "with residuals correlated along I within a series, an Akaike weight is not a probability.\n")
     return "\n".join(parts)
@@ -275,7 +277,8 @@ def claims_section(r) -> str:
     ctx = r.context
     parts = ["## The seed's section-3 claims\n",
              "Each claim quotes the sentence it tests and is decided by a statistic's 95 % interval under a rule "
-             "fixed in advance (`cohesive/verification/claims.py`): **holds**, **fails**, **undecided** (the interval does not "
+             "fixed in advance (`cohesive/verification/claims.py`): **holds**, **fails**, **undecided** "
+             "(the interval does not "
              "decide), or **fragile** (a holds or fails that some robustness variant changes; the variants are in "
              "the sensitivity table below). Regime claims are judged at the main softness alone and across "
              f"softness separately; a law captures a regime when f_R, its extra relative scatter there beyond the "
@@ -469,7 +472,7 @@ def _draw_height(ax, study):
         dem = g.drop_duplicates("run_id")
         ax.scatter(dem["H"], dem["delta_v_dem"], marker="s", color=f"C{k}", zorder=3,
                    label=f"DEM I = {I:g}, C = {C:g}")
-        for j, (name, s) in enumerate(g.groupby("source")):
+        for j, (name, s) in enumerate(g.groupby("source")):  # noqa: B007
             ax.plot(s["H"], s["delta_v"], ls="-" if name == DATA_SOURCE else ":", color=f"C{k}", lw=0.8,
                     alpha=1.0 if name == DATA_SOURCE else 0.5)
     ax.axhline(HOMOGENEOUS_DELTA_V, color="0.3", ls="--", lw=0.8)
@@ -557,7 +560,8 @@ def banding_section(study: BandingStudy | None, note: str = "") -> str:
         f"ln I through the series' rows, flat outside them: no law), so that law error and continuum error are "
         f"told apart. A row is predicted banded when the continuum's steady Delta v > {HOMOGENEOUS_DELTA_V}; "
         f"linearly stable flow (H <= L_c) is homogeneous without a solve. {INTERMITTENT_RULE[0].upper()}"
-        f"{INTERMITTENT_RULE[1:]}. {study.solves} continuum solves ({study.solve_cpu_s:.0f} s of CPU; the whole study {study.seconds:.0f} s).\n")
+        f"{INTERMITTENT_RULE[1:]}. {study.solves} continuum solves ({study.solve_cpu_s:.0f} s of CPU; "
+        f"the whole study {study.seconds:.0f} s).\n")
     parts.append(
         f"**Regularisation length, held out.** The {len(study.calibration_runs) + len(study.test_runs)} banded "
         f"runs were split by run (numpy default_rng seed) into a calibration half "
@@ -593,7 +597,8 @@ def banding_section(study: BandingStudy | None, note: str = "") -> str:
                      "outside its domain at the row, or left by the continuum's band (the flowing plateau where "
                      "the law is not defined), a DEM series too short for a flow curve, or a solve that did not "
                      "converge:\n")
-        parts.append(markdown_table(grouped.reset_index().assign(example=lambda f: f["example"].str.slice(0, 150)), ".0f"))
+        parts.append(markdown_table(grouped.reset_index().assign(example=lambda f: f["example"].str.slice(0, 150)),
+                                    ".0f"))
     notes = p[(p["note"] != "") & (p["class_continuum"] != "no prediction")].groupby("source").size()
     if len(notes):
         parts.append("\nRows predicted outside a fit's data range (FitResult.domain_problems): "
@@ -630,7 +635,8 @@ def banding_section(study: BandingStudy | None, note: str = "") -> str:
                      "H:\n")
         parts.append(markdown_table(h.assign(reason=h["reason"].str.slice(0, 80)), ".3g"))
     parts.append("\n![banding](banding.png)\n")
-    parts.append(f"*Top left: confusion counts on the non-calibration rows per source. Top right: DEM classes in (I, C) at "
+    parts.append(f"*Top left: confusion counts on the non-calibration rows per source. "
+                 f"Top right: DEM classes in (I, C) at "
                  f"K = 1e-3 (markers, counts in the legend) and each source's continuum boundary, where L_c = H "
                  f"(median H = {study.map_H:.0f} d, l = {study.length.l:.3g} d): the continuum bands to the side "
                  f"where -I mu' is larger. Bottom left: band widths. Bottom right: the cell-height test.*\n")

@@ -458,7 +458,8 @@ def _claims_table(verdicts) -> pd.DataFrame:
     return pd.DataFrame([
         {"claim": v.name, "verdict": v.verdict, "before sensitivity": v.decided, "statistic": v.statistic_text(),
          **{f"{k}": x for k, x in v.estimates.items()},
-         **{f"{k} low": iv[0] for k, iv in v.intervals.items()}, **{f"{k} high": iv[1] for k, iv in v.intervals.items()},
+         **{f"{k} low": iv[0] for k, iv in v.intervals.items()},
+         **{f"{k} high": iv[1] for k, iv in v.intervals.items()},
          "reason": v.reason, "evaluated": v.evaluated, "B": v.B, "fragile by": "; ".join(v.fragile_by),
          "where": v.where, "quote": v.quote, "statement": v.statement,
          **{f"variant: {k}": x for k, x in v.sensitivity.items()}} for v in verdicts])
