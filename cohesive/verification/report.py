@@ -142,8 +142,9 @@ def _err(value) -> str:
 
 
 def figure1_section(r) -> str:
-    """The seed's figure 1: its numbers with bootstrap intervals, the reconciliation with the full Macaulay fit,
-    and the figure (or why it is not drawn).
+    """The seed's figure 1: its numbers, its reconciliation with the full Macaulay fit, and the figure.
+
+    The numbers carry their bootstrap intervals; without a slope fit the section says why it is not drawn.
 
     Parameters
     ----------
