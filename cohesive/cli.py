@@ -34,7 +34,18 @@ EXIT_STATUS = ((UsageError, 2), (DataError, 1), (ValueError, 2), (KeyError, 2))
 
 
 def exit_status(exc) -> int:
-    """The exit status of an exception that reached the command line (EXIT_STATUS; 2 for path errors)."""
+    """The exit status of an exception that reached the command line (EXIT_STATUS; 2 for path errors).
+
+    Parameters
+    ----------
+    exc : BaseException
+        The exception caught by :func:`main`.
+
+    Returns
+    -------
+    int
+        The status of the first matching type of `EXIT_STATUS`, else 2.
+    """
     for kind, status in EXIT_STATUS:
         if isinstance(exc, kind):
             return status
@@ -50,7 +61,13 @@ VERBOSE_HELP = "log what the library does: -v fallbacks and failed solves (INFO)
 
 
 def version() -> str:
-    """The installed toolkit's version (pyproject.toml's, through the package metadata)."""
+    """The installed toolkit's version (pyproject.toml's, through the package metadata).
+
+    Returns
+    -------
+    str
+        The version, or ``"unknown (not installed)"`` when the package metadata is absent (a source tree).
+    """
     from importlib.metadata import PackageNotFoundError
     from importlib.metadata import version as _version
 
@@ -61,6 +78,14 @@ def version() -> str:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``cohesive`` parser: ``--version``, ``-v``, ``--law-module`` and every command of `COMMANDS`.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        Each sub-command registered by its module's ``register``; ``-v`` is accepted after the command too
+        (counted in ``verbose_after``).
+    """
     parser = _Parser(prog="cohesive", description=DESCRIPTION)
     parser.add_argument("--version", action="version", version=f"cohesive-rheology {version()}")
     parser.add_argument("-v", "--verbose", action="count", default=0, help=VERBOSE_HELP)
@@ -91,7 +116,13 @@ def _one_line(exc) -> str:
 
 def configure(verbose: int = 0) -> None:
     """The edge of the toolkit: a non-interactive matplotlib backend (Agg) unless the user chose one with
-    MPLBACKEND, and the library's log records (WARNING; INFO with -v, DEBUG with -vv) on stderr."""
+    MPLBACKEND, and the library's log records (WARNING; INFO with -v, DEBUG with -vv) on stderr.
+
+    Parameters
+    ----------
+    verbose : int
+        How many ``-v`` were given: 0 (or less) WARNING, 1 INFO, 2 or more DEBUG.
+    """
     import os
 
     if not os.environ.get("MPLBACKEND"):
@@ -117,8 +148,23 @@ def _add_law_module_argument(parser):
 
 
 def load_law_modules(paths) -> list[str]:
-    """Run each Python file of `paths` once (it registers its laws with `register_law`); the names of the
-    laws it added.  A file that is missing, fails or registers nothing is a UsageError."""
+    """Run each Python file of `paths` once (it registers its laws with `register_law`).
+
+    Parameters
+    ----------
+    paths : iterable of path-like
+        The ``--law-module`` files; a file already run in this process is not run again.
+
+    Returns
+    -------
+    list of str
+        The names of the laws the files added, file by file.
+
+    Raises
+    ------
+    UsageError
+        A file that is missing, fails or registers nothing.
+    """
     import importlib.util
     from pathlib import Path
 
@@ -154,8 +200,19 @@ _LAW_MODULES: dict[str, list[str]] = {}  # law files loaded in this process -> t
 
 
 def main(argv=None) -> int:
-    """Run one command; every failure ends in one line on stderr and an exit status (EXIT_STATUS; Ctrl-C at
-    any moment, the imports included: 130)."""
+    """Run one command; every failure ends in one line on stderr and an exit status.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The command line without the program name (default ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        The command's status: 0 on success, else that of `EXIT_STATUS` (1 also for a refused write or
+        memory running out; 130 for Ctrl-C at any moment, the imports included).
+    """
     command, args = "cohesive", None
     try:
         argv = list(sys.argv[1:] if argv is None else argv)

@@ -15,11 +15,25 @@ class UsageError(ValueError):
 # OSErrors of the environment while writing (read-only file system, full disk, quota, I/O): exit status 1,
 # one line naming the file, and what to do.
 WRITE_ERRNOS = (errno.EROFS, errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EIO)
-DEFAULT_WRITE_HINT = "nothing already written was replaced; free space or choose another output, then run the same command again"
+DEFAULT_WRITE_HINT = ("nothing already written was replaced; free space or choose another output, "
+                      "then run the same command again")
 
 
 def write_failure(exc: OSError, hint: str | None = None) -> str:
-    """'cannot write PATH: reason; HINT' for an OSError of the environment (`hint`: what is kept, what to run)."""
+    """'cannot write PATH: reason; HINT' for an OSError of the environment.
+
+    Parameters
+    ----------
+    exc : OSError
+        The write error (its ``filename`` and ``strerror`` name the file and the reason).
+    hint : str, optional
+        What is kept and what to run; default `DEFAULT_WRITE_HINT`.
+
+    Returns
+    -------
+    str
+        One line, without a final newline.
+    """
     where = exc.filename or "the output"
     reason = exc.strerror or " ".join(str(exc).split()) or type(exc).__name__
     return f"cannot write {where}: {reason}; {hint or DEFAULT_WRITE_HINT}"

@@ -33,8 +33,30 @@ from .spec import Campaign, set_aside_stale_table, stamp_gathered
 def reanalyse(campaign: Campaign, out, *, on_run=None) -> pd.DataFrame:
     """Re-analyse every finished run of `campaign` under folder `out`, rewrite its result files, gather
     and write out/table.parquet and out/failures.json (the runs that aborted or measured no point, with
-    their reasons); returns the table.  Points without a finished run are skipped; `on_run(folder,
-    result_or_error)` is called after each point (progress)."""
+    their reasons).  Points without a finished run are skipped.
+
+    Parameters
+    ----------
+    campaign : Campaign
+        The points whose run folders are re-analysed (:func:`cohesive.campaign.spec.load_campaign`).
+    out : path-like
+        The campaign folder: one sub-folder per point; a table.parquet of another spec is set aside first
+        (:func:`cohesive.campaign.spec.set_aside_stale_table`).
+    on_run : callable, optional
+        ``on_run(folder_name, outcome)`` after each point (progress): `outcome` is the
+        :class:`dem.result.ShearResult`, or a str saying why the point gave no row.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The validated table of the re-analysed rows, with the C = 0 baseline columns
+        (:func:`dem.shear_bands.baseline_check`), as written to out/table.parquet.
+
+    Raises
+    ------
+    ValueError
+        No point of `campaign` has a finished run to re-analyse under `out`.
+    """
     out = Path(out)
     set_aside_stale_table(campaign, out)
     rows, failures = [], {}
@@ -104,5 +126,16 @@ def _foreign(point, folder):
 
 
 def class_counts(table: pd.DataFrame) -> dict:
-    """Rows per (steady, banding class)."""
+    """Rows per (steady, banding class).
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        A gathered table with the columns ``steady`` (bool) and ``banding_class``.
+
+    Returns
+    -------
+    dict
+        ``("steady" or "not steady", banding class) -> number of rows``.
+    """
     return dict(Counter(zip(table["steady"].map({True: "steady", False: "not steady"}), table["banding_class"])))

@@ -57,9 +57,19 @@ _NAMES = tuple(name for name, f in _FIELDS.items() if f.type == "str")  # keys w
 
 
 def folder_name(values) -> str:
-    """A folder name that identifies the run of `values` (a mapping of RunInputs fields):
+    """A folder name that identifies the run of `values`:
     I0.01_C20_K0.0001_N2000_seed0, and the contact model where it is not the seed's: ..._hertz (constant
-    adhesion: DMT), ..._hertz_capillary0.1 (d_rup/d); a forced run adds _F<F>."""
+    adhesion: DMT), ..._hertz_capillary0.1 (d_rup/d); a forced run adds _F<F>.
+
+    Parameters
+    ----------
+    values : mapping
+        RunInputs fields; read are I, C, K, N, seed, contact, adhesion, rupture and body_force.
+
+    Returns
+    -------
+    str
+    """
     name = f"I{values['I']:.6g}_C{values['C']:.6g}_K{values['K']:.6g}_N{values['N']}_seed{values['seed']}"
     if values["contact"] != MODEL_DEFAULTS["contact"]:
         name += f"_{values['contact']}"
@@ -74,7 +84,13 @@ def folder_name(values) -> str:
 class RunPoint:
     """One DEM run of a campaign: its inputs, and the folder it runs in.
 
-    The inputs' fields read through the point (``point.I``, ``point.strain``, ...)."""
+    The inputs' fields read through the point (``point.I``, ``point.strain``, ...).
+
+    Attributes
+    ----------
+    inputs : dem.inputs.RunInputs
+        The run's inputs, checked on construction.
+    """
 
     inputs: RunInputs
 
@@ -90,13 +106,24 @@ class RunPoint:
 
     def as_dict(self) -> dict:
         """The point in the spec's terms: I, C, K and the settings a spec gives (RUN_DEFAULTS); what the
-        spec's hash, sweep.json and a Dask worker see."""
+        spec's hash, sweep.json and a Dask worker see.
+
+        Returns
+        -------
+        dict
+            ``name -> value`` for I, C, K and every key of `RUN_DEFAULTS`.
+        """
         return {name: getattr(self.inputs, name) for name in _POINT_KEYS + tuple(RUN_DEFAULTS)}
 
     def identity(self) -> dict:
         """The inputs a run folder's result must match: the run's (dem.inputs.RunInputs.identity), but for a
-        sample_strain at its default, which a run of any sampling matches (specs written before the key
-        existed name none)."""
+        sample_strain at its default, which a run of any sampling matches (a spec may name no sample_strain).
+
+        Returns
+        -------
+        dict
+            ``name -> value``, without ``sample_strain`` when it is the default.
+        """
         identity = self.inputs.identity()
         if identity["sample_strain"] == RUN_DEFAULTS["sample_strain"]:
             del identity["sample_strain"]
@@ -105,7 +132,17 @@ class RunPoint:
 
 @dataclass(frozen=True)
 class Campaign:
-    """The points of a campaign, in spec order, without duplicates."""
+    """The points of a campaign, in spec order, without duplicates.
+
+    Attributes
+    ----------
+    points : tuple of RunPoint
+        The runs, in spec order ([[grid]] tables first, then [[points]]), each once.
+    source : str
+        Where the spec was read from (its path, or the name given to :func:`parse_campaign`), named in errors.
+    allow_dirty : bool
+        The spec's allow_dirty: run from a source tree with uncommitted changes.
+    """
 
     points: tuple[RunPoint, ...]
     source: str
@@ -139,7 +176,26 @@ def _name(where, key, value):
 
 
 def parse_campaign(text: str, source: str = "spec") -> Campaign:
-    """Read a campaign from TOML text; errors name the source, the table and the key."""
+    """Read a campaign from TOML text; errors name the source, the table and the key.
+
+    Parameters
+    ----------
+    text : str
+        The spec, TOML (the module's docstring shows its tables and keys).
+    source : str
+        The name of the spec in error messages and in ``Campaign.source``.
+
+    Returns
+    -------
+    Campaign
+
+    Raises
+    ------
+    ValueError
+        Text that is not TOML, an unknown table or key, a value that is not a number (or a name) or not a
+        whole number where one is needed, a point whose inputs fail the checks of dem.inputs.RunInputs, no
+        point at all, or one run folder given twice with different settings.
+    """
     try:
         spec = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -191,8 +247,25 @@ def parse_campaign(text: str, source: str = "spec") -> Campaign:
 
 
 def run_point(source: str, values: dict) -> RunPoint:
-    """The point of `values` (I, C, K and settings), its inputs checked as those of `cohesive shear`
-    (dem.inputs.RunInputs, on construction); a ValueError names the spec and the point."""
+    """The point of `values`, its inputs checked as those of `cohesive shear` (dem.inputs.RunInputs, on
+    construction).
+
+    Parameters
+    ----------
+    source : str
+        The spec's name, for the error message.
+    values : dict
+        I, C, K and run settings: keyword arguments of dem.inputs.RunInputs.
+
+    Returns
+    -------
+    RunPoint
+
+    Raises
+    ------
+    ValueError
+        The inputs fail RunInputs's checks; the message names the spec and the point's folder.
+    """
     try:
         return RunPoint(RunInputs(**values))
     except ValueError as exc:
@@ -200,6 +273,25 @@ def run_point(source: str, values: dict) -> RunPoint:
 
 
 def load_campaign(path) -> Campaign:
+    """Read a campaign from the TOML spec at `path` (:func:`parse_campaign`).
+
+    Parameters
+    ----------
+    path : path-like
+        The spec file, UTF-8 TOML.
+
+    Returns
+    -------
+    Campaign
+        Its ``source`` is `path`.
+
+    Raises
+    ------
+    FileNotFoundError
+        No file at `path`.
+    ValueError
+        The file is not UTF-8, or the spec is invalid (:func:`parse_campaign`).
+    """
     path = Path(path)
     if not path.exists():
         raise FileNotFoundError(f"campaign spec not found: {path}")
@@ -212,14 +304,36 @@ def load_campaign(path) -> Campaign:
 
 
 def with_settings(campaign: Campaign, **settings) -> Campaign:
-    """The same points with some run settings replaced (e.g. a smaller N for a quick look)."""
+    """The same points with some run settings replaced (e.g. a smaller N for a quick look).
+
+    Parameters
+    ----------
+    campaign : Campaign
+        The campaign whose points are copied.
+    **settings
+        Run settings (keys of `RUN_DEFAULTS`) given to every point; each point is checked anew (:func:`run_point`).
+
+    Returns
+    -------
+    Campaign
+    """
     points = tuple(run_point(campaign.source, {**p.as_dict(), **settings}) for p in campaign.points)
     return Campaign(points=points, source=campaign.source, allow_dirty=campaign.allow_dirty)
 
 
 def spec_hash(campaign: Campaign) -> str:
     """SHA-256 of the campaign's points (every input and target, in order): what a gathered table says it
-    was gathered from (``table.attrs["gathered_from"]``)."""
+    was gathered from (``table.attrs["gathered_from"]``).
+
+    Parameters
+    ----------
+    campaign : Campaign
+
+    Returns
+    -------
+    str
+        The hex digest of the points' :meth:`RunPoint.as_dict`, as sorted-key JSON.
+    """
     import hashlib
     import json
 
@@ -229,7 +343,22 @@ def spec_hash(campaign: Campaign) -> str:
 
 def stamp_gathered(table, campaign: Campaign, out):
     """Mark a gathered table with what produced it: the spec's hash and the SHA-256 of each row's run
-    folder's result.json (rheology.table.check_gathered refuses the table once one changes)."""
+    folder's result.json (rheology.table.check_gathered refuses the table once one changes).
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        The gathered rows; its ``run`` column names each row's folder under `out`.
+    campaign : Campaign
+        The spec the rows were gathered from.
+    out : path-like
+        The campaign folder.
+
+    Returns
+    -------
+    pandas.DataFrame
+        `table` itself, its ``attrs`` marked.
+    """
     from rheology.table import GATHERED, result_digest
 
     runs = [str(r) for r in table["run"]] if "run" in table.columns else []
@@ -240,7 +369,22 @@ def stamp_gathered(table, campaign: Campaign, out):
 
 def set_aside_stale_table(campaign: Campaign, out, name="table.parquet"):
     """Rename out/`name` to table.stale.parquet when it was not gathered from this spec (another spec's
-    points, or no mark at all); returns the new path, or None when the table is current or absent."""
+    points, or no mark at all), with a warning in the log.
+
+    Parameters
+    ----------
+    campaign : Campaign
+        The spec the table should have been gathered from (:func:`spec_hash`).
+    out : path-like
+        The campaign folder.
+    name : str
+        The table's file name in `out`.
+
+    Returns
+    -------
+    pathlib.Path or None
+        The new path, or None when the table is current or absent.
+    """
     import logging
 
     import pandas as pd

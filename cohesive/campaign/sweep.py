@@ -51,7 +51,24 @@ CONNECT_TIMEOUT = "20s"  # to an existing Dask scheduler
 
 
 def read_row(folder) -> pd.DataFrame:
-    """The run's table_row.csv: one row in the table schema (ValueError naming the file otherwise)."""
+    """The run's table_row.csv: one row in the table schema.
+
+    Parameters
+    ----------
+    folder : path-like
+        The run folder.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row, validated (rheology.table.validate_table).
+
+    Raises
+    ------
+    ValueError
+        The file is missing, cannot be read, holds other than one row, or fails the schema; the message
+        names the file.
+    """
     path = Path(folder) / ROW
     if not path.is_file():
         raise ValueError(f"{path} is missing")
@@ -65,7 +82,21 @@ def read_row(folder) -> pd.DataFrame:
 
 
 def not_done(point: RunPoint, folder) -> str | None:
-    """None when `folder` holds a finished run of `point`, else the reason it does not (one line)."""
+    """None when `folder` holds a finished run of `point`, else the reason it does not.
+
+    Parameters
+    ----------
+    point : RunPoint
+        The point the spec asks for.
+    folder : path-like
+        Its run folder.
+
+    Returns
+    -------
+    str or None
+        One line: no result, an aborted or failed run, other inputs, a smaller strain, looser targets of a
+        run stopped once measured, or an unreadable table_row.csv; None when the point is done.
+    """
     folder = Path(folder)
     try:
         record = read_result(folder)
@@ -103,15 +134,45 @@ def not_done(point: RunPoint, folder) -> str | None:
 
 
 def is_done(point: RunPoint, folder) -> bool:
-    """The folder holds a finished run of `point` (:func:`not_done` is None)."""
+    """The folder holds a finished run of `point` (:func:`not_done` is None).
+
+    Parameters
+    ----------
+    point : RunPoint
+    folder : path-like
+        Its run folder.
+
+    Returns
+    -------
+    bool
+    """
     return not_done(point, folder) is None
 
 
 def run_point(point: dict, folder: str, threads: int = 1) -> str:
-    """Run (or resume) one DEM point (``RunPoint.as_dict()``) in `folder`; returns the folder.  Executed on a
-    Dask worker.
+    """Run (or resume) one DEM point in `folder`; executed on a Dask worker.  A point already done is not
+    run again; a folder holding a checkpoint resumes from it.
 
-    Raises when the run fails, or when it returns without the point being done (the reason named)."""
+    Parameters
+    ----------
+    point : dict
+        The point as ``RunPoint.as_dict()`` gives it.
+    folder : str
+        Its run folder.
+    threads : int
+        Numba threads of the run.
+
+    Returns
+    -------
+    str
+        The folder.
+
+    Raises
+    ------
+    RuntimeError
+        The run returned without the point being done (the reason named); an error of the run itself
+        propagates.
+    """
     import numba
 
     from dem.run import CHECKPOINT, resume_shear, run_shear
@@ -135,7 +196,29 @@ def run_point(point: dict, folder: str, threads: int = 1) -> str:
 
 @dataclass
 class SweepReport:
-    """What a sweep did: points done before, run now, failed (with their errors), and the gathered table."""
+    """What a sweep did: points done before, run now, failed (with their errors), and the gathered table.
+
+    Attributes
+    ----------
+    skipped : list of str
+        The folders of the points done before the sweep started.
+    finished : list of str
+        The folders of the points this sweep ran to done.
+    failed : dict
+        ``folder -> one-line reason`` of the points that failed twice.
+    table : pandas.DataFrame or None
+        The gathered table (:func:`gather_table`), None when no point is done.
+    wall_time_s : float
+        The sweep's wall time, in seconds.
+    interrupted : bool
+        Whether Ctrl-C or SIGTERM stopped the sweep.
+    stopped_by : str
+        After an interrupt: "SIGINT" (Ctrl-C) or "SIGTERM"; else empty.
+    unfinished : list of str
+        After an interrupt: the folders of the points not done.
+    stale_table : pathlib.Path or None
+        Where a table.parquet of another spec was renamed aside (table.stale.parquet), else None.
+    """
 
     skipped: list = field(default_factory=list)
     finished: list = field(default_factory=list)
@@ -149,7 +232,13 @@ class SweepReport:
 
 
 class SweepInterrupted(Exception):
-    """Ctrl-C (or SIGTERM) stopped a sweep; `report` says which points finished before."""
+    """Ctrl-C (or SIGTERM) stopped a sweep; `report` says which points finished before.
+
+    Parameters
+    ----------
+    report : SweepReport
+        The interrupted sweep's report (``interrupted`` true, ``unfinished`` listed); kept as ``self.report``.
+    """
 
     def __init__(self, report: SweepReport):
         self.report = report
@@ -157,7 +246,24 @@ class SweepInterrupted(Exception):
 
 
 def gather_table(campaign: Campaign, out) -> pd.DataFrame:
-    """The rows of every done point, in campaign order, validated against the fitting schema."""
+    """The rows of every done point, in campaign order, validated against the fitting schema.
+
+    Parameters
+    ----------
+    campaign : Campaign
+    out : path-like
+        The campaign folder.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per done point, its ``run`` column the point's folder name.
+
+    Raises
+    ------
+    ValueError
+        No point is done yet, or a row fails the schema.
+    """
     out = Path(out)
     rows = []
     for point in campaign.points:
