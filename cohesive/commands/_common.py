@@ -81,9 +81,11 @@ def add_model_arguments(parser, *, bootstrap: int, min_bootstrap: int = 0):
     parser.add_argument("--all-rows", action="store_true",
                         help="fit every row; by default rows with steady = False or homogeneous = False are dropped")
     parser.add_argument("--error-model", choices=KINDS, default="relative",
-                        help="sigma^2 = mu_err^2 + (f mu)^2 (relative, default), + s^2 (absolute), or mu_err only (none)")
+                        help="sigma^2 = mu_err^2 + (f mu)^2 (relative, default), + s^2 (absolute), "
+                             "or mu_err only (none)")
     parser.add_argument("--floor", default="fit", metavar="fit|VALUE",
-                        help="the error floor f (or s): 'fit' (maximum likelihood, default) or a fixed value, e.g. 0.02")
+                        help="the error floor f (or s): 'fit' (maximum likelihood, default) "
+                             "or a fixed value, e.g. 0.02")
     least = "0: none" if min_bootstrap == 0 else f"at least {min_bootstrap}: the claims are decided by bootstrap"
     parser.add_argument("--bootstrap", type=integer(min_bootstrap), default=bootstrap, metavar="B",
                         help=f"bootstrap resamples of the runs for parameter intervals (default {bootstrap}; {least})")

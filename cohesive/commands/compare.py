@@ -24,7 +24,8 @@ from ._common import (
 def register(subparsers):
     p = subparsers.add_parser("compare", help="fit and rank all laws on a table", description=__doc__)
     p.add_argument("table", help="CSV or Parquet file in the table schema (see ARCHITECTURE.md)")
-    p.add_argument("--laws", nargs="+", choices=sorted(LAWS), help="laws to compare (default: every registered law the table can evaluate)")
+    p.add_argument("--laws", nargs="+", choices=sorted(LAWS),
+                   help="laws to compare (default: every registered law the table can evaluate)")
     p.add_argument("--folds", type=integer(2), default=None,
                    help="folds of whole (C, K) series in the cross-validation (default: one series per fold)")
     p.add_argument("--out", metavar="DIR", help="write comparison.csv, fits.json and figures into DIR")

@@ -36,7 +36,25 @@ def register(subparsers):
 
 def load_fit(path, law=None):
     """The FitResult in `path`: a single fit's JSON, or one of the fits of a fits.json; its parameters
-    complete and within the law's bounds (cohesive.commands.limits.check_fit_record)."""
+    complete and within the law's bounds (cohesive.commands.limits.check_fit_record).
+
+    Parameters
+    ----------
+    path : path-like
+        What `cohesive fit --json` or `--out` writes, or the fits.json of `cohesive compare` and `verify`.
+    law : str, optional
+        The law whose fit to take from a fits.json (default: its first); for a single fit, the law it must be.
+
+    Returns
+    -------
+    rheology.fit.FitResult
+
+    Raises
+    ------
+    UsageError
+        The file is not JSON, holds no fit (or none of `law`), is a fit of another law, names an unknown
+        law, or its parameters are incomplete, unknown, not numbers or out of the law's bounds.
+    """
     from cohesive.commands.limits import check_fit_record
     from rheology.fit import FitResult
     from rheology.laws import LAWS

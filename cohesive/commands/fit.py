@@ -35,11 +35,14 @@ def register(subparsers):
     p.add_argument("--law", required=True, choices=sorted(LAWS))
     p.add_argument("--fix", action="append", metavar="NAME=VALUE", help="hold a parameter fixed (repeatable)")
     p.add_argument("--initial", action="append", metavar="NAME=VALUE", help="starting value (repeatable)")
-    p.add_argument("--json", action="store_true", help="print the result as JSON (what `cohesive predict --params` reads)")
-    p.add_argument("--save", metavar="FILE", help="also write the JSON result to FILE (FitResult.save; load_fit reads it)")
+    p.add_argument("--json", action="store_true",
+                   help="print the result as JSON (what `cohesive predict --params` reads)")
+    p.add_argument("--save", metavar="FILE",
+                   help="also write the JSON result to FILE (FitResult.save; load_fit reads it)")
     p.add_argument("--out", dest="out_old", metavar="FILE", help=argparse.SUPPRESS)  # old name of --save
     p.add_argument("--profile", action="store_true",
-                   help="profile-likelihood intervals of the parameters (as lmfit's conf_interval) beside the bootstrap")
+                   help="profile-likelihood intervals of the parameters (as lmfit's conf_interval) "
+                        "beside the bootstrap")
     add_model_arguments(p, bootstrap=200)
     add_progress_argument(p)
     p.set_defaults(func=run)

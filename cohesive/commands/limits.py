@@ -19,7 +19,22 @@ def _range(lo, hi) -> str:
 
 def check_law_values(law: Law, values: dict, option="--set") -> None:
     """Each given parameter within its registry bounds (rheology.law_registry.Parameter.bounds), each extra
-    input (phi, alpha) within its physical range; unknown names are left to Law.resolve."""
+    input (phi, alpha) within its physical range; unknown names are left to Law.resolve.
+
+    Parameters
+    ----------
+    law : rheology.law_registry.Law
+        The law whose bounds apply.
+    values : dict
+        ``name -> float``: law parameters and extra inputs (phi in (0, 1), alpha in (0, 1]).
+    option : str
+        The option (or file) named in the message.
+
+    Raises
+    ------
+    UsageError
+        A value that is not finite or out of its range.
+    """
     bounds = law.bounds
     for name, value in values.items():
         if not math.isfinite(value):
@@ -36,9 +51,29 @@ def check_law_values(law: Law, values: dict, option="--set") -> None:
 
 
 def check_fit_record(law: Law, params: dict, source: str) -> dict:
-    """The parameters of a fit file (`source`, e.g. "--params fit.json:"): every parameter of `law` given,
-    each a finite number within the law's bounds, none unknown; returns them as floats.  A missing one is
-    never filled with the law's default (a fitted I_1 = 0.030 must not become the default 0.1008)."""
+    """The parameters of a fit file: every parameter of `law` given, each a finite number within the law's
+    bounds, none unknown.  A missing one is never filled with the law's default (a fitted I_1 = 0.030 must
+    not become the default 0.1008).
+
+    Parameters
+    ----------
+    law : rheology.law_registry.Law
+        The fit's law.
+    params : dict
+        The fit file's ``params``.
+    source : str
+        The file, as the message starts, e.g. ``"--params fit.json:"``.
+
+    Returns
+    -------
+    dict
+        ``name -> float``, every parameter of `law`.
+
+    Raises
+    ------
+    UsageError
+        A missing or unknown parameter, a value that is not a number, not finite or out of the law's bounds.
+    """
     missing = [name for name in law.parameters if name not in params]
     if missing:
         raise UsageError(f"{source} the fit of law '{law.name}' has no value of {', '.join(missing)}; a fit file "
@@ -57,7 +92,20 @@ def check_fit_record(law: Law, params: dict, source: str) -> dict:
 
 
 def check_numbers(C, K) -> None:
-    """C >= 0 and K > 0, finite."""
+    """C >= 0 and K > 0, finite.
+
+    Parameters
+    ----------
+    C : float
+        The cohesion number (``--C``).
+    K : float
+        The softness (``--K``).
+
+    Raises
+    ------
+    UsageError
+        Either is out of its range.
+    """
     if not (math.isfinite(C) and C >= 0):
         raise UsageError(f"--C = {C} is out of range; allowed: --C >= 0")
     if not (math.isfinite(K) and K > 0):
@@ -66,7 +114,22 @@ def check_numbers(C, K) -> None:
 
 def check_mesh(L, l, elements=None) -> None:
     """A period and regularisation length the mesh can resolve (L <= MAX_ELEMENTS l/5: five elements per
-    l at most MAX_ELEMENTS elements), and a given element count within [8, MAX_ELEMENTS]."""
+    l at most MAX_ELEMENTS elements), and a given element count within [8, MAX_ELEMENTS].
+
+    Parameters
+    ----------
+    L : float
+        The cell period ``--L``, in grain diameters (> 0).
+    l : float
+        The regularisation length ``--l``, in grain diameters (> 0).
+    elements : int, optional
+        The ``--elements`` count, if given.
+
+    Raises
+    ------
+    UsageError
+        A value out of its range.
+    """
     for option, value in (("--L", L), ("--l", l)):
         if not (math.isfinite(value) and value > 0):
             raise UsageError(f"{option} = {value} is out of range; allowed: {option} > 0")

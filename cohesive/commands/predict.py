@@ -29,9 +29,16 @@ from rheology.provenance import atomic_write_json, atomic_write_text, provenance
 
 
 def add_law_arguments(parser):
-    """--law, --params, --set and --extrapolate, shared by `predict` and `map`."""
+    """--law, --params, --set and --extrapolate, shared by `predict` and `map`.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The command's parser, the options added to it.
+    """
     parser.add_argument("--law", choices=sorted(LAWS), help="friction law (default: the law of --params)")
-    parser.add_argument("--params", metavar="FIT.json", help="fit result of `cohesive fit --json`: its law and parameters")
+    parser.add_argument("--params", metavar="FIT.json",
+                        help="fit result of `cohesive fit --json`: its law and parameters")
     parser.add_argument("--set", action="append", metavar="NAME=VALUE", default=None,
                         help="override a law parameter or give an extra input (phi, alpha); repeatable")
     add_extrapolate_argument(parser)
@@ -39,7 +46,26 @@ def add_law_arguments(parser):
 
 def fitted_domain(args, law, values, I, C, K, what) -> None:
     """With --params, refuse points outside the fit's data range or where the law is singular
-    (`_common.check_fit_domain`; --extrapolate overrides with a warning)."""
+    (`_common.check_fit_domain`; --extrapolate overrides with a warning).  Without --params, nothing is checked.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The command's options (``params``, ``extrapolate``).
+    law : rheology.law_registry.Law
+        The law evaluated.
+    values : dict
+        Its parameters and extra inputs (:func:`law_and_values`).
+    I, C, K : float or array_like
+        The points where the law is evaluated.
+    what : str
+        What the points are, for the message.
+
+    Raises
+    ------
+    UsageError
+        A point outside the fit and no --extrapolate.
+    """
     if not args.params:
         return
     import pandas as pd
@@ -55,12 +81,42 @@ def fitted_domain(args, law, values, I, C, K, what) -> None:
 
 
 def output_folder(out):
-    """The --out folder (cohesive.commands.preflight.output_folder): created, and removed again if the command fails."""
+    """The --out folder (cohesive.commands.preflight.output_folder): created, and removed again if the command
+    fails.
+
+    Parameters
+    ----------
+    out : path-like or None
+        The ``--out`` folder; None gives None.
+
+    Returns
+    -------
+    contextlib.AbstractContextManager
+        Entered, the folder as a pathlib.Path (or None).
+    """
     return _output_folder(out)
 
 
 def law_and_values(args):
-    """(law, values) from --law/--params/--set; a disagreement between --law and the fit is an error."""
+    """(law, values) from --law/--params/--set; a disagreement between --law and the fit is an error.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The command's options (``law``, ``params``, ``set``).
+
+    Returns
+    -------
+    law : rheology.law_registry.Law
+    values : dict
+        ``name -> float``: the fit's parameters, then those of --set, resolved by the law.
+
+    Raises
+    ------
+    UsageError
+        A --params file that is not a fit, of an unknown law or of a law other than --law; neither --law
+        nor --params; a value out of range.
+    """
     values = {}
     law_name = args.law
     if args.params:
@@ -97,7 +153,8 @@ def register(subparsers):
     p.add_argument("--l", type=float, default=DEFAULT_LENGTH,
                    help=f"regularisation length l = A d (default {DEFAULT_LENGTH:g})")
     p.add_argument("--elements", type=int, default=None,
-                   help=f"P1 elements over the period (default: h <= mesh_spacing_bound, at least 400, at most {MAX_ELEMENTS})")
+                   help=f"P1 elements over the period (default: h <= mesh_spacing_bound, at least 400, "
+                        f"at most {MAX_ELEMENTS})")
     p.add_argument("--I-floor", type=float, default=DEFAULT_I_FLOOR,
                    help=f"the law is evaluated at max(I, I_floor) in jammed regions (default {DEFAULT_I_FLOOR:g})")
     p.add_argument("--start", choices=STARTS, default="auto", help="steady-solve starting point (default auto)")

@@ -26,7 +26,25 @@ def _first_existing(path: Path) -> Path:
 
 
 def check_output_folder(path, option="--out") -> Path:
-    """Raise UsageError unless `path` is a writable folder or can be created as one (nothing is created)."""
+    """Raise UsageError unless `path` is a writable folder or can be created as one (nothing is created).
+
+    Parameters
+    ----------
+    path : path-like
+        The folder.
+    option : str
+        The option named in the message.
+
+    Returns
+    -------
+    pathlib.Path
+        `path`.
+
+    Raises
+    ------
+    UsageError
+        `path` is a file, lies under a file, or its nearest existing folder is not writable.
+    """
     folder = Path(path)
     if folder.exists() and not folder.is_dir():
         raise UsageError(f"{option} {folder}: exists and is not a folder")
@@ -43,7 +61,27 @@ def output_folder(path, option="--out", *, keep_partial=False):
     """The folder `path`, created and checked writable by writing a probe file; None stays None.
 
     If the block fails, a folder this call created is removed again: with everything written into it
-    meanwhile, or, with `keep_partial` (a campaign's runs), only where it is still empty."""
+    meanwhile, or, with `keep_partial` (a campaign's runs), only where it is still empty.
+
+    Parameters
+    ----------
+    path : path-like or None
+        The folder; None (or empty) yields None and creates nothing.
+    option : str
+        The option named in the message.
+    keep_partial : bool
+        Keep what the block wrote if it fails (remove only created folders that are still empty).
+
+    Yields
+    ------
+    pathlib.Path or None
+        The folder, created.
+
+    Raises
+    ------
+    UsageError
+        The folder cannot be used (:func:`check_output_folder`) or written into.
+    """
     if not path:
         yield None
         return
@@ -77,7 +115,25 @@ def _remove(created, *, keep_partial):
 
 
 def output_file(path, option="--out") -> Path:
-    """Raise UsageError unless `path` can be written as a file (its folder exists; it is no folder)."""
+    """Raise UsageError unless `path` can be written as a file (its folder exists; it is no folder).
+
+    Parameters
+    ----------
+    path : path-like
+        The file.
+    option : str
+        The option named in the message.
+
+    Returns
+    -------
+    pathlib.Path
+        `path`.
+
+    Raises
+    ------
+    UsageError
+        `path` is a folder, or its folder does not exist.
+    """
     path = Path(path)
     if path.is_dir():
         raise UsageError(f"{option} {path}: is a folder; give a file name, e.g. {path / 'fit.json'}")
@@ -89,7 +145,20 @@ def output_file(path, option="--out") -> Path:
 
 
 def require_clean_tree(allow_dirty: bool, *, exclude=()) -> None:
-    """Refuse to run from a git tree with uncommitted changes (outside `exclude`) unless `allow_dirty`."""
+    """Refuse to run from a git tree with uncommitted changes (outside `exclude`) unless `allow_dirty`.
+
+    Parameters
+    ----------
+    allow_dirty : bool
+        ``--allow-dirty``: run anyway.
+    exclude : tuple of path-like
+        Paths whose changes do not count (rheology.provenance.source_tree).
+
+    Raises
+    ------
+    UsageError
+        The tree has uncommitted changes and `allow_dirty` is false.
+    """
     if allow_dirty:
         return
     tree = source_tree(exclude=exclude, with_diff=False)
@@ -100,7 +169,21 @@ def require_clean_tree(allow_dirty: bool, *, exclude=()) -> None:
 
 
 def check_scheduler(address: str, timeout=CONNECT_TIMEOUT_S) -> None:
-    """A tcp:// (or tls://) Dask scheduler address must accept a connection within `timeout` seconds."""
+    """A tcp:// (or tls://) Dask scheduler address must accept a connection within `timeout` seconds; over
+    tcp:// the server must greet as a Dask scheduler.  Other schemes (inproc://, ucx://) are left to Dask.
+
+    Parameters
+    ----------
+    address : str
+        ``--scheduler``: ``[tcp://|tls://]HOST:PORT``.
+    timeout : float
+        Seconds to wait for the connection and the greeting.
+
+    Raises
+    ------
+    UsageError
+        A malformed address, no connection, or a server that is not a Dask scheduler.
+    """
     scheme, sep, rest = address.partition("://")
     if not sep:
         scheme, rest = "tcp", address

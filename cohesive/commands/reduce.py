@@ -53,7 +53,8 @@ def run(args) -> int:
     if not save:
         raise UsageError("the table to write is missing: --save TABLE (.csv or .parquet)")
     settings = list(args.set or [])
-    input_format = args.input_format or deprecated(args.input_format_old, "--format", "--input-format", "--format names figure formats in the other commands")
+    input_format = args.input_format or deprecated(args.input_format_old, "--format", "--input-format",
+                                                   "--format names figure formats in the other commands")
     if input_format:
         settings.append(f"format={input_format}")
     if args.min_window is not None:

@@ -60,7 +60,8 @@ def register(subparsers):
     p.add_argument("--e", type=float, help=f"restitution coefficient, in (0, 1] (default {DEFAULT_RESTITUTION:g})")
     p.add_argument("--mu-p", dest="mu_p", type=float, help=f"grain friction coefficient (default {DEFAULT_MU_P:g})")
     p.add_argument("--seed", type=int, help="seed of the initial placement (default 0)")
-    p.add_argument("--polydispersity", type=float, help=f"diameters uniform in [1-p, 1+p] d (default {DEFAULT_POLYDISPERSITY:g})")
+    p.add_argument("--polydispersity", type=float,
+                   help=f"diameters uniform in [1-p, 1+p] d (default {DEFAULT_POLYDISPERSITY:g})")
     p.add_argument("--sample-strain", dest="sample_strain", type=float,
                    help="shear strain between samples (default 0.01)")
     p.add_argument("--bins", type=int, help="bins of the velocity profile (default: about 2 d thick)")
@@ -88,7 +89,16 @@ def register(subparsers):
 
 
 class ProgressBar:
-    """tqdm bar over strain: strain done, current mu and P, steps per second, time left."""
+    """tqdm bar over strain: strain done, current mu and P, steps per second, time left.
+
+    Called as ``bar(run, row)`` with each sample row of the run (its strain, step, mu, P and stage); the bar
+    starts at the first call and goes to stderr.
+
+    Parameters
+    ----------
+    enabled : bool
+        Draw the bar; false makes every call do nothing.
+    """
 
     def __init__(self, enabled):
         self.enabled = enabled
@@ -113,6 +123,7 @@ class ProgressBar:
         self.bar.update(min(round(row["strain"], 3), self.bar.total) - self.bar.n)
 
     def close(self):
+        """Close the tqdm bar, if one was started."""
         if self.bar is not None:
             self.bar.close()
 

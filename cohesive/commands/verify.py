@@ -39,7 +39,8 @@ def _companion(given, name, default_table):
 
 
 def register(subparsers):
-    p = subparsers.add_parser("verify", help="fit, compare, decide the claims, predict banding and report (the main job)",
+    p = subparsers.add_parser("verify",
+                              help="fit, compare, decide the claims, predict banding and report (the main job)",
                               description=__doc__)
     p.add_argument("table", nargs="?", default=None,
                    help="CSV or Parquet table (default: the shipped DEM dataset, data/dem/table.parquet)")
@@ -54,7 +55,8 @@ def register(subparsers):
                         f"with the shipped table: {BANDED_NAME} when present)")
     p.add_argument("--height-table", default=None, metavar="TABLE",
                    help=f"the cell-height runs (default with the shipped table: {HEIGHT_NAME} when present)")
-    p.add_argument("--laws", nargs="+", metavar="LAW", help="laws to compare (default: every registered law the table can evaluate)")
+    p.add_argument("--laws", nargs="+", metavar="LAW",
+                   help="laws to compare (default: every registered law the table can evaluate)")
     p.add_argument("--banding-laws", nargs="+", metavar="LAW", default=None,
                    help="the laws whose continuum the banding comparison runs beside the DEM's own flow curve "
                         "(default: the best-predicting law and macaulay; 'all': every fitted law; each costs a "
