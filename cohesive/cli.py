@@ -136,7 +136,7 @@ def configure(verbose: int = 0) -> None:
         log = logging.getLogger(name)
         log.setLevel(level)
         for old in [h for h in log.handlers if getattr(h, "_cohesive", False)]:
-            log.removeHandler(old)  # main() called again in one process (tests, a notebook): today's stderr
+            log.removeHandler(old)  # main() called again in one process (tests, a notebook): the current stderr
         handler._cohesive = True
         log.addHandler(handler)
 

@@ -6,7 +6,7 @@
 Each point runs in its own folder (``RunPoint.folder``).  A point is done when its folder holds a result of
 the point's inputs with a finished status, run to at least the strain the spec asks, beside a readable
 ``table_row.csv`` (:func:`not_done` says why a point is not).  Other points run: one whose folder holds a
-checkpoint resumes from it (to a larger strain, if the spec now asks for more), the others start (again).
+checkpoint resumes from it (to a larger strain, if the spec asks for more), the others start (again).
 A point that raises, or returns without being done, is retried once, then reported with its reason
 (``failures.json``, one line each) and never lost from the report.  The done points' ``table_row.csv``
 gather into ``table.parquet``, written atomically.  The campaign folder is locked (``sweep.lock``) while a

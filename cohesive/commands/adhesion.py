@@ -1,5 +1,5 @@
 """`cohesive adhesion TABLE --out DIR`: which cohesion-energy number (W, W^DMT, W^cap) collapses g = mu/mu_d of
-each contact family in a table of DEM runs (issue 14), with the spread of g at matched number, the matched
+each contact family in a table of DEM runs, with the spread of g at matched number, the matched
 sets and a fit of Macaulay's law at fixed I; writes DIR/report.md, the figures and the CSV files."""
 from __future__ import annotations
 

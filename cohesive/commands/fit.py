@@ -39,7 +39,7 @@ def register(subparsers):
                    help="print the result as JSON (what `cohesive predict --params` reads)")
     p.add_argument("--save", metavar="FILE",
                    help="also write the JSON result to FILE (FitResult.save; load_fit reads it)")
-    p.add_argument("--out", dest="out_old", metavar="FILE", help=argparse.SUPPRESS)  # old name of --save
+    p.add_argument("--out", dest="out_old", metavar="FILE", help=argparse.SUPPRESS)  # deprecated alias of --save
     p.add_argument("--profile", action="store_true",
                    help="profile-likelihood intervals of the parameters (as lmfit's conf_interval) "
                         "beside the bootstrap")

@@ -31,7 +31,7 @@ def register(subparsers):
     p.add_argument("--input-format", dest="input_format", choices=("lammps-log", "ave-time", "csv", "parquet"),
                    help="format of the files (default: told from each file)")
     p.add_argument("--format", dest="input_format_old", choices=("lammps-log", "ave-time", "csv", "parquet"),
-                   help=argparse.SUPPRESS)  # the old name: --format names figure formats elsewhere
+                   help=argparse.SUPPRESS)  # deprecated alias: --format names figure formats elsewhere
     p.add_argument("--min-window", dest="min_window", type=float,
                    help="strain the steady window must span (default 5, as cohesive shear)")
     p.add_argument("--assume-homogeneous", dest="assume_homogeneous", action="store_true",
@@ -39,7 +39,7 @@ def register(subparsers):
     p.add_argument("--steady-only", dest="steady_only", action="store_true",
                    help="write only the rows whose steady window passed every test (the others are listed)")
     p.add_argument("--save", metavar="TABLE", help="table to write (.csv or .parquet), its provenance beside it")
-    p.add_argument("--out", dest="out_old", metavar="TABLE", help=argparse.SUPPRESS)  # old name of --save
+    p.add_argument("--out", dest="out_old", metavar="TABLE", help=argparse.SUPPRESS)  # deprecated alias of --save
     p.set_defaults(func=run)
 
 

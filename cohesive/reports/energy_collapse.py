@@ -1,5 +1,5 @@
-"""Which cohesion-energy number collapses each contact family's flow (issue 14; the seed's section
-"Adhesion models"), measured on a table of DEM runs.
+"""Which cohesion-energy number collapses each contact family's flow (the seed's section "Adhesion models"),
+measured on a table of DEM runs.
 
     report = adhesion_report(load_table("data/adhesion/table.parquet"), "out/adhesion")
 
