@@ -46,7 +46,20 @@ _LOOP = re.compile(r"^Loop time of (\S+) on (\d+) procs? for (\d+) steps with (\
 
 @dataclass
 class Series:
-    """A run's samples and what its file says about itself."""
+    """A run's samples and what its file says about itself.
+
+    Attributes
+    ----------
+    frame : pandas.DataFrame
+        One row per sample, under the file's own column names.
+    format : str
+        One of `FORMATS`.
+    path : pathlib.Path
+        The file read.
+    meta : dict
+        What the file says about itself: the reader, and for a LAMMPS log its version, units, dimension,
+        variables, shear rates, ave/time files and loops.
+    """
 
     frame: pd.DataFrame  # one row per sample, the file's own column names
     format: str  # one of FORMATS
@@ -55,7 +68,23 @@ class Series:
 
 
 def detect_format(path) -> str:
-    """The format of `path` from its suffix, then from its first lines."""
+    """The format of `path` from its suffix, then from its first lines.
+
+    Parameters
+    ----------
+    path : path-like
+        The time-series file.
+
+    Returns
+    -------
+    str
+        One of `FORMATS`.
+
+    Raises
+    ------
+    DataError
+        Neither the name nor the first five lines tell the format.
+    """
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix in (".parquet", ".pq"):
@@ -73,7 +102,26 @@ def detect_format(path) -> str:
 
 
 def read_series(path, format=None) -> Series:
-    """Read one run's time series (see the module docstring for the formats)."""
+    """Read one run's time series (see the module docstring for the formats).
+
+    Parameters
+    ----------
+    path : path-like
+        The time-series file.
+    format : str, optional
+        One of `FORMATS`; default: told from the file (:func:`detect_format`).
+
+    Returns
+    -------
+    Series
+
+    Raises
+    ------
+    FileNotFoundError
+        No file at `path`.
+    DataError
+        An unknown format, a file that cannot be read as its format, or one without samples.
+    """
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"time series file not found: {path}")
@@ -97,7 +145,24 @@ def _read_table(path, format) -> Series:
 
 
 def read_lammps_log(path) -> Series:
-    """The thermo output of a LAMMPS log (lammps_logfile.read_log) and the log's own facts."""
+    """The thermo output of a LAMMPS log (lammps_logfile.read_log) and the log's own facts.
+
+    Parameters
+    ----------
+    path : path-like
+        The log file (log.lammps).
+
+    Returns
+    -------
+    Series
+        Its frame has a column ``run`` (the thermo section, from 0), a row repeated between two runs kept
+        once; its meta as the module docstring lists.
+
+    Raises
+    ------
+    DataError
+        No thermo output, a `dimension` other than 2 or 3, or lammps-logfile is not installed.
+    """
     try:
         from lammps_logfile import read_log
     except ImportError as exc:  # a declared dependency; only a broken install gets here
@@ -144,8 +209,22 @@ def _uncommented(line):
 
 
 def substituted_values(raw: str, echoed: str) -> dict:
-    """{name: number} of the variables LAMMPS substituted into `raw` to give `echoed`, the line it echoes
-    next (it echoes a line as read, then again after each substitution of ``${name}`` or ``$x``)."""
+    """The variables LAMMPS substituted into `raw` to give `echoed`, the line it echoes next (it echoes a
+    line as read, then again after each substitution of ``${name}`` or ``$x``).
+
+    Parameters
+    ----------
+    raw : str
+        A line of the log holding references (``${name}``, ``$x``, ``$(...)``).
+    echoed : str
+        The next line of the log.
+
+    Returns
+    -------
+    dict
+        ``name -> float`` of each reference whose substituted text is a number; empty when the two lines
+        do not match token for token or `raw` holds no reference.
+    """
     a, b = _uncommented(raw).split(), _uncommented(echoed).split()
     if len(a) != len(b) or "$" not in raw:
         return {}
@@ -181,6 +260,16 @@ def log_variables(lines) -> dict:
     - a value substituted for ``${NAME}`` (or ``$x``) in an echoed line: what LAMMPS actually used, which
       finds variables given with ``-var`` (the log never shows the command line) and overrides an index
       definition that the command line replaced.
+
+    Parameters
+    ----------
+    lines : iterable of str
+        The lines of the log.
+
+    Returns
+    -------
+    dict
+        ``name -> float``, in the order LAMMPS defines them.
     """
     lines = list(lines)
     out, index_only = {}, set()
@@ -216,7 +305,23 @@ def _dimension(path, word):
 
 
 def read_ave_time(path) -> Series:
-    """A `fix ave/time ... file` output in scalar mode: '# TimeStep name ...' then one line per output."""
+    """A `fix ave/time ... file` output in scalar mode: '# TimeStep name ...' then one line per output.
+
+    Parameters
+    ----------
+    path : path-like
+        The file.
+
+    Returns
+    -------
+    Series
+        Its frame has the columns TimeStep and the names of the second comment line.
+
+    Raises
+    ------
+    DataError
+        Not a fix ave/time file, one in vector mode, or a column that holds non-numbers.
+    """
     with open(path, "r", errors="replace") as handle:
         comments = []
         for line in handle:

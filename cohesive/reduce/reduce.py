@@ -2,9 +2,9 @@
 
     table, records = reduce_files(["runs/a/log.lammps", "runs/b/log.lammps"], load_spec("map.toml"))
 
-For each file (cohesive.reduce.readers) the map (cohesive.reduce.reduce_spec) selects the samples (LAMMPS runs, a
-query), takes the run's conditions (its own values where the map says "${name}") and maps its columns to the roles strain (or time), P, tau and optionally phi, H, Z.  Then, as in
-dem.result.analyse:
+For each file (cohesive.reduce.readers) the map (cohesive.reduce.reduce_spec) selects the samples (LAMMPS runs,
+a query), takes the run's conditions (its own values where the map says "${name}") and maps its columns to the
+roles strain (or time), P, tau and optionally phi, H, Z.  Then, as in dem.result.analyse:
 
 1. the steady window (dem.stationarity.steady_window) is searched in mu (dem.result.monitored_series) and,
    if mapped, phi and H, each tested on its own with the DEM's tests and thresholds: converged block
@@ -56,7 +56,25 @@ OPTIONAL_ROLES = ("phi", "H", "Z")
 
 @dataclass
 class Reduction:
-    """One run reduced: its window, averages, numbers and table row."""
+    """One run reduced: its window, averages, numbers and table row.
+
+    Attributes
+    ----------
+    source : str
+        The file reduced, as named in messages and in the row's ``source``.
+    samples : pandas.DataFrame
+        strain, P, tau and the optional roles, one row per selected sample, in the run's system of units.
+    window : dem.stationarity.SteadyWindow
+        The steady window and its tests.
+    averages : dict
+        ``role -> dem.stationarity.BlockMean`` over the window; ``"mu"`` is <tau>/<P>.
+    conditions : RunConditions
+        The run's conditions, in its system's base units.
+    row : dict
+        The table row (rheology.table schema).
+    warnings : tuple of str
+        One line each: a sparse series (and the denser file to use), a guessed condition.
+    """
 
     source: str
     samples: pd.DataFrame  # strain, P, tau and the optional roles, one row per selected sample
@@ -67,6 +85,12 @@ class Reduction:
     warnings: tuple = ()  # one line each: a sparse series (and the denser file to use), a guessed condition
 
     def summary(self) -> str:
+        """One line: the source, mu with its error, phi if mapped, I, C, K, the steady verdict and the window.
+
+        Returns
+        -------
+        str
+        """
         mu, r = self.averages["mu"], self.row
         phi = f", phi = {r['phi']:.4f} +- {r['phi_err']:.4f}" if "phi" in r else ""
         return (f"{self.source}: mu = {mu.mean:.4f} +- {mu.error:.4f}{phi}, I = {r['I']:.4g}, C = {r['C']:.4g}, "
@@ -83,7 +107,17 @@ def _and(items) -> str:
 
 def plain_verdict(window) -> list[str]:
     """The failed tests of a dem.stationarity.SteadyWindow in plain words, one phrase each (the test keys
-    "length" and "<kind>:<quantity>"; H's trend carries <P> against P0, the barostat's mirror of it)."""
+    "length" and "<kind>:<quantity>"; H's trend carries <P> against P0, the barostat's mirror of it).
+
+    Parameters
+    ----------
+    window : dem.stationarity.SteadyWindow
+
+    Returns
+    -------
+    list of str
+        One phrase per failed test, in the window's order of tests; empty when every test passed.
+    """
     n = window.stop - window.start
     words = []
     for test, result in window.tests.items():
@@ -110,7 +144,17 @@ def plain_verdict(window) -> list[str]:
 
 def steady_verdict(window) -> str:
     """The verdict of a dem.stationarity.SteadyWindow in plain words: steady, or which tests failed and why,
-    and which quantities are steady on their own tests even so (their steady_<q> columns)."""
+    and which quantities are steady on their own tests even so (their steady_<q> columns).
+
+    Parameters
+    ----------
+    window : dem.stationarity.SteadyWindow
+
+    Returns
+    -------
+    str
+        ``"steady (all tests passed on ...)"`` or ``"NOT steady: ..."`` (:func:`plain_verdict`).
+    """
     tested = _and(WHAT.get(q, q) for q in window.quantities)
     if window.steady:
         return f"steady (all tests passed on {tested})"
@@ -126,7 +170,25 @@ def steady_verdict(window) -> str:
 def sparse_warning(series, window, mu, denser=()) -> str | None:
     """A line when the window holds too few samples for converged block errors on both of its halves
     (MIN_EFFECTIVE_SAMPLES effectively independent samples each): the series is sparse; names the denser
-    file the log writes, if any.  `series`: the monitored series (dem.result.monitored_series)."""
+    file the log writes, if any.
+
+    Parameters
+    ----------
+    series : pandas.DataFrame
+        The monitored series (dem.result.monitored_series).
+    window : dem.stationarity.SteadyWindow
+        Its steady window.
+    mu : dem.stationarity.BlockMean
+        mu's mean over the window (its ``converged`` flag).
+    denser : sequence of str
+        The fix ave/time files the log writes.
+
+    Returns
+    -------
+    str or None
+        The warning, with the samples needed (from the largest statistical inefficiency of mu and of each
+        series whose convergence test failed) and the advice; None when the window holds enough.
+    """
     part = series.iloc[window.start:]
     # mu's error is the one reported; another series counts only where its drift mattered (its converged
     # test failed: a negligible drift passes it)
@@ -146,7 +208,29 @@ def sparse_warning(series, window, mu, denser=()) -> str | None:
 
 
 def evaluate(frame: pd.DataFrame, expression: str, role: str, source: str) -> np.ndarray:
-    """The column, negated column ("-name") or pandas expression `expression` of `frame` as floats."""
+    """The column, negated column ("-name") or pandas expression `expression` of `frame` as floats.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        The selected samples.
+    expression : str
+        A column name, ``"-name"``, or an expression of ``DataFrame.eval``.
+    role : str
+        The role it is mapped to (strain, P, tau, ...), for the message.
+    source : str
+        The file, for the message.
+
+    Returns
+    -------
+    numpy.ndarray
+        One float per row of `frame` (NaN where a value is not a number).
+
+    Raises
+    ------
+    DataError
+        A missing column, an expression that cannot be evaluated, or one that is not a column of the samples.
+    """
     if expression in frame.columns:
         values = frame[expression]
     elif expression.startswith("-") and expression[1:].strip() in frame.columns:
@@ -166,7 +250,25 @@ def evaluate(frame: pd.DataFrame, expression: str, role: str, source: str) -> np
 
 
 def select_samples(series: Series, spec: ReduceSpec) -> pd.DataFrame:
-    """The rows of `series` that the map selects (`runs` of a LAMMPS log, then `where`)."""
+    """The rows of `series` that the map selects (`runs` of a LAMMPS log, then `where`).
+
+    Parameters
+    ----------
+    series : Series
+        The file's samples.
+    spec : ReduceSpec
+        The map (its ``runs`` and ``where``).
+
+    Returns
+    -------
+    pandas.DataFrame
+        The selected rows, indexed from 0.
+
+    Raises
+    ------
+    DataError
+        `runs` on a file without thermo sections, a `where` that is no condition, or a selection left empty.
+    """
     source, frame = str(series.path), series.frame
     if spec.runs is not None:
         if "run" not in frame.columns:
@@ -197,7 +299,20 @@ def select_samples(series: Series, spec: ReduceSpec) -> pd.DataFrame:
 
 def file_value(series: Series, frame: pd.DataFrame):
     """lookup(name) for "${name}" in a map: the log's variable `name`, or the column `name` of the selected
-    samples when it is constant; None otherwise."""
+    samples when it is constant; None otherwise.
+
+    Parameters
+    ----------
+    series : Series
+        The file read (its ``meta["variables"]``).
+    frame : pandas.DataFrame
+        The selected samples.
+
+    Returns
+    -------
+    callable
+        ``lookup(name) -> float or None``.
+    """
     def lookup(name):
         if name in series.meta.get("variables", {}):
             return series.meta["variables"][name]
@@ -210,7 +325,31 @@ def file_value(series: Series, frame: pd.DataFrame):
 
 
 def mapped_samples(frame: pd.DataFrame, spec: ReduceSpec, conditions: RunConditions, source: str) -> pd.DataFrame:
-    """The selected samples with the columns strain, P, tau and the mapped optional roles."""
+    """The selected samples with the columns strain, P, tau and the mapped optional roles.
+
+    P, tau and time with [column_units] are converted to the system's base units; without a strain column,
+    the strain is the shear rate times the time since the first sample.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        The selected samples (:func:`select_samples`).
+    spec : ReduceSpec
+        The map (its ``columns`` and ``column_units``).
+    conditions : RunConditions
+        The run's conditions (units, dimension, shear rate).
+    source : str
+        The file, for the message.
+
+    Returns
+    -------
+    pandas.DataFrame
+
+    Raises
+    ------
+    DataError
+        A value that is not finite, or a strain that does not increase.
+    """
     out = {role: evaluate(frame, expression, role, source) for role, expression in spec.columns.items()}
     for role in ("P", "tau", "time"):
         if role in out and role in spec.column_units:
@@ -232,7 +371,19 @@ def mapped_samples(frame: pd.DataFrame, spec: ReduceSpec, conditions: RunConditi
 
 
 def conversion_text(c: RunConditions, P) -> str:
-    """The conversion (dimensional inputs -> I, C, K) in one line, for the row's provenance."""
+    """The conversion (dimensional inputs -> I, C, K) in one line, for the row's provenance.
+
+    Parameters
+    ----------
+    c : RunConditions
+        The run's conditions.
+    P : float
+        The pressure the numbers are taken at (the measured <P>), in the system's base units.
+
+    Returns
+    -------
+    str
+    """
     cyl = " with P = P_line/d, rho = rho_area/d (2D)" if c.dimension == 2 else ""
     softness = "K = <P> d/k" if c.contact_law == "hookean" else "K = <P>/E*"
     stiffness = f"k = {c.k:.6g}" if c.contact_law == "hookean" else f"E* = {c.E_star:.6g}"
@@ -249,7 +400,33 @@ def _numbers(c: RunConditions, P):
 
 def reduce_samples(samples: pd.DataFrame, conditions: RunConditions, *, min_window=5.0, assume_homogeneous=False,
                    source="series", denser=()) -> Reduction:
-    """Steps 1-4 of the module docstring on mapped samples (strain, P, tau and optional phi, H, Z)."""
+    """Steps 1-4 of the module docstring on mapped samples (strain, P, tau and optional phi, H, Z).
+
+    Parameters
+    ----------
+    samples : pandas.DataFrame
+        The mapped samples (:func:`mapped_samples`).
+    conditions : RunConditions
+        The run's conditions.
+    min_window : float
+        Strain the steady window must span.
+    assume_homogeneous : bool
+        The user says the flow is homogeneous (banding_class "homogeneous" instead of "unresolved").
+    source : str
+        The file, for messages and the row's ``source``.
+    denser : sequence of str
+        The fix ave/time files the log writes, named by a sparse-series warning.
+
+    Returns
+    -------
+    Reduction
+
+    Raises
+    ------
+    DataError
+        Fewer than MIN_SAMPLES samples or less than `min_window` strain, a mean P <= 0, or a mean P more than
+        PRESSURE_MISMATCH times off the imposed pressure (stress columns in other units).
+    """
     n = len(samples)
     span = float(samples["strain"].iloc[-1] - samples["strain"].iloc[0]) if n else 0.0
     if n < MIN_SAMPLES or span < min_window:
@@ -310,7 +487,30 @@ def reduce_samples(samples: pd.DataFrame, conditions: RunConditions, *, min_wind
 
 
 def reduce_file(path, spec: ReduceSpec) -> tuple[Reduction, dict]:
-    """Read, map and reduce one file; returns the reduction and its provenance record."""
+    """Read, map and reduce one file.  A log's single ``fix deform ... xy erate`` gives the shear rate when
+    the map gives none.
+
+    Parameters
+    ----------
+    path : path-like
+        The time-series file.
+    spec : ReduceSpec
+        The map (a manifest row for `path` overrides its conditions: :meth:`ReduceSpec.for_file`).
+
+    Returns
+    -------
+    reduction : Reduction
+    record : dict
+        The file's provenance: its SHA-256, format, meta, the map, the run's conditions as given, the
+        conversion, the steady window and its tests, the warnings and the number of samples.
+
+    Raises
+    ------
+    DataError
+        Bad content (:func:`read_series`, :func:`select_samples`, :func:`mapped_samples`,
+        :func:`reduce_samples`), several shear rates in the log, or units other than lj for a log that
+        echoes no ``units``.
+    """
     spec = spec.for_file(path)
     series = read_series(path, spec.format)
     source = str(path)
@@ -350,8 +550,30 @@ def reduce_file(path, spec: ReduceSpec) -> tuple[Reduction, dict]:
 
 
 def reduce_files(paths, spec: ReduceSpec, *, on_run=None) -> tuple[pd.DataFrame, list]:
-    """Reduce every file of `paths` into one validated table (rheology.table schema) and their records;
-    `on_run(reduction)` is called after each file (progress)."""
+    """Reduce every file of `paths` into one validated table (rheology.table schema) and their records.
+
+    Parameters
+    ----------
+    paths : sequence of path-like
+        The time-series files, each run once.
+    spec : ReduceSpec
+        The map; with a manifest, every file must have a row in it.
+    on_run : callable, optional
+        ``on_run(reduction)`` after each file (progress).
+
+    Returns
+    -------
+    table : pandas.DataFrame
+        One validated row per file, in the order of `paths`.
+    records : list of dict
+        Each file's provenance record (:func:`reduce_file`).
+
+    Raises
+    ------
+    DataError
+        No file given, a file missing from the manifest, the same series given twice, bad content, or two
+        rows of the same point (rheology.table.check_unique_rows).
+    """
     rows, records, seen = [], [], {}
     if spec.manifest:
         missing = [str(p) for p in paths if str(Path(p).resolve()) not in spec.manifest]
@@ -376,7 +598,27 @@ def reduce_files(paths, spec: ReduceSpec, *, on_run=None) -> tuple[pd.DataFrame,
 
 def write_table(table: pd.DataFrame, records: list, out) -> tuple[Path, Path]:
     """The table (CSV or Parquet, by the suffix of `out`) and its provenance beside it
-    (<stem>.provenance.json: the toolkit's provenance and each row's record)."""
+    (<stem>.provenance.json: the toolkit's provenance and each row's record), written atomically.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        The reduced table (:func:`reduce_files`).
+    records : list of dict
+        The rows' records.
+    out : path-like
+        The table file: .csv, .parquet or .pq.
+
+    Returns
+    -------
+    table_path : pathlib.Path
+    provenance_path : pathlib.Path
+
+    Raises
+    ------
+    ValueError
+        `out` has another suffix.
+    """
     out = Path(out)
     suffix = out.suffix.lower()
     if suffix not in (".csv", ".parquet", ".pq"):
