@@ -114,7 +114,30 @@ def _system_unit(units, exponents):
 def to_system(key, value, units, dimension, *, unit=None):
     """The magnitude of quantity `key` in the base units of system `units` (a plain number in lj).
 
-    `value` is a number (in the system's units, or in `unit` when given) or a string with its units."""
+    Parameters
+    ----------
+    key : str
+        The quantity: a [run] key (shear_rate, pressure, k, E_star, E, f0, d, rho) or a column role (P, tau,
+        time); it fixes the physical dimension expected.
+    value : float or str
+        A number (in the system's units, or in `unit` when given) or a string with its units ("10 kPa").
+    units : str
+        The system: one of `UNIT_SYSTEMS`.
+    dimension : int
+        2 or 3: in 2D a stress is a force per length and a density a mass per area.
+    unit : str, optional
+        The units of a plain-number `value` (a column's [column_units]).
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    ValueError
+        Units given with ``units = "lj"``, a value that is not a number or quantity, or units of another
+        physical dimension than `key`'s.
+    """
     if units == "lj":
         if isinstance(value, str) or unit is not None:
             raise ValueError(f"{key} = {value!r}{' ' + unit if unit else ''}: units that do not fit: units = 'lj' is a "
@@ -147,7 +170,39 @@ def _number(key, value):
 
 @dataclass(frozen=True)
 class RunConditions:
-    """What a run was, in the base units of its system: the inputs of rheology.numbers.dimensional_numbers."""
+    """What a run was, in the base units of its system: the inputs of rheology.numbers.dimensional_numbers.
+
+    Attributes
+    ----------
+    units : str
+        The unit system, one of `UNIT_SYSTEMS`.
+    dimension : int
+        2 or 3.
+    contact_law : str
+        One of rheology.numbers.CONTACT_LAWS.
+    shear_rate : float
+        gdot (> 0).
+    d : float
+        Mean grain diameter (> 0).
+    rho : float
+        Grain density (> 0; a mass per area in 2D).
+    f0 : float
+        Cohesive (pull-off) force (>= 0).
+    k : float or None
+        Normal stiffness of the hookean law (force per length); None for the other laws.
+    E_star : float or None
+        Contact modulus of hertz, dmt and jkr (given, or from E and nu); None for hookean.
+    pressure : float or None
+        Imposed P0; None: not pressure-controlled (no barostat test).
+    e : float or None
+        Restitution coefficient, if given.
+    mu_p : float or None
+        Grain friction coefficient, if given.
+    N : int or None
+        Number of grains, if given.
+    given : dict
+        The [run] values as the user wrote them (provenance).
+    """
 
     units: str
     dimension: int
@@ -167,7 +222,29 @@ class RunConditions:
 
 @dataclass(frozen=True)
 class ReduceSpec:
-    """A map: how to read the series (columns, selection) and what the run was (conditions)."""
+    """A map: how to read the series (columns, selection) and what the run was (conditions).
+
+    Attributes
+    ----------
+    columns : dict
+        ``role -> expression`` (a column name, ``"-name"`` or an expression of columns).
+    run : dict
+        [run] as given; converted per file (:meth:`conditions`), once the file's units and dimension are known.
+    column_units : dict
+        ``role -> units`` of the P, tau and time columns.
+    format : str or None
+        One of cohesive.reduce.readers.FORMATS; None: told from each file.
+    runs : tuple of int or None
+        The thermo sections of a LAMMPS log to keep; None: all.
+    where : str or None
+        A pandas query on the file's columns.
+    min_window : float
+        Strain the steady window must span (>= 0).
+    assume_homogeneous : bool
+        The flows are declared homogeneous.
+    manifest : dict
+        ``resolved file path -> {key: value}`` of its manifest row (:func:`load_manifest`).
+    """
 
     columns: dict  # role -> expression
     run: dict  # [run] as given (converted per file, after the file's own units and dimension are known)
@@ -180,7 +257,19 @@ class ReduceSpec:
     manifest: dict = field(default_factory=dict)  # resolved file path -> {key: value} of its manifest row
 
     def for_file(self, path) -> "ReduceSpec":
-        """The map with the manifest's row of `path` applied (its [run] values and `runs`, `where`)."""
+        """The map with the manifest's row of `path` applied (its [run] values and `runs`, `where`).
+
+        Parameters
+        ----------
+        path : path-like
+            The file about to be reduced.
+
+        Returns
+        -------
+        ReduceSpec
+            This map itself when the manifest has no row for `path`; else a copy with the row applied and
+            no manifest.
+        """
         row = dict(self.manifest.get(_key(path), {}))
         if not row:
             return self
@@ -192,7 +281,32 @@ class ReduceSpec:
     def conditions(self, file_units=None, file_dimension=None, source="", lookup=None, defaults=None) -> RunConditions:
         """The run's conditions, with the file's own values for "${name}" (`lookup`) and for the keys the map
         leaves out (`defaults`, e.g. the shear rate of a log's fix deform), checked against what its file
-        says (a LAMMPS log's units and dimension)."""
+        says (a LAMMPS log's units and dimension).
+
+        Parameters
+        ----------
+        file_units : str, optional
+            The units the file ran in (a LAMMPS log's `units`).
+        file_dimension : int, optional
+            The file's dimension (a LAMMPS log's `dimension`).
+        source : str
+            The file, for messages.
+        lookup : callable, optional
+            ``lookup(name) -> float or None`` for "${name}" (cohesive.reduce.reduce.file_value).
+        defaults : dict, optional
+            Values of keys the map leaves out.
+
+        Returns
+        -------
+        RunConditions
+
+        Raises
+        ------
+        DataError
+            A "${name}" the file has no value of (:func:`resolve_references`).
+        ValueError
+            Conditions that are incomplete, out of range or do not fit the file (:func:`run_conditions`).
+        """
         run = resolve_references({**(defaults or {}), **self.run}, lookup or (lambda name: None), source)
         return run_conditions(run, file_units=file_units, file_dimension=file_dimension, source=source)
 
@@ -220,7 +334,28 @@ def _runs(value) -> tuple:
 
 
 def load_manifest(path, reduced_from=None) -> dict:
-    """{resolved file path: {key: value}} from a manifest CSV (see the module docstring)."""
+    """The rows of a manifest CSV (see the module docstring), by the file each names.
+
+    Parameters
+    ----------
+    path : path-like
+        The manifest: a header with a ``file`` column, one row per file.
+    reduced_from : optional
+        Not used.
+
+    Returns
+    -------
+    dict
+        ``resolved file path -> {key: value}`` of the row's non-empty cells (numbers parsed; runs and where
+        kept as text).
+
+    Raises
+    ------
+    FileNotFoundError
+        No file at `path`.
+    ValueError
+        No ``file`` column or no row, an unknown column, a row without a file, or a file listed twice.
+    """
     import csv
 
     path = Path(path)
@@ -249,8 +384,31 @@ def load_manifest(path, reduced_from=None) -> dict:
 
 
 def load_spec(path=None, *, columns=None, settings=None, manifest=None) -> ReduceSpec:
-    """A map from a TOML file and/or command-line items (`columns`: ROLE=EXPR, `settings`: KEY=VALUE,
-    which override the file's; `manifest`: a manifest CSV, which overrides the map's `manifest`)."""
+    """A map from a TOML file and/or command-line items, which override the file's.
+
+    Parameters
+    ----------
+    path : path-like, optional
+        The TOML map (see the module docstring).
+    columns : iterable of str, optional
+        ``ROLE=EXPR`` items (``--col``).
+    settings : iterable of str, optional
+        ``KEY=VALUE`` items (``--set``): top-level keys or [run] keys.
+    manifest : path-like, optional
+        A manifest CSV (``--manifest``), instead of the map's `manifest` (which is relative to the map).
+
+    Returns
+    -------
+    ReduceSpec
+
+    Raises
+    ------
+    FileNotFoundError
+        The map or the manifest does not exist.
+    ValueError
+        A map that is not UTF-8 TOML, an unknown key, an item without ``=``, P or tau unmapped, neither strain
+        nor time mapped, a bad `runs`, min_window < 0, or assume_homogeneous not true or false.
+    """
     data = {}
     if path is not None:
         path = Path(path)
@@ -330,7 +488,27 @@ _REFERENCE = re.compile(r"^\$\{(\w+)\}\s*(.*)$")
 
 def resolve_references(run: dict, lookup, source="") -> dict:
     """[run] with every "${name}" (optionally followed by units) replaced by `lookup(name)`, a number
-    read from the file (None where the file has no such value)."""
+    read from the file (None where the file has no such value).
+
+    Parameters
+    ----------
+    run : dict
+        The [run] values.
+    lookup : callable
+        ``lookup(name) -> float or None``.
+    source : str
+        The file, for the message.
+
+    Returns
+    -------
+    dict
+        `run` with each reference replaced by its number (a string "number units" where units follow).
+
+    Raises
+    ------
+    DataError
+        The file has no value of a referenced name.
+    """
     out = {}
     for key, value in run.items():
         m = _REFERENCE.match(value) if isinstance(value, str) else None
@@ -347,7 +525,30 @@ def resolve_references(run: dict, lookup, source="") -> dict:
 
 
 def run_conditions(run: dict, *, file_units=None, file_dimension=None, source="") -> RunConditions:
-    """[run] -> RunConditions in the base units of the run's system, after checking the units."""
+    """[run] -> RunConditions in the base units of the run's system, after checking the units.
+
+    Parameters
+    ----------
+    run : dict
+        The [run] values, references resolved.
+    file_units : str, optional
+        The units the file ran in; the map's must agree, and it is the default (else lj).
+    file_dimension : int, optional
+        The file's dimension; the map's must agree, and it is the default.
+    source : str
+        The file, for messages.
+
+    Returns
+    -------
+    RunConditions
+
+    Raises
+    ------
+    ValueError
+        Unknown units or contact law, units or dimension that disagree with the file, a missing shear_rate,
+        d or rho, a stiffness or modulus that does not fit the contact law, units that do not fit a quantity,
+        or a value out of range (shear_rate, d, rho, k, E_star, pressure > 0; f0 >= 0; N a positive integer).
+    """
     at = f"{source}: " if source else ""
     units = run.get("units", file_units or "lj")
     if units not in UNIT_SYSTEMS:
