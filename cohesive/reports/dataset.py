@@ -55,7 +55,19 @@ def _flag(table, column):
 
 def enhancement(table: pd.DataFrame) -> pd.DataFrame:
     """Steady homogeneous cohesive rows with g = mu/mu_d and its error, mu_d (and its error) from the C = 0
-    row of the same imposed I, K and seed (else of any seed), and X = C K^(1/2) at the measured pressure."""
+    row of the same imposed I, K and seed (else of any seed), and X = C K^(1/2) at the measured pressure.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        A table in the rheology.table schema (imposed columns optional: the measured I, C, K stand in).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns I_imposed, C_imposed, K_imposed, I, C, K, seed, g, g_err (relative errors of mu and mu_d in
+        quadrature) and X; a row without a C = 0 partner is left out.
+    """
     t = _imposed(table)
     t = t[_flag(t, "steady") & _flag(t, "homogeneous")]
     dry = t[t["C_imposed"] == 0]
@@ -75,7 +87,21 @@ def enhancement(table: pd.DataFrame) -> pd.DataFrame:
 
 def replica_scatter(table: pd.DataFrame, columns=("mu", "phi")) -> pd.DataFrame:
     """Points run with more than one seed: per quantity the spread between the seeds against the block
-    errors, z = (x_1 - x_2)/(e_1^2 + e_2^2)^(1/2) for the first two seeds."""
+    errors, z = (x_1 - x_2)/(e_1^2 + e_2^2)^(1/2) for the first two seeds.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        A table in the rheology.table schema; its steady rows are used.
+    columns : sequence of str
+        The quantities compared (each with its ``<c>_err`` column).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per replicated imposed point: ``<c>_1``, ``<c>_2``, ``<c>_z`` (NaN for zero errors), whether
+        both error bars converged where the table says, and both delta_v_corrected where present.
+    """
     t = _imposed(table)
     t = t[_flag(t, "steady")]
     rows = []
@@ -98,7 +124,21 @@ def replica_scatter(table: pd.DataFrame, columns=("mu", "phi")) -> pd.DataFrame:
 
 def finite_size(table: pd.DataFrame, other: pd.DataFrame, columns=("mu", "phi")) -> pd.DataFrame:
     """At the imposed points both tables hold (steady rows, first seed), the difference of each quantity
-    and its size in combined standard errors."""
+    and its size in combined standard errors.
+
+    Parameters
+    ----------
+    table, other : pandas.DataFrame
+        The two datasets (rheology.table schema, with a column N).
+    columns : sequence of str
+        The quantities compared (each with its ``<c>_err`` column).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Per shared point: N, N_other, ``<c>``, ``<c>_other``, ``<c>_difference``, ``<c>_z`` and the banding
+        classes of both where present.
+    """
     a, b = (_imposed(t)[_flag(t, "steady")] for t in (table, other))
     a = a.sort_values("seed").drop_duplicates(list(KEYS))
     b = b.sort_values("seed").drop_duplicates(list(KEYS))
@@ -116,7 +156,22 @@ def finite_size(table: pd.DataFrame, other: pd.DataFrame, columns=("mu", "phi"))
 
 
 def plot_flow_curve(table, other=None, ax=None):
-    """mu(I) and phi(I) without cohesion at the most common K, with the 2D reference bands."""
+    """mu(I) and phi(I) without cohesion at the most common K, with the 2D reference bands.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        The dataset (its steady C = 0 rows are drawn).
+    other : pandas.DataFrame, optional
+        A second dataset drawn beside it.
+    ax : sequence of two matplotlib.axes.Axes, optional
+        The mu and phi panels; default: a new figure of two.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure of the axes.
+    """
     import matplotlib.pyplot as plt
 
     if ax is None:
@@ -144,7 +199,20 @@ def plot_flow_curve(table, other=None, ax=None):
 
 
 def plot_collapse(enh: pd.DataFrame, ax=None):
-    """g - 1 against X = C K^(1/2), one panel per imposed I held by more than one softness."""
+    """g - 1 against X = C K^(1/2), one panel per imposed I (one colour and marker per softness).
+
+    Parameters
+    ----------
+    enh : pandas.DataFrame
+        The rows of :func:`enhancement`.
+    ax : sequence of matplotlib.axes.Axes, optional
+        One panel per imposed I, in increasing order; default: a new figure.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure of the axes.
+    """
     import matplotlib.pyplot as plt
 
     levels = sorted(enh["I_imposed"].unique())
@@ -169,7 +237,20 @@ def plot_collapse(enh: pd.DataFrame, ax=None):
 
 
 def plot_banding_map(table, ax=None):
-    """Each run's banding class in the (I, C) plane at the most common softness; unsteady runs hollow."""
+    """Each run's banding class in the (I, C) plane at the most common softness; unsteady runs faded.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        The dataset (a row without banding_class counts as "unresolved").
+    ax : matplotlib.axes.Axes, optional
+        Default: a new figure.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure of the axes.
+    """
     import matplotlib.pyplot as plt
 
     if ax is None:
@@ -198,6 +279,22 @@ def plot_banding_map(table, ax=None):
 
 @dataclass
 class DatasetReport:
+    """What :func:`dataset_report` measured and where it wrote it.
+
+    Attributes
+    ----------
+    table : pandas.DataFrame
+        The dataset reported on.
+    enhancement : pandas.DataFrame
+        The rows of :func:`enhancement` (enhancement.csv).
+    replicas : pandas.DataFrame
+        The rows of :func:`replica_scatter` (replicas.csv, when not empty).
+    finite_size : pandas.DataFrame or None
+        The rows of :func:`finite_size` against the other dataset (finite_size.csv); None without one.
+    folder : pathlib.Path
+        The folder written.
+    """
+
     table: pd.DataFrame
     enhancement: pd.DataFrame
     replicas: pd.DataFrame
@@ -221,7 +318,25 @@ def _err(value) -> str:
 
 def dataset_report(table: pd.DataFrame, out, *, other=None, source="table", other_source="other",
                    formats=("png",)) -> DatasetReport:
-    """Write the figures (in `formats`), tables and report.md of a dataset (module docstring) into `out`."""
+    """Write the figures (in `formats`), tables and report.md of a dataset (module docstring) into `out`.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        The dataset (rheology.table schema).
+    out : path-like
+        The folder, created if needed.
+    other : pandas.DataFrame, optional
+        A second dataset for the flow curve and the finite-size differences.
+    source, other_source : str
+        The datasets' names in report.md.
+    formats : sequence of str
+        The figures' file formats (rheology.provenance.save_figure).
+
+    Returns
+    -------
+    DatasetReport
+    """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     enh = enhancement(table)
