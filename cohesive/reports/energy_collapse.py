@@ -74,7 +74,21 @@ def _imposed(table):
 
 def enhancement_rows(table: pd.DataFrame, homogeneous_only: bool = False) -> pd.DataFrame:
     """The cohesive steady rows with family, series, g, g_err and the candidate numbers (NaN where a number
-    does not apply: W^cap without a rupture distance)."""
+    does not apply: W^cap without a rupture distance).
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        A table with contact and adhesion columns (rheology.table.contact_models); imposed I, C, K optional.
+    homogeneous_only : bool
+        Keep only the rows with homogeneous = True.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per cohesive row with a C = 0 partner of the same imposed I, K and contact law: contact,
+        adhesion, I, C, K, rupture, series, mu, mu_d, g, g_err, W, W_dmt, W_cap, banding_class, homogeneous.
+    """
     t = _imposed(table)
     if "steady" in t:
         t = t[t["steady"].astype(bool)]
@@ -101,7 +115,20 @@ def enhancement_rows(table: pd.DataFrame, homogeneous_only: bool = False) -> pd.
 
 
 def matched_sets(rows: pd.DataFrame, number: str) -> list[pd.DataFrame]:
-    """Groups of rows from different series whose `number` agrees within MATCH (each row in one group)."""
+    """Groups of rows from different series whose `number` agrees within MATCH (each row in one group).
+
+    Parameters
+    ----------
+    rows : pandas.DataFrame
+        Rows of :func:`enhancement_rows`.
+    number : str
+        A key of NUMBERS.
+
+    Returns
+    -------
+    list of pandas.DataFrame
+        Each a set of at least two rows, one per series, |ln(X/X_0)| < MATCH of its smallest X_0.
+    """
     ordered = rows.dropna(subset=[number]).sort_values(number)
     sets, used = [], set()
     for index, row in ordered.iterrows():
@@ -122,7 +149,21 @@ def _curve(series: pd.DataFrame, number: str):
 
 
 def interpolation_deviations(rows: pd.DataFrame, number: str) -> pd.DataFrame:
-    """Every row against every other series' curve where its number lies inside it: D and its error."""
+    """Every row against every other series' curve where its number lies inside it: D and its error.
+
+    Parameters
+    ----------
+    rows : pandas.DataFrame
+        Rows of :func:`enhancement_rows`.
+    number : str
+        A key of NUMBERS.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Per comparison: series, C, against (the other series), the number X, g, g_other (the other curve at
+        X), D = g - g_other and sigma (the row's and the curve's errors in quadrature).
+    """
     data = rows.dropna(subset=[number])
     out = []
     for name, other in data.groupby("series"):
@@ -141,7 +182,20 @@ def interpolation_deviations(rows: pd.DataFrame, number: str) -> pd.DataFrame:
 
 
 def energy_fit(rows: pd.DataFrame, number: str) -> tuple[float, float, float]:
-    """(b_I, its error, chi2/dof) of g = 1 + b_I X by weighted least squares (Macaulay's law at fixed I)."""
+    """(b_I, its error, chi2/dof) of g = 1 + b_I X by weighted least squares (Macaulay's law at fixed I).
+
+    Parameters
+    ----------
+    rows : pandas.DataFrame
+        Rows of :func:`enhancement_rows` (weights 1/g_err^2).
+    number : str
+        The key of NUMBERS that is X.
+
+    Returns
+    -------
+    b_I, b_I_err, chi2_dof : float
+        NaN each with fewer than two rows.
+    """
     data = rows.dropna(subset=[number])
     x, y, s = data[number].to_numpy(), data["g"].to_numpy() - 1.0, data["g_err"].to_numpy()
     if x.size < 2:
@@ -153,7 +207,19 @@ def energy_fit(rows: pd.DataFrame, number: str) -> tuple[float, float, float]:
 
 def exponent_fit(rows: pd.DataFrame) -> dict:
     """g = 1 + A (C K^beta R)^q by weighted least squares (R = d_rup/d where given, else 1): beta, q, A with
-    standard errors scaled by the reduced chi2, the reduced chi2 and the degrees of freedom."""
+    standard errors scaled by the reduced chi2, the reduced chi2 and the degrees of freedom.
+
+    Parameters
+    ----------
+    rows : pandas.DataFrame
+        Rows of :func:`enhancement_rows` of one family at one I.
+
+    Returns
+    -------
+    dict
+        beta, beta_err, q, q_err, A, fit_chi2_red and dof; NaN values (dof kept) with fewer than one degree
+        of freedom, a single K, or a singular Jacobian.
+    """
     from scipy.optimize import least_squares
 
     C, K, g, s = (rows[c].to_numpy(dtype=float) for c in ("C", "K", "g", "g_err"))
@@ -180,7 +246,21 @@ def exponent_fit(rows: pd.DataFrame) -> dict:
 
 
 def collapse_scores(rows: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """(scores, sets): per family, I and number the matched-number statistics and the fit; the matched sets."""
+    """Per family, I and number the matched-number statistics and the fit; the matched sets.
+
+    Parameters
+    ----------
+    rows : pandas.DataFrame
+        Rows of :func:`enhancement_rows`.
+
+    Returns
+    -------
+    scores : pandas.DataFrame
+        Per (contact, adhesion, I, number): rows, compared, chi2_n, rms_D, rms_sigma, matched_sets,
+        sets_across_K, max_set_z, b_I, b_I_err and fit_chi2.
+    sets : pandas.DataFrame
+        Per matched set: its number, mean X, members, spread, spread_err and z = spread/spread_err.
+    """
     scores, sets = [], []
     for (contact, adhesion, I), group in rows.groupby(["contact", "adhesion", "I"], sort=False):
         for number in NUMBERS:
@@ -192,7 +272,8 @@ def collapse_scores(rows: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
             z = [float((s["g"].max() - s["g"].min()) / math.hypot(s.loc[s["g"].idxmax(), "g_err"],
                                                                    s.loc[s["g"].idxmin(), "g_err"])) for s in found]
             scores.append({"contact": contact, "adhesion": adhesion, "I": I, "number": number, "rows": len(group),
-                           "compared": len(dev), "chi2_n": float(np.mean((dev["D"] / dev["sigma"]) ** 2)) if len(dev) else math.nan,
+                           "compared": len(dev),
+                           "chi2_n": float(np.mean((dev["D"] / dev["sigma"]) ** 2)) if len(dev) else math.nan,
                            "rms_D": float(np.sqrt(np.mean(dev["D"] ** 2))) if len(dev) else math.nan,
                            "rms_sigma": float(np.sqrt(np.mean(dev["sigma"] ** 2))) if len(dev) else math.nan,
                            "matched_sets": len(found), "sets_across_K": sum(s["K"].nunique() > 1 for s in found),
@@ -203,14 +284,29 @@ def collapse_scores(rows: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
                 sets.append({"contact": contact, "adhesion": adhesion, "I": I, "number": number, "set": n + 1,
                              "X": float(s[number].mean()), "members": "; ".join(
                                  f"{r.series} C={r.C:g}: g={r.g:.3f}+-{r.g_err:.3f}" for r in s.itertuples()),
-                             "spread": float(hi["g"] - lo["g"]), "spread_err": float(math.hypot(hi["g_err"], lo["g_err"])),
+                             "spread": float(hi["g"] - lo["g"]),
+                             "spread_err": float(math.hypot(hi["g_err"], lo["g_err"])),
                              "z": z[n]})
     return pd.DataFrame(scores), pd.DataFrame(sets)
 
 
 def verdicts(scores: pd.DataFrame, rows: pd.DataFrame | None = None) -> pd.DataFrame:
     """Per family and I: the number that collapses the data (or none), whether the seed predicted it, and
-    (given the rows) the exponent of K the data ask for (:func:`exponent_fit`)."""
+    (given the rows) the exponent of K the data ask for (:func:`exponent_fit`).
+
+    Parameters
+    ----------
+    scores : pandas.DataFrame
+        The scores of :func:`collapse_scores`.
+    rows : pandas.DataFrame, optional
+        Rows of :func:`enhancement_rows`, for the exponent fit.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Per (contact, adhesion, I): collapses_on (empty when undecided), seed_number, seed_right (None when
+        undecided), why, and the exponent fit's columns given `rows`.
+    """
     out = []
     for (contact, adhesion, I), group in scores.groupby(["contact", "adhesion", "I"], sort=False):
         if rows is not None:
@@ -246,7 +342,22 @@ def verdicts(scores: pd.DataFrame, rows: pd.DataFrame | None = None) -> pd.DataF
 
 def plot_collapse(rows: pd.DataFrame, contact: str, adhesion: str, ax=None):
     """g against each candidate number for one family: a panel per number, a colour per I, a marker per
-    series (K, d_rup), error bars; banded or intermittent rows open.  Returns the Figure."""
+    series (K, d_rup), error bars; banded or intermittent rows open.
+
+    Parameters
+    ----------
+    rows : pandas.DataFrame
+        Rows of :func:`enhancement_rows`.
+    contact, adhesion : str
+        The family.
+    ax : matplotlib.axes.Axes or sequence of them, optional
+        One panel per number that applies to the family; default: a new figure.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure of the axes.
+    """
     import matplotlib.pyplot as plt
 
     family = rows[(rows["contact"] == contact) & (rows["adhesion"] == adhesion)]
@@ -285,7 +396,19 @@ def _table(frame: pd.DataFrame, floatfmt=".3g") -> str:
 
 @dataclass
 class AdhesionReport:
-    """What `cohesive adhesion` measured: the rows, the collapse scores, the matched sets, the verdicts."""
+    """What `cohesive adhesion` measured: the rows, the collapse scores, the matched sets, the verdicts.
+
+    Attributes
+    ----------
+    rows : pandas.DataFrame
+        Rows of :func:`enhancement_rows`.
+    scores : pandas.DataFrame
+        The scores of :func:`collapse_scores`.
+    sets : pandas.DataFrame
+        The matched sets of :func:`collapse_scores`.
+    verdicts : pandas.DataFrame
+        The verdicts of :func:`verdicts`.
+    """
 
     rows: pd.DataFrame
     scores: pd.DataFrame
@@ -293,20 +416,42 @@ class AdhesionReport:
     verdicts: pd.DataFrame
 
     def summary(self) -> str:
-        """One line per family and I: which number collapses its data and whether the seed said so."""
+        """One line per family and I: which number collapses its data and whether the seed said so.
+
+        Returns
+        -------
+        str
+        """
         lines = []
         for v in self.verdicts.itertuples():
             name = FAMILY_NAMES[(v.contact, v.adhesion)]
             if v.collapses_on:
                 lines.append(f"{name}, I = {v.I:g}: collapses on {v.collapses_on} "
-                             f"({'the seed' + chr(39) + 's prediction' if v.seed_right else 'not the seed' + chr(39) + 's ' + v.seed_number}); {v.why}")
+                             f"({'the seed' + chr(39) + 's prediction' if v.seed_right else 'not the seed' + chr(39) + 's ' + v.seed_number}); {v.why}")  # noqa: E501
             else:
                 lines.append(f"{name}, I = {v.I:g}: {v.why}")
         return "\n".join(lines)
 
 
 def analyse(table: pd.DataFrame, homogeneous_only: bool = False) -> AdhesionReport:
-    """The measurements of the module docstring on a table."""
+    """The measurements of the module docstring on a table.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        A table with contact and adhesion columns.
+    homogeneous_only : bool
+        Keep only the rows with homogeneous = True.
+
+    Returns
+    -------
+    AdhesionReport
+
+    Raises
+    ------
+    ValueError
+        No steady cohesive row has a C = 0 partner of the same I, K and contact law.
+    """
     rows = enhancement_rows(table, homogeneous_only)
     if rows.empty:
         raise ValueError("the table holds no steady cohesive row with a C = 0 row of the same I, K and contact "
@@ -317,7 +462,30 @@ def analyse(table: pd.DataFrame, homogeneous_only: bool = False) -> AdhesionRepo
 
 def adhesion_report(table: pd.DataFrame, out, *, source: str = "table", homogeneous_only: bool = False,
                     formats=("png",)) -> AdhesionReport:
-    """:func:`analyse`, then DIR/report.md, rows.csv, scores.csv, sets.csv and a figure per family."""
+    """:func:`analyse`, then DIR/report.md, rows.csv, scores.csv, sets.csv and a figure per family.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        A table with contact and adhesion columns.
+    out : path-like
+        The folder DIR, created if needed.
+    source : str
+        The table's name in report.md.
+    homogeneous_only : bool
+        Keep only the rows with homogeneous = True.
+    formats : sequence of str
+        The figures' file formats (rheology.provenance.save_figure).
+
+    Returns
+    -------
+    AdhesionReport
+
+    Raises
+    ------
+    ValueError
+        As :func:`analyse`.
+    """
     report = analyse(table, homogeneous_only)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
