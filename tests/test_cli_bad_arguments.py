@@ -63,7 +63,6 @@ CASES = [
     (MACAULAY[:-4] + ["--C", "-1", "--K", "1e-3"], "--C = -1.0 is out of range"),
     (MACAULAY[:-2] + ["--K", "0"], "--K = 0.0 is out of range"),
     (MACAULAY + ["--set", "mu_s=-3"], "mu_s = -3 is out of range; allowed: mu_s in [0, 2]"),
-    (MACAULAY + ["--params", "wild_fit.json"], "wild_fit.json: I_0 = 1e+06 is out of range"),
     (["predict", "--law", "gu", "--I", "0.01", "--C", "1", "--K", "1e-3", "--set", "phi=2"], "phi = 2 is out of range"),
     (MACAULAY + ["--out", "A_FILE/x"], "A_FILE is a file"),
     (["map", "--law", "macaulay", "--K", "-1"], "--K = -1.0 is out of range"),
@@ -75,6 +74,13 @@ CASES = [
     (["verify", "t.csv", "--out", "v/deeper", "--folds", "1"], "argument --folds: 1 is out of range; allowed: >= 2"),
 ]
 
+
+# a file whose content cannot be used is bad data (exit 1), not bad usage, and is named with its problem
+DATA_CASES = [
+    (MACAULAY + ["--params", "wild_fit.json"], "wild_fit.json: I_0 = 1e+06 is out of range"),
+    (["export", "wild_fit.json", "--out", "x"], "wild_fit.json: I_0 = 1e+06 is out of range"),
+    (["export", "empty_fits.json", "--out", "x"], "empty_fits.json: holds no fit"),
+]
 
 def _tree(root):
     return sorted(str(p.relative_to(root)) for p in root.rglob("*"))
@@ -99,6 +105,7 @@ def workplace(tmp_path, monkeypatch):
 
     wild = dict(LAWS["macaulay"].defaults, I_0=1e6)  # a fit file holds every parameter of its law
     (tmp_path / "wild_fit.json").write_text(json.dumps({"law": "macaulay", "params": wild}))
+    (tmp_path / "empty_fits.json").write_text(json.dumps({"fits": {}}))
     synthetic_table("macaulay", {}, I=np.geomspace(0.01, 0.3, 5), C=[0.0, 5.0], K=[1e-3], noise=0.0,
                     seed=1).to_csv(tmp_path / "t.csv", index=False)
     return tmp_path
@@ -115,6 +122,16 @@ def _main(argv):
 def test_bad_arguments_give_one_line_status_2_and_leave_nothing(workplace, capsys, argv, message):
     before = _tree(workplace)
     assert _main(argv) == 2
+    err = capsys.readouterr().err
+    assert message in err, err
+    assert err.count("\n") == 1 and err.endswith("\n"), err
+    assert _tree(workplace) == before
+
+
+@pytest.mark.parametrize("argv, message", DATA_CASES, ids=[" ".join(a[:1] + a[-2:]) for a, _ in DATA_CASES])
+def test_a_fit_file_of_bad_content_gives_one_line_status_1_and_leaves_nothing(workplace, capsys, argv, message):
+    before = _tree(workplace)
+    assert _main(argv) == 1
     err = capsys.readouterr().err
     assert message in err, err
     assert err.count("\n") == 1 and err.endswith("\n"), err

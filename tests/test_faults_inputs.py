@@ -57,14 +57,14 @@ def test_a_fit_file_without_a_parameter_is_refused_not_filled_with_the_default(f
     path = _edited_fit(fit_file, tmp_path, lambda params: params.pop("I_1"))
     for argv in (["export", str(path), "--out", str(tmp_path / "x")],
                  ["predict", "--params", str(path), "--I", "0.1", "--C", "5", "--K", "1e-3"]):
-        err = _error(capsys, argv)
+        err = _error(capsys, argv, status=1)  # the file's content: bad data
         assert "has no value of I_1" in err and str(path) in err
     assert not (tmp_path / "x").exists()
 
 
 def test_a_fit_file_with_a_parameter_out_of_bounds_is_refused(fit_file, tmp_path, capsys):
     path = _edited_fit(fit_file, tmp_path, lambda params: params.update(I_0=-1.0))
-    err = _error(capsys, ["export", str(path), "--out", str(tmp_path / "x")])
+    err = _error(capsys, ["export", str(path), "--out", str(tmp_path / "x")], status=1)
     assert "I_0 = -1 is out of range; allowed: I_0 in [0.0001, 10]" in err
 
 

@@ -13,6 +13,7 @@ import json
 from pathlib import Path
 
 from cohesive.errors import UsageError
+from rheology.domain import DataError
 
 from ._common import add_extrapolate_argument, check_fit_domain, parse_assignments
 
@@ -51,9 +52,11 @@ def load_fit(path, law=None):
 
     Raises
     ------
+    rheology.domain.DataError
+        The file is not JSON, holds no fit, names an unknown law, or its parameters are incomplete, unknown,
+        not numbers or out of the law's bounds (bad data: exit 1).
     UsageError
-        The file is not JSON, holds no fit (or none of `law`), is a fit of another law, names an unknown
-        law, or its parameters are incomplete, unknown, not numbers or out of the law's bounds.
+        `law` is not among the file's fits, or disagrees with the file's law (bad usage: exit 2).
     """
     from cohesive.commands.limits import check_fit_record
     from rheology.fit import FitResult
@@ -62,21 +65,21 @@ def load_fit(path, law=None):
     try:
         record = json.loads(Path(path).read_text())
     except json.JSONDecodeError as exc:
-        raise UsageError(f"{path}: not valid JSON ({exc.msg}, line {exc.lineno})") from None
+        raise DataError(f"{path}: not valid JSON ({exc.msg}, line {exc.lineno})") from None
     if isinstance(record, dict) and isinstance(record.get("fits"), dict):
         fits = record["fits"]
         if not fits:
-            raise UsageError(f"{path}: holds no fit")
+            raise DataError(f"{path}: holds no fit")
         name = law or next(iter(fits))
         if name not in fits:
             raise UsageError(f"--law {name}: {path} holds fits of {', '.join(fits)}")
         record = fits[name]
     if not isinstance(record, dict) or "law" not in record or not isinstance(record.get("params"), dict):
-        raise UsageError(f"{path}: expected a fit result with keys 'law' and 'params' (cohesive fit --json)")
+        raise DataError(f"{path}: expected a fit result with keys 'law' and 'params' (cohesive fit --json)")
     if law is not None and record["law"] != law:
         raise UsageError(f"--law {law} disagrees with {path}, a fit of law {record['law']!r}")
     if record["law"] not in LAWS:
-        raise UsageError(f"{path}: unknown law {record['law']!r}; allowed: {', '.join(sorted(LAWS))}")
+        raise DataError(f"{path}: unknown law {record['law']!r}; allowed: {', '.join(sorted(LAWS))}")
     check_fit_record(LAWS[record["law"]], record["params"], f"{path}:")
     return FitResult.from_dict(record)
 

@@ -6,6 +6,7 @@ import math
 
 from cohesive.errors import UsageError
 from continuum.steady import MAX_ELEMENTS
+from rheology.domain import DataError
 from rheology.law_registry import Law
 
 MIN_CELL_ELEMENTS = 8  # continuum.cell.PeriodicCell needs at least this many
@@ -71,23 +72,27 @@ def check_fit_record(law: Law, params: dict, source: str) -> dict:
 
     Raises
     ------
-    UsageError
-        A missing or unknown parameter, a value that is not a number, not finite or out of the law's bounds.
+    rheology.domain.DataError
+        A missing or unknown parameter, a value that is not a number, not finite or out of the law's bounds
+        (bad data: the command line exits 1).
     """
     missing = [name for name in law.parameters if name not in params]
     if missing:
-        raise UsageError(f"{source} the fit of law '{law.name}' has no value of {', '.join(missing)}; a fit file "
+        raise DataError(f"{source} the fit of law '{law.name}' has no value of {', '.join(missing)}; a fit file "
                          f"must hold every parameter of its law: {', '.join(law.parameters)}")
     unknown = [name for name in params if name not in law.parameters]
     if unknown:
-        raise UsageError(f"{source} {', '.join(unknown)} is not a parameter of law '{law.name}'; allowed: "
+        raise DataError(f"{source} {', '.join(unknown)} is not a parameter of law '{law.name}'; allowed: "
                          f"{', '.join(law.parameters)}")
     values = {}
     for name, value in params.items():
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise UsageError(f"{source} {name} = {value!r} is not a number")
+            raise DataError(f"{source} {name} = {value!r} is not a number")
         values[name] = float(value)
-    check_law_values(law, values, option=source)
+    try:
+        check_law_values(law, values, option=source)
+    except UsageError as exc:  # a value out of the law's bounds: the file's content, not an option
+        raise DataError(str(exc)) from None
     return values
 
 

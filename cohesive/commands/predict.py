@@ -24,6 +24,7 @@ from continuum.flow_curve import DEFAULT_I_FLOOR
 from continuum.plots import plot_profile, plot_transient
 from continuum.prediction import predict
 from continuum.steady import DEFAULT_LENGTH, MAX_ELEMENTS, STARTS
+from rheology.domain import DataError
 from rheology.laws import LAWS
 from rheology.provenance import atomic_write_json, atomic_write_text, provenance, save_figure
 
@@ -123,11 +124,11 @@ def law_and_values(args):
         try:
             fit = json.loads(Path(args.params).read_text())
         except json.JSONDecodeError as exc:
-            raise UsageError(f"--params {args.params}: not valid JSON ({exc.msg}, line {exc.lineno})") from None
+            raise DataError(f"--params {args.params}: not valid JSON ({exc.msg}, line {exc.lineno})") from None
         if not isinstance(fit, dict) or "law" not in fit or not isinstance(fit.get("params"), dict):
-            raise UsageError(f"--params {args.params}: expected a fit result with keys 'law' and 'params'")
+            raise DataError(f"--params {args.params}: expected a fit result with keys 'law' and 'params'")
         if fit["law"] not in LAWS:
-            raise UsageError(f"--params {args.params}: unknown law {fit['law']!r}; allowed: {', '.join(sorted(LAWS))}")
+            raise DataError(f"--params {args.params}: unknown law {fit['law']!r}; allowed: {', '.join(sorted(LAWS))}")
         if law_name is not None and law_name != fit["law"]:
             raise UsageError(f"--law {law_name} disagrees with --params {args.params}, a fit of law {fit['law']!r}")
         law_name = fit["law"]
