@@ -6,7 +6,7 @@ data (LAMMPS, MercuryDPM, experiments) use it.
 =========  ========  =====================================================================
 column     required  meaning (reduced units d = rho = P0 = 1)
 =========  ========  =====================================================================
-I          yes       inertial number gdot d sqrt(rho/P), > 0 (the measured one for DEM runs)
+I          yes       gdot d sqrt(rho/P), > 0 (measured, for DEM runs); 0 in a forced row
 C          yes       cohesion number f0/(P d^2), >= 0
 K          yes       softness P d/k, > 0
 mu         yes       friction coefficient tau/P, finite
@@ -98,6 +98,8 @@ _DOMAINS = {
     "K_imposed": (lambda x: x > 0, "K_imposed > 0"),
     "H": (lambda x: x > 0, "H > 0"),
 }
+# a forced flow (body_force != 0, dem.kolmogorov) without Lees-Edwards shear has I = 0: allowed in those rows only
+FORCED_MAY_BE_ZERO = ("I", "I_imposed")
 
 
 def validate_table(table: pd.DataFrame, source: str = "table") -> pd.DataFrame:
@@ -146,6 +148,11 @@ def validate_table(table: pd.DataFrame, source: str = "table") -> pd.DataFrame:
             raise DataError(f"{source}: column '{column}' row {row} is NaN (empty); every value must be given")
         test, allowed = _DOMAINS[column]
         ok = test(values.to_numpy(dtype=float))
+        if column in FORCED_MAY_BE_ZERO and "body_force" in out.columns:
+            # a forced row (body_force != 0) may have no mean shear: the pure Kolmogorov flow, I = 0
+            forced = pd.to_numeric(out["body_force"], errors="coerce").fillna(0.0).to_numpy(dtype=float) != 0.0
+            ok = ok | (forced & (values.to_numpy(dtype=float) == 0.0))
+            allowed = f"{allowed} (or {column} = 0 in a forced row, body_force != 0)"
         if not np.all(ok):
             row = int(np.flatnonzero(~ok)[0])
             raise DataError(

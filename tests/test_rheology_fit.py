@@ -94,6 +94,14 @@ def test_table_validation_errors(tmp_path):
         validate_table(good.iloc[:0])
     with pytest.raises(ValueError, match=r"column 'I' row 1: -0.2 is out of range; allowed: I > 0"):
         validate_table(good.assign(I=[0.1, -0.2]))
+    # a forced row (the Kolmogorov flow, no mean shear) may have I = 0; a plane-shear row may not
+    forced = good.assign(I=[0.0, 0.2], I_imposed=[0.0, 0.2], body_force=[0.05, 0.0])
+    assert validate_table(forced)["I"].tolist() == [0.0, 0.2]
+    plane_shear_zero = r"column 'I' row 1: 0.0 is out of range; allowed: I > 0 \(or I = 0 in a forced"
+    with pytest.raises(ValueError, match=plane_shear_zero):
+        validate_table(forced.assign(I=[0.0, 0.0]))
+    with pytest.raises(ValueError, match=r"column 'I' row 0: -0.1 is out of range"):
+        validate_table(forced.assign(I=[-0.1, 0.2]))
     with pytest.raises(ValueError, match=r"column 'mu' row 0 is NaN"):
         validate_table(good.assign(mu=[np.nan, 0.4]))
     with pytest.raises(ValueError, match=r"column 'C' row 1: 'abc' is not a number"):
