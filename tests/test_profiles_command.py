@@ -107,3 +107,28 @@ def test_the_kolmogorov_campaign_asks_peak_stresses_above_each_cohesions_yield()
     for C in (0, 2, 5, 10):
         amplitudes = sorted(p.body_force for p in points if p.C == C and p.N == 10000)
         assert len(amplitudes) == 2 and amplitudes[0] < amplitudes[1]
+
+
+def test_the_band_length_of_a_plane_shear_table_is_the_l_its_bands_were_made_with():
+    # two banded runs whose Delta v the continuum of a weakening law made at l = 0.7 d, and a homogeneous row:
+    # band_length gives back 0.7 (what `cohesive profiles --fits --table` sets beside the profiles' l)
+    from cohesive.verification.banding import continuum_state, law_source
+    from cohesive.verification.forced_profiles import band_length
+    from rheology.fit import FitResult
+    from rheology.laws import LAWS
+
+    weakening = dict(LAWS["macaulay"].defaults, mu_s=0.27, mu_2=0.75, I_0=0.4, b=0.05, I_1=0.03)
+    fit = FitResult(law="macaulay", params=weakening, stderr={}, fixed=(), chisqr=0.0, redchi=0.0, aic=0.0,
+                    bic=0.0, ndata=1, nvarys=0, residuals=np.zeros(1))
+    rows = pd.DataFrame({"I": [0.01, 0.015, 0.2], "C": 40.0, "K": 1e-3, "H": [60.0, 50.0, 60.0],
+                         "banding_class": ["banded", "banded", "homogeneous"], "run": ["a", "b", "c"]})
+    rows["mu"] = [float(LAWS["macaulay"].mu(i, 40.0, 1e-3, **weakening)) for i in rows["I"]]
+    flow = law_source(fit).flow(rows.iloc[0])
+    rows["delta_v"] = [continuum_state(flow, r.I, r.H, 0.7)["delta_v"] if r.banding_class == "banded" else 0.0
+                       for r in rows.itertuples()]
+    assert (rows["delta_v"][:2] > 0.1).all()
+    found = band_length(rows, fit)
+    assert found.l == pytest.approx(0.7, rel=0.05) and not found.at_bound
+    assert "plane-shear table" in found.source
+    with pytest.raises(ValueError, match="no banded row"):
+        band_length(rows[rows["banding_class"] == "homogeneous"], fit)

@@ -9,8 +9,9 @@ solves the fluidity model under the run's momentum-balance stress at each l of -
 fitted l, per run the flowing-zone widths and the creep decay lengths against the (mu_s - mu)^(-1/2)
 scaling), runs.csv, errors.csv, fitted_l.csv, ranking.csv and one figure per run (profile_<run>.png: DEM and
 continuum v(y), and mu(y)).  The laws take their shipped defaults, or with --fits a fits.json of
-`cohesive compare` or `verify`; with --fits and --table (a plane-shear table) the l that the plane-shear
-band widths give (cohesive.verification.banding.calibrate_length, for the best-ranked law) is set beside the fitted l.
+`cohesive compare` or `verify`; with --fits and --table (a plane-shear table, and --banded-table for its
+banded runs run further) the l that the plane-shear bands give (cohesive.verification.forced_profiles.band_length:
+Delta v of every banded run, for the best-ranked law) is set beside the fitted l.
 """
 from __future__ import annotations
 
@@ -19,6 +20,7 @@ import math
 from pathlib import Path
 
 from cohesive.errors import UsageError
+from rheology.domain import DataError
 
 from ._common import add_format_argument
 
@@ -30,6 +32,9 @@ def register(subparsers):
     p.add_argument("--laws", nargs="+", metavar="LAW", help="laws to compare (default: every registered law)")
     p.add_argument("--fits", metavar="FITS.json", help="fitted parameters (fits.json of cohesive compare/verify)")
     p.add_argument("--table", metavar="TABLE", help="a plane-shear table: the l of its band widths (with --fits)")
+    p.add_argument("--banded-table", dest="banded_table", metavar="TABLE",
+                   help="rows of the banded runs run further (data/dem-banded/table.parquet), replacing --table's rows "
+                        "of those runs")
     p.add_argument("--l-grid", dest="l_grid", type=float, nargs="+", metavar="L",
                    help="regularisation lengths to fit l over, in d (default 0.1 ... 3)")
     p.add_argument("--out", required=True, metavar="DIR", help="folder for report.md, the tables and figures")
@@ -75,6 +80,8 @@ def run(args) -> int:
     l_grid = tuple(args.l_grid or DEFAULT_L_GRID)
     for l in l_grid:
         check_positive("--l-grid", l)
+    if args.banded_table and not args.table:
+        raise UsageError("--banded-table needs --table (it replaces rows of that table)")
     if args.table and not args.fits:
         raise UsageError("--table needs --fits (the band-width l is that of a fitted law)")
     try:
@@ -86,14 +93,20 @@ def run(args) -> int:
     runs = [load_forced_run(f) for f in folders]
     report = compare_profiles(runs, laws, l_grid)
     if args.table:
-        from cohesive.verification.banding import calibrate_length
+        from cohesive.verification.forced_profiles import band_length
         from rheology.fit import FitResult
         from rheology.table import load_table
 
         top = report.ranking["law"].iloc[0]
         fits = json.loads(Path(args.fits).read_text())["fits"]
-        calibration = calibrate_length(load_table(args.table), FitResult.from_dict(fits[top]))
-        report.band_l, report.band_l_source = calibration.l, calibration.source
+        if top not in fits:
+            raise UsageError(f"--fits {args.fits} holds no fit of {top}, the law that predicts the profiles best")
+        banded = load_table(args.banded_table) if args.banded_table else None
+        try:
+            calibration = band_length(load_table(args.table), FitResult.from_dict(fits[top]), banded_table=banded)
+        except ValueError as exc:
+            raise DataError(f"--table {args.table}: {exc}") from None
+        report.band_l, report.band_l_source = calibration.l, f"{top}, {calibration.source}"
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_csv(out / "runs.csv", report.runs)
     atomic_write_csv(out / "errors.csv", report.errors)

@@ -21,6 +21,7 @@ none of them having been fitted to this flow.
 """
 from __future__ import annotations
 
+import dataclasses
 import json
 import logging
 import math
@@ -441,6 +442,47 @@ def plot_run(run: ForcedRun, report: ProfilesReport, ax=None):
     ax[1].set_ylabel("mu = tau/P")
     ax[1].legend(fontsize=7)
     return fig
+
+
+def band_length(table: pd.DataFrame, fit, *, target: str = "delta_v", banded_table: pd.DataFrame | None = None):
+    """The l that plane-shear bands give for `fit`: calibrated on every banded run of `table`.
+
+    The rows compared are those of the banding study (:func:`cohesive.verification.banding.comparison_rows`:
+    mu and banding class measured, plane shear only), the runs of `banded_table` replacing their rows of
+    `table`; l minimises the squared mismatch of the continuum's `target` (Delta v, or the band width) with the
+    DEM's over the banded rows (:func:`cohesive.verification.banding.calibrate_length`), with `fit`'s flow
+    curve.  No row is held out: this l is set beside the l of the forced profiles, not tested.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        Plane-shear DEM rows (the fitting schema, with banding_class and delta_v).
+    fit : rheology.fit_result.FitResult
+        The law whose flow curve the continuum solves.
+    target : str
+        "delta_v" or "band_width".
+    banded_table : pandas.DataFrame, optional
+        Rows of the banded runs run further (data/dem-banded), replacing the main table's rows of those runs.
+
+    Returns
+    -------
+    cohesive.verification.banding.LengthCalibration
+        l, its sentence, the objective at each length tried and whether l is at an end of the grid.
+
+    Raises
+    ------
+    ValueError
+        If `table` has no banded row with a measured mu.
+    """
+    from .banding import calibrate_length, combine_tables, comparison_rows, law_source
+
+    rows, _, _ = comparison_rows(combine_tables(table, banded_table))
+    banded = rows[rows["class_dem"] == "banded"]
+    if banded.empty:
+        raise ValueError("the plane-shear table has no banded row with a measured mu: no band to give l")
+    found = calibrate_length(banded, law_source(fit), target=target)
+    source = found.source.replace(" of the calibration half", " of the plane-shear table")
+    return dataclasses.replace(found, source=source)
 
 
 def report_text(report: ProfilesReport, sources) -> str:
