@@ -132,3 +132,20 @@ def test_the_band_length_of_a_plane_shear_table_is_the_l_its_bands_were_made_wit
     assert "plane-shear table" in found.source
     with pytest.raises(ValueError, match="no banded row"):
         band_length(rows[rows["banding_class"] == "homogeneous"], fit)
+
+
+def test_the_pooled_creep_exponent_recovers_a_known_power_law():
+    # decay lengths made exactly as A (mu_s - mu)^n in two runs of different mu_s: n and A come back
+    from cohesive.verification.forced_profiles import pooled_creep, pooled_creep_sentence
+
+    rng = np.random.default_rng(0)
+    frames = []
+    for run, mu_s in (("a", 0.3), ("b", 0.5)):
+        mu = rng.uniform(0.0, mu_s - 0.02, 12)
+        frames.append(pd.DataFrame({"mu": mu, "decay_length": 0.8 * (mu_s - mu) ** -0.5, "mu_s": mu_s, "run": run}))
+    creep = pooled_creep(pd.concat(frames, ignore_index=True))
+    assert creep["exponent"] == pytest.approx(-0.5, abs=1e-9) and creep["exponent_err"] < 1e-9
+    assert creep["A"] == pytest.approx(0.8) and creep["bins"] == 24 and creep["runs"] == 2
+    assert "24 bins of 2 runs: exponent -0.5" in pooled_creep_sentence(creep)
+    empty = pooled_creep(pd.DataFrame(columns=["mu", "decay_length", "mu_s", "run"]))
+    assert empty["bins"] == 0 and "no creeping bin" in pooled_creep_sentence(empty)

@@ -70,6 +70,7 @@ def run(args) -> int:
         find_forced_runs,
         load_forced_run,
         plot_run,
+        pooled_creep_sentence,
         report_text,
     )
     from rheology.domain import check_positive
@@ -122,6 +123,7 @@ def run(args) -> int:
               f"{row['error_best']:.1%}; flowing zone {row['width_dem']:.3g} d (DEM), "
               f"{row['width_continuum']:.3g} d (continuum); creep A = {row['creep_A']:.3g} d, exponent "
               f"{row['creep_exponent']:.3g} over {row['creep_bins']} bins")
+    print(pooled_creep_sentence(report.creep))
     best = report.ranking.iloc[0]
     print(f"best law on this flow: {best['law']} (mean error {best['error_fitted_l']:.1%} at its fitted l, "
           f"{best['error_local']:.1%} with the local law)" + ("" if math.isnan(report.band_l) else

@@ -292,6 +292,9 @@ class ProfilesReport:
         l from the band widths of plane shear (d), NaN when not computed.
     band_l_source : str
         Where `band_l` comes from, or why it is not computed.
+    creep : dict
+        The creep decay lengths of every run pooled (:func:`pooled_creep`): the exponent with its standard
+        error, the prefactor A of the -1/2 law, the bins and runs.
     """
 
     runs: pd.DataFrame
@@ -301,6 +304,7 @@ class ProfilesReport:
     profiles: dict
     band_l: float = math.nan
     band_l_source: str = ""
+    creep: dict = field(default_factory=dict)
 
 
 def compare_profiles(runs, laws: dict, l_grid=DEFAULT_L_GRID, progress=None) -> ProfilesReport:
@@ -377,10 +381,11 @@ def compare_profiles(runs, laws: dict, l_grid=DEFAULT_L_GRID, progress=None) -> 
     ranking["rank"] = np.arange(1, len(ranking) + 1)
     ranking = ranking.reset_index().rename(columns={"index": "law"})
     top = ranking["law"].iloc[0]
-    run_rows = []
+    run_rows, creeping = [], []
     for run in runs:
         mu_s = float(law_flow(top, run, laws[top]).mu(0.0))
         creep = creep_length(run, mu_s)
+        creeping.append(creep["creep_lengths"].assign(run=run.name, mu_s=mu_s))
         fit_row = fitted_l[(fitted_l["law"] == top) & (fitted_l["C"] == run.C)]
         l_fit = float(fit_row["l_fit"].iloc[0]) if len(fit_row) else math.nan
         chosen = profiles.get((run.name, top, l_fit))
@@ -395,7 +400,42 @@ def compare_profiles(runs, laws: dict, l_grid=DEFAULT_L_GRID, progress=None) -> 
                          else math.nan,
                          "creep_bins": creep["creep_bins"], "creep_A": creep["creep_A"],
                          "creep_exponent": creep["creep_exponent"]})
-    return ProfilesReport(pd.DataFrame(run_rows), errors, fitted_l, ranking, profiles)
+    return ProfilesReport(pd.DataFrame(run_rows), errors, fitted_l, ranking, profiles,
+                          creep=pooled_creep(pd.concat(creeping, ignore_index=True)))
+
+
+def pooled_creep(lengths: pd.DataFrame) -> dict:
+    """One exponent for the creep decay lengths of every run: ln lambda = ln A + n ln(mu_s - abs(mu)).
+
+    Bouzid et al. (PRL 111, 238301, 2013) give lambda proportional to (mu_s - mu)^(-1/2) near the yield of a
+    nonlocal flow whatever the stress field; the bins of all runs (each with its own mu_s) are fitted by
+    least squares in the logarithms, n with its standard error from the scatter about the line, and A is the
+    prefactor with n held at -1/2.
+
+    Parameters
+    ----------
+    lengths : pandas.DataFrame
+        Columns mu, decay_length (d), mu_s and run: :func:`creep_length`'s creep_lengths of each run.
+
+    Returns
+    -------
+    dict
+        exponent, exponent_err (NaN with fewer than 3 bins), A (d, NaN without a bin), bins, runs.
+    """
+    out = {"exponent": math.nan, "exponent_err": math.nan, "A": math.nan, "bins": int(len(lengths)),
+           "runs": int(lengths["run"].nunique()) if len(lengths) else 0}
+    if not len(lengths):
+        return out
+    x = np.log(lengths["mu_s"].to_numpy(dtype=float) - lengths["mu"].to_numpy(dtype=float))
+    z = np.log(lengths["decay_length"].to_numpy(dtype=float))
+    out["A"] = float(math.exp(np.mean(z + 0.5 * x)))
+    if len(x) >= 3 and np.ptp(x) > 0:
+        slope, intercept = np.polyfit(x, z, 1)
+        residual = z - (slope * x + intercept)
+        spread = np.sum((x - x.mean()) ** 2)
+        out["exponent"] = float(slope)
+        out["exponent_err"] = float(math.sqrt(np.sum(residual**2) / (len(x) - 2) / spread))
+    return out
 
 
 def plot_run(run: ForcedRun, report: ProfilesReport, ax=None):
@@ -485,6 +525,26 @@ def band_length(table: pd.DataFrame, fit, *, target: str = "delta_v", banded_tab
     return dataclasses.replace(found, source=source)
 
 
+def pooled_creep_sentence(creep: dict) -> str:
+    """One sentence of :func:`pooled_creep`'s result.
+
+    Parameters
+    ----------
+    creep : dict
+        What :func:`pooled_creep` returns.
+
+    Returns
+    -------
+    str
+    """
+    if not creep or not creep.get("bins"):
+        return "creep decay lengths: no creeping bin resolved (I above 3 times its error where abs(mu) < mu_s)"
+    exponent = ("not fitted (fewer than 3 bins)" if not math.isfinite(creep["exponent"]) else
+                f"{creep['exponent']:.3g} +- {creep['exponent_err']:.2g}")
+    return (f"creep decay lengths pooled over {creep['bins']} bins of {creep['runs']} runs: exponent {exponent} "
+            f"(Bouzid et al. 2013: -1/2), A = {creep['A']:.3g} d with the exponent held at -1/2")
+
+
 def report_text(report: ProfilesReport, sources) -> str:
     """report.md: what was compared, the ranking, the fitted l, and per run its numbers.
 
@@ -516,5 +576,7 @@ def report_text(report: ProfilesReport, sources) -> str:
              "creep_A: lambda = A (mu_s - abs(mu))^(-1/2) "
              "fitted to the DEM's creep decay lengths (Bouzid et al. 2013), creep_exponent the free exponent "
              "(-1/2 in that scaling).", "",
-             markdown_table(report.runs), ""]
+             markdown_table(report.runs), "",
+             "## Creep, every run pooled", "",
+             pooled_creep_sentence(report.creep), ""]
     return "\n".join(lines)
