@@ -149,3 +149,29 @@ def test_the_pooled_creep_exponent_recovers_a_known_power_law():
     assert "24 bins of 2 runs: exponent -0.5" in pooled_creep_sentence(creep)
     empty = pooled_creep(pd.DataFrame(columns=["mu", "decay_length", "mu_s", "run"]))
     assert empty["bins"] == 0 and "no creeping bin" in pooled_creep_sentence(empty)
+
+
+def test_a_run_that_does_not_flow_is_left_out_of_l_and_the_ranking_and_tested_on_its_yield(forced_folder):
+    # the same run twice, once with its DEM profile error raised above MAX_DEM_PROFILE_ERROR (its velocity within
+    # its noise): the ranking rests on the flowing copy alone, and the yield test says which copy flows
+    import dataclasses
+
+    from cohesive.verification.forced_profiles import (
+        MAX_DEM_PROFILE_ERROR,
+        compare_profiles,
+        load_forced_run,
+        yield_sentence,
+    )
+
+    run = load_forced_run(forced_folder)
+    assert run.record["forced"]["profile_error"] <= MAX_DEM_PROFILE_ERROR
+    still = dataclasses.replace(run, name="still", record={**run.record, "forced": {
+        **run.record["forced"], "profile_error": 5.0}})
+    both = compare_profiles([run, still], {"macaulay": None}, l_grid=(0.3,))
+    alone = compare_profiles([run], {"macaulay": None}, l_grid=(0.3,))
+    assert both.ranking["error_fitted_l"].iloc[0] == pytest.approx(alone.ranking["error_fitted_l"].iloc[0])
+    assert both.fitted_l["runs"].iloc[0] == 1
+    test = both.yield_test.set_index("run")
+    assert bool(test.loc["forced", "dem_flows"]) and not bool(test.loc["still", "dem_flows"])
+    assert bool(test.loc["forced", "law_flows"]) == bool(test.loc["forced", "mu_max"] > test.loc["forced", "mu_s"])
+    assert "do not flow: still" in yield_sentence(both.yield_test)

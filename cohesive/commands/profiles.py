@@ -72,6 +72,7 @@ def run(args) -> int:
         plot_run,
         pooled_creep_sentence,
         report_text,
+        yield_sentence,
     )
     from rheology.domain import check_positive
     from rheology.provenance import atomic_write_csv, atomic_write_text, save_figure
@@ -124,6 +125,7 @@ def run(args) -> int:
               f"{row['width_continuum']:.3g} d (continuum); creep A = {row['creep_A']:.3g} d, exponent "
               f"{row['creep_exponent']:.3g} over {row['creep_bins']} bins")
     print(pooled_creep_sentence(report.creep))
+    print(yield_sentence(report.yield_test))
     best = report.ranking.iloc[0]
     print(f"best law on this flow: {best['law']} (mean error {best['error_fitted_l']:.1%} at its fitted l, "
           f"{best['error_local']:.1%} with the local law)" + ("" if math.isnan(report.band_l) else

@@ -39,6 +39,10 @@ from rheology.numbers import dissipation_coefficient
 
 logger = logging.getLogger(__name__)
 
+# a DEM run whose profile's rms error exceeds this fraction of its peak velocity does not flow measurably: its
+# velocity is within its noise (the grains creep or stand still); it is not used for l or the ranking, only for
+# the yield test (which runs flow, for the DEM and for each law)
+MAX_DEM_PROFILE_ERROR = 0.25
 DEFAULT_L_GRID = (0.1, 0.2, 0.35, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0)
 MIN_ELEMENTS, MAX_ELEMENTS = 400, 4000
 
@@ -295,6 +299,10 @@ class ProfilesReport:
     creep : dict
         The creep decay lengths of every run pooled (:func:`pooled_creep`): the exponent with its standard
         error, the prefactor A of the -1/2 law, the bins and runs.
+    yield_test : pandas.DataFrame
+        Run x law: the peak stress ratio mu_max = abs(mu_m) + mu_0, the law's yield mu_s = mu_loc(0), whether
+        the DEM flows (its profile error at most MAX_DEM_PROFILE_ERROR), whether the law flows (mu_max > mu_s)
+        and whether they agree.  Runs that do not flow are left out of the fitted l and the ranking.
     """
 
     runs: pd.DataFrame
@@ -305,6 +313,7 @@ class ProfilesReport:
     band_l: float = math.nan
     band_l_source: str = ""
     creep: dict = field(default_factory=dict)
+    yield_test: pd.DataFrame = field(default_factory=pd.DataFrame)
 
 
 def compare_profiles(runs, laws: dict, l_grid=DEFAULT_L_GRID, progress=None) -> ProfilesReport:
@@ -360,7 +369,9 @@ def compare_profiles(runs, laws: dict, l_grid=DEFAULT_L_GRID, progress=None) -> 
                 if progress is not None:
                     progress(done, total)
     errors = pd.DataFrame(rows)
-    nonlocal_rows = errors[errors["l"] > 0]
+    flowing = {run.name for run in runs if float(run.record["forced"]["profile_error"]) <= MAX_DEM_PROFILE_ERROR}
+    measured = errors[errors["run"].isin(flowing)] if flowing else errors
+    nonlocal_rows = measured[measured["l"] > 0]
     fitted = []
     for (name, C), group in nonlocal_rows.groupby(["law", "C"]):
         summed = group.groupby("l")["error"].sum(min_count=group["run"].nunique())
@@ -371,9 +382,9 @@ def compare_profiles(runs, laws: dict, l_grid=DEFAULT_L_GRID, progress=None) -> 
             fitted.append({"law": name, "C": C, "l_fit": math.nan, "error_sum": math.nan,
                            "runs": int(group["run"].nunique())})
     fitted_l = pd.DataFrame(fitted, columns=["law", "C", "l_fit", "error_sum", "runs"])
-    best = errors.merge(fitted_l[["law", "C", "l_fit"]], on=["law", "C"])
+    best = measured.merge(fitted_l[["law", "C", "l_fit"]], on=["law", "C"])
     at_fit = best[best["l"] == best["l_fit"]]
-    local = errors[errors["l"] == 0.0]
+    local = measured[measured["l"] == 0.0]
     ranking = pd.DataFrame({"error_fitted_l": at_fit.groupby("law")["error"].mean(),
                             "error_local": local.groupby("law")["error"].mean(),
                             "runs_solved": at_fit.groupby("law")["error"].count()}).reindex(list(laws))
@@ -381,8 +392,14 @@ def compare_profiles(runs, laws: dict, l_grid=DEFAULT_L_GRID, progress=None) -> 
     ranking["rank"] = np.arange(1, len(ranking) + 1)
     ranking = ranking.reset_index().rename(columns={"index": "law"})
     top = ranking["law"].iloc[0]
-    run_rows, creeping = [], []
+    run_rows, creeping, yielding = [], [], []
     for run in runs:
+        mu_max = abs(run.mu_m) + run.mu_0
+        for name, params in laws.items():
+            mu_yield = float(law_flow(name, run, params).mu(0.0))
+            yielding.append({"run": run.name, "C": run.C, "mu_max": mu_max, "law": name, "mu_s": mu_yield,
+                             "dem_flows": run.name in flowing, "law_flows": mu_max > mu_yield,
+                             "agree": (run.name in flowing) == (mu_max > mu_yield)})
         mu_s = float(law_flow(top, run, laws[top]).mu(0.0))
         creep = creep_length(run, mu_s)
         creeping.append(creep["creep_lengths"].assign(run=run.name, mu_s=mu_s))
@@ -393,6 +410,7 @@ def compare_profiles(runs, laws: dict, l_grid=DEFAULT_L_GRID, progress=None) -> 
                          "mu_0": run.mu_0, "mu_m": run.mu_m, "mu_s": mu_s,
                          "v_peak": float(run.record["forced"]["v_peak"]),
                          "profile_error_dem": float(run.record["forced"]["profile_error"]),
+                         "flows": run.name in flowing,
                          "width_dem": flowing_width(run.profile["y"], run.profile["shear_rate"], run.H),
                          "best_law": top, "l_fit": l_fit,
                          "error_best": _error(run, chosen) if chosen is not None else math.nan,
@@ -401,7 +419,7 @@ def compare_profiles(runs, laws: dict, l_grid=DEFAULT_L_GRID, progress=None) -> 
                          "creep_bins": creep["creep_bins"], "creep_A": creep["creep_A"],
                          "creep_exponent": creep["creep_exponent"]})
     return ProfilesReport(pd.DataFrame(run_rows), errors, fitted_l, ranking, profiles,
-                          creep=pooled_creep(pd.concat(creeping, ignore_index=True)))
+                          creep=pooled_creep(pd.concat(creeping, ignore_index=True)), yield_test=pd.DataFrame(yielding))
 
 
 def pooled_creep(lengths: pd.DataFrame) -> dict:
@@ -525,6 +543,28 @@ def band_length(table: pd.DataFrame, fit, *, target: str = "delta_v", banded_tab
     return dataclasses.replace(found, source=source)
 
 
+def yield_sentence(yield_test: pd.DataFrame) -> str:
+    """Per law, on how many runs its yield agrees with whether the DEM flows.
+
+    Parameters
+    ----------
+    yield_test : pandas.DataFrame
+        :class:`ProfilesReport`'s yield_test.
+
+    Returns
+    -------
+    str
+    """
+    if yield_test is None or not len(yield_test):
+        return "yield test: no run"
+    runs = yield_test.drop_duplicates("run")
+    still = runs.loc[~runs["dem_flows"], "run"].tolist()
+    counts = yield_test.groupby("law", sort=False)["agree"].agg(["sum", "count"])
+    parts = ", ".join(f"{law} {int(r['sum'])}/{int(r['count'])}" for law, r in counts.iterrows())
+    return (f"DEM runs that do not flow: {', '.join(still) if still else 'none'}; the laws' yield agrees with "
+            f"the DEM on: {parts}")
+
+
 def pooled_creep_sentence(creep: dict) -> str:
     """One sentence of :func:`pooled_creep`'s result.
 
@@ -578,5 +618,11 @@ def report_text(report: ProfilesReport, sources) -> str:
              "(-1/2 in that scaling).", "",
              markdown_table(report.runs), "",
              "## Creep, every run pooled", "",
-             pooled_creep_sentence(report.creep), ""]
+             pooled_creep_sentence(report.creep), "",
+             "## Yield: which runs flow", "",
+             f"A DEM run flows when its profile's rms error is at most {MAX_DEM_PROFILE_ERROR:.0%} of its peak "
+             "velocity (else its velocity is within its noise and the run is left out of l and the ranking); a "
+             "law flows where the peak stress ratio mu_max = abs(mu_m) + mu_0 exceeds its yield mu_s = mu_loc(0).",
+             "", yield_sentence(report.yield_test), "",
+             markdown_table(report.yield_test) if len(report.yield_test) else "", ""]
     return "\n".join(lines)
