@@ -171,6 +171,8 @@ def test_a_run_that_does_not_flow_is_left_out_of_l_and_the_ranking_and_tested_on
     alone = compare_profiles([run], {"macaulay": None}, l_grid=(0.3,))
     assert both.ranking["error_fitted_l"].iloc[0] == pytest.approx(alone.ranking["error_fitted_l"].iloc[0])
     assert both.fitted_l["runs"].iloc[0] == 1
+    assert both.ranking["runs_common"].iloc[0] == 1  # ranked on the runs every law solved, the flowing one
+    assert both.ranking["error_common"].iloc[0] == pytest.approx(alone.ranking["error_common"].iloc[0])
     test = both.yield_test.set_index("run")
     assert bool(test.loc["forced", "dem_flows"]) and not bool(test.loc["still", "dem_flows"])
     assert bool(test.loc["forced", "law_flows"]) == bool(test.loc["forced", "mu_max"] > test.loc["forced", "mu_s"])

@@ -127,7 +127,9 @@ def run(args) -> int:
     print(pooled_creep_sentence(report.creep))
     print(yield_sentence(report.yield_test))
     best = report.ranking.iloc[0]
-    print(f"best law on this flow: {best['law']} (mean error {best['error_fitted_l']:.1%} at its fitted l, "
+    print(f"best law on this flow: {best['law']} (mean error {best['error_common']:.1%} at its fitted l over the "
+          f"{int(best['runs_common'])} runs every law solved, {best['error_fitted_l']:.1%} over its own "
+          f"{int(best['runs_solved'])}, "
           f"{best['error_local']:.1%} with the local law)" + ("" if math.isnan(report.band_l) else
           f"; band-width l = {report.band_l:.3g} d"))
     print(f"wrote {out}/report.md, runs.csv, errors.csv, fitted_l.csv, ranking.csv and {len(figures)} figures")

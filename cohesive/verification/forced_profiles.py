@@ -289,7 +289,9 @@ class ProfilesReport:
     fitted_l : pandas.DataFrame
         Law x C: the fitted l (d), its summed error and the number of runs.
     ranking : pandas.DataFrame
-        Per law: the mean error at its fitted l, the mean error of its local law, the runs solved and the rank.
+        Per law: the mean error at its fitted l over the runs every law solved (error_common, which ranks) and
+        over its own (error_fitted_l), the mean error of its local law, the runs solved, the common runs and the
+        rank.
     profiles : dict
         (run, law, l) -> continuum.kolmogorov.ForcedProfile (for the figures).
     band_l : float
@@ -385,10 +387,17 @@ def compare_profiles(runs, laws: dict, l_grid=DEFAULT_L_GRID, progress=None) -> 
     best = measured.merge(fitted_l[["law", "C", "l_fit"]], on=["law", "C"])
     at_fit = best[best["l"] == best["l_fit"]]
     local = measured[measured["l"] == 0.0]
-    ranking = pd.DataFrame({"error_fitted_l": at_fit.groupby("law")["error"].mean(),
+    # the laws are ranked on the runs every law solved (a law whose flow curve cannot carry a run's stress
+    # would otherwise be averaged over easier runs); the means over each law's own runs stand beside
+    solved = at_fit.dropna(subset=["error"]).groupby("run")["law"].nunique()
+    common = set(solved[solved == at_fit["law"].nunique()].index)
+    on_common = at_fit[at_fit["run"].isin(common)]
+    ranking = pd.DataFrame({"error_common": on_common.groupby("law")["error"].mean(),
+                            "error_fitted_l": at_fit.groupby("law")["error"].mean(),
                             "error_local": local.groupby("law")["error"].mean(),
                             "runs_solved": at_fit.groupby("law")["error"].count()}).reindex(list(laws))
-    ranking = ranking.sort_values("error_fitted_l", na_position="last")
+    ranking["runs_common"] = len(common)
+    ranking = ranking.sort_values(["error_common", "error_fitted_l"], na_position="last")
     ranking["rank"] = np.arange(1, len(ranking) + 1)
     ranking = ranking.reset_index().rename(columns={"index": "law"})
     top = ranking["law"].iloc[0]
@@ -605,7 +614,9 @@ def report_text(report: ProfilesReport, sources) -> str:
              "momentum balance's, mu(y) = mu_m + mu_0 cos(2 pi y/H); each law's steady fluidity profile under it "
              "(continuum.kolmogorov) at each l of the grid, and its local law (l -> 0).  Error: rms over the DEM "
              "bins of (v_continuum - v_DEM)/v_peak, both with their mean removed.", "",
-             "## Laws ranked on this flow (none was fitted to it)", "", markdown_table(report.ranking), "",
+             "## Laws ranked on this flow (none was fitted to it)", "",
+             "Ranked by error_common, the mean error over the runs that every law solved (runs_common); "
+             "error_fitted_l is the mean over the law's own solved runs.", "", markdown_table(report.ranking), "",
              "## l fitted per law and C", "", markdown_table(report.fitted_l), "",
              f"l from the band widths of plane shear: {report.band_l:.3g} d ({report.band_l_source})"
              if math.isfinite(report.band_l) else
