@@ -195,7 +195,7 @@ def bootstrap_laws(table: pd.DataFrame, fits: dict, *, error_model=None, B: int 
         out = {}
         for law, full in fits.items():
             try:
-                fit = fit_law(sample, full._law(), error_model=error_model, check=False, tol=REFIT_TOL,
+                fit = fit_law(sample, full._law(), error_model=error_model, tol=REFIT_TOL,
                               initial=full.starting_point(), fixed={k: full.params[k] for k in full.fixed})
             except ValueError:
                 fit = None
@@ -248,7 +248,7 @@ def bootstrap_fit(table: pd.DataFrame, name, *, error_model=None, fixed=None, B:
         `bootstrap` (B, failed refits, unit) filled; its report shows them.
     """
     table = validate_table(table)
-    full = fit_law(table, name, error_model=error_model, fixed=fixed, check=False)
+    full = fit_law(table, name, error_model=error_model, fixed=fixed)
     bootstrap_laws(table, {full.law: full}, error_model=error_model, B=B, seed=seed, unit=unit, level=level,
                    progress=progress)
     return full

@@ -81,9 +81,8 @@ def compare(table: pd.DataFrame, names=None, *, folds: int | None = None, seed: 
     names = list(names)
     for name in names:
         get_law(name)
-    results = {name: fit_law(table, name, error_model=model, check=False) for name in names}
-    macaulay = results["macaulay"] if "macaulay" in results else fit_law(table, "macaulay", error_model=model,
-                                                                          check=False)
+    results = {name: fit_law(table, name, error_model=model) for name in names}
+    macaulay = results["macaulay"] if "macaulay" in results else fit_law(table, "macaulay", error_model=model)
     I_1 = macaulay.params["I_1"]
     masks = regime_masks(table, I_1)
     n_series = len(set(series_keys(table)))
@@ -95,7 +94,7 @@ def compare(table: pd.DataFrame, names=None, *, folds: int | None = None, seed: 
     rows = []
     mu = table["mu"].to_numpy(float)
     for name, result in results.items():
-        error = result.predict(table, check=False) - mu
+        error = result.predict(table) - mu
         floors = regime_floors(result, table, I_1)
         score = cv.scores.set_index("law").loc[name] if cv is not None else {}
         rows.append({

@@ -98,9 +98,9 @@ def cross_validate(table: pd.DataFrame, names, *, error_model=None, folds: int |
         fits[label] = {}
         for name in names:
             try:
-                fit = fit_law(train, name, error_model=error_model, check=False, tol=None if initial is None else 1e-6,
+                fit = fit_law(train, name, error_model=error_model, tol=None if initial is None else 1e-6,
                               initial=None if initial is None else initial.get(name))
-                predicted = fit.predict(test, check=False)
+                predicted = fit.predict(test)
             except ValueError as exc:
                 fits[label][name] = None
                 errors.append((label, name, str(exc)))

@@ -156,7 +156,7 @@ def cohesion_slopes(table: pd.DataFrame, base: dict, *, floor: float = 0.0, base
 
 
 def fit_cohesion_slopes(table: pd.DataFrame, *, K: float | None = None, floor: float = 0.0,
-                        error_scale: float = 1.0, curvature: bool = True, check: bool = True) -> SlopeFit:
+                        error_scale: float = 1.0, curvature: bool = True) -> SlopeFit:
     """The whole figure-1 analysis at one softness: mu_d from C = 0, a(I) per I, then b and I_1.
 
     Parameters
@@ -172,8 +172,6 @@ def fit_cohesion_slopes(table: pd.DataFrame, *, K: float | None = None, floor: f
         The factor mu_err is multiplied by (the replica check's, :func:`figure_one`).
     curvature : bool
         Fit g - 1 = A C^n per inertial number too (:func:`cohesion_slopes`).
-    check : bool
-        Validate the table first.
 
     Returns
     -------
@@ -185,7 +183,7 @@ def fit_cohesion_slopes(table: pd.DataFrame, *, K: float | None = None, floor: f
     ValueError
         When the rows cannot support the analysis (the message says what is missing).
     """
-    table = validate_table(table) if check else table
+    table = validate_table(table)
     K = main_softness(table) if K is None else K
     at_K = table[np.isclose(imposed(table, "K"), K, rtol=1e-9)]
     if at_K.empty:
@@ -213,7 +211,7 @@ def fit_cohesion_slopes(table: pd.DataFrame, *, K: float | None = None, floor: f
 
 
 def figure_one(table: pd.DataFrame, *, K: float | None = None, error_scale: float | None = None,
-               curvature: bool = True, check: bool = True) -> SlopeFit:
+               curvature: bool = True) -> SlopeFit:
     """The seed's figure 1 as both reports draw it: :func:`fit_cohesion_slopes` on the block errors alone
     (no law-misfit floor), scaled by the replica check of the same rows (:func:`rheology.replicas.replica_check`).
 
@@ -228,8 +226,6 @@ def figure_one(table: pd.DataFrame, *, K: float | None = None, error_scale: floa
         data's, since its duplicated runs are no replicas).
     curvature : bool
         Measure the curvature of g(C) per inertial number too.
-    check : bool
-        Validate the table first.
 
     Returns
     -------
@@ -238,10 +234,10 @@ def figure_one(table: pd.DataFrame, *, K: float | None = None, error_scale: floa
     """
     from .replicas import replica_check
 
-    table = validate_table(table) if check else table
+    table = validate_table(table)
     replicas = replica_check(table) if error_scale is None else None
     scale = replicas.scale if replicas is not None else float(error_scale)
-    fit = fit_cohesion_slopes(table, K=K, floor=0.0, error_scale=scale, curvature=curvature, check=False)
+    fit = fit_cohesion_slopes(table, K=K, floor=0.0, error_scale=scale, curvature=curvature)
     fit.replicas = replicas
     return fit
 
@@ -304,8 +300,8 @@ def reconcile(slope_fit: SlopeFit, macaulay: FitResult, table: pd.DataFrame, *, 
     agree = all(fig[n][1][0] <= full[n][1][1] and full[n][1][0] <= fig[n][1][1] for n in ("b", "I_1"))
     rows = table[np.isclose(imposed(table, "K"), slope_fit.K, rtol=1e-9)]
     start = {k: v for k, v in macaulay.params.items()}
-    same_rows = fit_law(rows, "macaulay", error_model=error_model, initial=start, check=False)
-    same_base = fit_law(rows, "macaulay", error_model=error_model, check=False, fixed=dict(slope_fit.base),
+    same_rows = fit_law(rows, "macaulay", error_model=error_model, initial=start)
+    same_base = fit_law(rows, "macaulay", error_model=error_model, fixed=dict(slope_fit.base),
                         initial={k: start[k] for k in ("b", "I_1")})
     pick = lambda fit: {n: fit.params[n] for n in ("b", "I_1")}  # noqa: E731
     if agree:

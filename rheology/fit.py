@@ -95,7 +95,7 @@ def guess(table: pd.DataFrame, name: str | Law) -> dict[str, float]:
 
 
 def fit_law(table: pd.DataFrame, name: str | Law, *, fixed=None, initial: dict | None = None,
-            error_model: ErrorModel | None = None, check: bool = True, tol: float | None = None,
+            error_model: ErrorModel | None = None, tol: float | None = None,
             floors=None) -> FitResult:
     """Fit law `name` (a name of LAWS, or a Law) to `table` (see :mod:`rheology.table` for the schema).
 
@@ -111,8 +111,6 @@ def fit_law(table: pd.DataFrame, name: str | Law, *, fixed=None, initial: dict |
         name -> starting value (``floor`` included).  Unknown names raise ValueError.
     error_model : ErrorModel, optional
         How rows are weighted (default: mu_err plus a fitted relative floor).
-    check : bool
-        Validate the table first (pass False for a table already validated, e.g. in a bootstrap).
     tol : float, optional
         The solver's relative tolerances ftol = xtol = gtol (default scipy's 1e-8); refits from a warm
         start in a bootstrap use 1e-6, which moves AICc by < 1e-3 and halves the time.
@@ -145,7 +143,7 @@ def fit_law(table: pd.DataFrame, name: str | Law, *, fixed=None, initial: dict |
 
     law = get_law(name)
     model = DEFAULT_ERROR_MODEL if error_model is None else error_model
-    table = validate_table(table) if check else table
+    table = validate_table(table)
     fixed = dict(fixed) if isinstance(fixed, dict) else {k: None for k in (fixed or ())}
     initial = dict(initial or {})
     floor_start = initial.pop(FLOOR, None)

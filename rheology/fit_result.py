@@ -104,15 +104,13 @@ class FitResult:
     def _law(self) -> Law:
         return self.law_object if self.law_object is not None else get_law(self.law)
 
-    def predict(self, table: pd.DataFrame, *, check: bool = True) -> np.ndarray:
+    def predict(self, table: pd.DataFrame) -> np.ndarray:
         """mu of the fitted law at the rows of `table`.
 
         Parameters
         ----------
         table : pandas.DataFrame
             Columns I, C, K and the law's extra inputs (phi, alpha).
-        check : bool
-            Validate a table that has a mu column first.
 
         Returns
         -------
@@ -120,7 +118,7 @@ class FitResult:
             mu_law at each row.
         """
         law = self._law()
-        table = validate_table(table, source="prediction table") if check and "mu" in table else table
+        table = validate_table(table, source="prediction table") if "mu" in table else table
         extra = law_inputs(table, law.extra_inputs)
         return np.asarray(law.function(table["I"].to_numpy(float), table["C"].to_numpy(float),
                                        table["K"].to_numpy(float), **extra, **self.params), dtype=float)
@@ -146,7 +144,7 @@ class FitResult:
 
     def variance(self, table: pd.DataFrame, mu_model=None) -> np.ndarray:
         """sigma_i^2 of the rows of `table` under this fit's error model and floor."""
-        mu_model = self.predict(table, check=False) if mu_model is None else mu_model
+        mu_model = self.predict(table) if mu_model is None else mu_model
         err = table["mu_err"].to_numpy(float) if "mu_err" in table.columns else None
         return self.model.variance(err, mu_model, self.floor)
 

@@ -99,9 +99,9 @@ def held_out_predictions(table: pd.DataFrame, laws, scheme: str, *, error_model=
             try:
                 fit = (fits or {}).get(name, {}).get(law)
                 if fit is None:
-                    fit = fit_law(train, law, error_model=error_model, check=False, initial=start,
+                    fit = fit_law(train, law, error_model=error_model, initial=start,
                                   tol=None if start is None else 1e-6)
-                predictions[law][held] = fit.predict(test, check=False)
+                predictions[law][held] = fit.predict(test)
             except ValueError as exc:
                 errors.append((name, law, str(exc)))
         if progress is not None:
@@ -259,9 +259,9 @@ def fits_per_softness(table: pd.DataFrame, laws, *, error_model=None, initial=No
             row = {"law": law, "K": float(K), "n": len(part)}
             try:
                 start = None if initial is None else initial.get(law)
-                fit = fit_law(part, law, error_model=error_model, check=False, initial=start)
+                fit = fit_law(part, law, error_model=error_model, initial=start)
                 mu = part["mu"].to_numpy(float)
-                row.update(floor=fit.floor, rms_pct=prediction_errors(fit.predict(part, check=False), mu)[0],
+                row.update(floor=fit.floor, rms_pct=prediction_errors(fit.predict(part), mu)[0],
                            aicc=fit.aicc, note="" if fit.success else f"did not converge: {fit.message}")
             except ValueError as exc:
                 row.update(floor=np.nan, rms_pct=np.nan, aicc=np.nan, note=str(exc))

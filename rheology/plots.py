@@ -128,7 +128,7 @@ def law_curve(fit: "FitResult", rows: pd.DataFrame, I: np.ndarray) -> np.ndarray
         frame["phi"] = _smooth_phi(rows, I)
     if "alpha" in rows:
         frame["alpha"] = float(rows["alpha"].mean())
-    return fit.predict(frame, check=False)
+    return fit.predict(frame)
 
 
 def _smooth_phi(rows: pd.DataFrame, I: np.ndarray) -> np.ndarray:
@@ -253,7 +253,7 @@ def _flow_curve_legend(fig, axes, colours, *, has_left_out, inside):
 def weighted_residuals(fit: "FitResult", table: pd.DataFrame) -> np.ndarray:
     """(mu_law - mu)/sigma of each row of `table` under the fit's error model and floor: what the fit
     minimised (with sigma_i^2 = mu_err_i^2 + (f mu_law,i)^2 for the relative floor)."""
-    model = fit.predict(table, check=False)
+    model = fit.predict(table)
     return (model - table["mu"].to_numpy(float)) / np.sqrt(fit.variance(table, model))
 
 

@@ -96,7 +96,7 @@ def profile_intervals(table: pd.DataFrame, fit, *, level: float = 0.95, names=No
     def deviance(name, value):
         count[0] += 1
         start = {k: v for k, v in fit.params.items() if k not in fit.fixed and k != name}
-        refit = fit_law(table, law, fixed={**held, name: value}, initial=start, error_model=model, check=False)
+        refit = fit_law(table, law, fixed={**held, name: value}, initial=start, error_model=model)
         if not refit.success or not math.isfinite(refit.loglike):
             return math.nan
         return max(0.0, 2.0 * (fit.loglike - refit.loglike))
@@ -142,5 +142,5 @@ def deviance_at(table: pd.DataFrame, fit, name: str, value: float) -> float:
     model = ErrorModel(fit.error_model, floor)
     held = {k: fit.params[k] for k in fit.fixed}
     start = {k: v for k, v in fit.params.items() if k not in fit.fixed and k != name}
-    refit = fit_law(table, fit.law, fixed={**held, name: value}, initial=start, error_model=model, check=False)
+    refit = fit_law(table, fit.law, fixed={**held, name: value}, initial=start, error_model=model)
     return float(np.maximum(0.0, 2.0 * (fit.loglike - refit.loglike)))

@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__
+from .table import VALIDATED
 
 logger = logging.getLogger(__name__)
 
@@ -198,7 +199,11 @@ def json_text(obj) -> str:
 
 
 def parquet_bytes(frame) -> bytes:
-    """A pandas DataFrame as Parquet bytes (pyarrow, index not stored)."""
+    """A pandas DataFrame as Parquet bytes (pyarrow, index not stored); its attrs are stored, less the mark of
+    :func:`rheology.table.validate_table` (a property of the frame in memory, checked again when read)."""
+    if VALIDATED in frame.attrs:
+        frame = frame.copy(deep=False)
+        frame.attrs = {k: v for k, v in frame.attrs.items() if k != VALIDATED}
     buffer = io.BytesIO()
     frame.to_parquet(buffer, engine="pyarrow", index=False)
     return buffer.getvalue()

@@ -46,7 +46,7 @@ def regime_floors(fit: FitResult, table: pd.DataFrame, I_1: float, *, min_rows=M
                   I_1_high: float | None = None) -> dict:
     """regime -> f_R of `fit` in that regime, or None when it holds fewer than `min_rows` distinct runs
     (the split of :func:`regime_masks`)."""
-    model = fit.predict(table, check=False)
+    model = fit.predict(table)
     r = model - table["mu"].to_numpy(float)
     err = table["mu_err"].to_numpy(float) if "mu_err" in table.columns else None
     out = {}
@@ -121,7 +121,7 @@ def softness_exponent(table: pd.DataFrame, *, error_model=None, initial=None, to
         return None
     law = softness_law(main_softness(table))
     start = dict(initial or {})
-    return fit_law(table, law, error_model=error_model, check=False, initial=start or None, tol=tol)
+    return fit_law(table, law, error_model=error_model, initial=start or None, tol=tol)
 
 
 __all__ = ["regime_masks", "regime_floors", "weakening_slope", "softness_law", "softness_exponent", "Slope",

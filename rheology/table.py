@@ -82,6 +82,10 @@ OPTIONAL = ("mu_err", "phi", "phi_err", "e", "alpha", "I_imposed", "C_imposed", 
 BOOLEAN = ("steady", "homogeneous", "mu_err_converged", "phi_err_converged", "steady_mu", "steady_phi", "steady_H",
            "steady_banding", "mu_err_understated")
 
+# Every column validate_table reads: its row fingerprints mark a table as validated (VALIDATED)
+CHECKED = REQUIRED + OPTIONAL + BOOLEAN + ("contact", "adhesion", "rupture", "body_force")
+VALIDATED = "validated_rows"  # table.attrs key: the checked columns and the fingerprints of the rows passed
+
 # column -> (test, description of the allowed range)
 _DOMAINS = {
     "I": (lambda x: x > 0, "I > 0"),
@@ -105,6 +109,13 @@ FORCED_MAY_BE_ZERO = ("I", "I_imposed")
 def validate_table(table: pd.DataFrame, source: str = "table") -> pd.DataFrame:
     """Check a table against the schema and return a copy with float columns and `alpha` filled from `e`.
 
+    The copy is marked (``attrs["validated_rows"]``: the checked columns and a fingerprint of each row's
+    values in them), so that the table, or any selection, resampling or reordering of its rows whose
+    checked values are unchanged, is returned as it is (renumbered 0..n-1), without a second check: a fit
+    inside a bootstrap or a cross-validation loop validates nothing twice, and a table changed after
+    validation (a value edited, a checked column added or dropped) is checked again in full.
+    :func:`is_validated` tells the two apart.
+
     Parameters
     ----------
     table : pandas.DataFrame
@@ -125,6 +136,8 @@ def validate_table(table: pd.DataFrame, source: str = "table") -> pd.DataFrame:
     """
     if not isinstance(table, pd.DataFrame):
         raise DataError(f"{source}: expected a pandas DataFrame, got {type(table).__name__}")
+    if is_validated(table):  # already passed: only the fresh 0..n-1 index of a validated copy is given
+        return table if table.index.equals(pd.RangeIndex(len(table))) else table.reset_index(drop=True)
     if len(table) == 0:
         raise DataError(f"{source}: the table is empty; it needs at least one row with columns {REQUIRED}")
     missing = [c for c in REQUIRED if c not in table.columns]
@@ -163,7 +176,44 @@ def validate_table(table: pd.DataFrame, source: str = "table") -> pd.DataFrame:
         out["alpha"] = [dissipation_coefficient(e) for e in out["e"]]
     _check_flags(out, source)
     _check_models(out, source)
+    columns, rows = _row_fingerprints(out)
+    out.attrs[VALIDATED] = {"columns": columns, "rows": frozenset(rows)}
     return out
+
+
+def _row_fingerprints(table: pd.DataFrame) -> tuple[tuple[str, ...], list[int]]:
+    """The checked columns present in `table` and a 64-bit hash of each row's values in them."""
+    columns = tuple(c for c in CHECKED if c in table.columns)
+    rows = pd.util.hash_pandas_object(table[list(columns)], index=False).to_numpy()
+    return columns, rows.tolist()
+
+
+def is_validated(table: pd.DataFrame) -> bool:
+    """Whether `table` holds only rows that :func:`validate_table` passed, unchanged in every checked column.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        A table, for example a selection of rows of a validated one.
+
+    Returns
+    -------
+    bool
+        True where the table carries the mark of :func:`validate_table`, has the same checked columns, and
+        every row's fingerprint is one the mark holds; False otherwise (the table is then checked again).
+
+    Examples
+    --------
+    >>> table = validate_table(pd.DataFrame({"I": [0.1, 0.2], "C": [0.0, 1.0], "K": [1e-3, 1e-3],
+    ...                                      "mu": [0.4, 0.5]}))
+    >>> is_validated(table.iloc[[1, 1, 0]]), is_validated(table.assign(mu=[0.4, float("nan")]))
+    (True, False)
+    """
+    mark = table.attrs.get(VALIDATED) if isinstance(table, pd.DataFrame) else None
+    if not isinstance(mark, dict) or len(table) == 0:
+        return False
+    columns, rows = _row_fingerprints(table)
+    return columns == mark["columns"] and mark["rows"].issuperset(rows)
 
 
 def _check_number_type(column: pd.Series, name: str, source: str) -> None:

@@ -23,7 +23,7 @@ def made_by(law, seed=0):
 
 
 def ranked(table):
-    starts = {law: fit_law(table, law, check=False).starting_point() for law in LAWS}
+    starts = {law: fit_law(table, law).starting_point() for law in LAWS}
     return rank_by_prediction(table, LAWS, initial=starts, B=100, seed=1)
 
 

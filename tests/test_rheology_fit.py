@@ -120,3 +120,34 @@ def test_table_validation_errors(tmp_path):
         load_table((tmp_path / "x.txt").write_text("") or tmp_path / "x.txt")
     with pytest.raises(ValueError, match=r"needs the input 'phi'|no column 'phi'"):
         fit_law(good.assign(mu=[0.3, 0.4]), "gu")
+
+
+def test_a_table_is_validated_once_and_again_after_it_changes(tmp_path):
+    """validate_table marks what it passed: selections and resamples of those rows are taken as they are
+    (fits in a bootstrap loop check nothing twice), while an edited value, or a checked column added
+    after validation, is checked again: a fit never runs on a row the schema refuses."""
+    from rheology.provenance import atomic_write_parquet
+    from rheology.table import VALIDATED, is_validated
+
+    table = validate_table(synthetic_table("macaulay", {"b": 0.05, "I_1": 0.03}, I=[0.01, 0.03, 0.1, 0.3],
+                                           C=[0.0, 5.0, 20.0], K=[1e-3], noise=0.01, seed=1))
+    resample = table.iloc[np.random.default_rng(1).integers(0, len(table), len(table))]
+    assert validate_table(table) is table and is_validated(resample)
+    assert validate_table(resample)["mu"].tolist() == resample["mu"].tolist()
+    assert validate_table(resample).index.equals(pd.RangeIndex(len(resample)))
+    assert is_validated(table[table["C"] > 0].sort_values("I").reset_index(drop=True))
+    edited = table.copy()
+    edited.loc[3, "mu_err"] = 0.0  # a weight 1/mu_err = inf if the mark were trusted
+    assert not is_validated(edited)
+    with pytest.raises(ValueError, match=r"column 'mu_err' row 3: 0.0 is out of range"):
+        fit_law(edited, "macaulay")
+    with pytest.raises(ValueError, match=r"column 'I' row 0: 0.0 is out of range"):
+        fit_law(table.assign(I=0.0), "macaulay")
+    forced = table.assign(body_force=0.0)  # a new checked column: the mark no longer covers the rows
+    assert not is_validated(forced) and is_validated(validate_table(forced))
+    # the mark belongs to the frame in memory: a written table keeps its other attrs, not the mark
+    table.attrs["note"] = "kept"
+    atomic_write_parquet(tmp_path / "t.parquet", table)
+    read = pd.read_parquet(tmp_path / "t.parquet")
+    assert read.attrs == {"note": "kept"} and VALIDATED in table.attrs
+    assert is_validated(load_table(tmp_path / "t.parquet"))

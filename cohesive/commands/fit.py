@@ -62,7 +62,7 @@ def run(args) -> int:
     table = load_table(args.table)
     rows = selected_rows(table, args, stream=sys.stderr if args.json else sys.stdout)
     model = error_model(args)
-    result = fit_law(rows, args.law, fixed=fixed, initial=initial, error_model=model, check=False)
+    result = fit_law(rows, args.law, fixed=fixed, initial=initial, error_model=model)
     if args.bootstrap > 0 and result.success:
         bootstrap_laws(rows, {result.law: result}, error_model=model, B=args.bootstrap, seed=args.seed,
                        progress=Bars(progress_wanted(args) and not args.json).stage("bootstrap"))

@@ -128,7 +128,7 @@ def _try(errors, key, function):
 
 
 def _fit(errors, key, table, law, *, error_model, start, tol, fixed=None):
-    fit = _try(errors, key, lambda: fit_law(table, law, error_model=error_model, initial=start, check=False, tol=tol,
+    fit = _try(errors, key, lambda: fit_law(table, law, error_model=error_model, initial=start, tol=tol,
                                             fixed=fixed))
     if fit is not None and not fit.success:
         errors[key] = f"did not converge: {fit.message}"
@@ -199,8 +199,7 @@ def analyse(table: pd.DataFrame, laws, *, error_model=None, reference: Analysis 
             start = None if start is None else {k: v for k, v in start.items() if k != "a"}
             roy = _fit(errors, "roy (a = 1.47)", table, "roy", error_model=error_model, start=start, tol=tol,
                        fixed={"a": ROY_PUBLISHED_A})
-    slope_fit = _try(errors, "figure 1", lambda: figure_one(table, error_scale=scale, curvature=reference is None,
-                                                                    check=False))
+    slope_fit = _try(errors, "figure 1", lambda: figure_one(table, error_scale=scale, curvature=reference is None))
     exponent = None if slope_fit is None else _try(errors, "energy exponent", lambda: energy_exponent(slope_fit))
     softness = None
     if macaulay is not None:

@@ -138,7 +138,7 @@ def _mandal_low(a: Analysis, ctx: Context) -> dict:
         return {"mean residual": None}
     rows = a.table[mask]
     mu = rows["mu"].to_numpy(float)
-    return {"mean residual": float(np.mean((fit.predict(rows, check=False) - mu) / mu))}
+    return {"mean residual": float(np.mean((fit.predict(rows) - mu) / mu))}
 
 
 def _beta(a: Analysis, ctx: Context) -> dict:
