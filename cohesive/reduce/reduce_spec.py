@@ -333,15 +333,13 @@ def _runs(value) -> tuple:
     return runs
 
 
-def load_manifest(path, reduced_from=None) -> dict:
+def load_manifest(path) -> dict:
     """The rows of a manifest CSV (see the module docstring), by the file each names.
 
     Parameters
     ----------
     path : path-like
         The manifest: a header with a ``file`` column, one row per file.
-    reduced_from : optional
-        Not used.
 
     Returns
     -------
