@@ -36,6 +36,46 @@ def _flags(column: pd.Series) -> np.ndarray:
     return column.astype(str).str.strip().str.lower().isin(("true", "1", "1.0")).to_numpy()
 
 
+STEADY_QUANTITIES = ("mu", "phi", "H", "banding")  # the per-quantity flags steady_<quantity> of dem.result
+
+
+def steady_in(table: pd.DataFrame, quantity: str) -> np.ndarray:
+    """Per row, whether `quantity` is steady: the column ``steady_<quantity>`` where the table has it, else
+    ``steady`` (a table without per-quantity flags), else True (a table that makes no claim).
+
+    A row whose phi or H still creeps measures mu all the same (module docstring), so an analysis of mu
+    asks ``steady_in(table, "mu")``, one of phi ``steady_in(table, "phi")``.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        Rows with optional columns ``steady_mu``, ``steady_phi``, ``steady_H``, ``steady_banding``, ``steady``.
+    quantity : str
+        One of :data:`STEADY_QUANTITIES`.
+
+    Returns
+    -------
+    numpy.ndarray of bool, shape (len(table),)
+
+    Raises
+    ------
+    ValueError
+        For a quantity not in :data:`STEADY_QUANTITIES`.
+
+    Examples
+    --------
+    >>> rows = pd.DataFrame({"steady": [False, True], "steady_mu": [True, True], "steady_phi": [False, True]})
+    >>> steady_in(rows, "mu").tolist(), steady_in(rows, "phi").tolist(), steady_in(rows, "H").tolist()
+    ([True, True], [False, True], [False, True])
+    """
+    if quantity not in STEADY_QUANTITIES:
+        raise ValueError(f"quantity = {quantity!r}: allowed: {', '.join(STEADY_QUANTITIES)}")
+    for column in (f"steady_{quantity}", "steady"):
+        if column in table.columns:
+            return _flags(table[column])
+    return np.ones(len(table), dtype=bool)
+
+
 def select_rows(table: pd.DataFrame, *, steady: bool = True,
                 homogeneous: bool = True) -> tuple[pd.DataFrame, pd.DataFrame]:
     """(kept, dropped): the rows whose mu is steady (when `steady`: column steady_mu, else steady) and
@@ -61,10 +101,8 @@ def select_rows(table: pd.DataFrame, *, steady: bool = True,
         The others, with a column ``reason``.
     """
     reason = np.full(len(table), "", dtype=object)
-    if steady and "steady_mu" in table.columns:
-        reason[~_flags(table["steady_mu"])] = UNSTEADY_MU
-    elif steady and "steady" in table.columns:
-        reason[~_flags(table["steady"])] = UNSTEADY
+    if steady and ("steady_mu" in table.columns or "steady" in table.columns):
+        reason[~steady_in(table, "mu")] = UNSTEADY_MU if "steady_mu" in table.columns else UNSTEADY
     if "body_force" in table.columns:
         reason[pd.to_numeric(table["body_force"], errors="coerce").fillna(0.0).to_numpy() != 0] = FORCED
     if homogeneous:

@@ -90,3 +90,14 @@ def test_a_table_without_dry_rows_is_refused(tmp_path):
     table = synthetic({"constant": "W_dmt", "capillary": "W_cap"})
     with pytest.raises(ValueError, match="C = 0 row"):
         analyse(table[table["C"] > 0])
+
+
+def test_rows_enter_when_mu_is_steady_whatever_phi_does():
+    """g = mu/mu_d needs mu's steady window only: rows whose phi and H creep are kept, rows unsteady in mu
+    are not."""
+    table = synthetic({"constant": "W_dmt", "capillary": "W_cap"})
+    all_rows = enhancement_rows(table)
+    creeping = table.assign(steady=False, steady_mu=True, steady_phi=False, steady_H=False)
+    assert len(enhancement_rows(creeping)) == len(all_rows) > 0
+    no_mu = creeping.assign(steady_mu=(table["C"] == 0) | (table["I"] > 0.05))
+    assert set(enhancement_rows(no_mu)["I"]) == {0.1}

@@ -85,3 +85,19 @@ def test_figure_one_says_why_when_the_rows_cannot_carry_it(tmp_path):
     rows = macaulay_table()
     dataset_report(rows[rows["I"] >= 0.1], tmp_path)   # two inertial numbers: no a(I) fit
     assert "Not evaluated:" in (tmp_path / "report.md").read_text()
+
+
+def test_each_quantity_is_read_from_the_rows_steady_in_it():
+    """A row whose phi and H still creep (steady = False) measures mu all the same: it enters g, the
+    replica z of mu and the finite-size difference of mu, and not those of phi; a row unsteady in mu
+    enters none of the mu results."""
+    creeping = table(seeds=(1, 2)).assign(steady=False, steady_mu=True, steady_phi=False, steady_H=False)
+    assert len(enhancement(creeping)) == len(enhancement(table(seeds=(1, 2))))
+    r = replica_scatter(creeping)
+    assert np.isfinite(r["mu_z"]).all() and np.isnan(r["phi_z"]).all()
+    f = finite_size(table().assign(steady=False, steady_mu=True, steady_phi=False), table(N=2000, shift=0.01))
+    assert f["mu_difference"].to_numpy() == pytest.approx(-0.01) and f["phi_difference"].isna().all()
+    no_mu = table().assign(steady_mu=False, steady_phi=True)
+    assert len(enhancement(no_mu)) == 0
+    f = finite_size(no_mu, table(N=2000))
+    assert len(f) == 8 and f["mu_difference"].isna().all() and np.isfinite(f["phi_difference"]).all()

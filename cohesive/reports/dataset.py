@@ -17,8 +17,10 @@ differences against a second dataset.
 - the seed-to-seed scatter of replicated points against their block errors;
 - at the points both datasets hold, the finite-size difference of mu and phi in combined standard errors.
 
-Rows enter the g and collapse figures only when steady and homogeneous (the laws are local); the banding
-map shows every row, unsteady ones marked.
+Each quantity is read from the rows steady in it (rheology.selection.steady_in: a row whose phi or H still
+creeps measures mu all the same): mu, g and the collapse from the rows steady in mu, and only homogeneous
+ones for g and the collapse (the laws are local); phi from the rows steady in phi; the banding map shows
+every row, those whose banded fraction is not stationary faded.
 """
 from __future__ import annotations
 
@@ -34,7 +36,7 @@ from cohesive.verification.report import figure1_text
 from rheology.enhancement import figure_one
 from rheology.plots import log_axis_labels, plot_enhancement
 from rheology.provenance import atomic_write_csv, atomic_write_text, save_figure
-from rheology.selection import select_rows
+from rheology.selection import select_rows, steady_in
 
 KEYS = ("I_imposed", "C_imposed", "K_imposed")
 CLASS_MARKERS = {"homogeneous": "o", "banded": "s", "intermittent": "^", "unresolved": "x"}
@@ -54,7 +56,7 @@ def _flag(table, column):
 
 
 def enhancement(table: pd.DataFrame) -> pd.DataFrame:
-    """Steady homogeneous cohesive rows with g = mu/mu_d and its error, mu_d (and its error) from the C = 0
+    """Homogeneous cohesive rows steady in mu with g = mu/mu_d and its error, mu_d (and its error) from the C = 0
     row of the same imposed I, K and seed (else of any seed), and X = C K^(1/2) at the measured pressure.
 
     Parameters
@@ -69,7 +71,7 @@ def enhancement(table: pd.DataFrame) -> pd.DataFrame:
         quadrature) and X; a row without a C = 0 partner is left out.
     """
     t = _imposed(table)
-    t = t[_flag(t, "steady") & _flag(t, "homogeneous")]
+    t = t[steady_in(t, "mu") & _flag(t, "homogeneous").to_numpy()]
     dry = t[t["C_imposed"] == 0]
     rows = []
     for _, row in t[t["C_imposed"] > 0].iterrows():
@@ -92,18 +94,21 @@ def replica_scatter(table: pd.DataFrame, columns=("mu", "phi")) -> pd.DataFrame:
     Parameters
     ----------
     table : pandas.DataFrame
-        A table in the rheology.table schema; its steady rows are used.
+        A table in the rheology.table schema; each quantity is compared on the rows steady in it.
     columns : sequence of str
         The quantities compared (each with its ``<c>_err`` column).
 
     Returns
     -------
     pandas.DataFrame
-        One row per replicated imposed point: ``<c>_1``, ``<c>_2``, ``<c>_z`` (NaN for zero errors), whether
+        One row per replicated imposed point: ``<c>_1``, ``<c>_2``, ``<c>_z`` (NaN for zero errors or where
+        either seed's quantity is not steady), whether
         both error bars converged where the table says, and both delta_v_corrected where present.
     """
     t = _imposed(table)
-    t = t[_flag(t, "steady")]
+    for c in columns:
+        t[f"_steady_{c}"] = steady_in(t, c)
+    t = t[t[[f"_steady_{c}" for c in columns]].any(axis=1)]
     rows = []
     for key, group in t.groupby(list(KEYS)):
         if group["seed"].nunique() < 2:
@@ -112,7 +117,9 @@ def replica_scatter(table: pd.DataFrame, columns=("mu", "phi")) -> pd.DataFrame:
         row = dict(zip(KEYS, key))
         for c in columns:
             e = math.hypot(a[f"{c}_err"], b[f"{c}_err"])
-            row.update({f"{c}_1": a[c], f"{c}_2": b[c], f"{c}_z": (a[c] - b[c]) / e if e > 0 else math.nan})
+            steady = bool(a[f"_steady_{c}"] and b[f"_steady_{c}"])
+            row.update({f"{c}_1": a[c], f"{c}_2": b[c],
+                        f"{c}_z": (a[c] - b[c]) / e if e > 0 and steady else math.nan})
         for c in columns:  # an error bar the run did not converge is a lower bound: say so beside its z
             if f"{c}_err_converged" in group:
                 row[f"{c}_err_converged"] = bool(a[f"{c}_err_converged"] and b[f"{c}_err_converged"])
@@ -123,8 +130,8 @@ def replica_scatter(table: pd.DataFrame, columns=("mu", "phi")) -> pd.DataFrame:
 
 
 def finite_size(table: pd.DataFrame, other: pd.DataFrame, columns=("mu", "phi")) -> pd.DataFrame:
-    """At the imposed points both tables hold (steady rows, first seed), the difference of each quantity
-    and its size in combined standard errors.
+    """At the imposed points both tables hold (first seed), the difference of each quantity and its size in
+    combined standard errors, where the quantity is steady in both (else NaN; points steady in none left out).
 
     Parameters
     ----------
@@ -139,7 +146,11 @@ def finite_size(table: pd.DataFrame, other: pd.DataFrame, columns=("mu", "phi"))
         Per shared point: N, N_other, ``<c>``, ``<c>_other``, ``<c>_difference``, ``<c>_z`` and the banding
         classes of both where present.
     """
-    a, b = (_imposed(t)[_flag(t, "steady")] for t in (table, other))
+    a, b = (_imposed(t) for t in (table, other))
+    for t in (a, b):
+        for c in columns:
+            t[f"_steady_{c}"] = steady_in(t, c)
+    a, b = (t[t[[f"_steady_{c}" for c in columns]].any(axis=1)] for t in (a, b))
     a = a.sort_values("seed").drop_duplicates(list(KEYS))
     b = b.sort_values("seed").drop_duplicates(list(KEYS))
     merged = a.merge(b, on=list(KEYS), suffixes=("", "_other"))
@@ -148,7 +159,8 @@ def finite_size(table: pd.DataFrame, other: pd.DataFrame, columns=("mu", "phi"))
     for c in columns:
         out[c], out[f"{c}_other"] = merged[c], merged[f"{c}_other"]
         error = np.hypot(merged[f"{c}_err"], merged[f"{c}_err_other"])
-        out[f"{c}_difference"] = merged[c] - merged[f"{c}_other"]
+        steady = (merged[f"_steady_{c}"] & merged[f"_steady_{c}_other"]).to_numpy(bool)
+        out[f"{c}_difference"] = (merged[c] - merged[f"{c}_other"]).where(steady)
         out[f"{c}_z"] = out[f"{c}_difference"] / error
     if "banding_class" in merged:
         out["class"], out["class_other"] = merged["banding_class"], merged["banding_class_other"]
@@ -161,7 +173,7 @@ def plot_flow_curve(table, other=None, ax=None):
     Parameters
     ----------
     table : pandas.DataFrame
-        The dataset (its steady C = 0 rows are drawn).
+        The dataset (its C = 0 rows are drawn: mu where steady in mu, phi where steady in phi).
     other : pandas.DataFrame, optional
         A second dataset drawn beside it.
     ax : sequence of two matplotlib.axes.Axes, optional
@@ -182,10 +194,12 @@ def plot_flow_curve(table, other=None, ax=None):
             continue
         t = _imposed(data)
         K = t["K_imposed"].mode().iloc[0]
-        dry = t[(t["C_imposed"] == 0) & np.isclose(t["K_imposed"], K) & _flag(t, "steady")].sort_values("I")
+        dry = t[(t["C_imposed"] == 0) & np.isclose(t["K_imposed"], K)].sort_values("I")
         n = int(dry["N"].iloc[0]) if "N" in dry and len(dry) else 0
-        ax[0].errorbar(dry["I"], dry["mu"], yerr=dry.get("mu_err"), fmt=marker, ms=4, label=f"{label}, N = {n}")
-        ax[1].errorbar(dry["I"], dry["phi"], yerr=dry.get("phi_err"), fmt=marker, ms=4, label=f"{label}, N = {n}")
+        for panel, quantity in zip(ax, ("mu", "phi")):
+            rows = dry[steady_in(dry, quantity)]
+            panel.errorbar(rows["I"], rows[quantity], yerr=rows.get(f"{quantity}_err"), fmt=marker, ms=4,
+                           label=f"{label}, N = {n}")
     ax[0].axhspan(0.25, 0.30, color="0.85", label=r"2D reference $\mu_{min}$")
     ax[1].axhspan(0.80, 0.82, color="0.85", label=r"2D reference $\phi_{max}$")
     for a, y in zip(ax, (r"$\mu$", r"$\phi$")):
@@ -237,7 +251,8 @@ def plot_collapse(enh: pd.DataFrame, ax=None):
 
 
 def plot_banding_map(table, ax=None):
-    """Each run's banding class in the (I, C) plane at the most common softness; unsteady runs faded.
+    """Each run's banding class in the (I, C) plane at the most common softness; runs whose banded fraction
+    is not stationary (rheology.selection.steady_in "banding") faded.
 
     Parameters
     ----------
@@ -259,7 +274,7 @@ def plot_banding_map(table, ax=None):
     t = _imposed(table)
     K = t["K_imposed"].mode().iloc[0]
     t = t[np.isclose(t["K_imposed"], K)]
-    steady = _flag(t, "steady")
+    steady = steady_in(t, "banding")
     for colour, (label, marker) in enumerate(CLASS_MARKERS.items()):
         for is_steady in (True, False):
             part = t[(t.get("banding_class", "unresolved") == label) & (steady == is_steady)]
@@ -362,14 +377,18 @@ def dataset_report(table: pd.DataFrame, out, *, other=None, source="table", othe
     parts = [f"# Dataset: `{source}`\n", f"{len(t)} runs, N = {sorted(t['N'].unique().tolist()) if 'N' in t else '?'}; "
              "rows by steady test and banding class:\n", markdown_table(counts.rename("runs").reset_index()), "",
              "## Flow curve without cohesion\n", "![flow curve](flow_curve.png)\n"]
-    dry = t[(t["C_imposed"] == 0) & _flag(t, "steady")].sort_values("I")
-    if len(dry) >= 2:
-        slope = np.polyfit(dry["I"], dry["phi"], 1)[0]
-        parts.append(f"mu from {dry['mu'].iloc[0]:.3f} (I = {dry['I'].iloc[0]:.3g}) to {dry['mu'].iloc[-1]:.3f} "
-                     f"(I = {dry['I'].iloc[-1]:.3g}); phi from {dry['phi'].iloc[0]:.3f} to {dry['phi'].iloc[-1]:.3f}, "
-                     f"dphi/dI = {slope:.3f} (2D reference: mu_min 0.25-0.30, phi_max 0.80-0.82, dphi/dI ~ -0.3).\n")
+    dry = t[t["C_imposed"] == 0].sort_values("I")
+    mu_rows, phi_rows = dry[steady_in(dry, "mu")], dry[steady_in(dry, "phi")]
+    if len(mu_rows) >= 2 and len(phi_rows) >= 2:
+        slope = np.polyfit(phi_rows["I"], phi_rows["phi"], 1)[0]
+        parts.append(f"mu from {mu_rows['mu'].iloc[0]:.3f} (I = {mu_rows['I'].iloc[0]:.3g}) to "
+                     f"{mu_rows['mu'].iloc[-1]:.3f} (I = {mu_rows['I'].iloc[-1]:.3g}) over the {len(mu_rows)} rows "
+                     f"steady in mu; phi from {phi_rows['phi'].iloc[0]:.3f} (I = {phi_rows['I'].iloc[0]:.3g}) to "
+                     f"{phi_rows['phi'].iloc[-1]:.3f} (I = {phi_rows['I'].iloc[-1]:.3g}) over the {len(phi_rows)} "
+                     f"steady in phi, dphi/dI = {slope:.3f} (2D reference: mu_min 0.25-0.30, phi_max 0.80-0.82, "
+                     f"dphi/dI ~ -0.3).\n")
     parts += ["## Enhancement and the collapse of the softness series\n",
-              f"{len(enh)} steady homogeneous cohesive rows with a C = 0 partner (enhancement.csv).\n"]
+              f"{len(enh)} homogeneous cohesive rows steady in mu with a C = 0 partner (enhancement.csv).\n"]
     if len(enh):
         parts.append("![collapse](collapse.png)\n")
     parts.append("## The seed's figure 1: a(I) = dg/dC\n")

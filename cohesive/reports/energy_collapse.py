@@ -28,8 +28,8 @@ For every family (contact, adhesion) of the table and every imposed I:
   whether it is the seed's prediction (SEED_NUMBER: W for the Hookean law, W^DMT for DMT, W^cap for
   capillary bridges).
 
-Rows enter when steady (their mu is measured); banded or intermittent rows are kept and their class shown,
-or dropped with ``homogeneous_only``.
+Rows enter when mu is steady (rheology.selection.steady_in: their mu is measured, whatever phi and H
+do); banded or intermittent rows are kept and their class shown, or dropped with ``homogeneous_only``.
 """
 from __future__ import annotations
 
@@ -44,6 +44,7 @@ from cohesive.markdown import markdown_table
 from rheology.numbers import capillary_energy_number, cohesion_energy_number, dmt_energy_number
 from rheology.plots import log_axis_labels
 from rheology.provenance import atomic_write_csv, atomic_write_text, save_figure
+from rheology.selection import steady_in
 from rheology.table import contact_models
 
 NUMBERS = {"W": "W = C K^(1/2)/I", "W_dmt": "W^DMT = 1.024 C^(5/6) K^(1/3)/I", "W_cap": "W^cap = (C d_rup/d)^(1/2)/I"}
@@ -73,7 +74,7 @@ def _imposed(table):
 
 
 def enhancement_rows(table: pd.DataFrame, homogeneous_only: bool = False) -> pd.DataFrame:
-    """The cohesive steady rows with family, series, g, g_err and the candidate numbers (NaN where a number
+    """The cohesive rows steady in mu with family, series, g, g_err and the candidate numbers (NaN where a number
     does not apply: W^cap without a rupture distance).
 
     Parameters
@@ -90,8 +91,7 @@ def enhancement_rows(table: pd.DataFrame, homogeneous_only: bool = False) -> pd.
         adhesion, I, C, K, rupture, series, mu, mu_d, g, g_err, W, W_dmt, W_cap, banding_class, homogeneous.
     """
     t = _imposed(table)
-    if "steady" in t:
-        t = t[t["steady"].astype(bool)]
+    t = t[steady_in(t, "mu")]
     if homogeneous_only and "homogeneous" in t:
         t = t[t["homogeneous"].astype(bool)]
     err = t["mu_err"] if "mu_err" in t else pd.Series(0.0, index=t.index)
