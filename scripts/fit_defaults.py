@@ -3,7 +3,8 @@
     python scripts/fit_defaults.py data/dem/table.parquet
 
 The laws are fitted to the steady homogeneous rows (as `cohesive verify` does).  Published constants
-(Roy's a = 1.47) are kept; every other default becomes the fitted value, and
+(Roy's a = 1.47) are kept; every other default becomes the fitted value (a parameter that ends on a bound,
+which the data do not determine, is not written: the law's own default stands for it), and
 `cohesive laws` then names this dataset, the command and the version as its source.
 """
 from __future__ import annotations
@@ -35,8 +36,8 @@ def main(argv=None):
         result = fit_law(table, name, fixed=fixed)
         at_bound = [k for k in result.params if k not in fixed
                     and any(w.startswith(f"WARNING: {k} = ") and "bound" in w for w in result.warnings)]
-        if at_bound:  # not determined by the data: keep the previous default
-            print(f"{name}: {at_bound} ended on a bound; their defaults are kept", file=sys.stderr)
+        if at_bound:  # not determined by the data: not written, so the law's own default stands for them
+            print(f"{name}: {at_bound} ended on a bound; not written (the law's own default stands)", file=sys.stderr)
         laws[name] = {k: v for k, v in result.params.items() if k not in fixed and k not in at_bound}
         print(f"{name}: " + ", ".join(f"{k} = {v:.4g} +/- {result.stderr[k] or float('nan'):.2g}"
                                       for k, v in laws[name].items()))
