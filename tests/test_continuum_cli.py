@@ -77,13 +77,26 @@ def test_predict_rejects_a_negative_inertial_number(capsys):
 
 
 def test_map_writes_the_unstable_region(tmp_path, capsys):
-    argv = ["map", "--law", "macaulay", "--K", "1e-3", "--n-I", "12", "--n-C", "5", "--C-range", "0", "20",
-            "--out", str(tmp_path)]
+    """The map is the criterion -I mu' > l^2 (2 pi/L)^2 of the law it names, evaluated here by a central
+    difference; C = 0 is stable (mu_d rises with I) and Macaulay's -I mu' grows linearly with C where the
+    cohesive term weakens, so a point unstable at some C is unstable at every larger C."""
+    from rheology.laws import LAWS
+
+    argv = ["map", "--law", "macaulay", *WEAKENING, "--K", "1e-3", "--n-I", "12", "--n-C", "5", "--C-range", "0",
+            "20", "--out", str(tmp_path)]
     assert cli.main(argv) == 0
     record = json.loads((tmp_path / "banding_map.json").read_text())
     unstable = np.array(record["unstable"])
     assert unstable.shape == (12, 5)
     assert not unstable[:, 0].any() and unstable[0, -1]  # C = 0 stable; strong cohesion at small I unstable
+    assert np.all(unstable[:, 1:] >= unstable[:, :-1])
+    I, C = np.meshgrid(record["I"], record["C"], indexing="ij")
+    law = LAWS["macaulay"].function
+    h = 1e-6 * I
+    slope = (law(I + h, C, 1e-3, **record["params"]) - law(I - h, C, 1e-3, **record["params"])) / (2 * h)
+    drive = -I * slope
+    clear = np.abs(drive - record["threshold"]) > 1e-6  # points on the threshold itself are not judged
+    np.testing.assert_array_equal(unstable[clear], (drive > record["threshold"])[clear])
     assert (tmp_path / "banding_map.png").stat().st_size > 0
     assert "unstable" in capsys.readouterr().out
 
