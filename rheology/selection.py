@@ -21,6 +21,7 @@ import numpy as np
 import pandas as pd
 
 from .homogeneity import HOMOGENEOUS_DELTA_V
+from .table import forced_rows
 
 UNSTEADY = "unsteady (steady = False)"
 UNSTEADY_MU = "mu unsteady (steady_mu = False)"
@@ -103,8 +104,7 @@ def select_rows(table: pd.DataFrame, *, steady: bool = True,
     reason = np.full(len(table), "", dtype=object)
     if steady and ("steady_mu" in table.columns or "steady" in table.columns):
         reason[~steady_in(table, "mu")] = UNSTEADY_MU if "steady_mu" in table.columns else UNSTEADY
-    if "body_force" in table.columns:
-        reason[pd.to_numeric(table["body_force"], errors="coerce").fillna(0.0).to_numpy() != 0] = FORCED
+    reason[forced_rows(table)] = FORCED
     if homogeneous:
         if "homogeneous" in table.columns:
             banded, label = ~_flags(table["homogeneous"]), BANDED

@@ -163,8 +163,7 @@ def validate_table(table: pd.DataFrame, source: str = "table") -> pd.DataFrame:
         ok = test(values.to_numpy(dtype=float))
         if column in FORCED_MAY_BE_ZERO and "body_force" in out.columns:
             # a forced row (body_force != 0) may have no mean shear: the pure Kolmogorov flow, I = 0
-            forced = pd.to_numeric(out["body_force"], errors="coerce").fillna(0.0).to_numpy(dtype=float) != 0.0
-            ok = ok | (forced & (values.to_numpy(dtype=float) == 0.0))
+            ok = ok | (forced_rows(out) & (values.to_numpy(dtype=float) == 0.0))
             allowed = f"{allowed} (or {column} = 0 in a forced row, body_force != 0)"
         if not np.all(ok):
             row = int(np.flatnonzero(~ok)[0])
@@ -214,6 +213,30 @@ def is_validated(table: pd.DataFrame) -> bool:
         return False
     columns, rows = _row_fingerprints(table)
     return columns == mark["columns"] and mark["rows"].issuperset(rows)
+
+
+def forced_rows(table: pd.DataFrame) -> np.ndarray:
+    """Per row, whether it is a forced flow (column ``body_force`` != 0: the Kolmogorov flow of
+    dem.kolmogorov); a table without the column, or a row with it empty (a table gathered before the column,
+    concatenated with a newer one), is plane shear.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        Rows with an optional column ``body_force``.
+
+    Returns
+    -------
+    numpy.ndarray of bool, shape (len(table),)
+
+    Examples
+    --------
+    >>> forced_rows(pd.DataFrame({"body_force": [0.05, 0.0, None]})).tolist()
+    [True, False, False]
+    """
+    if "body_force" not in table.columns:
+        return np.zeros(len(table), dtype=bool)
+    return pd.to_numeric(table["body_force"], errors="coerce").fillna(0.0).to_numpy(dtype=float) != 0.0
 
 
 def _check_number_type(column: pd.Series, name: str, source: str) -> None:

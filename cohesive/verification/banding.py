@@ -40,6 +40,7 @@ from continuum.stability import instability_drive
 from continuum.steady import element_count
 from rheology.fit import FitResult
 from rheology.homogeneity import HOMOGENEOUS_DELTA_V
+from rheology.table import forced_rows
 
 logger = logging.getLogger(__name__)
 
@@ -180,11 +181,8 @@ def comparison_rows(table: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame, st
     reason = pd.Series("", index=table.index, dtype=object)
     has_H = "H" in table
     H = table["H"].to_numpy(float) if has_H else np.full(len(table), np.nan)
-    # a row without a body force (NaN: a table gathered before the column, concatenated with a newer one) is plane shear
-    force = (np.nan_to_num(table["body_force"].to_numpy(float), nan=0.0) if "body_force" in table
-             else np.zeros(len(table)))
     reason[~np.isfinite(H)] = "no cell height H (re-analyse: cohesive reanalyse)"
-    reason[force != 0] = "a body force (Kolmogorov flow), not plane shear"
+    reason[forced_rows(table)] = "a body force (Kolmogorov flow), not plane shear"
     reason[(reason == "") & ~dem_class.isin(DEM_CLASSES)] = "banding class " + dem_class + " (not measured)"
     reason[(reason == "") & ~measured.to_numpy()] = f"mu not measured ({rule.split(' ')[0]} is False)"
     keep = (reason == "").to_numpy()
