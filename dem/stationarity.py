@@ -194,6 +194,14 @@ def ratio_mean(numerator, denominator) -> "BlockMean":
     ValueError
         A series not 1-D, shorter than 4 samples or non-finite; series of different lengths; or <b> = 0.
     """
+    r, deviation = _linearised_ratio(numerator, denominator)
+    linear = block_mean(deviation)
+    return BlockMean(r, linear.error, linear.block_length, linear.n_blocks, linear.converged)
+
+
+def _linearised_ratio(numerator, denominator) -> tuple[float, np.ndarray]:
+    """r = <a>/<b> and the series (a - r b)/<b> of the delta method, for :func:`ratio_mean` and
+    :func:`ratio_series`; the inputs checked as they document."""
     a = _series("numerator", numerator, minimum=4)
     b = _series("denominator", denominator, minimum=4)
     if a.shape != b.shape:
@@ -202,8 +210,7 @@ def ratio_mean(numerator, denominator) -> "BlockMean":
     if b_mean == 0:
         raise ValueError("the denominator averages to 0: the ratio of means is undefined")
     r = float(a.mean()) / b_mean
-    linear = block_mean((a - r * b) / b_mean)
-    return BlockMean(r, linear.error, linear.block_length, linear.n_blocks, linear.converged)
+    return r, (a - r * b) / b_mean
 
 
 def block_mean(x) -> "BlockMean":
@@ -668,12 +675,5 @@ def ratio_series(numerator, denominator) -> np.ndarray:
     ValueError
         A series not 1-D, shorter than 4 samples or non-finite; series of different lengths; or <b> = 0.
     """
-    a = _series("numerator", numerator, minimum=4)
-    b = _series("denominator", denominator, minimum=4)
-    if a.shape != b.shape:
-        raise ValueError(f"numerator and denominator have different lengths ({a.size}, {b.size})")
-    b_mean = float(b.mean())
-    if b_mean == 0:
-        raise ValueError("the denominator averages to 0: the ratio of means is undefined")
-    r = float(a.mean()) / b_mean
-    return r + (a - r * b) / b_mean
+    r, deviation = _linearised_ratio(numerator, denominator)
+    return r + deviation
