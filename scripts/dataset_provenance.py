@@ -12,20 +12,9 @@ import argparse
 import json
 from pathlib import Path
 
+from cohesive.campaign.cost import core_hours, sessions_of
 from cohesive.campaign.spec import load_campaign
 from rheology.provenance import atomic_write_text
-
-
-def sessions_of(record) -> list:
-    """The run's sessions as dicts; results written before sessions were recorded hold only their count,
-    and give one entry with the commit, threads and wall time of their provenance."""
-    run, prov = record.get("run", {}), record.get("provenance", {})
-    sessions = run.get("sessions")
-    if isinstance(sessions, list):
-        return sessions
-    return [{"session": f"1-{sessions}" if sessions else "?", "commit": prov.get("git_commit"),
-             "dirty": prov.get("git_dirty"), "diff": None, "threads": prov.get("threads"),
-             "wall_time_s": run.get("wall_time_s"), "steps": run.get("steps"), "legacy": True}]
 
 
 def commits_text(sessions) -> str:
@@ -46,11 +35,6 @@ def commits_text(sessions) -> str:
             notes.append("dirty" + (": " + ", ".join(diffs) if diffs else ""))
         parts.append(f"{commit} ({'; '.join(notes)})")
     return ", ".join(parts)
-
-
-def core_hours(sessions) -> float:
-    """Sum over the sessions of wall time x threads, in hours (a session with unknown threads counts 1)."""
-    return sum((s.get("wall_time_s") or 0.0) * (s.get("threads") or 1) for s in sessions) / 3600
 
 
 def main(argv=None):

@@ -27,7 +27,10 @@ def register(subparsers):
     p.add_argument("--workers", type=int, help="local workers (default: one per core)")
     p.add_argument("--N", type=int, help="override the number of grains of every point")
     p.add_argument("--strain", type=float, help="override the strain of every point")
-    p.add_argument("--dry-run", action="store_true", help="list the points and their state, run nothing")
+    p.add_argument("--dry-run", action="store_true",
+                   help="list the points, their state (done, resumes at the strain its checkpoint reached, to "
+                        "run), the core-hours each cost and an estimate of those left (cohesive.campaign.cost); "
+                        "run nothing")
     p.add_argument("--allow-dirty", action="store_true",
                    help="run from a git tree with uncommitted changes (each run stores the diff); the spec "
                         "may say allow_dirty = true instead")
@@ -35,15 +38,22 @@ def register(subparsers):
 
 
 def _dry_run(campaign, out):
+    from cohesive.campaign.cost import campaign_cost
     from cohesive.campaign.sweep import not_done
-    from dem.run import CHECKPOINT
 
-    for p in campaign.points:
-        folder = Path(out) / p.folder
-        reason = not_done(p, folder)
-        state = ("done" if reason is None else "resumes" if (folder / CHECKPOINT).exists() else "to run")
+    reasons = {p.folder: not_done(p, Path(out) / p.folder) for p in campaign.points}
+    cost = campaign_cost(campaign, out, done=lambda point, _folder: reasons[point.folder] is None)
+    for p in cost.points:
+        reason = reasons[p.folder]
         note = "" if reason in (None, "no result yet") else f"  ({reason})"
-        print(f"{p.folder:45s} strain {p.strain:g}  {state}{note}")
+        if p.state == "done":
+            where = f"{p.spent_core_hours:.2f} core-hours"
+        else:
+            left = cost.core_hours_left() * p.particle_steps_left / cost.particle_steps_left
+            where = (f"at strain {p.reached:.3g}, " if p.state == "resumes" else "") + (
+                f"~{left:.2f} core-hours left" if left == left else f"{p.particle_steps_left:.3g} particle-steps left")
+        print(f"{p.folder:45s} strain {p.strain:g}  {p.state}{note}: {where}")
+    print(cost.summary())
     return 0
 
 
