@@ -68,6 +68,7 @@ W_dmt, W_cap           W^DMT of a Hertz run with constant adhesion, W^cap of a c
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -176,15 +177,59 @@ def validate_table(table: pd.DataFrame, source: str = "table") -> pd.DataFrame:
     _check_flags(out, source)
     _check_models(out, source)
     columns, rows = _row_fingerprints(out)
-    out.attrs[VALIDATED] = {"columns": columns, "rows": frozenset(rows)}
+    out.attrs[VALIDATED] = ValidationMark(columns, frozenset(rows))
     return out
 
 
+@dataclass(frozen=True)
+class ValidationMark:
+    """What :func:`validate_table` passed: the checked columns and the fingerprints of the rows.
+
+    Immutable, so pandas' deep copy of ``attrs`` at every operation on a marked frame returns it as it is.
+
+    Attributes
+    ----------
+    columns : tuple of str
+        The checked columns present, in CHECKED order.
+    rows : frozenset of int
+        A 64-bit hash of each validated row's values in them.
+    """
+
+    columns: tuple
+    rows: frozenset
+
+    def __deepcopy__(self, memo):
+        return self
+
+
 def _row_fingerprints(table: pd.DataFrame) -> tuple[tuple[str, ...], list[int]]:
-    """The checked columns present in `table` and a 64-bit hash of each row's values in them."""
+    """The checked columns present in `table` and a 64-bit hash of each row's values in them.
+
+    Each value becomes one 64-bit word (a float's bit pattern, an integer or flag as itself, any other value
+    by pandas.util.hash_array), and the words of a row are folded by FNV-1a over words, column by column in
+    CHECKED order: a change of any one value, or of a column's type, changes the row's hash.  Columns are
+    read in blocks of one type (a column at a time costs more than the hashing).
+    """
     columns = tuple(c for c in CHECKED if c in table.columns)
-    rows = pd.util.hash_pandas_object(table[list(columns)], index=False).to_numpy()
-    return columns, rows.tolist()
+    table = table[list(columns)]
+    table.attrs = {}  # a copy: its selections below need not deep-copy the caller's attrs
+    dtypes = table.dtypes
+    kinds = {c: ("float" if dtypes[c] == np.float64 else "int" if dtypes[c].kind in "iu"
+                 else "flag" if dtypes[c].kind == "b" else "other") for c in columns}
+    words = {}
+    for kind in ("float", "int", "flag"):
+        names = [c for c in columns if kinds[c] == kind]
+        if names:
+            block = table[names].to_numpy(dtype=np.float64 if kind == "float" else np.int64)
+            block = block.view(np.uint64) if kind == "float" else block.astype(np.uint64) ^ np.uint64(kind == "flag")
+            words.update(zip(names, block.T))
+    for name in (c for c in columns if kinds[c] == "other"):
+        words[name] = pd.util.hash_array(np.asarray(table[name].to_numpy(), dtype=object))
+    folded = np.full(len(table), 0xCBF29CE484222325, dtype=np.uint64)
+    prime = np.uint64(0x100000001B3)
+    for name in columns:
+        folded = (folded ^ words[name]) * prime
+    return columns, folded.tolist()
 
 
 def is_validated(table: pd.DataFrame) -> bool:
@@ -209,10 +254,10 @@ def is_validated(table: pd.DataFrame) -> bool:
     (True, False)
     """
     mark = table.attrs.get(VALIDATED) if isinstance(table, pd.DataFrame) else None
-    if not isinstance(mark, dict) or len(table) == 0:
+    if not isinstance(mark, ValidationMark) or len(table) == 0:
         return False
     columns, rows = _row_fingerprints(table)
-    return columns == mark["columns"] and mark["rows"].issuperset(rows)
+    return columns == mark.columns and mark.rows.issuperset(rows)
 
 
 def forced_rows(table: pd.DataFrame) -> np.ndarray:
