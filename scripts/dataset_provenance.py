@@ -12,7 +12,7 @@ import argparse
 import json
 from pathlib import Path
 
-from cohesive.campaign.cost import core_hours, sessions_of
+from cohesive.campaign.cost import campaign_cost, core_hours, sessions_of
 from cohesive.campaign.spec import load_campaign
 from rheology.provenance import atomic_write_text
 
@@ -97,7 +97,10 @@ def main(argv=None):
         "|---|---|---|---|---|---|---|---|---|---|---|",
         *rows,
         "",
-        *([f"Not finished yet: {', '.join(missing)}.", ""] if missing else []),
+        *([f"Not finished yet: {', '.join(missing)}.", "",
+           f"Cost (cohesive.campaign.cost, as `cohesive sweep --dry-run` gives it): "
+           f"{campaign_cost(campaign, folder).summary()}.",
+           ""] if missing else []),
         *([f"Aborted: {'; '.join(aborted)}.", ""] if aborted else []),
         "## Spec",
         "",
