@@ -160,3 +160,19 @@ def test_a_run_that_fails_once_is_retried(tmp_path):
     campaign = parse_campaign("[run]\nN=300\n[[grid]]\nI=[0.1]\nC=[0, 1]\nK=[1e-3]")
     report = sweep(campaign, tmp_path, runner=flaky, n_workers=1, progress=False)
     assert len(report.finished) == 2 and not report.failed
+
+
+def test_the_sweep_reports_its_work_in_particle_steps(tmp_path):
+    """work(run, planned) starts at nothing run (no checkpoint yet) and ends with every finished point's
+    steps, N strain/(gdot dt) each; a point that failed adds none."""
+    from cohesive.campaign.cost import planned_steps
+
+    campaign = parse_campaign(SPEC)
+    calls = []
+    sweep(campaign, tmp_path, runner=_fake_dem(fail_C=5.0), n_workers=1, progress=False,
+          work=lambda run, planned: calls.append((run, planned)))
+    planned = sum(p.N * planned_steps(p) for p in campaign.points)
+    finished = sum(p.N * planned_steps(p) for p in campaign.points if p.C != 5)
+    assert calls[0] == (0.0, pytest.approx(planned))
+    assert calls[-1] == (pytest.approx(finished), pytest.approx(planned))
+    assert all(b[0] >= a[0] for a, b in zip(calls, calls[1:]))

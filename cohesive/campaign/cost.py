@@ -246,3 +246,28 @@ def campaign_cost(campaign, out, *, done=None) -> CampaignCost:
     price = float(np.median(prices)) if prices else float("nan")
     price_range = (float(min(prices)), float(max(prices))) if prices else (float("nan"), float("nan"))
     return CampaignCost(points, price, price_range)
+
+
+def work_done(points, out) -> tuple[float, float]:
+    """(particle-steps run, particle-steps planned) of `points` under `out`, from their checkpoints: a
+    point's steps up to the strain its checkpoint reached (all of them once its folder holds a result).
+
+    Parameters
+    ----------
+    points : sequence of cohesive.campaign.spec.RunPoint
+        The points (e.g. the ones a sweep runs).
+    out : path-like
+        The campaign folder.
+
+    Returns
+    -------
+    tuple of float
+    """
+    run = planned = 0.0
+    for point in points:
+        folder = Path(out) / point.folder
+        total = point.N * planned_steps(point)
+        planned += total
+        run += total if (folder / RESULT).is_file() else total - point.N * planned_steps(point, reached_strain(folder))
+    return run, planned
+

@@ -40,6 +40,7 @@ from dem.run_folder import (
 from rheology.provenance import atomic_write_json, atomic_write_parquet, provenance
 from rheology.table import validate_table
 
+from .cost import work_done
 from .spec import Campaign, RunPoint, set_aside_stale_table, stamp_gathered
 
 logger = logging.getLogger(__name__)
@@ -307,11 +308,14 @@ def _workers_left(client) -> int:
         return len(client.scheduler_info()["workers"])
 
 
-def _completed(futures, client, poll_s=0.2, check_every_s=2.0):
+WORK_POLL_S = 30.0  # how often a sweep reads its runs' checkpoints for the work-progress callback
+
+
+def _completed(futures, client, poll_s=0.2, check_every_s=2.0, on_tick=None, tick_every_s=WORK_POLL_S):
     """The futures in the order they end; KeyboardInterrupt("workers gone") when no worker is left to run
     the others (every worker of a local cluster, `client` given, was stopped, e.g. by a SIGTERM to the
-    process group)."""
-    pending, checked = list(futures), time.monotonic()
+    process group).  `on_tick()` is called at the start and every `tick_every_s` while waiting."""
+    pending, checked, ticked = list(futures), time.monotonic(), -float("inf")
     while pending:
         ended = [f for f in pending if f.done()]
         for future in ended:
@@ -319,6 +323,9 @@ def _completed(futures, client, poll_s=0.2, check_every_s=2.0):
             yield future
         if ended or not pending:
             continue
+        if on_tick is not None and time.monotonic() - ticked >= tick_every_s:
+            ticked = time.monotonic()
+            on_tick()
         time.sleep(poll_s)
         if client is not None and time.monotonic() - checked > check_every_s:
             checked = time.monotonic()
@@ -332,7 +339,8 @@ def _one_line(exc) -> str:
 
 
 def sweep(campaign: Campaign, out, *, scheduler: str | None = None, n_workers: int | None = None,
-          runner: Callable = run_point, progress: Callable[[int, int], None] | None = None) -> SweepReport:
+          runner: Callable = run_point, progress: Callable[[int, int], None] | None = None,
+          work: Callable[[float, float], None] | None = None) -> SweepReport:
     """Run every unfinished point of `campaign` under `out` on Dask and gather the table.
 
     Parameters
@@ -350,6 +358,10 @@ def sweep(campaign: Campaign, out, *, scheduler: str | None = None, n_workers: i
     progress : callable, optional
         ``progress(done, total)`` after each point that ends (the command line draws a bar from it);
         a bool is accepted and ignored (the library draws no bar itself).
+    work : callable, optional
+        ``work(run, planned)``: the particle-steps of the points to run that are done and planned
+        (:func:`cohesive.campaign.cost.work_done`, from their checkpoints), at the start, every
+        :data:`WORK_POLL_S` seconds and after each point that ends; hour-long runs show progress by it.
 
     Returns
     -------
@@ -365,7 +377,7 @@ def sweep(campaign: Campaign, out, *, scheduler: str | None = None, n_workers: i
     out.mkdir(parents=True, exist_ok=True)
     with FolderLock(out, SWEEP_LOCK), _stop_on_signals():
         remove_stale_temporaries(out)
-        return _sweep(campaign, out, scheduler, n_workers, runner, progress)
+        return _sweep(campaign, out, scheduler, n_workers, runner, progress, work)
 
 
 def _raise_interrupt(signum, _frame):
@@ -388,7 +400,7 @@ def _stop_on_signals():
             signal.signal(signum, handler)
 
 
-def _sweep(campaign, out, scheduler, n_workers, runner, progress):
+def _sweep(campaign, out, scheduler, n_workers, runner, progress, work=None):
     start = time.time()
     report = SweepReport()
     report.stale_table = set_aside_stale_table(campaign, out)
@@ -399,7 +411,7 @@ def _sweep(campaign, out, scheduler, n_workers, runner, progress):
         else:
             todo.append(point)
     if todo:
-        _run_all(todo, out, scheduler, n_workers, runner, progress, report)
+        _run_all(todo, out, scheduler, n_workers, runner, progress, report, work)
     if report.interrupted:  # what is on disk is what finished
         report.finished = [p.folder for p in todo if is_done(p, out / p.folder)]
         report.unfinished = [p.folder for p in todo if p.folder not in report.finished]
@@ -423,13 +435,14 @@ def _sweep(campaign, out, scheduler, n_workers, runner, progress):
     return report
 
 
-def _run_all(todo: list[RunPoint], out, scheduler, n_workers, runner, progress, report):
+def _run_all(todo: list[RunPoint], out, scheduler, n_workers, runner, progress, report, work=None):
     client, cluster = _client(scheduler, n_workers)
     futures = {}
+    tick = (lambda: work(*work_done(todo, out))) if callable(work) else None
     try:
         futures = {client.submit(runner, p.as_dict(), str(out / p.folder), key=f"run-{p.folder}",
                                  retries=1, pure=False): p for p in todo}
-        for done, future in enumerate(_completed(futures, client if cluster else None), start=1):
+        for done, future in enumerate(_completed(futures, client if cluster else None, on_tick=tick), start=1):
             point = futures[future]
             if future.status == "finished":
                 reason = not_done(point, out / point.folder)
@@ -442,6 +455,8 @@ def _run_all(todo: list[RunPoint], out, scheduler, n_workers, runner, progress, 
                 logger.info("point %s failed: %s", point.folder, report.failed[point.folder])
             if callable(progress):
                 progress(done, len(todo))
+            if tick is not None:
+                tick()
     except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM turned into one by the command line
         report.interrupted, report.stopped_by = True, "SIGTERM" if "SIGTERM" in str(exc) else "SIGINT"
         with contextlib.suppress(Exception):

@@ -154,7 +154,8 @@ class Bars:
 
         bar = self.bars.get(stage)
         if bar is None:
-            unit = {"bootstrap": "resample", "runs": "run", "continuum": "solve"}.get(stage, "fit")
+            units = {"bootstrap": "resample", "runs": "run", "continuum": "solve", "particle-steps": "%"}
+            unit = units.get(stage, "fit")
             bar = self.bars[stage] = tqdm(total=total, desc=stage, unit=unit, file=sys.stderr, leave=False)
         bar.update(done - bar.n)
         if done >= total:

@@ -81,8 +81,10 @@ def run(args) -> int:
         previous = signal.signal(signal.SIGTERM, _raise_interrupt)
     try:
         with output_folder(args.out, keep_partial=True) as out:
+            bars = Bars(progress_wanted(args))
             report = sweep(campaign, out, scheduler=args.scheduler, n_workers=args.workers,
-                           progress=Bars(progress_wanted(args)).stage("runs"))
+                           progress=bars.stage("runs"), work=lambda run, planned: bars(
+                               "particle-steps", round(100 * run / planned, 1) if planned else 100.0, 100.0))
     except SweepInterrupted as exc:
         r = exc.report
         print(f"cohesive sweep: interrupted; {len(r.finished)} run(s) finished in this sweep"
