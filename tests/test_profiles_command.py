@@ -40,6 +40,7 @@ def test_a_forced_run_writes_its_profiles_and_row(forced_folder):
     assert "amplitude" in pd.read_parquet(forced_folder / "timeseries.parquet")
 
 
+@pytest.mark.filterwarnings("error::numpy.exceptions.RankWarning")  # no slope through one stress twice
 def test_profiles_compares_the_run_with_the_continuum(forced_folder, tmp_path, capsys):
     out = tmp_path / "profiles"
     status = main(["profiles", str(forced_folder.parent), "--laws", "macaulay", "rognon", "--l-grid", "0.3", "1.0",

@@ -206,8 +206,8 @@ def creep_length(run: ForcedRun, mu_s: float) -> dict:
     -------
     dict
         creep_bins (the count of decay lengths), creep_A (NaN without one), creep_exponent (the free exponent
-        of ln lambda against ln(mu_s - abs(mu)); NaN with fewer than 2) and creep_lengths (a frame of s, mu
-        and decay_length in d).
+        of ln lambda against ln(mu_s - abs(mu)); NaN with fewer than 2 distinct stresses) and creep_lengths (a
+        frame of s, mu and decay_length in d).
     """
     p = run.profile
     n = len(p)
@@ -231,7 +231,8 @@ def creep_length(run: ForcedRun, mu_s: float) -> dict:
         x = np.log(mu_s - frame["mu"].to_numpy())
         z = np.log(frame["decay_length"].to_numpy())
         out["creep_A"] = float(math.exp(np.mean(z + 0.5 * x)))
-        if len(frame) >= 2 and np.ptp(x) > 0:
+        # the profile's mirror bins share one abs(mu) up to rounding: a slope needs two distinct stresses
+        if len(np.unique(np.round(x, 10))) >= 2:
             out["creep_exponent"] = float(np.polyfit(x, z, 1)[0])
     return out
 
@@ -456,7 +457,7 @@ def pooled_creep(lengths: pd.DataFrame) -> dict:
     x = np.log(lengths["mu_s"].to_numpy(dtype=float) - lengths["mu"].to_numpy(dtype=float))
     z = np.log(lengths["decay_length"].to_numpy(dtype=float))
     out["A"] = float(math.exp(np.mean(z + 0.5 * x)))
-    if len(x) >= 3 and np.ptp(x) > 0:
+    if len(x) >= 3 and len(np.unique(np.round(x, 10))) >= 2:  # a slope needs two distinct stresses
         slope, intercept = np.polyfit(x, z, 1)
         residual = z - (slope * x + intercept)
         spread = np.sum((x - x.mean()) ** 2)
