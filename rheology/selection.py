@@ -102,7 +102,7 @@ def select_rows(table: pd.DataFrame, *, steady: bool = True,
         The others, with a column ``reason``.
     """
     reason = np.full(len(table), "", dtype=object)
-    if steady and ("steady_mu" in table.columns or "steady" in table.columns):
+    if steady:  # a table without the flags makes no claim: steady_in is True on every row
         reason[~steady_in(table, "mu")] = UNSTEADY_MU if "steady_mu" in table.columns else UNSTEADY
     reason[forced_rows(table)] = FORCED
     if homogeneous:

@@ -168,13 +168,15 @@ class CampaignCost:
         """N x steps still to run over every point not done."""
         return float(sum(p.particle_steps_left for p in self.points))
 
-    def core_hours_left(self, price: float | None = None) -> float:
+    def core_hours_left(self, price: float | None = None, points=None) -> float:
         """The remaining particle-steps at `price` particle-steps per core-second (default the median).
 
         Parameters
         ----------
         price : float, optional
             Particle-steps per core-second.
+        points : sequence of PointCost, optional
+            The points to price (default all).
 
         Returns
         -------
@@ -182,7 +184,8 @@ class CampaignCost:
             Core-hours; NaN when no run finished to give a price.
         """
         price = self.price if price is None else price
-        return self.particle_steps_left / price / 3600 if np.isfinite(price) and price > 0 else float("nan")
+        steps = self.particle_steps_left if points is None else sum(p.particle_steps_left for p in points)
+        return steps / price / 3600 if np.isfinite(price) and price > 0 else float("nan")
 
     def summary(self) -> str:
         """One paragraph: runs done and their core-hours, runs left and the estimate with its range.

@@ -7,6 +7,7 @@ Ctrl-C or SIGTERM, 2 for a bad argument or spec.
 """
 from __future__ import annotations
 
+import math
 import signal
 import sys
 import threading
@@ -49,9 +50,10 @@ def _dry_run(campaign, out):
         if p.state == "done":
             where = f"{p.spent_core_hours:.2f} core-hours"
         else:
-            left = cost.core_hours_left() * p.particle_steps_left / cost.particle_steps_left
+            left = cost.core_hours_left(points=[p])
             where = (f"at strain {p.reached:.3g}, " if p.state == "resumes" else "") + (
-                f"~{left:.2f} core-hours left" if left == left else f"{p.particle_steps_left:.3g} particle-steps left")
+                f"{p.particle_steps_left:.3g} particle-steps left" if math.isnan(left) else
+                f"~{left:.2f} core-hours left")
         print(f"{p.folder:45s} strain {p.strain:g}  {p.state}{note}: {where}")
     print(cost.summary())
     return 0
