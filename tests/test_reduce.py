@@ -174,6 +174,11 @@ def test_several_runs_reduce_into_one_table_that_fits(tmp_path):
     assert main(["reduce", *map(str, logs), "--map", str(EXAMPLE / "map.toml"), "--steady-only",
                  "--save", str(steady)]) == 0
     assert len(pd.read_csv(steady)) == int(rows["steady"].sum())
+    # per quantity: the rows steady in mu, whatever phi and H do
+    steady_mu = tmp_path / "steady_mu.csv"
+    assert main(["reduce", *map(str, logs), "--map", str(EXAMPLE / "map.toml"), "--steady-in", "mu",
+                 "--save", str(steady_mu)]) == 0
+    assert sorted(pd.read_csv(steady_mu)["source"]) == sorted(rows.loc[rows["steady_mu"], "source"])
     # four steady rows: the two free parameters of the C = 0 flow rule, weighted by the rows' own errors
     assert main(["fit", str(table), "--law", "rognon", "--fix", "mu_minC=0", "--fix", "bC=0",
                  "--error-model", "none"]) == 0
@@ -299,3 +304,10 @@ def test_missing_file_and_unknown_format(capsys, tmp_path):
 def test_reduce_files_refuses_an_empty_list():
     with pytest.raises(ValueError, match="no time series"):
         reduce_files([], load_spec(EXAMPLE / "map.toml"))
+
+
+def test_steady_only_and_steady_in_together_are_refused_before_any_work(capsys, tmp_path):
+    err = _unused(capsys, ["reduce", str(LOG), "--map", str(EXAMPLE / "map.toml"), "--steady-only",
+                           "--steady-in", "phi", "--save", str(tmp_path / "t.csv")])
+    assert "--steady-only and --steady-in phi" in err
+    assert not (tmp_path / "t.csv").exists()

@@ -14,6 +14,8 @@ from __future__ import annotations
 import argparse
 import sys
 
+from rheology.selection import STEADY_QUANTITIES, steady_in
+
 
 def register(subparsers):
     p = subparsers.add_parser("reduce", help="reduce other codes' time series (LAMMPS, CSV) to table rows",
@@ -38,6 +40,10 @@ def register(subparsers):
                    help="declare the flows homogeneous (a time series cannot show it); recorded in each row")
     p.add_argument("--steady-only", dest="steady_only", action="store_true",
                    help="write only the rows whose steady window passed every test (the others are listed)")
+    p.add_argument("--steady-in", dest="steady_in", choices=STEADY_QUANTITIES, metavar="QUANTITY",
+                   help="write only the rows steady in QUANTITY (" + ", ".join(STEADY_QUANTITIES) + "): a fit "
+                        "of mu wants --steady-in mu, since a row whose phi or H still creeps measures mu all "
+                        "the same")
     p.add_argument("--save", metavar="TABLE", help="table to write (.csv or .parquet), its provenance beside it")
     p.add_argument("--out", dest="out_old", metavar="TABLE", help=argparse.SUPPRESS)  # deprecated alias of --save
     p.set_defaults(func=run)
@@ -52,6 +58,8 @@ def run(args) -> int:
     save = args.save or deprecated(args.out_old, "--out", "--save", "--out names a folder in the other commands")
     if not save:
         raise UsageError("the table to write is missing: --save TABLE (.csv or .parquet)")
+    if args.steady_only and args.steady_in:
+        raise UsageError(f"--steady-only and --steady-in {args.steady_in} ask for different rows: give one")
     settings = list(args.set or [])
     input_format = args.input_format or deprecated(args.input_format_old, "--format", "--input-format",
                                                    "--format names figure formats in the other commands")
@@ -69,12 +77,14 @@ def run(args) -> int:
             print(f"cohesive reduce: warning: {reduction.source}: {line}", file=sys.stderr)
 
     table, records = reduce_files(args.files, spec, on_run=report)
-    if args.steady_only:
-        keep = table["steady"].to_numpy(dtype=bool)
+    if args.steady_only or args.steady_in:
+        keep = table["steady"].to_numpy(dtype=bool) if args.steady_only else steady_in(table, args.steady_in)
+        what, flag = ("steady", "--steady-only") if args.steady_only else (
+            f"steady in {args.steady_in}", f"--steady-in {args.steady_in}")
         for source in table.loc[~keep, "source"]:
-            print(f"left out (not steady): {source}")
+            print(f"left out (not {what}): {source}")
         if not keep.any():
-            raise ValueError("no steady row to write (--steady-only)")
+            raise ValueError(f"no row {what} to write ({flag})")
         table = table[keep].reset_index(drop=True)
         records = [r for r, k in zip(records, keep) if k]
     out, sidecar = write_table(table, records, save)
