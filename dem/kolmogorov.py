@@ -39,8 +39,7 @@ from numba import njit
 from rheology.domain import check_positive
 from rheology.numbers import inertial_number
 
-from .boundary import minimum_image
-from .contact import ContactFamily, ContactLaw, PairInputs, contact_law
+from .observables import _pair_arguments, pair_contact
 from .stationarity import block_mean
 
 # the per-sample bin sums of a forced run beside dem.profile's mass and x momentum (the stresses per bin area)
@@ -124,21 +123,11 @@ def _split(s_lo, s_hi, weight, n_bins, out, row, a):
 
 @njit(cache=True)
 def _binned_contact_stress(gp, gr, radius, mass, pair_i, pair_j, hist, bond, box, consts, n_bins):
-    width, height, shift = box
-    dt, k, kt, alpha, f0, mu_p, gdot, hertz, inv_rupture = consts
-    # the springs are not advanced (dt = 0 in the law)
-    law = ContactLaw(dt=0.0, k=k, kt=kt, alpha=alpha, f0=f0, mu_p=mu_p)
-    family = ContactFamily(hertz=hertz, inv_rupture=inv_rupture)
+    height = box[1]
     out = np.zeros((3, n_bins))
-    jump = gdot * height
     for p in range(pair_i.size):
-        i, j = pair_i[p], pair_j[p]
-        dx, dy, img = minimum_image(gp[i, 0, 0] - gp[j, 0, 0], gp[i, 0, 1] - gp[j, 0, 1], width, height, shift)
-        dvx = (gp[i, 1, 0] - gp[j, 1, 0]) / dt - img * jump
-        dvy = (gp[i, 1, 1] - gp[j, 1, 1]) / dt
-        pair = PairInputs(dx=dx, dy=dy, dvx=dvx, dvy=dvy, w_i=gr[i, 1] / dt, w_j=gr[j, 1] / dt, r_i=radius[i],
-                          r_j=radius[j], m_i=mass[i], m_j=mass[j], spring=hist[p], bond=bond[p])
-        on, fx, fy, _ft, _li, _lj, _spring = contact_law(pair, law, family)
+        _i, j, dx, dy, on, fx, fy, _ft, _li, _lj, _spring = pair_contact(p, gp, gr, radius, mass, pair_i, pair_j,
+                                                                         hist, bond, box, consts)
         if on == 0:
             continue
         s_j = gp[j, 0, 1] / height
@@ -168,7 +157,6 @@ def sample_bins(state, params, n_bins: int) -> dict:
     dict
         Name of FORCED_FIELDS -> (n_bins,) float array.
     """
-    from .observables import _pair_arguments
 
     height = state.height
     y = state.gear_pos[:, 0, 1]

@@ -180,24 +180,40 @@ def kinetic_energy(state: "State", params: "ShearParams", *, about_mean_shear: b
 
 
 @njit(cache=True)
-def _pair_forces(gp, gr, radius, mass, pair_i, pair_j, hist, bond, box, consts):
+def pair_contact(p, gp, gr, radius, mass, pair_i, pair_j, hist, bond, box, consts):
+    """The contact law of pair p at the state's positions and velocities, with its stored spring and bond
+    not advanced (dt = 0 in the law): the diagnostic twin of the force pass's pair, shared by every reading
+    of contact forces between chunks (this module, dem.kolmogorov).
+
+    Returns
+    -------
+    tuple
+        (i, j, dx, dy, on, fx, fy, ft, l_i, l_j, spring): the pair, its Lees-Edwards branch vector r_i - r_j,
+        and what dem.contact.contact_law returns (on is 0, TOUCHING or BRIDGED; f the force on i from j).
+    """
     width, height, shift = box
     dt, k, kt, alpha, f0, mu_p, gdot, hertz, inv_rupture = consts
-    # the springs are not advanced (dt = 0 in the law)
     law = ContactLaw(dt=0.0, k=k, kt=kt, alpha=alpha, f0=f0, mu_p=mu_p)
     family = ContactFamily(hertz=hertz, inv_rupture=inv_rupture)
+    i, j = pair_i[p], pair_j[p]
+    dx, dy, img = minimum_image(gp[i, 0, 0] - gp[j, 0, 0], gp[i, 0, 1] - gp[j, 0, 1], width, height, shift)
+    dvx = (gp[i, 1, 0] - gp[j, 1, 0]) / dt - img * gdot * height
+    dvy = (gp[i, 1, 1] - gp[j, 1, 1]) / dt
+    pair = PairInputs(dx=dx, dy=dy, dvx=dvx, dvy=dvy, w_i=gr[i, 1] / dt, w_j=gr[j, 1] / dt, r_i=radius[i],
+                      r_j=radius[j], m_i=mass[i], m_j=mass[j], spring=hist[p], bond=bond[p])
+    on, fx, fy, ft, li, lj, spring = contact_law(pair, law, family)
+    return i, j, dx, dy, on, fx, fy, ft, li, lj, spring
+
+
+@njit(cache=True)
+def _pair_forces(gp, gr, radius, mass, pair_i, pair_j, hist, bond, box, consts):
+    k, kt, hertz = consts[1], consts[2], consts[7]
     n = radius.size
     force = np.zeros((n, 3))
     elastic = 0.0
-    jump = gdot * height
     for p in range(pair_i.size):
-        i, j = pair_i[p], pair_j[p]
-        dx, dy, img = minimum_image(gp[i, 0, 0] - gp[j, 0, 0], gp[i, 0, 1] - gp[j, 0, 1], width, height, shift)
-        dvx = (gp[i, 1, 0] - gp[j, 1, 0]) / dt - img * jump
-        dvy = (gp[i, 1, 1] - gp[j, 1, 1]) / dt
-        pair = PairInputs(dx=dx, dy=dy, dvx=dvx, dvy=dvy, w_i=gr[i, 1] / dt, w_j=gr[j, 1] / dt, r_i=radius[i],
-                          r_j=radius[j], m_i=mass[i], m_j=mass[j], spring=hist[p], bond=bond[p])
-        on, fx, fy, ft, li, lj, spring = contact_law(pair, law, family)
+        i, j, dx, dy, on, fx, fy, ft, li, lj, spring = pair_contact(p, gp, gr, radius, mass, pair_i, pair_j,
+                                                                    hist, bond, box, consts)
         if on == TOUCHING:
             overlap = radius[i] + radius[j] - np.sqrt(dx * dx + dy * dy)
             if hertz != 0.0:    # U = (2/5) F^e delta and k_t = kt a
