@@ -437,6 +437,8 @@ def load_table(path) -> pd.DataFrame:
     except Exception as exc:  # a corrupt file: say which and why, in one line
         raise DataError(f"{path}: cannot be read as {suffix[1:]}: {' '.join(str(exc).split())}") from exc
     check_gathered(table, path)
+    # the mark has served (it is the file's, not the rows'): pandas deep-copies attrs on every operation
+    table.attrs.pop(GATHERED, None)
     return check_unique_rows(validate_table(table, source=str(path)), source=str(path))
 
 
