@@ -185,6 +185,16 @@ def pair_contact(p, gp, gr, radius, mass, pair_i, pair_j, hist, bond, box, const
     not advanced (dt = 0 in the law): the diagnostic twin of the force pass's pair, shared by every reading
     of contact forces between chunks (this module, dem.kolmogorov).
 
+    Parameters
+    ----------
+    p : int
+        The pair's index in the pair list.
+    gp, gr, radius, mass, pair_i, pair_j, hist, bond, box, consts
+        What :func:`_pair_arguments` gathers from a state: the Gear rows of positions (N, 3, 2) and
+        rotations (N, 3), the radii and masses, the pair list with its springs and bonds, the box
+        (width, height, Lees-Edwards shift) and the contact constants (dt, k, kt, alpha, f0, mu_p, gdot,
+        hertz, 1/rupture).
+
     Returns
     -------
     tuple
