@@ -6,7 +6,13 @@ import pandas as pd
 import pytest
 
 from cohesive.verification.banding import FlowSource, SolveCache
-from cohesive.verification.height_test import critical_period, critical_period_or_reason, height_test, spec_points
+from cohesive.verification.height_test import (
+    critical_period,
+    critical_period_or_reason,
+    height_outcome,
+    height_test,
+    spec_points,
+)
 from continuum import example_flow_curve, solve_steady
 from continuum.stability import growth_rate
 from rheology.fit import FitResult
@@ -69,3 +75,40 @@ def test_the_spec_of_the_height_campaign_is_listed():
     assert set(zip(spec["I"], spec["C"])) == {(0.1, 10.0), (0.02, 5.0)}
     assert sorted(set(spec["N"])) == [2500, 10000, 40000]
     assert spec_points("no/such/spec.toml").empty
+
+
+def test_the_outcome_bounds_l_by_every_run_and_says_when_no_l_explains_them():
+    """The stand-in of the test above at l = 1 (L_c = 31.4 d): homogeneous at 20 d needs l >= 20/31.4,
+    banded at 80 d needs l < 80/31.4, so the cell height explains the runs (and l = 1 d is inside); a
+    homogeneous run at 40 d moves l_min past 1 d, and one at 100 d past l_max: then no l does."""
+    flow = example_flow_curve()
+    source = FlowSource("example", "law", lambda row: flow)
+    stand_in = pd.DataFrame({"I": 0.04, "I_imposed": 0.04, "C": 0.0, "C_imposed": 0.0, "K": 1e-3, "K_imposed": 1e-3,
+                             "mu": 0.45, "H": [20.0, 40.0, 80.0], "N": [400, 1600, 6400],
+                             "banding_class": ["homogeneous", "intermittent", "banded"],
+                             "delta_v": [0.05, 0.2, 0.6], "run": ["h20", "h40", "h80"]})
+    L_c = 2 * math.pi / math.sqrt(-0.04 * float(flow.dmu_dI(0.04)))
+    for l in (1.0, 0.5):  # the bounds do not depend on the l the study used
+        h = height_test(stand_in, [source], l, SolveCache())
+        o = height_outcome(h, l).iloc[0]
+        assert o.runs == 2 and o.undetermined == 1  # the intermittent run is apart
+        assert o.l_min == pytest.approx(20.0 / L_c) and o.l_max == pytest.approx(80.0 / L_c)
+        assert o.l_min_run == "h20" and o.l_max_run == "h80" and o.consistent
+    assert "is inside that range" in height_outcome(height_test(stand_in, [source], 1.0), 1.0).iloc[0].outcome
+    assert "is outside" in height_outcome(height_test(stand_in, [source], 3.0), 3.0).iloc[0].outcome
+    tall = stand_in.assign(banding_class=["homogeneous", "homogeneous", "banded"], H=[20.0, 100.0, 80.0])
+    o = height_outcome(height_test(tall, [source], 1.0), 1.0).iloc[0]
+    assert o.l_min == pytest.approx(100.0 / L_c) and o.l_min_run == "h40"  # the run at H = 100 d
+    assert not o.consistent and "no l explains" in o.outcome
+
+
+def test_a_band_where_the_flow_does_not_weaken_is_explained_by_no_cell_height():
+    flow = example_flow_curve()  # mu rises with I at I = 0.2: no L_c
+    source = FlowSource("example", "law", lambda row: flow)
+    rows = pd.DataFrame({"I": 0.2, "I_imposed": 0.2, "C": 0.0, "C_imposed": 0.0, "K": 1e-3, "K_imposed": 1e-3,
+                         "mu": 0.5, "H": [50.0, 100.0], "N": [2500, 10000], "banding_class": ["homogeneous", "banded"],
+                         "delta_v": [0.05, 0.5], "run": ["a", "b"]})
+    o = height_outcome(height_test(rows, [source], 1.0), 1.0).iloc[0]
+    assert o.runs == 2 and not o.consistent and "b (H = 100 d)" in o.banded_without_weakening
+    with pytest.raises(ValueError, match="l"):
+        height_outcome(height_test(rows, [source], 1.0), 0.0)

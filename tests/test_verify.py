@@ -1,5 +1,6 @@
 """The verification harness on synthetic tables: banding predictions, confusion table, the report and its verdicts."""
 import numpy as np
+import pandas as pd
 import pytest
 
 from cohesive.verification.verify import verify
@@ -88,3 +89,29 @@ def test_banding_runs_the_best_law_and_macaulay_by_default_and_every_fit_on_requ
     assert banding_sources(fits, ranking, ["gu"]) == ["gu"]
     with pytest.raises(ValueError, match="roy not fitted; allowed: all, macaulay"):
         banding_sources(fits, ranking, ["roy"])
+
+
+def test_verify_with_height_runs_states_the_outcome_of_the_height_test(macaulay_table, tmp_path):
+    """Stand-in height runs at a weakening point of the generating law (I = 0.0194, C = 40): homogeneous in
+    the short cell, banded in the tall one.  The report and banding_height_outcome.csv bound l by each run
+    and say whether one l explains both; the same runs the other way round are explained by none."""
+    table = macaulay_table.assign(delta_v=0.05, N=2000, steady=True, H=100.0)
+    point = table[(table["C"] == 40) & np.isclose(table["I"], 0.0194, rtol=0.01)]
+    assert len(point) == 1
+    height = point.loc[point.index.repeat(2)].reset_index(drop=True).assign(
+        H=[30.0, 400.0], N=[180, 32000], delta_v=[0.05, 0.6], run=["short", "tall"])
+    report = verify(table, tmp_path, folds=None, progress=False, bootstrap=10, laws=["macaulay"],
+                    height_table=height, length=1.0)
+    outcome = pd.read_csv(tmp_path / "banding_height_outcome.csv")
+    assert (tmp_path / "banding_height.csv").exists()
+    study = report.banding_study
+    assert set(outcome["source"]) == set(study.sources)
+    law = outcome.set_index("source").loc["macaulay"]
+    h = study.height[study.height["source"] == "macaulay"].set_index("run_id")
+    assert law["runs"] == 2 and law["l_min"] == pytest.approx(30.0 / h.loc["short", "L_c"])
+    assert law["l_max"] == pytest.approx(400.0 / h.loc["tall", "L_c"]) and bool(law["consistent"])
+    text = (tmp_path / "report.md").read_text()
+    assert "**Outcome of the height test.**" in text and law["outcome"] in text
+    # banded when short, homogeneous when tall: no l explains it, for any source
+    study.height = study.height.assign(class_dem=study.height["run_id"].map({"short": "banded", "tall": "homogeneous"}))
+    assert not study.height_outcome()["consistent"].any()

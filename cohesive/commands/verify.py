@@ -71,6 +71,7 @@ def run(args) -> int:
     import pandas as pd
 
     from cohesive.commands.preflight import check_output_folder, output_folder
+    from cohesive.verification.banding import DATA_SOURCE
     from cohesive.verification.verify import verify
     from rheology.table import load_table
 
@@ -110,8 +111,13 @@ def run(args) -> int:
         print(f"{v.verdict:>9}: {v.name}: {v.statistic_text()}")
     if report.agreement is not None and report.banding_study is not None:
         study = report.banding_study
-        print(f"continuum ({study.sources[0]}, l = {study.length.l:.3g} d held out) and DEM agree on banding for "
+        how = study.length.source.split(":")[0]  # calibrated (on the calibration half), set or assumed
+        print(f"continuum ({study.sources[0]}, l = {study.length.l:.3g} d, {how}) and DEM agree on banding for "
               f"{100 * report.agreement:.0f} % of the decided non-calibration rows (report.md: every law and the "
               f"DEM's own flow curve)")
+        outcome = study.height_outcome()
+        if outcome is not None:
+            for sentence in outcome.loc[outcome["source"].isin([study.sources[0], DATA_SOURCE]), "outcome"]:
+                print(f"height test: {sentence}")
     print(f"report: {Path(args.out) / 'report.md'} ({report.seconds['total']:.0f} s)")
     return 0

@@ -30,7 +30,7 @@ from .banding import (
     predict,
     split_banded,
 )
-from .height_test import critical_periods, height_test, spec_points
+from .height_test import critical_periods, height_outcome, height_test, spec_points
 
 logger = logging.getLogger(__name__)
 
@@ -128,6 +128,16 @@ class BandingStudy:
         """
         p = self.predictions[self.predictions["source"] == source]
         return confusion_matrix(p[_half_mask(p, half)])
+
+    def height_outcome(self) -> pd.DataFrame | None:
+        """Per source, the l at which L_c explains every height run's DEM class
+        (:func:`cohesive.verification.height_test.height_outcome`); None without height runs.
+
+        Returns
+        -------
+        pandas.DataFrame or None
+        """
+        return None if self.height is None else height_outcome(self.height, self.length.l)
 
 
 def _half_mask(p, half):

@@ -222,3 +222,90 @@ def critical_periods(sources, points, l: float) -> pd.DataFrame:
             out.append({"I": float(row["I"]), "C": float(row["C"]), "K": float(row["K"]), "source": source.name,
                         "L_c": L_c, "reason": why})
     return pd.DataFrame(out)
+
+
+OUTCOME_COLUMNS = ["source", "runs", "l_min", "l_min_run", "l_max", "l_max_run", "banded_without_weakening",
+                   "undetermined", "l", "consistent", "outcome"]
+
+
+def height_outcome(height: pd.DataFrame, l: float) -> pd.DataFrame:
+    """Per flow source, the regularisation lengths at which L_c explains every DEM class of the height runs.
+
+    L_c is proportional to l (:func:`critical_period`), so each decided DEM run bounds l whatever l the
+    study used: a run banded at height H needs H > L_c, i.e. l < H l / L_c; a homogeneous run at a
+    weakening point needs H <= L_c, i.e. l >= H l / L_c; a run banded where the source has no weakening
+    (no L_c) is explained by no l at all.  The cell height explains the DEM's classes when l_min < l_max:
+    otherwise the homogeneous weakening flows are not stable because their cell is short, and the local
+    criterion is what fails.  Intermittent runs and runs without a measured class are left apart.
+
+    Parameters
+    ----------
+    height : pandas.DataFrame
+        :func:`height_test`'s rows (columns source, run_id, H, class_dem, dem_reason, L_c, reason).
+    l : float
+        The regularisation length the rows' L_c were computed with (d, > 0).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per source, columns :data:`OUTCOME_COLUMNS`: the runs decided, the bounds l_min (0 when no
+        homogeneous weakening run bounds it) and l_max (inf when no banded run does) with the run that sets
+        each, the banded runs without weakening, the runs left undetermined (intermittent, unmeasured, or no
+        L_c for a reason other than no weakening), l, whether some l explains every run, and a sentence.
+
+    Examples
+    --------
+    >>> rows = pd.DataFrame({"source": ["s", "s"], "run_id": ["a", "b"], "H": [50.0, 200.0],
+    ...                      "class_dem": ["banded", "homogeneous"], "dem_reason": ["", ""],
+    ...                      "L_c": [30.0, 30.0], "reason": ["", ""]})
+    >>> o = height_outcome(rows, 1.0).iloc[0]
+    >>> round(float(o.l_min), 2), round(float(o.l_max), 2), bool(o.consistent)
+    (6.67, 1.67, False)
+    """
+    check_positive("l", l)
+    out = []
+    for source, rows in height.groupby("source", sort=False):
+        l_min, l_max, l_min_run, l_max_run = 0.0, math.inf, "", ""
+        without, undetermined, runs = [], 0, 0
+        for row in rows.itertuples():
+            decided = row.class_dem in ("banded", "homogeneous") and not row.dem_reason
+            weakening = math.isfinite(row.L_c) and row.L_c > 0
+            no_weakening = not weakening and str(row.reason).startswith("no weakening")
+            if not decided or not (weakening or no_weakening):
+                undetermined += 1
+                continue
+            runs += 1
+            if no_weakening:
+                if row.class_dem == "banded":
+                    without.append(f"{row.run_id} (H = {row.H:.3g} d)")
+                continue
+            bound = row.H * l / row.L_c
+            if row.class_dem == "banded" and bound < l_max:
+                l_max, l_max_run = bound, row.run_id
+            elif row.class_dem == "homogeneous" and bound > l_min:
+                l_min, l_min_run = bound, row.run_id
+        consistent = runs > 0 and not without and l_min < l_max
+        out.append({"source": source, "runs": runs, "l_min": l_min, "l_min_run": l_min_run, "l_max": l_max,
+                    "l_max_run": l_max_run, "banded_without_weakening": "; ".join(without),
+                    "undetermined": undetermined, "l": l, "consistent": consistent,
+                    "outcome": _outcome_sentence(source, runs, l_min, l_min_run, l_max, l_max_run, without, l)})
+    return pd.DataFrame(out, columns=OUTCOME_COLUMNS)
+
+
+def _outcome_sentence(source, runs, l_min, l_min_run, l_max, l_max_run, without, l) -> str:
+    if runs == 0:
+        return f"{source}: no height run decides (none banded or homogeneous with an L_c or its absence)"
+    if without:
+        return (f"{source}: the DEM bands in {', '.join(without)} where {source} has no weakening (no L_c): no "
+                f"cell height explains a band there")
+    need_min = f"the homogeneous runs need l >= {l_min:.3g} d ({l_min_run})" if l_min_run else ""
+    need_max = f"the banded runs need l < {l_max:.3g} d ({l_max_run})" if l_max_run else ""
+    needs = " and ".join(n for n in (need_min, need_max) if n)
+    if l_min >= l_max:
+        return (f"{source}: no l explains the DEM's classes by the cell height: {needs}, a factor "
+                f"{l_min / l_max:.3g} apart; the homogeneous weakening flows are not stable because their cell is "
+                f"short, and with this flow curve the local criterion (linear instability of homogeneous flow "
+                f"where mu falls with I) fails")
+    where = "inside" if l_min <= l < l_max else "outside"
+    return (f"{source}: the cell height explains every decided run for {l_min:.3g} <= l < {l_max:.3g} d ({needs}); "
+            f"the l used, {l:.3g} d, is {where} that range")

@@ -635,6 +635,12 @@ def banding_section(study: BandingStudy | None, note: str = "") -> str:
         parts.append("\nCell-height test: the DEM's class and Delta v at each H beside the continuum's at the same "
                      "H:\n")
         parts.append(markdown_table(h.assign(reason=h["reason"].str.slice(0, 80)), ".3g"))
+        outcome = study.height_outcome()
+        parts.append("\n**Outcome of the height test.** L_c is proportional to l, so each decided run bounds l "
+                     "whatever l the study used: a banded run at H needs L_c < H, a homogeneous run at a weakening "
+                     "point L_c >= H (intermittent runs apart); the cell height explains the DEM only where one l "
+                     "meets every bound (banding_height_outcome.csv):\n")
+        parts.extend(f"- {sentence}" for sentence in outcome["outcome"])
     parts.append("\n![banding](banding.png)\n")
     parts.append(f"*Top left: confusion counts on the non-calibration rows per source. "
                  f"Top right: DEM classes in (I, C) at "

@@ -10,7 +10,8 @@ in-sample ranking), per_softness.csv (each law fitted to each K alone), ranking_
 claims.csv (each claim's statistic, interval, verdict and every variant's verdict), fits.json,
 fit_reports.txt, flow_curves.png, residuals.png, enhancement.png (the seed's figure 1), banding.csv
 (every law's and the DEM flow curve's continuum prediction per DEM row), banding_widths.csv,
-banding_confusion.csv, banding_height.csv (when the height runs are given), banding.png
+banding_confusion.csv, banding_height.csv and banding_height_outcome.csv (when the height runs are given),
+banding.png
 (cohesive.verification.banding_study), and report.md (cohesive.verification.report), which leads with
 the prediction ranking, the softness exponent beta and the claims.
 
@@ -510,6 +511,7 @@ def _banding(out: Path, rows: VerifyRows, fits: dict, *, formats, **options) -> 
          for name in study.sources for half in ("test", "non-calibration")], ignore_index=True))
     if study.height is not None:
         atomic_write_csv(out / "banding_height.csv", study.height)
+        atomic_write_csv(out / "banding_height_outcome.csv", study.height_outcome())
     save_figure(plot_banding_study(study), out / "banding.png", formats)
     confusion = study.matrix(study.sources[0], "non-calibration")
     sc = scores(confusion)
