@@ -303,9 +303,10 @@ def _outcome_sentence(source, runs, l_min, l_min_run, l_max, l_max_run, without,
     needs = " and ".join(n for n in (need_min, need_max) if n)
     if l_min >= l_max:
         return (f"{source}: no l explains the DEM's classes by the cell height: {needs}, a factor "
-                f"{l_min / l_max:.3g} apart; the homogeneous weakening flows are not stable because their cell is "
-                f"short, and with this flow curve the local criterion (linear instability of homogeneous flow "
-                f"where mu falls with I) fails")
+                f"{l_min / l_max:.3g} apart (for one l to meet both, the slopes -I dmu/dI that set them would "
+                f"have to be off by a factor {(l_min / l_max) ** 2:.3g}); the homogeneous weakening flows are not "
+                f"stable because their cell is short, and with this flow curve the local criterion (linear "
+                f"instability of homogeneous flow where mu falls with I) fails")
     where = "inside" if l_min <= l < l_max else "outside"
     return (f"{source}: the cell height explains every decided run for {l_min:.3g} <= l < {l_max:.3g} d ({needs}); "
             f"the l used, {l:.3g} d, is {where} that range")
