@@ -235,7 +235,7 @@ def height_outcome(height: pd.DataFrame, l: float) -> pd.DataFrame:
     study used: a run banded at height H needs H > L_c, i.e. l < H l / L_c; a homogeneous run at a
     weakening point needs H <= L_c, i.e. l >= H l / L_c; a run banded where the source has no weakening
     (no L_c) is explained by no l at all.  The cell height explains the DEM's classes when l_min < l_max:
-    otherwise the homogeneous weakening flows are not stable because their cell is short, and the local
+    otherwise a short cell does not explain why the homogeneous weakening flows stay homogeneous, and the local
     criterion is what fails.  Intermittent runs and runs without a measured class are left apart.
 
     Parameters
@@ -304,8 +304,8 @@ def _outcome_sentence(source, runs, l_min, l_min_run, l_max, l_max_run, without,
     if l_min >= l_max:
         return (f"{source}: no l explains the DEM's classes by the cell height: {needs}, a factor "
                 f"{l_min / l_max:.3g} apart (for one l to meet both, the slopes -I dmu/dI that set them would "
-                f"have to be off by a factor {(l_min / l_max) ** 2:.3g}); the homogeneous weakening flows are not "
-                f"stable because their cell is short, and with this flow curve the local criterion (linear "
+                f"have to be off by a factor {(l_min / l_max) ** 2:.3g}); a short cell does not explain why the "
+                f"homogeneous weakening flows stay homogeneous: with this flow curve the local criterion (linear "
                 f"instability of homogeneous flow where mu falls with I) fails")
     where = "inside" if l_min <= l < l_max else "outside"
     return (f"{source}: the cell height explains every decided run for {l_min:.3g} <= l < {l_max:.3g} d ({needs}); "

@@ -476,12 +476,24 @@ def _draw_height(ax, study):
         for j, (name, s) in enumerate(g.groupby("source")):  # noqa: B007
             ax.plot(s["H"], s["delta_v"], ls="-" if name == DATA_SOURCE else ":", color=f"C{k}", lw=0.8,
                     alpha=1.0 if name == DATA_SOURCE else 0.5)
+        L_c = g.loc[g["source"] == DATA_SOURCE, "L_c"].dropna()
+        if len(L_c):  # the DEM flow curve's critical period at the point
+            ax.axvline(float(L_c.median()), color=f"C{k}", ls="-.", lw=0.6)
     ax.axhline(HOMOGENEOUS_DELTA_V, color="0.3", ls="--", lw=0.8)
+    lines = []
+    for o in study.height_outcome().itertuples():
+        verdict = "one l explains all" if o.consistent else "no l explains all"
+        if o.banded_without_weakening:
+            lines.append(f"{o.source}: DEM bands where it does not weaken: {verdict}")
+        else:
+            lines.append(f"{o.source}: l >= {o.l_min:.2g} and l < {o.l_max:.2g} d: {verdict}")
+    ax.text(0.02, 0.98, "bounds on l from the runs:\n" + "\n".join(lines), transform=ax.transAxes, va="top",
+            fontsize=5, bbox=dict(facecolor="white", alpha=0.8, lw=0.3))
     ax.set_xscale("log")
     ax.set_xlabel("cell height H / d")
     ax.set_ylabel(r"$\Delta v$")
-    ax.set_title("Cell-height test (solid: DEM flow curve; dotted: laws)", fontsize=8)
-    ax.legend(fontsize=5)
+    ax.set_title("Cell-height test (solid: DEM flow curve; dotted: laws; dash-dot: its L_c)", fontsize=8)
+    ax.legend(fontsize=5, loc="center right")
 
 
 def plot_banding_study(study: BandingStudy) -> "Figure":
