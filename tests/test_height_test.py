@@ -54,15 +54,24 @@ def test_critical_period_of_a_fit_is_the_laws_at_its_c_and_k():
         critical_period(fit, 0.005, l=0.3)
 
 
+def _stand_in(I, classes, H, delta_v, runs, mu=0.45):
+    """Height runs at one point (C = 0, K = 1e-3) of the example flow curve, in the table schema."""
+    return pd.DataFrame({"I": I, "I_imposed": I, "C": 0.0, "C_imposed": 0.0, "K": 1e-3, "K_imposed": 1e-3, "mu": mu,
+                         "H": H, "N": [int(h * h) for h in H], "banding_class": classes, "delta_v": delta_v,
+                         "run": runs})
+
+
+def _example_source():
+    flow = example_flow_curve()
+    return flow, FlowSource("example", "law", lambda row: flow)
+
+
 def test_height_test_sets_the_dem_beside_the_continuum_at_each_height():
     """A stand-in height table: one weakening point at H = 20, 40 and 80 d (L_c = 31.4 d at l = 1): the
     continuum is homogeneous below L_c and banded above; each row keeps its DEM class and Delta v."""
-    flow = example_flow_curve()
-    source = FlowSource("example", "law", lambda row: flow)
-    stand_in = pd.DataFrame({"I": 0.04, "I_imposed": 0.04, "C": 0.0, "C_imposed": 0.0, "K": 1e-3, "K_imposed": 1e-3,
-                             "mu": 0.45, "H": [20.0, 40.0, 80.0], "N": [400, 1600, 6400],
-                             "banding_class": ["homogeneous", "homogeneous", "banded"],
-                             "delta_v": [0.05, 0.1, 0.6], "run": ["h20", "h40", "h80"]})
+    flow, source = _example_source()
+    stand_in = _stand_in(0.04, ["homogeneous", "homogeneous", "banded"], [20.0, 40.0, 80.0], [0.05, 0.1, 0.6],
+                         ["h20", "h40", "h80"])
     h = height_test(stand_in, [source], 1.0, SolveCache())
     assert list(h["H"]) == [20.0, 40.0, 80.0] and list(h["class_dem"]) == ["homogeneous", "homogeneous", "banded"]
     assert list(h["class_continuum"]) == ["homogeneous", "banded", "banded"]
@@ -81,12 +90,9 @@ def test_the_outcome_bounds_l_by_every_run_and_says_when_no_l_explains_them():
     """The stand-in of the test above at l = 1 (L_c = 31.4 d): homogeneous at 20 d needs l >= 20/31.4,
     banded at 80 d needs l < 80/31.4, so the cell height explains the runs (and l = 1 d is inside); a
     homogeneous run at 40 d moves l_min past 1 d, and one at 100 d past l_max: then no l does."""
-    flow = example_flow_curve()
-    source = FlowSource("example", "law", lambda row: flow)
-    stand_in = pd.DataFrame({"I": 0.04, "I_imposed": 0.04, "C": 0.0, "C_imposed": 0.0, "K": 1e-3, "K_imposed": 1e-3,
-                             "mu": 0.45, "H": [20.0, 40.0, 80.0], "N": [400, 1600, 6400],
-                             "banding_class": ["homogeneous", "intermittent", "banded"],
-                             "delta_v": [0.05, 0.2, 0.6], "run": ["h20", "h40", "h80"]})
+    flow, source = _example_source()
+    stand_in = _stand_in(0.04, ["homogeneous", "intermittent", "banded"], [20.0, 40.0, 80.0], [0.05, 0.2, 0.6],
+                         ["h20", "h40", "h80"])
     L_c = 2 * math.pi / math.sqrt(-0.04 * float(flow.dmu_dI(0.04)))
     for l in (1.0, 0.5):  # the bounds do not depend on the l the study used
         h = height_test(stand_in, [source], l, SolveCache())
@@ -103,11 +109,8 @@ def test_the_outcome_bounds_l_by_every_run_and_says_when_no_l_explains_them():
 
 
 def test_a_band_where_the_flow_does_not_weaken_is_explained_by_no_cell_height():
-    flow = example_flow_curve()  # mu rises with I at I = 0.2: no L_c
-    source = FlowSource("example", "law", lambda row: flow)
-    rows = pd.DataFrame({"I": 0.2, "I_imposed": 0.2, "C": 0.0, "C_imposed": 0.0, "K": 1e-3, "K_imposed": 1e-3,
-                         "mu": 0.5, "H": [50.0, 100.0], "N": [2500, 10000], "banding_class": ["homogeneous", "banded"],
-                         "delta_v": [0.05, 0.5], "run": ["a", "b"]})
+    _, source = _example_source()  # mu rises with I at I = 0.2: no L_c
+    rows = _stand_in(0.2, ["homogeneous", "banded"], [50.0, 100.0], [0.05, 0.5], ["a", "b"], mu=0.5)
     o = height_outcome(height_test(rows, [source], 1.0), 1.0).iloc[0]
     assert o.runs == 2 and not o.consistent and "b (H = 100 d)" in o.banded_without_weakening
     with pytest.raises(ValueError, match="l"):
