@@ -129,6 +129,42 @@ class BandingStudy:
         p = self.predictions[self.predictions["source"] == source]
         return confusion_matrix(p[_half_mask(p, half)])
 
+    def disagreements(self, source: str, half: str = "non-calibration") -> str:
+        """Where one source and the DEM disagree over `half`: the false bands (the continuum bands, the DEM
+        is homogeneous) and the missed ones (the DEM bands, the continuum does not), each with its range of
+        I and C and what the linear stability said (H > L_c: the flow weakens and the cell is tall enough;
+        else no weakening, -I dmu/dI <= 0, or a cell shorter than L_c).
+
+        Parameters
+        ----------
+        source : str
+            The flow source's name.
+        half : str
+            As in :meth:`matrix`.
+
+        Returns
+        -------
+        str
+            One sentence ("" when they agree on every decided row).
+        """
+        p = self.predictions[self.predictions["source"] == source]
+        p = p[_half_mask(p, half)]
+        parts = []
+        for name, dem, continuum in (("false band", "homogeneous", "banded"), ("missed band", "banded",
+                                                                             "homogeneous")):
+            rows = p[(p["class_dem"] == dem) & (p["class_continuum"] == continuum)]
+            if not len(rows):
+                continue
+            drive = pd.to_numeric(rows["drive"], errors="coerce")
+            unstable = rows["unstable"].astype("boolean").fillna(False).astype(bool)
+            why = {"H > L_c": int(unstable.sum()),
+                   "no weakening": int(((drive <= 0) | drive.isna()).sum()),
+                   "H <= L_c": int((~unstable & (drive > 0)).sum())}
+            said = ", ".join(f"{n} {k}" for k, n in why.items() if n)
+            plural = "s" if len(rows) > 1 else ""
+            parts.append(f"{len(rows)} {name}{plural} at I = {_span(rows['I'])}, C = {_span(rows['C'])} ({said})")
+        return "; ".join(parts)
+
     def height_outcome(self) -> pd.DataFrame | None:
         """Per source, the l at which L_c explains every height run's DEM class
         (:func:`cohesive.verification.height_test.height_outcome`); None without height runs.
@@ -138,6 +174,12 @@ class BandingStudy:
         pandas.DataFrame or None
         """
         return None if self.height is None else height_outcome(self.height, self.length.l)
+
+
+def _span(values) -> str:
+    """'a-b' of the lowest and highest value to 2 figures, or 'a' where they print the same."""
+    low, high = f"{values.min():.2g}", f"{values.max():.2g}"
+    return low if low == high else f"{low}-{high}"
 
 
 def _half_mask(p, half):

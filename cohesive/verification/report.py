@@ -602,6 +602,9 @@ def banding_section(study: BandingStudy | None, note: str = "") -> str:
         m = study.matrix(source, "non-calibration")
         parts.append(f"\n{source}, non-calibration rows:\n")
         parts.append(markdown_table(m.reset_index().rename(columns={"index": ""}), ".0f"))
+        where = study.disagreements(source, "non-calibration")
+        if where:
+            parts.append(f"\nWhere they disagree: {where}.")
     missing = p[p["class_continuum"] == "no prediction"]
     if len(missing):
         kinds = missing.assign(kind=missing["reason"].map(_reason_kind))
