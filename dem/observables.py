@@ -207,7 +207,8 @@ def pair_contact(p, gp, gr, radius, mass, pair_i, pair_j, hist, bond, box, const
     family = ContactFamily(hertz=hertz, inv_rupture=inv_rupture)
     i, j = pair_i[p], pair_j[p]
     dx, dy, img = minimum_image(gp[i, 0, 0] - gp[j, 0, 0], gp[i, 0, 1] - gp[j, 0, 1], width, height, shift)
-    dvx = (gp[i, 1, 0] - gp[j, 1, 0]) / dt - img * gdot * height
+    jump = gdot * height  # the Lees-Edwards velocity jump across the seam
+    dvx = (gp[i, 1, 0] - gp[j, 1, 0]) / dt - img * jump
     dvy = (gp[i, 1, 1] - gp[j, 1, 1]) / dt
     pair = PairInputs(dx=dx, dy=dy, dvx=dvx, dvy=dvy, w_i=gr[i, 1] / dt, w_j=gr[j, 1] / dt, r_i=radius[i],
                       r_j=radius[j], m_i=mass[i], m_j=mass[j], spring=hist[p], bond=bond[p])
