@@ -115,6 +115,8 @@ def run(args) -> int:
         print(f"continuum ({study.sources[0]}, l = {study.length.l:.3g} d, {how}) and DEM agree on banding for "
               f"{100 * report.agreement:.0f} % of the decided non-calibration rows (report.md: every law and the "
               f"DEM's own flow curve)")
+        for source in dict.fromkeys([study.sources[0], DATA_SOURCE]):
+            print(f"banding, any l: {study.best_length(source)['sentence']}")
         outcome = study.height_outcome()
         if outcome is not None:
             for sentence in outcome.loc[outcome["source"].isin([study.sources[0], DATA_SOURCE]), "outcome"]:

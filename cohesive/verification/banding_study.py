@@ -165,6 +165,56 @@ class BandingStudy:
             parts.append(f"{len(rows)} {name}{plural} at I = {_span(rows['I'])}, C = {_span(rows['C'])} ({said})")
         return "; ".join(parts)
 
+    def best_length(self, source: str) -> dict:
+        """The most rows linear stability alone can class right with one l, whatever l: an in-sample upper
+        bound on any calibration of l for the local criterion (docs/equations.rst C3).
+
+        L_c is proportional to l, so each decided row (DEM banded or homogeneous, with an L_c or none)
+        agrees for l on one side of its threshold t = H l_study / L_c: a banded row for l < t, a homogeneous
+        row for l >= t (t = 0 where the flow does not weaken: homogeneous rows always agree, banded never).
+        The agreement is a step function of l; its maximum over l is taken on every row of the source
+        (calibration half included: a bound, not a prediction).
+
+        Parameters
+        ----------
+        source : str
+            The flow source's name.
+
+        Returns
+        -------
+        dict
+            rows (decided), best (the most rows classed right), l_lo and l_hi (the lengths that reach it:
+            l_lo <= l < l_hi, d), at_l (the rows classed right at the study's l), l (the study's l), never
+            (the rows "no band anywhere" classes right: the homogeneous ones), and sentence.
+        """
+        p = self.predictions[self.predictions["source"] == source]
+        L_c = pd.to_numeric(p["L_c"], errors="coerce")
+        keep = p["class_dem"].isin(["banded", "homogeneous"]).to_numpy() & L_c.notna().to_numpy()
+        p, L_c = p[keep], L_c[keep]
+        l = float(self.length.l)
+        banded = (p["class_dem"] == "banded").to_numpy()
+        t = (p["H"].to_numpy(dtype=float) * l / L_c.to_numpy(dtype=float))  # 0 where L_c = inf
+        n = len(t)
+        if n == 0:
+            return {"rows": 0, "best": 0, "l_lo": math.nan, "l_hi": math.nan, "at_l": 0, "l": l, "never": 0,
+                    "sentence": f"{source}: no decided row has an L_c or its absence"}
+
+        def right(length):
+            return int(np.sum(np.where(banded, length < t, length >= t)))
+
+        edges = np.unique(np.concatenate([[0.0], t[np.isfinite(t)]]))
+        scores = [right(edge) for edge in edges]
+        k = int(np.argmax(scores))
+        best = scores[k]
+        l_lo, l_hi = float(edges[k]), float(edges[k + 1]) if k + 1 < len(edges) else math.inf
+        at_l, never = right(l), int(np.sum(~banded))
+        sentence = (f"{source}: by linear stability alone, the best single l ({l_lo:.3g} <= l < {l_hi:.3g} d) "
+                    f"classes {best} of {n} decided rows right ({100 * best / n:.0f} %; l = {l:.3g} d: {at_l}; "
+                    f"'no band anywhere': {never}); no calibration of l does better"
+                    + (", and none beats predicting no band at all" if best <= never else ""))
+        return {"rows": n, "best": best, "l_lo": l_lo, "l_hi": l_hi, "at_l": at_l, "l": l, "never": never,
+                "sentence": sentence}
+
     def height_outcome(self) -> pd.DataFrame | None:
         """Per source, the l at which L_c explains every height run's DEM class
         (:func:`cohesive.verification.height_test.height_outcome`); None without height runs.

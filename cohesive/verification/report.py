@@ -605,6 +605,7 @@ def banding_section(study: BandingStudy | None, note: str = "") -> str:
         where = study.disagreements(source, "non-calibration")
         if where:
             parts.append(f"\nWhere they disagree: {where}.")
+        parts.append(f"\n{study.best_length(source)['sentence']}.")
     missing = p[p["class_continuum"] == "no prediction"]
     if len(missing):
         kinds = missing.assign(kind=missing["reason"].map(_reason_kind))
