@@ -76,19 +76,24 @@ class _SteadyProblem:
 
     def residual(self, I, mu, I_old=None, dt=math.inf):
         """(R, c): the nodal residual of the fluidity equation and the constraint mismatch."""
+        R, c, _steady = self.residual_and_steady(I, mu, I_old, dt)
+        return R, c
+
+    def residual_and_steady(self, I, mu, I_old=None, dt=math.inf):
+        """(R, c, s): the residual of the implicit Euler step, and s = max|R_i|/int phi_i of the steady
+        equations (dt = inf) at the same (I, mu), from one assembly of the friction term."""
         Iq = self.cell.basis.interpolate(I)
         source = friction_excess.assemble(self.cell.basis, mu_loc=self.flow.mu(np.asarray(Iq)), mu=mu, I=Iq)
         R = self.diffusion @ I + source
+        c = self.cell.mean(I) - self.I_mean
+        steady = self.size(R, c)
         if math.isfinite(dt):
             R = R + (self.t0 / dt) * (self.mass @ (I - I_old))
-        return R, self.cell.mean(I) - self.I_mean
+        return R, c, steady
 
     def size(self, R, c):
         """max |R_i| / int phi_i (a pointwise residual of l^2 I'' - (mu_loc - mu) I) and |c|."""
         return max(float(np.abs(R / self.cell.weights).max()), abs(c))
-
-    def steady_residual(self, I, mu):
-        return self.size(*self.residual(I, mu))
 
     def jacobian(self, I, mu, dt=math.inf):
         """[[l^2 K + M[mu_loc'(I) I + mu_loc(I) - mu] (+ t0/dt M), -int I phi], [int phi / L, 0]]."""
@@ -99,15 +104,27 @@ class _SteadyProblem:
         A = self.diffusion + tangent
         if math.isfinite(dt):
             A = A + (self.t0 / dt) * self.mass
-        column = -shear_rate_load.assemble(self.cell.basis, I=Iq)[:, None]
-        row = (self.cell.weights / self.cell.period)[None, :]
-        return sp.bmat([[A, sp.csr_matrix(column)], [sp.csr_matrix(row), None]], format="csc")
+        column = -shear_rate_load.assemble(self.cell.basis, I=Iq)
+        return self._bordered(A, column)
+
+    def _bordered(self, A, column):
+        """The (n + 1)-square CSC matrix [[A, column], [int phi / L, 0]], built from A's COO entries and
+        the border in the order scipy.sparse.bmat concatenates them (so the same matrix, entry for entry)."""
+        A = A.tocoo()
+        n = A.shape[0]
+        row = self.cell.weights / self.cell.period
+        down, across = np.flatnonzero(column), np.flatnonzero(row)  # bmat stores no zeros of the border
+        rows = np.concatenate([A.row, down, np.full(across.size, n)])
+        cols = np.concatenate([A.col, np.full(down.size, n), across])
+        data = np.concatenate([A.data, column[down], row[across]])
+        return sp.csc_matrix((data, (rows, cols)), shape=(n + 1, n + 1))
 
 
 def _newton(problem, I, mu, I_old, dt, tol, max_newton, residuals):
     """Newton on one implicit Euler step (dt = inf: the steady equations).  I >= 0 after each update.
 
-    Returns (I, mu, iterations, converged); appends the steady residual after each iteration.
+    Returns (I, mu, iterations, converged); appends the steady residual after each iteration (so that,
+    converged, residuals[-1] is the steady residual of the returned state).
     """
     R, c = problem.residual(I, mu, I_old, dt)
     for iteration in range(1, max_newton + 1):
@@ -116,8 +133,8 @@ def _newton(problem, I, mu, I_old, dt, tol, max_newton, residuals):
             return I, mu, iteration, False
         I = np.maximum(I + step[:-1], 0.0)
         mu = mu + step[-1]
-        R, c = problem.residual(I, mu, I_old, dt)
-        residuals.append(problem.size(R, c) if math.isinf(dt) else problem.steady_residual(I, mu))
+        R, c, steady = problem.residual_and_steady(I, mu, I_old, dt)
+        residuals.append(steady)
         if problem.size(R, c) < tol:
             return I, mu, iteration, True
     return I, mu, max_newton, False
@@ -299,7 +316,7 @@ def _continuation(problem, I, mu, dt_cap, dt, tol, max_steps, max_newton, residu
                     "try more elements or the 'noise' start")
             continue
         I, mu = I_new, mu_new
-        if problem.steady_residual(I, mu) < tol:
+        if residuals[-1] < tol:  # the steady residual of (I, mu), appended by _newton
             return I, mu, step, iterations
         dt = dt * (10.0 if used <= 3 else 2.0) if math.isfinite(dt) else dt
     raise ConvergenceError(

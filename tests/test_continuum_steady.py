@@ -156,3 +156,41 @@ def test_metastable_window_keeps_both_states(rule):
     assert band.profile.banded and 0.15 < band.profile.delta_v < 1 - 0.07 / 0.0949
     assert band.profile.mu > _example_mu(0.07)
     assert band.profile.mu == pytest.approx(rule[0], abs=1e-3)
+
+
+def test_newton_jacobian_is_the_derivative_of_the_residual_with_its_border():
+    """On a jammed banded state (I = 0 on many nodes, so the border column has zeros): the Jacobian that
+    _newton solves with matches central differences of the residual of an implicit Euler step, and is
+    [[A, column], [int phi / L, 0]] as scipy.sparse.bmat builds it, entry for entry and in structure; the
+    steady residual returned beside the step's is the residual at dt = inf."""
+    import scipy.sparse as sp
+
+    from continuum.cell import LeesEdwardsCell
+    from continuum.steady import _SteadyProblem
+
+    flow = flow_curve_from_law(LAWS["macaulay"], 20.0, 1e-3, WEAKENING)
+    state = solve_steady(flow, 0.01, 100.0, 0.5, n_elements=300, start="band")
+    cell = LeesEdwardsCell(100.0, 300)
+    problem = _SteadyProblem(flow, cell, 0.01, 0.5, t0=1.0)
+    assert np.array_equal(state.profile.y, cell.y)  # the same nodes
+    # off the steady state, its jammed nodes kept
+    I = np.maximum(state.profile.I + 1e-4 * np.sin(2 * np.pi * cell.y / 100.0), 0.0)
+    mu, I_old, dt = state.profile.mu + 0.01, I * 1.01, 5.0
+    assert (I == 0).sum() > 10
+    J = problem.jacobian(I, mu, dt)
+    R0, c0, steady = problem.residual_and_steady(I, mu, I_old, dt)
+    assert steady == problem.size(*problem.residual(I, mu))
+    n, eps = I.size, 1e-7
+    for j in list(np.flatnonzero(I > 1e-3)[::40]) + [n]:  # flowing nodes (a one-sided I >= 0 kink at 0) and mu
+        dI, dmu = (np.eye(n)[j] * eps, 0.0) if j < n else (np.zeros(n), eps)
+        Rp, cp = problem.residual(I + dI, mu + dmu, I_old, dt)
+        Rm, cm = problem.residual(I - dI, mu - dmu, I_old, dt)
+        column = np.append(Rp - Rm, cp - cm) / (2 * eps)
+        assert J[:, j].toarray().ravel() == pytest.approx(column, rel=1e-6, abs=1e-9)
+    # the same matrix as bmat's, with the same stored entries
+    A = J[:n, :n]
+    border = sp.csr_matrix(J[:n, n].toarray())
+    row = sp.csr_matrix((cell.weights / cell.period)[None, :])
+    reference = sp.bmat([[A, border], [row, None]], format="csc")
+    assert J.nnz == reference.nnz and (J != reference).nnz == 0
+    assert J[:n, n].nnz == np.count_nonzero(J[:n, n].toarray()) < n
