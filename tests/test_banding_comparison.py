@@ -1,5 +1,7 @@
 """The continuum's banding prediction against the DEM (cohesive.verification.banding): rows compared, the DEM's own flow
 curve, the held-out split, the calibration of l, domain reasons and the confusion matrix."""
+import math
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -151,6 +153,24 @@ def test_confusion_matrix_counts_false_missed_and_intermittent_apart():
     s = scores(m)
     assert (s["false_bands"], s["missed_bands"], s["found_bands"], s["intermittent"], s["decided"]) == (1, 1, 1, 1, 4)
     assert s["agreement"] == 0.5
+
+
+def test_the_no_band_baseline_scores_the_homogeneous_share_and_a_balanced_accuracy_of_one_half():
+    """On 9 homogeneous and 1 banded DEM rows, predicting no band agrees on 90 %; a continuum that finds the band
+    at the price of 2 false ones agrees on 80 % but has balanced accuracy (1 + 7/9)/2; intermittent rows and
+    rows without a prediction count in neither."""
+    dem = ["homogeneous"] * 9 + ["banded", "intermittent", "homogeneous"]
+    never = scores(confusion_matrix(pd.DataFrame({"class_dem": dem, "class_continuum": ["homogeneous"] * 11
+                                                  + [NO_PREDICTION]})))
+    assert never["agreement"] == pytest.approx(0.9) and never["no_band_agreement"] == pytest.approx(0.9)
+    assert never["balanced_accuracy"] == pytest.approx(0.5)
+    found = ["banded", "banded"] + ["homogeneous"] * 7 + ["banded", "homogeneous", NO_PREDICTION]
+    s = scores(confusion_matrix(pd.DataFrame({"class_dem": dem, "class_continuum": found})))
+    assert s["agreement"] == pytest.approx(0.8) and s["no_band_agreement"] == pytest.approx(0.9)
+    assert s["balanced_accuracy"] == pytest.approx((1 + 7 / 9) / 2)
+    none_banded = scores(confusion_matrix(pd.DataFrame({"class_dem": ["homogeneous"],
+                                                        "class_continuum": ["homogeneous"]})))
+    assert math.isnan(none_banded["balanced_accuracy"]) and none_banded["no_band_agreement"] == 1.0
 
 
 def test_a_linearly_stable_row_is_homogeneous_without_a_solve_as_the_solver_finds_it():

@@ -71,7 +71,7 @@ def run(args) -> int:
     import pandas as pd
 
     from cohesive.commands.preflight import check_output_folder, output_folder
-    from cohesive.verification.banding import DATA_SOURCE
+    from cohesive.verification.banding import DATA_SOURCE, scores
     from cohesive.verification.verify import verify
     from rheology.table import load_table
 
@@ -112,9 +112,11 @@ def run(args) -> int:
     if report.agreement is not None and report.banding_study is not None:
         study = report.banding_study
         how = study.length.source.split(":")[0]  # calibrated (on the calibration half), set or assumed
+        sc = scores(report.confusion)
         print(f"continuum ({study.sources[0]}, l = {study.length.l:.3g} d, {how}) and DEM agree on banding for "
-              f"{100 * report.agreement:.0f} % of the decided non-calibration rows (report.md: every law and the "
-              f"DEM's own flow curve)")
+              f"{100 * report.agreement:.0f} % of the decided non-calibration rows, predicting no band anywhere "
+              f"for {100 * sc['no_band_agreement']:.0f} %; balanced accuracy {sc['balanced_accuracy']:.2f}, 0.5 for "
+              f"no band anywhere (report.md: every law and the DEM's own flow curve)")
         for source in dict.fromkeys([study.sources[0], DATA_SOURCE]):
             print(f"banding, any l: {study.best_length(source)['sentence']}")
         outcome = study.height_outcome()

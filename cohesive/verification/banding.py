@@ -747,18 +747,25 @@ def scores(matrix: pd.DataFrame) -> dict:
     -------
     dict
         decided, agree, false_bands, missed_bands, found_bands, dem_bands, intermittent, no_prediction
-        (counts), and agreement (agree / decided; NaN when nothing is decided).
+        (counts); agreement (agree / decided); no_band_agreement, the agreement of the baseline that predicts
+        no band anywhere on the same rows (the DEM's homogeneous share of them); and balanced_accuracy, the
+        mean of the hit rate (bands found / DEM bands) and the rate of homogeneous rows predicted homogeneous,
+        which is 1/2 for "no band anywhere" whatever the classes' shares.  Each rate is NaN when its rows are
+        absent.
     """
     hit = int(matrix.loc["DEM banded", "continuum banded"])
     missed = int(matrix.loc["DEM banded", "continuum homogeneous"])
     false = int(matrix.loc["DEM homogeneous", "continuum banded"])
     right = int(matrix.loc["DEM homogeneous", "continuum homogeneous"])
     decided = hit + missed + false + right
+    rate = lambda k, n: k / n if n else math.nan  # noqa: E731
+    hit_rate, homogeneous_rate = rate(hit, hit + missed), rate(right, right + false)
     return {"decided": decided, "agree": hit + right, "false_bands": false, "missed_bands": missed,
             "found_bands": hit, "dem_bands": hit + missed,
             "intermittent": int(matrix.loc["DEM intermittent"].sum()),
             "no_prediction": int(matrix[NO_PREDICTION].sum()),
-            "agreement": (hit + right) / decided if decided else math.nan}
+            "agreement": rate(hit + right, decided), "no_band_agreement": rate(right + false, decided),
+            "balanced_accuracy": (hit_rate + homogeneous_rate) / 2}
 
 
 def band_widths(predictions: pd.DataFrame) -> pd.DataFrame:

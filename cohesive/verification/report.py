@@ -592,11 +592,16 @@ def banding_section(study: BandingStudy | None, note: str = "") -> str:
             summary.append({"source": source, "rows": half, "decided": s["decided"], "agree": s["agree"],
                             "DEM bands found": f"{s['found_bands']} of {s['dem_bands']}",
                             "false bands": s["false_bands"], "missed bands": s["missed_bands"],
-                            "intermittent (apart)": s["intermittent"], "no prediction": s["no_prediction"]})
+                            "intermittent (apart)": s["intermittent"], "no prediction": s["no_prediction"],
+                            "agreement %": 100 * s["agreement"], "'no band anywhere' %": 100 * s["no_band_agreement"],
+                            "balanced accuracy": s["balanced_accuracy"]})
     parts.append("\n**Confusion, per source.** Test half: the rows of the test half's banded runs (bands found "
                  "or missed); non-calibration: every row not of a calibration run (the test half and every "
-                 "homogeneous and intermittent row: false bands too). Full matrices (DEM class x continuum "
-                 "class) are in banding_confusion.csv.\n")
+                 "homogeneous and intermittent row: false bands too). Beside each source's agreement (agree / "
+                 "decided), the agreement of predicting no band anywhere on the same rows, and the balanced "
+                 "accuracy (the mean of the share of DEM bands found and the share of homogeneous rows predicted "
+                 "homogeneous; 0.5 for 'no band anywhere', NaN where a class has no row). Full matrices (DEM "
+                 "class x continuum class) are in banding_confusion.csv.\n")
     parts.append(markdown_table(pd.DataFrame(summary), ".3g"))
     for source in (study.sources[0], DATA_SOURCE) if len(study.sources) > 1 else (DATA_SOURCE,):
         m = study.matrix(source, "non-calibration")
