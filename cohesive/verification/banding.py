@@ -758,14 +758,18 @@ def scores(matrix: pd.DataFrame) -> dict:
     false = int(matrix.loc["DEM homogeneous", "continuum banded"])
     right = int(matrix.loc["DEM homogeneous", "continuum homogeneous"])
     decided = hit + missed + false + right
-    rate = lambda k, n: k / n if n else math.nan  # noqa: E731
-    hit_rate, homogeneous_rate = rate(hit, hit + missed), rate(right, right + false)
+    hit_rate, homogeneous_rate = _rate(hit, hit + missed), _rate(right, right + false)
     return {"decided": decided, "agree": hit + right, "false_bands": false, "missed_bands": missed,
             "found_bands": hit, "dem_bands": hit + missed,
             "intermittent": int(matrix.loc["DEM intermittent"].sum()),
             "no_prediction": int(matrix[NO_PREDICTION].sum()),
-            "agreement": rate(hit + right, decided), "no_band_agreement": rate(right + false, decided),
+            "agreement": _rate(hit + right, decided), "no_band_agreement": _rate(right + false, decided),
             "balanced_accuracy": (hit_rate + homogeneous_rate) / 2}
+
+
+def _rate(count: int, total: int) -> float:
+    """count / total, NaN when there is nothing to count."""
+    return count / total if total else math.nan
 
 
 def band_widths(predictions: pd.DataFrame) -> pd.DataFrame:
